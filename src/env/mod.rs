@@ -1,0 +1,190 @@
+//! Environment processing: lat-long map → world-space radiance cube map with exact solid angles,
+//! its irradiance cube map `E(N)` and `FIV_tot` (algorithms.md §1.3). Plain CPU data.
+//!
+//! Direction conventions (conventions.md): a direction points from the scene to the sky;
+//! `u = atan2(d.x, −d.z) / 2π` wrapped to `[0, 1)`, `v = acos(d.y) / π`.
+
+mod cubemap;
+mod irradiance;
+
+use std::sync::Arc;
+
+use glam::{Quat, Vec3};
+
+pub use cubemap::{direction_to_face, face_direction, resample_latlong, CubeLayout, CubeMap};
+pub use irradiance::{fiv_total, irradiance, irradiance_cube, weighted_radiance};
+
+use crate::import::LatLongMap;
+
+/// Default cube-map face size: the thesis's 6×32×32.
+pub const DEFAULT_CUBE_SIZE: usize = 32;
+
+/// A fullsphere irradiance vector: one 3-vector per colour channel, `[R, G, B]`; its 9 floats are
+/// laid out `[Rx, Ry, Rz, Gx, Gy, Gz, Bx, By, Bz]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Fiv(pub [Vec3; 3]);
+
+impl Fiv {
+    /// The signed irradiance `N · FIV` per channel.
+    pub fn dot(&self, n: Vec3) -> Vec3 {
+        Vec3::new(self.0[0].dot(n), self.0[1].dot(n), self.0[2].dot(n))
+    }
+}
+
+/// `(u, v)` lat-long coordinates of a unit direction.
+pub fn direction_to_latlong(d: Vec3) -> (f32, f32) {
+    let u = d.x.atan2(-d.z) / std::f32::consts::TAU;
+    let u = if u < 0.0 { u + 1.0 } else { u };
+    let u = if u >= 1.0 { 0.0 } else { u };
+    (u, d.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI)
+}
+
+/// The unit direction of lat-long coordinates `(u, v)`.
+pub fn latlong_to_direction(u: f32, v: f32) -> Vec3 {
+    let (phi, theta) = (std::f32::consts::TAU * u, std::f32::consts::PI * v);
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = phi.sin_cos();
+    Vec3::new(st * sp, ct, -st * cp)
+}
+
+/// How the scene places the map: `rotation_y` degrees about +Y (+Z toward +X), times `intensity`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvPlacement {
+    pub rotation_y_deg: f32,
+    pub intensity: f32,
+}
+
+impl EnvPlacement {
+    /// Map space → world space.
+    pub fn to_world(&self) -> Quat {
+        Quat::from_rotation_y(self.rotation_y_deg.to_radians())
+    }
+}
+
+/// Everything lighting needs from one environment, in world orientation.
+#[derive(Debug, Clone)]
+pub struct EnvLighting {
+    pub layout: Arc<CubeLayout>,
+    /// World-space radiance (intensity applied).
+    pub radiance: CubeMap,
+    /// `L_t Δω_t` per texel.
+    pub weighted: Vec<Vec3>,
+    /// `E(N)` over the same layout.
+    pub irradiance: CubeMap,
+    pub fiv_total: Fiv,
+    /// The full-resolution map, for what the camera sees directly.
+    pub background: Arc<LatLongMap>,
+    pub placement: EnvPlacement,
+}
+
+impl EnvLighting {
+    pub fn new(map: Arc<LatLongMap>, placement: EnvPlacement, cube_size: usize) -> EnvLighting {
+        let layout = Arc::new(CubeLayout::new(cube_size));
+        let radiance = resample_latlong(&map, placement.to_world(), placement.intensity, &layout);
+        Self::from_cube(radiance, layout, map, placement)
+    }
+
+    /// Lighting from a radiance cube map that is already in world orientation.
+    pub fn from_cube(
+        radiance: CubeMap,
+        layout: Arc<CubeLayout>,
+        background: Arc<LatLongMap>,
+        placement: EnvPlacement,
+    ) -> EnvLighting {
+        let weighted = weighted_radiance(&radiance, &layout);
+        let irradiance = irradiance_cube(&weighted, &layout, &layout);
+        let fiv_total = fiv_total(&weighted, &layout);
+        EnvLighting {
+            layout,
+            radiance,
+            weighted,
+            irradiance,
+            fiv_total,
+            background,
+            placement,
+        }
+    }
+
+    /// Radiance of the sky seen along world direction `d` (full-resolution map, bilinear).
+    pub fn background(&self, d: Vec3) -> Vec3 {
+        let map_dir = self.placement.to_world().inverse() * d;
+        self.background.sample(map_dir) * self.placement.intensity
+    }
+
+    /// `Σ_t L_t Δω_t`, the map's total power per unit area over the sphere (per channel).
+    pub fn total_energy(&self) -> Vec3 {
+        self.weighted.iter().copied().sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn uniform_map(w: usize, h: usize, value: f32) -> Arc<LatLongMap> {
+        Arc::new(LatLongMap::from_texels(w, h, vec![Vec3::splat(value); w * h]))
+    }
+
+    const NO_ROTATION: EnvPlacement = EnvPlacement {
+        rotation_y_deg: 0.0,
+        intensity: 1.0,
+    };
+
+    #[test]
+    fn latlong_mapping_follows_conventions() {
+        let cases = [
+            (-Vec3::Z, 0.0, 0.5),
+            (Vec3::X, 0.25, 0.5),
+            (Vec3::Z, 0.5, 0.5),
+            (-Vec3::X, 0.75, 0.5),
+        ];
+        for (d, u, v) in cases {
+            let (gu, gv) = direction_to_latlong(d);
+            assert!((gu - u).abs() < 1e-6 && (gv - v).abs() < 1e-6, "{d}: {gu} {gv}");
+            assert!(latlong_to_direction(u, v).abs_diff_eq(d, 1e-6));
+        }
+        assert!(direction_to_latlong(Vec3::Y).1.abs() < 1e-6, "zenith is the top row");
+    }
+
+    #[test]
+    fn rotation_turns_plus_z_toward_plus_x() {
+        let p = EnvPlacement {
+            rotation_y_deg: 90.0,
+            intensity: 1.0,
+        };
+        assert!((p.to_world() * Vec3::Z).abs_diff_eq(Vec3::X, 1e-6));
+    }
+
+    #[test]
+    fn uniform_map_gives_pi_irradiance_and_zero_fiv_total() {
+        let env = EnvLighting::new(uniform_map(64, 32, 1.0), NO_ROTATION, 32);
+        for t in &env.radiance.texels {
+            assert!((t.x - 1.0).abs() < 1e-4, "resampled uniform texel {t}");
+        }
+        for e in &env.irradiance.texels {
+            // Discretisation error of the 6×32×32 sum, measured: under 2e-4 relative.
+            assert!((e.x / std::f32::consts::PI - 1.0).abs() < 1e-3, "E = {}", e.x);
+        }
+        assert!(env.fiv_total.0.iter().all(|v| v.length() < 1e-4));
+    }
+
+    #[test]
+    fn small_bright_source_keeps_its_energy() {
+        // One bright texel in a 512×256 map: much smaller than a 32² cube texel.
+        let (w, h) = (512, 256);
+        let mut texels = vec![Vec3::ZERO; w * h];
+        texels[70 * w + 300] = Vec3::new(1000.0, 500.0, 250.0);
+        let map = Arc::new(LatLongMap::from_texels(w, h, texels));
+        let texel_omega = (std::f64::consts::TAU / w as f64)
+            * ((std::f64::consts::PI * 70.0 / h as f64).cos()
+                - (std::f64::consts::PI * 71.0 / h as f64).cos());
+        let env = EnvLighting::new(map, NO_ROTATION, 32);
+        let energy = env.total_energy();
+        let expected = Vec3::new(1000.0, 500.0, 250.0) * texel_omega as f32;
+        assert!((energy - expected).abs().max_element() < 1e-4 * expected.x, "{energy} vs {expected}");
+        // And it lands where the source is.
+        let src_dir = latlong_to_direction(300.5 / w as f32, 70.5 / h as f32);
+        let lit = env.layout.texel_index(src_dir);
+        assert!(env.radiance.texels[lit].x > 0.0);
+    }
+}

@@ -1,0 +1,206 @@
+//! Lat-long HDR environment maps: Radiance `.hdr` (with `image`) and OpenEXR (with `exr`).
+//!
+//! Invariant of a [`LatLongMap`]: every texel is finite and non-negative. Texels that were not
+//! are counted in [`TexelRepairs`] and set to zero, so nothing downstream sees a NaN.
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+
+use super::ImportError;
+
+/// An equirectangular map, row 0 at the zenith, linear Rec.709 radiance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LatLongMap {
+    pub width: usize,
+    pub height: usize,
+    /// Row-major, `texels[j * width + i]`.
+    pub texels: Vec<Vec3>,
+    pub repairs: TexelRepairs,
+    pub source_files: Vec<PathBuf>,
+}
+
+/// Counts of channel values that were replaced by 0 on import.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TexelRepairs {
+    pub negative: usize,
+    pub nan: usize,
+    pub infinite: usize,
+}
+
+impl TexelRepairs {
+    pub fn total(&self) -> usize {
+        self.negative + self.nan + self.infinite
+    }
+}
+
+impl std::fmt::Display for TexelRepairs {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} negative, {} NaN and {} infinite channel values clamped to 0",
+            self.negative, self.nan, self.infinite
+        )
+    }
+}
+
+impl LatLongMap {
+    /// Builds a map from raw texels, clamping what is not finite and non-negative.
+    pub fn from_texels(width: usize, height: usize, mut texels: Vec<Vec3>) -> LatLongMap {
+        assert_eq!(texels.len(), width * height, "texel count must match the size");
+        let mut repairs = TexelRepairs::default();
+        for t in &mut texels {
+            for c in t.as_mut() {
+                if c.is_nan() {
+                    repairs.nan += 1;
+                } else if c.is_infinite() {
+                    repairs.infinite += 1;
+                } else if *c < 0.0 {
+                    repairs.negative += 1;
+                } else {
+                    continue;
+                }
+                *c = 0.0;
+            }
+        }
+        LatLongMap {
+            width,
+            height,
+            texels,
+            repairs,
+            source_files: Vec::new(),
+        }
+    }
+
+    pub fn texel(&self, i: usize, j: usize) -> Vec3 {
+        self.texels[j * self.width + i]
+    }
+
+    /// Radiance seen along `d` (map space, unit), bilinear, wrapping in u and clamping in v.
+    pub fn sample(&self, d: Vec3) -> Vec3 {
+        let (u, v) = crate::env::direction_to_latlong(d);
+        let x = u * self.width as f32 - 0.5;
+        let y = (v * self.height as f32 - 0.5).clamp(0.0, (self.height - 1) as f32);
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let w = self.width as i64;
+        let i0 = (x0 as i64).rem_euclid(w) as usize;
+        let i1 = (x0 as i64 + 1).rem_euclid(w) as usize;
+        let j0 = y0 as usize;
+        let j1 = (j0 + 1).min(self.height - 1);
+        let top = self.texel(i0, j0).lerp(self.texel(i1, j0), fx);
+        let bottom = self.texel(i0, j1).lerp(self.texel(i1, j1), fx);
+        top.lerp(bottom, fy)
+    }
+}
+
+/// Reads a `.hdr` or `.exr` lat-long map, chosen by extension.
+pub fn read_envmap(path: &Path) -> Result<LatLongMap, ImportError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let mut map = match ext.as_str() {
+        "hdr" | "pic" => read_hdr(path)?,
+        "exr" => read_exr(path)?,
+        _ => {
+            return Err(ImportError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                extension: ext,
+                expected: "an environment map: .hdr or .exr",
+            })
+        }
+    };
+    map.source_files = vec![path.to_path_buf()];
+    Ok(map)
+}
+
+fn env_err(path: &Path, message: impl Into<String>) -> ImportError {
+    ImportError::EnvMap {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+fn check_size(path: &Path, width: usize, height: usize) -> Result<(), ImportError> {
+    if width == 0 || height == 0 {
+        return Err(env_err(path, format!("is empty ({width}x{height})")));
+    }
+    if width < 2 {
+        return Err(env_err(
+            path,
+            format!("is {width}x{height}; a lat-long map needs at least 2 columns"),
+        ));
+    }
+    Ok(())
+}
+
+fn read_hdr(path: &Path) -> Result<LatLongMap, ImportError> {
+    let bytes = std::fs::read(path).map_err(|source| ImportError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Hdr)
+        .map_err(|e| env_err(path, format!("not a readable Radiance HDR file: {e}")))?
+        .into_rgb32f();
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    check_size(path, w, h)?;
+    let texels = img
+        .pixels()
+        .map(|p| Vec3::new(p.0[0], p.0[1], p.0[2]))
+        .collect();
+    Ok(LatLongMap::from_texels(w, h, texels))
+}
+
+fn read_exr(path: &Path) -> Result<LatLongMap, ImportError> {
+    use exr::prelude::*;
+    struct Pixels {
+        width: usize,
+        texels: Vec<Vec3>,
+    }
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |size: Vec2<usize>, _: &RgbaChannels| Pixels {
+                width: size.width(),
+                texels: vec![Vec3::ZERO; size.area()],
+            },
+            |px: &mut Pixels, at: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
+                px.texels[at.y() * px.width + at.x()] = Vec3::new(r, g, b);
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| env_err(path, describe_exr_error(e)))?;
+    let layer = image.layer_data;
+    if layer.attributes.environment_map == Some(exr::meta::attribute::EnvironmentMap::Cube) {
+        return Err(env_err(
+            path,
+            "is a cube map (header envmap = cube); fiv reads lat-long (equirectangular) maps only",
+        ));
+    }
+    let (w, h) = (layer.size.width(), layer.size.height());
+    check_size(path, w, h)?;
+    Ok(LatLongMap::from_texels(w, h, layer.channel_data.pixels.texels))
+}
+
+fn describe_exr_error(e: exr::error::Error) -> String {
+    match e {
+        exr::error::Error::NotSupported(what) => format!(
+            "uses an OpenEXR feature the reader does not support: {what} \
+             (supported: scanline or tiled, mip-mapped, uncompressed/RLE/ZIP/PIZ/PXR24/B44, half/float/uint)"
+        ),
+        exr::error::Error::Invalid(what) => {
+            if what.contains("channel") || what.contains("layer") {
+                format!("has no R, G, B channels in any layer ({what}); fiv needs an RGB(A) image")
+            } else {
+                format!("is not a valid OpenEXR file: {what}")
+            }
+        }
+        exr::error::Error::Io(io) => format!("cannot be read: {io}"),
+        exr::error::Error::Aborted => "reading was aborted".to_string(),
+    }
+}

@@ -1,0 +1,62 @@
+//! Importers: files on disk to plain CPU data ([`Mesh`], [`LatLongMap`]). No GPU types here.
+//!
+//! One file per format; [`read_mesh`] picks the reader by extension and validates the result.
+
+mod envmap;
+mod gltf;
+mod mesh;
+mod obj;
+
+use std::path::{Path, PathBuf};
+
+pub use envmap::{read_envmap, LatLongMap, TexelRepairs};
+pub use mesh::{smooth_normals, Mesh, MeshStats, RawMesh};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    #[error("{path}: cannot read: {source}", path = path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: unsupported file type '.{extension}' (expected {expected})", path = path.display())]
+    UnsupportedFormat {
+        path: PathBuf,
+        extension: String,
+        expected: &'static str,
+    },
+    #[error("{path}: glTF: {message}", path = path.display())]
+    Gltf { path: PathBuf, message: String },
+    #[error("{path}: OBJ: {message}", path = path.display())]
+    Obj { path: PathBuf, message: String },
+    #[error("{path}: bad mesh: {problem}", path = path.display())]
+    InvalidMesh { path: PathBuf, problem: String },
+    #[error("{path}: environment map {message}", path = path.display())]
+    EnvMap { path: PathBuf, message: String },
+}
+
+/// Reads and validates a mesh file (`.gltf`, `.glb`, `.obj`).
+pub fn read_mesh(path: &Path) -> Result<Mesh, ImportError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    // Fail on an unreadable file the same way for every format, before a reader words it its own way.
+    std::fs::metadata(path).map_err(|source| ImportError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let raw = match ext.as_str() {
+        "gltf" | "glb" => gltf::read_gltf(path)?,
+        "obj" => obj::read_obj(path)?,
+        _ => {
+            return Err(ImportError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                extension: ext,
+                expected: "a mesh: .gltf, .glb or .obj",
+            })
+        }
+    };
+    Mesh::new(path, raw)
+}

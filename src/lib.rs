@@ -1,0 +1,25 @@
+//! fiv: diffuse objects lit by a distant HDR environment map, with soft shadows, rendered by
+//! brute force (ground truth) and — in later stages — with Fullsphere Irradiance Vectors;
+//! HDR output tone-mapped for display.
+//!
+//! Data flows one way through the modules, in this order: [`scene`] (RON → resolved scene),
+//! [`import`] (files → meshes and lat-long maps), [`env`] (cube map, irradiance, `FIV_tot`),
+//! [`render`] (geometry, camera, renderers), [`tonemap`], [`output`]. [`pipeline`] wires them.
+
+pub mod env;
+pub mod hdr;
+pub mod import;
+pub mod output;
+pub mod pipeline;
+pub mod render;
+pub mod scene;
+pub mod shading;
+pub mod tonemap;
+
+/// Peak resident memory of this process in bytes (Linux `VmHWM`), if the OS reports it.
+pub fn peak_memory_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}

@@ -1,0 +1,155 @@
+//! The stages wired together: scene file → resolved scene → imported assets → lighting and
+//! geometry → frame. Each step is a plain function of plain data; the CLI calls these.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::env::{EnvLighting, EnvPlacement};
+use crate::hdr::HdrImage;
+use crate::import::{read_envmap, read_mesh, ImportError, LatLongMap, Mesh};
+use crate::output::{write_exr, write_png, OutputError};
+use crate::render::cpu::{GroundTruth, GroundTruthOptions};
+use crate::render::{Camera, RenderInstance, RenderStats, SceneGeometry};
+use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc, TonemapOperator};
+use crate::tonemap::{reinhard_global, GlobalParams};
+
+/// Any failure of the pipeline; each variant names the file it concerns.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// A scene with its assets imported and its lighting and ray-casting structures built.
+pub struct PreparedScene {
+    pub scene: ResolvedScene,
+    /// One per distinct mesh file, shared by its instances.
+    pub meshes: Vec<Arc<Mesh>>,
+    pub env: EnvLighting,
+    pub geometry: SceneGeometry,
+    /// Non-fatal remarks from import (dropped triangles, clamped texels, ...).
+    pub warnings: Vec<String>,
+    pub import_seconds: f64,
+    pub prepare_seconds: f64,
+}
+
+/// Reads, imports and prepares a scene file.
+pub fn prepare_scene_file(path: &Path) -> Result<PreparedScene, Error> {
+    prepare(load_scene(path)?)
+}
+
+pub fn prepare(scene: ResolvedScene) -> Result<PreparedScene, Error> {
+    let start = Instant::now();
+    let mut warnings = Vec::new();
+    let meshes: Vec<Arc<Mesh>> = scene
+        .meshes
+        .iter()
+        .map(|p| read_mesh(p).map(Arc::new))
+        .collect::<Result<_, _>>()?;
+    for (mesh, path) in meshes.iter().zip(&scene.meshes) {
+        for w in &mesh.stats.warnings {
+            warnings.push(format!("{}: {w}", path.display()));
+        }
+    }
+    let map: Arc<LatLongMap> = Arc::new(read_envmap(&scene.environment)?);
+    if map.repairs.total() > 0 {
+        warnings.push(format!("{}: {}", scene.environment.display(), map.repairs));
+    }
+    let import_seconds = start.elapsed().as_secs_f64();
+    let e = &scene.desc.environment;
+    let env = EnvLighting::new(
+        map,
+        EnvPlacement {
+            rotation_y_deg: e.rotation_y,
+            intensity: e.intensity,
+        },
+        e.cube_size as usize,
+    );
+    let instances = scene
+        .objects
+        .iter()
+        .map(|o| RenderInstance {
+            name: o.name.clone(),
+            mesh: meshes[o.mesh].clone(),
+            transform: o.transform,
+            albedo: o.albedo,
+            two_sided: o.two_sided,
+            casts_shadows: o.casts_shadows,
+            self_shadows: o.self_shadows,
+        })
+        .collect();
+    let geometry = SceneGeometry::new(instances);
+    Ok(PreparedScene {
+        scene,
+        meshes,
+        env,
+        geometry,
+        warnings,
+        import_seconds,
+        prepare_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Image size overrides from the command line.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SizeOverride {
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+}
+
+impl PreparedScene {
+    /// The scene's camera at its own size, or at the overridden one. With only one of width and
+    /// height given, the other keeps the scene's aspect ratio.
+    pub fn camera(&self, size: SizeOverride) -> Camera {
+        let c = &self.scene.desc.camera;
+        let aspect = c.height as f64 / c.width as f64;
+        let (w, h) = match (size.width, size.height) {
+            (Some(w), Some(h)) => (w, h),
+            (Some(w), None) => (w, ((w as f64 * aspect).round() as u32).max(1)),
+            (None, Some(h)) => (((h as f64 / aspect).round() as u32).max(1), h),
+            (None, None) => (c.width, c.height),
+        };
+        Camera::from_desc(c, w as usize, h as usize)
+    }
+
+    pub fn render_ground_truth(
+        &self,
+        camera: &Camera,
+        options: GroundTruthOptions,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> (HdrImage, RenderStats) {
+        GroundTruth::new(&self.geometry, &self.env).render(camera, options, progress)
+    }
+}
+
+/// Display values of a frame under the scene's tone-mapping settings.
+pub fn tonemap_for_display(image: &HdrImage, desc: &TonemapDesc) -> HdrImage {
+    match desc.operator {
+        TonemapOperator::Global => reinhard_global(
+            image,
+            GlobalParams {
+                key: desc.key,
+                l_white: desc.l_white,
+                ..GlobalParams::default()
+            },
+        ),
+    }
+}
+
+/// Writes `<base>.exr` (radiance) and `<base>.png` (tone-mapped); returns both paths.
+pub fn write_frame(
+    base: &Path,
+    image: &HdrImage,
+    tonemap: &TonemapDesc,
+) -> Result<[std::path::PathBuf; 2], Error> {
+    let exr = base.with_extension("exr");
+    let png = base.with_extension("png");
+    write_exr(&exr, image)?;
+    write_png(&png, &tonemap_for_display(image, tonemap))?;
+    Ok([exr, png])
+}

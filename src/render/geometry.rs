@@ -1,0 +1,179 @@
+//! World-space scene geometry for ray casting: every instance's triangles in one `obvhs`
+//! compressed wide BVH, with closest-hit queries for primary rays and any-hit queries for
+//! shadow rays that honour each object's `casts_shadows` and `self_shadows`.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use glam::{Affine3A, Mat3A, Vec3, Vec3A};
+use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+use obvhs::cwbvh::CwBvh;
+use obvhs::ray::{Ray, RayHit};
+use obvhs::triangle::Triangle;
+use obvhs::BvhBuildParams;
+
+use crate::import::Mesh;
+
+/// One placed mesh as the renderer sees it; instances of a mesh share its `Arc`.
+#[derive(Debug, Clone)]
+pub struct RenderInstance {
+    pub name: String,
+    pub mesh: Arc<Mesh>,
+    pub transform: Affine3A,
+    pub albedo: Vec3,
+    pub two_sided: bool,
+    pub casts_shadows: bool,
+    pub self_shadows: bool,
+}
+
+/// A surface point seen by a ray.
+#[derive(Debug, Clone, Copy)]
+pub struct SurfaceHit {
+    pub t: f32,
+    pub position: Vec3,
+    /// Unit interpolated vertex normal, world space, as the file orients it.
+    pub shading_normal: Vec3,
+    /// Unit face normal, world space, from the triangle's winding.
+    pub geometric_normal: Vec3,
+    pub instance: usize,
+}
+
+pub struct SceneGeometry {
+    pub instances: Vec<RenderInstance>,
+    /// Triangles in BVH primitive order (so traversal indexes them directly).
+    triangles: Vec<Triangle>,
+    /// For each entry of `triangles`: (instance, triangle index within its mesh).
+    owners: Vec<(u32, u32)>,
+    normal_matrices: Vec<Mat3A>,
+    bvh: Option<CwBvh>,
+    /// Radius of a sphere around all geometry, for scale-aware ray offsets.
+    pub extent: f32,
+}
+
+impl SceneGeometry {
+    pub fn new(instances: Vec<RenderInstance>) -> SceneGeometry {
+        let mut triangles = Vec::new();
+        let mut owners = Vec::new();
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for (k, inst) in instances.iter().enumerate() {
+            let world: Vec<Vec3A> = inst
+                .mesh
+                .positions
+                .iter()
+                .map(|&p| inst.transform.transform_point3a(p.into()))
+                .collect();
+            for p in &world {
+                lo = lo.min((*p).into());
+                hi = hi.max((*p).into());
+            }
+            for (t, &[a, b, c]) in inst.mesh.triangles.iter().enumerate() {
+                triangles.push(Triangle {
+                    v0: world[a as usize],
+                    v1: world[b as usize],
+                    v2: world[c as usize],
+                });
+                owners.push((k as u32, t as u32));
+            }
+        }
+        let normal_matrices = instances
+            .iter()
+            .map(|i| i.transform.matrix3.inverse().transpose())
+            .collect();
+        let extent = if triangles.is_empty() {
+            1.0
+        } else {
+            ((hi - lo).length() * 0.5).max(1e-6)
+        };
+        let bvh = (!triangles.is_empty()).then(|| {
+            build_cwbvh_from_tris(&triangles, BvhBuildParams::medium_build(), &mut Duration::default())
+        });
+        // Reorder once so the traversal callbacks index directly.
+        let (triangles, owners) = match &bvh {
+            Some(bvh) => bvh
+                .primitive_indices
+                .iter()
+                .map(|&i| (triangles[i as usize], owners[i as usize]))
+                .unzip(),
+            None => (Vec::new(), Vec::new()),
+        };
+        SceneGeometry {
+            instances,
+            triangles,
+            owners,
+            normal_matrices,
+            bvh,
+            extent,
+        }
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.instances.iter().map(|i| i.mesh.triangles.len()).sum()
+    }
+
+    /// Offset along the normal that keeps a shadow ray off its own surface.
+    pub fn ray_offset(&self) -> f32 {
+        self.extent * 2e-5
+    }
+
+    /// The nearest surface along `origin + t·dir`, `t > 0`.
+    pub fn closest_hit(&self, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
+        let bvh = self.bvh.as_ref()?;
+        let ray = Ray::new(origin.into(), dir.into(), 0.0, f32::INFINITY);
+        let mut hit = RayHit::none();
+        if !bvh.ray_traverse(ray, &mut hit, |r, id| self.triangles[id].intersect(r)) {
+            return None;
+        }
+        let id = hit.primitive_id as usize;
+        let tri = &self.triangles[id];
+        let (k, t_index) = self.owners[id];
+        let inst = &self.instances[k as usize];
+        let position = origin + dir * hit.t;
+        let [a, b, c] = inst.mesh.triangles[t_index as usize];
+        let [w0, w1, w2] = barycentric(position, tri);
+        let n = &inst.mesh.normals;
+        let local = n[a as usize] * w0 + n[b as usize] * w1 + n[c as usize] * w2;
+        let geometric_normal: Vec3 = tri.compute_normal().into();
+        let shading_normal = (self.normal_matrices[k as usize] * Vec3A::from(local))
+            .try_normalize()
+            .map_or(geometric_normal, Vec3::from);
+        Some(SurfaceHit {
+            t: hit.t,
+            position,
+            shading_normal,
+            geometric_normal,
+            instance: k as usize,
+        })
+    }
+
+    /// Whether any shadow-casting geometry blocks `origin + t·dir`, `t > 0`, seen from a point
+    /// on instance `from` (which does not block itself unless it self-shadows).
+    pub fn occluded(&self, origin: Vec3, dir: Vec3, from: usize) -> bool {
+        let Some(bvh) = &self.bvh else { return false };
+        let ray = Ray::new(origin.into(), dir.into(), 0.0, f32::INFINITY);
+        !bvh.ray_traverse_miss(ray, |r, id| {
+            let k = self.owners[id].0 as usize;
+            let inst = &self.instances[k];
+            if !inst.casts_shadows || (k == from && !inst.self_shadows) {
+                f32::INFINITY
+            } else {
+                self.triangles[id].intersect(r)
+            }
+        })
+    }
+}
+
+/// Barycentric weights of `p` (on the triangle's plane) for `v0, v1, v2`.
+fn barycentric(p: Vec3, tri: &Triangle) -> [f32; 3] {
+    let (a, b, c) = (Vec3::from(tri.v0), Vec3::from(tri.v1), Vec3::from(tri.v2));
+    let (e1, e2, ep) = (b - a, c - a, p - a);
+    let (d00, d01, d11) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let (d20, d21) = (ep.dot(e1), ep.dot(e2));
+    let denom = d00 * d11 - d01 * d01;
+    if denom <= 0.0 {
+        return [1.0 / 3.0; 3];
+    }
+    let v = ((d11 * d20 - d01 * d21) / denom).clamp(0.0, 1.0);
+    let w = ((d00 * d21 - d01 * d20) / denom).clamp(0.0, 1.0 - v);
+    [1.0 - v - w, v, w]
+}

@@ -1,0 +1,129 @@
+//! [`SceneDesc`] → [`ResolvedScene`]: paths resolved against the scene file's folder and checked
+//! (all missing files reported together), transforms built, shared meshes deduplicated.
+
+use std::path::{Path, PathBuf};
+
+use glam::{Affine3A, Quat, Vec3};
+
+use super::parse::{find_field, find_string_literal};
+use super::schema::SceneDesc;
+use super::{MissingFile, SceneError};
+
+/// A scene ready for import: every path absolute-or-relative-to-cwd and known to exist.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedScene {
+    /// The scene file.
+    pub path: PathBuf,
+    pub desc: SceneDesc,
+    pub environment: PathBuf,
+    /// Distinct mesh files; objects refer to them by index, so instances share one import.
+    pub meshes: Vec<PathBuf>,
+    pub objects: Vec<ObjectInstance>,
+}
+
+/// One placed object.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectInstance {
+    pub name: String,
+    /// Index into [`ResolvedScene::meshes`].
+    pub mesh: usize,
+    /// Object → world.
+    pub transform: Affine3A,
+    pub albedo: Vec3,
+    pub two_sided: bool,
+    pub casts_shadows: bool,
+    pub self_shadows: bool,
+}
+
+pub fn resolve_scene(path: &Path, text: &str, desc: SceneDesc) -> Result<ResolvedScene, SceneError> {
+    check_camera(path, text, &desc)?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let mut missing = Vec::new();
+    let mut occurrences: Vec<(String, usize)> = Vec::new();
+    let mut check = |field: String, written: &str| -> PathBuf {
+        let resolved = dir.join(written);
+        // Locate the n-th occurrence of this literal, so repeated paths point at the right line.
+        let nth = occurrences.iter().filter(|(w, _)| w == written).count();
+        occurrences.push((written.to_string(), nth));
+        if !resolved.is_file() {
+            let (line, col) = find_string_literal(text, written, nth).unwrap_or((0, 0));
+            missing.push(MissingFile {
+                field,
+                written: written.to_string(),
+                resolved: resolved.clone(),
+                line,
+                col,
+            });
+        }
+        resolved
+    };
+    let environment = check("environment.path".to_string(), &desc.environment.path);
+    let mut meshes: Vec<PathBuf> = Vec::new();
+    let mut keys: Vec<PathBuf> = Vec::new();
+    let mut objects = Vec::with_capacity(desc.objects.len());
+    for (i, o) in desc.objects.iter().enumerate() {
+        let resolved = check(format!("objects[{i}].mesh"), &o.mesh);
+        // The same file reached by two spellings is one mesh.
+        let key = std::fs::canonicalize(&resolved).unwrap_or_else(|_| resolved.clone());
+        let mesh = match keys.iter().position(|k| *k == key) {
+            Some(m) => m,
+            None => {
+                keys.push(key);
+                meshes.push(resolved);
+                meshes.len() - 1
+            }
+        };
+        let r = o.rotation.map(f32::to_radians);
+        let rotation = Quat::from_rotation_z(r[2]) * Quat::from_rotation_y(r[1]) * Quat::from_rotation_x(r[0]);
+        objects.push(ObjectInstance {
+            name: o.name.clone().unwrap_or_else(|| format!("objects[{i}]")),
+            mesh,
+            transform: Affine3A::from_scale_rotation_translation(
+                o.scale.as_vec3(),
+                rotation,
+                Vec3::from(o.translation),
+            ),
+            albedo: Vec3::from(o.albedo),
+            two_sided: o.two_sided,
+            casts_shadows: o.casts_shadows,
+            self_shadows: o.self_shadows,
+        });
+    }
+    if !missing.is_empty() {
+        return Err(SceneError::MissingFiles {
+            path: path.to_path_buf(),
+            files: missing,
+        });
+    }
+    Ok(ResolvedScene {
+        path: path.to_path_buf(),
+        desc,
+        environment,
+        meshes,
+        objects,
+    })
+}
+
+fn check_camera(path: &Path, text: &str, desc: &SceneDesc) -> Result<(), SceneError> {
+    let c = &desc.camera;
+    let forward = Vec3::from(c.target) - Vec3::from(c.origin);
+    let problem = if forward.length_squared() == 0.0 {
+        Some(("target", "`target` must differ from `origin`"))
+    } else if forward.normalize().cross(Vec3::from(c.up)).length() < 1e-6 {
+        Some(("up", "`up` must not be zero or parallel to the view direction"))
+    } else {
+        None
+    };
+    match problem {
+        None => Ok(()),
+        Some((field, message)) => {
+            let (line, col) = find_field(text, field).unwrap_or((0, 0));
+            Err(SceneError::Parse {
+                path: path.to_path_buf(),
+                line,
+                col,
+                message: format!("field `camera.{field}`: {message}"),
+            })
+        }
+    }
+}

@@ -1,0 +1,356 @@
+//! The scene-file schema (RON), version 1. Every struct rejects unknown fields; everything a
+//! simple scene need not say has a default. Range checks run during deserialisation, so a bad
+//! value is reported at its own line and column.
+
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// The schema version this build reads.
+pub const SCENE_VERSION: u32 = 1;
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    pub version: u32,
+    pub camera: CameraDesc,
+    pub environment: EnvironmentDesc,
+    #[serde(default)]
+    pub objects: Vec<ObjectDesc>,
+    #[serde(default)]
+    pub fiv: FivDesc,
+    #[serde(default)]
+    pub tonemap: TonemapDesc,
+}
+
+/// Pinhole `look_at` camera (conventions.md).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    #[serde(deserialize_with = "finite3")]
+    pub origin: [f32; 3],
+    #[serde(deserialize_with = "finite3")]
+    pub target: [f32; 3],
+    #[serde(default = "default_up", deserialize_with = "finite3")]
+    pub up: [f32; 3],
+    /// Full horizontal field of view in degrees, in (0, 180).
+    #[serde(default = "default_fov", deserialize_with = "fov")]
+    pub fov: f32,
+    #[serde(default = "default_size", deserialize_with = "image_size")]
+    pub width: u32,
+    #[serde(default = "default_size", deserialize_with = "image_size")]
+    pub height: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentDesc {
+    /// A lat-long `.hdr` or `.exr`, relative to the scene file's folder.
+    pub path: String,
+    #[serde(default = "one", deserialize_with = "non_negative")]
+    pub intensity: f32,
+    /// Degrees about +Y, right-handed (+Z toward +X).
+    #[serde(default, deserialize_with = "finite")]
+    pub rotation_y: f32,
+    /// Face size n of the 6×n×n cube map the lighting is computed on.
+    #[serde(default = "default_cube_size", deserialize_with = "cube_size")]
+    pub cube_size: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    /// `.gltf`, `.glb` or `.obj`, relative to the scene file's folder.
+    pub mesh: String,
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default, deserialize_with = "finite3")]
+    pub translation: [f32; 3],
+    /// Euler angles in degrees, applied about X, then Y, then Z.
+    #[serde(default, deserialize_with = "finite3")]
+    pub rotation: [f32; 3],
+    #[serde(default)]
+    pub scale: Scale,
+    #[serde(default = "default_albedo", deserialize_with = "albedo")]
+    pub albedo: [f32; 3],
+    #[serde(default)]
+    pub two_sided: bool,
+    #[serde(default = "yes")]
+    pub casts_shadows: bool,
+    #[serde(default = "yes")]
+    pub self_shadows: bool,
+}
+
+/// `scale: 2.0` or `scale: (1.0, 2.0, 1.0)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scale {
+    Uniform(f32),
+    PerAxis([f32; 3]),
+}
+
+impl Default for Scale {
+    fn default() -> Self {
+        Scale::Uniform(1.0)
+    }
+}
+
+impl Scale {
+    pub fn as_vec3(self) -> glam::Vec3 {
+        match self {
+            Scale::Uniform(s) => glam::Vec3::splat(s),
+            Scale::PerAxis(s) => glam::Vec3::from(s),
+        }
+    }
+}
+
+impl Serialize for Scale {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Scale::Uniform(v) => v.serialize(s),
+            Scale::PerAxis(v) => v.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Scale {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Either {
+            Uniform(f32),
+            PerAxis([f32; 3]),
+        }
+        let scale = match Either::deserialize(d).map_err(|_| {
+            serde::de::Error::custom("expected a number or a triple (x, y, z) for `scale`")
+        })? {
+            Either::Uniform(s) => Scale::Uniform(s),
+            Either::PerAxis(s) => Scale::PerAxis(s),
+        };
+        let v = scale.as_vec3();
+        if !v.is_finite() || v.cmpeq(glam::Vec3::ZERO).any() {
+            return Err(serde::de::Error::custom(
+                "`scale` must be finite and non-zero on every axis",
+            ));
+        }
+        Ok(scale)
+    }
+}
+
+/// FIV settings (used by the FIV renderer; the ground truth ignores them).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FivDesc {
+    /// A preset or explicit size, written `"θxφxρ"`, e.g. `"64x33x30"`.
+    #[serde(deserialize_with = "grid_size")]
+    pub grid: GridSize,
+    pub partial: PartialMode,
+    pub overlap: OverlapMode,
+    pub spacing: RadialSpacing,
+    pub storage: Storage,
+}
+
+impl Default for FivDesc {
+    fn default() -> Self {
+        FivDesc {
+            grid: GridSize::DEFAULT,
+            partial: PartialMode::CapClip,
+            overlap: OverlapMode::CapOverlap,
+            spacing: RadialSpacing::Geometric,
+            storage: Storage::F32,
+        }
+    }
+}
+
+/// Samples of an occluder grid in azimuth θ, polar angle φ and radius ρ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct GridSize {
+    pub theta: u32,
+    pub phi: u32,
+    pub rho: u32,
+}
+
+impl GridSize {
+    pub const DEFAULT: GridSize = GridSize {
+        theta: 64,
+        phi: 33,
+        rho: 30,
+    };
+    /// The thesis's presets.
+    pub const PRESETS: [GridSize; 5] = [
+        GridSize { theta: 32, phi: 17, rho: 15 },
+        GridSize { theta: 64, phi: 33, rho: 15 },
+        GridSize { theta: 64, phi: 33, rho: 30 },
+        GridSize { theta: 128, phi: 65, rho: 30 },
+        GridSize { theta: 256, phi: 129, rho: 30 },
+    ];
+
+    /// Parses `"θxφxρ"`; φ must be θ/2 + 1 (both poles sampled, equal angular steps).
+    pub fn parse(s: &str) -> Result<GridSize, String> {
+        let parts: Vec<&str> = s.split(['x', 'X', '×']).collect();
+        let bad = || format!("expected a grid size \"θxφxρ\" such as \"64x33x30\", found \"{s}\"");
+        let [t, p, r] = parts.as_slice() else {
+            return Err(bad());
+        };
+        let num = |x: &str| x.trim().parse::<u32>().map_err(|_| bad());
+        let g = GridSize {
+            theta: num(t)?,
+            phi: num(p)?,
+            rho: num(r)?,
+        };
+        if g.theta < 4 || g.theta % 2 != 0 {
+            return Err(format!("grid θ must be even and at least 4, found {}", g.theta));
+        }
+        if g.phi != g.theta / 2 + 1 {
+            return Err(format!(
+                "grid φ must be θ/2 + 1 = {} (poles included), found {}",
+                g.theta / 2 + 1,
+                g.phi
+            ));
+        }
+        if g.rho < 2 {
+            return Err(format!("grid ρ needs at least 2 shells, found {}", g.rho));
+        }
+        Ok(g)
+    }
+
+    pub fn samples(&self) -> u64 {
+        self.theta as u64 * self.phi as u64 * self.rho as u64
+    }
+}
+
+impl Serialize for GridSize {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.to_string())
+    }
+}
+
+impl std::fmt::Display for GridSize {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}x{}x{}", self.theta, self.phi, self.rho)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum PartialMode {
+    RawDot,
+    CapClip,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum OverlapMode {
+    None,
+    CapOverlap,
+    Multiplicative,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum RadialSpacing {
+    Linear,
+    Geometric,
+    InverseDistance,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum Storage {
+    F32,
+    F16,
+}
+
+/// Tone mapping of the rendered frame for the PNG output.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TonemapDesc {
+    pub operator: TonemapOperator,
+    /// Reinhard's key `a` (middle grey the log-average maps to).
+    #[serde(deserialize_with = "positive")]
+    pub key: f32,
+    /// Luminance mapped to white; `None` is Reinhard's `L/(1+L)` without burn-out.
+    pub l_white: Option<f32>,
+}
+
+impl Default for TonemapDesc {
+    fn default() -> Self {
+        TonemapDesc {
+            operator: TonemapOperator::Global,
+            key: 0.18,
+            l_white: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum TonemapOperator {
+    /// Reinhard et al. 2002, global operator.
+    Global,
+}
+
+fn default_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+fn default_fov() -> f32 {
+    45.0
+}
+fn default_size() -> u32 {
+    512
+}
+fn default_cube_size() -> u32 {
+    crate::env::DEFAULT_CUBE_SIZE as u32
+}
+fn default_albedo() -> [f32; 3] {
+    [0.8, 0.8, 0.8]
+}
+fn one() -> f32 {
+    1.0
+}
+fn yes() -> bool {
+    true
+}
+
+fn checked<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+    ok: impl Fn(&T) -> bool,
+    expected: &str,
+) -> Result<T, D::Error>
+where
+    T: std::fmt::Debug,
+{
+    let v = T::deserialize(d)?;
+    if ok(&v) {
+        Ok(v)
+    } else {
+        Err(serde::de::Error::custom(format!(
+            "expected {expected}, found {v:?}"
+        )))
+    }
+}
+
+fn finite<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    checked(d, |v: &f32| v.is_finite(), "a finite number")
+}
+fn finite3<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
+    checked(d, |v: &[f32; 3]| v.iter().all(|c| c.is_finite()), "three finite numbers")
+}
+fn non_negative<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    checked(d, |v: &f32| v.is_finite() && *v >= 0.0, "a finite number ≥ 0")
+}
+fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    checked(d, |v: &f32| v.is_finite() && *v > 0.0, "a finite number > 0")
+}
+fn fov<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    checked(d, |v: &f32| *v > 0.0 && *v < 180.0, "a field of view in degrees, 0 < fov < 180")
+}
+fn image_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    checked(d, |v: &u32| (1..=16384).contains(v), "an image size from 1 to 16384 pixels")
+}
+fn cube_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    checked(d, |v: &u32| (1..=512).contains(v), "a cube face size from 1 to 512")
+}
+fn albedo<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
+    checked(
+        d,
+        |v: &[f32; 3]| v.iter().all(|c| (0.0..=1.0).contains(c)),
+        "an RGB albedo with each channel in [0, 1]",
+    )
+}
+fn grid_size<'de, D: Deserializer<'de>>(d: D) -> Result<GridSize, D::Error> {
+    let s = String::deserialize(d)?;
+    GridSize::parse(&s).map_err(serde::de::Error::custom)
+}
