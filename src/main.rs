@@ -96,6 +96,9 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
     if args.width == Some(0) || args.height == Some(0) {
         bail!("--width and --height must be at least 1");
     }
+    if let [only] = args.scenes.as_slice() {
+        return render_one(args, only, quiet);
+    }
     let mut failed = 0;
     for scene_path in &args.scenes {
         if let Err(e) = render_one(args, scene_path, quiet) {

@@ -142,7 +142,7 @@ fn read_hdr(path: &Path) -> Result<LatLongMap, ImportError> {
         source,
     })?;
     let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Hdr)
-        .map_err(|e| env_err(path, format!("not a readable Radiance HDR file: {e}")))?
+        .map_err(|e| env_err(path, format!("is not a readable Radiance HDR file: {e}")))?
         .into_rgb32f();
     let (w, h) = (img.width() as usize, img.height() as usize);
     check_size(path, w, h)?;

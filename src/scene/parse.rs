@@ -72,6 +72,18 @@ fn located(path: &Path, text: &str, e: ron::error::SpannedError) -> SceneError {
             field_prefix(text, line, col),
             expected.join(", ")
         ),
+        syntax @ (E::ExpectedComma
+        | E::ExpectedArrayEnd
+        | E::ExpectedMapEnd
+        | E::ExpectedMapColon
+        | E::ExpectedStructLikeEnd
+        | E::ExpectedIdentifier
+        | E::Eof
+        | E::TrailingCharacters
+        | E::UnclosedBlockComment
+        | E::UnclosedLineComment
+        | E::ExpectedStringEnd
+        | E::UnexpectedChar(_)) => format!("syntax error: {syntax}"),
         other => format!("{}{}", field_prefix(text, line, col), other),
     };
     SceneError::Parse {

@@ -41,7 +41,8 @@ pub fn resolve_scene(path: &Path, text: &str, desc: SceneDesc) -> Result<Resolve
     let mut missing = Vec::new();
     let mut occurrences: Vec<(String, usize)> = Vec::new();
     let mut check = |field: String, written: &str| -> PathBuf {
-        let resolved = dir.join(written);
+        let joined = dir.join(written);
+        let resolved = std::path::absolute(&joined).unwrap_or(joined);
         // Locate the n-th occurrence of this literal, so repeated paths point at the right line.
         let nth = occurrences.iter().filter(|(w, _)| w == written).count();
         occurrences.push((written.to_string(), nth));
@@ -110,14 +111,20 @@ fn check_camera(path: &Path, text: &str, desc: &SceneDesc) -> Result<(), SceneEr
     let problem = if forward.length_squared() == 0.0 {
         Some(("target", "`target` must differ from `origin`"))
     } else if forward.normalize().cross(Vec3::from(c.up)).length() < 1e-6 {
-        Some(("up", "`up` must not be zero or parallel to the view direction"))
+        Some((
+            "up",
+            "`up` (default (0, 1, 0)) must not be zero or parallel to the view direction",
+        ))
     } else {
         None
     };
     match problem {
         None => Ok(()),
         Some((field, message)) => {
-            let (line, col) = find_field(text, field).unwrap_or((0, 0));
+            // A defaulted field is not in the text: point at the camera section instead.
+            let (line, col) = find_field(text, field)
+                .or_else(|| find_field(text, "camera"))
+                .unwrap_or((1, 1));
             Err(SceneError::Parse {
                 path: path.to_path_buf(),
                 line,

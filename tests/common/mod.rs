@@ -1,0 +1,60 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn scenes() -> PathBuf {
+    repo().join("scenes")
+}
+
+pub fn data() -> PathBuf {
+    repo().join("tests/data")
+}
+
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    if let Some(parent) = p.parent() {
+        std::fs::create_dir_all(parent).unwrap();
+    }
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Writes a float RGB lat-long EXR whose texel `(i, j)` is `f(i, j)`.
+pub fn write_latlong_exr(path: &Path, w: usize, h: usize, f: impl Fn(usize, usize) -> Vec3 + Sync) {
+    exr::prelude::write_rgb_file(path, w, h, |x, y| {
+        let c = f(x, y);
+        (c.x, c.y, c.z)
+    })
+    .unwrap();
+}
+
+/// Links the shipped meshes into `dir/meshes` so scenes written there can use them.
+pub fn copy_mesh(dir: &Path, name: &str) {
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::copy(scenes().join("meshes").join(name), dir.join("meshes").join(name)).unwrap();
+}
+
+/// Minimal standard base64 (data URIs in test glTF files).
+pub fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for chunk in bytes.chunks(3) {
+        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
