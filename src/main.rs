@@ -12,7 +12,11 @@ use fiv::pipeline::{prepare_scene_file, write_frame, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
 
 #[derive(Parser)]
-#[command(name = "fiv", version, about = "HDR environment lighting with soft shadows (FIV) and tone mapping")]
+#[command(
+    name = "fiv",
+    version,
+    about = "HDR environment lighting with soft shadows (FIV) and tone mapping"
+)]
 struct Cli {
     /// No progress bars.
     #[arg(short, long, global = true)]
@@ -77,10 +81,15 @@ fn main() -> ExitCode {
 }
 
 fn output_base(args: &RenderArgs, scene: &Path) -> PathBuf {
-    let stem = scene.file_stem().map_or_else(|| "render".into(), |s| s.to_os_string());
+    let stem = scene
+        .file_stem()
+        .map_or_else(|| "render".into(), |s| s.to_os_string());
     match (&args.output, args.scenes.len()) {
         (Some(out), 1) => {
-            let is_image = matches!(out.extension().and_then(|e| e.to_str()), Some("exr" | "png"));
+            let is_image = matches!(
+                out.extension().and_then(|e| e.to_str()),
+                Some("exr" | "png")
+            );
             if is_image || !out.is_dir() {
                 out.clone()
             } else {
@@ -126,9 +135,11 @@ fn render_one(args: &RenderArgs, scene_path: &Path, quiet: bool) -> Result<()> {
     } else {
         let bar = ProgressBar::new(camera.height as u64);
         bar.set_style(
-            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} rows, {elapsed} (eta {eta})")
-                .expect("static template")
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "{msg} [{bar:40}] {pos}/{len} rows, {elapsed} (eta {eta})",
+            )
+            .expect("static template")
+            .progress_chars("=> "),
         );
         bar.set_message(format!("{} (gt)", scene_path.display()));
         bar
@@ -176,7 +187,10 @@ fn inspect(file: &Path) -> Result<()> {
             .iter()
             .map(|&t| fiv::hdr::luminance(t))
             .enumerate()
-            .fold((0, 0.0f32), |best, (i, y)| if y > best.1 { (i, y) } else { best });
+            .fold(
+                (0, 0.0f32),
+                |best, (i, y)| if y > best.1 { (i, y) } else { best },
+            );
         let (u, v) = (
             ((index % map.width) as f32 + 0.5) / map.width as f32,
             ((index / map.width) as f32 + 0.5) / map.height as f32,

@@ -20,7 +20,10 @@ fn write_err(path: &Path, message: impl ToString) -> OutputError {
 }
 
 /// Writes via `path.<pid>.tmp` + rename; `write` receives the temporary path.
-fn atomically(path: &Path, write: impl FnOnce(&Path) -> Result<(), String>) -> Result<(), OutputError> {
+fn atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), OutputError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| write_err(path, e))?;
     }
@@ -77,7 +80,11 @@ pub fn write_png(path: &Path, display: &HdrImage) -> Result<(), OutputError> {
 
 /// Linear `[0, 1]` → 8-bit sRGB.
 pub fn srgb_encode(linear: f32) -> u8 {
-    let c = if linear.is_finite() { linear.clamp(0.0, 1.0) } else { 0.0 };
+    let c = if linear.is_finite() {
+        linear.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let s = if c <= 0.003_130_8 {
         12.92 * c
     } else {

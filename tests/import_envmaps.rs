@@ -14,7 +14,11 @@ fn shipped_radiance_hdr() {
     assert_eq!((map.width, map.height), (1024, 512));
     assert_eq!(map.repairs.total(), 0);
     // shared/data/SOURCES.md: peak ≈ 2,091 (luminance of the sun).
-    let peak = map.texels.iter().map(|&t| fiv::hdr::luminance(t)).fold(0.0, f32::max);
+    let peak = map
+        .texels
+        .iter()
+        .map(|&t| fiv::hdr::luminance(t))
+        .fold(0.0, f32::max);
     assert!((peak - 2091.0).abs() < 2.0, "peak {peak}");
 }
 
@@ -23,12 +27,20 @@ fn shipped_tiled_mipmapped_zip_half_exr() {
     let map = read_envmap(&scenes().join("envmaps/KernerEnvLatLong.exr")).unwrap();
     // Level 0 of the mip chain: 1024×512 (SOURCES.md), peak ≈ 1,678.
     assert_eq!((map.width, map.height), (1024, 512));
-    let peak = map.texels.iter().map(|t| t.max_element()).fold(0.0, f32::max);
+    let peak = map
+        .texels
+        .iter()
+        .map(|t| t.max_element())
+        .fold(0.0, f32::max);
     assert!((peak - 1678.0).abs() < 1.0, "peak {peak}");
 }
 
 fn pattern(x: usize, y: usize) -> (f32, f32, f32) {
-    (x as f32 * 0.25, y as f32 * 0.5 + 0.125, 1.0 + (x * y) as f32)
+    (
+        x as f32 * 0.25,
+        y as f32 * 0.5 + 0.125,
+        1.0 + (x * y) as f32,
+    )
 }
 
 /// Writes a 16×8 pattern with the given encoding, sample type and channels; reads it back.
@@ -48,14 +60,22 @@ fn round_trip(compression: Compression, half: bool, alpha: bool, tiled: bool) {
     };
     macro_rules! write_with {
         ($channels:expr) => {
-            Image::from_layer(Layer::new((w, h), LayerAttributes::default(), encoding, $channels))
-                .write()
-                .to_file(&path)
-                .unwrap()
+            Image::from_layer(Layer::new(
+                (w, h),
+                LayerAttributes::default(),
+                encoding,
+                $channels,
+            ))
+            .write()
+            .to_file(&path)
+            .unwrap()
         };
     }
     match (half, alpha) {
-        (false, false) => write_with!(SpecificChannels::rgb(|p: Vec2<usize>| pattern(p.x(), p.y()))),
+        (false, false) => write_with!(SpecificChannels::rgb(|p: Vec2<usize>| pattern(
+            p.x(),
+            p.y()
+        ))),
         (false, true) => write_with!(SpecificChannels::rgba(|p: Vec2<usize>| {
             let (r, g, b) = pattern(p.x(), p.y());
             (r, g, b, 0.5f32)
@@ -66,7 +86,12 @@ fn round_trip(compression: Compression, half: bool, alpha: bool, tiled: bool) {
         })),
         (true, true) => write_with!(SpecificChannels::rgba(|p: Vec2<usize>| {
             let (r, g, b) = pattern(p.x(), p.y());
-            (f16::from_f32(r), f16::from_f32(g), f16::from_f32(b), f16::ONE)
+            (
+                f16::from_f32(r),
+                f16::from_f32(g),
+                f16::from_f32(b),
+                f16::ONE,
+            )
         })),
     }
     let map = read_envmap(&path).unwrap();
@@ -75,14 +100,24 @@ fn round_trip(compression: Compression, half: bool, alpha: bool, tiled: bool) {
         for x in 0..w {
             let (r, g, b) = pattern(x, y);
             // Every pattern value is exact in f16 too.
-            assert_eq!(map.texel(x, y), Vec3::new(r, g, b), "{compression:?} half={half} alpha={alpha} at {x},{y}");
+            assert_eq!(
+                map.texel(x, y),
+                Vec3::new(r, g, b),
+                "{compression:?} half={half} alpha={alpha} at {x},{y}"
+            );
         }
     }
 }
 
 #[test]
 fn exr_encodings_round_trip() {
-    for compression in [Compression::Uncompressed, Compression::ZIP16, Compression::ZIP1, Compression::PIZ, Compression::RLE] {
+    for compression in [
+        Compression::Uncompressed,
+        Compression::ZIP16,
+        Compression::ZIP1,
+        Compression::PIZ,
+        Compression::RLE,
+    ] {
         for half in [false, true] {
             for alpha in [false, true] {
                 for tiled in [false, true] {
@@ -104,8 +139,14 @@ fn non_finite_and_negative_texels_are_clamped_and_counted() {
         _ => Vec3::ONE,
     });
     let map = read_envmap(&path).unwrap();
-    assert_eq!((map.repairs.nan, map.repairs.infinite, map.repairs.negative), (1, 2, 2));
-    assert!(map.texels.iter().all(|t| t.is_finite() && t.min_element() >= 0.0));
+    assert_eq!(
+        (map.repairs.nan, map.repairs.infinite, map.repairs.negative),
+        (1, 2, 2)
+    );
+    assert!(map
+        .texels
+        .iter()
+        .all(|t| t.is_finite() && t.min_element() >= 0.0));
     assert_eq!(map.texel(0, 0), Vec3::new(0.0, 1.0, 1.0));
     assert_eq!(map.texel(2, 1), Vec3::new(0.0, 0.0, 2.0));
     assert_eq!(
@@ -141,16 +182,27 @@ fn exr_without_rgb_channels_is_refused() {
     let path = dir.path().join("luma.exr");
     let channels = AnyChannels::sort(SmallVec::from_vec(vec![AnyChannel::new(
         "Y",
-        FlatSamples::F32(vec![1.0; 8])
+        FlatSamples::F32(vec![1.0; 8]),
     )]));
-    Image::from_layer(Layer::new((4, 2), LayerAttributes::default(), Encoding::UNCOMPRESSED, channels))
-        .write()
-        .to_file(&path)
-        .unwrap();
+    Image::from_layer(Layer::new(
+        (4, 2),
+        LayerAttributes::default(),
+        Encoding::UNCOMPRESSED,
+        channels,
+    ))
+    .write()
+    .to_file(&path)
+    .unwrap();
     let e = read_envmap(&path).unwrap_err();
     assert!(matches!(e, ImportError::EnvMap { .. }));
     let text = e.to_string();
-    assert!(text.starts_with(&format!("{}: environment map has no R, G, B channels", path.display())), "{text}");
+    assert!(
+        text.starts_with(&format!(
+            "{}: environment map has no R, G, B channels",
+            path.display()
+        )),
+        "{text}"
+    );
 }
 
 #[test]
@@ -158,17 +210,29 @@ fn corrupt_and_truncated_files_are_errors() {
     let dir = tempfile::tempdir().unwrap();
     let hdr = write(dir.path(), "junk.hdr", "this is not radiance");
     let e = read_envmap(&hdr).unwrap_err().to_string();
-    assert!(e.starts_with(&format!("{}: environment map is not a readable Radiance HDR file", hdr.display())), "{e}");
+    assert!(
+        e.starts_with(&format!(
+            "{}: environment map is not a readable Radiance HDR file",
+            hdr.display()
+        )),
+        "{e}"
+    );
 
     let full = std::fs::read(scenes().join("envmaps/KernerEnvLatLong.exr")).unwrap();
     let cut = dir.path().join("cut.exr");
     std::fs::write(&cut, &full[..full.len() / 3]).unwrap();
     let e = read_envmap(&cut).unwrap_err().to_string();
-    assert!(e.starts_with(&format!("{}: environment map ", cut.display())), "{e}");
+    assert!(
+        e.starts_with(&format!("{}: environment map ", cut.display())),
+        "{e}"
+    );
 
     let png = write(dir.path(), "sky.png", "x");
     assert_eq!(
         read_envmap(&png).unwrap_err().to_string(),
-        format!("{}: unsupported file type '.png' (expected an environment map: .hdr or .exr)", png.display())
+        format!(
+            "{}: unsupported file type '.png' (expected an environment map: .hdr or .exr)",
+            png.display()
+        )
     );
 }

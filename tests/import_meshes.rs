@@ -13,15 +13,24 @@ fn full_stanford_bunny_obj() {
     // shared/data/SOURCES.md: 35,947 `v` and 69,451 triangular `f`; 1,113 vertices are used by no
     // face (counted independently with a line scan of the file), and tobj keeps only used ones.
     assert_eq!(mesh.triangles.len(), 69_451);
-    assert_eq!(mesh.positions.len() + mesh.stats.unreferenced_vertices, 35_947);
+    assert_eq!(
+        mesh.positions.len() + mesh.stats.unreferenced_vertices,
+        35_947
+    );
     assert_eq!(mesh.positions.len(), 34_834);
     assert_eq!(mesh.stats.degenerate_dropped, 0);
     // No normals in the file: all computed, all unit length.
     assert_eq!(mesh.stats.normals_computed, mesh.positions.len());
     assert!(mesh.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-5));
     let (lo, hi) = mesh.bounds();
-    assert!(lo.abs_diff_eq(Vec3::new(-0.094_690, 0.032_987, -0.061_874), 1e-5), "{lo}");
-    assert!(hi.abs_diff_eq(Vec3::new(0.061_009, 0.187_321, 0.058_800), 1e-5), "{hi}");
+    assert!(
+        lo.abs_diff_eq(Vec3::new(-0.094_690, 0.032_987, -0.061_874), 1e-5),
+        "{lo}"
+    );
+    assert!(
+        hi.abs_diff_eq(Vec3::new(0.061_009, 0.187_321, 0.058_800), 1e-5),
+        "{hi}"
+    );
 }
 
 #[test]
@@ -58,7 +67,8 @@ fn gltf_external_embedded_and_binary_agree() {
     // Face normals of a cube point away from its centre once the node's rotation is applied.
     let m = &meshes[0];
     for &[a, b, c] in &m.triangles {
-        let centre = (m.positions[a as usize] + m.positions[b as usize] + m.positions[c as usize]) / 3.0;
+        let centre =
+            (m.positions[a as usize] + m.positions[b as usize] + m.positions[c as usize]) / 3.0;
         let n = m.normals[a as usize];
         assert!(n.dot(centre) > 0.4, "normal {n} at {centre}");
     }
@@ -68,7 +78,10 @@ fn gltf_external_embedded_and_binary_agree() {
         .iter()
         .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names, ["BoxTextured.gltf", "BoxTextured0.bin", "CesiumLogoFlat.png"]);
+    assert_eq!(
+        names,
+        ["BoxTextured.gltf", "BoxTextured0.bin", "CesiumLogoFlat.png"]
+    );
 }
 
 /// A glTF with one non-indexed, normal-less triangle under a translated, scaled child node.
@@ -112,7 +125,14 @@ fn gltf_node_transforms_and_non_indexed_primitives() {
     let m = read_mesh(&p).unwrap();
     assert_eq!(m.triangles, [[0, 1, 2]]);
     // Child scale 2, then parent translation +10 x.
-    assert_eq!(m.positions, [Vec3::new(10.0, 0.0, 0.0), Vec3::new(12.0, 0.0, 0.0), Vec3::new(10.0, 2.0, 0.0)]);
+    assert_eq!(
+        m.positions,
+        [
+            Vec3::new(10.0, 0.0, 0.0),
+            Vec3::new(12.0, 0.0, 0.0),
+            Vec3::new(10.0, 2.0, 0.0)
+        ]
+    );
     // No normals in the file: computed from the counter-clockwise winding, +Z.
     assert_eq!(m.stats.normals_computed, 3);
     assert!(m.normals.iter().all(|n| n.abs_diff_eq(Vec3::Z, 1e-6)));
@@ -126,7 +146,10 @@ fn gltf_index_out_of_range_is_an_error() {
     assert!(matches!(e, ImportError::Gltf { .. }));
     assert_eq!(
         e.to_string(),
-        format!("{}: glTF: node 1 mesh 0: index 7 is out of range (the primitive has 3 vertices)", p.display())
+        format!(
+            "{}: glTF: node 1 mesh 0: index 7 is out of range (the primitive has 3 vertices)",
+            p.display()
+        )
     );
 }
 
@@ -151,24 +174,45 @@ fn gltf_missing_buffer_file_is_an_error() {
 #[test]
 fn obj_nan_position_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n");
-    assert_eq!(
-        read_mesh(&p).unwrap_err().to_string(),
-        format!("{}: bad mesh: vertex 1 has a non-finite position (NaN, 0, 0)", p.display())
+    let p = write(
+        dir.path(),
+        "nan.obj",
+        "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n",
     );
-    let p = write(dir.path(), "inf.obj", "v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n");
     assert_eq!(
         read_mesh(&p).unwrap_err().to_string(),
-        format!("{}: bad mesh: vertex 2 has a non-finite position (0, inf, 0)", p.display())
+        format!(
+            "{}: bad mesh: vertex 1 has a non-finite position (NaN, 0, 0)",
+            p.display()
+        )
+    );
+    let p = write(
+        dir.path(),
+        "inf.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n",
+    );
+    assert_eq!(
+        read_mesh(&p).unwrap_err().to_string(),
+        format!(
+            "{}: bad mesh: vertex 2 has a non-finite position (0, inf, 0)",
+            p.display()
+        )
     );
 }
 
 #[test]
 fn obj_face_index_out_of_range_names_the_line() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "oob.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n");
+    let p = write(
+        dir.path(),
+        "oob.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n",
+    );
     let e = read_mesh(&p).unwrap_err().to_string();
-    assert!(e.starts_with(&format!("{}: OBJ: line 5: ", p.display())), "{e}");
+    assert!(
+        e.starts_with(&format!("{}: OBJ: line 5: ", p.display())),
+        "{e}"
+    );
 }
 
 #[test]
@@ -191,10 +235,17 @@ fn degenerate_triangles_are_dropped_and_counted() {
     assert_eq!(m.stats.degenerate_dropped, 2);
     assert_eq!(m.stats.warnings, ["dropped 2 degenerate triangles"]);
     // Only degenerate triangles: an error that says so.
-    let p = write(dir.path(), "alldeg.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
+    let p = write(
+        dir.path(),
+        "alldeg.obj",
+        "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n",
+    );
     assert_eq!(
         read_mesh(&p).unwrap_err().to_string(),
-        format!("{}: bad mesh: all 1 triangles are degenerate (zero area)", p.display())
+        format!(
+            "{}: bad mesh: all 1 triangles are degenerate (zero area)",
+            p.display()
+        )
     );
 }
 
@@ -204,7 +255,10 @@ fn unsupported_and_missing_mesh_files() {
     let p = write(dir.path(), "mesh.stl", "solid x\n");
     assert_eq!(
         read_mesh(&p).unwrap_err().to_string(),
-        format!("{}: unsupported file type '.stl' (expected a mesh: .gltf, .glb or .obj)", p.display())
+        format!(
+            "{}: unsupported file type '.stl' (expected a mesh: .gltf, .glb or .obj)",
+            p.display()
+        )
     );
     let missing = dir.path().join("nope.obj");
     let e = read_mesh(&missing).unwrap_err();

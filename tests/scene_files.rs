@@ -46,7 +46,10 @@ fn minimal_scene_gets_defaults() {
     );
     let s = load_scene(&p).unwrap();
     let c = &s.desc.camera;
-    assert_eq!((c.up, c.fov, c.width, c.height), ([0.0, 1.0, 0.0], 45.0, 512, 512));
+    assert_eq!(
+        (c.up, c.fov, c.width, c.height),
+        ([0.0, 1.0, 0.0], 45.0, 512, 512)
+    );
     let e = &s.desc.environment;
     assert_eq!((e.intensity, e.rotation_y, e.cube_size), (1.0, 0.0, 32));
     let o = &s.objects[0];
@@ -54,7 +57,10 @@ fn minimal_scene_gets_defaults() {
     assert!(!o.two_sided && o.casts_shadows && o.self_shadows);
     assert_eq!(o.transform, glam::Affine3A::IDENTITY);
     assert_eq!(s.desc.fiv.grid, GridSize::DEFAULT);
-    assert_eq!((s.desc.fiv.partial, s.desc.fiv.overlap), (PartialMode::CapClip, OverlapMode::CapOverlap));
+    assert_eq!(
+        (s.desc.fiv.partial, s.desc.fiv.overlap),
+        (PartialMode::CapClip, OverlapMode::CapOverlap)
+    );
     // Relative paths resolve against the scene file's folder.
     assert_eq!(s.environment, dir.path().join(ENV));
 }
@@ -78,10 +84,14 @@ fn instances_share_one_mesh_and_transforms_compose() {
     assert_eq!(s.meshes.len(), 1, "three instances, one mesh");
     assert!(s.objects.iter().all(|o| o.mesh == 0));
     let t0 = s.objects[0].transform;
-    assert!(t0.transform_point3(glam::Vec3::X).abs_diff_eq(glam::Vec3::new(3.0, 2.0, 3.0), 1e-6));
+    assert!(t0
+        .transform_point3(glam::Vec3::X)
+        .abs_diff_eq(glam::Vec3::new(3.0, 2.0, 3.0), 1e-6));
     // Scale, then 90° about +Y (which turns +Z toward +X): local +Z (scaled ×3) ends on +X.
     let t1 = s.objects[1].transform;
-    assert!(t1.transform_point3(glam::Vec3::Z).abs_diff_eq(glam::Vec3::new(3.0, 0.0, 0.0), 1e-5));
+    assert!(t1
+        .transform_point3(glam::Vec3::Z)
+        .abs_diff_eq(glam::Vec3::new(3.0, 0.0, 0.0), 1e-5));
     assert_eq!(s.objects[2].name, "third");
     assert_eq!(s.objects[0].name, "objects[0]");
 }
@@ -89,8 +99,14 @@ fn instances_share_one_mesh_and_transforms_compose() {
 #[test]
 fn malformed_ron_is_located() {
     let dir = scene_dir();
-    let (e, p) = error_of(dir.path(), "(\n    version: 1,\n    camera: (origin: (0, 1, 3) target: (0, 0, 0)),\n)");
-    assert_eq!(e, format!("{}:3:32: syntax error: Expected comma", p.display()));
+    let (e, p) = error_of(
+        dir.path(),
+        "(\n    version: 1,\n    camera: (origin: (0, 1, 3) target: (0, 0, 0)),\n)",
+    );
+    assert_eq!(
+        e,
+        format!("{}:3:32: syntax error: Expected comma", p.display())
+    );
 }
 
 #[test]
@@ -116,25 +132,53 @@ fn wrong_type_names_the_field() {
         "(\n  version: 1,\n  camera: (origin: (0, 1, 3), target: (0, 0, 0),\n    width: \"wide\"),\n  environment: (path: \"{ENV}\"),\n)"
     );
     let (e, p) = error_of(dir.path(), &text);
-    assert_eq!(e, format!("{}:4:11: field `width`: Expected integer", p.display()));
+    assert_eq!(
+        e,
+        format!("{}:4:11: field `width`: Expected integer", p.display())
+    );
 }
 
 #[test]
 fn missing_required_field_is_named() {
     let dir = scene_dir();
-    let text = format!("(\n  version: 1,\n  camera: (origin: (0, 1, 3)),\n  environment: (path: \"{ENV}\"),\n)");
+    let text = format!(
+        "(\n  version: 1,\n  camera: (origin: (0, 1, 3)),\n  environment: (path: \"{ENV}\"),\n)"
+    );
     let (e, p) = error_of(dir.path(), &text);
-    assert_eq!(e, format!("{}:3:29: missing required field `target` in `camera`", p.display()));
-    let (e, p) = error_of(dir.path(), "(version: 1, camera: (origin: (0, 1, 3), target: (0, 0, 0)))");
-    assert_eq!(e, format!("{}:1:60: missing required field `environment` in the scene", p.display()));
+    assert_eq!(
+        e,
+        format!(
+            "{}:3:29: missing required field `target` in `camera`",
+            p.display()
+        )
+    );
+    let (e, p) = error_of(
+        dir.path(),
+        "(version: 1, camera: (origin: (0, 1, 3), target: (0, 0, 0)))",
+    );
+    assert_eq!(
+        e,
+        format!(
+            "{}:1:60: missing required field `environment` in the scene",
+            p.display()
+        )
+    );
 }
 
 #[test]
 fn out_of_range_values_are_located() {
     let dir = scene_dir();
     let cases = [
-        ("fov: 180", 10, "field `fov`: expected a field of view in degrees, 0 < fov < 180, found 180.0"),
-        ("width: 0", 12, "field `width`: expected an image size from 1 to 16384 pixels, found 0"),
+        (
+            "fov: 180",
+            10,
+            "field `fov`: expected a field of view in degrees, 0 < fov < 180, found 180.0",
+        ),
+        (
+            "width: 0",
+            12,
+            "field `width`: expected an image size from 1 to 16384 pixels, found 0",
+        ),
     ];
     for (field, col, message) in cases {
         let text = format!(
@@ -147,7 +191,13 @@ fn out_of_range_values_are_located() {
         "(version: 1, camera: (origin: (0, 1, 3), target: (0, 0, 0)), environment: (path: \"{ENV}\"),\n fiv: (grid: \"64x32x30\"))"
     );
     let (e, p) = error_of(dir.path(), &text);
-    assert_eq!(e, format!("{}:2:15: field `grid`: grid φ must be θ/2 + 1 = 33 (poles included), found 32", p.display()));
+    assert_eq!(
+        e,
+        format!(
+            "{}:2:15: field `grid`: grid φ must be θ/2 + 1 = 33 (poles included), found 32",
+            p.display()
+        )
+    );
     let text = format!(
         "(version: 1, camera: (origin: (0, 1, 3), target: (0, 0, 0)), environment: (path: \"{ENV}\"),\n objects: [(mesh: \"meshes/plane.obj\", albedo: (1.5, 0, 0))])"
     );
@@ -177,8 +227,13 @@ fn all_missing_files_are_reported_together() {
     );
     let p = write(dir.path(), "scene.ron", &text);
     let err = load_scene(&p).unwrap_err();
-    let SceneError::MissingFiles { files, .. } = &err else { panic!("{err}") };
-    let summary: Vec<_> = files.iter().map(|f| (f.field.as_str(), f.written.as_str(), f.line, f.col)).collect();
+    let SceneError::MissingFiles { files, .. } = &err else {
+        panic!("{err}")
+    };
+    let summary: Vec<_> = files
+        .iter()
+        .map(|f| (f.field.as_str(), f.written.as_str(), f.line, f.col))
+        .collect();
     assert_eq!(
         summary,
         [
@@ -208,7 +263,10 @@ fn other_versions_are_refused_by_version() {
     let (e, p) = error_of(dir.path(), &text);
     assert_eq!(
         e,
-        format!("{}:2:3: field `version`: this fiv reads scene version 1, the file is version 2", p.display())
+        format!(
+            "{}:2:3: field `version`: this fiv reads scene version 1, the file is version 2",
+            p.display()
+        )
     );
 }
 
@@ -218,5 +276,7 @@ fn unreadable_scene_file() {
     let p = dir.path().join("absent.ron");
     let e = load_scene(&p).unwrap_err();
     assert!(matches!(e, SceneError::Read { .. }));
-    assert!(e.to_string().starts_with(&format!("{}: cannot read scene file: ", p.display())));
+    assert!(e
+        .to_string()
+        .starts_with(&format!("{}: cannot read scene file: ", p.display())));
 }

@@ -120,56 +120,78 @@ impl CubeMap {
     }
 }
 
+/// How finely [`resample_latlong`] splits the sphere: sub-texels are at most this fraction of a
+/// cube texel's width. The per-texel mismatch between splatted and exact solid angle falls as
+/// roughly `0.6·f^1.5`: 0.64 % measured at 1/24 for a one-texel source (`env` tests).
+const SPLAT_FRACTION: f64 = 1.0 / 24.0;
+
 /// Resamples a lat-long map into a cube map in world orientation.
 ///
 /// `to_world` turns a map direction into a world direction (the scene's `rotation_y`). Each
-/// lat-long texel is split into sub-texels no wider than a quarter of a cube texel, and each
-/// sub-texel's radiance × exact solid angle is added to the cube texel its centre falls in; the
-/// sum is then divided by that texel's solid angle. This is an area-weighted box filter: it
-/// low-passes before downsampling, so the total `Σ L Δω` of the map (and of every small bright
-/// source in it) is kept exactly.
-pub fn resample_latlong(map: &LatLongMap, to_world: Quat, scale: f32, layout: &CubeLayout) -> CubeMap {
+/// lat-long texel is split into sub-texels no wider than [`SPLAT_FRACTION`] of a cube texel (fewer
+/// across a row towards the poles, where rows are short), and each sub-texel is splatted, with its
+/// exact solid angle as weight, into the cube texel its centre falls in. A cube texel's radiance
+/// is the weighted mean of what landed in it: an area-weighted box filter, which low-passes the
+/// map before downsampling. So a uniform map stays exactly uniform, and a small bright source keeps
+/// its energy up to the splat's solid-angle mismatch (under 1 %).
+pub fn resample_latlong(
+    map: &LatLongMap,
+    to_world: Quat,
+    scale: f32,
+    layout: &CubeLayout,
+) -> CubeMap {
+    use std::f64::consts::{PI, TAU};
     let n = layout.n;
-    let target = std::f64::consts::FRAC_PI_2 / n as f64 / 4.0;
-    let sub_v = ((std::f64::consts::PI / map.height as f64) / target).ceil().max(1.0) as usize;
-    let sub_u = ((std::f64::consts::TAU / map.width as f64) / target).ceil().max(1.0) as usize;
-    let (rows, cols) = (map.height * sub_v, map.width * sub_u);
-    let du = std::f64::consts::TAU / cols as f64;
+    // The smallest cube texel is at a face corner: about a third the width of a centre texel.
+    let target = std::f64::consts::FRAC_PI_2 / n as f64 / 3.0 * SPLAT_FRACTION;
+    let sub_v = ((PI / map.height as f64) / target).ceil().max(1.0) as usize;
+    let rows = map.height * sub_v;
 
-    // Per-row partial sums, merged afterwards, so the result does not depend on thread timing.
-    let partials: Vec<Vec<(usize, Vec3)>> = (0..rows)
+    // Per-row partial sums, merged in row order, so the result does not depend on thread timing.
+    let partials: Vec<Vec<(usize, glam::DVec4)>> = (0..rows)
         .into_par_iter()
         .map(|r| {
-            let v0 = r as f64 / rows as f64;
-            let v1 = (r + 1) as f64 / rows as f64;
-            let omega =
-                (du * ((std::f64::consts::PI * v0).cos() - (std::f64::consts::PI * v1).cos())) as f32;
+            let (v0, v1) = (r as f64 / rows as f64, (r + 1) as f64 / rows as f64);
+            let ring = (PI * v0).cos() - (PI * v1).cos();
+            let widest = if v0 <= 0.5 && v1 >= 0.5 {
+                1.0
+            } else {
+                (PI * v0).sin().max((PI * v1).sin())
+            };
+            let sub_u = ((TAU / map.width as f64 * widest) / target).ceil().max(1.0) as usize;
+            let cols = map.width * sub_u;
+            let omega = TAU / cols as f64 * ring;
             let v = (0.5 * (v0 + v1)) as f32;
             let j = r / sub_v;
-            let mut out: Vec<(usize, Vec3)> = Vec::with_capacity(cols);
+            let mut out: Vec<(usize, glam::DVec4)> = Vec::with_capacity(64);
             for c in 0..cols {
                 let u = ((c as f64 + 0.5) / cols as f64) as f32;
-                let d = to_world * latlong_to_direction(u, v);
-                let energy = map.texel(c / sub_u, j) * omega;
-                let t = layout.texel_index(d);
+                let t = layout.texel_index(to_world * latlong_to_direction(u, v));
+                let l = map.texel(c / sub_u, j).as_dvec3() * omega;
+                let splat = glam::DVec4::new(l.x, l.y, l.z, omega);
                 match out.last_mut() {
-                    Some((last, acc)) if *last == t => *acc += energy,
-                    _ => out.push((t, energy)),
+                    Some((last, acc)) if *last == t => *acc += splat,
+                    _ => out.push((t, splat)),
                 }
             }
             out
         })
         .collect();
-    let mut acc = vec![glam::DVec3::ZERO; layout.len()];
+    let mut acc = vec![glam::DVec4::ZERO; layout.len()];
     for row in partials {
-        for (t, e) in row {
-            acc[t] += e.as_dvec3();
+        for (t, splat) in row {
+            acc[t] += splat;
         }
     }
     let texels = acc
         .iter()
-        .zip(&layout.solid_angles)
-        .map(|(&e, &omega)| (e / omega as f64).as_vec3() * scale)
+        .map(|a| {
+            if a.w > 0.0 {
+                (a.truncate() / a.w).as_vec3() * scale
+            } else {
+                Vec3::ZERO
+            }
+        })
         .collect();
     CubeMap { n, texels }
 }
@@ -183,18 +205,23 @@ mod tests {
         for n in [1, 2, 8, 32, 64] {
             let layout = CubeLayout::new(n);
             let sum: f64 = layout.solid_angles.iter().map(|&w| w as f64).sum();
-            assert!((sum - 4.0 * std::f64::consts::PI).abs() < 1e-5, "n={n}: {sum}");
+            assert!(
+                (sum - 4.0 * std::f64::consts::PI).abs() < 1e-5,
+                "n={n}: {sum}"
+            );
         }
     }
 
     #[test]
     fn corner_texels_are_smaller_than_centre_texels() {
-        let layout = CubeLayout::new(32);
-        let centre = layout.solid_angles[16 * 32 + 16];
-        let corner = layout.solid_angles[0];
-        let ratio = centre / corner;
-        // An unweighted sum would over-weight corners by about 5.2 at this size (algorithms.md §1.3).
-        assert!(ratio > 5.0 && ratio < 5.3, "ratio {ratio}");
+        // An unweighted sum would over-weight corners by this factor, which tends to 3√3 ≈ 5.2
+        // as n grows (algorithms.md §1.3); 4.86 at n = 32.
+        let ratio = |n: usize| {
+            let layout = CubeLayout::new(n);
+            layout.solid_angles[(n / 2) * n + n / 2] / layout.solid_angles[0]
+        };
+        assert!((ratio(32) - 4.86).abs() < 0.01, "{}", ratio(32));
+        assert!((ratio(512) - 27f32.sqrt()).abs() < 0.03, "{}", ratio(512));
     }
 
     #[test]

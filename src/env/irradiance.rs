@@ -18,11 +18,7 @@ pub fn weighted_radiance(radiance: &CubeMap, layout: &CubeLayout) -> Vec<Vec3> {
 }
 
 /// `E(N) = Σ_t L_t max(0, N·ω_t) Δω_t` for the centre normal of every texel of `out_layout`.
-pub fn irradiance_cube(
-    weighted: &[Vec3],
-    layout: &CubeLayout,
-    out_layout: &CubeLayout,
-) -> CubeMap {
+pub fn irradiance_cube(weighted: &[Vec3], layout: &CubeLayout, out_layout: &CubeLayout) -> CubeMap {
     let texels = out_layout
         .directions
         .par_iter()

@@ -47,7 +47,11 @@ impl std::fmt::Display for TexelRepairs {
 impl LatLongMap {
     /// Builds a map from raw texels, clamping what is not finite and non-negative.
     pub fn from_texels(width: usize, height: usize, mut texels: Vec<Vec3>) -> LatLongMap {
-        assert_eq!(texels.len(), width * height, "texel count must match the size");
+        assert_eq!(
+            texels.len(),
+            width * height,
+            "texel count must match the size"
+        );
         let mut repairs = TexelRepairs::default();
         for t in &mut texels {
             for c in t.as_mut() {
@@ -184,7 +188,11 @@ fn read_exr(path: &Path) -> Result<LatLongMap, ImportError> {
     }
     let (w, h) = (layer.size.width(), layer.size.height());
     check_size(path, w, h)?;
-    Ok(LatLongMap::from_texels(w, h, layer.channel_data.pixels.texels))
+    Ok(LatLongMap::from_texels(
+        w,
+        h,
+        layer.channel_data.pixels.texels,
+    ))
 }
 
 fn describe_exr_error(e: exr::error::Error) -> String {

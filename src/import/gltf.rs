@@ -31,7 +31,8 @@ pub fn read_gltf(path: &Path) -> Result<RawMesh, ImportError> {
         Some(scene) => scene.nodes().collect(),
         None => document.scenes().flat_map(|s| s.nodes()).collect(),
     };
-    let mut stack: Vec<(gltf::Node, Mat4)> = roots.into_iter().map(|n| (n, Mat4::IDENTITY)).collect();
+    let mut stack: Vec<(gltf::Node, Mat4)> =
+        roots.into_iter().map(|n| (n, Mat4::IDENTITY)).collect();
     let mut visited = 0usize;
     while let Some((node, parent)) = stack.pop() {
         visited += 1;
@@ -41,8 +42,9 @@ pub fn read_gltf(path: &Path) -> Result<RawMesh, ImportError> {
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         if let Some(mesh) = node.mesh() {
             for primitive in mesh.primitives() {
-                append_primitive(&mut raw, &buffers, &node, &primitive, world)
-                    .map_err(|m| err(format!("node {} mesh {}: {m}", node.index(), mesh.index())))?;
+                append_primitive(&mut raw, &buffers, &node, &primitive, world).map_err(|m| {
+                    err(format!("node {} mesh {}: {m}", node.index(), mesh.index()))
+                })?;
             }
         }
         stack.extend(node.children().map(|c| (c, world)));

@@ -55,7 +55,12 @@ impl Mesh {
             path: path.to_path_buf(),
             problem,
         };
-        if let Some((i, p)) = raw.positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
+        if let Some((i, p)) = raw
+            .positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.is_finite())
+        {
             return Err(invalid(format!(
                 "vertex {i} has a non-finite position ({}, {}, {})",
                 p.x, p.y, p.z
@@ -68,7 +73,12 @@ impl Mesh {
             )));
         }
         let n = raw.positions.len();
-        if let Some((i, &idx)) = raw.indices.iter().enumerate().find(|(_, &v)| v as usize >= n) {
+        if let Some((i, &idx)) = raw
+            .indices
+            .iter()
+            .enumerate()
+            .find(|(_, &v)| v as usize >= n)
+        {
             return Err(invalid(format!(
                 "triangle {} refers to vertex {idx}, but the mesh has {n} vertices",
                 i / 3

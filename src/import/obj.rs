@@ -27,17 +27,26 @@ pub fn read_obj(path: &Path) -> Result<RawMesh, ImportError> {
     for model in &models {
         let m = &model.mesh;
         let base = raw.positions.len() as u32;
-        raw.positions
-            .extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+        raw.positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
         if all_have_normals {
-            raw.normals
-                .extend(m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])));
+            raw.normals.extend(
+                m.normals
+                    .chunks_exact(3)
+                    .map(|n| Vec3::new(n[0], n[1], n[2])),
+            );
         }
         raw.indices.extend(m.indices.iter().map(|&i| base + i));
     }
     // tobj keeps only vertices that faces use; count the file's own for the record.
     if let Ok(text) = std::fs::read_to_string(path) {
-        let in_file = text.lines().filter(|l| l.trim_start().starts_with("v ")).count();
+        let in_file = text
+            .lines()
+            .filter(|l| l.trim_start().starts_with("v "))
+            .count();
         raw.unreferenced_vertices = in_file.saturating_sub(raw.positions.len());
     }
     Ok(raw)

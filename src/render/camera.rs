@@ -20,7 +20,14 @@ pub struct Camera {
 impl Camera {
     /// `fov_deg` is the full horizontal angle. The caller guarantees `target ≠ origin` and `up`
     /// not parallel to the view direction (the scene resolver checks both).
-    pub fn look_at(origin: Vec3, target: Vec3, up: Vec3, fov_deg: f32, width: usize, height: usize) -> Camera {
+    pub fn look_at(
+        origin: Vec3,
+        target: Vec3,
+        up: Vec3,
+        fov_deg: f32,
+        width: usize,
+        height: usize,
+    ) -> Camera {
         let forward = (target - origin).normalize();
         let right = forward.cross(up).normalize();
         let up = right.cross(forward);
@@ -79,7 +86,10 @@ mod tests {
     #[test]
     fn follows_conventions() {
         let cam = Camera::look_at(Vec3::ZERO, -Vec3::Z, Vec3::Y, 90.0, 200, 100);
-        assert!(cam.right.abs_diff_eq(Vec3::X, 1e-6), "+r is +X when looking down -Z");
+        assert!(
+            cam.right.abs_diff_eq(Vec3::X, 1e-6),
+            "+r is +X when looking down -Z"
+        );
         // The centre of the film looks straight ahead.
         assert!(cam.ray_direction(100.0, 50.0).abs_diff_eq(-Vec3::Z, 1e-6));
         // Right edge at 45° (fov is horizontal), top edge at atan(0.5).

@@ -86,7 +86,11 @@ impl SceneGeometry {
             ((hi - lo).length() * 0.5).max(1e-6)
         };
         let bvh = (!triangles.is_empty()).then(|| {
-            build_cwbvh_from_tris(&triangles, BvhBuildParams::medium_build(), &mut Duration::default())
+            build_cwbvh_from_tris(
+                &triangles,
+                BvhBuildParams::medium_build(),
+                &mut Duration::default(),
+            )
         });
         // Reorder once so the traversal callbacks index directly.
         let (triangles, owners) = match &bvh {

@@ -35,7 +35,11 @@ pub struct ObjectInstance {
     pub self_shadows: bool,
 }
 
-pub fn resolve_scene(path: &Path, text: &str, desc: SceneDesc) -> Result<ResolvedScene, SceneError> {
+pub fn resolve_scene(
+    path: &Path,
+    text: &str,
+    desc: SceneDesc,
+) -> Result<ResolvedScene, SceneError> {
     check_camera(path, text, &desc)?;
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut missing = Vec::new();
@@ -75,7 +79,8 @@ pub fn resolve_scene(path: &Path, text: &str, desc: SceneDesc) -> Result<Resolve
             }
         };
         let r = o.rotation.map(f32::to_radians);
-        let rotation = Quat::from_rotation_z(r[2]) * Quat::from_rotation_y(r[1]) * Quat::from_rotation_x(r[0]);
+        let rotation =
+            Quat::from_rotation_z(r[2]) * Quat::from_rotation_y(r[1]) * Quat::from_rotation_x(r[0]);
         objects.push(ObjectInstance {
             name: o.name.clone().unwrap_or_else(|| format!("objects[{i}]")),
             mesh,

@@ -175,11 +175,31 @@ impl GridSize {
     };
     /// The thesis's presets.
     pub const PRESETS: [GridSize; 5] = [
-        GridSize { theta: 32, phi: 17, rho: 15 },
-        GridSize { theta: 64, phi: 33, rho: 15 },
-        GridSize { theta: 64, phi: 33, rho: 30 },
-        GridSize { theta: 128, phi: 65, rho: 30 },
-        GridSize { theta: 256, phi: 129, rho: 30 },
+        GridSize {
+            theta: 32,
+            phi: 17,
+            rho: 15,
+        },
+        GridSize {
+            theta: 64,
+            phi: 33,
+            rho: 15,
+        },
+        GridSize {
+            theta: 64,
+            phi: 33,
+            rho: 30,
+        },
+        GridSize {
+            theta: 128,
+            phi: 65,
+            rho: 30,
+        },
+        GridSize {
+            theta: 256,
+            phi: 129,
+            rho: 30,
+        },
     ];
 
     /// Parses `"θxφxρ"`; φ must be θ/2 + 1 (both poles sampled, equal angular steps).
@@ -196,7 +216,10 @@ impl GridSize {
             rho: num(r)?,
         };
         if g.theta < 4 || g.theta % 2 != 0 {
-            return Err(format!("grid θ must be even and at least 4, found {}", g.theta));
+            return Err(format!(
+                "grid θ must be even and at least 4, found {}",
+                g.theta
+            ));
         }
         if g.phi != g.theta / 2 + 1 {
             return Err(format!(
@@ -326,22 +349,46 @@ fn finite<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
     checked(d, |v: &f32| v.is_finite(), "a finite number")
 }
 fn finite3<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
-    checked(d, |v: &[f32; 3]| v.iter().all(|c| c.is_finite()), "three finite numbers")
+    checked(
+        d,
+        |v: &[f32; 3]| v.iter().all(|c| c.is_finite()),
+        "three finite numbers",
+    )
 }
 fn non_negative<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
-    checked(d, |v: &f32| v.is_finite() && *v >= 0.0, "a finite number ≥ 0")
+    checked(
+        d,
+        |v: &f32| v.is_finite() && *v >= 0.0,
+        "a finite number ≥ 0",
+    )
 }
 fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
-    checked(d, |v: &f32| v.is_finite() && *v > 0.0, "a finite number > 0")
+    checked(
+        d,
+        |v: &f32| v.is_finite() && *v > 0.0,
+        "a finite number > 0",
+    )
 }
 fn fov<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
-    checked(d, |v: &f32| *v > 0.0 && *v < 180.0, "a field of view in degrees, 0 < fov < 180")
+    checked(
+        d,
+        |v: &f32| *v > 0.0 && *v < 180.0,
+        "a field of view in degrees, 0 < fov < 180",
+    )
 }
 fn image_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
-    checked(d, |v: &u32| (1..=16384).contains(v), "an image size from 1 to 16384 pixels")
+    checked(
+        d,
+        |v: &u32| (1..=16384).contains(v),
+        "an image size from 1 to 16384 pixels",
+    )
 }
 fn cube_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
-    checked(d, |v: &u32| (1..=512).contains(v), "a cube face size from 1 to 512")
+    checked(
+        d,
+        |v: &u32| (1..=512).contains(v),
+        "a cube face size from 1 to 512",
+    )
 }
 fn albedo<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
     checked(

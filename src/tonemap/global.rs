@@ -83,7 +83,10 @@ mod tests {
         let l = 0.18 * 2.0 / (2.0 + 1e-5);
         let expected = l / (1.0 + l);
         for p in &out.pixels {
-            assert!((p.x - expected).abs() < 1e-5 && (p.y - p.x).abs() < 1e-6, "{p}");
+            assert!(
+                (p.x - expected).abs() < 1e-5 && (p.y - p.x).abs() < 1e-6,
+                "{p}"
+            );
         }
     }
 
@@ -100,6 +103,9 @@ mod tests {
             ],
         };
         let out = reinhard_global(&img, GlobalParams::default());
-        assert!(out.pixels.iter().all(|p| p.is_finite() && p.min_element() >= 0.0));
+        assert!(out
+            .pixels
+            .iter()
+            .all(|p| p.is_finite() && p.min_element() >= 0.0));
     }
 }

@@ -38,7 +38,11 @@ pub fn write_latlong_exr(path: &Path, w: usize, h: usize, f: impl Fn(usize, usiz
 /// Links the shipped meshes into `dir/meshes` so scenes written there can use them.
 pub fn copy_mesh(dir: &Path, name: &str) {
     std::fs::create_dir_all(dir.join("meshes")).unwrap();
-    std::fs::copy(scenes().join("meshes").join(name), dir.join("meshes").join(name)).unwrap();
+    std::fs::copy(
+        scenes().join("meshes").join(name),
+        dir.join("meshes").join(name),
+    )
+    .unwrap();
 }
 
 /// Minimal standard base64 (data URIs in test glTF files).
@@ -46,7 +50,11 @@ pub fn base64(bytes: &[u8]) -> String {
     const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut out = String::new();
     for chunk in bytes.chunks(3) {
-        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
         let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
         for k in 0..4 {
             if k <= chunk.len() {

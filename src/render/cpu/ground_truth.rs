@@ -23,7 +23,9 @@ pub struct GroundTruthOptions {
 
 impl Default for GroundTruthOptions {
     fn default() -> Self {
-        GroundTruthOptions { samples_per_axis: 1 }
+        GroundTruthOptions {
+            samples_per_axis: 1,
+        }
     }
 }
 
