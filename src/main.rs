@@ -153,15 +153,17 @@ fn render_one(args: &RenderArgs, scene_path: &Path, quiet: bool) -> Result<()> {
     let base = output_base(args, scene_path);
     let [exr, png] = write_frame(&base, &image, &prepared.scene.desc.tonemap)?;
     println!(
-        "{}: gt {}x{} ({} sample{}/pixel, {} triangles, cube 6x{n}x{n}): prepare {:.2} s, render {:.2} s, \
-         {:.3e} shadow rays, {:.3e} rays/s -> {}, {}",
+        "{}: gt {}x{} ({} sample{}/pixel, {} triangles, cube 6x{n}x{n}): import {:.2} s, lighting {:.2} s, \
+         BVH {:.2} s, render {:.2} s, {:.3e} shadow rays, {:.3e} rays/s -> {}, {}",
         scene_path.display(),
         camera.width,
         camera.height,
         options.samples_per_axis.pow(2),
         if options.samples_per_axis == 1 { "" } else { "s" },
         prepared.geometry.triangle_count(),
-        prepared.prepare_seconds,
+        prepared.timings.import,
+        prepared.timings.lighting,
+        prepared.timings.geometry,
         stats.seconds,
         stats.shadow_rays as f64,
         stats.rays_per_second(),

@@ -106,3 +106,45 @@ pub fn read_exr(path: &Path) -> Result<HdrImage, String> {
     .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(image.layer_data.channel_data.pixels)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn exr_round_trips_bit_exactly() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut img = HdrImage::new(5, 3);
+        for (k, p) in img.pixels.iter_mut().enumerate() {
+            *p = Vec3::new(k as f32 * 0.1, 1e-7 * k as f32, 65504.0 + k as f32);
+        }
+        let path = dir.path().join("sub/frame.exr");
+        write_exr(&path, &img).unwrap();
+        assert_eq!(read_exr(&path).unwrap(), img);
+    }
+
+    #[test]
+    fn srgb_encoding_end_points_and_mid_grey() {
+        assert_eq!(srgb_encode(0.0), 0);
+        assert_eq!(srgb_encode(1.0), 255);
+        assert_eq!(srgb_encode(0.18), 118);
+        assert_eq!(srgb_encode(f32::NAN), 0);
+        assert_eq!(srgb_encode(7.0), 255);
+    }
+
+    #[test]
+    fn unwritable_destination_is_an_error_naming_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let blocker = dir.path().join("file");
+        std::fs::write(&blocker, "x").unwrap();
+        let path = blocker.join("frame.exr");
+        let e = write_exr(&path, &HdrImage::new(1, 1))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(&format!("{}: cannot write: ", path.display())),
+            "{e}"
+        );
+    }
+}

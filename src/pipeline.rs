@@ -34,8 +34,18 @@ pub struct PreparedScene {
     pub geometry: SceneGeometry,
     /// Non-fatal remarks from import (dropped triangles, clamped texels, ...).
     pub warnings: Vec<String>,
-    pub import_seconds: f64,
-    pub prepare_seconds: f64,
+    pub timings: PrepareTimings,
+}
+
+/// Wall-clock seconds of each preparation step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PrepareTimings {
+    /// Reading and validating meshes and the environment map.
+    pub import: f64,
+    /// Cube-map resampling, `E(N)` and `FIV_tot`.
+    pub lighting: f64,
+    /// World-space triangles and the BVH.
+    pub geometry: f64,
 }
 
 /// Reads, imports and prepares a scene file.
@@ -60,7 +70,7 @@ pub fn prepare(scene: ResolvedScene) -> Result<PreparedScene, Error> {
     if map.repairs.total() > 0 {
         warnings.push(format!("{}: {}", scene.environment.display(), map.repairs));
     }
-    let import_seconds = start.elapsed().as_secs_f64();
+    let import = start.elapsed().as_secs_f64();
     let e = &scene.desc.environment;
     let env = EnvLighting::new(
         map,
@@ -70,6 +80,7 @@ pub fn prepare(scene: ResolvedScene) -> Result<PreparedScene, Error> {
         },
         e.cube_size as usize,
     );
+    let lighting = start.elapsed().as_secs_f64() - import;
     let instances = scene
         .objects
         .iter()
@@ -84,14 +95,18 @@ pub fn prepare(scene: ResolvedScene) -> Result<PreparedScene, Error> {
         })
         .collect();
     let geometry = SceneGeometry::new(instances);
+    let timings = PrepareTimings {
+        import,
+        lighting,
+        geometry: start.elapsed().as_secs_f64() - import - lighting,
+    };
     Ok(PreparedScene {
         scene,
         meshes,
         env,
         geometry,
         warnings,
-        import_seconds,
-        prepare_seconds: start.elapsed().as_secs_f64(),
+        timings,
     })
 }
 

@@ -222,10 +222,8 @@ fn degenerate_camera_is_an_error() {
 #[test]
 fn all_missing_files_are_reported_together() {
     let dir = scene_dir();
-    let text = format!(
-        "(\n  version: 1,\n  camera: (origin: (0, 1, 3), target: (0, 0, 0)),\n  environment: (path: \"envmaps/none.hdr\"),\n  objects: [\n    (mesh: \"meshes/plane.obj\"),\n    (mesh: \"meshes/gone.obj\"),\n    (mesh: \"meshes/gone.obj\"),\n  ],\n)"
-    );
-    let p = write(dir.path(), "scene.ron", &text);
+    let text = "(\n  version: 1,\n  camera: (origin: (0, 1, 3), target: (0, 0, 0)),\n  environment: (path: \"envmaps/none.hdr\"),\n  objects: [\n    (mesh: \"meshes/plane.obj\"),\n    (mesh: \"meshes/gone.obj\"),\n    (mesh: \"meshes/gone.obj\"),\n  ],\n)";
+    let p = write(dir.path(), "scene.ron", text);
     let err = load_scene(&p).unwrap_err();
     let SceneError::MissingFiles { files, .. } = &err else {
         panic!("{err}")

@@ -19,6 +19,10 @@ use crate::import::LatLongMap;
 /// Default cube-map face size: the thesis's 6×32×32.
 pub const DEFAULT_CUBE_SIZE: usize = 32;
 
+/// Face size of the irradiance cube map `E(N)`. `E` is the radiance convolved with a clamped
+/// cosine, so it is smooth: finer faces cost `O(n⁴)` to build and change nothing visible.
+pub const IRRADIANCE_CUBE_SIZE: usize = 32;
+
 /// A fullsphere irradiance vector: one 3-vector per colour channel, `[R, G, B]`; its 9 floats are
 /// laid out `[Rx, Ry, Rz, Gx, Gy, Gz, Bx, By, Bz]`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -69,7 +73,7 @@ pub struct EnvLighting {
     pub radiance: CubeMap,
     /// `L_t Δω_t` per texel.
     pub weighted: Vec<Vec3>,
-    /// `E(N)` over the same layout.
+    /// `E(N)` on a `6 × min(n, IRRADIANCE_CUBE_SIZE)²` cube map.
     pub irradiance: CubeMap,
     pub fiv_total: Fiv,
     /// The full-resolution map, for what the camera sees directly.
@@ -92,7 +96,8 @@ impl EnvLighting {
         placement: EnvPlacement,
     ) -> EnvLighting {
         let weighted = weighted_radiance(&radiance, &layout);
-        let irradiance = irradiance_cube(&weighted, &layout, &layout);
+        let out_layout = CubeLayout::new(layout.n.min(IRRADIANCE_CUBE_SIZE));
+        let irradiance = irradiance_cube(&weighted, &layout, &out_layout);
         let fiv_total = fiv_total(&weighted, &layout);
         EnvLighting {
             layout,

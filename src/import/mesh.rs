@@ -66,7 +66,7 @@ impl Mesh {
                 p.x, p.y, p.z
             )));
         }
-        if raw.indices.len() % 3 != 0 {
+        if !raw.indices.len().is_multiple_of(3) {
             return Err(invalid(format!(
                 "index count {} is not a multiple of 3",
                 raw.indices.len()

@@ -215,7 +215,7 @@ impl GridSize {
             phi: num(p)?,
             rho: num(r)?,
         };
-        if g.theta < 4 || g.theta % 2 != 0 {
+        if g.theta < 4 || !g.theta.is_multiple_of(2) {
             return Err(format!(
                 "grid θ must be even and at least 4, found {}",
                 g.theta
@@ -327,14 +327,11 @@ fn yes() -> bool {
     true
 }
 
-fn checked<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+fn checked<'de, D: Deserializer<'de>, T: Deserialize<'de> + std::fmt::Debug>(
     d: D,
     ok: impl Fn(&T) -> bool,
     expected: &str,
-) -> Result<T, D::Error>
-where
-    T: std::fmt::Debug,
-{
+) -> Result<T, D::Error> {
     let v = T::deserialize(d)?;
     if ok(&v) {
         Ok(v)

@@ -1,0 +1,146 @@
+//! The `fiv` binary: help, a real render to EXR + PNG, and one-line failures with exit code 1.
+
+mod common;
+
+use std::process::Command;
+
+use common::*;
+
+fn fiv() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fiv"));
+    c.current_dir(repo());
+    c
+}
+
+#[test]
+fn help_lists_the_subcommands() {
+    let out = fiv().arg("--help").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("render") && text.contains("inspect"),
+        "{text}"
+    );
+    let out = fiv().args(["render", "--help"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    for flag in ["--output", "--method", "--width", "--height", "--quiet"] {
+        assert!(text.contains(flag), "render --help lacks {flag}: {text}");
+    }
+}
+
+#[test]
+fn renders_the_tiny_scene_to_exr_and_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("tiny");
+    let out = fiv()
+        .args(["render", "scenes/tiny.ron", "-q", "--width", "40", "-o"])
+        .arg(&base)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let exr = fiv::output::read_exr(&base.with_extension("exr")).unwrap();
+    assert_eq!((exr.width, exr.height), (40, 30));
+    assert!(exr
+        .pixels
+        .iter()
+        .all(|p| p.is_finite() && p.min_element() >= 0.0));
+    let png = image::open(base.with_extension("png")).unwrap();
+    assert_eq!((png.width(), png.height()), (40, 30));
+    // Nothing temporary is left next to the outputs.
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("rays/s"), "{stdout}");
+}
+
+#[test]
+fn several_scenes_go_into_a_folder_named_by_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(scene_dir.path().join("envmaps")).unwrap();
+    write_latlong_exr(&scene_dir.path().join("envmaps/sky.exr"), 8, 4, |_, _| {
+        glam::Vec3::ONE
+    });
+    copy_mesh(scene_dir.path(), "plane.obj");
+    let text = |w| {
+        format!(
+            r#"(version: 1, camera: (origin: (0, 2, 2), target: (0, 0, 0), width: {w}, height: 4),
+               environment: (path: "envmaps/sky.exr"), objects: [(mesh: "meshes/plane.obj")])"#
+        )
+    };
+    let a = write(scene_dir.path(), "a.ron", &text(4));
+    let b = write(scene_dir.path(), "b.ron", &text(6));
+    let broken = write(scene_dir.path(), "broken.ron", "(version: 1,");
+    let out = fiv()
+        .args(["render", "-q", "-o"])
+        .arg(dir.path())
+        .args([&a, &broken, &b])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        fiv::output::read_exr(&dir.path().join("a.exr"))
+            .unwrap()
+            .width
+            == 4
+    );
+    assert!(
+        fiv::output::read_exr(&dir.path().join("b.exr"))
+            .unwrap()
+            .width
+            == 6
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains(&format!("error: {}:1:", broken.display())),
+        "{stderr}"
+    );
+    assert!(stderr.contains("error: 1 of 3 scenes failed"), "{stderr}");
+}
+
+#[test]
+fn failure_is_one_line_with_exit_code_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(
+        dir.path(),
+        "bad.ron",
+        "(version: 1, camera: (origin: (0, 1, 3), target: (0, 0, 0), zoom: 2))",
+    );
+    let out = fiv().args(["render", "-q"]).arg(&scene).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        stderr,
+        format!(
+            "error: {}:1:61: unknown field `zoom` in `camera`; expected one of: origin, target, up, fov, width, height\n",
+            scene.display()
+        )
+    );
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn inspect_reports_counts() {
+    let out = fiv()
+        .args(["inspect", "scenes/meshes/bunny.obj"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("34834 vertices, 69451 triangles (1113 unreferenced"),
+        "{text}"
+    );
+    let out = fiv()
+        .args(["inspect", "scenes/envmaps/venice_sunset_1k.hdr"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("lat-long 1024x512"));
+}
