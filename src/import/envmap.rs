@@ -199,7 +199,7 @@ fn describe_exr_error(e: exr::error::Error) -> String {
     match e {
         exr::error::Error::NotSupported(what) => format!(
             "uses an OpenEXR feature the reader does not support: {what} \
-             (supported: scanline or tiled, mip-mapped, uncompressed/RLE/ZIP/PIZ/PXR24/B44, half/float/uint)"
+             (fiv reads flat, non-subsampled RGB(A) images, scanline or tiled; of a mip map, level 0)"
         ),
         exr::error::Error::Invalid(what) => {
             if what.contains("channel") || what.contains("layer") {
