@@ -11,6 +11,7 @@ pub mod hdr;
 pub mod import;
 pub mod output;
 pub mod pipeline;
+pub mod raycast;
 pub mod render;
 pub mod scene;
 pub mod shading;

@@ -9,8 +9,9 @@ use crate::env::{EnvLighting, EnvPlacement};
 use crate::hdr::HdrImage;
 use crate::import::{read_envmap, read_mesh, ImportError, LatLongMap, Mesh};
 use crate::output::{write_exr, write_png, OutputError};
+use crate::raycast::{Instance, RayScene};
 use crate::render::cpu::{GroundTruth, GroundTruthOptions};
-use crate::render::{Camera, RenderInstance, RenderStats, SceneGeometry};
+use crate::render::{Camera, RenderStats};
 use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc, TonemapOperator};
 use crate::tonemap::{reinhard_global, GlobalParams};
 
@@ -31,7 +32,7 @@ pub struct PreparedScene {
     /// One per distinct mesh file, shared by its instances.
     pub meshes: Vec<Arc<Mesh>>,
     pub env: EnvLighting,
-    pub geometry: SceneGeometry,
+    pub geometry: RayScene,
     /// Non-fatal remarks from import (dropped triangles, clamped texels, ...).
     pub warnings: Vec<String>,
     pub timings: PrepareTimings,
@@ -84,7 +85,7 @@ pub fn prepare(scene: ResolvedScene) -> Result<PreparedScene, Error> {
     let instances = scene
         .objects
         .iter()
-        .map(|o| RenderInstance {
+        .map(|o| Instance {
             name: o.name.clone(),
             mesh: meshes[o.mesh].clone(),
             transform: o.transform,
@@ -94,7 +95,7 @@ pub fn prepare(scene: ResolvedScene) -> Result<PreparedScene, Error> {
             self_shadows: o.self_shadows,
         })
         .collect();
-    let geometry = SceneGeometry::new(instances);
+    let geometry = RayScene::new(instances);
     let timings = PrepareTimings {
         import,
         lighting,

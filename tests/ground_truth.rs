@@ -11,8 +11,9 @@ use common::*;
 use fiv::env::{latlong_to_direction, EnvLighting, EnvPlacement};
 use fiv::import::{read_mesh, LatLongMap, Mesh};
 use fiv::pipeline::{prepare_scene_file, SizeOverride};
+use fiv::raycast::{Instance, RayScene};
 use fiv::render::cpu::{GroundTruth, GroundTruthOptions};
-use fiv::render::{Camera, RenderInstance, SceneGeometry};
+use fiv::render::Camera;
 use glam::{Affine3A, Quat, Vec3};
 
 const PLACE: EnvPlacement = EnvPlacement {
@@ -24,8 +25,8 @@ fn mesh(name: &str) -> Arc<Mesh> {
     Arc::new(read_mesh(&scenes().join("meshes").join(name)).unwrap())
 }
 
-fn instance(mesh: &Arc<Mesh>, transform: Affine3A) -> RenderInstance {
-    RenderInstance {
+fn instance(mesh: &Arc<Mesh>, transform: Affine3A) -> Instance {
+    Instance {
         name: "test".into(),
         mesh: mesh.clone(),
         transform,
@@ -42,19 +43,19 @@ fn uniform_env(cube: usize) -> EnvLighting {
 }
 
 /// A unit sphere of radius `r` centred at `c` over a 200×200 plane at y = 0.
-fn sphere_over_plane(c: Vec3, r: f32) -> SceneGeometry {
+fn sphere_over_plane(c: Vec3, r: f32) -> RayScene {
     let sphere = instance(
         &mesh("sphere.obj"),
         Affine3A::from_scale_rotation_translation(Vec3::splat(r), Quat::IDENTITY, c),
     );
     let plane = instance(&mesh("plane.obj"), Affine3A::from_scale(Vec3::splat(100.0)));
-    SceneGeometry::new(vec![sphere, plane])
+    RayScene::new(vec![sphere, plane])
 }
 
 #[test]
 fn uniform_sky_on_an_open_plane_gives_pi() {
     let plane = instance(&mesh("plane.obj"), Affine3A::from_scale(Vec3::splat(100.0)));
-    let geometry = SceneGeometry::new(vec![plane]);
+    let geometry = RayScene::new(vec![plane]);
     // The 6×n×n sum's discretisation error, measured: +1.3e-3 (n = 16), +3.2e-4 (n = 32).
     for (n, bound) in [(16, 2e-3), (32, 5e-4)] {
         let env = uniform_env(n);
@@ -168,7 +169,7 @@ fn quadrant_map() -> Arc<LatLongMap> {
 
 #[test]
 fn background_follows_the_env_map_conventions() {
-    let geometry = SceneGeometry::new(Vec::new());
+    let geometry = RayScene::new(Vec::new());
     let look = |env: &EnvLighting, dir: Vec3| {
         let cam = Camera::look_at(Vec3::ZERO, dir, Vec3::Y, 30.0, 3, 3);
         let (img, _) =
@@ -225,7 +226,7 @@ fn back_faces_are_black_unless_two_sided() {
         let mut i = instance(&mesh("plane.obj"), Affine3A::from_scale(Vec3::splat(100.0)));
         i.two_sided = two_sided;
         i.albedo = Vec3::new(0.5, 0.25, 1.0);
-        SceneGeometry::new(vec![i])
+        RayScene::new(vec![i])
     };
     let env = uniform_env(32);
     // From below, looking up at the plane's back.

@@ -1,11 +1,9 @@
-//! Rendering: camera, ray-cast scene geometry and the renderers.
+//! Rendering: the camera and the renderers (ray casting itself lives in [`crate::raycast`]).
 
 mod camera;
 pub mod cpu;
-mod geometry;
 
 pub use camera::Camera;
-pub use geometry::{RenderInstance, SceneGeometry, SurfaceHit};
 
 /// What a render cost.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -10,7 +10,8 @@ use rayon::prelude::*;
 
 use crate::env::EnvLighting;
 use crate::hdr::HdrImage;
-use crate::render::{Camera, RenderStats, SceneGeometry};
+use crate::raycast::RayScene;
+use crate::render::{Camera, RenderStats};
 use crate::shading::diffuse_radiance;
 
 /// Options of the ground-truth render.
@@ -31,14 +32,14 @@ impl Default for GroundTruthOptions {
 
 /// The ground-truth shading of one scene under one environment.
 pub struct GroundTruth<'a> {
-    pub geometry: &'a SceneGeometry,
+    pub geometry: &'a RayScene,
     pub env: &'a EnvLighting,
     /// Cube texels with any light, as `(direction, L·Δω)`: dark texels cast no rays.
     lit: Vec<(Vec3, Vec3)>,
 }
 
 impl<'a> GroundTruth<'a> {
-    pub fn new(geometry: &'a SceneGeometry, env: &'a EnvLighting) -> GroundTruth<'a> {
+    pub fn new(geometry: &'a RayScene, env: &'a EnvLighting) -> GroundTruth<'a> {
         let lit = env
             .layout
             .directions

@@ -1,4 +1,4 @@
-//! World-space scene geometry for ray casting: every instance's triangles in one `obvhs`
+//! Ray casting against placed meshes (used by the ground truth and by the bakers): every instance's triangles in one `obvhs`
 //! compressed wide BVH, with closest-hit queries for primary rays and any-hit queries for
 //! shadow rays that honour each object's `casts_shadows` and `self_shadows`.
 
@@ -14,9 +14,9 @@ use obvhs::BvhBuildParams;
 
 use crate::import::Mesh;
 
-/// One placed mesh as the renderer sees it; instances of a mesh share its `Arc`.
+/// One placed mesh; instances of a mesh share its `Arc`.
 #[derive(Debug, Clone)]
-pub struct RenderInstance {
+pub struct Instance {
     pub name: String,
     pub mesh: Arc<Mesh>,
     pub transform: Affine3A,
@@ -38,8 +38,8 @@ pub struct SurfaceHit {
     pub instance: usize,
 }
 
-pub struct SceneGeometry {
-    pub instances: Vec<RenderInstance>,
+pub struct RayScene {
+    pub instances: Vec<Instance>,
     /// Triangles in BVH primitive order (so traversal indexes them directly).
     triangles: Vec<Triangle>,
     /// For each entry of `triangles`: (instance, triangle index within its mesh).
@@ -50,8 +50,8 @@ pub struct SceneGeometry {
     pub extent: f32,
 }
 
-impl SceneGeometry {
-    pub fn new(instances: Vec<RenderInstance>) -> SceneGeometry {
+impl RayScene {
+    pub fn new(instances: Vec<Instance>) -> RayScene {
         let mut triangles = Vec::new();
         let mut owners = Vec::new();
         let mut lo = Vec3::splat(f32::INFINITY);
@@ -101,7 +101,7 @@ impl SceneGeometry {
                 .unzip(),
             None => (Vec::new(), Vec::new()),
         };
-        SceneGeometry {
+        RayScene {
             instances,
             triangles,
             owners,
