@@ -6,6 +6,7 @@
 //! [`import`] (files → meshes and lat-long maps), [`env`] (cube map, irradiance, `FIV_tot`),
 //! [`render`] (geometry, camera, renderers), [`tonemap`], [`output`]. [`pipeline`] wires them.
 
+pub mod bake;
 pub mod env;
 pub mod hdr;
 pub mod import;

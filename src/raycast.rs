@@ -150,6 +150,14 @@ impl RayScene {
         })
     }
 
+    /// Whether any triangle at all blocks `origin + t·dir`, `t > 0` (no per-object flags: the
+    /// bakers' single-occluder scenes).
+    pub fn blocked(&self, origin: Vec3, dir: Vec3) -> bool {
+        let Some(bvh) = &self.bvh else { return false };
+        let ray = Ray::new(origin.into(), dir.into(), 0.0, f32::INFINITY);
+        !bvh.ray_traverse_miss(ray, |r, id| self.triangles[id].intersect(r))
+    }
+
     /// Whether any shadow-casting geometry blocks `origin + t·dir`, `t > 0`, seen from a point
     /// on instance `from` (which does not block itself unless it self-shadows).
     pub fn occluded(&self, origin: Vec3, dir: Vec3, from: usize) -> bool {

@@ -28,7 +28,33 @@ pub const IRRADIANCE_CUBE_SIZE: usize = 32;
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Fiv(pub [Vec3; 3]);
 
+impl std::ops::Sub for Fiv {
+    type Output = Fiv;
+    fn sub(self, o: Fiv) -> Fiv {
+        Fiv([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
+    }
+}
+
 impl Fiv {
+    /// Length of each channel's vector.
+    pub fn lengths(&self) -> Vec3 {
+        Vec3::new(self.0[0].length(), self.0[1].length(), self.0[2].length())
+    }
+
+    /// The 9 floats `[Rx, Ry, Rz, Gx, Gy, Gz, Bx, By, Bz]`.
+    pub fn to_array(&self) -> [f32; 9] {
+        let [r, g, b] = self.0;
+        [r.x, r.y, r.z, g.x, g.y, g.z, b.x, b.y, b.z]
+    }
+
+    pub fn from_array(a: [f32; 9]) -> Fiv {
+        Fiv([
+            Vec3::new(a[0], a[1], a[2]),
+            Vec3::new(a[3], a[4], a[5]),
+            Vec3::new(a[6], a[7], a[8]),
+        ])
+    }
+
     /// The signed irradiance `N · FIV` per channel.
     pub fn dot(&self, n: Vec3) -> Vec3 {
         Vec3::new(self.0[0].dot(n), self.0[1].dot(n), self.0[2].dot(n))

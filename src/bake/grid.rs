@@ -1,0 +1,186 @@
+//! The `(θ, φ, ρ)` sample grid around an occluder (algorithms.md §1.4–1.6): where samples sit,
+//! how they are indexed, and the baked grid itself.
+//!
+//! Invariants: `Nφ = Nθ/2 + 1` (both poles sampled, equal angular steps); sample `(i, j, k)` is
+//! stored at `i + Nθ·(j + Nφ·k)` (θ fastest); every θ sample of a pole row holds the same value.
+//! The polar axis is the occluder's local +Z.
+
+use glam::Vec3;
+
+use crate::env::Fiv;
+use crate::scene::{GridSize, RadialSpacing, Storage};
+
+/// Where the samples of an occluder grid sit, relative to the occluder's bounding sphere.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridSpec {
+    pub size: GridSize,
+    pub spacing: RadialSpacing,
+    /// `ρ_min` and `ρ_max` as multiples of the bounding radius `R` (Zhou et al.'s 0.2 and 8).
+    pub rho_min_factor: f32,
+    pub rho_max_factor: f32,
+}
+
+impl GridSpec {
+    pub const RHO_MIN_FACTOR: f32 = 0.2;
+    pub const RHO_MAX_FACTOR: f32 = 8.0;
+
+    pub fn new(size: GridSize, spacing: RadialSpacing) -> GridSpec {
+        GridSpec {
+            size,
+            spacing,
+            rho_min_factor: Self::RHO_MIN_FACTOR,
+            rho_max_factor: Self::RHO_MAX_FACTOR,
+        }
+    }
+
+    pub fn samples(&self) -> usize {
+        self.size.samples() as usize
+    }
+
+    pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
+        let (nt, np) = (self.size.theta as usize, self.size.phi as usize);
+        i + nt * (j + np * k)
+    }
+
+    /// Azimuth of column `i` (wraps: column `Nθ` is column 0).
+    pub fn theta(&self, i: usize) -> f32 {
+        std::f32::consts::TAU * i as f32 / self.size.theta as f32
+    }
+
+    /// Polar angle of row `j`, from 0 (+Z pole) to π (−Z pole).
+    pub fn phi(&self, j: usize) -> f32 {
+        std::f32::consts::PI * j as f32 / (self.size.phi - 1) as f32
+    }
+
+    /// Radius of shell `k` for bounding radius `r`.
+    pub fn rho(&self, k: usize, r: f32) -> f32 {
+        let (lo, hi) = (self.rho_min_factor * r, self.rho_max_factor * r);
+        let t = k as f32 / (self.size.rho - 1) as f32;
+        match self.spacing {
+            RadialSpacing::Linear => lo + (hi - lo) * t,
+            RadialSpacing::Geometric => lo * (hi / lo).powf(t),
+            RadialSpacing::InverseDistance => 1.0 / (1.0 / lo + (1.0 / hi - 1.0 / lo) * t),
+        }
+    }
+
+    /// Offset of sample `(i, j, k)` from the bounding sphere's centre.
+    pub fn offset(&self, i: usize, j: usize, k: usize, r: f32) -> Vec3 {
+        let (st, ct) = self.theta(i).sin_cos();
+        let (sp, cp) = self.phi(j).sin_cos();
+        self.rho(k, r) * Vec3::new(sp * ct, sp * st, cp)
+    }
+
+    /// Continuous `(θ, φ, ρ)` indices of an offset from the centre: θ in `[0, Nθ)` (wrapping),
+    /// φ and ρ clamped to the grid (inside `ρ_min` clamps to the first shell).
+    pub fn continuous_index(&self, q: Vec3, r: f32) -> [f32; 3] {
+        let rho = q.length();
+        let (nt, np, nr) = (self.size.theta as f32, self.size.phi as f32, self.size.rho as f32);
+        let theta = q.y.atan2(q.x).rem_euclid(std::f32::consts::TAU);
+        let phi = if rho > 0.0 { (q.z / rho).clamp(-1.0, 1.0).acos() } else { 0.0 };
+        let (lo, hi) = (self.rho_min_factor * r, self.rho_max_factor * r);
+        let rho = rho.clamp(lo, hi);
+        let t = match self.spacing {
+            RadialSpacing::Linear => (rho - lo) / (hi - lo),
+            RadialSpacing::Geometric => (rho / lo).ln() / (hi / lo).ln(),
+            RadialSpacing::InverseDistance => (1.0 / rho - 1.0 / lo) / (1.0 / hi - 1.0 / lo),
+        };
+        [
+            (theta / std::f32::consts::TAU * nt).rem_euclid(nt),
+            (phi / std::f32::consts::PI * (np - 1.0)).clamp(0.0, np - 1.0),
+            (t * (nr - 1.0)).clamp(0.0, nr - 1.0),
+        ]
+    }
+
+    /// Bytes of FIV data (9 values a sample) at the given storage precision.
+    pub fn data_bytes(&self, storage: Storage) -> u64 {
+        self.size.samples() * 9 * storage_bytes(storage)
+    }
+
+    /// The canonical text of these settings, for cache keys.
+    pub fn canonical(&self) -> String {
+        format!(
+            "grid={} spacing={:?} rho={}..{}",
+            self.size, self.spacing, self.rho_min_factor, self.rho_max_factor
+        )
+    }
+}
+
+pub fn storage_bytes(storage: Storage) -> u64 {
+    match storage {
+        Storage::F32 => 4,
+        Storage::F16 => 2,
+    }
+}
+
+/// A baked occluder grid in the occluder's own frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FivGrid {
+    pub spec: GridSpec,
+    /// Bounding-sphere centre and radius (occluder frame).
+    pub center: Vec3,
+    pub radius: f32,
+    /// `FIV_occ` per sample, index [`GridSpec::index`].
+    pub data: Vec<Fiv>,
+    /// `false` for samples inside the mesh (§1.4): their value must not be interpolated.
+    pub valid: Vec<bool>,
+}
+
+impl FivGrid {
+    pub fn at(&self, i: usize, j: usize, k: usize) -> Fiv {
+        self.data[self.spec.index(i, j, k)]
+    }
+
+    /// World position of a sample, for an occluder placed without rotation or scale at `origin`.
+    pub fn sample_position(&self, i: usize, j: usize, k: usize) -> Vec3 {
+        self.center + self.spec.offset(i, j, k, self.radius)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn memory_matches_the_thesis_table() {
+        // 0.28 / 1.08 / 2.17 / 8.56 / 34.0 MiB at f32 (algorithms.md §1.4).
+        let mib: Vec<f64> = GridSize::PRESETS
+            .iter()
+            .map(|&s| GridSpec::new(s, RadialSpacing::Geometric).data_bytes(Storage::F32) as f64 / 1048576.0)
+            .collect();
+        // The thesis's figures are these truncated to two decimals.
+        let thesis = [0.28, 1.08, 2.17, 8.56, 34.01];
+        for (m, e) in mib.iter().zip(thesis) {
+            assert_eq!((m * 100.0).floor() / 100.0, e, "{m} MiB");
+        }
+        let big = GridSpec::new(GridSize::PRESETS[4], RadialSpacing::Geometric);
+        assert_eq!(big.data_bytes(Storage::F32), 256 * 129 * 30 * 36);
+        assert_eq!(big.data_bytes(Storage::F16), 256 * 129 * 30 * 18);
+    }
+
+    #[test]
+    fn geometric_shells_follow_the_note() {
+        let spec = GridSpec::new(GridSize { theta: 32, phi: 17, rho: 15 }, RadialSpacing::Geometric);
+        // 0.20, 0.26, 0.34, ... 8.00 R (algorithms.md §1.4).
+        let expected = [0.20, 0.26, 0.34, 0.44, 0.57, 0.75, 0.97, 1.26, 1.65, 2.14, 2.79, 3.63, 4.72, 6.15, 8.00];
+        for (k, e) in expected.iter().enumerate() {
+            assert!((spec.rho(k, 1.0) - e).abs() < 0.006, "shell {k}: {}", spec.rho(k, 1.0));
+        }
+    }
+
+    #[test]
+    fn continuous_index_inverts_sample_positions() {
+        for spacing in [RadialSpacing::Linear, RadialSpacing::Geometric, RadialSpacing::InverseDistance] {
+            let spec = GridSpec::new(GridSize { theta: 16, phi: 9, rho: 6 }, spacing);
+            for k in 0..6 {
+                for j in 1..8 {
+                    for i in 0..16 {
+                        let [fi, fj, fk] = spec.continuous_index(spec.offset(i, j, k, 2.0), 2.0);
+                        let di = (fi - i as f32).abs().min(16.0 - (fi - i as f32).abs());
+                        assert!(di < 1e-3 && (fj - j as f32).abs() < 1e-3 && (fk - k as f32).abs() < 1e-3,
+                            "{spacing:?} ({i},{j},{k}) -> ({fi},{fj},{fk})");
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,197 @@
+//! The occluder-grid baker (algorithms.md §1.4–1.5): for every grid sample `x`,
+//! `FIV_occ(x) = Σ_t hit(x, ω_t) · L_t ω_t Δω_t` over the environment's cube texels, by any-hit
+//! ray casting against the occluder alone.
+//!
+//! Only rays that can hit are cast: from outside the bounding sphere, only directions inside its
+//! cone. Pole rows are computed once. Samples inside a closed mesh are detected by a vote of
+//! "first hit is a back face" and marked invalid instead of being baked (their FIV would be
+//! `FIV_tot` and would darken contact shadows when interpolated).
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::{Affine3A, DVec3, Vec3};
+use rayon::prelude::*;
+
+use super::grid::{FivGrid, GridSpec};
+use crate::env::{EnvLighting, Fiv};
+use crate::import::Mesh;
+use crate::raycast::{Instance, RayScene};
+
+/// What a bake cost.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BakeStats {
+    pub seconds: f64,
+    pub rays: u64,
+    /// Grid samples found inside the mesh (not baked).
+    pub inside_samples: u64,
+}
+
+impl BakeStats {
+    pub fn rays_per_second(&self) -> f64 {
+        self.rays as f64 / self.seconds.max(1e-9)
+    }
+}
+
+/// Directions of the inside/outside vote: the six axes and a diagonal (an odd count, no ties).
+const VOTE_DIRECTIONS: [Vec3; 7] = [
+    Vec3::X,
+    Vec3::NEG_X,
+    Vec3::Y,
+    Vec3::NEG_Y,
+    Vec3::Z,
+    Vec3::NEG_Z,
+    Vec3::new(0.577_350_3, 0.577_350_3, 0.577_350_3),
+];
+
+/// The lit texels of an environment as `(direction, L·Δω)`: dark texels never cast rays.
+pub fn lit_texels(env: &EnvLighting) -> Vec<(Vec3, Vec3)> {
+    env.layout
+        .directions
+        .iter()
+        .zip(&env.weighted)
+        .filter(|(_, w)| w.max_element() > 0.0)
+        .map(|(&d, &w)| (d, w))
+        .collect()
+}
+
+/// The occluder alone, ready for ray casting, with its bounding sphere.
+pub struct Occluder {
+    pub scene: RayScene,
+    pub center: Vec3,
+    pub radius: f32,
+}
+
+impl Occluder {
+    /// `shape` is the part of the object's scale the grid cannot factor out (non-uniform scale,
+    /// normalised so its largest axis is 1); `Vec3::ONE` for uniformly scaled objects.
+    pub fn new(mesh: Arc<Mesh>, shape: Vec3) -> Occluder {
+        let transform = Affine3A::from_scale(shape);
+        let points: Vec<Vec3> = mesh.positions.iter().map(|&p| transform.transform_point3(p)).collect();
+        let (lo, hi) = points.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        );
+        let center = (lo + hi) * 0.5;
+        let radius = points.iter().map(|p| p.distance(center)).fold(0.0f32, f32::max).max(1e-6);
+        let scene = RayScene::new(vec![Instance {
+            name: "occluder".into(),
+            mesh,
+            transform,
+            albedo: Vec3::ONE,
+            two_sided: false,
+            casts_shadows: true,
+            self_shadows: true,
+        }]);
+        Occluder { scene, center, radius }
+    }
+
+    /// Whether `x` is inside the (closed) mesh: most vote rays first hit a back face.
+    pub fn is_inside(&self, x: Vec3) -> bool {
+        if x.distance(self.center) >= self.radius {
+            return false;
+        }
+        let back = VOTE_DIRECTIONS
+            .iter()
+            .filter(|&&d| {
+                self.scene
+                    .closest_hit(x, d)
+                    .is_some_and(|h| h.geometric_normal.dot(d) > 0.0)
+            })
+            .count();
+        back * 2 > VOTE_DIRECTIONS.len()
+    }
+
+    /// `FIV_occ` at `x` and the rays it took. Rays start `eps` along their direction.
+    pub fn fiv_at(&self, x: Vec3, lit: &[(Vec3, Vec3)], eps: f32) -> (Fiv, u64) {
+        let to_centre = self.center - x;
+        let dist = to_centre.length();
+        // Outside the bounding sphere only the cone towards it can be blocked.
+        let cone = (dist > self.radius).then(|| {
+            let cos_alpha = (1.0 - (self.radius / dist).powi(2)).max(0.0).sqrt();
+            (to_centre / dist, cos_alpha)
+        });
+        let mut acc = [DVec3::ZERO; 3];
+        let mut rays = 0;
+        for &(d, w) in lit {
+            if let Some((axis, cos_alpha)) = cone {
+                if d.dot(axis) < cos_alpha {
+                    continue;
+                }
+            }
+            rays += 1;
+            if self.scene.blocked(x + d * eps, d) {
+                let d = d.as_dvec3();
+                acc[0] += d * w.x as f64;
+                acc[1] += d * w.y as f64;
+                acc[2] += d * w.z as f64;
+            }
+        }
+        (Fiv(acc.map(|a| a.as_vec3())), rays)
+    }
+}
+
+/// Bakes the grid of `occluder` under `env` (world orientation; the occluder unrotated).
+/// `progress` receives the number of samples finished.
+pub fn bake_occluder_grid(
+    occluder: &Occluder,
+    env: &EnvLighting,
+    spec: GridSpec,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (FivGrid, BakeStats) {
+    let start = Instant::now();
+    let lit = lit_texels(env);
+    let eps = 1e-4 * occluder.radius;
+    let (nt, np, nr) = (spec.size.theta as usize, spec.size.phi as usize, spec.size.rho as usize);
+    // Distinct sample points: every (i, j, k) except that a pole row is one point.
+    let mut jobs: Vec<(usize, usize, usize)> = Vec::with_capacity(spec.samples());
+    for k in 0..nr {
+        for j in 0..np {
+            let columns = if j == 0 || j == np - 1 { 1 } else { nt };
+            jobs.extend((0..columns).map(|i| (i, j, k)));
+        }
+    }
+    let rays = AtomicU64::new(0);
+    let inside = AtomicU64::new(0);
+    let results: Vec<(Fiv, bool)> = jobs
+        .par_iter()
+        .map(|&(i, j, k)| {
+            let x = occluder.center + spec.offset(i, j, k, occluder.radius);
+            let out = if occluder.is_inside(x) {
+                inside.fetch_add(1, Ordering::Relaxed);
+                (Fiv::default(), false)
+            } else {
+                let (fiv, n) = occluder.fiv_at(x, &lit, eps);
+                rays.fetch_add(n, Ordering::Relaxed);
+                (fiv, true)
+            };
+            progress(if j == 0 || j == np - 1 { nt as u64 } else { 1 });
+            out
+        })
+        .collect();
+    let mut data = vec![Fiv::default(); spec.samples()];
+    let mut valid = vec![false; spec.samples()];
+    for (&(i, j, k), &(fiv, ok)) in jobs.iter().zip(&results) {
+        let columns = if j == 0 || j == np - 1 { 0..nt } else { i..i + 1 };
+        for c in columns {
+            data[spec.index(c, j, k)] = fiv;
+            valid[spec.index(c, j, k)] = ok;
+        }
+    }
+    let stats = BakeStats {
+        seconds: start.elapsed().as_secs_f64(),
+        rays: rays.into_inner(),
+        inside_samples: inside.into_inner(),
+    };
+    (
+        FivGrid {
+            spec,
+            center: occluder.center,
+            radius: occluder.radius,
+            data,
+            valid,
+        },
+        stats,
+    )
+}
