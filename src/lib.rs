@@ -6,7 +6,9 @@
 //! [`import`] (files → meshes and lat-long maps), [`env`] (cube map, irradiance, `FIV_tot`),
 //! [`render`] (geometry, camera, renderers), [`tonemap`], [`output`]. [`pipeline`] wires them.
 
+pub mod assets;
 pub mod bake;
+pub mod cache;
 pub mod env;
 pub mod hdr;
 pub mod import;

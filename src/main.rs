@@ -8,8 +8,11 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use fiv::pipeline::{prepare_scene_file, write_frame, SizeOverride};
+use fiv::assets::{AssetCache, AssetJob, AssetReport, Outcome};
+use fiv::cache::{Cache, CacheKey};
+use fiv::pipeline::{bake_scene, import_scene, prepare, write_frame, BakeObserver, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
+use fiv::scene::load_scene;
 
 #[derive(Parser)]
 #[command(
@@ -21,6 +24,9 @@ struct Cli {
     /// No progress bars.
     #[arg(short, long, global = true)]
     quiet: bool,
+    /// The asset cache folder (default: $FIV_CACHE_DIR, else `cache/`).
+    #[arg(long, global = true, value_name = "DIR")]
+    cache_dir: Option<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -29,10 +35,38 @@ struct Cli {
 enum Command {
     /// Render scene files to linear EXR (radiance) and tone-mapped sRGB PNG.
     Render(RenderArgs),
+    /// Prebuild the asset cache: bake everything the scenes need (environment products,
+    /// occluder grids, self-shadow FIVs), reusing what is already cached.
+    Bake {
+        /// Scene files (RON).
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+    },
+    /// Inspect or tidy the asset cache.
+    Cache {
+        #[command(subcommand)]
+        action: CacheAction,
+    },
     /// Import a mesh or an environment map and print what was read, with time and memory.
     Inspect {
         /// A mesh (.gltf, .glb, .obj) or an environment map (.hdr, .exr).
         file: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum CacheAction {
+    /// List entries: key, size, what they belong to.
+    Ls,
+    /// Check every entry's header and checksum; exit 1 if any is damaged.
+    Verify,
+    /// Delete every entry.
+    Clean,
+    /// Delete the entries none of the given scenes needs.
+    Gc {
+        /// Scene files whose assets are kept.
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
     },
 }
 
@@ -67,8 +101,11 @@ enum Method {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let cache_dir = Cache::resolve_dir(cli.cache_dir.as_deref());
     let result = match cli.command {
-        Command::Render(args) => render(&args, cli.quiet),
+        Command::Render(args) => render(&args, &cache_dir, cli.quiet),
+        Command::Bake { scenes } => bake(&scenes, &cache_dir, cli.quiet),
+        Command::Cache { action } => cache_command(action, &cache_dir),
         Command::Inspect { file } => inspect(&file),
     };
     match result {
@@ -101,16 +138,17 @@ fn output_base(args: &RenderArgs, scene: &Path) -> PathBuf {
     }
 }
 
-fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
+fn render(args: &RenderArgs, cache_dir: &Path, quiet: bool) -> Result<()> {
     if args.width == Some(0) || args.height == Some(0) {
         bail!("--width and --height must be at least 1");
     }
+    let assets = AssetCache::open(cache_dir)?;
     if let [only] = args.scenes.as_slice() {
-        return render_one(args, only, quiet);
+        return render_one(args, only, &assets, quiet);
     }
     let mut failed = 0;
     for scene_path in &args.scenes {
-        if let Err(e) = render_one(args, scene_path, quiet) {
+        if let Err(e) = render_one(args, scene_path, &assets, quiet) {
             eprintln!("error: {e:#}");
             failed += 1;
         }
@@ -121,10 +159,15 @@ fn render(args: &RenderArgs, quiet: bool) -> Result<()> {
     Ok(())
 }
 
-fn render_one(args: &RenderArgs, scene_path: &Path, quiet: bool) -> Result<()> {
-    let prepared = prepare_scene_file(scene_path)?;
+fn render_one(args: &RenderArgs, scene_path: &Path, assets: &AssetCache, quiet: bool) -> Result<()> {
+    let prepared = prepare(load_scene(scene_path)?, Some(assets))?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
+    }
+    for report in &prepared.assets {
+        if !quiet || !matches!(report.outcome, Outcome::Reused) {
+            eprintln!("{}", describe(report));
+        }
     }
     let camera = prepared.camera(SizeOverride {
         width: args.width,
@@ -171,6 +214,192 @@ fn render_one(args: &RenderArgs, scene_path: &Path, quiet: bool) -> Result<()> {
         png.display(),
         n = prepared.env.layout.n,
     );
+    Ok(())
+}
+
+fn describe(report: &AssetReport) -> String {
+    let size = format_bytes(report.bytes);
+    match &report.outcome {
+        Outcome::Reused => format!("reused {} ({size})", report.name),
+        Outcome::Baked { reason, stats } => {
+            let rays = if stats.rays > 0 {
+                format!(", {:.3e} rays, {:.3e} rays/s", stats.rays as f64, stats.rays_per_second())
+            } else {
+                String::new()
+            };
+            format!(
+                "baked {} in {:.2} s ({size}{rays}) because: {reason}",
+                report.name, stats.seconds
+            )
+        }
+    }
+}
+
+fn format_bytes(b: u64) -> String {
+    if b >= 1 << 20 {
+        format!("{:.2} MiB", b as f64 / (1u64 << 20) as f64)
+    } else if b >= 1 << 10 {
+        format!("{:.1} KiB", b as f64 / 1024.0)
+    } else {
+        format!("{b} B")
+    }
+}
+
+/// One progress bar per asset, named after it.
+struct Bars {
+    quiet: bool,
+    bar: std::sync::Mutex<ProgressBar>,
+}
+
+impl BakeObserver for Bars {
+    fn start(&self, job: &AssetJob, units: u64) {
+        let bar = if self.quiet {
+            ProgressBar::hidden()
+        } else {
+            let b = ProgressBar::new(units);
+            b.set_style(
+                ProgressStyle::with_template("{msg} [{bar:30}] {percent}% {elapsed} (eta {eta})")
+                    .expect("static template")
+                    .progress_chars("=> "),
+            );
+            b.set_message(job.name.clone());
+            b
+        };
+        *self.bar.lock().expect("bar") = bar;
+    }
+    fn progress(&self, units: u64) {
+        self.bar.lock().expect("bar").inc(units);
+    }
+    fn finish(&self, report: &AssetReport) {
+        let bar = self.bar.lock().expect("bar");
+        bar.finish_and_clear();
+        bar.println(describe(report));
+        if bar.is_hidden() && !matches!(report.outcome, Outcome::Reused) {
+            eprintln!("{}", describe(report));
+        }
+    }
+}
+
+fn bake(scenes: &[PathBuf], cache_dir: &Path, quiet: bool) -> Result<()> {
+    let start = Instant::now();
+    let assets = AssetCache::open(cache_dir)?;
+    let observer = Bars {
+        quiet,
+        bar: std::sync::Mutex::new(ProgressBar::hidden()),
+    };
+    let mut done = std::collections::HashSet::new();
+    let (mut baked, mut reused, mut failed, mut bytes_written, mut bytes_total) = (0, 0, 0, 0u64, 0u64);
+    for scene_path in scenes {
+        let result = load_scene(scene_path)
+            .map_err(fiv::pipeline::Error::from)
+            .and_then(import_scene)
+            .and_then(|imported| {
+                for w in &imported.warnings {
+                    eprintln!("warning: {w}");
+                }
+                bake_scene(&imported, &assets, &mut done, &observer)
+            });
+        match result {
+            Ok(reports) => {
+                for r in reports {
+                    bytes_total += r.bytes;
+                    match r.outcome {
+                        Outcome::Reused => reused += 1,
+                        Outcome::Baked { .. } => {
+                            baked += 1;
+                            bytes_written += r.bytes;
+                        }
+                    }
+                }
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                failed += 1;
+            }
+        }
+    }
+    let secs = start.elapsed().as_secs_f64();
+    if baked == 0 && failed == 0 {
+        println!(
+            "nothing to bake: all {reused} assets of {} scene{} are up to date in {} ({}, {secs:.2} s)",
+            scenes.len(),
+            if scenes.len() == 1 { "" } else { "s" },
+            assets.cache.dir().display(),
+            format_bytes(bytes_total)
+        );
+    } else {
+        println!(
+            "baked {baked} assets, reused {reused}; {failed} of {} scenes failed; {:.2} s; {} written, {} in use",
+            scenes.len(),
+            secs,
+            format_bytes(bytes_written),
+            format_bytes(bytes_total)
+        );
+    }
+    if failed > 0 {
+        bail!("{failed} of {} scenes failed", scenes.len());
+    }
+    Ok(())
+}
+
+fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()> {
+    let cache = Cache::open(cache_dir)?;
+    match action {
+        CacheAction::Ls => {
+            let entries = cache.entries()?;
+            let total: u64 = entries.iter().map(|e| e.bytes).sum();
+            for e in &entries {
+                let key = e.key.map_or("?".repeat(16), |k| k.to_string()[..16].to_string());
+                match &e.meta {
+                    Ok(meta) => {
+                        let field = |name: &str| {
+                            meta.lines()
+                                .find_map(|l| l.strip_prefix(name))
+                                .unwrap_or("")
+                                .trim()
+                                .to_string()
+                        };
+                        println!("{key}  {:>10}  {}", format_bytes(e.bytes), field("for:"));
+                    }
+                    Err(problem) => println!("{key}  {:>10}  DAMAGED: {problem}", format_bytes(e.bytes)),
+                }
+            }
+            println!("{} entries, {} in {}", entries.len(), format_bytes(total), cache.dir().display());
+        }
+        CacheAction::Verify => {
+            let entries = cache.entries()?;
+            let bad: Vec<_> = entries.iter().filter(|e| e.meta.is_err()).collect();
+            for e in &bad {
+                if let Err(problem) = &e.meta {
+                    println!("{}: {problem}", e.path.display());
+                }
+            }
+            if !bad.is_empty() {
+                bail!("{} of {} entries are damaged (they will be rebaked when needed)", bad.len(), entries.len());
+            }
+            println!("{} entries OK", entries.len());
+        }
+        CacheAction::Clean => {
+            let freed = cache.clean()?;
+            println!("removed everything in {} ({} freed)", cache.dir().display(), format_bytes(freed));
+        }
+        CacheAction::Gc { scenes } => {
+            let assets = AssetCache::open(cache_dir)?;
+            let mut keep: std::collections::HashSet<CacheKey> = std::collections::HashSet::new();
+            for scene_path in &scenes {
+                let imported = import_scene(load_scene(scene_path)?)?;
+                for job in assets.plan(&imported.scene, &imported.meshes)? {
+                    keep.insert(job.recipe.key());
+                }
+            }
+            let removed = cache.gc(&keep)?;
+            let freed: u64 = removed.iter().map(|e| e.bytes).sum();
+            for e in &removed {
+                println!("removed {}", e.path.display());
+            }
+            println!("kept {} needed assets, removed {} entries ({})", keep.len(), removed.len(), format_bytes(freed));
+        }
+    }
     Ok(())
 }
 

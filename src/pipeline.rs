@@ -1,10 +1,13 @@
 //! The stages wired together: scene file → resolved scene → imported assets → lighting and
 //! geometry → frame. Each step is a plain function of plain data; the CLI calls these.
 
+use std::collections::HashSet;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::assets::{AssetCache, AssetJob, AssetReport};
+use crate::cache::{CacheError, CacheKey};
 use crate::env::{EnvLighting, EnvPlacement};
 use crate::hdr::HdrImage;
 use crate::import::{read_envmap, read_mesh, ImportError, LatLongMap, Mesh};
@@ -24,6 +27,8 @@ pub enum Error {
     Import(#[from] ImportError),
     #[error(transparent)]
     Output(#[from] OutputError),
+    #[error(transparent)]
+    Cache(#[from] CacheError),
 }
 
 /// A scene with its assets imported and its lighting and ray-casting structures built.
@@ -36,6 +41,8 @@ pub struct PreparedScene {
     /// Non-fatal remarks from import (dropped triangles, clamped texels, ...).
     pub warnings: Vec<String>,
     pub timings: PrepareTimings,
+    /// What the asset cache did, when one was used.
+    pub assets: Vec<AssetReport>,
 }
 
 /// Wall-clock seconds of each preparation step.
@@ -49,13 +56,16 @@ pub struct PrepareTimings {
     pub geometry: f64,
 }
 
-/// Reads, imports and prepares a scene file.
-pub fn prepare_scene_file(path: &Path) -> Result<PreparedScene, Error> {
-    prepare(load_scene(path)?)
+/// A scene's files read: meshes (shared by their instances) and the environment map.
+pub struct ImportedScene {
+    pub scene: ResolvedScene,
+    pub meshes: Vec<Arc<Mesh>>,
+    pub map: Arc<LatLongMap>,
+    pub warnings: Vec<String>,
 }
 
-pub fn prepare(scene: ResolvedScene) -> Result<PreparedScene, Error> {
-    let start = Instant::now();
+/// Imports every file a resolved scene references.
+pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
     let mut warnings = Vec::new();
     let meshes: Vec<Arc<Mesh>> = scene
         .meshes
@@ -71,16 +81,54 @@ pub fn prepare(scene: ResolvedScene) -> Result<PreparedScene, Error> {
     if map.repairs.total() > 0 {
         warnings.push(format!("{}: {}", scene.environment.display(), map.repairs));
     }
-    let import = start.elapsed().as_secs_f64();
-    let e = &scene.desc.environment;
-    let env = EnvLighting::new(
+    Ok(ImportedScene {
+        scene,
+        meshes,
         map,
+        warnings,
+    })
+}
+
+impl ImportedScene {
+    pub fn placement(&self) -> EnvPlacement {
+        let e = &self.scene.desc.environment;
         EnvPlacement {
             rotation_y_deg: e.rotation_y,
             intensity: e.intensity,
-        },
-        e.cube_size as usize,
-    );
+        }
+    }
+
+    /// The environment products, through the cache when one is given.
+    pub fn lighting(&self, assets: Option<&AssetCache>) -> Result<(EnvLighting, Option<AssetReport>), Error> {
+        let n = self.scene.desc.environment.cube_size as usize;
+        match assets {
+            None => Ok((EnvLighting::new(self.map.clone(), self.placement(), n), None)),
+            Some(cache) => {
+                let jobs = cache.plan(&self.scene, &self.meshes)?;
+                let (env, report) = cache.env_products(&jobs[0], self.map.clone(), self.placement(), n)?;
+                Ok((env, Some(report)))
+            }
+        }
+    }
+}
+
+/// Reads, imports and prepares a scene file (lighting computed, no cache).
+pub fn prepare_scene_file(path: &Path) -> Result<PreparedScene, Error> {
+    prepare(load_scene(path)?, None)
+}
+
+/// Imports and prepares a scene; environment products come from `assets` when given.
+pub fn prepare(scene: ResolvedScene, assets: Option<&AssetCache>) -> Result<PreparedScene, Error> {
+    let start = Instant::now();
+    let imported = import_scene(scene)?;
+    let import = start.elapsed().as_secs_f64();
+    let (env, report) = imported.lighting(assets)?;
+    let ImportedScene {
+        scene,
+        meshes,
+        warnings,
+        ..
+    } = imported;
     let lighting = start.elapsed().as_secs_f64() - import;
     let instances = scene
         .objects
@@ -108,6 +156,7 @@ pub fn prepare(scene: ResolvedScene) -> Result<PreparedScene, Error> {
         geometry,
         warnings,
         timings,
+        assets: report.into_iter().collect(),
     })
 }
 
@@ -168,4 +217,49 @@ pub fn write_frame(
     write_exr(&exr, image)?;
     write_png(&png, &tonemap_for_display(image, tonemap))?;
     Ok([exr, png])
+}
+
+/// Told about each asset of a bake as it starts, progresses and ends (the CLI draws bars).
+pub trait BakeObserver: Sync {
+    fn start(&self, job: &AssetJob, units: u64);
+    fn progress(&self, units: u64);
+    fn finish(&self, report: &AssetReport);
+}
+
+/// Bakes (or finds in the cache) everything `imported` needs. Keys in `done` are skipped, and the
+/// keys handled here are added, so assets shared between scenes are handled once per run.
+pub fn bake_scene(
+    imported: &ImportedScene,
+    assets: &AssetCache,
+    done: &mut HashSet<CacheKey>,
+    observer: &dyn BakeObserver,
+) -> Result<Vec<AssetReport>, Error> {
+    let jobs = assets.plan(&imported.scene, &imported.meshes)?;
+    let n = imported.scene.desc.environment.cube_size as usize;
+    let mut reports = Vec::new();
+    observer.start(&jobs[0], 1);
+    let (env, report) = assets.env_products(&jobs[0], imported.map.clone(), imported.placement(), n)?;
+    observer.finish(&report);
+    if done.insert(report.key) {
+        reports.push(report);
+    }
+    let progress = |k: u64| observer.progress(k);
+    for job in &jobs[1..] {
+        if done.contains(&job.recipe.key()) {
+            continue;
+        }
+        let Some((mesh_index, _)) = job.mesh else { continue };
+        let mesh = &imported.meshes[mesh_index];
+        let report = if job.kind == "occluder-grid" {
+            observer.start(job, imported.scene.desc.fiv.grid.samples());
+            assets.occluder_grid(job, mesh, &env, &imported.scene, &progress)?.1
+        } else {
+            observer.start(job, mesh.positions.len() as u64);
+            assets.self_shadow(job, mesh, &env, &imported.scene, &progress)?.1
+        };
+        observer.finish(&report);
+        done.insert(report.key);
+        reports.push(report);
+    }
+    Ok(reports)
 }

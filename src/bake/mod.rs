@@ -1,5 +1,6 @@
 //! Bakers (CPU, no GPU types): occluder FIV grids, per-vertex self-shadow FIVs.
 
+pub mod codec;
 pub mod grid;
 pub mod occluder;
 pub mod self_shadow;

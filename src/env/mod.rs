@@ -136,6 +136,27 @@ impl EnvLighting {
         }
     }
 
+    /// Lighting from already computed (for example cached) parts.
+    pub fn from_parts(
+        radiance: CubeMap,
+        irradiance: CubeMap,
+        fiv_total: Fiv,
+        background: Arc<LatLongMap>,
+        placement: EnvPlacement,
+    ) -> EnvLighting {
+        let layout = Arc::new(CubeLayout::new(radiance.n));
+        let weighted = weighted_radiance(&radiance, &layout);
+        EnvLighting {
+            layout,
+            radiance,
+            weighted,
+            irradiance,
+            fiv_total,
+            background,
+            placement,
+        }
+    }
+
     /// Radiance of the sky seen along world direction `d` (full-resolution map, bilinear).
     pub fn background(&self, d: Vec3) -> Vec3 {
         let map_dir = self.placement.to_world().inverse() * d;

@@ -29,6 +29,8 @@ pub struct ObjectInstance {
     pub mesh: usize,
     /// Object → world.
     pub transform: Affine3A,
+    /// The scale part of `transform`, per axis.
+    pub scale: Vec3,
     pub albedo: Vec3,
     pub two_sided: bool,
     pub casts_shadows: bool,
@@ -89,6 +91,7 @@ pub fn resolve_scene(
                 rotation,
                 Vec3::from(o.translation),
             ),
+            scale: o.scale.as_vec3(),
             albedo: Vec3::from(o.albedo),
             two_sided: o.two_sided,
             casts_shadows: o.casts_shadows,

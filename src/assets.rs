@@ -1,0 +1,299 @@
+//! The incremental asset pipeline: what a scene needs baked (environment products, occluder
+//! grids, self-shadow FIVs), each fetched from the content-addressed [`Cache`] or baked and
+//! stored, with the reason it was baked.
+//!
+//! Grids are baked in the occluder's own frame, unrotated, under the environment in the scene's
+//! orientation. Translation and uniform scale are exact at lookup; non-uniform scale is baked in
+//! (it is part of the key); rotation reuses the unrotated grid, which amounts to rotating the sky
+//! with the object (algorithms.md §1.7) — so every instance of a mesh shares one grid.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use glam::Vec3;
+
+use crate::bake::codec::{self, Reader, Writer};
+use crate::bake::{bake_occluder_grid, bake_self_shadow, BakeStats, FivGrid, GridSpec, Occluder};
+use crate::cache::{hash_file, Cache, CacheError, CacheKey, MissReason, Recipe};
+use crate::env::{EnvLighting, EnvPlacement, Fiv};
+use crate::import::{LatLongMap, Mesh};
+use crate::scene::{ResolvedScene, Storage};
+
+/// Bumped whenever a baker's output changes for the same inputs and settings.
+pub const ENV_PRODUCTS_VERSION: u32 = 1;
+pub const OCCLUDER_GRID_VERSION: u32 = 1;
+pub const SELF_SHADOW_VERSION: u32 = 1;
+
+/// What happened to one asset.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    Reused,
+    Baked { reason: MissReason, stats: BakeStats },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct AssetReport {
+    pub kind: &'static str,
+    /// Human-readable: what the asset is for.
+    pub name: String,
+    pub key: CacheKey,
+    pub outcome: Outcome,
+    /// Size of the stored payload.
+    pub bytes: u64,
+}
+
+/// The part of an object's scale a grid cannot factor out: `Vec3::ONE` for a uniform positive
+/// scale, else the scale divided by its largest magnitude.
+pub fn shape_of(scale: Vec3) -> Vec3 {
+    if scale.x > 0.0 && scale.x == scale.y && scale.y == scale.z {
+        Vec3::ONE
+    } else {
+        scale / scale.abs().max_element()
+    }
+}
+
+/// One asset a scene needs.
+#[derive(Debug, Clone)]
+pub struct AssetJob {
+    pub kind: &'static str,
+    pub name: String,
+    pub identity: String,
+    pub recipe: Recipe,
+    /// Index into the scene's meshes and the baked shape, for grids and self-shadow FIVs.
+    pub mesh: Option<(usize, Vec3)>,
+}
+
+/// The cache plus memoised file hashes (each input file is hashed once per run).
+pub struct AssetCache {
+    pub cache: Cache,
+    hashes: Mutex<HashMap<PathBuf, [u8; 32]>>,
+}
+
+impl AssetCache {
+    pub fn open(dir: &Path) -> Result<AssetCache, CacheError> {
+        Ok(AssetCache {
+            cache: Cache::open(dir)?,
+            hashes: Mutex::new(HashMap::new()),
+        })
+    }
+
+    fn hash(&self, path: &Path) -> Result<[u8; 32], CacheError> {
+        if let Some(h) = self.hashes.lock().expect("hash memo").get(path) {
+            return Ok(*h);
+        }
+        let h = hash_file(path)?;
+        self.hashes.lock().expect("hash memo").insert(path.to_path_buf(), h);
+        Ok(h)
+    }
+
+    fn env_settings(scene: &ResolvedScene) -> String {
+        let e = &scene.desc.environment;
+        format!("rotation_y={} intensity={} cube={}", e.rotation_y, e.intensity, e.cube_size)
+    }
+
+    /// Everything `scene` needs, deduplicated across instances. `meshes` are its imported meshes
+    /// (their source files are inputs of the grids).
+    pub fn plan(&self, scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Result<Vec<AssetJob>, CacheError> {
+        let env_hash = self.hash(&scene.environment)?;
+        let env_settings = Self::env_settings(scene);
+        let env_name = file_name(&scene.environment);
+        let mut jobs = vec![AssetJob {
+            kind: "env-products",
+            name: format!("environment products of {env_name} ({env_settings})"),
+            identity: format!("env-products env={} {env_settings}", scene.environment.display()),
+            recipe: Recipe {
+                baker: "env-products",
+                version: ENV_PRODUCTS_VERSION,
+                settings: env_settings.clone(),
+                inputs: vec![("env".into(), env_hash)],
+            },
+            mesh: None,
+        }];
+        let fiv = &scene.desc.fiv;
+        let spec = GridSpec::new(fiv.grid, fiv.spacing);
+        let mut seen: Vec<(&'static str, usize, [u32; 3])> = Vec::new();
+        for o in &scene.objects {
+            let shape = shape_of(o.scale);
+            let wanted = [("occluder-grid", o.casts_shadows), ("self-shadow", o.self_shadows)];
+            for (kind, on) in wanted {
+                let tag = (kind, o.mesh, shape.to_array().map(f32::to_bits));
+                if !on || seen.contains(&tag) {
+                    continue;
+                }
+                seen.push(tag);
+                let mesh_path = &scene.meshes[o.mesh];
+                let mut inputs = vec![("env".to_string(), env_hash)];
+                for (n, file) in meshes[o.mesh].source_files.iter().enumerate() {
+                    let role = if n == 0 { "mesh".to_string() } else { format!("mesh sidecar {n}") };
+                    inputs.push((role, self.hash(file)?));
+                }
+                let (settings, version, what) = match kind {
+                    "occluder-grid" => (
+                        format!("{} storage={:?} shape={:?} env: {env_settings}", spec.canonical(), fiv.storage, shape.to_array()),
+                        OCCLUDER_GRID_VERSION,
+                        format!("{} occluder grid", fiv.grid),
+                    ),
+                    _ => (
+                        format!("storage={:?} shape={:?} env: {env_settings}", fiv.storage, shape.to_array()),
+                        SELF_SHADOW_VERSION,
+                        "self-shadow FIVs".to_string(),
+                    ),
+                };
+                jobs.push(AssetJob {
+                    kind,
+                    name: format!("{what} of {} under {env_name}", file_name(mesh_path)),
+                    identity: format!(
+                        "{kind} mesh={} env={} shape={:?}",
+                        mesh_path.display(),
+                        scene.environment.display(),
+                        shape.to_array()
+                    ),
+                    recipe: Recipe { baker: kind, version, settings, inputs },
+                    mesh: Some((o.mesh, shape)),
+                });
+            }
+        }
+        Ok(jobs)
+    }
+
+    /// Fetches `job` or runs `bake` (which returns the value, its payload and what it cost).
+    fn get_or_bake<T>(
+        &self,
+        job: &AssetJob,
+        decode: impl Fn(&[u8]) -> Result<T, String>,
+        bake: impl FnOnce() -> (T, Vec<u8>, BakeStats),
+    ) -> Result<(T, AssetReport), CacheError> {
+        let key = job.recipe.key();
+        let reason = match self.cache.get(&job.recipe, &job.identity) {
+            Ok(payload) => match decode(&payload) {
+                Ok(value) => {
+                    self.cache.note(&job.recipe, &job.identity);
+                    let report = AssetReport {
+                        kind: job.kind,
+                        name: job.name.clone(),
+                        key,
+                        outcome: Outcome::Reused,
+                        bytes: payload.len() as u64,
+                    };
+                    return Ok((value, report));
+                }
+                Err(why) => MissReason::Unusable(crate::cache::EntryProblem::Corrupt(format!("payload: {why}"))),
+            },
+            Err(reason) => reason,
+        };
+        let (value, payload, stats) = bake();
+        let meta = format!("kind: {}\nfor: {}\nidentity: {}\nsettings: {}\n", job.kind, job.name, job.identity, job.recipe.settings);
+        self.cache.put(&job.recipe, &job.identity, &meta, &payload)?;
+        let report = AssetReport {
+            kind: job.kind,
+            name: job.name.clone(),
+            key,
+            outcome: Outcome::Baked { reason, stats },
+            bytes: payload.len() as u64,
+        };
+        Ok((value, report))
+    }
+
+    /// The environment products (cube map, `E(N)`, `FIV_tot`) of a scene.
+    pub fn env_products(
+        &self,
+        job: &AssetJob,
+        map: Arc<LatLongMap>,
+        placement: EnvPlacement,
+        cube_size: usize,
+    ) -> Result<(EnvLighting, AssetReport), CacheError> {
+        let decode = |bytes: &[u8]| {
+            let mut r = Reader::new(bytes);
+            let radiance = r.cube()?;
+            let irradiance = r.cube()?;
+            let (total, _) = r.fivs(Some(1))?;
+            r.finish()?;
+            if radiance.n != cube_size {
+                return Err(format!("cube size {} where {cube_size} was asked", radiance.n));
+            }
+            Ok(EnvLighting::from_parts(radiance, irradiance, total[0], map.clone(), placement))
+        };
+        self.get_or_bake(job, decode, || {
+            let start = std::time::Instant::now();
+            let env = EnvLighting::new(map.clone(), placement, cube_size);
+            let mut w = Writer::default();
+            w.cube(&env.radiance);
+            w.cube(&env.irradiance);
+            w.fivs(&[env.fiv_total], Storage::F32);
+            let stats = BakeStats {
+                seconds: start.elapsed().as_secs_f64(),
+                ..BakeStats::default()
+            };
+            (env, w.0, stats)
+        })
+    }
+
+    /// An occluder grid (`job.kind == "occluder-grid"`).
+    pub fn occluder_grid(
+        &self,
+        job: &AssetJob,
+        mesh: &Arc<Mesh>,
+        env: &EnvLighting,
+        scene: &ResolvedScene,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(FivGrid, AssetReport), CacheError> {
+        let fiv = &scene.desc.fiv;
+        let spec = GridSpec::new(fiv.grid, fiv.spacing);
+        let shape = job.mesh.map_or(Vec3::ONE, |(_, s)| s);
+        self.get_or_bake(
+            job,
+            |bytes| {
+                let (grid, _) = codec::decode_grid(bytes)?;
+                if grid.spec != spec {
+                    return Err("grid settings differ from the recipe's".into());
+                }
+                Ok(grid)
+            },
+            || {
+                let occluder = Occluder::new(mesh.clone(), shape);
+                let (grid, stats) = bake_occluder_grid(&occluder, env, spec, progress);
+                let payload = codec::encode_grid(&grid, fiv.storage);
+                // Hand back what the cache now holds, so a fresh bake and a reuse agree exactly.
+                let grid = codec::decode_grid(&payload).map(|(g, _)| g).unwrap_or(grid);
+                (grid, payload, stats)
+            },
+        )
+    }
+
+    /// Per-vertex self-shadow FIVs (`job.kind == "self-shadow"`).
+    pub fn self_shadow(
+        &self,
+        job: &AssetJob,
+        mesh: &Arc<Mesh>,
+        env: &EnvLighting,
+        scene: &ResolvedScene,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<Fiv>, AssetReport), CacheError> {
+        let storage = scene.desc.fiv.storage;
+        let shape = job.mesh.map_or(Vec3::ONE, |(_, s)| s);
+        let vertices = mesh.positions.len();
+        self.get_or_bake(
+            job,
+            |bytes| {
+                let mut r = Reader::new(bytes);
+                let (fivs, _) = r.fivs(Some(vertices))?;
+                r.finish()?;
+                Ok(fivs)
+            },
+            || {
+                let occluder = Occluder::new(mesh.clone(), shape);
+                let (fivs, stats) = bake_self_shadow(&occluder, env, progress);
+                let mut w = Writer::default();
+                w.fivs(&fivs, storage);
+                let mut r = Reader::new(&w.0);
+                let stored = r.fivs(Some(vertices)).map(|(f, _)| f).unwrap_or(fivs);
+                (stored, w.0, stats)
+            },
+        )
+    }
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+}

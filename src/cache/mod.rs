@@ -1,0 +1,338 @@
+//! The content-addressed asset cache. No GPU types, no knowledge of what a payload means.
+//!
+//! - A key is blake3 over the baker's name and version, its canonical settings text, and the
+//!   content hash of every input file, with each input's role. Never a path or an mtime: renaming
+//!   or touching a file changes nothing, changing a byte of it changes the key.
+//! - An entry (`<dir>/<key>.fiv`, format in [`entry`]) is written to `<dir>/tmp/` and renamed
+//!   into place, so a killed writer never leaves a valid-looking partial entry, and two writers
+//!   of one key each rename a complete file (the first to land wins; the second is dropped).
+//! - A damaged, truncated or other-format entry is a miss with a reason, and is rebaked.
+//! - `<dir>/index/` remembers, per asset identity (which *may* contain paths: it only explains),
+//!   the recipe last baked for it, so a miss can say which input, setting or version changed.
+
+pub mod entry;
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+pub use entry::{EntryProblem, FORMAT_VERSION};
+
+/// The environment variable that overrides the default cache folder.
+pub const CACHE_DIR_ENV: &str = "FIV_CACHE_DIR";
+
+#[derive(Debug, thiserror::Error)]
+pub enum CacheError {
+    #[error("cache {path}: {message}", path = path.display())]
+    Io { path: PathBuf, message: String },
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> CacheError {
+    CacheError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct CacheKey(pub [u8; 32]);
+
+impl std::fmt::Display for CacheKey {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for b in &self.0 {
+            write!(f, "{b:02x}")?;
+        }
+        Ok(())
+    }
+}
+
+impl CacheKey {
+    pub fn from_hex(s: &str) -> Option<CacheKey> {
+        if s.len() != 64 {
+            return None;
+        }
+        let mut k = [0u8; 32];
+        for (i, b) in k.iter_mut().enumerate() {
+            *b = u8::from_str_radix(s.get(2 * i..2 * i + 2)?, 16).ok()?;
+        }
+        Some(CacheKey(k))
+    }
+}
+
+/// Content hash of a file.
+pub fn hash_file(path: &Path) -> Result<[u8; 32], CacheError> {
+    let mut hasher = blake3::Hasher::new();
+    let mut file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
+    std::io::copy(&mut file, &mut hasher).map_err(|e| io_err(path, e))?;
+    Ok(*hasher.finalize().as_bytes())
+}
+
+/// Everything a baked artifact depends on.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Recipe {
+    /// Baker name, e.g. `occluder-grid`.
+    pub baker: &'static str,
+    /// Bumped when the baker's output changes for the same inputs.
+    pub version: u32,
+    /// Canonical settings text (same settings → same text).
+    pub settings: String,
+    /// `(role, content hash)` of every input, in a fixed order.
+    pub inputs: Vec<(String, [u8; 32])>,
+}
+
+impl Recipe {
+    pub fn key(&self) -> CacheKey {
+        let mut h = blake3::Hasher::new();
+        h.update(b"fiv-cache-key\0");
+        for part in [self.baker.as_bytes(), &self.version.to_le_bytes(), self.settings.as_bytes()] {
+            h.update(&(part.len() as u64).to_le_bytes());
+            h.update(part);
+        }
+        for (role, hash) in &self.inputs {
+            h.update(&(role.len() as u64).to_le_bytes());
+            h.update(role.as_bytes());
+            h.update(hash);
+        }
+        CacheKey(*h.finalize().as_bytes())
+    }
+
+    /// The index record: one `name value` line per component.
+    fn record(&self, identity: &str) -> String {
+        let mut s = format!("identity {identity}\nkey {}\nbaker {} v{}\nsettings {}\n", self.key(), self.baker, self.version, self.settings);
+        for (role, hash) in &self.inputs {
+            s.push_str(&format!("input {role} {}\n", CacheKey(*hash)));
+        }
+        s
+    }
+
+    /// What differs between a previously recorded recipe and this one.
+    fn explain_change(&self, previous: &str) -> String {
+        let mut old_baker = None;
+        let mut old_settings = None;
+        let mut old_inputs = Vec::new();
+        for line in previous.lines() {
+            if let Some(v) = line.strip_prefix("baker ") {
+                old_baker = Some(v.to_string());
+            } else if let Some(v) = line.strip_prefix("settings ") {
+                old_settings = Some(v.to_string());
+            } else if let Some(v) = line.strip_prefix("input ") {
+                if let Some((role, hash)) = v.rsplit_once(' ') {
+                    old_inputs.push((role.to_string(), hash.to_string()));
+                }
+            }
+        }
+        let baker = format!("{} v{}", self.baker, self.version);
+        if old_baker.as_deref() != Some(baker.as_str()) {
+            return format!("baker version changed ({} -> {baker})", old_baker.unwrap_or_default());
+        }
+        let changed: Vec<&str> = self
+            .inputs
+            .iter()
+            .filter(|(role, hash)| {
+                !old_inputs.iter().any(|(r, h)| r == role && *h == CacheKey(*hash).to_string())
+            })
+            .map(|(role, _)| role.as_str())
+            .collect();
+        if !changed.is_empty() {
+            return format!("input changed: {}", changed.join(", "));
+        }
+        if old_settings.as_deref() != Some(self.settings.as_str()) {
+            return format!(
+                "settings changed ({} -> {})",
+                old_settings.unwrap_or_default(),
+                self.settings
+            );
+        }
+        "missing (the entry was removed)".to_string()
+    }
+}
+
+/// Why an entry had to be baked.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum MissReason {
+    NeverBaked,
+    Changed(String),
+    Unusable(EntryProblem),
+}
+
+impl std::fmt::Display for MissReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MissReason::NeverBaked => write!(f, "missing (never baked)"),
+            MissReason::Changed(what) => write!(f, "{what}"),
+            MissReason::Unusable(p) => write!(f, "{p}"),
+        }
+    }
+}
+
+/// One entry as `fiv cache ls` shows it.
+#[derive(Debug, Clone)]
+pub struct EntryInfo {
+    pub key: Option<CacheKey>,
+    pub path: PathBuf,
+    pub bytes: u64,
+    /// The entry's metadata (what it belongs to), or what is wrong with it.
+    pub meta: Result<String, EntryProblem>,
+}
+
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+#[derive(Debug, Clone)]
+pub struct Cache {
+    dir: PathBuf,
+}
+
+impl Cache {
+    /// The cache folder: `explicit`, else `$FIV_CACHE_DIR`, else `cache/`.
+    pub fn resolve_dir(explicit: Option<&Path>) -> PathBuf {
+        explicit
+            .map(Path::to_path_buf)
+            .or_else(|| std::env::var_os(CACHE_DIR_ENV).map(PathBuf::from))
+            .unwrap_or_else(|| PathBuf::from("cache"))
+    }
+
+    pub fn open(dir: &Path) -> Result<Cache, CacheError> {
+        for sub in ["", "tmp", "index"] {
+            let d = dir.join(sub);
+            std::fs::create_dir_all(&d).map_err(|e| io_err(&d, e))?;
+        }
+        Ok(Cache {
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn entry_path(&self, key: &CacheKey) -> PathBuf {
+        self.dir.join(format!("{key}.fiv"))
+    }
+
+    fn index_path(&self, identity: &str) -> PathBuf {
+        self.dir.join("index").join(format!("{}.txt", blake3::hash(identity.as_bytes()).to_hex()))
+    }
+
+    /// The payload stored under `recipe`'s key, or why there is none usable.
+    pub fn get(&self, recipe: &Recipe, identity: &str) -> Result<Vec<u8>, MissReason> {
+        let key = recipe.key();
+        match std::fs::read(self.entry_path(&key)) {
+            Ok(bytes) => match entry::decode(&bytes, &key) {
+                Ok((_, payload)) => Ok(payload.to_vec()),
+                Err(problem) => Err(MissReason::Unusable(problem)),
+            },
+            Err(_) => Err(match std::fs::read_to_string(self.index_path(identity)) {
+                Ok(previous) => MissReason::Changed(recipe.explain_change(&previous)),
+                Err(_) => MissReason::NeverBaked,
+            }),
+        }
+    }
+
+    /// Stores a payload atomically and records the recipe for `identity`.
+    pub fn put(&self, recipe: &Recipe, identity: &str, meta: &str, payload: &[u8]) -> Result<(), CacheError> {
+        let key = recipe.key();
+        let bytes = entry::encode(&key, meta, payload);
+        let target = self.entry_path(&key);
+        self.write_atomically(&target, &bytes, |existing| {
+            // First complete entry wins: an identical key means identical content.
+            std::fs::read(existing).is_ok_and(|b| entry::decode(&b, &key).is_ok())
+        })?;
+        let index = self.index_path(identity);
+        self.write_atomically(&index, recipe.record(identity).as_bytes(), |_| false)
+    }
+
+    /// Records that `identity` now uses `recipe` (after a hit under a new name or path), so a
+    /// later miss explains itself against the right recipe. Best effort: the index only explains.
+    pub fn note(&self, recipe: &Recipe, identity: &str) {
+        let index = self.index_path(identity);
+        let record = recipe.record(identity);
+        if std::fs::read_to_string(&index).ok().as_deref() != Some(record.as_str()) {
+            let _ = self.write_atomically(&index, record.as_bytes(), |_| false);
+        }
+    }
+
+    fn write_atomically(&self, target: &Path, bytes: &[u8], keep_existing: impl Fn(&Path) -> bool) -> Result<(), CacheError> {
+        use std::io::Write;
+        let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let tmp = self.dir.join("tmp").join(format!(
+            "{name}.{}.{}.part",
+            std::process::id(),
+            TEMP_COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        let result = (|| {
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(bytes)?;
+            f.sync_all()?;
+            if target.exists() && keep_existing(target) {
+                std::fs::remove_file(&tmp)?;
+                return Ok(());
+            }
+            std::fs::rename(&tmp, target)
+        })();
+        result.map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            io_err(target, e)
+        })
+    }
+
+    /// Every entry file, sorted by name, with its metadata or its problem.
+    pub fn entries(&self) -> Result<Vec<EntryInfo>, CacheError> {
+        let mut out = Vec::new();
+        let rd = std::fs::read_dir(&self.dir).map_err(|e| io_err(&self.dir, e))?;
+        for item in rd.flatten() {
+            let path = item.path();
+            if path.extension().and_then(|e| e.to_str()) != Some("fiv") {
+                continue;
+            }
+            let key = path.file_stem().and_then(|s| s.to_str()).and_then(CacheKey::from_hex);
+            let bytes = std::fs::read(&path).unwrap_or_default();
+            let meta = match key {
+                Some(k) => entry::decode(&bytes, &k).map(|(m, _)| m.to_string()),
+                None => Err(EntryProblem::Corrupt("file name is not a cache key".into())),
+            };
+            out.push(EntryInfo {
+                key,
+                path,
+                bytes: bytes.len() as u64,
+                meta,
+            });
+        }
+        out.sort_by(|a, b| a.path.cmp(&b.path));
+        Ok(out)
+    }
+
+    /// Deletes every entry, index record and leftover temporary file; returns bytes freed.
+    pub fn clean(&self) -> Result<u64, CacheError> {
+        let mut freed = 0;
+        for e in self.entries()? {
+            std::fs::remove_file(&e.path).map_err(|err| io_err(&e.path, err))?;
+            freed += e.bytes;
+        }
+        for sub in ["tmp", "index"] {
+            let d = self.dir.join(sub);
+            for item in std::fs::read_dir(&d).map_err(|e| io_err(&d, e))?.flatten() {
+                freed += item.metadata().map_or(0, |m| m.len());
+                let _ = std::fs::remove_file(item.path());
+            }
+        }
+        Ok(freed)
+    }
+
+    /// Deletes entries whose key is not in `keep` (and unusable ones, and leftover temporary
+    /// files); returns the removed entries.
+    pub fn gc(&self, keep: &HashSet<CacheKey>) -> Result<Vec<EntryInfo>, CacheError> {
+        let mut removed = Vec::new();
+        for e in self.entries()? {
+            let needed = e.meta.is_ok() && e.key.is_some_and(|k| keep.contains(&k));
+            if !needed {
+                std::fs::remove_file(&e.path).map_err(|err| io_err(&e.path, err))?;
+                removed.push(e);
+            }
+        }
+        let tmp = self.dir.join("tmp");
+        for item in std::fs::read_dir(&tmp).map_err(|e| io_err(&tmp, e))?.flatten() {
+            let _ = std::fs::remove_file(item.path());
+        }
+        Ok(removed)
+    }
+}
