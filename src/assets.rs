@@ -29,7 +29,10 @@ pub const SELF_SHADOW_VERSION: u32 = 1;
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
     Reused,
-    Baked { reason: MissReason, stats: BakeStats },
+    Baked {
+        reason: MissReason,
+        stats: BakeStats,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -83,25 +86,38 @@ impl AssetCache {
             return Ok(*h);
         }
         let h = hash_file(path)?;
-        self.hashes.lock().expect("hash memo").insert(path.to_path_buf(), h);
+        self.hashes
+            .lock()
+            .expect("hash memo")
+            .insert(path.to_path_buf(), h);
         Ok(h)
     }
 
     fn env_settings(scene: &ResolvedScene) -> String {
         let e = &scene.desc.environment;
-        format!("rotation_y={} intensity={} cube={}", e.rotation_y, e.intensity, e.cube_size)
+        format!(
+            "rotation_y={} intensity={} cube={}",
+            e.rotation_y, e.intensity, e.cube_size
+        )
     }
 
     /// Everything `scene` needs, deduplicated across instances. `meshes` are its imported meshes
     /// (their source files are inputs of the grids).
-    pub fn plan(&self, scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Result<Vec<AssetJob>, CacheError> {
+    pub fn plan(
+        &self,
+        scene: &ResolvedScene,
+        meshes: &[Arc<Mesh>],
+    ) -> Result<Vec<AssetJob>, CacheError> {
         let env_hash = self.hash(&scene.environment)?;
         let env_settings = Self::env_settings(scene);
         let env_name = file_name(&scene.environment);
         let mut jobs = vec![AssetJob {
             kind: "env-products",
             name: format!("environment products of {env_name} ({env_settings})"),
-            identity: format!("env-products env={} {env_settings}", scene.environment.display()),
+            identity: format!(
+                "env-products env={} {env_settings}",
+                scene.environment.display()
+            ),
             recipe: Recipe {
                 baker: "env-products",
                 version: ENV_PRODUCTS_VERSION,
@@ -115,7 +131,10 @@ impl AssetCache {
         let mut seen: Vec<(&'static str, usize, [u32; 3])> = Vec::new();
         for o in &scene.objects {
             let shape = shape_of(o.scale);
-            let wanted = [("occluder-grid", o.casts_shadows), ("self-shadow", o.self_shadows)];
+            let wanted = [
+                ("occluder-grid", o.casts_shadows),
+                ("self-shadow", o.self_shadows),
+            ];
             for (kind, on) in wanted {
                 let tag = (kind, o.mesh, shape.to_array().map(f32::to_bits));
                 if !on || seen.contains(&tag) {
@@ -125,17 +144,30 @@ impl AssetCache {
                 let mesh_path = &scene.meshes[o.mesh];
                 let mut inputs = vec![("env".to_string(), env_hash)];
                 for (n, file) in meshes[o.mesh].source_files.iter().enumerate() {
-                    let role = if n == 0 { "mesh".to_string() } else { format!("mesh sidecar {n}") };
+                    let role = if n == 0 {
+                        "mesh".to_string()
+                    } else {
+                        format!("mesh sidecar {n}")
+                    };
                     inputs.push((role, self.hash(file)?));
                 }
                 let (settings, version, what) = match kind {
                     "occluder-grid" => (
-                        format!("{} storage={:?} shape={:?} env: {env_settings}", spec.canonical(), fiv.storage, shape.to_array()),
+                        format!(
+                            "{} storage={:?} shape={:?} env: {env_settings}",
+                            spec.canonical(),
+                            fiv.storage,
+                            shape.to_array()
+                        ),
                         OCCLUDER_GRID_VERSION,
                         format!("{} occluder grid", fiv.grid),
                     ),
                     _ => (
-                        format!("storage={:?} shape={:?} env: {env_settings}", fiv.storage, shape.to_array()),
+                        format!(
+                            "storage={:?} shape={:?} env: {env_settings}",
+                            fiv.storage,
+                            shape.to_array()
+                        ),
                         SELF_SHADOW_VERSION,
                         "self-shadow FIVs".to_string(),
                     ),
@@ -149,7 +181,12 @@ impl AssetCache {
                         scene.environment.display(),
                         shape.to_array()
                     ),
-                    recipe: Recipe { baker: kind, version, settings, inputs },
+                    recipe: Recipe {
+                        baker: kind,
+                        version,
+                        settings,
+                        inputs,
+                    },
                     mesh: Some((o.mesh, shape)),
                 });
             }
@@ -178,13 +215,19 @@ impl AssetCache {
                     };
                     return Ok((value, report));
                 }
-                Err(why) => MissReason::Unusable(crate::cache::EntryProblem::Corrupt(format!("payload: {why}"))),
+                Err(why) => MissReason::Unusable(crate::cache::EntryProblem::Corrupt(format!(
+                    "payload: {why}"
+                ))),
             },
             Err(reason) => reason,
         };
         let (value, payload, stats) = bake();
-        let meta = format!("kind: {}\nfor: {}\nidentity: {}\nsettings: {}\n", job.kind, job.name, job.identity, job.recipe.settings);
-        self.cache.put(&job.recipe, &job.identity, &meta, &payload)?;
+        let meta = format!(
+            "kind: {}\nfor: {}\nidentity: {}\nsettings: {}\n",
+            job.kind, job.name, job.identity, job.recipe.settings
+        );
+        self.cache
+            .put(&job.recipe, &job.identity, &meta, &payload)?;
         let report = AssetReport {
             kind: job.kind,
             name: job.name.clone(),
@@ -210,9 +253,18 @@ impl AssetCache {
             let (total, _) = r.fivs(Some(1))?;
             r.finish()?;
             if radiance.n != cube_size {
-                return Err(format!("cube size {} where {cube_size} was asked", radiance.n));
+                return Err(format!(
+                    "cube size {} where {cube_size} was asked",
+                    radiance.n
+                ));
             }
-            Ok(EnvLighting::from_parts(radiance, irradiance, total[0], map.clone(), placement))
+            Ok(EnvLighting::from_parts(
+                radiance,
+                irradiance,
+                total[0],
+                map.clone(),
+                placement,
+            ))
         };
         self.get_or_bake(job, decode, || {
             let start = std::time::Instant::now();
@@ -295,5 +347,8 @@ impl AssetCache {
 }
 
 fn file_name(p: &Path) -> String {
-    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
 }

@@ -159,7 +159,12 @@ fn render(args: &RenderArgs, cache_dir: &Path, quiet: bool) -> Result<()> {
     Ok(())
 }
 
-fn render_one(args: &RenderArgs, scene_path: &Path, assets: &AssetCache, quiet: bool) -> Result<()> {
+fn render_one(
+    args: &RenderArgs,
+    scene_path: &Path,
+    assets: &AssetCache,
+    quiet: bool,
+) -> Result<()> {
     let prepared = prepare(load_scene(scene_path)?, Some(assets))?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
@@ -223,7 +228,11 @@ fn describe(report: &AssetReport) -> String {
         Outcome::Reused => format!("reused {} ({size})", report.name),
         Outcome::Baked { reason, stats } => {
             let rays = if stats.rays > 0 {
-                format!(", {:.3e} rays, {:.3e} rays/s", stats.rays as f64, stats.rays_per_second())
+                format!(
+                    ", {:.3e} rays, {:.3e} rays/s",
+                    stats.rays as f64,
+                    stats.rays_per_second()
+                )
             } else {
                 String::new()
             };
@@ -288,7 +297,8 @@ fn bake(scenes: &[PathBuf], cache_dir: &Path, quiet: bool) -> Result<()> {
         bar: std::sync::Mutex::new(ProgressBar::hidden()),
     };
     let mut done = std::collections::HashSet::new();
-    let (mut baked, mut reused, mut failed, mut bytes_written, mut bytes_total) = (0, 0, 0, 0u64, 0u64);
+    let (mut baked, mut reused, mut failed, mut bytes_written, mut bytes_total) =
+        (0, 0, 0, 0u64, 0u64);
     for scene_path in scenes {
         let result = load_scene(scene_path)
             .map_err(fiv::pipeline::Error::from)
@@ -349,7 +359,9 @@ fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()> {
             let entries = cache.entries()?;
             let total: u64 = entries.iter().map(|e| e.bytes).sum();
             for e in &entries {
-                let key = e.key.map_or("?".repeat(16), |k| k.to_string()[..16].to_string());
+                let key = e
+                    .key
+                    .map_or("?".repeat(16), |k| k.to_string()[..16].to_string());
                 match &e.meta {
                     Ok(meta) => {
                         let field = |name: &str| {
@@ -361,10 +373,17 @@ fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()> {
                         };
                         println!("{key}  {:>10}  {}", format_bytes(e.bytes), field("for:"));
                     }
-                    Err(problem) => println!("{key}  {:>10}  DAMAGED: {problem}", format_bytes(e.bytes)),
+                    Err(problem) => {
+                        println!("{key}  {:>10}  DAMAGED: {problem}", format_bytes(e.bytes))
+                    }
                 }
             }
-            println!("{} entries, {} in {}", entries.len(), format_bytes(total), cache.dir().display());
+            println!(
+                "{} entries, {} in {}",
+                entries.len(),
+                format_bytes(total),
+                cache.dir().display()
+            );
         }
         CacheAction::Verify => {
             let entries = cache.entries()?;
@@ -375,13 +394,21 @@ fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()> {
                 }
             }
             if !bad.is_empty() {
-                bail!("{} of {} entries are damaged (they will be rebaked when needed)", bad.len(), entries.len());
+                bail!(
+                    "{} of {} entries are damaged (they will be rebaked when needed)",
+                    bad.len(),
+                    entries.len()
+                );
             }
             println!("{} entries OK", entries.len());
         }
         CacheAction::Clean => {
             let freed = cache.clean()?;
-            println!("removed everything in {} ({} freed)", cache.dir().display(), format_bytes(freed));
+            println!(
+                "removed everything in {} ({} freed)",
+                cache.dir().display(),
+                format_bytes(freed)
+            );
         }
         CacheAction::Gc { scenes } => {
             let assets = AssetCache::open(cache_dir)?;
@@ -397,7 +424,12 @@ fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()> {
             for e in &removed {
                 println!("removed {}", e.path.display());
             }
-            println!("kept {} needed assets, removed {} entries ({})", keep.len(), removed.len(), format_bytes(freed));
+            println!(
+                "kept {} needed assets, removed {} entries ({})",
+                keep.len(),
+                removed.len(),
+                format_bytes(freed)
+            );
         }
     }
     Ok(())

@@ -99,13 +99,20 @@ impl ImportedScene {
     }
 
     /// The environment products, through the cache when one is given.
-    pub fn lighting(&self, assets: Option<&AssetCache>) -> Result<(EnvLighting, Option<AssetReport>), Error> {
+    pub fn lighting(
+        &self,
+        assets: Option<&AssetCache>,
+    ) -> Result<(EnvLighting, Option<AssetReport>), Error> {
         let n = self.scene.desc.environment.cube_size as usize;
         match assets {
-            None => Ok((EnvLighting::new(self.map.clone(), self.placement(), n), None)),
+            None => Ok((
+                EnvLighting::new(self.map.clone(), self.placement(), n),
+                None,
+            )),
             Some(cache) => {
                 let jobs = cache.plan(&self.scene, &self.meshes)?;
-                let (env, report) = cache.env_products(&jobs[0], self.map.clone(), self.placement(), n)?;
+                let (env, report) =
+                    cache.env_products(&jobs[0], self.map.clone(), self.placement(), n)?;
                 Ok((env, Some(report)))
             }
         }
@@ -238,7 +245,8 @@ pub fn bake_scene(
     let n = imported.scene.desc.environment.cube_size as usize;
     let mut reports = Vec::new();
     observer.start(&jobs[0], 1);
-    let (env, report) = assets.env_products(&jobs[0], imported.map.clone(), imported.placement(), n)?;
+    let (env, report) =
+        assets.env_products(&jobs[0], imported.map.clone(), imported.placement(), n)?;
     observer.finish(&report);
     if done.insert(report.key) {
         reports.push(report);
@@ -248,14 +256,20 @@ pub fn bake_scene(
         if done.contains(&job.recipe.key()) {
             continue;
         }
-        let Some((mesh_index, _)) = job.mesh else { continue };
+        let Some((mesh_index, _)) = job.mesh else {
+            continue;
+        };
         let mesh = &imported.meshes[mesh_index];
         let report = if job.kind == "occluder-grid" {
             observer.start(job, imported.scene.desc.fiv.grid.samples());
-            assets.occluder_grid(job, mesh, &env, &imported.scene, &progress)?.1
+            assets
+                .occluder_grid(job, mesh, &env, &imported.scene, &progress)?
+                .1
         } else {
             observer.start(job, mesh.positions.len() as u64);
-            assets.self_shadow(job, mesh, &env, &imported.scene, &progress)?.1
+            assets
+                .self_shadow(job, mesh, &env, &imported.scene, &progress)?
+                .1
         };
         observer.finish(&report);
         done.insert(report.key);

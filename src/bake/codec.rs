@@ -53,18 +53,31 @@ impl<'a> Reader<'a> {
         Reader { bytes, at: 0 }
     }
     fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
-        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len()).ok_or_else(|| {
-            format!("payload truncated: needs {} bytes at offset {}, has {}", n, self.at, self.bytes.len())
-        })?;
+        let end = self
+            .at
+            .checked_add(n)
+            .filter(|&e| e <= self.bytes.len())
+            .ok_or_else(|| {
+                format!(
+                    "payload truncated: needs {} bytes at offset {}, has {}",
+                    n,
+                    self.at,
+                    self.bytes.len()
+                )
+            })?;
         let s = &self.bytes[self.at..end];
         self.at = end;
         Ok(s)
     }
     pub fn u32(&mut self) -> Result<u32, String> {
-        Ok(u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))
+        Ok(u32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
     }
     pub fn f32(&mut self) -> Result<f32, String> {
-        Ok(f32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))
+        Ok(f32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
     }
     pub fn vec3(&mut self) -> Result<Vec3, String> {
         Ok(Vec3::new(self.f32()?, self.f32()?, self.f32()?))
@@ -77,7 +90,10 @@ impl<'a> Reader<'a> {
         };
         let len = self.u32()? as usize;
         if expected_len.is_some_and(|e| e != len) {
-            return Err(format!("{len} FIVs where {} were expected", expected_len.unwrap_or(0)));
+            return Err(format!(
+                "{len} FIVs where {} were expected",
+                expected_len.unwrap_or(0)
+            ));
         }
         let width = match storage {
             Storage::F32 => 4,
@@ -85,7 +101,10 @@ impl<'a> Reader<'a> {
         };
         let raw = self.take(len.checked_mul(9 * width).ok_or("FIV count overflows")?)?;
         let values: Vec<f32> = match storage {
-            Storage::F32 => raw.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().expect("4"))).collect(),
+            Storage::F32 => raw
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes(c.try_into().expect("4")))
+                .collect(),
             Storage::F16 => raw
                 .chunks_exact(2)
                 .map(|c| f16::from_le_bytes(c.try_into().expect("2")).to_f32())
@@ -102,14 +121,19 @@ impl<'a> Reader<'a> {
         if n == 0 || n > 4096 {
             return Err(format!("cube size {n} out of range"));
         }
-        let texels = (0..6 * n * n).map(|_| self.vec3()).collect::<Result<_, _>>()?;
+        let texels = (0..6 * n * n)
+            .map(|_| self.vec3())
+            .collect::<Result<_, _>>()?;
         Ok(CubeMap { n, texels })
     }
     pub fn finish(self) -> Result<(), String> {
         if self.at == self.bytes.len() {
             Ok(())
         } else {
-            Err(format!("{} unexpected bytes after the payload", self.bytes.len() - self.at))
+            Err(format!(
+                "{} unexpected bytes after the payload",
+                self.bytes.len() - self.at
+            ))
         }
     }
 }
@@ -125,9 +149,14 @@ fn spacing_code(s: RadialSpacing) -> u32 {
 pub fn encode_grid(grid: &FivGrid, storage: Storage) -> Vec<u8> {
     let mut w = Writer::default();
     let s = &grid.spec;
-    [s.size.theta, s.size.phi, s.size.rho, spacing_code(s.spacing)]
-        .into_iter()
-        .for_each(|v| w.u32(v));
+    [
+        s.size.theta,
+        s.size.phi,
+        s.size.rho,
+        spacing_code(s.spacing),
+    ]
+    .into_iter()
+    .for_each(|v| w.u32(v));
     w.f32(s.rho_min_factor);
     w.f32(s.rho_max_factor);
     w.vec3(grid.center);
@@ -165,7 +194,16 @@ pub fn decode_grid(bytes: &[u8]) -> Result<(FivGrid, Storage), String> {
     let valid = (0..n).map(|i| bits[i / 8] & (1 << (i % 8)) != 0).collect();
     let (data, storage) = r.fivs(Some(n))?;
     r.finish()?;
-    Ok((FivGrid { spec, center, radius, data, valid }, storage))
+    Ok((
+        FivGrid {
+            spec,
+            center,
+            radius,
+            data,
+            valid,
+        },
+        storage,
+    ))
 }
 
 /// Largest error f16 storage adds to a set of FIVs, relative to their largest component.

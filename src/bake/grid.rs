@@ -74,9 +74,17 @@ impl GridSpec {
     /// φ and ρ clamped to the grid (inside `ρ_min` clamps to the first shell).
     pub fn continuous_index(&self, q: Vec3, r: f32) -> [f32; 3] {
         let rho = q.length();
-        let (nt, np, nr) = (self.size.theta as f32, self.size.phi as f32, self.size.rho as f32);
+        let (nt, np, nr) = (
+            self.size.theta as f32,
+            self.size.phi as f32,
+            self.size.rho as f32,
+        );
         let theta = q.y.atan2(q.x).rem_euclid(std::f32::consts::TAU);
-        let phi = if rho > 0.0 { (q.z / rho).clamp(-1.0, 1.0).acos() } else { 0.0 };
+        let phi = if rho > 0.0 {
+            (q.z / rho).clamp(-1.0, 1.0).acos()
+        } else {
+            0.0
+        };
         let (lo, hi) = (self.rho_min_factor * r, self.rho_max_factor * r);
         let rho = rho.clamp(lo, hi);
         let t = match self.spacing {
@@ -145,7 +153,10 @@ mod tests {
         // 0.28 / 1.08 / 2.17 / 8.56 / 34.0 MiB at f32 (algorithms.md §1.4).
         let mib: Vec<f64> = GridSize::PRESETS
             .iter()
-            .map(|&s| GridSpec::new(s, RadialSpacing::Geometric).data_bytes(Storage::F32) as f64 / 1048576.0)
+            .map(|&s| {
+                GridSpec::new(s, RadialSpacing::Geometric).data_bytes(Storage::F32) as f64
+                    / 1048576.0
+            })
             .collect();
         // The thesis's figures are these truncated to two decimals.
         let thesis = [0.28, 1.08, 2.17, 8.56, 34.01];
@@ -159,25 +170,54 @@ mod tests {
 
     #[test]
     fn geometric_shells_follow_the_note() {
-        let spec = GridSpec::new(GridSize { theta: 32, phi: 17, rho: 15 }, RadialSpacing::Geometric);
+        let spec = GridSpec::new(
+            GridSize {
+                theta: 32,
+                phi: 17,
+                rho: 15,
+            },
+            RadialSpacing::Geometric,
+        );
         // 0.20, 0.26, 0.34, ... 8.00 R (algorithms.md §1.4).
-        let expected = [0.20, 0.26, 0.34, 0.44, 0.57, 0.75, 0.97, 1.26, 1.65, 2.14, 2.79, 3.63, 4.72, 6.15, 8.00];
+        let expected = [
+            0.20, 0.26, 0.34, 0.44, 0.57, 0.75, 0.97, 1.26, 1.65, 2.14, 2.79, 3.63, 4.72, 6.15,
+            8.00,
+        ];
         for (k, e) in expected.iter().enumerate() {
-            assert!((spec.rho(k, 1.0) - e).abs() < 0.006, "shell {k}: {}", spec.rho(k, 1.0));
+            assert!(
+                (spec.rho(k, 1.0) - e).abs() < 0.006,
+                "shell {k}: {}",
+                spec.rho(k, 1.0)
+            );
         }
     }
 
     #[test]
     fn continuous_index_inverts_sample_positions() {
-        for spacing in [RadialSpacing::Linear, RadialSpacing::Geometric, RadialSpacing::InverseDistance] {
-            let spec = GridSpec::new(GridSize { theta: 16, phi: 9, rho: 6 }, spacing);
+        for spacing in [
+            RadialSpacing::Linear,
+            RadialSpacing::Geometric,
+            RadialSpacing::InverseDistance,
+        ] {
+            let spec = GridSpec::new(
+                GridSize {
+                    theta: 16,
+                    phi: 9,
+                    rho: 6,
+                },
+                spacing,
+            );
             for k in 0..6 {
                 for j in 1..8 {
                     for i in 0..16 {
                         let [fi, fj, fk] = spec.continuous_index(spec.offset(i, j, k, 2.0), 2.0);
                         let di = (fi - i as f32).abs().min(16.0 - (fi - i as f32).abs());
-                        assert!(di < 1e-3 && (fj - j as f32).abs() < 1e-3 && (fk - k as f32).abs() < 1e-3,
-                            "{spacing:?} ({i},{j},{k}) -> ({fi},{fj},{fk})");
+                        assert!(
+                            di < 1e-3
+                                && (fj - j as f32).abs() < 1e-3
+                                && (fk - k as f32).abs() < 1e-3,
+                            "{spacing:?} ({i},{j},{k}) -> ({fi},{fj},{fk})"
+                        );
                     }
                 }
             }

@@ -18,6 +18,8 @@ use super::grid::{FivGrid, GridSpec};
 use crate::env::{EnvLighting, Fiv};
 use crate::import::Mesh;
 use crate::raycast::{Instance, RayScene};
+use obvhs::ray::Ray;
+use obvhs::triangle::Triangle;
 
 /// What a bake cost.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -34,16 +36,17 @@ impl BakeStats {
     }
 }
 
-/// Directions of the inside/outside vote: the six axes and a diagonal (an odd count, no ties).
-const VOTE_DIRECTIONS: [Vec3; 7] = [
-    Vec3::X,
-    Vec3::NEG_X,
-    Vec3::Y,
-    Vec3::NEG_Y,
-    Vec3::Z,
-    Vec3::NEG_Z,
-    Vec3::new(0.577_350_3, 0.577_350_3, 0.577_350_3),
-];
+/// Directions of the inside/outside vote: 7 (odd, so no ties) spread over the sphere on a
+/// golden-angle spiral, away from the axes and coordinate planes where a mesh's edges often lie
+/// exactly (a ray through an edge can slip between two triangles).
+fn vote_directions() -> [Vec3; 7] {
+    std::array::from_fn(|k| {
+        let z = 1.0 - 2.0 * (k as f32 + 0.5) / 7.0;
+        let r = (1.0 - z * z).sqrt();
+        let a = 2.399_963 * k as f32 + 0.3;
+        Vec3::new(r * a.cos(), r * a.sin(), z)
+    })
+}
 
 /// The lit texels of an environment as `(direction, L·Δω)`: dark texels never cast rays.
 pub fn lit_texels(env: &EnvLighting) -> Vec<(Vec3, Vec3)> {
@@ -68,13 +71,21 @@ impl Occluder {
     /// normalised so its largest axis is 1); `Vec3::ONE` for uniformly scaled objects.
     pub fn new(mesh: Arc<Mesh>, shape: Vec3) -> Occluder {
         let transform = Affine3A::from_scale(shape);
-        let points: Vec<Vec3> = mesh.positions.iter().map(|&p| transform.transform_point3(p)).collect();
+        let points: Vec<Vec3> = mesh
+            .positions
+            .iter()
+            .map(|&p| transform.transform_point3(p))
+            .collect();
         let (lo, hi) = points.iter().fold(
             (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
             |(lo, hi), &p| (lo.min(p), hi.max(p)),
         );
         let center = (lo + hi) * 0.5;
-        let radius = points.iter().map(|p| p.distance(center)).fold(0.0f32, f32::max).max(1e-6);
+        let radius = points
+            .iter()
+            .map(|p| p.distance(center))
+            .fold(0.0f32, f32::max)
+            .max(1e-6);
         let scene = RayScene::new(vec![Instance {
             name: "occluder".into(),
             mesh,
@@ -84,7 +95,11 @@ impl Occluder {
             casts_shadows: true,
             self_shadows: true,
         }]);
-        Occluder { scene, center, radius }
+        Occluder {
+            scene,
+            center,
+            radius,
+        }
     }
 
     /// Whether `x` is inside the (closed) mesh: most vote rays first hit a back face.
@@ -92,7 +107,8 @@ impl Occluder {
         if x.distance(self.center) >= self.radius {
             return false;
         }
-        let back = VOTE_DIRECTIONS
+        let directions = vote_directions();
+        let back = directions
             .iter()
             .filter(|&&d| {
                 self.scene
@@ -100,11 +116,19 @@ impl Occluder {
                     .is_some_and(|h| h.geometric_normal.dot(d) > 0.0)
             })
             .count();
-        back * 2 > VOTE_DIRECTIONS.len()
+        back * 2 > directions.len()
     }
 
-    /// `FIV_occ` at `x` and the rays it took. Rays start `eps` along their direction.
-    pub fn fiv_at(&self, x: Vec3, lit: &[(Vec3, Vec3)], eps: f32) -> (Fiv, u64) {
+    /// `FIV_occ` at `x` and the rays it took. Rays start `eps` along their direction. Each ray
+    /// is first tried against `first` (triangles likely to block it, such as a vertex's own
+    /// ring) and only then against the BVH: a hit is a hit, so the result is the same.
+    pub fn fiv_at(
+        &self,
+        x: Vec3,
+        lit: &[(Vec3, Vec3)],
+        eps: f32,
+        first: &[Triangle],
+    ) -> (Fiv, u64) {
         let to_centre = self.center - x;
         let dist = to_centre.length();
         // Outside the bounding sphere only the cone towards it can be blocked.
@@ -121,7 +145,10 @@ impl Occluder {
                 }
             }
             rays += 1;
-            if self.scene.blocked(x + d * eps, d) {
+            let origin = x + d * eps;
+            let ray = Ray::new(origin.into(), d.into(), 0.0, f32::INFINITY);
+            let near_hit = first.iter().any(|t| t.intersect(&ray) < f32::INFINITY);
+            if near_hit || self.scene.blocked(origin, d) {
                 let d = d.as_dvec3();
                 acc[0] += d * w.x as f64;
                 acc[1] += d * w.y as f64;
@@ -143,7 +170,11 @@ pub fn bake_occluder_grid(
     let start = Instant::now();
     let lit = lit_texels(env);
     let eps = 1e-4 * occluder.radius;
-    let (nt, np, nr) = (spec.size.theta as usize, spec.size.phi as usize, spec.size.rho as usize);
+    let (nt, np, nr) = (
+        spec.size.theta as usize,
+        spec.size.phi as usize,
+        spec.size.rho as usize,
+    );
     // Distinct sample points: every (i, j, k) except that a pole row is one point.
     let mut jobs: Vec<(usize, usize, usize)> = Vec::with_capacity(spec.samples());
     for k in 0..nr {
@@ -162,7 +193,7 @@ pub fn bake_occluder_grid(
                 inside.fetch_add(1, Ordering::Relaxed);
                 (Fiv::default(), false)
             } else {
-                let (fiv, n) = occluder.fiv_at(x, &lit, eps);
+                let (fiv, n) = occluder.fiv_at(x, &lit, eps, &[]);
                 rays.fetch_add(n, Ordering::Relaxed);
                 (fiv, true)
             };
@@ -173,7 +204,11 @@ pub fn bake_occluder_grid(
     let mut data = vec![Fiv::default(); spec.samples()];
     let mut valid = vec![false; spec.samples()];
     for (&(i, j, k), &(fiv, ok)) in jobs.iter().zip(&results) {
-        let columns = if j == 0 || j == np - 1 { 0..nt } else { i..i + 1 };
+        let columns = if j == 0 || j == np - 1 {
+            0..nt
+        } else {
+            i..i + 1
+        };
         for c in columns {
             data[spec.index(c, j, k)] = fiv;
             valid[spec.index(c, j, k)] = ok;

@@ -5,7 +5,8 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
+use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
 use super::occluder::{lit_texels, BakeStats, Occluder};
@@ -23,17 +24,39 @@ pub fn bake_self_shadow(
     let (mesh, transform) = (&instance.mesh, instance.transform);
     let normal_matrix = transform.matrix3.inverse().transpose();
     let eps = 1e-4 * occluder.radius;
-    let rays = AtomicU64::new(0);
-    let fivs = mesh
+    let world: Vec<Vec3A> = mesh
         .positions
-        .par_iter()
-        .zip(&mesh.normals)
-        .map(|(&p, &n)| {
-            let x = transform.transform_point3(p);
-            let n: Vec3 = (normal_matrix * n).normalize_or(Vec3::Y);
+        .iter()
+        .map(|&p| transform.transform_point3a(p.into()))
+        .collect();
+    // The triangles around each vertex: rays into the surface nearly always hit one of them,
+    // which is far cheaper to find than by traversing the BVH.
+    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); mesh.positions.len()];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for &v in tri {
+            ring[v as usize].push(t as u32);
+        }
+    }
+    let rays = AtomicU64::new(0);
+    let fivs = (0..mesh.positions.len())
+        .into_par_iter()
+        .map(|v| {
+            let x = Vec3::from(world[v]);
+            let n: Vec3 = (normal_matrix * mesh.normals[v]).normalize_or(Vec3::Y);
+            let near: Vec<Triangle> = ring[v]
+                .iter()
+                .map(|&t| {
+                    let [a, b, c] = mesh.triangles[t as usize];
+                    Triangle {
+                        v0: world[a as usize],
+                        v1: world[b as usize],
+                        v2: world[c as usize],
+                    }
+                })
+                .collect();
             // A surface point is inside the bounding sphere, so every direction is cast (the
             // lower hemisphere is blocked by the object itself).
-            let (fiv, count) = occluder.fiv_at(x + n * eps, &lit, eps);
+            let (fiv, count) = occluder.fiv_at(x + n * eps, &lit, eps, &near);
             rays.fetch_add(count, Ordering::Relaxed);
             progress(1);
             fiv

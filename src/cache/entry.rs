@@ -63,7 +63,9 @@ pub fn parse_header(bytes: &[u8]) -> Result<Header, EntryProblem> {
         )));
     }
     if &bytes[..8] != MAGIC {
-        return Err(EntryProblem::Corrupt("not a fiv cache entry (bad magic)".into()));
+        return Err(EntryProblem::Corrupt(
+            "not a fiv cache entry (bad magic)".into(),
+        ));
     }
     let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().expect("4 bytes"));
     let version = u32_at(8);
@@ -79,7 +81,10 @@ pub fn parse_header(bytes: &[u8]) -> Result<Header, EntryProblem> {
 }
 
 /// Checks a whole entry and returns `(metadata, payload)`.
-pub fn decode<'a>(bytes: &'a [u8], expected: &CacheKey) -> Result<(&'a str, &'a [u8]), EntryProblem> {
+pub fn decode<'a>(
+    bytes: &'a [u8],
+    expected: &CacheKey,
+) -> Result<(&'a str, &'a [u8]), EntryProblem> {
     let header = parse_header(bytes)?;
     if header.key != *expected {
         return Err(EntryProblem::Corrupt(format!(
@@ -99,6 +104,7 @@ pub fn decode<'a>(bytes: &'a [u8], expected: &CacheKey) -> Result<(&'a str, &'a 
         return Err(EntryProblem::Corrupt("checksum mismatch".into()));
     }
     let (meta, payload) = body.split_at(header.meta_len);
-    let meta = std::str::from_utf8(meta).map_err(|_| EntryProblem::Corrupt("metadata is not UTF-8".into()))?;
+    let meta = std::str::from_utf8(meta)
+        .map_err(|_| EntryProblem::Corrupt("metadata is not UTF-8".into()))?;
     Ok((meta, payload))
 }

@@ -84,7 +84,11 @@ impl Recipe {
     pub fn key(&self) -> CacheKey {
         let mut h = blake3::Hasher::new();
         h.update(b"fiv-cache-key\0");
-        for part in [self.baker.as_bytes(), &self.version.to_le_bytes(), self.settings.as_bytes()] {
+        for part in [
+            self.baker.as_bytes(),
+            &self.version.to_le_bytes(),
+            self.settings.as_bytes(),
+        ] {
             h.update(&(part.len() as u64).to_le_bytes());
             h.update(part);
         }
@@ -98,7 +102,13 @@ impl Recipe {
 
     /// The index record: one `name value` line per component.
     fn record(&self, identity: &str) -> String {
-        let mut s = format!("identity {identity}\nkey {}\nbaker {} v{}\nsettings {}\n", self.key(), self.baker, self.version, self.settings);
+        let mut s = format!(
+            "identity {identity}\nkey {}\nbaker {} v{}\nsettings {}\n",
+            self.key(),
+            self.baker,
+            self.version,
+            self.settings
+        );
         for (role, hash) in &self.inputs {
             s.push_str(&format!("input {role} {}\n", CacheKey(*hash)));
         }
@@ -123,13 +133,18 @@ impl Recipe {
         }
         let baker = format!("{} v{}", self.baker, self.version);
         if old_baker.as_deref() != Some(baker.as_str()) {
-            return format!("baker version changed ({} -> {baker})", old_baker.unwrap_or_default());
+            return format!(
+                "baker version changed ({} -> {baker})",
+                old_baker.unwrap_or_default()
+            );
         }
         let changed: Vec<&str> = self
             .inputs
             .iter()
             .filter(|(role, hash)| {
-                !old_inputs.iter().any(|(r, h)| r == role && *h == CacheKey(*hash).to_string())
+                !old_inputs
+                    .iter()
+                    .any(|(r, h)| r == role && *h == CacheKey(*hash).to_string())
             })
             .map(|(role, _)| role.as_str())
             .collect();
@@ -210,7 +225,10 @@ impl Cache {
     }
 
     fn index_path(&self, identity: &str) -> PathBuf {
-        self.dir.join("index").join(format!("{}.txt", blake3::hash(identity.as_bytes()).to_hex()))
+        self.dir.join("index").join(format!(
+            "{}.txt",
+            blake3::hash(identity.as_bytes()).to_hex()
+        ))
     }
 
     /// The payload stored under `recipe`'s key, or why there is none usable.
@@ -229,7 +247,13 @@ impl Cache {
     }
 
     /// Stores a payload atomically and records the recipe for `identity`.
-    pub fn put(&self, recipe: &Recipe, identity: &str, meta: &str, payload: &[u8]) -> Result<(), CacheError> {
+    pub fn put(
+        &self,
+        recipe: &Recipe,
+        identity: &str,
+        meta: &str,
+        payload: &[u8],
+    ) -> Result<(), CacheError> {
         let key = recipe.key();
         let bytes = entry::encode(&key, meta, payload);
         let target = self.entry_path(&key);
@@ -251,9 +275,17 @@ impl Cache {
         }
     }
 
-    fn write_atomically(&self, target: &Path, bytes: &[u8], keep_existing: impl Fn(&Path) -> bool) -> Result<(), CacheError> {
+    fn write_atomically(
+        &self,
+        target: &Path,
+        bytes: &[u8],
+        keep_existing: impl Fn(&Path) -> bool,
+    ) -> Result<(), CacheError> {
         use std::io::Write;
-        let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let tmp = self.dir.join("tmp").join(format!(
             "{name}.{}.{}.part",
             std::process::id(),
@@ -284,7 +316,10 @@ impl Cache {
             if path.extension().and_then(|e| e.to_str()) != Some("fiv") {
                 continue;
             }
-            let key = path.file_stem().and_then(|s| s.to_str()).and_then(CacheKey::from_hex);
+            let key = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .and_then(CacheKey::from_hex);
             let bytes = std::fs::read(&path).unwrap_or_default();
             let meta = match key {
                 Some(k) => entry::decode(&bytes, &k).map(|(m, _)| m.to_string()),
@@ -330,7 +365,10 @@ impl Cache {
             }
         }
         let tmp = self.dir.join("tmp");
-        for item in std::fs::read_dir(&tmp).map_err(|e| io_err(&tmp, e))?.flatten() {
+        for item in std::fs::read_dir(&tmp)
+            .map_err(|e| io_err(&tmp, e))?
+            .flatten()
+        {
             let _ = std::fs::remove_file(item.path());
         }
         Ok(removed)

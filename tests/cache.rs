@@ -1,0 +1,481 @@
+//! The asset cache: keys follow content, settings and versions (never paths or mtimes); damaged
+//! entries are misses that say why and get rebaked; killed or concurrent bakes never leave a
+//! valid-looking partial entry; `fiv bake` reuses everything on a second run.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::*;
+use fiv::assets::{AssetCache, Outcome};
+use fiv::cache::{Cache, CacheKey, EntryProblem, MissReason, Recipe};
+use fiv::pipeline::{import_scene, PreparedScene};
+use fiv::scene::load_scene;
+
+/// A self-contained scene folder (sphere over plane, Venice map) that tests may edit.
+fn scene_folder() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    copy_mesh(dir.path(), "sphere.obj");
+    copy_mesh(dir.path(), "plane.obj");
+    std::fs::create_dir_all(dir.path().join("envmaps")).unwrap();
+    std::fs::copy(
+        scenes().join("envmaps/venice_sunset_1k.hdr"),
+        dir.path().join("envmaps/sky.hdr"),
+    )
+    .unwrap();
+    let scene = write(
+        dir.path(),
+        "scene.ron",
+        &scene_text("meshes/sphere.obj", "32x17x15"),
+    );
+    (dir, scene)
+}
+
+fn scene_text(mesh: &str, grid: &str) -> String {
+    format!(
+        r#"(version: 1,
+            camera: (origin: (0, 1.5, 3), target: (0, 0.4, 0), width: 16, height: 12),
+            environment: (path: "envmaps/sky.hdr", cube_size: 8),
+            fiv: (grid: "{grid}"),
+            objects: [
+              (mesh: "{mesh}", scale: 0.5, translation: (0, 0.6, 0)),
+              (mesh: "meshes/plane.obj", scale: 2, casts_shadows: false, self_shadows: false),
+            ])"#
+    )
+}
+
+/// The key of each asset the scene needs, in plan order (env products, grid, self-shadow).
+fn keys(assets: &AssetCache, scene: &Path) -> Vec<CacheKey> {
+    let imported = import_scene(load_scene(scene).unwrap()).unwrap();
+    assets
+        .plan(&imported.scene, &imported.meshes)
+        .unwrap()
+        .iter()
+        .map(|j| j.recipe.key())
+        .collect()
+}
+
+#[test]
+fn keys_follow_content_settings_and_version_not_paths() {
+    let (dir, scene) = scene_folder();
+    let cache = tempfile::tempdir().unwrap();
+    let assets = AssetCache::open(cache.path()).unwrap();
+    let base = keys(&assets, &scene);
+    assert_eq!(
+        base.len(),
+        3,
+        "env products, the sphere's grid and self-shadow (not the plane's)"
+    );
+
+    // Touching a file (new mtime) and renaming it change nothing.
+    let sphere = dir.path().join("meshes/sphere.obj");
+    let text = std::fs::read(&sphere).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    std::fs::write(&sphere, &text).unwrap();
+    let fresh = AssetCache::open(cache.path()).unwrap();
+    assert_eq!(keys(&fresh, &scene), base);
+    std::fs::rename(&sphere, dir.path().join("meshes/ball.obj")).unwrap();
+    write(
+        dir.path(),
+        "scene.ron",
+        &scene_text("meshes/ball.obj", "32x17x15"),
+    );
+    assert_eq!(keys(&fresh, &scene), base);
+
+    // A different grid changes only the grid.
+    write(
+        dir.path(),
+        "scene.ron",
+        &scene_text("meshes/ball.obj", "64x33x15"),
+    );
+    let k = keys(&fresh, &scene);
+    assert_eq!(
+        (k[0] == base[0], k[1] == base[1], k[2] == base[2]),
+        (true, false, true)
+    );
+
+    // One changed byte of the mesh changes what depends on the mesh, not the env products.
+    write(
+        dir.path(),
+        "scene.ron",
+        &scene_text("meshes/ball.obj", "32x17x15"),
+    );
+    let mut edited = text.clone();
+    edited.extend_from_slice(b"# edited\n");
+    std::fs::write(dir.path().join("meshes/ball.obj"), &edited).unwrap();
+    let k = keys(&AssetCache::open(cache.path()).unwrap(), &scene);
+    assert_eq!(
+        (k[0] == base[0], k[1] == base[1], k[2] == base[2]),
+        (true, false, false)
+    );
+
+    // A changed env map changes everything.
+    let sky = dir.path().join("envmaps/sky.hdr");
+    std::fs::copy(
+        scenes().join("envmaps/KernerEnvLatLong.exr"),
+        dir.path().join("envmaps/sky.exr"),
+    )
+    .unwrap();
+    std::fs::remove_file(&sky).unwrap();
+    let text = scene_text("meshes/ball.obj", "32x17x15").replace("sky.hdr", "sky.exr");
+    write(dir.path(), "scene.ron", &text);
+    let k = keys(&AssetCache::open(cache.path()).unwrap(), &scene);
+    assert!(k.iter().zip(&base).all(|(a, b)| a != b));
+}
+
+#[test]
+fn recipe_key_covers_baker_version_settings_and_inputs() {
+    let r = Recipe {
+        baker: "occluder-grid",
+        version: 1,
+        settings: "grid=32x17x15".into(),
+        inputs: vec![("mesh".into(), [7; 32])],
+    };
+    let bumped = Recipe {
+        version: 2,
+        ..r.clone()
+    };
+    let other_settings = Recipe {
+        settings: "grid=64x33x30".into(),
+        ..r.clone()
+    };
+    let other_input = Recipe {
+        inputs: vec![("mesh".into(), [8; 32])],
+        ..r.clone()
+    };
+    let other_baker = Recipe {
+        baker: "self-shadow",
+        ..r.clone()
+    };
+    let keys: std::collections::HashSet<CacheKey> =
+        [&r, &bumped, &other_settings, &other_input, &other_baker]
+            .iter()
+            .map(|x| x.key())
+            .collect();
+    assert_eq!(keys.len(), 5);
+    assert_eq!(r.key(), r.clone().key(), "deterministic");
+}
+
+fn bake_with(assets: &AssetCache, scene: &Path) -> Vec<fiv::assets::AssetReport> {
+    struct Quiet;
+    impl fiv::pipeline::BakeObserver for Quiet {
+        fn start(&self, _: &fiv::assets::AssetJob, _: u64) {}
+        fn progress(&self, _: u64) {}
+        fn finish(&self, _: &fiv::assets::AssetReport) {}
+    }
+    let imported = import_scene(load_scene(scene).unwrap()).unwrap();
+    fiv::pipeline::bake_scene(&imported, assets, &mut Default::default(), &Quiet).unwrap()
+}
+
+fn reasons(reports: &[fiv::assets::AssetReport]) -> Vec<String> {
+    reports
+        .iter()
+        .map(|r| match &r.outcome {
+            Outcome::Reused => "reused".to_string(),
+            Outcome::Baked { reason, .. } => reason.to_string(),
+        })
+        .collect()
+}
+
+#[test]
+fn every_bake_says_why_and_damaged_entries_are_rebaked() {
+    let (dir, scene) = scene_folder();
+    let cache_dir = tempfile::tempdir().unwrap();
+    let assets = AssetCache::open(cache_dir.path()).unwrap();
+    let first = bake_with(&assets, &scene);
+    assert_eq!(reasons(&first), ["missing (never baked)"; 3]);
+    assert_eq!(reasons(&bake_with(&assets, &scene)), ["reused"; 3]);
+
+    let grid_entry = assets.cache.entry_path(&first[1].key);
+    let original = std::fs::read(&grid_entry).unwrap();
+    // A flipped payload byte.
+    let mut bad = original.clone();
+    let last = bad.len() - 1;
+    bad[last] ^= 0xff;
+    std::fs::write(&grid_entry, &bad).unwrap();
+    assert_eq!(
+        reasons(&bake_with(&assets, &scene))[1],
+        "corrupt entry (checksum mismatch)"
+    );
+    assert_eq!(
+        std::fs::read(&grid_entry).unwrap(),
+        original,
+        "rebaked to the same bytes"
+    );
+    // A truncated file.
+    std::fs::write(&grid_entry, &original[..original.len() / 2]).unwrap();
+    assert!(
+        reasons(&bake_with(&assets, &scene))[1].starts_with("corrupt entry (truncated or padded")
+    );
+    // An entry of another format version.
+    let mut old = original.clone();
+    old[8..12].copy_from_slice(&0u32.to_le_bytes());
+    std::fs::write(&grid_entry, &old).unwrap();
+    assert_eq!(
+        reasons(&bake_with(&assets, &scene))[1],
+        "entry format version 0, this build reads version 1"
+    );
+    // Not an entry at all.
+    std::fs::write(&grid_entry, b"hello").unwrap();
+    assert!(reasons(&bake_with(&assets, &scene))[1].starts_with("corrupt entry ("));
+    // A deleted entry.
+    std::fs::remove_file(&grid_entry).unwrap();
+    assert_eq!(
+        reasons(&bake_with(&assets, &scene))[1],
+        "missing (the entry was removed)"
+    );
+    // Changed input and changed settings are named.
+    std::fs::write(
+        dir.path().join("meshes/sphere.obj"),
+        [
+            std::fs::read(dir.path().join("meshes/sphere.obj")).unwrap(),
+            b"# x\n".to_vec(),
+        ]
+        .concat(),
+    )
+    .unwrap();
+    let r = reasons(&bake_with(
+        &AssetCache::open(cache_dir.path()).unwrap(),
+        &scene,
+    ));
+    assert_eq!(r, ["reused", "input changed: mesh", "input changed: mesh"]);
+    write(
+        dir.path(),
+        "scene.ron",
+        &scene_text("meshes/sphere.obj", "64x33x15"),
+    );
+    let r = reasons(&bake_with(
+        &AssetCache::open(cache_dir.path()).unwrap(),
+        &scene,
+    ));
+    assert_eq!(r[0], "reused");
+    assert!(
+        r[1].starts_with("settings changed (grid=32x17x15 "),
+        "{}",
+        r[1]
+    );
+    assert_eq!(r[2], "reused");
+    // Nothing damaged is left.
+    assert!(assets
+        .cache
+        .entries()
+        .unwrap()
+        .iter()
+        .all(|e| e.meta.is_ok()));
+}
+
+#[test]
+fn a_miss_is_explained_even_for_a_cache_of_foreign_files() {
+    let cache_dir = tempfile::tempdir().unwrap();
+    let cache = Cache::open(cache_dir.path()).unwrap();
+    let r = Recipe {
+        baker: "x",
+        version: 1,
+        settings: String::new(),
+        inputs: vec![],
+    };
+    assert_eq!(cache.get(&r, "id"), Err(MissReason::NeverBaked));
+    std::fs::write(cache.entry_path(&r.key()), [0u8; 10]).unwrap();
+    assert!(matches!(
+        cache.get(&r, "id"),
+        Err(MissReason::Unusable(EntryProblem::Corrupt(_)))
+    ));
+    cache.put(&r, "id", "meta", b"payload").unwrap();
+    assert_eq!(cache.get(&r, "id").unwrap(), b"payload");
+}
+
+fn fiv_cmd() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_fiv"))
+}
+
+#[test]
+fn second_bake_does_nothing_and_says_so() {
+    let (_dir, scene) = scene_folder();
+    let cache = tempfile::tempdir().unwrap();
+    let run = || {
+        fiv_cmd()
+            .args(["bake", "-q", "--cache-dir"])
+            .arg(cache.path())
+            .arg(&scene)
+            .output()
+            .unwrap()
+    };
+    let first = run();
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    assert!(String::from_utf8_lossy(&first.stdout)
+        .starts_with("baked 3 assets, reused 0; 0 of 1 scenes failed"));
+    let second = run();
+    let out = String::from_utf8_lossy(&second.stdout);
+    assert!(
+        out.starts_with("nothing to bake: all 3 assets of 1 scene are up to date"),
+        "{out}"
+    );
+    // The same cache through the environment variable.
+    let third = fiv_cmd()
+        .args(["bake", "-q"])
+        .arg(&scene)
+        .env("FIV_CACHE_DIR", cache.path())
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&third.stdout).starts_with("nothing to bake"));
+}
+
+#[test]
+fn bake_continues_past_a_failing_scene() {
+    let (dir, scene) = scene_folder();
+    let broken = write(
+        dir.path(),
+        "broken.ron",
+        "(version: 1, camera: (origin: (0, 1, 3)))",
+    );
+    let cache = tempfile::tempdir().unwrap();
+    let out = fiv_cmd()
+        .args(["bake", "-q", "--cache-dir"])
+        .arg(cache.path())
+        .arg(&broken)
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.starts_with("baked 3 assets, reused 0; 1 of 2 scenes failed"),
+        "{stdout}"
+    );
+    assert!(String::from_utf8_lossy(&out.stderr)
+        .contains("missing required field `target` in `camera`"));
+}
+
+#[test]
+fn a_killed_bake_leaves_no_valid_looking_entry() {
+    let (dir, scene) = scene_folder();
+    // A grid big enough to take several seconds.
+    write(
+        dir.path(),
+        "scene.ron",
+        &scene_text("meshes/sphere.obj", "256x129x30").replace("cube_size: 8", "cube_size: 32"),
+    );
+    let cache = tempfile::tempdir().unwrap();
+    let mut child = fiv_cmd()
+        .args(["bake", "-q", "--cache-dir"])
+        .arg(cache.path())
+        .arg(&scene)
+        .spawn()
+        .unwrap();
+    // Wait until the environment products have landed, so the grid bake is under way.
+    let started = std::time::Instant::now();
+    while Cache::open(cache.path())
+        .unwrap()
+        .entries()
+        .unwrap()
+        .is_empty()
+    {
+        assert!(started.elapsed().as_secs() < 60, "the bake never started");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let entries = Cache::open(cache.path()).unwrap().entries().unwrap();
+    assert_eq!(
+        entries.len(),
+        1,
+        "only the finished env products: {entries:?}"
+    );
+    assert!(entries.iter().all(|e| e.meta.is_ok()));
+    let verify = fiv_cmd()
+        .args(["cache", "verify", "--cache-dir"])
+        .arg(cache.path())
+        .output()
+        .unwrap();
+    assert!(verify.status.success());
+}
+
+#[test]
+fn two_processes_share_one_cache() {
+    let (_dir, scene) = scene_folder();
+    let cache = tempfile::tempdir().unwrap();
+    let spawn = || {
+        fiv_cmd()
+            .args(["bake", "-q", "--cache-dir"])
+            .arg(cache.path())
+            .arg(&scene)
+            .spawn()
+            .unwrap()
+    };
+    let (mut a, mut b) = (spawn(), spawn());
+    assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
+    let entries = Cache::open(cache.path()).unwrap().entries().unwrap();
+    assert_eq!(entries.len(), 3);
+    assert!(entries.iter().all(|e| e.meta.is_ok()));
+    let out = fiv_cmd()
+        .args(["bake", "-q", "--cache-dir"])
+        .arg(cache.path())
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("nothing to bake"));
+}
+
+#[test]
+fn ls_verify_gc_and_clean() {
+    let (dir, scene) = scene_folder();
+    let cache = tempfile::tempdir().unwrap();
+    let cmd = |args: &[&str]| {
+        fiv_cmd()
+            .args(args)
+            .arg("--cache-dir")
+            .arg(cache.path())
+            .output()
+            .unwrap()
+    };
+    let scene_arg = scene.to_str().unwrap();
+    assert!(cmd(&["bake", "-q", scene_arg]).status.success());
+    write(
+        dir.path(),
+        "scene.ron",
+        &scene_text("meshes/sphere.obj", "64x33x15"),
+    );
+    assert!(cmd(&["bake", "-q", scene_arg]).status.success());
+    let ls = String::from_utf8_lossy(&cmd(&["cache", "ls"]).stdout).into_owned();
+    assert!(
+        ls.contains("32x17x15 occluder grid of sphere.obj under sky.hdr"),
+        "{ls}"
+    );
+    assert!(
+        ls.contains("64x33x15 occluder grid of sphere.obj under sky.hdr"),
+        "{ls}"
+    );
+    assert!(ls.contains("4 entries"), "{ls}");
+    // gc keeps what the scene (now 64x33x15) needs and drops the old grid.
+    let gc = String::from_utf8_lossy(&cmd(&["cache", "gc", scene_arg]).stdout).into_owned();
+    assert!(
+        gc.contains("kept 3 needed assets, removed 1 entries"),
+        "{gc}"
+    );
+    let assets = AssetCache::open(cache.path()).unwrap();
+    let prepared: PreparedScene =
+        fiv::pipeline::prepare(load_scene(&scene).unwrap(), Some(&assets)).unwrap();
+    assert!(
+        matches!(prepared.assets[0].outcome, Outcome::Reused),
+        "render reuses the baked env products"
+    );
+    // A damaged entry fails verify.
+    let entry = assets.cache.entries().unwrap()[0].path.clone();
+    std::fs::write(&entry, b"garbage").unwrap();
+    let verify = cmd(&["cache", "verify"]);
+    assert_eq!(verify.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&verify.stdout).contains("corrupt entry"));
+    let clean = String::from_utf8_lossy(&cmd(&["cache", "clean"]).stdout).into_owned();
+    assert!(clean.starts_with("removed everything"), "{clean}");
+    assert!(Cache::open(cache.path())
+        .unwrap()
+        .entries()
+        .unwrap()
+        .is_empty());
+}
