@@ -101,8 +101,32 @@ impl AssetCache {
         )
     }
 
-    /// Everything `scene` needs, deduplicated across instances. `meshes` are its imported meshes
-    /// (their source files are inputs of the grids).
+    /// The environment products a scene needs (cube map, `E(N)`, `FIV_tot`).
+    pub fn env_job(&self, scene: &ResolvedScene) -> Result<AssetJob, CacheError> {
+        let env_settings = Self::env_settings(scene);
+        Ok(AssetJob {
+            kind: "env-products",
+            name: format!(
+                "environment products of {} ({env_settings})",
+                file_name(&scene.environment)
+            ),
+            identity: format!(
+                "env-products env={} {env_settings}",
+                scene.environment.display()
+            ),
+            recipe: Recipe {
+                baker: "env-products",
+                version: ENV_PRODUCTS_VERSION,
+                settings: env_settings,
+                inputs: vec![("env".into(), self.hash(&scene.environment)?)],
+            },
+            mesh: None,
+        })
+    }
+
+    /// Everything `scene` needs, deduplicated across instances: the environment products first,
+    /// then grids and self-shadow FIVs. `meshes` are its imported meshes (their source files are
+    /// inputs of the grids).
     pub fn plan(
         &self,
         scene: &ResolvedScene,
@@ -111,21 +135,7 @@ impl AssetCache {
         let env_hash = self.hash(&scene.environment)?;
         let env_settings = Self::env_settings(scene);
         let env_name = file_name(&scene.environment);
-        let mut jobs = vec![AssetJob {
-            kind: "env-products",
-            name: format!("environment products of {env_name} ({env_settings})"),
-            identity: format!(
-                "env-products env={} {env_settings}",
-                scene.environment.display()
-            ),
-            recipe: Recipe {
-                baker: "env-products",
-                version: ENV_PRODUCTS_VERSION,
-                settings: env_settings.clone(),
-                inputs: vec![("env".into(), env_hash)],
-            },
-            mesh: None,
-        }];
+        let mut jobs = vec![self.env_job(scene)?];
         let fiv = &scene.desc.fiv;
         let spec = GridSpec::new(fiv.grid, fiv.spacing);
         let mut seen: Vec<(&'static str, usize, [u32; 3])> = Vec::new();

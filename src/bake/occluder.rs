@@ -12,7 +12,6 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::{Affine3A, DVec3, Vec3};
-use rayon::prelude::*;
 
 use super::grid::{FivGrid, GridSpec};
 use crate::env::{EnvLighting, Fiv};
@@ -146,8 +145,10 @@ impl Occluder {
             }
             rays += 1;
             let origin = x + d * eps;
-            let ray = Ray::new(origin.into(), d.into(), 0.0, f32::INFINITY);
-            let near_hit = first.iter().any(|t| t.intersect(&ray) < f32::INFINITY);
+            let near_hit = !first.is_empty() && {
+                let ray = Ray::new(origin.into(), d.into(), 0.0, f32::INFINITY);
+                first.iter().any(|t| t.intersect(&ray) < f32::INFINITY)
+            };
             if near_hit || self.scene.blocked(origin, d) {
                 let d = d.as_dvec3();
                 acc[0] += d * w.x as f64;
@@ -185,22 +186,22 @@ pub fn bake_occluder_grid(
     }
     let rays = AtomicU64::new(0);
     let inside = AtomicU64::new(0);
-    let results: Vec<(Fiv, bool)> = jobs
-        .par_iter()
-        .map(|&(i, j, k)| {
+    let results: Vec<(Fiv, bool)> = super::par_map_with_progress(
+        &jobs,
+        |&(_, j, _)| if j == 0 || j == np - 1 { nt as u64 } else { 1 },
+        |&(i, j, k)| {
             let x = occluder.center + spec.offset(i, j, k, occluder.radius);
-            let out = if occluder.is_inside(x) {
+            if occluder.is_inside(x) {
                 inside.fetch_add(1, Ordering::Relaxed);
                 (Fiv::default(), false)
             } else {
                 let (fiv, n) = occluder.fiv_at(x, &lit, eps, &[]);
                 rays.fetch_add(n, Ordering::Relaxed);
                 (fiv, true)
-            };
-            progress(if j == 0 || j == np - 1 { nt as u64 } else { 1 });
-            out
-        })
-        .collect();
+            }
+        },
+        progress,
+    );
     let mut data = vec![Fiv::default(); spec.samples()];
     let mut valid = vec![false; spec.samples()];
     for (&(i, j, k), &(fiv, ok)) in jobs.iter().zip(&results) {

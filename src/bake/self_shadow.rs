@@ -7,7 +7,6 @@ use std::time::Instant;
 
 use glam::{Vec3, Vec3A};
 use obvhs::triangle::Triangle;
-use rayon::prelude::*;
 
 use super::occluder::{lit_texels, BakeStats, Occluder};
 use crate::env::{EnvLighting, Fiv};
@@ -38,9 +37,11 @@ pub fn bake_self_shadow(
         }
     }
     let rays = AtomicU64::new(0);
-    let fivs = (0..mesh.positions.len())
-        .into_par_iter()
-        .map(|v| {
+    let vertices: Vec<usize> = (0..mesh.positions.len()).collect();
+    let fivs = super::par_map_with_progress(
+        &vertices,
+        |_| 1,
+        |&v| {
             let x = Vec3::from(world[v]);
             let n: Vec3 = (normal_matrix * mesh.normals[v]).normalize_or(Vec3::Y);
             let near: Vec<Triangle> = ring[v]
@@ -58,10 +59,10 @@ pub fn bake_self_shadow(
             // lower hemisphere is blocked by the object itself).
             let (fiv, count) = occluder.fiv_at(x + n * eps, &lit, eps, &near);
             rays.fetch_add(count, Ordering::Relaxed);
-            progress(1);
             fiv
-        })
-        .collect();
+        },
+        progress,
+    );
     let stats = BakeStats {
         seconds: start.elapsed().as_secs_f64(),
         rays: rays.into_inner(),
