@@ -95,22 +95,15 @@ fn main() {
         // The cache-hit path of `fiv bake` (import, hashing, plan, reading every entry back).
         let cache = tempfile::tempdir().expect("temp dir");
         let assets = fiv::assets::AssetCache::open(cache.path()).expect("cache");
-        struct Quiet;
-        impl fiv::pipeline::BakeObserver for Quiet {
-            fn start(&self, _: &fiv::assets::AssetJob, _: u64) {}
-            fn progress(&self, _: u64) {}
-            fn finish(&self, _: &fiv::assets::AssetReport) {}
-        }
         let scene = || fiv::scene::load_scene(&root.join("scenes/bunny.ron")).expect("scene");
         let first = Instant::now();
         let imported = fiv::pipeline::import_scene(scene()).expect("import");
-        fiv::pipeline::bake_scene(&imported, &assets, &mut Default::default(), &Quiet)
-            .expect("bake");
+        fiv::pipeline::bake_scene(&imported, &assets, &mut Default::default(), &()).expect("bake");
         let bake_s = first.elapsed().as_secs_f64();
         let hit = Instant::now();
         let fresh = fiv::assets::AssetCache::open(cache.path()).expect("cache");
         let imported = fiv::pipeline::import_scene(scene()).expect("import");
-        let reports = fiv::pipeline::bake_scene(&imported, &fresh, &mut Default::default(), &Quiet)
+        let reports = fiv::pipeline::bake_scene(&imported, &fresh, &mut Default::default(), &())
             .expect("bake");
         let hit_s = hit.elapsed().as_secs_f64();
         assert!(reports

@@ -233,6 +233,13 @@ pub trait BakeObserver: Sync {
     fn finish(&self, report: &AssetReport);
 }
 
+/// No progress to show.
+impl BakeObserver for () {
+    fn start(&self, _: &AssetJob, _: u64) {}
+    fn progress(&self, _: u64) {}
+    fn finish(&self, _: &AssetReport) {}
+}
+
 /// Bakes (or finds in the cache) everything `imported` needs. Keys in `done` are skipped, and the
 /// keys handled here are added, so assets shared between scenes are handled once per run.
 pub fn bake_scene(

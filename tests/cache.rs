@@ -158,14 +158,8 @@ fn recipe_key_covers_baker_version_settings_and_inputs() {
 }
 
 fn bake_with(assets: &AssetCache, scene: &Path) -> Vec<fiv::assets::AssetReport> {
-    struct Quiet;
-    impl fiv::pipeline::BakeObserver for Quiet {
-        fn start(&self, _: &fiv::assets::AssetJob, _: u64) {}
-        fn progress(&self, _: u64) {}
-        fn finish(&self, _: &fiv::assets::AssetReport) {}
-    }
     let imported = import_scene(load_scene(scene).unwrap()).unwrap();
-    fiv::pipeline::bake_scene(&imported, assets, &mut Default::default(), &Quiet).unwrap()
+    fiv::pipeline::bake_scene(&imported, assets, &mut Default::default(), &()).unwrap()
 }
 
 fn reasons(reports: &[fiv::assets::AssetReport]) -> Vec<String> {

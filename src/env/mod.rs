@@ -125,15 +125,8 @@ impl EnvLighting {
         let out_layout = CubeLayout::new(layout.n.min(IRRADIANCE_CUBE_SIZE));
         let irradiance = irradiance_cube(&weighted, &layout, &out_layout);
         let fiv_total = fiv_total(&weighted, &layout);
-        EnvLighting {
-            layout,
-            radiance,
-            weighted,
-            irradiance,
-            fiv_total,
-            background,
-            placement,
-        }
+        // `from_parts` rebuilds the layout and weights: microseconds, and one constructor.
+        Self::from_parts(radiance, irradiance, fiv_total, background, placement)
     }
 
     /// Lighting from already computed (for example cached) parts.
