@@ -12,6 +12,7 @@ pub mod cache;
 pub mod env;
 pub mod hdr;
 pub mod import;
+pub mod metrics;
 pub mod output;
 pub mod pipeline;
 pub mod raycast;

@@ -47,6 +47,19 @@ enum Command {
         #[command(subcommand)]
         action: CacheAction,
     },
+    /// Render ground truth and FIV with the same camera, print `NRMSE <value>`, and write both
+    /// images and a false-colour difference image.
+    Compare {
+        /// A scene file (RON).
+        scene: PathBuf,
+        /// Output folder (default `renders/<scene>-compare`).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[arg(long)]
+        width: Option<u32>,
+        #[arg(long)]
+        height: Option<u32>,
+    },
     /// Import a mesh or an environment map and print what was read, with time and memory.
     Inspect {
         /// A mesh (.gltf, .glb, .obj) or an environment map (.hdr, .exr).
@@ -80,7 +93,7 @@ struct RenderArgs {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Rendering method.
-    #[arg(long, value_enum, default_value_t = Method::Gt)]
+    #[arg(long, value_enum, default_value_t = Method::Fiv)]
     method: Method,
     /// Image width override (keeps the scene's aspect ratio if --height is not given).
     #[arg(long)]
@@ -93,8 +106,10 @@ struct RenderArgs {
     spp_axis: u32,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Method {
+    /// Fullsphere Irradiance Vectors (CPU renderer), baking what it needs through the cache.
+    Fiv,
     /// Brute-force ground truth: one shadow ray per cube-map texel per pixel.
     Gt,
 }
@@ -106,6 +121,18 @@ fn main() -> ExitCode {
         Command::Render(args) => render(&args, &cache_dir, cli.quiet),
         Command::Bake { scenes } => bake(&scenes, &cache_dir, cli.quiet),
         Command::Cache { action } => cache_command(action, &cache_dir),
+        Command::Compare {
+            scene,
+            output,
+            width,
+            height,
+        } => compare(
+            &scene,
+            output,
+            SizeOverride { width, height },
+            &cache_dir,
+            cli.quiet,
+        ),
         Command::Inspect { file } => inspect(&file),
     };
     match result {
@@ -178,36 +205,57 @@ fn render_one(
         width: args.width,
         height: args.height,
     });
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::new(camera.height as u64);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{msg} [{bar:40}] {pos}/{len} rows, {elapsed} (eta {eta})",
-            )
-            .expect("static template")
-            .progress_chars("=> "),
-        );
-        bar.set_message(format!("{} (gt)", scene_path.display()));
-        bar
-    };
     let options = GroundTruthOptions {
         samples_per_axis: args.spp_axis as usize,
     };
-    let Method::Gt = args.method;
-    let (image, stats) = prepared.render_ground_truth(&camera, options, &|n| bar.inc(n));
-    bar.finish_and_clear();
+    let (image, stats, what) = match args.method {
+        Method::Gt => {
+            let bar = row_bar(
+                quiet,
+                camera.height,
+                format!("{} (gt)", scene_path.display()),
+            );
+            let (image, stats) = prepared.render_ground_truth(&camera, options, &|n| bar.inc(n));
+            bar.finish_and_clear();
+            let what = format!(
+                "gt {}x{} ({} sample{}/pixel",
+                camera.width,
+                camera.height,
+                options.samples_per_axis.pow(2),
+                if options.samples_per_axis == 1 {
+                    ""
+                } else {
+                    "s"
+                }
+            );
+            (image, stats, what)
+        }
+        Method::Fiv => {
+            let fiv = prepared.fiv_assets(assets, &bars(quiet))?;
+            let bar = row_bar(
+                quiet,
+                camera.height,
+                format!("{} (fiv)", scene_path.display()),
+            );
+            let (image, stats) = prepared.render_fiv(&camera, &fiv, &|n| bar.inc(n));
+            bar.finish_and_clear();
+            let what = format!(
+                "fiv (cpu) {}x{} ({} grid, {} occluder instance{}",
+                camera.width,
+                camera.height,
+                prepared.scene.desc.fiv.grid,
+                fiv.grids.len(),
+                if fiv.grids.len() == 1 { "" } else { "s" }
+            );
+            (image, stats, what)
+        }
+    };
     let base = output_base(args, scene_path);
     let [exr, png] = write_frame(&base, &image, &prepared.scene.desc.tonemap)?;
     println!(
-        "{}: gt {}x{} ({} sample{}/pixel, {} triangles, cube 6x{n}x{n}): import {:.2} s, lighting {:.2} s, \
+        "{}: {what}, {} triangles, cube 6x{n}x{n}): import {:.2} s, lighting {:.2} s, \
          BVH {:.2} s, render {:.2} s, {:.3e} shadow rays, {:.3e} rays/s -> {}, {}",
         scene_path.display(),
-        camera.width,
-        camera.height,
-        options.samples_per_axis.pow(2),
-        if options.samples_per_axis == 1 { "" } else { "s" },
         prepared.geometry.triangle_count(),
         prepared.timings.import,
         prepared.timings.lighting,
@@ -218,6 +266,86 @@ fn render_one(
         exr.display(),
         png.display(),
         n = prepared.env.layout.n,
+    );
+    Ok(())
+}
+
+fn row_bar(quiet: bool, rows: usize, message: String) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(rows as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} rows, {elapsed} (eta {eta})")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(message);
+    bar
+}
+
+fn bars(quiet: bool) -> Bars {
+    Bars {
+        quiet,
+        bar: std::sync::Mutex::new(ProgressBar::hidden()),
+    }
+}
+
+fn compare(
+    scene_path: &Path,
+    output: Option<PathBuf>,
+    size: SizeOverride,
+    cache_dir: &Path,
+    quiet: bool,
+) -> Result<()> {
+    let assets = AssetCache::open(cache_dir)?;
+    let prepared = prepare(load_scene(scene_path)?, Some(&assets))?;
+    for w in &prepared.warnings {
+        eprintln!("warning: {w}");
+    }
+    let camera = prepared.camera(size);
+    let fiv = prepared.fiv_assets(&assets, &bars(quiet))?;
+    let bar = row_bar(
+        quiet,
+        camera.height,
+        format!("{} (gt)", scene_path.display()),
+    );
+    let (gt, gt_stats) =
+        prepared.render_ground_truth(&camera, GroundTruthOptions::default(), &|n| bar.inc(n));
+    bar.finish_and_clear();
+    let bar = row_bar(
+        quiet,
+        camera.height,
+        format!("{} (fiv)", scene_path.display()),
+    );
+    let (img, fiv_stats) = prepared.render_fiv(&camera, &fiv, &|n| bar.inc(n));
+    bar.finish_and_clear();
+    let value = fiv::metrics::nrmse(&gt, &img)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", scene_path.display()))?;
+    let stem = scene_path
+        .file_stem()
+        .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
+    let dir = output.unwrap_or_else(|| Path::new("renders").join(format!("{stem}-compare")));
+    let tonemap = &prepared.scene.desc.tonemap;
+    write_frame(&dir.join("gt"), &gt, tonemap)?;
+    write_frame(&dir.join("fiv"), &img, tonemap)?;
+    fiv::output::write_png(
+        &dir.join("diff.png"),
+        &fiv::metrics::difference_image(&gt, &img, None),
+    )?;
+    println!("NRMSE {value:.6}");
+    println!(
+        "{}: {}x{}, {} grid, all {} pixels counted (background included); gt {:.2} s, fiv (cpu) {:.3} s \
+         (x{:.0}); images in {}",
+        scene_path.display(),
+        camera.width,
+        camera.height,
+        prepared.scene.desc.fiv.grid,
+        camera.width * camera.height,
+        gt_stats.seconds,
+        fiv_stats.seconds,
+        gt_stats.seconds / fiv_stats.seconds.max(1e-9),
+        dir.display()
     );
     Ok(())
 }

@@ -8,12 +8,12 @@ use std::time::Instant;
 
 use crate::assets::{AssetCache, AssetJob, AssetReport};
 use crate::cache::{CacheError, CacheKey};
-use crate::env::{EnvLighting, EnvPlacement};
+use crate::env::{EnvLighting, EnvPlacement, Fiv};
 use crate::hdr::HdrImage;
 use crate::import::{read_envmap, read_mesh, ImportError, LatLongMap, Mesh};
 use crate::output::{write_exr, write_png, OutputError};
 use crate::raycast::{Instance, RayScene};
-use crate::render::cpu::{GroundTruth, GroundTruthOptions};
+use crate::render::cpu::{FivRenderer, GroundTruth, GroundTruthOptions, PlacedGrid};
 use crate::render::{Camera, RenderStats};
 use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc, TonemapOperator};
 use crate::tonemap::{reinhard_global, GlobalParams};
@@ -196,6 +196,93 @@ impl PreparedScene {
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
         GroundTruth::new(&self.geometry, &self.env).render(camera, options, progress)
+    }
+}
+
+/// What the FIV renderer needs beyond the scene: grids and self-shadow FIVs per instance.
+pub struct FivAssets {
+    pub grids: Vec<PlacedGrid>,
+    pub self_fivs: Vec<Option<Arc<Vec<Fiv>>>>,
+    pub reports: Vec<AssetReport>,
+}
+
+impl PreparedScene {
+    /// Fetches (or bakes) every grid and self-shadow FIV set the scene needs, and places them.
+    pub fn fiv_assets(
+        &self,
+        assets: &AssetCache,
+        observer: &dyn BakeObserver,
+    ) -> Result<FivAssets, Error> {
+        let mut grids = std::collections::HashMap::new();
+        let mut selves = std::collections::HashMap::new();
+        let mut reports = Vec::new();
+        let progress = |k: u64| observer.progress(k);
+        for job in assets.plan(&self.scene, &self.meshes)?.iter().skip(1) {
+            let Some((m, shape)) = job.mesh else { continue };
+            let tag = (m, shape.to_array().map(f32::to_bits));
+            let mesh = &self.meshes[m];
+            if job.kind == "occluder-grid" {
+                observer.start(job, self.scene.desc.fiv.grid.samples());
+                let (grid, report) =
+                    assets.occluder_grid(job, mesh, &self.env, &self.scene, &progress)?;
+                observer.finish(&report);
+                grids.insert(tag, Arc::new(grid));
+                reports.push(report);
+            } else {
+                observer.start(job, mesh.positions.len() as u64);
+                let (fivs, report) =
+                    assets.self_shadow(job, mesh, &self.env, &self.scene, &progress)?;
+                observer.finish(&report);
+                selves.insert(tag, Arc::new(fivs));
+                reports.push(report);
+            }
+        }
+        let mut placed = Vec::new();
+        let mut self_fivs = Vec::new();
+        for (k, o) in self.scene.objects.iter().enumerate() {
+            let tag = (
+                o.mesh,
+                crate::assets::shape_of(o.scale)
+                    .to_array()
+                    .map(f32::to_bits),
+            );
+            let (_, rotation, translation) = o.transform.to_scale_rotation_translation();
+            if let (true, Some(grid)) = (o.casts_shadows, grids.get(&tag)) {
+                placed.push(PlacedGrid {
+                    instance: k,
+                    grid: grid.clone(),
+                    rotation,
+                    translation,
+                    scale: o.scale.abs().max_element(),
+                });
+            }
+            self_fivs.push(if o.self_shadows {
+                selves.get(&tag).cloned()
+            } else {
+                None
+            });
+        }
+        Ok(FivAssets {
+            grids: placed,
+            self_fivs,
+            reports,
+        })
+    }
+
+    pub fn render_fiv(
+        &self,
+        camera: &Camera,
+        fiv: &FivAssets,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> (HdrImage, RenderStats) {
+        let renderer = FivRenderer {
+            geometry: &self.geometry,
+            env: &self.env,
+            grids: fiv.grids.clone(),
+            self_fivs: fiv.self_fivs.clone(),
+            settings: self.scene.desc.fiv.clone(),
+        };
+        renderer.render(camera, progress)
     }
 }
 

@@ -36,6 +36,9 @@ pub struct SurfaceHit {
     /// Unit face normal, world space, from the triangle's winding.
     pub geometric_normal: Vec3,
     pub instance: usize,
+    /// The triangle within its mesh, and the barycentric weights of its three vertices.
+    pub triangle: usize,
+    pub barycentric: [f32; 3],
 }
 
 pub struct RayScene {
@@ -134,7 +137,8 @@ impl RayScene {
         let inst = &self.instances[k as usize];
         let position = origin + dir * hit.t;
         let [a, b, c] = inst.mesh.triangles[t_index as usize];
-        let [w0, w1, w2] = barycentric(position, tri);
+        let barycentric = barycentric(position, tri);
+        let [w0, w1, w2] = barycentric;
         let n = &inst.mesh.normals;
         let local = n[a as usize] * w0 + n[b as usize] * w1 + n[c as usize] * w2;
         let geometric_normal: Vec3 = tri.compute_normal().into();
@@ -147,6 +151,8 @@ impl RayScene {
             shading_normal,
             geometric_normal,
             instance: k as usize,
+            triangle: t_index as usize,
+            barycentric,
         })
     }
 

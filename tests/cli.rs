@@ -6,9 +6,14 @@ use std::process::Command;
 
 use common::*;
 
+/// The binary, run from the repository root with a cache of its own (never the repo's `cache/`).
 fn fiv() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_fiv"));
     c.current_dir(repo());
+    c.env(
+        "FIV_CACHE_DIR",
+        std::env::temp_dir().join(format!("fiv-cli-tests-{}", std::process::id())),
+    );
     c
 }
 
@@ -58,6 +63,69 @@ fn renders_the_tiny_scene_to_exr_and_png() {
     assert_eq!(names.len(), 2, "{names:?}");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("rays/s"), "{stdout}");
+}
+
+#[test]
+fn ground_truth_and_fiv_methods_and_compare() {
+    let dir = tempfile::tempdir().unwrap();
+    for method in ["gt", "fiv"] {
+        let base = dir.path().join(method);
+        let out = fiv()
+            .args([
+                "render",
+                "scenes/tiny.ron",
+                "-q",
+                "--width",
+                "32",
+                "--method",
+                method,
+                "-o",
+            ])
+            .arg(&base)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            stdout.contains(if method == "gt" {
+                ": gt 32x24"
+            } else {
+                ": fiv (cpu) 32x24"
+            }),
+            "{stdout}"
+        );
+    }
+    let gt = fiv::output::read_exr(&dir.path().join("gt.exr")).unwrap();
+    let img = fiv::output::read_exr(&dir.path().join("fiv.exr")).unwrap();
+    let e = fiv::metrics::nrmse(&gt, &img).unwrap();
+    let out = fiv()
+        .args(["compare", "scenes/tiny.ron", "-q", "--width", "32", "-o"])
+        .arg(dir.path().join("cmp"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let first = stdout.lines().next().unwrap_or("");
+    let value: f64 = first
+        .strip_prefix("NRMSE ")
+        .expect("an NRMSE line first")
+        .parse()
+        .unwrap();
+    assert!(
+        (value - e).abs() < 1e-5,
+        "compare says {value}, the renders give {e}"
+    );
+    for f in ["gt.exr", "gt.png", "fiv.exr", "fiv.png", "diff.png"] {
+        assert!(dir.path().join("cmp").join(f).is_file(), "{f}");
+    }
 }
 
 #[test]

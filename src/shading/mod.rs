@@ -1,6 +1,8 @@
 //! Shading math shared by every renderer (CPU and, later, GPU). The Lambertian `1/π` lives here
 //! and nowhere else.
 
+pub mod occlusion;
+
 use glam::Vec3;
 
 /// Outgoing radiance of a diffuse surface: `albedo / π · E`.

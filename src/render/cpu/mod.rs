@@ -1,5 +1,7 @@
-//! CPU renderers: the brute-force ground truth (and, later, the CPU twin of the FIV renderer).
+//! CPU renderers: the brute-force ground truth and the CPU twin of the FIV renderer.
 
+pub mod fiv;
 pub mod ground_truth;
 
+pub use fiv::{FivRenderer, PlacedGrid};
 pub use ground_truth::{GroundTruth, GroundTruthOptions};

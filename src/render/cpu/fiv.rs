@@ -1,0 +1,140 @@
+//! The FIV renderer on the CPU (algorithms.md §1.11): per pixel, unoccluded (or self-shadowed)
+//! irradiance minus the occluders' FIV-based shadows. The reference the GPU path is checked
+//! against, and the fallback without an adapter.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::{Quat, Vec3};
+use rayon::prelude::*;
+
+use crate::bake::FivGrid;
+use crate::env::{EnvLighting, Fiv};
+use crate::hdr::HdrImage;
+use crate::raycast::{RayScene, SurfaceHit};
+use crate::render::{Camera, RenderStats};
+use crate::scene::{FivDesc, PartialMode};
+use crate::shading::diffuse_radiance;
+use crate::shading::occlusion::{combine, lookup, occluded_irradiance, Cap};
+
+/// One shadow-casting instance and the grid it shares with the other instances of its mesh.
+#[derive(Debug, Clone)]
+pub struct PlacedGrid {
+    pub instance: usize,
+    pub grid: Arc<FivGrid>,
+    /// The instance's rotation and translation, and the uniform part of its scale (the rest is
+    /// baked into the grid).
+    pub rotation: Quat,
+    pub translation: Vec3,
+    pub scale: f32,
+}
+
+impl PlacedGrid {
+    pub fn world_center(&self) -> Vec3 {
+        self.translation + self.rotation * (self.grid.center * self.scale)
+    }
+
+    pub fn world_radius(&self) -> f32 {
+        self.grid.radius * self.scale
+    }
+
+    /// `FIV_occ` at world point `p`, in the world frame; `None` beyond `ρ_max`.
+    pub fn fiv(&self, p: Vec3) -> Option<Fiv> {
+        let q = self.rotation.inverse() * (p - self.translation) / self.scale - self.grid.center;
+        lookup(&self.grid, q).map(|f| Fiv(f.0.map(|c| self.rotation * c)))
+    }
+}
+
+pub struct FivRenderer<'a> {
+    pub geometry: &'a RayScene,
+    pub env: &'a EnvLighting,
+    pub grids: Vec<PlacedGrid>,
+    /// Per instance: its per-vertex self-shadow FIVs (object frame), if it self-shadows.
+    pub self_fivs: Vec<Option<Arc<Vec<Fiv>>>>,
+    pub settings: FivDesc,
+}
+
+impl FivRenderer<'_> {
+    /// Irradiance at a surface point with unit normal `n` (facing the viewer).
+    pub fn irradiance(&self, hit: &SurfaceHit, n: Vec3) -> Vec3 {
+        let p = hit.position;
+        let inst = &self.geometry.instances[hit.instance];
+        let base = match &self.self_fivs[hit.instance] {
+            Some(fivs) => {
+                let [a, b, c] = inst.mesh.triangles[hit.triangle];
+                let w = hit.barycentric;
+                let mut local = [Vec3::ZERO; 3];
+                for (v, wv) in [(a, w[0]), (b, w[1]), (c, w[2])] {
+                    for (l, x) in local.iter_mut().zip(fivs[v as usize].0) {
+                        *l += x * wv;
+                    }
+                }
+                let (_, rotation, _) = inst.transform.to_scale_rotation_translation();
+                let own = Fiv(local.map(|x| rotation * x));
+                (self.env.fiv_total - own).dot(n).max(Vec3::ZERO)
+            }
+            None => self.env.irradiance.sample(n),
+        };
+        let mut occluders: Vec<(Vec3, Cap)> = Vec::new();
+        for g in &self.grids {
+            if g.instance == hit.instance {
+                continue; // an object's shadow on itself is its self-shadow FIV
+            }
+            let cap = Cap::new(p, g.world_center(), g.world_radius());
+            if cap.below_horizon(n) {
+                continue;
+            }
+            let Some(f) = g.fiv(p) else { continue };
+            let partial = (self.settings.partial == PartialMode::CapClip).then_some(&cap);
+            let i = occluded_irradiance(&f, n, partial);
+            if i.max_element() > 0.0 {
+                occluders.push((i, cap));
+            }
+        }
+        let occluded = combine(&occluders, base, self.settings.overlap);
+        (base - occluded).max(Vec3::ZERO)
+    }
+
+    /// Radiance along a camera ray.
+    pub fn radiance(&self, origin: Vec3, dir: Vec3) -> Vec3 {
+        let Some(hit) = self.geometry.closest_hit(origin, dir) else {
+            return self.env.background(dir);
+        };
+        let inst = &self.geometry.instances[hit.instance];
+        let mut n = hit.shading_normal;
+        if n.dot(dir) > 0.0 {
+            if !inst.two_sided {
+                return Vec3::ZERO;
+            }
+            n = -n;
+        }
+        diffuse_radiance(inst.albedo, self.irradiance(&hit, n))
+    }
+
+    /// Renders the frame, one sample at each pixel centre.
+    pub fn render(
+        &self,
+        camera: &Camera,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> (HdrImage, RenderStats) {
+        let start = Instant::now();
+        let mut image = HdrImage::new(camera.width, camera.height);
+        image
+            .pixels
+            .par_chunks_mut(camera.width)
+            .enumerate()
+            .for_each(|(y, row)| {
+                for (x, px) in row.iter_mut().enumerate() {
+                    let d = camera.ray_direction(x as f32 + 0.5, y as f32 + 0.5);
+                    *px = self.radiance(camera.origin, d);
+                }
+                progress(1);
+            });
+        let stats = RenderStats {
+            seconds: start.elapsed().as_secs_f64(),
+            primary_rays: (camera.width * camera.height) as u64,
+            shadow_rays: 0,
+        };
+        (image, stats)
+    }
+}

@@ -1,0 +1,228 @@
+//! The CPU FIV renderer against the brute-force ground truth, with the bounds measured on each
+//! scene written into its test; the analytic cap; translation; overlap and partial modes.
+
+mod common;
+
+use std::path::Path;
+
+use common::*;
+use fiv::assets::AssetCache;
+use fiv::hdr::HdrImage;
+use fiv::metrics::nrmse;
+use fiv::pipeline::{prepare, PreparedScene, SizeOverride};
+use fiv::render::cpu::GroundTruthOptions;
+use fiv::scene::load_scene;
+use glam::Vec3;
+
+/// A scene folder with the sphere, the plane and an env map (`sky.exr`: uniform, or the Kerner
+/// map), holding one scene built from `objects` and `fiv` settings.
+fn scene(dir: &Path, env: &str, objects: &str, fiv: &str) -> std::path::PathBuf {
+    copy_mesh(dir, "sphere.obj");
+    copy_mesh(dir, "plane.obj");
+    std::fs::create_dir_all(dir.join("envmaps")).unwrap();
+    let sky = dir.join("envmaps/sky.exr");
+    if env == "uniform" {
+        write_latlong_exr(&sky, 32, 16, |_, _| Vec3::ONE);
+    } else {
+        std::fs::copy(scenes().join("envmaps/KernerEnvLatLong.exr"), &sky).unwrap();
+    }
+    write(
+        dir,
+        "scene.ron",
+        &format!(
+            r#"(version: 1,
+                camera: (origin: (0, 2.2, 3.2), target: (0, 0.3, 0), fov: 50, width: 48, height: 36),
+                environment: (path: "envmaps/sky.exr", cube_size: 16, rotation_y: 20),
+                fiv: ({fiv}),
+                objects: [{objects}
+                  (mesh: "meshes/plane.obj", scale: 3, casts_shadows: false, self_shadows: false)])"#
+        ),
+    )
+}
+
+fn prepared(path: &Path, cache: &Path) -> (PreparedScene, AssetCache) {
+    let assets = AssetCache::open(cache).unwrap();
+    (
+        prepare(load_scene(path).unwrap(), Some(&assets)).unwrap(),
+        assets,
+    )
+}
+
+fn gt_and_fiv(p: &PreparedScene, assets: &AssetCache) -> (HdrImage, HdrImage) {
+    let cam = p.camera(SizeOverride::default());
+    let (gt, _) = p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
+    let fa = p.fiv_assets(assets, &()).unwrap();
+    let (img, _) = p.render_fiv(&cam, &fa, &|_| {});
+    assert!(
+        img.pixels
+            .iter()
+            .all(|c| c.is_finite() && c.min_element() >= 0.0),
+        "NaN or negative pixel"
+    );
+    (gt, img)
+}
+
+const SPHERE: &str =
+    r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0), self_shadows: false),"#;
+
+#[test]
+fn one_occluder_over_a_plane_matches_ground_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let path = scene(dir.path(), "kerner", SPHERE, r#"grid: "64x33x30""#);
+    let (p, assets) = prepared(&path, cache.path());
+    let (gt, img) = gt_and_fiv(&p, &assets);
+    let e = nrmse(&gt, &img).unwrap();
+    // Measured 0.0059 (48×36, 6×16² cube, Kerner map with the sun, 64x33x30).
+    assert!(e < 0.008, "NRMSE {e}");
+}
+
+#[test]
+fn self_shadowing_mesh_matches_ground_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let objects = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0)),"#;
+    let path = scene(dir.path(), "kerner", objects, r#"grid: "64x33x30""#);
+    let (p, assets) = prepared(&path, cache.path());
+    let (gt, img) = gt_and_fiv(&p, &assets);
+    let e = nrmse(&gt, &img).unwrap();
+    // A convex closed mesh: (FIV_tot − FIV_self)·N is exact up to texels. Measured 0.0059.
+    assert!(e < 0.008, "NRMSE {e}");
+}
+
+#[test]
+fn cap_under_a_uniform_sky_matches_the_formula() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let path = scene(dir.path(), "uniform", SPHERE, r#"grid: "64x33x30""#);
+    let (p, assets) = prepared(&path, cache.path());
+    let fa = p.fiv_assets(&assets, &()).unwrap();
+    let renderer = fiv::render::cpu::FivRenderer {
+        geometry: &p.geometry,
+        env: &p.env,
+        grids: fa.grids.clone(),
+        self_fivs: fa.self_fivs.clone(),
+        settings: p.scene.desc.fiv.clone(),
+    };
+    let (c, r) = (Vec3::new(0.0, 0.8, 0.0), 0.5f32);
+    for x in [0.0f32, 0.3, 0.6, 0.9] {
+        let p_plane = Vec3::new(x, 0.0, 0.1);
+        let hit = p.geometry.closest_hit(p_plane - Vec3::Y, Vec3::Y).unwrap();
+        let e = renderer.irradiance(&hit, Vec3::Y);
+        let d = (c - p_plane).length();
+        let expected = std::f32::consts::PI * (1.0 - (r / d).powi(2) * (c.y / d));
+        // Texels of a 6×16² cube and trilinear interpolation in the grid: measured ≤ 0.96 %.
+        assert!(
+            (e.x - expected).abs() < 0.03 * expected,
+            "x={x}: {} vs {expected}",
+            e.x
+        );
+    }
+}
+
+#[test]
+fn a_translated_occluder_casts_the_same_shadow_translated() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let irradiance_at = |objects: &str, p: Vec3| {
+        let path = scene(dir.path(), "kerner", objects, r#"grid: "32x17x15""#);
+        let (prep, assets) = prepared(&path, cache.path());
+        let fa = prep.fiv_assets(&assets, &()).unwrap();
+        let renderer = fiv::render::cpu::FivRenderer {
+            geometry: &prep.geometry,
+            env: &prep.env,
+            grids: fa.grids.clone(),
+            self_fivs: fa.self_fivs.clone(),
+            settings: prep.scene.desc.fiv.clone(),
+        };
+        let hit = prep.geometry.closest_hit(p - Vec3::Y, Vec3::Y).unwrap();
+        renderer.irradiance(&hit, Vec3::Y)
+    };
+    let a = irradiance_at(SPHERE, Vec3::new(0.3, 0.0, 0.2));
+    let moved = SPHERE.replace("translation: (0, 0.8, 0)", "translation: (0.5, 0.8, -0.25)");
+    let b = irradiance_at(&moved, Vec3::new(0.8, 0.0, -0.05));
+    assert!(
+        (a - b).abs().max_element() < 1e-3 * a.max_element(),
+        "{a} vs {b}"
+    );
+}
+
+#[test]
+fn overlapping_occluders_cap_overlap_beats_no_correction() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let two = r#"(mesh: "meshes/sphere.obj", scale: 0.35, translation: (-0.3, 0.6, 0), self_shadows: false),
+                 (mesh: "meshes/sphere.obj", scale: 0.35, translation: (0.3, 0.6, 0), self_shadows: false),"#;
+    let mut errors = Vec::new();
+    for mode in ["None", "CapOverlap", "Multiplicative"] {
+        let path = scene(
+            dir.path(),
+            "uniform",
+            two,
+            &format!(r#"grid: "64x33x30", overlap: {mode}"#),
+        );
+        let (p, assets) = prepared(&path, cache.path());
+        let (gt, img) = gt_and_fiv(&p, &assets);
+        errors.push(nrmse(&gt, &img).unwrap());
+    }
+    let [none, cap, mult] = errors[..] else {
+        unreachable!()
+    };
+    // Measured under a uniform sky: None 0.0158, CapOverlap 0.0037, Multiplicative 0.0113.
+    assert!(
+        cap < none && cap < 0.008,
+        "None {none}, CapOverlap {cap}, Multiplicative {mult}"
+    );
+}
+
+#[test]
+fn partial_occluder_cap_clip_beats_raw_dot() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    // A sphere half sunk into the plane straddles the horizon of the plane points around it.
+    let low = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.25, 0), self_shadows: false),"#;
+    let mut image_errors = Vec::new();
+    let mut point_errors = Vec::new();
+    for mode in ["RawDot", "CapClip"] {
+        let path = scene(
+            dir.path(),
+            "uniform",
+            low,
+            &format!(r#"grid: "64x33x30", partial: {mode}"#),
+        );
+        let (p, assets) = prepared(&path, cache.path());
+        let (gt, img) = gt_and_fiv(&p, &assets);
+        image_errors.push(nrmse(&gt, &img).unwrap());
+        let fa = p.fiv_assets(&assets, &()).unwrap();
+        let renderer = fiv::render::cpu::FivRenderer {
+            geometry: &p.geometry,
+            env: &p.env,
+            grids: fa.grids.clone(),
+            self_fivs: fa.self_fivs.clone(),
+            settings: p.scene.desc.fiv.clone(),
+        };
+        let truth = fiv::render::cpu::GroundTruth::new(&p.geometry, &p.env);
+        // Plane points where the sphere's cap straddles the horizon.
+        let mut worst = 0.0f32;
+        for x in [0.7f32, 1.0, 1.4] {
+            let at = Vec3::new(x, 0.0, 0.0);
+            let hit = p.geometry.closest_hit(at - Vec3::Y, Vec3::Y).unwrap();
+            let e = renderer.irradiance(&hit, Vec3::Y);
+            let (t, _) = truth.irradiance(at + Vec3::Y * 1e-4, Vec3::Y, hit.instance);
+            worst = worst.max((e.x - t.x).abs() / t.x);
+        }
+        point_errors.push(worst);
+    }
+    // Measured at the straddling points: RawDot off by up to 2.2 %, CapClip by 0.24 %; over the
+    // image, NRMSE 0.013 (RawDot) and 0.0023 (CapClip).
+    assert!(
+        point_errors[1] < 0.01 && point_errors[1] < point_errors[0],
+        "RawDot {}, CapClip {}",
+        point_errors[0],
+        point_errors[1]
+    );
+    assert!(
+        image_errors[1] < 0.005 && image_errors[1] < image_errors[0],
+        "NRMSE {image_errors:?}"
+    );
+}
