@@ -60,6 +60,8 @@ enum Command {
         #[arg(long)]
         height: Option<u32>,
     },
+    /// Tone-map an HDR image (.hdr/.exr) to an sRGB PNG, or every HDR image of a folder.
+    Tonemap(TonemapArgs),
     /// Import a mesh or an environment map and print what was read, with time and memory.
     Inspect {
         /// A mesh (.gltf, .glb, .obj) or an environment map (.hdr, .exr).
@@ -106,6 +108,51 @@ struct RenderArgs {
     spp_axis: u32,
 }
 
+#[derive(clap::Args)]
+struct TonemapArgs {
+    /// An HDR image, or a folder of them.
+    input: PathBuf,
+    /// The PNG to write (a folder when the input is a folder).
+    #[arg(short, long)]
+    output: PathBuf,
+    #[arg(long, value_enum, default_value_t = Op::Selective)]
+    op: Op,
+    /// Key `a`.
+    #[arg(long, default_value_t = 0.18)]
+    key: f32,
+    /// Local operator sharpening φ.
+    #[arg(long, default_value_t = 8.0)]
+    phi: f32,
+    /// Local operator activity threshold ε.
+    #[arg(long, default_value_t = 0.05)]
+    epsilon: f32,
+    /// Number of local scales (ratio 1.6 from 1 px).
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(2..=12))]
+    scales: u32,
+    /// Selective: gradient threshold in log10 luminance per pixel.
+    #[arg(long, default_value_t = 0.05)]
+    threshold: f32,
+    /// Selective: mask dilation radius in pixels.
+    #[arg(long, default_value_t = 16)]
+    dilate: u32,
+    /// Selective: mask feather σ in pixels.
+    #[arg(long, default_value_t = 8.0)]
+    feather: f32,
+    /// Scaled luminance mapped to white by the global curve (default: none, L/(1+L)).
+    #[arg(long)]
+    l_white: Option<f32>,
+    /// Selective: also write the feathered mask as a greyscale PNG (a folder for folder input).
+    #[arg(long)]
+    mask: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Op {
+    Global,
+    Local,
+    Selective,
+}
+
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Method {
     /// Fullsphere Irradiance Vectors (CPU renderer), baking what it needs through the cache.
@@ -133,6 +180,7 @@ fn main() -> ExitCode {
             &cache_dir,
             cli.quiet,
         ),
+        Command::Tonemap(args) => tonemap_command(&args),
         Command::Inspect { file } => inspect(&file),
     };
     match result {
@@ -266,6 +314,126 @@ fn render_one(
         exr.display(),
         png.display(),
         n = prepared.env.layout.n,
+    );
+    Ok(())
+}
+
+fn tonemap_command(args: &TonemapArgs) -> Result<()> {
+    let positive = |name: &str, v: f32| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(anyhow::anyhow!(
+                "--{name} must be a finite number > 0, got {v}"
+            ))
+        }
+    };
+    positive("key", args.key)?;
+    positive("phi", args.phi)?;
+    positive("epsilon", args.epsilon)?;
+    if !(args.threshold.is_finite()
+        && args.threshold >= 0.0
+        && args.feather.is_finite()
+        && args.feather >= 0.0)
+    {
+        bail!("--threshold and --feather must be finite numbers >= 0");
+    }
+    let desc = fiv::scene::TonemapDesc {
+        operator: match args.op {
+            Op::Global => fiv::scene::TonemapOperator::Global,
+            Op::Local => fiv::scene::TonemapOperator::Local,
+            Op::Selective => fiv::scene::TonemapOperator::Selective,
+        },
+        key: args.key,
+        l_white: args.l_white,
+        phi: args.phi,
+        epsilon: args.epsilon,
+        scales: args.scales,
+        threshold: args.threshold,
+        dilate: args.dilate,
+        feather: args.feather,
+    };
+    let params = fiv::tonemap::TonemapParams::from_desc(&desc);
+    if !args.input.is_dir() {
+        return tonemap_one(&args.input, &args.output, args.mask.as_deref(), &params);
+    }
+    let mut inputs: Vec<PathBuf> = std::fs::read_dir(&args.input)
+        .with_context(|| format!("{}: cannot list folder", args.input.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            matches!(
+                p.extension()
+                    .and_then(|e| e.to_str())
+                    .map(str::to_ascii_lowercase)
+                    .as_deref(),
+                Some("hdr" | "exr")
+            )
+        })
+        .collect();
+    inputs.sort();
+    if inputs.is_empty() {
+        bail!(
+            "{}: no .hdr or .exr images in this folder",
+            args.input.display()
+        );
+    }
+    let mut failed = 0;
+    for input in &inputs {
+        let stem = input
+            .file_stem()
+            .map_or_else(|| "image".into(), |s| s.to_os_string());
+        let out = args.output.join(&stem).with_extension("png");
+        let mask = args
+            .mask
+            .as_ref()
+            .map(|m| m.join(&stem).with_extension("png"));
+        if let Err(e) = tonemap_one(input, &out, mask.as_deref(), &params) {
+            eprintln!("error: {e:#}");
+            failed += 1;
+        }
+    }
+    if failed > 0 {
+        bail!("{failed} of {} images failed", inputs.len());
+    }
+    Ok(())
+}
+
+fn tonemap_one(
+    input: &Path,
+    output: &Path,
+    mask: Option<&Path>,
+    params: &fiv::tonemap::TonemapParams,
+) -> Result<()> {
+    let map = fiv::import::read_hdr_image(input)?;
+    if map.repairs.total() > 0 {
+        eprintln!("warning: {}: {}", input.display(), map.repairs);
+    }
+    let image = fiv::hdr::HdrImage {
+        width: map.width,
+        height: map.height,
+        pixels: map.texels,
+    };
+    let start = Instant::now();
+    let mapped = fiv::tonemap::tonemap(&image, params);
+    let secs = start.elapsed().as_secs_f64();
+    fiv::output::write_png(output, &mapped.display)?;
+    if let (Some(path), Some(m)) = (mask, &mapped.mask) {
+        let grey = fiv::hdr::HdrImage {
+            width: m.width,
+            height: m.height,
+            pixels: m.data.iter().map(|&v| glam::Vec3::splat(v)).collect(),
+        };
+        fiv::output::write_png(path, &grey)?;
+    }
+    println!(
+        "{}: {:?} {}x{} in {:.3} s, local operator on {:.1} % of the image -> {}",
+        input.display(),
+        params.operator,
+        image.width,
+        image.height,
+        secs,
+        100.0 * mapped.local_fraction,
+        output.display()
     );
     Ok(())
 }

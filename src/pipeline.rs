@@ -15,8 +15,8 @@ use crate::output::{write_exr, write_png, OutputError};
 use crate::raycast::{Instance, RayScene};
 use crate::render::cpu::{FivRenderer, GroundTruth, GroundTruthOptions, PlacedGrid};
 use crate::render::{Camera, RenderStats};
-use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc, TonemapOperator};
-use crate::tonemap::{reinhard_global, GlobalParams};
+use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc};
+use crate::tonemap::{tonemap, TonemapParams};
 
 /// Any failure of the pipeline; each variant names the file it concerns.
 #[derive(Debug, thiserror::Error)]
@@ -288,16 +288,7 @@ impl PreparedScene {
 
 /// Display values of a frame under the scene's tone-mapping settings.
 pub fn tonemap_for_display(image: &HdrImage, desc: &TonemapDesc) -> HdrImage {
-    match desc.operator {
-        TonemapOperator::Global => reinhard_global(
-            image,
-            GlobalParams {
-                key: desc.key,
-                l_white: desc.l_white,
-                ..GlobalParams::default()
-            },
-        ),
-    }
+    tonemap(image, &TonemapParams::from_desc(desc)).display
 }
 
 /// Writes `<base>.exr` (radiance) and `<base>.png` (tone-mapped); returns both paths.

@@ -100,19 +100,33 @@ impl LatLongMap {
 
 /// Reads a `.hdr` or `.exr` lat-long map, chosen by extension.
 pub fn read_envmap(path: &Path) -> Result<LatLongMap, ImportError> {
+    read_image(path, "environment map")
+}
+
+/// Reads any `.hdr` or `.exr` image (a photograph to tone-map, say) with the same checks and
+/// repairs as an environment map; `width × height` texels, row 0 at the top.
+pub fn read_hdr_image(path: &Path) -> Result<LatLongMap, ImportError> {
+    read_image(path, "HDR image")
+}
+
+fn read_image(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
     let mut map = match ext.as_str() {
-        "hdr" | "pic" => read_hdr(path)?,
-        "exr" => read_exr(path)?,
+        "hdr" | "pic" => read_hdr(path, kind)?,
+        "exr" => read_exr(path, kind)?,
         _ => {
             return Err(ImportError::UnsupportedFormat {
                 path: path.to_path_buf(),
                 extension: ext,
-                expected: "an environment map: .hdr or .exr",
+                expected: if kind == "environment map" {
+                    "an environment map: .hdr or .exr"
+                } else {
+                    "an HDR image: .hdr or .exr"
+                },
             })
         }
     };
@@ -120,36 +134,50 @@ pub fn read_envmap(path: &Path) -> Result<LatLongMap, ImportError> {
     Ok(map)
 }
 
-fn env_err(path: &Path, message: impl Into<String>) -> ImportError {
+fn env_err(path: &Path, kind: &'static str, message: impl Into<String>) -> ImportError {
     ImportError::EnvMap {
         path: path.to_path_buf(),
+        kind,
         message: message.into(),
     }
 }
 
-fn check_size(path: &Path, width: usize, height: usize) -> Result<(), ImportError> {
+fn check_size(
+    path: &Path,
+    kind: &'static str,
+    width: usize,
+    height: usize,
+) -> Result<(), ImportError> {
     if width == 0 || height == 0 {
-        return Err(env_err(path, format!("is empty ({width}x{height})")));
+        return Err(env_err(path, kind, format!("is empty ({width}x{height})")));
     }
-    if width < 2 {
+    if width < 2 && kind == "environment map" {
         return Err(env_err(
             path,
+            kind,
             format!("is {width}x{height}; a lat-long map needs at least 2 columns"),
         ));
     }
     Ok(())
 }
 
-fn read_hdr(path: &Path) -> Result<LatLongMap, ImportError> {
+fn read_hdr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> {
     let bytes = std::fs::read(path).map_err(|source| ImportError::Read {
         path: path.to_path_buf(),
         source,
     })?;
+    let bytes = signature_first(bytes);
     let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Hdr)
-        .map_err(|e| env_err(path, format!("is not a readable Radiance HDR file: {e}")))?
+        .map_err(|e| {
+            env_err(
+                path,
+                kind,
+                format!("is not a readable Radiance HDR file: {e}"),
+            )
+        })?
         .into_rgb32f();
     let (w, h) = (img.width() as usize, img.height() as usize);
-    check_size(path, w, h)?;
+    check_size(path, kind, w, h)?;
     let texels = img
         .pixels()
         .map(|p| Vec3::new(p.0[0], p.0[1], p.0[2]))
@@ -157,7 +185,35 @@ fn read_hdr(path: &Path) -> Result<LatLongMap, ImportError> {
     Ok(LatLongMap::from_texels(w, h, texels))
 }
 
-fn read_exr(path: &Path) -> Result<LatLongMap, ImportError> {
+/// Radiance's own readers accept header lines before the `#?RADIANCE` signature line (files that
+/// went through `pvalue`/`pflip`, such as Debevec's memorial.hdr, start with `VIEW=`), the `image`
+/// crate does not: move the signature line to the front. Only the header is touched.
+fn signature_first(bytes: Vec<u8>) -> Vec<u8> {
+    if bytes.starts_with(b"#?") {
+        return bytes;
+    }
+    // The header ends at the first empty line; look for the signature only there.
+    let header_end = bytes
+        .windows(2)
+        .position(|w| w == b"\n\n")
+        .unwrap_or(0)
+        .min(64 * 1024);
+    let Some(start) = bytes[..header_end].windows(3).position(|w| w == b"\n#?") else {
+        return bytes;
+    };
+    let line_start = start + 1;
+    let line_end = bytes[line_start..]
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(bytes.len(), |e| line_start + e + 1);
+    let mut out = Vec::with_capacity(bytes.len());
+    out.extend_from_slice(&bytes[line_start..line_end]);
+    out.extend_from_slice(&bytes[..line_start]);
+    out.extend_from_slice(&bytes[line_end..]);
+    out
+}
+
+fn read_exr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> {
     use exr::prelude::*;
     struct Pixels {
         width: usize,
@@ -178,16 +234,18 @@ fn read_exr(path: &Path) -> Result<LatLongMap, ImportError> {
         .first_valid_layer()
         .all_attributes()
         .from_file(path)
-        .map_err(|e| env_err(path, describe_exr_error(e)))?;
+        .map_err(|e| env_err(path, kind, describe_exr_error(e)))?;
     let layer = image.layer_data;
-    if layer.attributes.environment_map == Some(exr::meta::attribute::EnvironmentMap::Cube) {
+    let cube = layer.attributes.environment_map == Some(exr::meta::attribute::EnvironmentMap::Cube);
+    if cube && kind == "environment map" {
         return Err(env_err(
             path,
+            kind,
             "is a cube map (header envmap = cube); fiv reads lat-long (equirectangular) maps only",
         ));
     }
     let (w, h) = (layer.size.width(), layer.size.height());
-    check_size(path, w, h)?;
+    check_size(path, kind, w, h)?;
     Ok(LatLongMap::from_texels(
         w,
         h,

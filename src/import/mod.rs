@@ -9,7 +9,7 @@ mod obj;
 
 use std::path::{Path, PathBuf};
 
-pub use envmap::{read_envmap, LatLongMap, TexelRepairs};
+pub use envmap::{read_envmap, read_hdr_image, LatLongMap, TexelRepairs};
 pub use mesh::{smooth_normals, Mesh, MeshStats, RawMesh};
 
 #[derive(Debug, thiserror::Error)]
@@ -31,8 +31,13 @@ pub enum ImportError {
     Obj { path: PathBuf, message: String },
     #[error("{path}: bad mesh: {problem}", path = path.display())]
     InvalidMesh { path: PathBuf, problem: String },
-    #[error("{path}: environment map {message}", path = path.display())]
-    EnvMap { path: PathBuf, message: String },
+    /// An environment map or HDR image that cannot be used; `kind` says which it was read as.
+    #[error("{path}: {kind} {message}", path = path.display())]
+    EnvMap {
+        path: PathBuf,
+        kind: &'static str,
+        message: String,
+    },
 }
 
 /// Reads and validates a mesh file (`.gltf`, `.glb`, `.obj`).

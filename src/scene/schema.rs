@@ -277,7 +277,8 @@ pub enum Storage {
     F16,
 }
 
-/// Tone mapping of the rendered frame for the PNG output.
+/// Tone mapping of the rendered frame for the PNG output (Reinhard et al. 2002, and the selective
+/// operator of the thesis).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TonemapDesc {
@@ -285,8 +286,25 @@ pub struct TonemapDesc {
     /// Reinhard's key `a` (middle grey the log-average maps to).
     #[serde(deserialize_with = "positive")]
     pub key: f32,
-    /// Luminance mapped to white; `None` is Reinhard's `L/(1+L)` without burn-out.
+    /// Scaled luminance mapped to white by the global curve; `None` is `L/(1+L)`.
     pub l_white: Option<f32>,
+    /// Local operator: sharpening `φ`.
+    #[serde(deserialize_with = "positive")]
+    pub phi: f32,
+    /// Local operator: activity threshold `ε`.
+    #[serde(deserialize_with = "positive")]
+    pub epsilon: f32,
+    /// Local operator: number of scales (from 1 px, ratio 1.6).
+    #[serde(deserialize_with = "scales")]
+    pub scales: u32,
+    /// Selective: gradient threshold in log10 luminance per pixel.
+    #[serde(deserialize_with = "non_negative")]
+    pub threshold: f32,
+    /// Selective: mask dilation radius in pixels.
+    pub dilate: u32,
+    /// Selective: mask feather σ in pixels.
+    #[serde(deserialize_with = "non_negative")]
+    pub feather: f32,
 }
 
 impl Default for TonemapDesc {
@@ -295,6 +313,12 @@ impl Default for TonemapDesc {
             operator: TonemapOperator::Global,
             key: 0.18,
             l_white: None,
+            phi: 8.0,
+            epsilon: 0.05,
+            scales: 8,
+            threshold: 0.05,
+            dilate: 16,
+            feather: 8.0,
         }
     }
 }
@@ -303,6 +327,10 @@ impl Default for TonemapDesc {
 pub enum TonemapOperator {
     /// Reinhard et al. 2002, global operator.
     Global,
+    /// Reinhard et al. 2002, local dodging-and-burning operator.
+    Local,
+    /// The local operator where an edge detector finds contrast, the global curve elsewhere.
+    Selective,
 }
 
 fn default_up() -> [f32; 3] {
@@ -392,6 +420,13 @@ fn albedo<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
         d,
         |v: &[f32; 3]| v.iter().all(|c| (0.0..=1.0).contains(c)),
         "an RGB albedo with each channel in [0, 1]",
+    )
+}
+fn scales<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    checked(
+        d,
+        |v: &u32| (2..=12).contains(v),
+        "a number of scales from 2 to 12",
     )
 }
 fn grid_size<'de, D: Deserializer<'de>>(d: D) -> Result<GridSize, D::Error> {

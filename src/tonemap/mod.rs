@@ -1,5 +1,170 @@
-//! Tone mapping HDR frames for display. For now the Reinhard et al. 2002 global operator.
+//! Tone mapping HDR frames for display (algorithms.md §3): Reinhard et al. 2002's global and
+//! local operators, and the selective operator that runs the local one only where an edge
+//! detector on log luminance finds contrast. CPU reference implementation.
+//!
+//! All three share one front end (luminance `L_w` with `Y ≤ 0` and non-finite values taken as 0,
+//! log-average, key scaling) and one back end (colour carried as `RGB · L_d / L_w`, clamped to
+//! `[0, 1]`), so in a flat region the three give the same value.
 
+pub mod blur;
 mod global;
+pub mod local;
+pub mod selective;
 
-pub use global::{log_average_luminance, reinhard_global, GlobalParams};
+pub use global::log_average_luminance;
+
+use crate::hdr::{luminance, HdrImage};
+use blur::{Plane, Tiles};
+use local::{local_display_luminance, LocalParams};
+use selective::{mask, SelectiveParams};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Operator {
+    Global,
+    Local,
+    Selective,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TonemapParams {
+    pub operator: Operator,
+    pub local: LocalParams,
+    pub selective: SelectiveParams,
+    /// Scaled luminance mapped to white by the global curve; `None` is `L/(1+L)` (the curve the
+    /// local operator reduces to in flat regions, so selective blends have no seam).
+    pub l_white: Option<f32>,
+    /// `δ` of the log-average.
+    pub delta: f32,
+}
+
+impl Default for TonemapParams {
+    fn default() -> Self {
+        TonemapParams {
+            operator: Operator::Global,
+            local: LocalParams::default(),
+            selective: SelectiveParams::default(),
+            l_white: None,
+            delta: 1e-5,
+        }
+    }
+}
+
+/// A tone-mapped image and what the operator did.
+#[derive(Debug, Clone)]
+pub struct ToneMapped {
+    /// Display values in `[0, 1]`, linear (the PNG writer sRGB-encodes them).
+    pub display: HdrImage,
+    /// The selective operator's feathered mask.
+    pub mask: Option<Plane>,
+    /// Fraction of pixels the local operator was computed on (1 for local, 0 for global).
+    pub local_fraction: f32,
+}
+
+fn world_luminance(image: &HdrImage) -> Plane {
+    let data = image
+        .pixels
+        .iter()
+        .map(|&c| {
+            let y = luminance(c);
+            if y.is_finite() && y > 0.0 {
+                y
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    Plane {
+        width: image.width,
+        height: image.height,
+        data,
+    }
+}
+
+impl TonemapParams {
+    /// The settings of a scene's (or the command line's) `tonemap` section.
+    pub fn from_desc(d: &crate::scene::TonemapDesc) -> TonemapParams {
+        use crate::scene::TonemapOperator as Op;
+        TonemapParams {
+            operator: match d.operator {
+                Op::Global => Operator::Global,
+                Op::Local => Operator::Local,
+                Op::Selective => Operator::Selective,
+            },
+            local: LocalParams {
+                key: d.key,
+                phi: d.phi,
+                epsilon: d.epsilon,
+                scales: d.scales as usize,
+            },
+            selective: SelectiveParams {
+                threshold: d.threshold,
+                dilate: d.dilate as usize,
+                feather: d.feather,
+            },
+            l_white: d.l_white,
+            delta: 1e-5,
+        }
+    }
+}
+
+pub fn tonemap(image: &HdrImage, p: &TonemapParams) -> ToneMapped {
+    let lw = world_luminance(image);
+    let avg = log_average_luminance(&lw.data, p.delta);
+    let scale = p.local.key / avg.max(f32::MIN_POSITIVE);
+    let l = Plane {
+        width: lw.width,
+        height: lw.height,
+        data: lw.data.iter().map(|&y| y * scale).collect(),
+    };
+    let inv_white2 = p.l_white.map_or(0.0, |w| 1.0 / (w * w));
+    let global: Vec<f32> = l
+        .data
+        .iter()
+        .map(|&x| x * (1.0 + x * inv_white2) / (1.0 + x))
+        .collect();
+    let (ld, mask_plane, fraction) = match p.operator {
+        Operator::Global => (global, None, 0.0),
+        Operator::Local => {
+            let tiles = Tiles::all(l.width, l.height);
+            (
+                local_display_luminance(&l, &p.local, &tiles).data,
+                None,
+                1.0,
+            )
+        }
+        Operator::Selective => {
+            let (m, tiles) = mask(&lw, p.delta, &p.selective);
+            let local = local_display_luminance(&l, &p.local, &tiles);
+            let blended = global
+                .iter()
+                .zip(&local.data)
+                .zip(&m.data)
+                .map(|((&g, &loc), &w)| if w > 0.0 { w * loc + (1.0 - w) * g } else { g })
+                .collect();
+            let fraction = tiles.count() as f32 / tiles.on.len().max(1) as f32;
+            (blended, Some(m), fraction)
+        }
+    };
+    let pixels = image
+        .pixels
+        .iter()
+        .zip(lw.data.iter().zip(&ld))
+        .map(|(&c, (&y, &d))| {
+            if y > 0.0 && d.is_finite() {
+                (c.max(glam::Vec3::ZERO) * (d / y)).clamp(glam::Vec3::ZERO, glam::Vec3::ONE)
+            } else {
+                glam::Vec3::ZERO
+            }
+        })
+        .map(|c| if c.is_finite() { c } else { glam::Vec3::ZERO })
+        .collect();
+    ToneMapped {
+        display: HdrImage {
+            width: image.width,
+            height: image.height,
+            pixels,
+        },
+        mask: mask_plane,
+        local_fraction: fraction,
+    }
+}

@@ -1,0 +1,164 @@
+//! Separable Gaussian blur with box-integrated (erf) weights, so sub-pixel σ (σ = 0.25 px at
+//! Reinhard's first scale) is still a proper low-pass, with clamp-to-edge borders; and the tile
+//! bookkeeping that lets the selective operator blur only where its mask needs it.
+
+/// Box-integrated Gaussian weights for offsets `−r..=r`, normalised to sum 1.
+pub fn kernel(sigma: f32) -> Vec<f32> {
+    let sigma = sigma.max(1e-3) as f64;
+    let radius = (4.0 * sigma).ceil().max(1.0) as i64;
+    let s = sigma * std::f64::consts::SQRT_2;
+    let mut w: Vec<f64> = (-radius..=radius)
+        .map(|k| 0.5 * (libm::erf((k as f64 + 0.5) / s) - libm::erf((k as f64 - 0.5) / s)))
+        .collect();
+    let sum: f64 = w.iter().sum();
+    w.iter_mut().for_each(|x| *x /= sum);
+    w.into_iter().map(|x| x as f32).collect()
+}
+
+/// A single-channel image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plane {
+    pub width: usize,
+    pub height: usize,
+    pub data: Vec<f32>,
+}
+
+impl Plane {
+    pub fn at(&self, x: usize, y: usize) -> f32 {
+        self.data[y * self.width + x]
+    }
+}
+
+/// Which 16×16 tiles to compute; `None` means all of them.
+pub const TILE: usize = 16;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tiles {
+    pub across: usize,
+    pub down: usize,
+    pub on: Vec<bool>,
+}
+
+impl Tiles {
+    pub fn all(width: usize, height: usize) -> Tiles {
+        let (across, down) = (width.div_ceil(TILE), height.div_ceil(TILE));
+        Tiles {
+            across,
+            down,
+            on: vec![true; across * down],
+        }
+    }
+
+    pub fn count(&self) -> usize {
+        self.on.iter().filter(|&&b| b).count()
+    }
+
+    /// These tiles grown by `rows` tiles up and down.
+    fn grown_vertically(&self, rows: usize) -> Tiles {
+        let mut on = vec![false; self.on.len()];
+        for ty in 0..self.down {
+            for tx in 0..self.across {
+                if self.on[ty * self.across + tx] {
+                    for y in ty.saturating_sub(rows)..(ty + rows + 1).min(self.down) {
+                        on[y * self.across + tx] = true;
+                    }
+                }
+            }
+        }
+        Tiles { on, ..*self }
+    }
+}
+
+/// Gaussian blur of `src`, computed only on the pixels of `tiles` (elsewhere 0). The horizontal
+/// pass runs on the tiles grown by the kernel radius, so the vertical pass has what it reads.
+pub fn blur(src: &Plane, sigma: f32, tiles: &Tiles) -> Plane {
+    use rayon::prelude::*;
+    let (w, h) = (src.width, src.height);
+    let k = kernel(sigma);
+    let r = (k.len() / 2) as i64;
+    let needed = tiles.grown_vertically((r as usize).div_ceil(TILE));
+    let pass = |input: &[f32], along_x: bool, region: &Tiles| -> Vec<f32> {
+        let mut out = vec![0.0f32; w * h];
+        out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+            let ty = y / TILE;
+            for tx in 0..region.across {
+                if !region.on[ty * region.across + tx] {
+                    continue;
+                }
+                for x in tx * TILE..((tx + 1) * TILE).min(w) {
+                    let mut acc = 0.0f32;
+                    for (j, &wk) in k.iter().enumerate() {
+                        let o = j as i64 - r;
+                        acc += wk
+                            * if along_x {
+                                input[y * w + (x as i64 + o).clamp(0, w as i64 - 1) as usize]
+                            } else {
+                                input[(y as i64 + o).clamp(0, h as i64 - 1) as usize * w + x]
+                            };
+                    }
+                    row[x] = acc;
+                }
+            }
+        });
+        out
+    };
+    let horizontal = pass(&src.data, true, &needed);
+    Plane {
+        width: w,
+        height: h,
+        data: pass(&horizontal, false, tiles),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kernels_are_normalised_and_have_the_right_spread() {
+        // Sub-pixel σ: the centre pixel holds the Gaussian's mass over [−½, ½].
+        let k = kernel(0.25);
+        assert!(
+            (k[k.len() / 2] - libm::erff(0.5 / (0.25 * std::f32::consts::SQRT_2))).abs() < 1e-5
+        );
+        for sigma in [1.0f32, 2.5, 6.7] {
+            let k = kernel(sigma);
+            let r = (k.len() / 2) as f32;
+            assert!((k.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+            let var: f32 = k
+                .iter()
+                .enumerate()
+                .map(|(i, w)| w * (i as f32 - r).powi(2))
+                .sum();
+            // A box-integrated Gaussian has variance about σ² + 1/12 once σ is a pixel or more.
+            assert!(
+                (var - (sigma * sigma + 1.0 / 12.0)).abs() < 0.02 * (sigma * sigma + 0.1),
+                "σ={sigma}: {var}"
+            );
+        }
+    }
+
+    #[test]
+    fn tiled_blur_equals_full_blur_on_its_tiles() {
+        let (w, h) = (70, 50);
+        let src = Plane {
+            width: w,
+            height: h,
+            data: (0..w * h).map(|i| ((i * 37) % 101) as f32).collect(),
+        };
+        let full = blur(&src, 3.0, &Tiles::all(w, h));
+        let mut some = Tiles::all(w, h);
+        some.on
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, b)| *b = i % 3 == 0);
+        let part = blur(&src, 3.0, &some);
+        for y in 0..h {
+            for x in 0..w {
+                if some.on[(y / TILE) * some.across + x / TILE] {
+                    assert_eq!(part.at(x, y), full.at(x, y));
+                }
+            }
+        }
+    }
+}
