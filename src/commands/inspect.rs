@@ -1,0 +1,67 @@
+//! `fiv inspect`: what an importer reads from a mesh or an environment map.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+
+pub(crate) fn inspect(file: &Path) -> Result<()> {
+    let ext = file
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let start = Instant::now();
+    if matches!(ext.as_str(), "hdr" | "exr" | "pic") {
+        let map = fiv::import::read_envmap(file)?;
+        let secs = start.elapsed().as_secs_f64();
+        let (index, peak) = map
+            .texels
+            .iter()
+            .map(|&t| fiv::hdr::luminance(t))
+            .enumerate()
+            .fold(
+                (0, 0.0f32),
+                |best, (i, y)| if y > best.1 { (i, y) } else { best },
+            );
+        let (u, v) = (
+            ((index % map.width) as f32 + 0.5) / map.width as f32,
+            ((index / map.width) as f32 + 0.5) / map.height as f32,
+        );
+        let d = fiv::env::latlong_to_direction(u, v);
+        println!(
+            "{}: lat-long {}x{}, peak luminance {:.4} at u={u:.4} v={v:.4} (direction {:.3?}); {}; read in {:.3} s",
+            file.display(),
+            map.width,
+            map.height,
+            peak,
+            d.to_array(),
+            map.repairs,
+            secs
+        );
+    } else {
+        let mesh = fiv::import::read_mesh(file).with_context(|| "import failed")?;
+        let secs = start.elapsed().as_secs_f64();
+        let (lo, hi) = mesh.bounds();
+        println!(
+            "{}: {} vertices, {} triangles ({} unreferenced vertices in the file, {} degenerate triangles dropped, {} normals computed)\n  bounds {:?} .. {:?}\n  \
+             import {:.3} s, mesh data {:.2} MiB, process peak memory {}",
+            file.display(),
+            mesh.positions.len(),
+            mesh.triangles.len(),
+            mesh.stats.unreferenced_vertices,
+            mesh.stats.degenerate_dropped,
+            mesh.stats.normals_computed,
+            lo.to_array(),
+            hi.to_array(),
+            secs,
+            mesh.memory_bytes() as f64 / (1024.0 * 1024.0),
+            fiv::peak_memory_bytes()
+                .map_or("unknown".to_string(), |b| format!("{:.1} MiB", b as f64 / (1024.0 * 1024.0))),
+        );
+        for w in &mesh.stats.warnings {
+            println!("  warning: {w}");
+        }
+    }
+    Ok(())
+}

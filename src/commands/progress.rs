@@ -1,0 +1,94 @@
+//! Progress bars and the one-line reports every command prints about cached assets.
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use fiv::assets::{AssetJob, AssetReport, Outcome};
+use fiv::pipeline::BakeObserver;
+
+pub(crate) fn row_bar(quiet: bool, rows: usize, message: String) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(rows as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} rows, {elapsed} (eta {eta})")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(message);
+    bar
+}
+
+pub(crate) fn bars(quiet: bool) -> Bars {
+    Bars {
+        quiet,
+        bar: std::sync::Mutex::new(ProgressBar::hidden()),
+    }
+}
+
+pub(crate) fn describe(report: &AssetReport) -> String {
+    let size = format_bytes(report.bytes);
+    match &report.outcome {
+        Outcome::Reused => format!("reused {} ({size})", report.name),
+        Outcome::Baked { reason, stats } => {
+            let rays = if stats.rays > 0 {
+                format!(
+                    ", {:.3e} rays, {:.3e} rays/s",
+                    stats.rays as f64,
+                    stats.rays_per_second()
+                )
+            } else {
+                String::new()
+            };
+            format!(
+                "baked {} in {:.2} s ({size}{rays}) because: {reason}",
+                report.name, stats.seconds
+            )
+        }
+    }
+}
+
+pub(crate) fn format_bytes(b: u64) -> String {
+    if b >= 1 << 20 {
+        format!("{:.2} MiB", b as f64 / (1u64 << 20) as f64)
+    } else if b >= 1 << 10 {
+        format!("{:.1} KiB", b as f64 / 1024.0)
+    } else {
+        format!("{b} B")
+    }
+}
+
+/// One progress bar per asset, named after it.
+pub(crate) struct Bars {
+    quiet: bool,
+    bar: std::sync::Mutex<ProgressBar>,
+}
+
+impl BakeObserver for Bars {
+    fn start(&self, job: &AssetJob, units: u64) {
+        let bar = if self.quiet {
+            ProgressBar::hidden()
+        } else {
+            let b = ProgressBar::new(units);
+            b.set_style(
+                ProgressStyle::with_template("{msg} [{bar:30}] {percent}% {elapsed} (eta {eta})")
+                    .expect("static template")
+                    .progress_chars("=> "),
+            );
+            b.set_message(job.name.clone());
+            b
+        };
+        *self.bar.lock().expect("bar") = bar;
+    }
+    fn progress(&self, units: u64) {
+        self.bar.lock().expect("bar").inc(units);
+    }
+    fn finish(&self, report: &AssetReport) {
+        let bar = self.bar.lock().expect("bar");
+        bar.finish_and_clear();
+        bar.println(describe(report));
+        if bar.is_hidden() && !matches!(report.outcome, Outcome::Reused) {
+            eprintln!("{}", describe(report));
+        }
+    }
+}

@@ -1,0 +1,128 @@
+//! `fiv tonemap`: HDR photographs (or a folder of them) to sRGB PNGs.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+
+use crate::{Op, TonemapArgs};
+
+pub(crate) fn tonemap_command(args: &TonemapArgs) -> Result<()> {
+    let positive = |name: &str, v: f32| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(anyhow::anyhow!(
+                "--{name} must be a finite number > 0, got {v}"
+            ))
+        }
+    };
+    positive("key", args.key)?;
+    positive("phi", args.phi)?;
+    positive("epsilon", args.epsilon)?;
+    if !(args.threshold.is_finite()
+        && args.threshold >= 0.0
+        && args.feather.is_finite()
+        && args.feather >= 0.0)
+    {
+        bail!("--threshold and --feather must be finite numbers >= 0");
+    }
+    let desc = fiv::scene::TonemapDesc {
+        operator: match args.op {
+            Op::Global => fiv::scene::TonemapOperator::Global,
+            Op::Local => fiv::scene::TonemapOperator::Local,
+            Op::Selective => fiv::scene::TonemapOperator::Selective,
+        },
+        key: args.key,
+        l_white: args.l_white,
+        phi: args.phi,
+        epsilon: args.epsilon,
+        scales: args.scales,
+        threshold: args.threshold,
+        dilate: args.dilate,
+        feather: args.feather,
+    };
+    let params = fiv::tonemap::TonemapParams::from_desc(&desc);
+    if !args.input.is_dir() {
+        return tonemap_one(&args.input, &args.output, args.mask.as_deref(), &params);
+    }
+    let mut inputs: Vec<PathBuf> = std::fs::read_dir(&args.input)
+        .with_context(|| format!("{}: cannot list folder", args.input.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            matches!(
+                p.extension()
+                    .and_then(|e| e.to_str())
+                    .map(str::to_ascii_lowercase)
+                    .as_deref(),
+                Some("hdr" | "exr")
+            )
+        })
+        .collect();
+    inputs.sort();
+    if inputs.is_empty() {
+        bail!(
+            "{}: no .hdr or .exr images in this folder",
+            args.input.display()
+        );
+    }
+    let mut failed = 0;
+    for input in &inputs {
+        let stem = input
+            .file_stem()
+            .map_or_else(|| "image".into(), |s| s.to_os_string());
+        let out = args.output.join(&stem).with_extension("png");
+        let mask = args
+            .mask
+            .as_ref()
+            .map(|m| m.join(&stem).with_extension("png"));
+        if let Err(e) = tonemap_one(input, &out, mask.as_deref(), &params) {
+            eprintln!("error: {e:#}");
+            failed += 1;
+        }
+    }
+    if failed > 0 {
+        bail!("{failed} of {} images failed", inputs.len());
+    }
+    Ok(())
+}
+
+pub(crate) fn tonemap_one(
+    input: &Path,
+    output: &Path,
+    mask: Option<&Path>,
+    params: &fiv::tonemap::TonemapParams,
+) -> Result<()> {
+    let map = fiv::import::read_hdr_image(input)?;
+    if map.repairs.total() > 0 {
+        eprintln!("warning: {}: {}", input.display(), map.repairs);
+    }
+    let image = fiv::hdr::HdrImage {
+        width: map.width,
+        height: map.height,
+        pixels: map.texels,
+    };
+    let start = Instant::now();
+    let mapped = fiv::tonemap::tonemap(&image, params);
+    let secs = start.elapsed().as_secs_f64();
+    fiv::output::write_png(output, &mapped.display)?;
+    if let (Some(path), Some(m)) = (mask, &mapped.mask) {
+        let grey = fiv::hdr::HdrImage {
+            width: m.width,
+            height: m.height,
+            pixels: m.data.iter().map(|&v| glam::Vec3::splat(v)).collect(),
+        };
+        fiv::output::write_png(path, &grey)?;
+    }
+    println!(
+        "{}: {:?} {}x{} in {:.3} s, local operator on {:.1} % of the image -> {}",
+        input.display(),
+        params.operator,
+        image.width,
+        image.height,
+        secs,
+        100.0 * mapped.local_fraction,
+        output.display()
+    );
+    Ok(())
+}
