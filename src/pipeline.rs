@@ -269,20 +269,24 @@ impl PreparedScene {
         })
     }
 
+    /// The CPU FIV renderer over this scene and its baked assets.
+    pub fn fiv_renderer(&self, fiv: &FivAssets) -> FivRenderer<'_> {
+        FivRenderer {
+            geometry: &self.geometry,
+            env: &self.env,
+            grids: fiv.grids.clone(),
+            self_fivs: fiv.self_fivs.clone(),
+            settings: self.scene.desc.fiv.clone(),
+        }
+    }
+
     pub fn render_fiv(
         &self,
         camera: &Camera,
         fiv: &FivAssets,
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
-        let renderer = FivRenderer {
-            geometry: &self.geometry,
-            env: &self.env,
-            grids: fiv.grids.clone(),
-            self_fivs: fiv.self_fivs.clone(),
-            settings: self.scene.desc.fiv.clone(),
-        };
-        renderer.render(camera, progress)
+        self.fiv_renderer(fiv).render(camera, progress)
     }
 }
 

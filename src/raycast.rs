@@ -41,6 +41,19 @@ pub struct SurfaceHit {
     pub barycentric: [f32; 3],
 }
 
+impl SurfaceHit {
+    /// The shading normal turned towards a viewer looking along `dir`, or `None` for the back of
+    /// a one-sided surface (which reflects nothing, as Mitsuba's `diffuse`).
+    pub fn facing_normal(&self, dir: Vec3, two_sided: bool) -> Option<Vec3> {
+        let n = self.shading_normal;
+        match (n.dot(dir) > 0.0, two_sided) {
+            (false, _) => Some(n),
+            (true, true) => Some(-n),
+            (true, false) => None,
+        }
+    }
+}
+
 pub struct RayScene {
     pub instances: Vec<Instance>,
     /// Triangles in BVH primitive order (so traversal indexes them directly).

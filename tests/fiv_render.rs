@@ -97,13 +97,7 @@ fn cap_under_a_uniform_sky_matches_the_formula() {
     let path = scene(dir.path(), "uniform", SPHERE, r#"grid: "64x33x30""#);
     let (p, assets) = prepared(&path, cache.path());
     let fa = p.fiv_assets(&assets, &()).unwrap();
-    let renderer = fiv::render::cpu::FivRenderer {
-        geometry: &p.geometry,
-        env: &p.env,
-        grids: fa.grids.clone(),
-        self_fivs: fa.self_fivs.clone(),
-        settings: p.scene.desc.fiv.clone(),
-    };
+    let renderer = p.fiv_renderer(&fa);
     let (c, r) = (Vec3::new(0.0, 0.8, 0.0), 0.5f32);
     for x in [0.0f32, 0.3, 0.6, 0.9] {
         let p_plane = Vec3::new(x, 0.0, 0.1);
@@ -128,13 +122,7 @@ fn a_translated_occluder_casts_the_same_shadow_translated() {
         let path = scene(dir.path(), "kerner", objects, r#"grid: "32x17x15""#);
         let (prep, assets) = prepared(&path, cache.path());
         let fa = prep.fiv_assets(&assets, &()).unwrap();
-        let renderer = fiv::render::cpu::FivRenderer {
-            geometry: &prep.geometry,
-            env: &prep.env,
-            grids: fa.grids.clone(),
-            self_fivs: fa.self_fivs.clone(),
-            settings: prep.scene.desc.fiv.clone(),
-        };
+        let renderer = prep.fiv_renderer(&fa);
         let hit = prep.geometry.closest_hit(p - Vec3::Y, Vec3::Y).unwrap();
         renderer.irradiance(&hit, Vec3::Y)
     };
@@ -194,13 +182,7 @@ fn partial_occluder_cap_clip_beats_raw_dot() {
         let (gt, img) = gt_and_fiv(&p, &assets);
         image_errors.push(nrmse(&gt, &img).unwrap());
         let fa = p.fiv_assets(&assets, &()).unwrap();
-        let renderer = fiv::render::cpu::FivRenderer {
-            geometry: &p.geometry,
-            env: &p.env,
-            grids: fa.grids.clone(),
-            self_fivs: fa.self_fivs.clone(),
-            settings: p.scene.desc.fiv.clone(),
-        };
+        let renderer = p.fiv_renderer(&fa);
         let truth = fiv::render::cpu::GroundTruth::new(&p.geometry, &p.env);
         // Plane points where the sphere's cap straddles the horizon.
         let mut worst = 0.0f32;

@@ -101,14 +101,10 @@ impl FivRenderer<'_> {
             return self.env.background(dir);
         };
         let inst = &self.geometry.instances[hit.instance];
-        let mut n = hit.shading_normal;
-        if n.dot(dir) > 0.0 {
-            if !inst.two_sided {
-                return Vec3::ZERO;
-            }
-            n = -n;
+        match hit.facing_normal(dir, inst.two_sided) {
+            Some(n) => diffuse_radiance(inst.albedo, self.irradiance(&hit, n)),
+            None => Vec3::ZERO,
         }
-        diffuse_radiance(inst.albedo, self.irradiance(&hit, n))
     }
 
     /// Renders the frame, one sample at each pixel centre.

@@ -75,14 +75,9 @@ impl<'a> GroundTruth<'a> {
             return (self.env.background(dir), 0);
         };
         let inst = &self.geometry.instances[hit.instance];
-        let mut n = hit.shading_normal;
-        if n.dot(dir) > 0.0 {
-            if !inst.two_sided {
-                // One-sided diffuse: the back reflects nothing (as Mitsuba's `diffuse`).
-                return (Vec3::ZERO, 0);
-            }
-            n = -n;
-        }
+        let Some(n) = hit.facing_normal(dir, inst.two_sided) else {
+            return (Vec3::ZERO, 0);
+        };
         // Offset toward the side being shaded, along the true face normal.
         let ng = if hit.geometric_normal.dot(dir) > 0.0 {
             -hit.geometric_normal
