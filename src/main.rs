@@ -24,6 +24,10 @@ pub(crate) struct Cli {
     /// The asset cache folder (default: $FIV_CACHE_DIR, else `cache/`).
     #[arg(long, global = true, value_name = "DIR")]
     cache_dir: Option<PathBuf>,
+    /// Where FIV frames are rendered: the GPU if an adapter exists, else the CPU (auto); or
+    /// insist on one.
+    #[arg(long, global = true, value_enum, default_value_t = BackendArg::Auto)]
+    backend: BackendArg,
     #[command(subcommand)]
     command: Command,
 }
@@ -151,8 +155,26 @@ pub(crate) enum Op {
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum BackendArg {
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+impl From<BackendArg> for fiv::render::Backend {
+    fn from(b: BackendArg) -> Self {
+        match b {
+            BackendArg::Auto => fiv::render::Backend::Auto,
+            BackendArg::Cpu => fiv::render::Backend::Cpu,
+            BackendArg::Gpu => fiv::render::Backend::Gpu,
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub(crate) enum Method {
-    /// Fullsphere Irradiance Vectors (CPU renderer), baking what it needs through the cache.
+    /// Fullsphere Irradiance Vectors (on the GPU or the CPU, see --backend), baking what it
+    /// needs through the cache.
     Fiv,
     /// Brute-force ground truth: one shadow ray per cube-map texel per pixel.
     Gt,
@@ -162,7 +184,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let cache_dir = Cache::resolve_dir(cli.cache_dir.as_deref());
     let result = match cli.command {
-        Command::Render(args) => render::render(&args, &cache_dir, cli.quiet),
+        Command::Render(args) => render::render(&args, &cache_dir, cli.backend.into(), cli.quiet),
         Command::Bake { scenes } => bake::bake(&scenes, &cache_dir, cli.quiet),
         Command::Cache { action } => bake::cache_command(action, &cache_dir),
         Command::Compare {
@@ -175,6 +197,7 @@ fn main() -> ExitCode {
             output,
             SizeOverride { width, height },
             &cache_dir,
+            cli.backend.into(),
             cli.quiet,
         ),
         Command::Tonemap(args) => tonemap::tonemap_command(&args),

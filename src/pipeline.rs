@@ -14,7 +14,8 @@ use crate::import::{read_envmap, read_mesh, ImportError, LatLongMap, Mesh};
 use crate::output::{write_exr, write_png, OutputError};
 use crate::raycast::{Instance, RayScene};
 use crate::render::cpu::{FivRenderer, GroundTruth, GroundTruthOptions, PlacedGrid};
-use crate::render::{Camera, RenderStats};
+use crate::render::gpu::GpuFivRenderer;
+use crate::render::{Camera, FivDevice, RenderStats};
 use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc};
 use crate::tonemap::{tonemap, TonemapParams};
 
@@ -29,6 +30,8 @@ pub enum Error {
     Output(#[from] OutputError),
     #[error(transparent)]
     Cache(#[from] CacheError),
+    #[error(transparent)]
+    Gpu(#[from] crate::render::gpu::GpuError),
 }
 
 /// A scene with its assets imported and its lighting and ray-casting structures built.
@@ -280,6 +283,7 @@ impl PreparedScene {
         }
     }
 
+    /// The FIV frame on the CPU twin.
     pub fn render_fiv(
         &self,
         camera: &Camera,
@@ -287,6 +291,25 @@ impl PreparedScene {
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
         self.fiv_renderer(fiv).render(camera, progress)
+    }
+
+    /// The FIV frame on `device`'s GPU, or on the CPU when it has none.
+    pub fn render_fiv_on(
+        &self,
+        device: &FivDevice,
+        camera: &Camera,
+        fiv: &FivAssets,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(HdrImage, RenderStats), Error> {
+        let cpu = self.fiv_renderer(fiv);
+        match &device.gpu {
+            Some(ctx) => {
+                let (image, stats) = GpuFivRenderer::new(ctx, &cpu)?.render(camera)?;
+                progress(camera.height as u64);
+                Ok((image, stats))
+            }
+            None => Ok(cpu.render(camera, progress)),
+        }
     }
 }
 

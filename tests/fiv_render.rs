@@ -3,50 +3,13 @@
 
 mod common;
 
-use std::path::Path;
-
 use common::*;
 use fiv::assets::AssetCache;
 use fiv::hdr::HdrImage;
 use fiv::metrics::nrmse;
-use fiv::pipeline::{prepare, PreparedScene, SizeOverride};
+use fiv::pipeline::{PreparedScene, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
-use fiv::scene::load_scene;
 use glam::Vec3;
-
-/// A scene folder with the sphere, the plane and an env map (`sky.exr`: uniform, or the Kerner
-/// map), holding one scene built from `objects` and `fiv` settings.
-fn scene(dir: &Path, env: &str, objects: &str, fiv: &str) -> std::path::PathBuf {
-    copy_mesh(dir, "sphere.obj");
-    copy_mesh(dir, "plane.obj");
-    std::fs::create_dir_all(dir.join("envmaps")).unwrap();
-    let sky = dir.join("envmaps/sky.exr");
-    if env == "uniform" {
-        write_latlong_exr(&sky, 32, 16, |_, _| Vec3::ONE);
-    } else {
-        std::fs::copy(scenes().join("envmaps/KernerEnvLatLong.exr"), &sky).unwrap();
-    }
-    write(
-        dir,
-        "scene.ron",
-        &format!(
-            r#"(version: 1,
-                camera: (origin: (0, 2.2, 3.2), target: (0, 0.3, 0), fov: 50, width: 48, height: 36),
-                environment: (path: "envmaps/sky.exr", cube_size: 16, rotation_y: 20),
-                fiv: ({fiv}),
-                objects: [{objects}
-                  (mesh: "meshes/plane.obj", scale: 3, casts_shadows: false, self_shadows: false)])"#
-        ),
-    )
-}
-
-fn prepared(path: &Path, cache: &Path) -> (PreparedScene, AssetCache) {
-    let assets = AssetCache::open(cache).unwrap();
-    (
-        prepare(load_scene(path).unwrap(), Some(&assets)).unwrap(),
-        assets,
-    )
-}
 
 fn gt_and_fiv(p: &PreparedScene, assets: &AssetCache) -> (HdrImage, HdrImage) {
     let cam = p.camera(SizeOverride::default());
@@ -62,14 +25,11 @@ fn gt_and_fiv(p: &PreparedScene, assets: &AssetCache) -> (HdrImage, HdrImage) {
     (gt, img)
 }
 
-const SPHERE: &str =
-    r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0), self_shadows: false),"#;
-
 #[test]
 fn one_occluder_over_a_plane_matches_ground_truth() {
     let dir = tempfile::tempdir().unwrap();
     let cache = tempfile::tempdir().unwrap();
-    let path = scene(dir.path(), "kerner", SPHERE, r#"grid: "64x33x30""#);
+    let path = sphere_scene(dir.path(), "kerner", SPHERE, r#"grid: "64x33x30""#);
     let (p, assets) = prepared(&path, cache.path());
     let (gt, img) = gt_and_fiv(&p, &assets);
     let e = nrmse(&gt, &img).unwrap();
@@ -82,7 +42,7 @@ fn self_shadowing_mesh_matches_ground_truth() {
     let dir = tempfile::tempdir().unwrap();
     let cache = tempfile::tempdir().unwrap();
     let objects = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0)),"#;
-    let path = scene(dir.path(), "kerner", objects, r#"grid: "64x33x30""#);
+    let path = sphere_scene(dir.path(), "kerner", objects, r#"grid: "64x33x30""#);
     let (p, assets) = prepared(&path, cache.path());
     let (gt, img) = gt_and_fiv(&p, &assets);
     let e = nrmse(&gt, &img).unwrap();
@@ -94,7 +54,7 @@ fn self_shadowing_mesh_matches_ground_truth() {
 fn cap_under_a_uniform_sky_matches_the_formula() {
     let dir = tempfile::tempdir().unwrap();
     let cache = tempfile::tempdir().unwrap();
-    let path = scene(dir.path(), "uniform", SPHERE, r#"grid: "64x33x30""#);
+    let path = sphere_scene(dir.path(), "uniform", SPHERE, r#"grid: "64x33x30""#);
     let (p, assets) = prepared(&path, cache.path());
     let fa = p.fiv_assets(&assets, &()).unwrap();
     let renderer = p.fiv_renderer(&fa);
@@ -119,7 +79,7 @@ fn a_translated_occluder_casts_the_same_shadow_translated() {
     let dir = tempfile::tempdir().unwrap();
     let cache = tempfile::tempdir().unwrap();
     let irradiance_at = |objects: &str, p: Vec3| {
-        let path = scene(dir.path(), "kerner", objects, r#"grid: "32x17x15""#);
+        let path = sphere_scene(dir.path(), "kerner", objects, r#"grid: "32x17x15""#);
         let (prep, assets) = prepared(&path, cache.path());
         let fa = prep.fiv_assets(&assets, &()).unwrap();
         let renderer = prep.fiv_renderer(&fa);
@@ -143,7 +103,7 @@ fn overlapping_occluders_cap_overlap_beats_no_correction() {
                  (mesh: "meshes/sphere.obj", scale: 0.35, translation: (0.3, 0.6, 0), self_shadows: false),"#;
     let mut errors = Vec::new();
     for mode in ["None", "CapOverlap", "Multiplicative"] {
-        let path = scene(
+        let path = sphere_scene(
             dir.path(),
             "uniform",
             two,
@@ -172,7 +132,7 @@ fn partial_occluder_cap_clip_beats_raw_dot() {
     let mut image_errors = Vec::new();
     let mut point_errors = Vec::new();
     for mode in ["RawDot", "CapClip"] {
-        let path = scene(
+        let path = sphere_scene(
             dir.path(),
             "uniform",
             low,

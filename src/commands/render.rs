@@ -9,6 +9,7 @@ use crate::{Method, RenderArgs};
 use fiv::assets::{AssetCache, Outcome};
 use fiv::pipeline::{prepare, write_frame, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
+use fiv::render::{Backend, FivDevice};
 use fiv::scene::load_scene;
 
 pub(crate) fn output_base(args: &RenderArgs, scene: &Path) -> PathBuf {
@@ -32,17 +33,36 @@ pub(crate) fn output_base(args: &RenderArgs, scene: &Path) -> PathBuf {
     }
 }
 
-pub(crate) fn render(args: &RenderArgs, cache_dir: &Path, quiet: bool) -> Result<()> {
+/// The FIV device, announced (and its fallback explained) once per run.
+fn select_device(backend: Backend) -> Result<FivDevice> {
+    let device = FivDevice::select(backend)?;
+    if let Some(why) = &device.fallback {
+        eprintln!("note: {why}");
+    }
+    Ok(device)
+}
+
+pub(crate) fn render(
+    args: &RenderArgs,
+    cache_dir: &Path,
+    backend: Backend,
+    quiet: bool,
+) -> Result<()> {
     if args.width == Some(0) || args.height == Some(0) {
         bail!("--width and --height must be at least 1");
     }
     let assets = AssetCache::open(cache_dir)?;
+    // Only FIV frames use the device: ground truth never opens one.
+    let device = match args.method {
+        Method::Fiv => select_device(backend)?,
+        Method::Gt => FivDevice::select(Backend::Cpu)?,
+    };
     if let [only] = args.scenes.as_slice() {
-        return render_one(args, only, &assets, quiet);
+        return render_one(args, only, &assets, &device, quiet);
     }
     let mut failed = 0;
     for scene_path in &args.scenes {
-        if let Err(e) = render_one(args, scene_path, &assets, quiet) {
+        if let Err(e) = render_one(args, scene_path, &assets, &device, quiet) {
             eprintln!("error: {e:#}");
             failed += 1;
         }
@@ -57,6 +77,7 @@ pub(crate) fn render_one(
     args: &RenderArgs,
     scene_path: &Path,
     assets: &AssetCache,
+    device: &FivDevice,
     quiet: bool,
 ) -> Result<()> {
     let prepared = prepare(load_scene(scene_path)?, Some(assets))?;
@@ -104,10 +125,11 @@ pub(crate) fn render_one(
                 camera.height,
                 format!("{} (fiv)", scene_path.display()),
             );
-            let (image, stats) = prepared.render_fiv(&camera, &fiv, &|n| bar.inc(n));
+            let (image, stats) = prepared.render_fiv_on(device, &camera, &fiv, &|n| bar.inc(n))?;
             bar.finish_and_clear();
             let what = format!(
-                "fiv (cpu) {}x{} ({} grid, {} occluder instance{}",
+                "fiv ({}) {}x{} ({} grid, {} occluder instance{}",
+                device.describe(),
                 camera.width,
                 camera.height,
                 prepared.scene.desc.fiv.grid,
@@ -119,17 +141,24 @@ pub(crate) fn render_one(
     };
     let base = output_base(args, scene_path);
     let [exr, png] = write_frame(&base, &image, &prepared.scene.desc.tonemap)?;
+    let rays = if stats.shadow_rays > 0 {
+        format!(
+            ", {:.3e} shadow rays, {:.3e} rays/s",
+            stats.shadow_rays as f64,
+            stats.rays_per_second()
+        )
+    } else {
+        String::new()
+    };
     println!(
         "{}: {what}, {} triangles, cube 6x{n}x{n}): import {:.2} s, lighting {:.2} s, \
-         BVH {:.2} s, render {:.2} s, {:.3e} shadow rays, {:.3e} rays/s -> {}, {}",
+         BVH {:.2} s, render {:.3} s{rays} -> {}, {}",
         scene_path.display(),
         prepared.geometry.triangle_count(),
         prepared.timings.import,
         prepared.timings.lighting,
         prepared.timings.geometry,
         stats.seconds,
-        stats.shadow_rays as f64,
-        stats.rays_per_second(),
         exr.display(),
         png.display(),
         n = prepared.env.layout.n,
@@ -142,9 +171,11 @@ pub(crate) fn compare(
     output: Option<PathBuf>,
     size: SizeOverride,
     cache_dir: &Path,
+    backend: Backend,
     quiet: bool,
 ) -> Result<()> {
     let assets = AssetCache::open(cache_dir)?;
+    let device = select_device(backend)?;
     let prepared = prepare(load_scene(scene_path)?, Some(&assets))?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
@@ -164,7 +195,7 @@ pub(crate) fn compare(
         camera.height,
         format!("{} (fiv)", scene_path.display()),
     );
-    let (img, fiv_stats) = prepared.render_fiv(&camera, &fiv, &|n| bar.inc(n));
+    let (img, fiv_stats) = prepared.render_fiv_on(&device, &camera, &fiv, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     let value = fiv::metrics::nrmse(&gt, &img)
         .map_err(|e| anyhow::anyhow!("{}: {e}", scene_path.display()))?;
@@ -181,7 +212,7 @@ pub(crate) fn compare(
     )?;
     println!("NRMSE {value:.6}");
     println!(
-        "{}: {}x{}, {} grid, all {} pixels counted (background included); gt {:.2} s, fiv (cpu) {:.3} s \
+        "{}: {}x{}, {} grid, all {} pixels counted (background included); gt {:.2} s, fiv ({}) {:.3} s \
          (x{:.0}); images in {}",
         scene_path.display(),
         camera.width,
@@ -189,6 +220,7 @@ pub(crate) fn compare(
         prepared.scene.desc.fiv.grid,
         camera.width * camera.height,
         gt_stats.seconds,
+        device.describe(),
         fiv_stats.seconds,
         gt_stats.seconds / fiv_stats.seconds.max(1e-9),
         dir.display()

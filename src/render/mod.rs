@@ -1,8 +1,11 @@
 //! Rendering: the camera and the renderers (ray casting itself lives in [`crate::raycast`]).
 
+mod backend;
 mod camera;
 pub mod cpu;
+pub mod gpu;
 
+pub use backend::{Backend, FivDevice};
 pub use camera::Camera;
 
 /// What a render cost.

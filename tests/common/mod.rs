@@ -66,3 +66,45 @@ pub fn base64(bytes: &[u8]) -> String {
     }
     out
 }
+
+/// A scene folder with the sphere, the plane and an env map (`sky.exr`: uniform, or the Kerner
+/// map), holding one scene built from `objects` and `fiv` settings.
+pub fn sphere_scene(dir: &Path, env: &str, objects: &str, fiv: &str) -> std::path::PathBuf {
+    copy_mesh(dir, "sphere.obj");
+    copy_mesh(dir, "plane.obj");
+    std::fs::create_dir_all(dir.join("envmaps")).unwrap();
+    let sky = dir.join("envmaps/sky.exr");
+    if env == "uniform" {
+        write_latlong_exr(&sky, 32, 16, |_, _| Vec3::ONE);
+    } else {
+        std::fs::copy(scenes().join("envmaps/KernerEnvLatLong.exr"), &sky).unwrap();
+    }
+    write(
+        dir,
+        "scene.ron",
+        &format!(
+            r#"(version: 1,
+                camera: (origin: (0, 2.2, 3.2), target: (0, 0.3, 0), fov: 50, width: 48, height: 36),
+                environment: (path: "envmaps/sky.exr", cube_size: 16, rotation_y: 20),
+                fiv: ({fiv}),
+                objects: [{objects}
+                  (mesh: "meshes/plane.obj", scale: 3, casts_shadows: false, self_shadows: false)])"#
+        ),
+    )
+}
+
+/// Loads and prepares a scene with an asset cache in `cache`.
+pub fn prepared(
+    path: &Path,
+    cache: &Path,
+) -> (fiv::pipeline::PreparedScene, fiv::assets::AssetCache) {
+    let assets = fiv::assets::AssetCache::open(cache).unwrap();
+    (
+        fiv::pipeline::prepare(fiv::scene::load_scene(path).unwrap(), Some(&assets)).unwrap(),
+        assets,
+    )
+}
+
+/// One sphere of radius 0.5 floating over the plane, without self-shadowing.
+pub const SPHERE: &str =
+    r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0), self_shadows: false),"#;

@@ -1,0 +1,185 @@
+// Shared by the FIV passes (prepended to fiv_gbuffer.wgsl and fiv_shade.wgsl; WGSL has no
+// includes). Every function here is a line-for-line twin of the CPU reference named beside it,
+// so the CPU renderer can check this one. Host mirrors of the structs: src/render/gpu/layout.rs
+// (a unit test checks their sizes against naga's layout).
+
+const PI: f32 = 3.14159265358979;
+const TAU: f32 = 6.28318530717959;
+const FLAG_TWO_SIDED: u32 = 1u;
+const FLAG_SELF_SHADOWED: u32 = 2u;
+
+struct Frame {
+    origin: vec3f,
+    width: u32,
+    forward: vec3f,
+    height: u32,
+    right: vec3f,
+    tan_half_x: f32,
+    up: vec3f,
+    tan_half_y: f32,
+    // Rows of the world → map rotation (the inverse of the scene's rotation_y).
+    world_to_map: array<vec4f, 3>,
+    // FIV_tot, one vec4 per colour channel (w unused).
+    fiv_total: array<vec4f, 3>,
+    irradiance_n: u32,
+    occluder_count: u32,
+    // 0 = RawDot, 1 = CapClip.
+    partial_mode: u32,
+    // 0 = None, 1 = CapOverlap, 2 = Multiplicative.
+    overlap_mode: u32,
+    env_intensity: f32,
+    near: f32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// One placed mesh. Affine rows: world = (dot(m[0], p1), dot(m[1], p1), dot(m[2], p1)).
+struct Instance {
+    model: array<vec4f, 3>,
+    normal_matrix: array<vec4f, 3>,
+    rotation: array<vec4f, 3>,
+    albedo: vec3f,
+    flags: u32,
+    // First vec4 of this instance's self-shadow FIVs (3 per vertex) and the mesh's first vertex.
+    self_offset: u32,
+    base_vertex: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// One shadow-casting instance (PlacedGrid on the CPU).
+struct Occluder {
+    // Rows of R⁻¹ and R; xyz of translation, w the uniform scale.
+    inverse_rotation: array<vec4f, 3>,
+    rotation: array<vec4f, 3>,
+    translation: vec3f,
+    scale: f32,
+    world_center: vec3f,
+    world_radius: f32,
+    grid: u32,
+    instance: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// A baked grid (FivGrid + GridSpec on the CPU). Data: 9 floats a sample from data_offset
+// (zero where invalid); validity: one bit a sample from valid_offset (in u32 words).
+struct Grid {
+    center: vec3f,
+    radius: f32,
+    n_theta: u32,
+    n_phi: u32,
+    n_rho: u32,
+    // 0 = Linear, 1 = Geometric, 2 = InverseDistance.
+    spacing: u32,
+    rho_min_factor: f32,
+    rho_max_factor: f32,
+    data_offset: u32,
+    valid_offset: u32,
+}
+
+fn rotate_rows(m: array<vec4f, 3>, v: vec3f) -> vec3f {
+    return vec3f(dot(m[0].xyz, v), dot(m[1].xyz, v), dot(m[2].xyz, v));
+}
+
+// env::cubemap::direction_to_face: (face, u, v).
+fn direction_to_face(d: vec3f) -> vec3f {
+    let a = abs(d);
+    if a.x >= a.y && a.x >= a.z {
+        if d.x > 0.0 {
+            return vec3f(0.0, -d.z / a.x, -d.y / a.x);
+        }
+        return vec3f(1.0, d.z / a.x, -d.y / a.x);
+    }
+    if a.y >= a.z {
+        if d.y > 0.0 {
+            return vec3f(2.0, d.x / a.y, d.z / a.y);
+        }
+        return vec3f(3.0, d.x / a.y, -d.z / a.y);
+    }
+    if d.z > 0.0 {
+        return vec3f(4.0, d.x / a.z, -d.y / a.z);
+    }
+    return vec3f(5.0, -d.x / a.z, -d.y / a.z);
+}
+
+// Texel coordinate of a face coordinate, clamped to the edge texels' centres.
+fn cube_texel(c: f32, n: u32) -> f32 {
+    return clamp((c + 1.0) * 0.5 * f32(n) - 0.5, 0.0, f32(n - 1u));
+}
+
+// env::EnvLighting::background: the full-resolution map along world direction d, bilinear,
+// wrapping in u and clamping in v (LatLongMap::sample).
+fn background_radiance(map: texture_2d<f32>, world_to_map: array<vec4f, 3>, intensity: f32, d: vec3f) -> vec3f {
+    let m = rotate_rows(world_to_map, d);
+    var u = atan2(m.x, -m.z) / TAU;
+    if u < 0.0 {
+        u += 1.0;
+    }
+    if u >= 1.0 {
+        u = 0.0;
+    }
+    let v = acos(clamp(m.y, -1.0, 1.0)) / PI;
+    let size = textureDimensions(map);
+    let x = u * f32(size.x) - 0.5;
+    let y = clamp(v * f32(size.y) - 0.5, 0.0, f32(size.y - 1u));
+    let x0 = floor(x);
+    let y0 = floor(y);
+    let fx = x - x0;
+    let fy = y - y0;
+    let w = i32(size.x);
+    let i0 = ((i32(x0) % w) + w) % w;
+    let i1 = ((i32(x0) + 1) % w + w) % w;
+    let j0 = i32(y0);
+    let j1 = min(j0 + 1, i32(size.y) - 1);
+    let top = mix(textureLoad(map, vec2i(i0, j0), 0).xyz, textureLoad(map, vec2i(i1, j0), 0).xyz, fx);
+    let bottom = mix(textureLoad(map, vec2i(i0, j1), 0).xyz, textureLoad(map, vec2i(i1, j1), 0).xyz, fx);
+    return mix(top, bottom, fy) * intensity;
+}
+
+// shading::occlusion::clamped_cap_integral.
+fn clamped_cap_integral(c: f32, s2: f32) -> f32 {
+    if s2 >= 1.0 {
+        return 0.5 * PI * (1.0 + c);
+    }
+    if c * c > s2 {
+        return PI * s2 * max(c, 0.0);
+    }
+    let st = sqrt(max(1.0 - c * c, 0.0));
+    let x = sqrt(1.0 / s2 - 1.0);
+    var y = 0.0;
+    if st > 0.0 {
+        y = clamp(-x * c / st, -1.0, 1.0);
+    }
+    let e = st * sqrt(max(1.0 - y * y, 0.0));
+    return max((c * acos(y) - x * e) * s2 + atan2(e, x), 0.0);
+}
+
+// Cap::solid_angle for sin²α = s2.
+fn cap_solid_angle(s2: f32) -> f32 {
+    return TAU * (1.0 - sqrt(max(1.0 - s2, 0.0)));
+}
+
+// shading::occlusion::cap_intersection; caps as (axis, sin²α).
+fn cap_intersection(a: vec4f, b: vec4f) -> f32 {
+    let ca = sqrt(max(1.0 - a.w, 0.0));
+    let cb = sqrt(max(1.0 - b.w, 0.0));
+    let alpha_a = acos(clamp(ca, -1.0, 1.0));
+    let alpha_b = acos(clamp(cb, -1.0, 1.0));
+    let cg = clamp(dot(a.xyz, b.xyz), -1.0, 1.0);
+    let gamma = acos(cg);
+    if gamma >= alpha_a + alpha_b {
+        return 0.0;
+    }
+    if gamma <= abs(alpha_a - alpha_b) {
+        return TAU * (1.0 - max(ca, cb));
+    }
+    let sa = sin(alpha_a);
+    let sb = sin(alpha_b);
+    let sg = sin(gamma);
+    let omega = 2.0 * (PI
+        - acos(clamp((cg - ca * cb) / (sa * sb), -1.0, 1.0))
+        - ca * acos(clamp((cb - cg * ca) / (sg * sa), -1.0, 1.0))
+        - cb * acos(clamp((ca - cg * cb) / (sg * sb), -1.0, 1.0)));
+    return clamp(omega, 0.0, TAU * (1.0 - max(ca, cb)));
+}

@@ -1,0 +1,116 @@
+// Pass 1 of a FIV frame: rasterize every instance into a G-buffer (algorithms.md §1.11).
+// Targets: 0 = world position, w = instance + 1 (0 where nothing was drawn);
+//          1 = the shading normal turned towards the viewer, w = 1 if the surface reflects
+//              (0 for the back of a one-sided surface, which is black, as on the CPU);
+//          2 = the unshadowed irradiance: E(N) from the irradiance cube map, or for a
+//              self-shadowing instance max(0, (FIV_tot − FIV_self)·N).
+// Depth is reversed and infinite (near / z), so precision follows the camera's distance.
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> instances: array<Instance>;
+@group(0) @binding(2) var<storage, read> self_fivs: array<vec4f>;
+@group(0) @binding(3) var<storage, read> irradiance: array<vec4f>;
+
+struct VertexIn {
+    @location(0) position: vec3f,
+    @location(1) normal: vec3f,
+}
+
+struct VertexOut {
+    @builtin(position) clip: vec4f,
+    @location(0) world: vec3f,
+    @location(1) normal: vec3f,
+    @location(2) self_r: vec3f,
+    @location(3) self_g: vec3f,
+    @location(4) self_b: vec3f,
+    @location(5) @interpolate(flat) instance: u32,
+}
+
+@vertex
+fn vs_main(v: VertexIn, @builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {
+    let inst = instances[instance];
+    let p = vec4f(v.position, 1.0);
+    let world = vec3f(dot(inst.model[0], p), dot(inst.model[1], p), dot(inst.model[2], p));
+    let rel = world - frame.origin;
+    var out: VertexOut;
+    out.clip = vec4f(
+        dot(rel, frame.right) / frame.tan_half_x,
+        dot(rel, frame.up) / frame.tan_half_y,
+        frame.near,
+        dot(rel, frame.forward),
+    );
+    out.world = world;
+    out.normal = rotate_rows(inst.normal_matrix, v.normal);
+    out.self_r = vec3f(0.0);
+    out.self_g = vec3f(0.0);
+    out.self_b = vec3f(0.0);
+    if (inst.flags & FLAG_SELF_SHADOWED) != 0u {
+        let base = inst.self_offset + 3u * (vertex - inst.base_vertex);
+        out.self_r = self_fivs[base].xyz;
+        out.self_g = self_fivs[base + 1u].xyz;
+        out.self_b = self_fivs[base + 2u].xyz;
+    }
+    out.instance = instance;
+    return out;
+}
+
+// env::CubeMap::sample on the irradiance cube map: bilinear within the face.
+fn irradiance_at(d: vec3f) -> vec3f {
+    let n = frame.irradiance_n;
+    let f = direction_to_face(d);
+    let face = u32(f.x);
+    let x = cube_texel(f.y, n);
+    let y = cube_texel(f.z, n);
+    let i0 = u32(floor(x));
+    let j0 = u32(floor(y));
+    let i1 = min(i0 + 1u, n - 1u);
+    let j1 = min(j0 + 1u, n - 1u);
+    let fx = x - f32(i0);
+    let fy = y - f32(j0);
+    let row0 = (face * n + j0) * n;
+    let row1 = (face * n + j1) * n;
+    let top = mix(irradiance[row0 + i0].xyz, irradiance[row0 + i1].xyz, fx);
+    let bottom = mix(irradiance[row1 + i0].xyz, irradiance[row1 + i1].xyz, fx);
+    return mix(top, bottom, fy);
+}
+
+struct GBuffer {
+    @location(0) position: vec4f,
+    @location(1) normal: vec4f,
+    @location(2) base: vec4f,
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> GBuffer {
+    let inst = instances[in.instance];
+    let dir = normalize(in.world - frame.origin);
+    // SurfaceHit::facing_normal (a zero-length interpolated normal cannot occur for the
+    // importer's unit normals short of exact cancellation; it then stays unlit).
+    var n = normalize(in.normal);
+    var reflects = 1.0;
+    if dot(n, dir) > 0.0 {
+        if (inst.flags & FLAG_TWO_SIDED) != 0u {
+            n = -n;
+        } else {
+            reflects = 0.0;
+        }
+    }
+    var base: vec3f;
+    if (inst.flags & FLAG_SELF_SHADOWED) != 0u {
+        let own_r = rotate_rows(inst.rotation, in.self_r);
+        let own_g = rotate_rows(inst.rotation, in.self_g);
+        let own_b = rotate_rows(inst.rotation, in.self_b);
+        base = max(vec3f(
+            dot(frame.fiv_total[0].xyz - own_r, n),
+            dot(frame.fiv_total[1].xyz - own_g, n),
+            dot(frame.fiv_total[2].xyz - own_b, n),
+        ), vec3f(0.0));
+    } else {
+        base = irradiance_at(n);
+    }
+    var out: GBuffer;
+    out.position = vec4f(in.world, f32(in.instance + 1u));
+    out.normal = vec4f(n, reflects);
+    out.base = vec4f(base, 0.0);
+    return out;
+}

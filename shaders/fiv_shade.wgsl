@@ -1,0 +1,264 @@
+// Pass 2 of a FIV frame: shade the G-buffer (algorithms.md §1.6–1.11), one 8×8 tile per
+// workgroup. The tile first bounds its surface points, keeps only the occluders whose ρ_max
+// sphere reaches that box (so cost follows the occluders near the pixels, not the scene's
+// total), then every pixel subtracts those occluders' shadows from its unshadowed irradiance.
+// Twin of render::cpu::fiv::FivRenderer::irradiance.
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> instances: array<Instance>;
+@group(0) @binding(2) var<storage, read> occluders: array<Occluder>;
+@group(0) @binding(3) var<storage, read> grids: array<Grid>;
+@group(0) @binding(4) var<storage, read> grid_data: array<f32>;
+@group(0) @binding(5) var<storage, read> grid_valid: array<u32>;
+@group(0) @binding(6) var background: texture_2d<f32>;
+@group(0) @binding(7) var gbuffer_position: texture_2d<f32>;
+@group(0) @binding(8) var gbuffer_normal: texture_2d<f32>;
+@group(0) @binding(9) var gbuffer_base: texture_2d<f32>;
+@group(0) @binding(10) var image: texture_storage_2d<rgba32float, write>;
+
+const TILE: u32 = 8u;
+const TILE_PIXELS: u32 = 64u;
+// Occluders one tile keeps; past this the tile falls back to testing every occluder.
+const MAX_TILE_OCCLUDERS: u32 = 256u;
+// Occluders one pixel combines with the overlap term; further ones add without it (None).
+const MAX_PIXEL_OCCLUDERS: u32 = 64u;
+const BIG: f32 = 3.0e38;
+
+var<workgroup> tile_lo: array<vec3f, TILE_PIXELS>;
+var<workgroup> tile_hi: array<vec3f, TILE_PIXELS>;
+var<workgroup> tile_list: array<u32, MAX_TILE_OCCLUDERS>;
+var<workgroup> tile_count: atomic<u32>;
+
+// shading::occlusion::lookup, with corners inside the mesh carried as zero data and a zero
+// validity bit, so the renormalised trilinear weights are the CPU's. Returns the FIV's three
+// channel vectors in the occluder frame in rows 0..2 and the total weight in row 3's x
+// (0 when out of range or when no corner is valid).
+fn grid_lookup(g: Grid, q: vec3f) -> array<vec4f, 4> {
+    var out: array<vec4f, 4>;
+    let rho = length(q);
+    if rho > g.rho_max_factor * g.radius {
+        return out;
+    }
+    let nt = f32(g.n_theta);
+    let np = f32(g.n_phi);
+    let nr = f32(g.n_rho);
+    var theta = atan2(q.y, q.x);
+    if theta < 0.0 {
+        theta += TAU;
+    }
+    var phi = 0.0;
+    if rho > 0.0 {
+        phi = acos(clamp(q.z / rho, -1.0, 1.0));
+    }
+    let lo = g.rho_min_factor * g.radius;
+    let hi = g.rho_max_factor * g.radius;
+    let r = clamp(rho, lo, hi);
+    var t: f32;
+    if g.spacing == 0u {
+        t = (r - lo) / (hi - lo);
+    } else if g.spacing == 1u {
+        t = log(r / lo) / log(hi / lo);
+    } else {
+        t = (1.0 / r - 1.0 / lo) / (1.0 / hi - 1.0 / lo);
+    }
+    var fi = theta / TAU * nt;
+    fi = fi - nt * floor(fi / nt);
+    let fj = clamp(phi / PI * (np - 1.0), 0.0, np - 1.0);
+    let fk = clamp(t * (nr - 1.0), 0.0, nr - 1.0);
+    let i0 = u32(floor(fi)) % g.n_theta;
+    let j0 = u32(floor(fj));
+    let k0 = u32(floor(fk));
+    let ti = fi - floor(fi);
+    let tj = fj - floor(fj);
+    let tk = fk - floor(fk);
+    let i1 = (i0 + 1u) % g.n_theta;
+    let j1 = min(j0 + 1u, g.n_phi - 1u);
+    let k1 = min(k0 + 1u, g.n_rho - 1u);
+    var total = 0.0;
+    for (var c = 0u; c < 8u; c++) {
+        let i = select(i0, i1, (c & 1u) != 0u);
+        let j = select(j0, j1, (c & 2u) != 0u);
+        let k = select(k0, k1, (c & 4u) != 0u);
+        let wi = select(1.0 - ti, ti, (c & 1u) != 0u);
+        let wj = select(1.0 - tj, tj, (c & 2u) != 0u);
+        let wk = select(1.0 - tk, tk, (c & 4u) != 0u);
+        let w = wi * wj * wk;
+        let s = i + g.n_theta * (j + g.n_phi * k);
+        let valid = (grid_valid[g.valid_offset + s / 32u] >> (s % 32u)) & 1u;
+        if w > 0.0 && valid != 0u {
+            let b = g.data_offset + 9u * s;
+            out[0] += w * vec4f(grid_data[b], grid_data[b + 1u], grid_data[b + 2u], 0.0);
+            out[1] += w * vec4f(grid_data[b + 3u], grid_data[b + 4u], grid_data[b + 5u], 0.0);
+            out[2] += w * vec4f(grid_data[b + 6u], grid_data[b + 7u], grid_data[b + 8u], 0.0);
+            total += w;
+        }
+    }
+    if total > 1e-6 {
+        out[0] /= total;
+        out[1] /= total;
+        out[2] /= total;
+    } else {
+        total = 0.0;
+    }
+    out[3] = vec4f(total, 0.0, 0.0, 0.0);
+    return out;
+}
+
+// One occluder's occluded irradiance at (p, n), or vec4(-1) when it cannot shadow the point;
+// its cap (axis, sin²α) in `cap`.
+fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -> vec3f {
+    // Cap::new and Cap::below_horizon.
+    let v = o.world_center - p;
+    let d = max(length(v), 1e-12);
+    let axis = v / d;
+    let s2 = min((o.world_radius / d) * (o.world_radius / d), 1.0);
+    *cap = vec4f(axis, s2);
+    if dot(axis, n) <= -sqrt(s2) {
+        return vec3f(-1.0);
+    }
+    // PlacedGrid::fiv: into the grid's frame, look up, back to the world.
+    let g = grids[o.grid];
+    let q = rotate_rows(o.inverse_rotation, p - o.translation) / o.scale - g.center;
+    let f = grid_lookup(g, q);
+    if f[3].x <= 0.0 {
+        return vec3f(-1.0);
+    }
+    let fr = rotate_rows(o.rotation, f[0].xyz);
+    let fg = rotate_rows(o.rotation, f[1].xyz);
+    let fb = rotate_rows(o.rotation, f[2].xyz);
+    // occluded_irradiance.
+    let raw = vec3f(dot(fr, n), dot(fg, n), dot(fb, n));
+    var corrected = raw;
+    if frame.partial_mode == 1u {
+        let cbc = dot(axis, n);
+        let corr = clamped_cap_integral(cbc, s2) / (PI * s2) - cbc;
+        corrected = raw + vec3f(length(fr), length(fg), length(fb)) * max(corr, 0.0);
+    }
+    return max(corrected, vec3f(0.0));
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn cs_main(
+    @builtin(global_invocation_id) gid: vec3u,
+    @builtin(local_invocation_index) li: u32,
+) {
+    let size = vec2u(frame.width, frame.height);
+    let inside = gid.x < size.x && gid.y < size.y;
+    let pix = vec2i(min(gid.xy, size - 1u));
+    let pos = textureLoad(gbuffer_position, pix, 0);
+    let has_surface = inside && pos.w > 0.5;
+
+    // Bound the tile's surface points.
+    if li == 0u {
+        atomicStore(&tile_count, 0u);
+    }
+    tile_lo[li] = select(vec3f(BIG), pos.xyz, has_surface);
+    tile_hi[li] = select(vec3f(-BIG), pos.xyz, has_surface);
+    workgroupBarrier();
+    for (var stride = TILE_PIXELS / 2u; stride > 0u; stride /= 2u) {
+        if li < stride {
+            tile_lo[li] = min(tile_lo[li], tile_lo[li + stride]);
+            tile_hi[li] = max(tile_hi[li], tile_hi[li + stride]);
+        }
+        workgroupBarrier();
+    }
+    let lo = tile_lo[0];
+    let hi = tile_hi[0];
+    // Keep the occluders whose ρ_max sphere reaches the box.
+    if lo.x <= hi.x {
+        for (var o = li; o < frame.occluder_count; o += TILE_PIXELS) {
+            let occ = occluders[o];
+            let g = grids[occ.grid];
+            let reach = g.rho_max_factor * g.radius * occ.scale;
+            let c = occ.world_center;
+            let gap = max(lo - c, vec3f(0.0)) + max(c - hi, vec3f(0.0));
+            if dot(gap, gap) <= reach * reach {
+                let slot = atomicAdd(&tile_count, 1u);
+                if slot < MAX_TILE_OCCLUDERS {
+                    tile_list[slot] = o;
+                }
+            }
+        }
+    }
+    workgroupBarrier();
+    let listed = atomicLoad(&tile_count);
+    if !inside {
+        return;
+    }
+    let dir = normalize(frame.forward
+        + (2.0 * (f32(gid.x) + 0.5) / f32(size.x) - 1.0) * frame.tan_half_x * frame.right
+        + (1.0 - 2.0 * (f32(gid.y) + 0.5) / f32(size.y)) * frame.tan_half_y * frame.up);
+    if !has_surface {
+        textureStore(image, pix, vec4f(background_radiance(background, frame.world_to_map, frame.env_intensity, dir), 1.0));
+        return;
+    }
+    let normal = textureLoad(gbuffer_normal, pix, 0);
+    if normal.w < 0.5 {
+        textureStore(image, pix, vec4f(0.0, 0.0, 0.0, 1.0));
+        return;
+    }
+    let n = normal.xyz;
+    let p = pos.xyz;
+    let instance = u32(pos.w) - 1u;
+    let base = textureLoad(gbuffer_base, pix, 0).xyz;
+
+    var shadows: array<vec3f, MAX_PIXEL_OCCLUDERS>;
+    var caps: array<vec4f, MAX_PIXEL_OCCLUDERS>;
+    var count = 0u;
+    var extra = vec3f(0.0);
+    var sum = vec3f(0.0);
+    var largest = vec3f(0.0);
+    // Past MAX_TILE_OCCLUDERS the list is incomplete: test every occluder instead.
+    let use_list = listed <= MAX_TILE_OCCLUDERS;
+    let candidates = select(frame.occluder_count, listed, use_list);
+    for (var c = 0u; c < candidates; c++) {
+        let o = select(c, tile_list[c], use_list);
+        let occ = occluders[o];
+        if occ.instance == instance {
+            continue; // an object's shadow on itself is its self-shadow FIV
+        }
+        var cap: vec4f;
+        let i = occluder_shadow(occ, p, n, &cap);
+        if i.x < 0.0 || max(i.x, max(i.y, i.z)) <= 0.0 {
+            continue;
+        }
+        sum += i;
+        largest = max(largest, i);
+        if count < MAX_PIXEL_OCCLUDERS {
+            shadows[count] = i;
+            caps[count] = cap;
+            count += 1u;
+        } else {
+            extra += i;
+        }
+    }
+
+    // shading::occlusion::combine.
+    var occluded = vec3f(0.0);
+    if count > 0u {
+        var combined = sum;
+        if frame.overlap_mode == 2u {
+            let safe = max(base, vec3f(1e-20));
+            var free = vec3f(1.0);
+            for (var a = 0u; a < count; a++) {
+                free *= vec3f(1.0) - min(shadows[a] / safe, vec3f(1.0));
+            }
+            combined = base * (vec3f(1.0) - free) + extra;
+        } else if frame.overlap_mode == 1u {
+            var shared_part = vec3f(0.0);
+            for (var a = 0u; a < count; a++) {
+                for (var b = a + 1u; b < count; b++) {
+                    let both = cap_solid_angle(caps[a].w) + cap_solid_angle(caps[b].w);
+                    if both > 0.0 {
+                        shared_part += (shadows[a] + shadows[b]) * (cap_intersection(caps[a], caps[b]) / both);
+                    }
+                }
+            }
+            combined = sum - shared_part;
+        }
+        occluded = min(max(combined, largest), max(base, largest));
+    }
+    let irradiance = max(base - occluded, vec3f(0.0));
+    let albedo = instances[instance].albedo;
+    textureStore(image, pix, vec4f(albedo * irradiance / PI, 1.0));
+}

@@ -1,0 +1,97 @@
+//! Adapter and device selection. Headless: no surface is needed to render a frame.
+//!
+//! The instance honours wgpu's environment variables (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME`,
+//! `WGPU_POWER_PREF`, ...), which only `*_from_env` constructors read; Mesa's lavapipe is pinned
+//! with `VK_DRIVER_FILES`.
+
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum GpuError {
+    #[error("no GPU adapter found ({0}); install a Vulkan driver (Debian: mesa-vulkan-drivers) or use --backend cpu")]
+    NoAdapter(String),
+    #[error("the GPU adapter {adapter} refused a device: {reason}")]
+    Device { adapter: String, reason: String },
+    #[error("{what} needs {needed} bytes in one buffer, the adapter allows {limit}")]
+    TooLarge {
+        what: &'static str,
+        needed: u64,
+        limit: u64,
+    },
+    #[error("the background map is {width}x{height}, the adapter's largest 2D texture is {limit}")]
+    TextureTooLarge { width: u32, height: u32, limit: u32 },
+    #[error(transparent)]
+    Shader(#[from] super::shaders::ShaderError),
+    #[error("GPU error during {stage}: {message}")]
+    Validation {
+        stage: &'static str,
+        message: String,
+    },
+    #[error("reading the frame back failed: {0}")]
+    Readback(String),
+}
+
+/// A device and its queue, and what it is.
+pub struct GpuContext {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+}
+
+impl GpuContext {
+    /// The first adapter the environment allows, with the adapter's own limits (large grids
+    /// need storage buffers past WebGPU's defaults).
+    pub fn new() -> Result<GpuContext, GpuError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let options = wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::from_env()
+                .unwrap_or(wgpu::PowerPreference::HighPerformance),
+            ..Default::default()
+        };
+        let adapter = pollster::block_on(instance.request_adapter(&options))
+            .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let desc = wgpu::DeviceDescriptor {
+            label: Some("fiv"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits,
+            ..Default::default()
+        };
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&desc)).map_err(|e| GpuError::Device {
+                adapter: info.name.clone(),
+                reason: e.to_string(),
+            })?;
+        Ok(GpuContext {
+            device,
+            queue,
+            info,
+        })
+    }
+
+    /// `"<name> (<backend>, <device type>)"`, for logs.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} ({:?}, {:?})",
+            self.info.name, self.info.backend, self.info.device_type
+        )
+    }
+
+    /// Runs `f` and returns the first validation or out-of-memory error it raised.
+    pub fn checked<T>(&self, stage: &'static str, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let memory = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let value = f();
+        let oom = pollster::block_on(memory.pop());
+        let invalid = pollster::block_on(validation.pop());
+        match oom.or(invalid) {
+            Some(e) => Err(GpuError::Validation {
+                stage,
+                message: e.to_string(),
+            }),
+            None => Ok(value),
+        }
+    }
+}

@@ -1,0 +1,368 @@
+//! Host mirrors of the WGSL structs in `shaders/fiv_common.wgsl`, and the packing of a scene's
+//! plain data into them. No GPU types here: what the GPU will see can be checked on any machine
+//! (sizes against naga's layout in the tests below).
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Affine3A, Mat3, Vec3};
+
+use crate::bake::FivGrid;
+use crate::render::cpu::FivRenderer;
+use crate::render::Camera;
+use crate::scene::{OverlapMode, PartialMode, RadialSpacing};
+
+pub const FLAG_TWO_SIDED: u32 = 1;
+pub const FLAG_SELF_SHADOWED: u32 = 2;
+
+type Rows = [[f32; 4]; 3];
+
+fn rows(m: Mat3) -> Rows {
+    let t = m.transpose();
+    [t.x_axis, t.y_axis, t.z_axis].map(|r| [r.x, r.y, r.z, 0.0])
+}
+
+fn affine_rows(a: &Affine3A) -> Rows {
+    let m = Mat3::from(a.matrix3).transpose();
+    let t = a.translation;
+    [
+        [m.x_axis.x, m.x_axis.y, m.x_axis.z, t.x],
+        [m.y_axis.x, m.y_axis.y, m.y_axis.z, t.y],
+        [m.z_axis.x, m.z_axis.y, m.z_axis.z, t.z],
+    ]
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct FrameUniforms {
+    pub origin: [f32; 3],
+    pub width: u32,
+    pub forward: [f32; 3],
+    pub height: u32,
+    pub right: [f32; 3],
+    pub tan_half_x: f32,
+    pub up: [f32; 3],
+    pub tan_half_y: f32,
+    pub world_to_map: Rows,
+    pub fiv_total: Rows,
+    pub irradiance_n: u32,
+    pub occluder_count: u32,
+    pub partial_mode: u32,
+    pub overlap_mode: u32,
+    pub env_intensity: f32,
+    pub near: f32,
+    pub _pad: [u32; 2],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct InstanceRecord {
+    pub model: Rows,
+    pub normal_matrix: Rows,
+    pub rotation: Rows,
+    pub albedo: [f32; 3],
+    pub flags: u32,
+    pub self_offset: u32,
+    pub base_vertex: u32,
+    pub _pad: [u32; 2],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct OccluderRecord {
+    pub inverse_rotation: Rows,
+    pub rotation: Rows,
+    pub translation: [f32; 3],
+    pub scale: f32,
+    pub world_center: [f32; 3],
+    pub world_radius: f32,
+    pub grid: u32,
+    pub instance: u32,
+    pub _pad: [u32; 2],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GridRecord {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub n_theta: u32,
+    pub n_phi: u32,
+    pub n_rho: u32,
+    pub spacing: u32,
+    pub rho_min_factor: f32,
+    pub rho_max_factor: f32,
+    pub data_offset: u32,
+    pub valid_offset: u32,
+}
+
+/// A vertex as the G-buffer pass reads it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct Vertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+}
+
+/// One indexed draw: a mesh's index range, its first vertex, and the instance drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Draw {
+    pub first_index: u32,
+    pub index_count: u32,
+    pub base_vertex: i32,
+    pub instance: u32,
+}
+
+/// Everything a FIV frame reads, packed for upload. Meshes and grids shared by several instances
+/// appear once.
+#[derive(Debug, Clone, Default)]
+pub struct PackedScene {
+    pub vertices: Vec<Vertex>,
+    pub indices: Vec<u32>,
+    pub draws: Vec<Draw>,
+    pub instances: Vec<InstanceRecord>,
+    /// Per-vertex self-shadow FIVs, three `[r, g, b]` vectors (w unused) a vertex.
+    pub self_fivs: Vec<[f32; 4]>,
+    pub occluders: Vec<OccluderRecord>,
+    pub grids: Vec<GridRecord>,
+    /// 9 floats a sample, zero where the sample is invalid.
+    pub grid_data: Vec<f32>,
+    /// One bit a sample.
+    pub grid_valid: Vec<u32>,
+    /// The irradiance cube map, `6 × n × n`, in [`crate::env::CubeMap`] order.
+    pub irradiance: Vec<[f32; 4]>,
+    pub irradiance_n: u32,
+    /// The background map (RGBA, row 0 at the top).
+    pub background: Vec<[f32; 4]>,
+    pub background_size: (u32, u32),
+}
+
+fn spacing_code(s: RadialSpacing) -> u32 {
+    match s {
+        RadialSpacing::Linear => 0,
+        RadialSpacing::Geometric => 1,
+        RadialSpacing::InverseDistance => 2,
+    }
+}
+
+fn pack_grid(grid: &FivGrid, data: &mut Vec<f32>, valid: &mut Vec<u32>) -> GridRecord {
+    let spec = &grid.spec;
+    let record = GridRecord {
+        center: grid.center.to_array(),
+        radius: grid.radius,
+        n_theta: spec.size.theta,
+        n_phi: spec.size.phi,
+        n_rho: spec.size.rho,
+        spacing: spacing_code(spec.spacing),
+        rho_min_factor: spec.rho_min_factor,
+        rho_max_factor: spec.rho_max_factor,
+        data_offset: data.len() as u32,
+        valid_offset: valid.len() as u32,
+    };
+    for (f, &ok) in grid.data.iter().zip(&grid.valid) {
+        data.extend(if ok { f.to_array() } else { [0.0; 9] });
+    }
+    valid.extend(grid.valid.chunks(32).map(|bits| {
+        bits.iter()
+            .enumerate()
+            .fold(0u32, |w, (b, &ok)| w | (u32::from(ok) << b))
+    }));
+    record
+}
+
+impl PackedScene {
+    /// Packs the CPU renderer's inputs: the same scene, grids and settings, so the two paths
+    /// cannot drift apart.
+    pub fn from_renderer(r: &FivRenderer<'_>) -> PackedScene {
+        let mut p = PackedScene::default();
+        // Meshes by identity: instances of one mesh share vertices and indices.
+        let mut meshes: Vec<(*const crate::import::Mesh, u32, u32, i32)> = Vec::new();
+        let mut self_sets: Vec<(*const Vec<crate::env::Fiv>, u32)> = Vec::new();
+        for (k, inst) in r.geometry.instances.iter().enumerate() {
+            let key = std::sync::Arc::as_ptr(&inst.mesh);
+            let (first_index, index_count, base_vertex) = match meshes.iter().find(|m| m.0 == key) {
+                Some(&(_, f, c, b)) => (f, c, b),
+                None => {
+                    let entry = (
+                        p.indices.len() as u32,
+                        inst.mesh.triangles.len() as u32 * 3,
+                        p.vertices.len() as i32,
+                    );
+                    p.vertices
+                        .extend(inst.mesh.positions.iter().zip(&inst.mesh.normals).map(
+                            |(pos, n)| Vertex {
+                                position: pos.to_array(),
+                                normal: n.to_array(),
+                            },
+                        ));
+                    p.indices.extend(inst.mesh.triangles.iter().flatten());
+                    meshes.push((key, entry.0, entry.1, entry.2));
+                    entry
+                }
+            };
+            let self_offset = match &r.self_fivs[k] {
+                Some(set) => {
+                    let key = std::sync::Arc::as_ptr(set);
+                    match self_sets.iter().find(|s| s.0 == key) {
+                        Some(&(_, off)) => off,
+                        None => {
+                            let off = p.self_fivs.len() as u32;
+                            for f in set.iter() {
+                                p.self_fivs.extend(f.0.map(|c| [c.x, c.y, c.z, 0.0]));
+                            }
+                            self_sets.push((key, off));
+                            off
+                        }
+                    }
+                }
+                None => 0,
+            };
+            let (_, rotation, _) = inst.transform.to_scale_rotation_translation();
+            let flags = u32::from(inst.two_sided) * FLAG_TWO_SIDED
+                + u32::from(r.self_fivs[k].is_some()) * FLAG_SELF_SHADOWED;
+            p.instances.push(InstanceRecord {
+                model: affine_rows(&inst.transform),
+                normal_matrix: rows(Mat3::from(inst.transform.matrix3).inverse().transpose()),
+                rotation: rows(Mat3::from_quat(rotation)),
+                albedo: inst.albedo.to_array(),
+                flags,
+                self_offset,
+                base_vertex: base_vertex as u32,
+                _pad: [0; 2],
+            });
+            p.draws.push(Draw {
+                first_index,
+                index_count,
+                base_vertex,
+                instance: k as u32,
+            });
+        }
+        let mut grids: Vec<*const FivGrid> = Vec::new();
+        for g in &r.grids {
+            let key = std::sync::Arc::as_ptr(&g.grid);
+            let index = match grids.iter().position(|&k| k == key) {
+                Some(i) => i,
+                None => {
+                    p.grids
+                        .push(pack_grid(&g.grid, &mut p.grid_data, &mut p.grid_valid));
+                    grids.push(key);
+                    grids.len() - 1
+                }
+            };
+            p.occluders.push(OccluderRecord {
+                inverse_rotation: rows(Mat3::from_quat(g.rotation.inverse())),
+                rotation: rows(Mat3::from_quat(g.rotation)),
+                translation: g.translation.to_array(),
+                scale: g.scale,
+                world_center: g.world_center().to_array(),
+                world_radius: g.world_radius(),
+                grid: index as u32,
+                instance: g.instance as u32,
+                _pad: [0; 2],
+            });
+        }
+        let irr = &r.env.irradiance;
+        p.irradiance = irr.texels.iter().map(|t| [t.x, t.y, t.z, 0.0]).collect();
+        p.irradiance_n = irr.n as u32;
+        let bg = &r.env.background;
+        p.background = bg.texels.iter().map(|t| [t.x, t.y, t.z, 1.0]).collect();
+        p.background_size = (bg.width as u32, bg.height as u32);
+        p
+    }
+
+    /// Bytes the frame's buffers and textures take on the device (G-buffer and image excluded).
+    pub fn device_bytes(&self) -> u64 {
+        fn bytes<T>(v: &[T]) -> u64 {
+            std::mem::size_of_val(v) as u64
+        }
+        bytes(&self.vertices)
+            + bytes(&self.indices)
+            + bytes(&self.instances)
+            + bytes(&self.self_fivs)
+            + bytes(&self.occluders)
+            + bytes(&self.grids)
+            + bytes(&self.grid_data)
+            + bytes(&self.grid_valid)
+            + bytes(&self.irradiance)
+            + bytes(&self.background)
+    }
+}
+
+/// Near plane of the reversed infinite projection: far below any scene feature in front of
+/// the camera, so nothing the CPU's rays see is clipped.
+pub fn near_plane(scene_extent: f32) -> f32 {
+    (scene_extent * 1e-5).max(1e-6)
+}
+
+/// The frame uniforms that depend on the scene only (camera fields left zero).
+pub fn scene_uniforms(r: &FivRenderer<'_>, occluder_count: u32) -> FrameUniforms {
+    let world_to_map = Mat3::from_quat(r.env.placement.to_world().inverse());
+    let fiv = r.env.fiv_total.0;
+    FrameUniforms {
+        world_to_map: rows(world_to_map),
+        fiv_total: fiv.map(|c: Vec3| [c.x, c.y, c.z, 0.0]),
+        irradiance_n: r.env.irradiance.n as u32,
+        occluder_count,
+        partial_mode: match r.settings.partial {
+            PartialMode::RawDot => 0,
+            PartialMode::CapClip => 1,
+        },
+        overlap_mode: match r.settings.overlap {
+            OverlapMode::None => 0,
+            OverlapMode::CapOverlap => 1,
+            OverlapMode::Multiplicative => 2,
+        },
+        env_intensity: r.env.placement.intensity,
+        near: near_plane(r.geometry.extent),
+        ..FrameUniforms::zeroed()
+    }
+}
+
+impl FrameUniforms {
+    /// These uniforms seen through `camera`.
+    pub fn with_camera(self, camera: &Camera) -> FrameUniforms {
+        FrameUniforms {
+            origin: camera.origin.to_array(),
+            width: camera.width as u32,
+            forward: camera.forward.to_array(),
+            height: camera.height as u32,
+            right: camera.right.to_array(),
+            tan_half_x: camera.tan_half_x,
+            up: camera.up.to_array(),
+            tan_half_y: camera.tan_half_y,
+            ..self
+        }
+    }
+}
+
+/// Rotation rows as the shader applies them (for tests).
+pub fn apply_rows(m: &Rows, v: Vec3) -> Vec3 {
+    let r = |i: usize| Vec3::new(m[i][0], m[i][1], m[i][2]).dot(v);
+    Vec3::new(r(0), r(1), r(2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::gpu::shaders;
+    use glam::Quat;
+
+    #[test]
+    fn host_structs_match_the_shader_layout() {
+        let m = shaders::compile_builtin(shaders::SHADE).unwrap().module;
+        let size = |n: &str| shaders::struct_size(&m, n).unwrap_or_else(|| panic!("{n}")) as usize;
+        assert_eq!(size("Frame"), std::mem::size_of::<FrameUniforms>());
+        assert_eq!(size("Instance"), std::mem::size_of::<InstanceRecord>());
+        assert_eq!(size("Occluder"), std::mem::size_of::<OccluderRecord>());
+        assert_eq!(size("Grid"), std::mem::size_of::<GridRecord>());
+    }
+
+    #[test]
+    fn rows_apply_the_matrix() {
+        let q = Quat::from_rotation_y(0.7) * Quat::from_rotation_x(-0.3);
+        let v = Vec3::new(0.3, -1.2, 2.0);
+        assert!(apply_rows(&rows(Mat3::from_quat(q)), v).abs_diff_eq(q * v, 1e-6));
+        let a = Affine3A::from_scale_rotation_translation(Vec3::new(2.0, 1.0, 3.0), q, Vec3::X);
+        let r = affine_rows(&a);
+        let p = Vec3::new(r[0][0], r[0][1], r[0][2]).dot(v) + r[0][3];
+        assert!((p - a.transform_point3(v).x).abs() < 1e-5);
+    }
+}

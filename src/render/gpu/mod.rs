@@ -1,0 +1,15 @@
+//! The GPU FIV renderer (wgpu + WGSL from `shaders/`), the twin of [`crate::render::cpu::fiv`]:
+//! device selection, shader validation, host mirrors of the shader structs, and one pass per
+//! file.
+
+mod device;
+mod gbuffer_pass;
+pub mod layout;
+mod renderer;
+mod resources;
+mod shade_pass;
+pub mod shaders;
+
+pub use device::{GpuContext, GpuError};
+pub use renderer::GpuFivRenderer;
+pub use shaders::ShaderError;

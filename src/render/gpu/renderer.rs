@@ -1,0 +1,221 @@
+//! The GPU FIV renderer: a scene uploaded once, then per frame a G-buffer pass and a tile-culled
+//! shading pass into an Rgba32Float image, read back on request.
+
+use std::time::{Duration, Instant};
+
+use glam::Vec3;
+
+use super::device::{GpuContext, GpuError};
+use super::gbuffer_pass::GBufferPass;
+use super::layout::{scene_uniforms, Draw, FrameUniforms, PackedScene};
+use super::resources::{FrameTargets, SceneResources};
+use super::shade_pass::ShadePass;
+use super::shaders::{self, ShaderModule};
+use crate::hdr::HdrImage;
+use crate::render::cpu::FivRenderer;
+use crate::render::{Camera, RenderStats};
+
+struct SizedTargets {
+    targets: FrameTargets,
+    gbuffer_bindings: wgpu::BindGroup,
+    shade_bindings: wgpu::BindGroup,
+}
+
+pub struct GpuFivRenderer<'c> {
+    ctx: &'c GpuContext,
+    gbuffer: GBufferPass,
+    shade: ShadePass,
+    scene: SceneResources,
+    draws: Vec<Draw>,
+    uniforms: FrameUniforms,
+    sized: Option<SizedTargets>,
+    /// Bytes of scene data on the device.
+    pub scene_bytes: u64,
+}
+
+impl<'c> GpuFivRenderer<'c> {
+    /// Uploads what `cpu` renders from (the same instances, grids, self-shadow FIVs and
+    /// settings) with the built-in shaders.
+    pub fn new(ctx: &'c GpuContext, cpu: &FivRenderer<'_>) -> Result<GpuFivRenderer<'c>, GpuError> {
+        let gbuffer = shaders::compile_builtin(shaders::GBUFFER)?;
+        let shade = shaders::compile_builtin(shaders::SHADE)?;
+        Self::with_shaders(ctx, cpu, &gbuffer, &shade)
+    }
+
+    pub fn with_shaders(
+        ctx: &'c GpuContext,
+        cpu: &FivRenderer<'_>,
+        gbuffer: &ShaderModule,
+        shade: &ShaderModule,
+    ) -> Result<GpuFivRenderer<'c>, GpuError> {
+        let packed = PackedScene::from_renderer(cpu);
+        let scene = SceneResources::upload(ctx, &packed)?;
+        Ok(GpuFivRenderer {
+            ctx,
+            gbuffer: GBufferPass::new(ctx, gbuffer)?,
+            shade: ShadePass::new(ctx, shade)?,
+            uniforms: scene_uniforms(cpu, scene.occluder_count),
+            scene,
+            draws: packed.draws.clone(),
+            sized: None,
+            scene_bytes: packed.device_bytes(),
+        })
+    }
+
+    fn ensure_targets(&mut self, camera: &Camera) -> Result<(), GpuError> {
+        let (w, h) = (camera.width as u32, camera.height as u32);
+        let stale = self
+            .sized
+            .as_ref()
+            .is_none_or(|s| (s.targets.width, s.targets.height) != (w, h));
+        if stale {
+            let targets = FrameTargets::new(self.ctx, w, h)?;
+            let gbuffer_bindings = self.gbuffer.bind(self.ctx, &self.scene);
+            let shade_bindings = self.shade.bind(self.ctx, &self.scene, &targets);
+            self.sized = Some(SizedTargets {
+                targets,
+                gbuffer_bindings,
+                shade_bindings,
+            });
+        }
+        Ok(())
+    }
+
+    /// Encodes and submits one frame.
+    fn submit(&mut self, camera: &Camera) -> Result<(), GpuError> {
+        let uniforms = self.uniforms.with_camera(camera);
+        self.ctx
+            .queue
+            .write_buffer(&self.scene.frame, 0, bytemuck::bytes_of(&uniforms));
+        self.ensure_targets(camera)?;
+        let (ctx, this) = (self.ctx, &*self);
+        let sized = this.sized.as_ref().expect("ensure_targets made them");
+        ctx.checked("frame", || {
+            let mut encoder = ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("frame"),
+                });
+            this.gbuffer.encode(
+                &mut encoder,
+                &sized.targets,
+                &this.scene,
+                &sized.gbuffer_bindings,
+                &this.draws,
+            );
+            this.shade
+                .encode(&mut encoder, &sized.targets, &sized.shade_bindings);
+            ctx.queue.submit([encoder.finish()]);
+        })
+    }
+
+    fn wait(&self) -> Result<(), GpuError> {
+        self.ctx
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| GpuError::Readback(e.to_string()))
+    }
+
+    /// Copies an Rgba32Float target of the last frame to the host, row-major.
+    fn read_back(
+        &self,
+        pick: impl Fn(&FrameTargets) -> &wgpu::Texture,
+    ) -> Result<Vec<[f32; 4]>, GpuError> {
+        let t = &self
+            .sized
+            .as_ref()
+            .ok_or_else(|| GpuError::Readback("no frame has been rendered".into()))?
+            .targets;
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("readback"),
+            });
+        encoder.copy_texture_to_buffer(
+            pick(t).as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &t.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(t.padded_row_bytes),
+                    rows_per_image: Some(t.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: t.width,
+                height: t.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.ctx.queue.submit([encoder.finish()]);
+        let slice = t.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        rx.recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let (w, h) = (t.width as usize, t.height as usize);
+        let mut texels = Vec::with_capacity(w * h);
+        {
+            let bytes = slice
+                .get_mapped_range()
+                .map_err(|e| GpuError::Readback(e.to_string()))?;
+            for y in 0..h {
+                let start = y * t.padded_row_bytes as usize;
+                texels.extend_from_slice(bytemuck::cast_slice::<u8, [f32; 4]>(
+                    &bytes[start..start + w * 16],
+                ));
+            }
+        }
+        t.readback.unmap();
+        Ok(texels)
+    }
+
+    /// Renders one frame and reads it back.
+    pub fn render(&mut self, camera: &Camera) -> Result<(HdrImage, RenderStats), GpuError> {
+        let start = Instant::now();
+        self.submit(camera)?;
+        let texels = self.read_back(|t| &t.image)?;
+        let image = HdrImage {
+            width: camera.width,
+            height: camera.height,
+            pixels: texels.iter().map(|t| Vec3::new(t[0], t[1], t[2])).collect(),
+        };
+        let stats = RenderStats {
+            seconds: start.elapsed().as_secs_f64(),
+            primary_rays: 0,
+            shadow_rays: 0,
+        };
+        Ok((image, stats))
+    }
+
+    /// Which instance the last frame's rasterizer saw at each pixel (`None`: the sky). Ray casting
+    /// and rasterization disagree on a few silhouette pixels (sub-pixel vertex snapping against a
+    /// sliver triangle); this says which, so the twins can be compared where they see the same
+    /// surface.
+    pub fn visible_instances(&self) -> Result<Vec<Option<usize>>, GpuError> {
+        Ok(self
+            .read_back(|t| &t.position_texture)?
+            .iter()
+            .map(|t| (t[3] > 0.5).then(|| t[3] as usize - 1))
+            .collect())
+    }
+
+    /// Mean wall-clock time of `frames` frames, each submitted and waited for (no readback),
+    /// after one warm-up frame.
+    pub fn frame_time(&mut self, camera: &Camera, frames: u32) -> Result<Duration, GpuError> {
+        self.submit(camera)?;
+        self.wait()?;
+        let start = Instant::now();
+        for _ in 0..frames.max(1) {
+            self.submit(camera)?;
+            self.wait()?;
+        }
+        Ok(start.elapsed() / frames.max(1))
+    }
+}

@@ -1,0 +1,147 @@
+//! WGSL sources and their validation. Each entry file in `shaders/` is compiled together with the
+//! shared `fiv_common.wgsl` (WGSL has no includes); the entry file comes first so that naga's line
+//! numbers point into it, and errors past its end are mapped back into the common file.
+//!
+//! Every module is parsed and validated with naga before wgpu sees it, so a bad shader is a
+//! located [`ShaderError`], never a device-lost panic.
+
+use std::path::Path;
+
+use thiserror::Error;
+
+/// The shared declarations every FIV entry file is compiled with.
+pub const COMMON: ShaderFile = ShaderFile {
+    name: "fiv_common.wgsl",
+    source: include_str!("../../../shaders/fiv_common.wgsl"),
+};
+pub const GBUFFER: ShaderFile = ShaderFile {
+    name: "fiv_gbuffer.wgsl",
+    source: include_str!("../../../shaders/fiv_gbuffer.wgsl"),
+};
+pub const SHADE: ShaderFile = ShaderFile {
+    name: "fiv_shade.wgsl",
+    source: include_str!("../../../shaders/fiv_shade.wgsl"),
+};
+/// Every FIV entry file.
+pub const ENTRY_FILES: [ShaderFile; 2] = [GBUFFER, SHADE];
+
+/// One WGSL file, by its name in `shaders/`.
+#[derive(Debug, Clone, Copy)]
+pub struct ShaderFile {
+    pub name: &'static str,
+    pub source: &'static str,
+}
+
+#[derive(Debug, Error)]
+#[error("shaders/{file}:{line}:{column}: {message}")]
+pub struct ShaderError {
+    pub file: String,
+    pub line: u32,
+    pub column: u32,
+    pub message: String,
+}
+
+/// An entry file joined with the common declarations, validated.
+pub struct ShaderModule {
+    pub source: String,
+    pub module: naga::Module,
+}
+
+/// Joins `entry` with `common` and validates the result with naga.
+pub fn compile(entry: &str, entry_name: &str, common: &str) -> Result<ShaderModule, ShaderError> {
+    let source = format!("{entry}\n{common}");
+    let entry_lines = entry.lines().count() as u32 + 1;
+    let locate = |loc: Option<naga::SourceLocation>, message: String| {
+        let (line, column) = loc.map_or((0, 0), |l| (l.line_number, l.line_position));
+        let (file, line) = if line > entry_lines {
+            (COMMON.name.to_string(), line - entry_lines)
+        } else {
+            (entry_name.to_string(), line)
+        };
+        ShaderError {
+            file,
+            line,
+            column,
+            message,
+        }
+    };
+    let module = naga::front::wgsl::parse_str(&source).map_err(|e| {
+        let labels: Vec<String> = e.labels().map(|(_, l)| l.to_string()).collect();
+        let detail = if labels.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", labels.join("; "))
+        };
+        locate(e.location(&source), format!("{}{detail}", e.message()))
+    })?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&module)
+    .map_err(|e| {
+        // The validator's message is a chain: "function 'f' is invalid" → the reason.
+        let mut message = e.to_string();
+        let mut cause = std::error::Error::source(&e);
+        while let Some(c) = cause {
+            message.push_str(&format!(": {c}"));
+            cause = c.source();
+        }
+        locate(e.location(&source), message)
+    })?;
+    Ok(ShaderModule { source, module })
+}
+
+/// Compiles a built-in entry file.
+pub fn compile_builtin(file: ShaderFile) -> Result<ShaderModule, ShaderError> {
+    compile(file.source, file.name, COMMON.source)
+}
+
+/// Compiles an entry file from a shader folder (for live editing), with that folder's common file.
+pub fn compile_from_dir(dir: &Path, file: ShaderFile) -> Result<ShaderModule, ShaderError> {
+    let read = |name: &str| {
+        std::fs::read_to_string(dir.join(name)).map_err(|e| ShaderError {
+            file: name.to_string(),
+            line: 0,
+            column: 0,
+            message: format!("cannot read {}: {e}", dir.join(name).display()),
+        })
+    };
+    compile(&read(file.name)?, file.name, &read(COMMON.name)?)
+}
+
+/// Size in bytes of the WGSL struct `name` as naga lays it out.
+pub fn struct_size(module: &naga::Module, name: &str) -> Option<u32> {
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).ok()?;
+    module
+        .types
+        .iter()
+        .find(|(_, ty)| ty.name.as_deref() == Some(name))
+        .map(|(handle, _)| layouter[handle].size)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_entry_file_validates() {
+        for file in ENTRY_FILES {
+            if let Err(e) = compile_builtin(file) {
+                panic!("{e}");
+            }
+        }
+    }
+
+    #[test]
+    fn errors_point_into_the_right_file() {
+        let bad_entry = "fn f() -> f32 {\n  return undefined_name;\n}\n";
+        let e = compile(bad_entry, "x.wgsl", COMMON.source).err().unwrap();
+        assert_eq!((e.file.as_str(), e.line), ("x.wgsl", 2), "{e}");
+        let bad_common = format!("{}\nfn g() {{ let a: f32 = true; }}\n", COMMON.source);
+        let e = compile("fn f() {}\n", "x.wgsl", &bad_common).err().unwrap();
+        assert_eq!(e.file, COMMON.name, "{e}");
+        assert_eq!(e.line, COMMON.source.lines().count() as u32 + 2, "{e}");
+    }
+}

@@ -1,0 +1,344 @@
+//! The GPU FIV renderer (wgpu on whatever adapter exists; lavapipe in CI) against its CPU twin
+//! and against the ground truth, on the scenes where the method is known to be hard: one
+//! occluder, two overlapping occluders, a partial occluder straddling the receiver's horizon, a
+//! self-shadowing mesh, and the shipped scenes.
+//!
+//! These tests need an adapter. Without one they fail, unless `FIV_ALLOW_NO_GPU=1` is set, in
+//! which case they say loudly that they checked nothing.
+
+mod common;
+
+use std::path::Path;
+
+use common::*;
+use fiv::hdr::HdrImage;
+use fiv::metrics::nrmse;
+use fiv::pipeline::{PreparedScene, SizeOverride};
+use fiv::render::cpu::GroundTruthOptions;
+use fiv::render::gpu::{GpuContext, GpuFivRenderer};
+
+/// GPU against CPU: the issue's bound for every scene.
+const GPU_CPU_BOUND: f64 = 1e-3;
+
+fn gpu() -> Option<GpuContext> {
+    match GpuContext::new() {
+        Ok(ctx) => Some(ctx),
+        Err(e) if std::env::var("FIV_ALLOW_NO_GPU").as_deref() == Ok("1") => {
+            eprintln!("SKIPPED (FIV_ALLOW_NO_GPU=1): {e}");
+            None
+        }
+        Err(e) => panic!("{e} (set FIV_ALLOW_NO_GPU=1 to skip the GPU tests)"),
+    }
+}
+
+struct Frames {
+    gt: HdrImage,
+    cpu: HdrImage,
+    gpu: HdrImage,
+    /// Per pixel: the instance the CPU's camera ray hit, and the one the GPU rasterized.
+    cpu_seen: Vec<Option<usize>>,
+    gpu_seen: Vec<Option<usize>>,
+}
+
+/// Writes the frames where a failing test can be looked at.
+fn keep_on_failure(name: &str, f: &Frames) {
+    let dir = repo().join("target/test-output").join(name);
+    let _ = std::fs::create_dir_all(&dir);
+    for (n, img) in [("gt", &f.gt), ("cpu", &f.cpu), ("gpu", &f.gpu)] {
+        let _ = fiv::output::write_exr(&dir.join(format!("{n}.exr")), img);
+    }
+    let diff = fiv::metrics::difference_image(&f.cpu, &f.gpu, None);
+    let _ = fiv::output::write_png(&dir.join("gpu-vs-cpu.png"), &diff);
+    eprintln!("images in {}", dir.display());
+    let mut d: Vec<(f32, usize)> = f
+        .cpu
+        .pixels
+        .iter()
+        .zip(&f.gpu.pixels)
+        .enumerate()
+        .map(|(i, (a, b))| ((*a - *b).abs().max_element(), i))
+        .collect();
+    d.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for &(e, i) in d.iter().take(6) {
+        let (x, y) = (i % f.cpu.width, i / f.cpu.width);
+        eprintln!(
+            "  pixel ({x}, {y}): cpu {} gpu {} (|Δ| {e})",
+            f.cpu.pixels[i], f.gpu.pixels[i]
+        );
+    }
+}
+
+fn frames(
+    ctx: &GpuContext,
+    p: &PreparedScene,
+    assets: &fiv::assets::AssetCache,
+    size: SizeOverride,
+) -> Frames {
+    let cam = p.camera(size);
+    let (gt, _) = p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
+    let fa = p.fiv_assets(assets, &()).unwrap();
+    let cpu_renderer = p.fiv_renderer(&fa);
+    let (cpu, _) = cpu_renderer.render(&cam, &|_| {});
+    let mut renderer = GpuFivRenderer::new(ctx, &cpu_renderer).unwrap();
+    let (gpu, _) = renderer.render(&cam).unwrap();
+    let gpu_seen = renderer.visible_instances().unwrap();
+    let cpu_seen = (0..cam.height)
+        .flat_map(|y| (0..cam.width).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let d = cam.ray_direction(x as f32 + 0.5, y as f32 + 0.5);
+            p.geometry.closest_hit(cam.origin, d).map(|h| h.instance)
+        })
+        .collect();
+    Frames {
+        gt,
+        cpu,
+        gpu,
+        cpu_seen,
+        gpu_seen,
+    }
+}
+
+/// At most this share of pixels may see a different surface through the rasterizer than
+/// through the CPU's camera ray (silhouette slivers; measured ≤ 0.12 % on these scenes).
+const VISIBILITY_MISMATCH_BOUND: f64 = 0.005;
+
+/// Checks GPU ≈ CPU where both see the same surface, that they see different surfaces only on
+/// silhouettes, and GPU ≈ ground truth within `gt_bound` over the whole image.
+fn check(name: &str, f: &Frames, gt_bound: f64) {
+    let bad = f
+        .gpu
+        .pixels
+        .iter()
+        .filter(|c| !c.is_finite() || c.min_element() < 0.0)
+        .count();
+    let (w, h) = (f.cpu.width, f.cpu.height);
+    let mismatched: Vec<usize> = (0..w * h)
+        .filter(|&i| f.cpu_seen[i] != f.gpu_seen[i])
+        .collect();
+    // A mismatch must sit on a silhouette: a neighbour sees another surface.
+    let on_silhouette = |i: usize| {
+        let (x, y) = ((i % w) as i64, (i / w) as i64);
+        (-1..=1)
+            .flat_map(|dy| (-1..=1).map(move |dx| (x + dx, y + dy)))
+            .any(|(nx, ny)| {
+                nx >= 0
+                    && ny >= 0
+                    && nx < w as i64
+                    && ny < h as i64
+                    && f.cpu_seen[ny as usize * w + nx as usize] != f.cpu_seen[i]
+            })
+    };
+    let interior = mismatched.iter().filter(|&&i| !on_silhouette(i)).count();
+    // Where the two see different surfaces, the GPU pixel is replaced by the reference's.
+    let where_visible_agrees = |reference: &HdrImage| {
+        let mut img = f.gpu.clone();
+        for &i in &mismatched {
+            img.pixels[i] = reference.pixels[i];
+        }
+        nrmse(reference, &img).unwrap()
+    };
+    let twin = where_visible_agrees(&f.cpu);
+    let truth = where_visible_agrees(&f.gt);
+    let whole = nrmse(&f.cpu, &f.gpu).unwrap();
+    let share = mismatched.len() as f64 / (w * h) as f64;
+    eprintln!(
+        "{name}: GPU vs CPU {twin:.2e} on the same surfaces ({} of {} pixels see another, \
+         whole image {whole:.2e}), GPU vs GT {truth:.4} on the same surfaces",
+        mismatched.len(),
+        w * h
+    );
+    if bad > 0
+        || twin > GPU_CPU_BOUND
+        || truth > gt_bound
+        || share > VISIBILITY_MISMATCH_BOUND
+        || interior > 0
+    {
+        keep_on_failure(name, f);
+    }
+    assert_eq!(bad, 0, "{name}: {bad} NaN/Inf/negative pixels");
+    assert_eq!(
+        interior, 0,
+        "{name}: visibility differs away from silhouettes"
+    );
+    assert!(
+        share <= VISIBILITY_MISMATCH_BOUND,
+        "{name}: {share} of pixels see another surface"
+    );
+    assert!(twin <= GPU_CPU_BOUND, "{name}: GPU vs CPU NRMSE {twin}");
+    assert!(
+        whole <= 0.05,
+        "{name}: GPU vs CPU NRMSE {whole} over the whole image"
+    );
+    assert!(
+        truth <= gt_bound,
+        "{name}: GPU vs ground truth NRMSE {truth}"
+    );
+}
+
+fn scene_frames(ctx: &GpuContext, env: &str, objects: &str, fiv: &str) -> Frames {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let path = sphere_scene(dir.path(), env, objects, fiv);
+    let (p, assets) = prepared(&path, cache.path());
+    frames(ctx, &p, &assets, SizeOverride::default())
+}
+
+#[test]
+fn one_occluder_over_a_plane() {
+    let Some(ctx) = gpu() else { return };
+    let f = scene_frames(&ctx, "kerner", SPHERE, r#"grid: "64x33x30""#);
+    // CPU measured 0.0059 against ground truth (tests/fiv_render.rs).
+    check("one_occluder", &f, 0.008);
+}
+
+#[test]
+fn self_shadowing_mesh() {
+    let Some(ctx) = gpu() else { return };
+    let objects = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0)),"#;
+    let f = scene_frames(&ctx, "kerner", objects, r#"grid: "64x33x30""#);
+    check("self_shadowing", &f, 0.008);
+}
+
+#[test]
+fn two_overlapping_occluders_in_every_overlap_mode() {
+    let Some(ctx) = gpu() else { return };
+    let two = r#"(mesh: "meshes/sphere.obj", scale: 0.35, translation: (-0.3, 0.6, 0), self_shadows: false),
+                 (mesh: "meshes/sphere.obj", scale: 0.35, translation: (0.3, 0.6, 0), self_shadows: false),"#;
+    // Ground-truth bounds from the CPU measurements: None 0.0158, CapOverlap 0.0037,
+    // Multiplicative 0.0113.
+    for (mode, bound) in [
+        ("None", 0.02),
+        ("CapOverlap", 0.006),
+        ("Multiplicative", 0.015),
+    ] {
+        let f = scene_frames(
+            &ctx,
+            "uniform",
+            two,
+            &format!(r#"grid: "64x33x30", overlap: {mode}"#),
+        );
+        check(&format!("overlap_{mode}"), &f, bound);
+    }
+}
+
+#[test]
+fn partial_occluder_straddling_the_horizon_in_both_modes() {
+    let Some(ctx) = gpu() else { return };
+    let low = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.25, 0), self_shadows: false),"#;
+    // CPU measured RawDot 0.013, CapClip 0.0023.
+    for (mode, bound) in [("RawDot", 0.017), ("CapClip", 0.004)] {
+        let f = scene_frames(
+            &ctx,
+            "uniform",
+            low,
+            &format!(r#"grid: "64x33x30", partial: {mode}"#),
+        );
+        check(&format!("partial_{mode}"), &f, bound);
+    }
+}
+
+#[test]
+fn a_translated_occluder_moves_its_shadow() {
+    let Some(ctx) = gpu() else { return };
+    // Seen from far above through a narrow field (nearly orthographic), the plane at y = 0 moves
+    // by exactly `shift` pixels when the sphere moves by `shift` pixel widths.
+    let top = |dx: f32| {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = tempfile::tempdir().unwrap();
+        let objects = SPHERE.replace(
+            "translation: (0, 0.8, 0)",
+            &format!("translation: ({dx}, 0.8, 0)"),
+        );
+        let path = sphere_scene(dir.path(), "kerner", &objects, r#"grid: "32x17x15""#);
+        let text = std::fs::read_to_string(&path).unwrap().replace(
+            "camera: (origin: (0, 2.2, 3.2), target: (0, 0.3, 0), fov: 50, width: 48, height: 36)",
+            "camera: (origin: (0, 400, 0), target: (0, 0, 0), up: (0, 0, -1), fov: 0.4, width: 64, height: 64)",
+        );
+        std::fs::write(&path, text).unwrap();
+        let (p, assets) = prepared(&path, cache.path());
+        frames(&ctx, &p, &assets, SizeOverride::default())
+    };
+    let shift = 8;
+    let px = 2.0 * 400.0 * 0.2f32.to_radians().tan() / 64.0;
+    let (a, b) = (top(0.0), top(shift as f32 * px));
+    let plane = Some(1);
+    let mut worst = 0.0f32;
+    let mut compared = 0;
+    for y in 0..64 {
+        for x in 0..64 - shift {
+            let (i, j) = (y * 64 + x, y * 64 + x + shift);
+            if a.gpu_seen[i] == plane && b.gpu_seen[j] == plane {
+                let (pa, pb) = (a.gpu.pixels[i], b.gpu.pixels[j]);
+                worst = worst.max((pa - pb).abs().max_element() / pa.max_element());
+                compared += 1;
+            }
+        }
+    }
+    // Half the plane pixels lie in the shadow's reach (ρ_max = 8 R = 4 units, image 2.8 wide).
+    assert!(compared > 2000, "{compared} plane pixels compared");
+    // Measured: 1e-4 relative (float rounding of the two placements).
+    assert!(
+        worst < 2e-3,
+        "shadow moved with the occluder up to {worst} relative"
+    );
+}
+
+#[test]
+fn shipped_scenes_match_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    let cache = tempfile::tempdir().unwrap();
+    for (name, size, gt_bound) in [
+        // tiny.ron at its own 64×48; the bunny at 96×72 to keep the ground truth short.
+        // Measured against ground truth: tiny 0.0012, bunny 0.0030.
+        ("tiny", SizeOverride::default(), 0.003),
+        (
+            "bunny",
+            SizeOverride {
+                width: Some(96),
+                height: None,
+            },
+            0.005,
+        ),
+    ] {
+        let (p, assets) = prepared(&scenes().join(format!("{name}.ron")), cache.path());
+        let f = frames(&ctx, &p, &assets, size);
+        check(name, &f, gt_bound);
+    }
+}
+
+#[test]
+fn missing_adapter_is_an_error_under_gpu_and_a_fallback_under_auto() {
+    // The Metal backend never exists on this platform: no adapter.
+    let run = |backend: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_fiv"))
+            .args(["render", "-q", "--backend", backend, "--width", "16"])
+            .arg(scenes().join("tiny.ron"))
+            .arg("-o")
+            .arg(Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("noadapter-{backend}")))
+            .arg("--cache-dir")
+            .arg(Path::new(env!("CARGO_TARGET_TMPDIR")).join("noadapter-cache"))
+            .env(
+                "WGPU_BACKEND",
+                if cfg!(target_os = "macos") {
+                    "dx12"
+                } else {
+                    "metal"
+                },
+            )
+            .output()
+            .unwrap()
+    };
+    let gpu = run("gpu");
+    let err = String::from_utf8_lossy(&gpu.stderr);
+    assert!(!gpu.status.success());
+    assert!(err.contains("no GPU adapter found"), "{err}");
+    assert!(err.contains("--backend cpu"), "{err}");
+    let auto = run("auto");
+    let err = String::from_utf8_lossy(&auto.stderr);
+    assert!(auto.status.success(), "{err}");
+    assert!(
+        err.contains("no GPU adapter found") && err.contains("rendering on the CPU"),
+        "{err}"
+    );
+    assert!(String::from_utf8_lossy(&auto.stdout).contains("fiv (cpu)"));
+}
