@@ -164,9 +164,13 @@ fn cap_solid_angle(s2: f32) -> f32 {
 fn cap_intersection(a: vec4f, b: vec4f) -> f32 {
     let ca = sqrt(max(1.0 - a.w, 0.0));
     let cb = sqrt(max(1.0 - b.w, 0.0));
+    let cg = clamp(dot(a.xyz, b.xyz), -1.0, 1.0);
+    // Disjoint caps without inverse trigonometry: cos γ ≤ cos(α_a + α_b).
+    if cg <= ca * cb - sqrt(a.w) * sqrt(b.w) {
+        return 0.0;
+    }
     let alpha_a = acos(clamp(ca, -1.0, 1.0));
     let alpha_b = acos(clamp(cb, -1.0, 1.0));
-    let cg = clamp(dot(a.xyz, b.xyz), -1.0, 1.0);
     let gamma = acos(cg);
     if gamma >= alpha_a + alpha_b {
         return 0.0;

@@ -181,6 +181,15 @@ pub(crate) enum Method {
 }
 
 fn main() -> ExitCode {
+    // Without a Wayland session (no XDG_RUNTIME_DIR, no WAYLAND_DISPLAY) libwayland, probed by
+    // the Vulkan driver when wgpu starts, prints "XDG_RUNTIME_DIR is invalid" to stderr. An
+    // absolute display path that cannot exist makes that probe fail quietly; a session with a
+    // display is left alone. Set before any thread starts.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none()
+        && std::env::var_os("WAYLAND_DISPLAY").is_none()
+    {
+        std::env::set_var("WAYLAND_DISPLAY", "/nonexistent/fiv-headless");
+    }
     let cli = Cli::parse();
     let cache_dir = Cache::resolve_dir(cli.cache_dir.as_deref());
     let result = match cli.command {

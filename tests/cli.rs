@@ -62,7 +62,10 @@ fn renders_the_tiny_scene_to_exr_and_png() {
         .collect();
     assert_eq!(names.len(), 2, "{names:?}");
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("rays/s"), "{stdout}");
+    assert!(
+        stdout.contains("fiv (") && stdout.contains(" render "),
+        "{stdout}"
+    );
 }
 
 #[test]
@@ -91,11 +94,11 @@ fn ground_truth_and_fiv_methods_and_compare() {
         );
         let stdout = String::from_utf8_lossy(&out.stdout);
         assert!(
-            stdout.contains(if method == "gt" {
-                ": gt 32x24"
+            if method == "gt" {
+                stdout.contains(": gt 32x24") && stdout.contains("rays/s")
             } else {
-                ": fiv (cpu) 32x24"
-            }),
+                stdout.contains(": fiv (") && stdout.contains(") 32x24")
+            },
             "{stdout}"
         );
     }

@@ -33,13 +33,31 @@ pub(crate) fn output_base(args: &RenderArgs, scene: &Path) -> PathBuf {
     }
 }
 
-/// The FIV device, announced (and its fallback explained) once per run.
-fn select_device(backend: Backend) -> Result<FivDevice> {
-    let device = FivDevice::select(backend)?;
-    if let Some(why) = &device.fallback {
-        eprintln!("note: {why}");
+/// The FIV device, opened on first use (a scene that fails to load never starts a GPU) and
+/// announced, with its fallback explained, once per run.
+pub(crate) struct LazyDevice {
+    backend: Backend,
+    device: std::cell::OnceCell<FivDevice>,
+}
+
+impl LazyDevice {
+    pub(crate) fn new(backend: Backend) -> LazyDevice {
+        LazyDevice {
+            backend,
+            device: std::cell::OnceCell::new(),
+        }
     }
-    Ok(device)
+
+    pub(crate) fn get(&self) -> Result<&FivDevice> {
+        if let Some(d) = self.device.get() {
+            return Ok(d);
+        }
+        let device = FivDevice::select(self.backend)?;
+        if let Some(why) = &device.fallback {
+            eprintln!("note: {why}");
+        }
+        Ok(self.device.get_or_init(|| device))
+    }
 }
 
 pub(crate) fn render(
@@ -52,11 +70,7 @@ pub(crate) fn render(
         bail!("--width and --height must be at least 1");
     }
     let assets = AssetCache::open(cache_dir)?;
-    // Only FIV frames use the device: ground truth never opens one.
-    let device = match args.method {
-        Method::Fiv => select_device(backend)?,
-        Method::Gt => FivDevice::select(Backend::Cpu)?,
-    };
+    let device = LazyDevice::new(backend);
     if let [only] = args.scenes.as_slice() {
         return render_one(args, only, &assets, &device, quiet);
     }
@@ -77,7 +91,7 @@ pub(crate) fn render_one(
     args: &RenderArgs,
     scene_path: &Path,
     assets: &AssetCache,
-    device: &FivDevice,
+    device: &LazyDevice,
     quiet: bool,
 ) -> Result<()> {
     let prepared = prepare(load_scene(scene_path)?, Some(assets))?;
@@ -120,6 +134,7 @@ pub(crate) fn render_one(
         }
         Method::Fiv => {
             let fiv = prepared.fiv_assets(assets, &bars(quiet))?;
+            let device = device.get()?;
             let bar = row_bar(
                 quiet,
                 camera.height,
@@ -175,13 +190,14 @@ pub(crate) fn compare(
     quiet: bool,
 ) -> Result<()> {
     let assets = AssetCache::open(cache_dir)?;
-    let device = select_device(backend)?;
     let prepared = prepare(load_scene(scene_path)?, Some(&assets))?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
     }
     let camera = prepared.camera(size);
     let fiv = prepared.fiv_assets(&assets, &bars(quiet))?;
+    let lazy = LazyDevice::new(backend);
+    let device = lazy.get()?;
     let bar = row_bar(
         quiet,
         camera.height,
@@ -195,7 +211,7 @@ pub(crate) fn compare(
         camera.height,
         format!("{} (fiv)", scene_path.display()),
     );
-    let (img, fiv_stats) = prepared.render_fiv_on(&device, &camera, &fiv, &|n| bar.inc(n))?;
+    let (img, fiv_stats) = prepared.render_fiv_on(device, &camera, &fiv, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     let value = fiv::metrics::nrmse(&gt, &img)
         .map_err(|e| anyhow::anyhow!("{}: {e}", scene_path.display()))?;

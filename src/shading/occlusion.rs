@@ -124,8 +124,13 @@ pub fn occluded_irradiance(f: &Fiv, n: Vec3, cap: Option<&Cap>) -> Vec3 {
 pub fn cap_intersection(a: &Cap, b: &Cap) -> f32 {
     use std::f32::consts::{PI, TAU};
     let (ca, cb) = (a.cos_alpha(), b.cos_alpha());
-    let (alpha_a, alpha_b) = (ca.clamp(-1.0, 1.0).acos(), cb.clamp(-1.0, 1.0).acos());
     let cg = a.axis.dot(b.axis).clamp(-1.0, 1.0);
+    // Disjoint caps, without inverse trigonometry: γ ≥ α_a + α_b ⇔ cos γ ≤ cos(α_a + α_b)
+    // (both caps are at most hemispheres). Most pairs of distant occluders end here.
+    if cg <= ca * cb - a.s2.sqrt() * b.s2.sqrt() {
+        return 0.0;
+    }
+    let (alpha_a, alpha_b) = (ca.clamp(-1.0, 1.0).acos(), cb.clamp(-1.0, 1.0).acos());
     let gamma = cg.acos();
     if gamma >= alpha_a + alpha_b {
         return 0.0;

@@ -55,7 +55,8 @@ impl GpuContext {
         let limits = adapter.limits();
         let desc = wgpu::DeviceDescriptor {
             label: Some("fiv"),
-            required_features: wgpu::Features::empty(),
+            // Timestamps only time the passes (benchmarks); nothing depends on them.
+            required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
             required_limits: limits,
             ..Default::default()
         };

@@ -144,6 +144,7 @@ impl GBufferPass {
         scene: &SceneResources,
         bindings: &wgpu::BindGroup,
         draws: &[Draw],
+        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let clear = |view| {
             Some(wgpu::RenderPassColorAttachment {
@@ -171,7 +172,7 @@ impl GBufferPass {
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: None,
+            timestamp_writes: timestamps,
             occlusion_query_set: None,
             multiview_mask: None,
         });

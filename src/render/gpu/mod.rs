@@ -9,7 +9,9 @@ mod renderer;
 mod resources;
 mod shade_pass;
 pub mod shaders;
+mod timing;
 
 pub use device::{GpuContext, GpuError};
-pub use renderer::GpuFivRenderer;
+pub use renderer::{FrameTime, GpuFivRenderer};
 pub use shaders::ShaderError;
+pub use timing::PassTimes;

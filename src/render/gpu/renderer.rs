@@ -11,6 +11,7 @@ use super::layout::{scene_uniforms, Draw, FrameUniforms, PackedScene};
 use super::resources::{FrameTargets, SceneResources};
 use super::shade_pass::ShadePass;
 use super::shaders::{self, ShaderModule};
+use super::timing::{PassTimer, PassTimes};
 use crate::hdr::HdrImage;
 use crate::render::cpu::FivRenderer;
 use crate::render::{Camera, RenderStats};
@@ -29,6 +30,7 @@ pub struct GpuFivRenderer<'c> {
     draws: Vec<Draw>,
     uniforms: FrameUniforms,
     sized: Option<SizedTargets>,
+    timer: Option<PassTimer>,
     /// Bytes of scene data on the device.
     pub scene_bytes: u64,
 }
@@ -58,6 +60,7 @@ impl<'c> GpuFivRenderer<'c> {
             scene,
             draws: packed.draws.clone(),
             sized: None,
+            timer: PassTimer::new(ctx),
             scene_bytes: packed.device_bytes(),
         })
     }
@@ -102,9 +105,17 @@ impl<'c> GpuFivRenderer<'c> {
                 &this.scene,
                 &sized.gbuffer_bindings,
                 &this.draws,
+                this.timer.as_ref().map(PassTimer::render_writes),
             );
-            this.shade
-                .encode(&mut encoder, &sized.targets, &sized.shade_bindings);
+            this.shade.encode(
+                &mut encoder,
+                &sized.targets,
+                &sized.shade_bindings,
+                this.timer.as_ref().map(PassTimer::compute_writes),
+            );
+            if let Some(timer) = &this.timer {
+                timer.resolve(&mut encoder);
+            }
             ctx.queue.submit([encoder.finish()]);
         })
     }
@@ -207,15 +218,34 @@ impl<'c> GpuFivRenderer<'c> {
     }
 
     /// Mean wall-clock time of `frames` frames, each submitted and waited for (no readback),
-    /// after one warm-up frame.
-    pub fn frame_time(&mut self, camera: &Camera, frames: u32) -> Result<Duration, GpuError> {
+    /// after one warm-up frame; with timestamps, the mean device time of each pass too.
+    pub fn frame_time(&mut self, camera: &Camera, frames: u32) -> Result<FrameTime, GpuError> {
         self.submit(camera)?;
         self.wait()?;
-        let start = Instant::now();
-        for _ in 0..frames.max(1) {
+        let frames = frames.max(1);
+        let mut passes = self.timer.as_ref().map(|_| PassTimes::default());
+        let mut wall = Duration::ZERO;
+        for _ in 0..frames {
+            let start = Instant::now();
             self.submit(camera)?;
             self.wait()?;
+            wall += start.elapsed();
+            if let (Some(timer), Some(sum)) = (&self.timer, passes.as_mut()) {
+                let t = timer.read(self.ctx)?;
+                sum.gbuffer += t.gbuffer / frames;
+                sum.shade += t.shade / frames;
+            }
         }
-        Ok(start.elapsed() / frames.max(1))
+        Ok(FrameTime {
+            wall: wall / frames,
+            passes,
+        })
     }
+}
+
+/// What [`GpuFivRenderer::frame_time`] measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameTime {
+    pub wall: Duration,
+    pub passes: Option<PassTimes>,
 }

@@ -1,0 +1,146 @@
+//! Frame-time benchmark (issue: FIV rendering on the GPU), like the thesis's table (112 fps for
+//! one object, 22 fps for 60 on a 2007 GPU): 512×512 frames of 1, 10, 30 and 60 occluders
+//! (bunnies with self-shadowing and spheres, alternating) on a plane under the Kerner map, on
+//! the GPU path and on its CPU twin, and the ground truth of the same frame for the speed-up.
+//! Checks the target: 60 objects at no less than half the 1-object frame rate.
+//!
+//! `cargo bench --bench frame` (about 4 minutes on 2 cores with lavapipe, the ground truth
+//! included), or `-- --counts 1,60 --size 256 --frames 3 --no-gt --overlap None`. Bakes go through the asset
+//! cache in `target/bench-cache`, so a second run measures frames only.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use fiv::assets::AssetCache;
+use fiv::pipeline::{prepare, SizeOverride};
+use fiv::render::cpu::GroundTruthOptions;
+use fiv::render::gpu::{GpuContext, GpuFivRenderer};
+
+/// Cells of the 10 × 6 layout, nearest the centre first, so every count is a centred crowd.
+fn cells() -> Vec<(f32, f32)> {
+    let mut cells: Vec<(f32, f32)> = (0..6)
+        .flat_map(|r| (0..10).map(move |c| ((c as f32 - 4.5) * 0.8, (r as f32 - 2.5) * 0.8)))
+        .collect();
+    cells.sort_by(|a, b| (a.0.hypot(a.1)).total_cmp(&b.0.hypot(b.1)));
+    cells
+}
+
+/// A scene of `count` occluders in its own folder beside the shipped meshes and map.
+fn crowd_scene(dir: &Path, count: usize, size: u32, overlap: &str) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut objects = String::new();
+    for (k, (x, z)) in cells().into_iter().take(count).enumerate() {
+        // Offsets break the grid's regularity a little; each bunny is turned differently.
+        let (x, z) = (
+            x + 0.1 * (k as f32 * 1.7).sin(),
+            z + 0.1 * (k as f32 * 2.3).cos(),
+        );
+        if k % 2 == 0 {
+            objects.push_str(&format!(
+                "(mesh: \"{}/meshes/bunny.obj\", scale: 4.0, translation: ({x}, -0.132, {z}), rotation: (0, {}, 0)),\n",
+                root.display(),
+                (k * 47) % 360
+            ));
+        } else {
+            objects.push_str(&format!(
+                "(mesh: \"{}/meshes/sphere.obj\", scale: 0.25, translation: ({x}, 0.3, {z}), self_shadows: false),\n",
+                root.display()
+            ));
+        }
+    }
+    let text = format!(
+        r#"(version: 1,
+            camera: (origin: (0, 5.5, 6.5), target: (0, 0, -0.3), fov: 60, width: {size}, height: {size}),
+            environment: (path: "{root}/envmaps/KernerEnvLatLong.exr", rotation_y: 20),
+            objects: [{objects}
+              (mesh: "{root}/meshes/plane.obj", scale: 5, albedo: (0.5, 0.5, 0.5), casts_shadows: false, self_shadows: false)],
+            fiv: (grid: "64x33x30", overlap: {overlap}))"#,
+        root = root.display()
+    );
+    let path = dir.join(format!("crowd-{count}.ron"));
+    std::fs::write(&path, text).expect("write scene");
+    path
+}
+
+fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let counts: Vec<usize> = arg(&args, "--counts", "1,10,30,60".to_string())
+        .split(',')
+        .filter_map(|c| c.parse().ok())
+        .collect();
+    let size: u32 = arg(&args, "--size", 512);
+    let frames: u32 = arg(&args, "--frames", 5);
+    let with_gt = !args.iter().any(|a| a == "--no-gt");
+    let overlap: String = arg(&args, "--overlap", "CapOverlap".to_string());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let assets = AssetCache::open(&root.join("target/bench-cache")).expect("cache");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let ctx = GpuContext::new().expect("a GPU adapter (install mesa-vulkan-drivers)");
+    println!("device: {}", ctx.describe());
+    println!();
+    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | G-buffer pass (ms) | FIV shading pass (ms) | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut first = None;
+    let mut last = None;
+    for &count in &counts {
+        let path = crowd_scene(dir.path(), count, size, &overlap);
+        let prepared =
+            prepare(fiv::scene::load_scene(&path).expect("scene"), Some(&assets)).expect("prepare");
+        let camera = prepared.camera(SizeOverride::default());
+        let fiv = prepared.fiv_assets(&assets, &()).expect("bake");
+        let cpu = prepared.fiv_renderer(&fiv);
+        let mut gpu = GpuFivRenderer::new(&ctx, &cpu).expect("GPU renderer");
+        let timing = gpu.frame_time(&camera, frames).expect("frame");
+        let frame = timing.wall.as_secs_f64();
+        let (gbuffer, shade) = timing.passes.map_or((f64::NAN, f64::NAN), |p| {
+            (p.gbuffer.as_secs_f64(), p.shade.as_secs_f64())
+        });
+        let t = Instant::now();
+        let _ = cpu.render(&camera, &|_| {});
+        let cpu_s = t.elapsed().as_secs_f64();
+        let gt_s = (with_gt && count == counts[0]).then(|| {
+            prepared
+                .render_ground_truth(&camera, GroundTruthOptions::default(), &|_| {})
+                .1
+                .seconds
+        });
+        let fps = 1.0 / frame;
+        let (fps0, shade0) = *first.get_or_insert((fps, shade));
+        let (ratio, shade_ratio) = (fps / fps0, shade0 / shade);
+        last = Some((ratio, shade_ratio));
+        println!(
+            "| {count} | {} | {:.1} | {fps:.2} | {:.0} % | {:.1} | {:.1} | {:.0} % | {:.0} | {} | {} | {:.2} |",
+            prepared.geometry.triangle_count(),
+            frame * 1e3,
+            ratio * 100.0,
+            gbuffer * 1e3,
+            shade * 1e3,
+            shade_ratio * 100.0,
+            cpu_s * 1e3,
+            gt_s.map_or("–".into(), |s| format!("{s:.1}")),
+            gt_s.map_or("–".into(), |s| format!("×{:.0}", s / frame)),
+            gpu.scene_bytes as f64 / 1048576.0,
+        );
+    }
+    if let (Some((r, s)), true) = (last, counts.len() > 1) {
+        let verdict = |x: f64| if x >= 0.5 { "met" } else { "MISSED" };
+        let (n, n0) = (counts[counts.len() - 1], counts[0]);
+        println!();
+        println!(
+            "target: {n} objects at ≥ 50 % of the {n0}-object frame rate: whole frame {:.0} % ({}), \
+             FIV shading pass {:.0} % ({})",
+            r * 100.0,
+            verdict(r),
+            s * 100.0,
+            verdict(s)
+        );
+    }
+}

@@ -1,0 +1,103 @@
+//! GPU timestamps around the two passes of a frame, when the adapter has `TIMESTAMP_QUERY`:
+//! the G-buffer (rasterization, whose cost follows the triangle count) and the FIV shading
+//! (whose cost follows the occluders reaching each tile) are timed apart.
+
+use std::time::Duration;
+
+use super::device::{GpuContext, GpuError};
+
+pub struct PassTimer {
+    pub queries: wgpu::QuerySet,
+    resolved: wgpu::Buffer,
+    readback: wgpu::Buffer,
+}
+
+/// Device time of each pass of one frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PassTimes {
+    pub gbuffer: Duration,
+    pub shade: Duration,
+}
+
+impl PassTimer {
+    /// `None` when the device cannot write timestamps.
+    pub fn new(ctx: &GpuContext) -> Option<PassTimer> {
+        if !ctx
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
+        {
+            return None;
+        }
+        let size = 4 * std::mem::size_of::<u64>() as u64;
+        Some(PassTimer {
+            queries: ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 4,
+            }),
+            resolved: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("resolved timestamps"),
+                size,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            readback: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp readback"),
+                size,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+        })
+    }
+
+    pub fn render_writes(&self) -> wgpu::RenderPassTimestampWrites<'_> {
+        wgpu::RenderPassTimestampWrites {
+            query_set: &self.queries,
+            beginning_of_pass_write_index: Some(0),
+            end_of_pass_write_index: Some(1),
+        }
+    }
+
+    pub fn compute_writes(&self) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites {
+            query_set: &self.queries,
+            beginning_of_pass_write_index: Some(2),
+            end_of_pass_write_index: Some(3),
+        }
+    }
+
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.resolve_query_set(&self.queries, 0..4, &self.resolved, 0);
+        encoder.copy_buffer_to_buffer(&self.resolved, 0, &self.readback, 0, None);
+    }
+
+    /// The last resolved frame's pass times (after the queue has finished it).
+    pub fn read(&self, ctx: &GpuContext) -> Result<PassTimes, GpuError> {
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let ticks: [u64; 4] = {
+            let bytes = slice
+                .get_mapped_range()
+                .map_err(|e| GpuError::Readback(e.to_string()))?;
+            bytemuck::pod_read_unaligned(&bytes[..32])
+        };
+        self.readback.unmap();
+        let period = ctx.queue.get_timestamp_period() as f64;
+        let span =
+            |a: u64, b: u64| Duration::from_nanos((b.saturating_sub(a) as f64 * period) as u64);
+        Ok(PassTimes {
+            gbuffer: span(ticks[0], ticks[1]),
+            shade: span(ticks[2], ticks[3]),
+        })
+    }
+}
