@@ -200,6 +200,21 @@ fn self_shadowing_mesh() {
 }
 
 #[test]
+fn rotated_occluders_and_self_shadowing() {
+    let Some(ctx) = gpu() else { return };
+    // Two rotated spheres: one self-shadowing, one casting on it and on the plane, so the grid's
+    // and the per-vertex FIVs' rotation into the world is exercised on both paths.
+    let objects = r#"(mesh: "meshes/sphere.obj", scale: 0.4, translation: (-0.35, 0.6, 0), rotation: (20, 35, 10)),
+                     (mesh: "meshes/sphere.obj", scale: 0.3, translation: (0.45, 0.45, 0.1), rotation: (-50, 120, 0), self_shadows: false),"#;
+    let f = scene_frames(&ctx, "kerner", objects, r#"grid: "64x33x30""#);
+    // Rotation is the documented approximation of algorithms.md §1.7: the looked-up FIV is
+    // turned with the object, as if the sky turned with it. Against the ground truth this scene
+    // measures 0.047 (the sun-lit Kerner map is far from rotation-invariant); the twins agree
+    // to 2e-4.
+    check("rotated", &f, 0.06);
+}
+
+#[test]
 fn two_overlapping_occluders_in_every_overlap_mode() {
     let Some(ctx) = gpu() else { return };
     let two = r#"(mesh: "meshes/sphere.obj", scale: 0.35, translation: (-0.3, 0.6, 0), self_shadows: false),
