@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use commands::{bake, inspect, render, tonemap};
 use fiv::cache::Cache;
 use fiv::pipeline::SizeOverride;
+use fiv::scene::TonemapDesc;
 
 #[derive(Parser)]
 #[command(
@@ -119,25 +120,25 @@ pub(crate) struct TonemapArgs {
     #[arg(long, value_enum, default_value_t = Op::Selective)]
     op: Op,
     /// Key `a`.
-    #[arg(long, default_value_t = 0.18)]
+    #[arg(long, default_value_t = TonemapDesc::default().key)]
     key: f32,
     /// Local operator sharpening φ.
-    #[arg(long, default_value_t = 8.0)]
+    #[arg(long, default_value_t = TonemapDesc::default().phi)]
     phi: f32,
     /// Local operator activity threshold ε.
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = TonemapDesc::default().epsilon)]
     epsilon: f32,
     /// Number of local scales (ratio 1.6 from 1 px).
-    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(2..=12))]
+    #[arg(long, default_value_t = TonemapDesc::default().scales, value_parser = clap::value_parser!(u32).range(2..=12))]
     scales: u32,
     /// Selective: gradient threshold in log10 luminance per pixel.
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = TonemapDesc::default().threshold)]
     threshold: f32,
     /// Selective: mask dilation radius in pixels.
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = TonemapDesc::default().dilate)]
     dilate: u32,
     /// Selective: mask feather σ in pixels.
-    #[arg(long, default_value_t = 8.0)]
+    #[arg(long, default_value_t = TonemapDesc::default().feather)]
     feather: f32,
     /// Scaled luminance mapped to white by the global curve (default: none, L/(1+L)).
     #[arg(long)]

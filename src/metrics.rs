@@ -90,3 +90,73 @@ mod tests {
         assert_eq!(d.pixels[1], Vec3::ZERO);
     }
 }
+
+/// FLIP (Andersson et al. 2020, NVIDIA's reference code through the `nv-flip` crate) between two
+/// display images (linear values in `[0, 1]`, sRGB-encoded to 8 bits as the PNG writer does).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlipStats {
+    pub mean: f32,
+    /// Share of pixels whose FLIP error exceeds 0.1 (the thesis's VDP-style "% of pixels").
+    pub above_0_1: f32,
+    /// The per-pixel error map, row-major.
+    pub map: Vec<f32>,
+}
+
+/// FLIP of `test` against `reference` at the crate's default viewing conditions (0.7 m from a
+/// 0.7 m wide 3840-pixel monitor: 67 pixels per degree).
+pub fn flip(reference: &HdrImage, test: &HdrImage) -> Result<FlipStats, String> {
+    if (reference.width, reference.height) != (test.width, test.height) {
+        return Err(format!(
+            "image sizes differ: {}x{} vs {}x{}",
+            reference.width, reference.height, test.width, test.height
+        ));
+    }
+    if reference.pixels.is_empty() {
+        return Err("FLIP of an empty image".into());
+    }
+    let encode = |img: &HdrImage| {
+        let bytes: Vec<u8> = img
+            .pixels
+            .iter()
+            .flat_map(|c| c.to_array().map(crate::output::srgb_encode))
+            .collect();
+        nv_flip::FlipImageRgb8::with_data(img.width as u32, img.height as u32, &bytes)
+    };
+    let map = nv_flip::flip(
+        encode(reference),
+        encode(test),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    )
+    .to_vec();
+    let n = map.len() as f32;
+    Ok(FlipStats {
+        mean: map.iter().sum::<f32>() / n,
+        above_0_1: map.iter().filter(|&&e| e > 0.1).count() as f32 / n,
+        map,
+    })
+}
+
+#[cfg(test)]
+mod flip_tests {
+    use super::*;
+
+    #[test]
+    fn flip_is_zero_for_identical_images_and_large_for_inverted_ones() {
+        let img = HdrImage {
+            width: 32,
+            height: 16,
+            pixels: (0..512)
+                .map(|i| Vec3::splat((i % 32) as f32 / 31.0))
+                .collect(),
+        };
+        let same = flip(&img, &img).unwrap();
+        assert_eq!((same.mean, same.above_0_1), (0.0, 0.0));
+        let inverted = HdrImage {
+            pixels: img.pixels.iter().map(|c| Vec3::ONE - *c).collect(),
+            ..img.clone()
+        };
+        let far = flip(&img, &inverted).unwrap();
+        assert!(far.mean > 0.3 && far.above_0_1 > 0.8, "{far:?}");
+        assert!(flip(&img, &HdrImage::new(3, 3)).is_err());
+    }
+}

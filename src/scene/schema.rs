@@ -316,9 +316,11 @@ impl Default for TonemapDesc {
             phi: 8.0,
             epsilon: 0.05,
             scales: 8,
-            threshold: 0.05,
-            dilate: 16,
-            feather: 8.0,
+            // Tuned on the shipped photographs (docs/measurements.md, `cargo bench --bench
+            // tonemap`): strong edges only, dilated by about half the largest surround.
+            threshold: 0.5,
+            dilate: 12,
+            feather: 6.0,
         }
     }
 }

@@ -54,6 +54,23 @@ impl Tiles {
     }
 
     /// These tiles grown by `rows` tiles up and down.
+    /// These tiles and every tile within `n` tiles of one (a square neighbourhood).
+    pub fn grown(&self, n: usize) -> Tiles {
+        let mut on = vec![false; self.on.len()];
+        for ty in 0..self.down {
+            for tx in 0..self.across {
+                if self.on[ty * self.across + tx] {
+                    for y in ty.saturating_sub(n)..(ty + n + 1).min(self.down) {
+                        for x in tx.saturating_sub(n)..(tx + n + 1).min(self.across) {
+                            on[y * self.across + x] = true;
+                        }
+                    }
+                }
+            }
+        }
+        Tiles { on, ..*self }
+    }
+
     fn grown_vertically(&self, rows: usize) -> Tiles {
         let mut on = vec![false; self.on.len()];
         for ty in 0..self.down {

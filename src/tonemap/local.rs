@@ -18,12 +18,14 @@ pub struct LocalParams {
 }
 
 impl Default for LocalParams {
+    /// The scene format's defaults (one place: [`crate::scene::TonemapDesc`]).
     fn default() -> Self {
+        let d = crate::scene::TonemapDesc::default();
         LocalParams {
-            key: 0.18,
-            phi: 8.0,
-            epsilon: 0.05,
-            scales: 8,
+            key: d.key,
+            phi: d.phi,
+            epsilon: d.epsilon,
+            scales: d.scales as usize,
         }
     }
 }
@@ -35,33 +37,59 @@ pub fn scale(i: usize) -> f32 {
     SCALE_RATIO.powi(i as i32)
 }
 
-/// `L_d = L / (1 + V_1(s_m))` at the pixels of `tiles` (0 elsewhere), from scaled luminance `l`.
+/// `L_d = L / (1 + V_1(chosen scale))` on the given tiles (0 elsewhere).
+///
+/// Scales are evaluated lazily, which keeps the result exact: the blur of scale `i + 1` is
+/// computed only on tiles that still hold a pixel with no scale chosen yet. Near strong edges
+/// (where the selective mask sends pixels) the choice falls at small scales, so the large,
+/// expensive blurs run on few tiles.
 pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Plane {
     use rayon::prelude::*;
     let n = p.scales.max(2);
-    let centres: Vec<Plane> = (0..n).map(|i| blur(l, scale(i) / 4.0, tiles)).collect();
     let (w, h) = (l.width, l.height);
     let sharpen = 2f32.powf(p.phi) * p.key;
     let mut out = vec![0.0f32; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, o) in row.iter_mut().enumerate() {
-            if !tiles.on[(y / TILE) * tiles.across + x / TILE] {
-                continue;
-            }
-            let idx = y * w + x;
-            let mut chosen = n - 1;
-            for i in 0..n - 1 {
-                let (v1, v2) = (centres[i].data[idx], centres[i + 1].data[idx]);
-                let s = scale(i);
-                let activity = (v1 - v2) / (sharpen / (s * s) + v1);
-                if activity.abs() > p.epsilon {
-                    chosen = i;
-                    break;
+    let mut undecided: Vec<bool> = (0..w * h)
+        .map(|i| tiles.on[(i / w / TILE) * tiles.across + (i % w) / TILE])
+        .collect();
+    let mut active = tiles.clone();
+    let mut centre = blur(l, scale(0) / 4.0, &active);
+    for i in 0..n - 1 {
+        let next = blur(l, scale(i + 1) / 4.0, &active);
+        let s = scale(i);
+        let last = i + 1 == n - 1;
+        out.par_chunks_mut(w)
+            .zip(undecided.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(y, (row, open))| {
+                for (x, (o, u)) in row.iter_mut().zip(open.iter_mut()).enumerate() {
+                    if !*u {
+                        continue;
+                    }
+                    let idx = y * w + x;
+                    let (v1, v2) = (centre.data[idx], next.data[idx]);
+                    let activity = (v1 - v2) / (sharpen / (s * s) + v1);
+                    if activity.abs() > p.epsilon {
+                        *o = l.data[idx] / (1.0 + v1);
+                        *u = false;
+                    } else if last {
+                        *o = l.data[idx] / (1.0 + v2);
+                        *u = false;
+                    }
                 }
-            }
-            *o = l.data[idx] / (1.0 + centres[chosen].data[idx]);
+            });
+        if last {
+            break;
         }
-    });
+        for (t, on) in active.on.iter_mut().enumerate() {
+            if *on {
+                let (tx, ty) = (t % active.across, t / active.across);
+                *on = (ty * TILE..((ty + 1) * TILE).min(h))
+                    .any(|y| (tx * TILE..((tx + 1) * TILE).min(w)).any(|x| undecided[y * w + x]));
+            }
+        }
+        centre = next;
+    }
     Plane {
         width: w,
         height: h,
