@@ -1,5 +1,6 @@
 //! Tone-mapping benchmark (issue: tone mapping): for each HDR photograph, the global (GTM),
-//! local (LTM) and selective (STM) Reinhard operators on the CPU — time per image (best of 3)
+//! local (LTM) and selective (STM) Reinhard operators on the CPU and on the GPU path (when an
+//! adapter exists) — time per image (best of 3)
 //! and quality of GTM and STM against LTM by FLIP (mean, share of pixels above 0.1) — with the
 //! STM mask's coverage and the thesis's Gain = speed / error. Checks the targets: STM at least
 //! 2.5× faster than LTM, and STM's share above 0.1 at most a third of GTM's.
@@ -66,9 +67,20 @@ fn main() {
         "mask: threshold {} (log10 luminance per pixel), dilation {} px, feather σ {} px",
         base.selective.threshold, base.selective.dilate, base.selective.feather
     );
+    let ctx = fiv::render::gpu::GpuContext::new();
+    let gpu = match &ctx {
+        Ok(c) => {
+            println!("GPU path: {}", c.describe());
+            Some(fiv::tonemap::gpu::GpuTonemapper::new(c).expect("GPU tone mapper"))
+        }
+        Err(e) => {
+            println!("GPU path: none ({e})");
+            None
+        }
+    };
     println!();
-    println!("| image | size | GTM (s) | STM (s) | LTM (s) | STM speed-up vs LTM | mask tiles | mask pixels | GTM FLIP mean | GTM FLIP > 0.1 | STM FLIP mean | STM FLIP > 0.1 | Gain GTM | Gain STM | Gain LTM |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| image | size | GTM (s) | STM (s) | LTM (s) | STM speed-up vs LTM | GPU GTM / STM / LTM (s) | GPU STM speed-up | mask tiles | mask pixels | GTM FLIP mean | GTM FLIP > 0.1 | STM FLIP mean | STM FLIP > 0.1 | Gain GTM | Gain STM | Gain LTM |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let (mut worst_speedup, mut worst_share) = (f64::INFINITY, 0.0f64);
     for path in &files {
         let map = fiv::import::read_hdr_image(path).expect("HDR image");
@@ -81,6 +93,25 @@ fn main() {
         let (g, tg) = best_of_3(&image, &op(Operator::Global));
         let (s, ts) = best_of_3(&image, &op(Operator::Selective));
         let (l, tl) = best_of_3(&image, &op(Operator::Local));
+        // GPU path: best of 3 after a warm-up, upload and readback included.
+        let gpu_times = gpu.as_ref().map(|m| {
+            let time = |operator| {
+                let p = op(operator);
+                m.tonemap(&image, &p).expect("GPU tone mapping");
+                (0..3)
+                    .map(|_| {
+                        let t = Instant::now();
+                        m.tonemap(&image, &p).expect("GPU tone mapping");
+                        t.elapsed().as_secs_f64()
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            };
+            (
+                time(Operator::Global),
+                time(Operator::Selective),
+                time(Operator::Local),
+            )
+        });
         let fg = flip(&l.display, &g.display).expect("flip");
         let fs = flip(&l.display, &s.display).expect("flip");
         let mask_pixels = s.mask.as_ref().map_or(0.0, |m| {
@@ -94,10 +125,12 @@ fn main() {
         worst_speedup = worst_speedup.min(speedup);
         worst_share = worst_share.max(share);
         println!(
-            "| {} | {}×{} | {tg:.3} | {ts:.3} | {tl:.3} | ×{speedup:.2} | {:.0} % | {:.0} % | {:.4} | {:.1} % | {:.4} | {:.1} % | {:.0} | {:.0} | {:.0} |",
+            "| {} | {}×{} | {tg:.3} | {ts:.3} | {tl:.3} | ×{speedup:.2} | {} | {} | {:.0} % | {:.0} % | {:.4} | {:.1} % | {:.4} | {:.1} % | {:.0} | {:.0} | {:.0} |",
             path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
             image.width,
             image.height,
+            gpu_times.map_or("–".into(), |(g, s, l)| format!("{g:.3} / {s:.3} / {l:.3}")),
+            gpu_times.map_or("–".into(), |(_, s, l)| format!("×{:.2}", l / s)),
             100.0 * s.local_fraction,
             100.0 * mask_pixels,
             fg.mean,

@@ -61,6 +61,9 @@ pub(crate) enum Command {
         width: Option<u32>,
         #[arg(long)]
         height: Option<u32>,
+        /// Occluder-grid size to use instead of the scene's (a preset such as `256x129x30`).
+        #[arg(long, value_parser = fiv::scene::GridSize::parse)]
+        grid: Option<fiv::scene::GridSize>,
     },
     /// Tone-map an HDR image (.hdr/.exr) to an sRGB PNG, or every HDR image of a folder.
     Tonemap(TonemapArgs),
@@ -202,15 +205,17 @@ fn main() -> ExitCode {
             output,
             width,
             height,
+            grid,
         } => render::compare(
             &scene,
             output,
             SizeOverride { width, height },
+            grid,
             &cache_dir,
             cli.backend.into(),
             cli.quiet,
         ),
-        Command::Tonemap(args) => tonemap::tonemap_command(&args),
+        Command::Tonemap(args) => tonemap::tonemap_command(&args, cli.backend.into()),
         Command::Inspect { file } => inspect::inspect(&file),
     };
     match result {

@@ -2,6 +2,8 @@
 
 mod common;
 
+use std::path::Path;
+
 use std::process::Command;
 
 use common::*;
@@ -129,6 +131,64 @@ fn ground_truth_and_fiv_methods_and_compare() {
     for f in ["gt.exr", "gt.png", "fiv.exr", "fiv.png", "diff.png"] {
         assert!(dir.path().join("cmp").join(f).is_file(), "{f}");
     }
+    // The unified-pipeline line: the same comparison after tone mapping both frames.
+    let desc = fiv::scene::load_scene(Path::new("scenes/tiny.ron"))
+        .unwrap()
+        .desc
+        .tonemap;
+    let shown = |name: &str| {
+        let img = fiv::output::read_exr(&dir.path().join("cmp").join(name)).unwrap();
+        fiv::pipeline::tonemap_for_display(&img, &desc)
+    };
+    let expected = fiv::metrics::nrmse(&shown("gt.exr"), &shown("fiv.exr")).unwrap();
+    let second = stdout.lines().nth(1).unwrap_or("");
+    let value: f64 = second
+        .strip_prefix(&format!("tone-mapped ({:?}): NRMSE ", desc.operator))
+        .and_then(|rest| rest.split(',').next())
+        .unwrap_or_else(|| panic!("{second}"))
+        .parse()
+        .unwrap();
+    assert!((value - expected).abs() < 1e-5, "{second} vs {expected}");
+    assert!(second.contains("FLIP mean "), "{second}");
+}
+
+#[test]
+fn compare_takes_a_grid_override_and_rejects_a_bad_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |grid: &str| {
+        fiv()
+            .args([
+                "compare",
+                "scenes/tiny.ron",
+                "-q",
+                "--width",
+                "24",
+                "--grid",
+                grid,
+            ])
+            .arg("-o")
+            .arg(dir.path().join(grid))
+            .arg("--cache-dir")
+            .arg(dir.path().join("cache"))
+            .output()
+            .unwrap()
+    };
+    let nrmse = |out: &std::process::Output| -> f64 {
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .next()
+            .and_then(|l| l.strip_prefix("NRMSE "))
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (coarse, fine) = (run("32x17x15"), run("64x33x30"));
+    assert!(coarse.status.success() && fine.status.success());
+    assert_ne!(nrmse(&coarse), nrmse(&fine));
+    let bad = run("7x5");
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("--grid") && err.contains("7x5"), "{err}");
 }
 
 #[test]

@@ -4,12 +4,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 
+use super::device::LazyDevice;
 use super::progress::{bars, describe, row_bar};
 use crate::{Method, RenderArgs};
 use fiv::assets::{AssetCache, Outcome};
 use fiv::pipeline::{prepare, write_frame, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
-use fiv::render::{Backend, FivDevice};
+use fiv::render::Backend;
 use fiv::scene::load_scene;
 
 pub(crate) fn output_base(args: &RenderArgs, scene: &Path) -> PathBuf {
@@ -30,33 +31,6 @@ pub(crate) fn output_base(args: &RenderArgs, scene: &Path) -> PathBuf {
         }
         (Some(dir), _) => dir.join(stem),
         (None, _) => Path::new("renders").join(stem),
-    }
-}
-
-/// The FIV device, opened on first use (a scene that fails to load never starts a GPU) and
-/// announced, with its fallback explained, once per run.
-pub(crate) struct LazyDevice {
-    backend: Backend,
-    device: std::cell::OnceCell<FivDevice>,
-}
-
-impl LazyDevice {
-    pub(crate) fn new(backend: Backend) -> LazyDevice {
-        LazyDevice {
-            backend,
-            device: std::cell::OnceCell::new(),
-        }
-    }
-
-    pub(crate) fn get(&self) -> Result<&FivDevice> {
-        if let Some(d) = self.device.get() {
-            return Ok(d);
-        }
-        let device = FivDevice::select(self.backend)?;
-        if let Some(why) = &device.fallback {
-            eprintln!("note: {why}");
-        }
-        Ok(self.device.get_or_init(|| device))
     }
 }
 
@@ -185,12 +159,17 @@ pub(crate) fn compare(
     scene_path: &Path,
     output: Option<PathBuf>,
     size: SizeOverride,
+    grid: Option<fiv::scene::GridSize>,
     cache_dir: &Path,
     backend: Backend,
     quiet: bool,
 ) -> Result<()> {
     let assets = AssetCache::open(cache_dir)?;
-    let prepared = prepare(load_scene(scene_path)?, Some(&assets))?;
+    let mut scene = load_scene(scene_path)?;
+    if let Some(g) = grid {
+        scene.desc.fiv.grid = g;
+    }
+    let prepared = prepare(scene, Some(&assets))?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
     }
@@ -227,6 +206,22 @@ pub(crate) fn compare(
         &fiv::metrics::difference_image(&gt, &img, None),
     )?;
     println!("NRMSE {value:.6}");
+    // The unified pipeline (algorithms.md §4): the same error after both frames went through
+    // the scene's tone mapping, as a viewer sees them.
+    let (gt_display, fiv_display) = (
+        fiv::pipeline::tonemap_for_display(&gt, tonemap),
+        fiv::pipeline::tonemap_for_display(&img, tonemap),
+    );
+    let displayed = fiv::metrics::nrmse(&gt_display, &fiv_display)
+        .map_err(|e| anyhow::anyhow!("{}: tone-mapped: {e}", scene_path.display()))?;
+    let flip = fiv::metrics::flip(&gt_display, &fiv_display)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", scene_path.display()))?;
+    println!(
+        "tone-mapped ({:?}): NRMSE {displayed:.6}, FLIP mean {:.4}, FLIP > 0.1 {:.2} %",
+        tonemap.operator,
+        flip.mean,
+        100.0 * flip.above_0_1
+    );
     println!(
         "{}: {}x{}, {} grid, all {} pixels counted (background included); gt {:.2} s, fiv ({}) {:.3} s \
          (x{:.0}); images in {}",

@@ -5,9 +5,12 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 
+use super::device::LazyDevice;
 use crate::{Op, TonemapArgs};
+use fiv::render::Backend;
+use fiv::tonemap::gpu::GpuTonemapper;
 
-pub(crate) fn tonemap_command(args: &TonemapArgs) -> Result<()> {
+pub(crate) fn tonemap_command(args: &TonemapArgs, backend: Backend) -> Result<()> {
     let positive = |name: &str, v: f32| {
         if v.is_finite() && v > 0.0 {
             Ok(())
@@ -43,8 +46,27 @@ pub(crate) fn tonemap_command(args: &TonemapArgs) -> Result<()> {
         feather: args.feather,
     };
     let params = fiv::tonemap::TonemapParams::from_desc(&desc);
+    let device = LazyDevice::new(backend);
+    let mapper = std::cell::OnceCell::new();
+    // The GPU tone mapper, built once for all images when the device has a GPU.
+    let gpu = || -> Result<Option<&GpuTonemapper<'_>>> {
+        if let Some(m) = mapper.get() {
+            return Ok(Option::as_ref(m));
+        }
+        let made = match &device.get()?.gpu {
+            Some(ctx) => Some(GpuTonemapper::new(ctx)?),
+            None => None,
+        };
+        Ok(Option::as_ref(mapper.get_or_init(|| made)))
+    };
     if !args.input.is_dir() {
-        return tonemap_one(&args.input, &args.output, args.mask.as_deref(), &params);
+        return tonemap_one(
+            &args.input,
+            &args.output,
+            args.mask.as_deref(),
+            &params,
+            gpu,
+        );
     }
     let mut inputs: Vec<PathBuf> = std::fs::read_dir(&args.input)
         .with_context(|| format!("{}: cannot list folder", args.input.display()))?
@@ -76,7 +98,7 @@ pub(crate) fn tonemap_command(args: &TonemapArgs) -> Result<()> {
             .mask
             .as_ref()
             .map(|m| m.join(&stem).with_extension("png"));
-        if let Err(e) = tonemap_one(input, &out, mask.as_deref(), &params) {
+        if let Err(e) = tonemap_one(input, &out, mask.as_deref(), &params, gpu) {
             eprintln!("error: {e:#}");
             failed += 1;
         }
@@ -87,12 +109,17 @@ pub(crate) fn tonemap_command(args: &TonemapArgs) -> Result<()> {
     Ok(())
 }
 
-pub(crate) fn tonemap_one(
+pub(crate) fn tonemap_one<'g, 'c, G>(
     input: &Path,
     output: &Path,
     mask: Option<&Path>,
     params: &fiv::tonemap::TonemapParams,
-) -> Result<()> {
+    gpu: G,
+) -> Result<()>
+where
+    G: FnOnce() -> Result<Option<&'g GpuTonemapper<'c>>>,
+    'c: 'g,
+{
     let map = fiv::import::read_hdr_image(input)?;
     if map.repairs.total() > 0 {
         eprintln!("warning: {}: {}", input.display(), map.repairs);
@@ -102,8 +129,12 @@ pub(crate) fn tonemap_one(
         height: map.height,
         pixels: map.texels,
     };
+    let mapper = gpu()?;
     let start = Instant::now();
-    let mapped = fiv::tonemap::tonemap(&image, params);
+    let mapped = match mapper {
+        Some(m) => m.tonemap(&image, params)?,
+        None => fiv::tonemap::tonemap(&image, params),
+    };
     let secs = start.elapsed().as_secs_f64();
     fiv::output::write_png(output, &mapped.display)?;
     if let (Some(path), Some(m)) = (mask, &mapped.mask) {
@@ -115,9 +146,10 @@ pub(crate) fn tonemap_one(
         fiv::output::write_png(path, &grey)?;
     }
     println!(
-        "{}: {:?} {}x{} in {:.3} s, local operator on {:.1} % of the image -> {}",
+        "{}: {:?} ({}) {}x{} in {:.3} s, local operator on {:.1} % of the image -> {}",
         input.display(),
         params.operator,
+        if mapper.is_some() { "gpu" } else { "cpu" },
         image.width,
         image.height,
         secs,

@@ -8,6 +8,7 @@
 
 pub mod blur;
 mod global;
+pub mod gpu;
 pub mod local;
 pub mod selective;
 

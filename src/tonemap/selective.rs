@@ -135,6 +135,13 @@ fn feather(src: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
     m
 }
 
+/// The box radius of the feather for a setting of σ (shared with the GPU twin).
+pub fn feather_radius(sigma: f32) -> usize {
+    (((6.0 * sigma * sigma + 1.0).sqrt() - 1.0) * 0.5)
+        .round()
+        .max(1.0) as usize
+}
+
 /// Sum over the window `[i − r, i + r]` (clipped to the image) along rows, or along columns,
 /// from prefix sums (rows: one running sum per row; columns: a prefix plane, so every pass
 /// walks memory in order).
