@@ -69,7 +69,7 @@ pub(crate) enum Command {
     Tonemap(TonemapArgs),
     /// Import a mesh or an environment map and print what was read, with time and memory.
     Inspect {
-        /// A mesh (.gltf, .glb, .obj) or an environment map (.hdr, .exr).
+        /// A mesh (.gltf, .glb, .obj, .usd, .usda, .usdc, .usdz) or an environment map (.hdr, .exr).
         file: PathBuf,
     },
 }

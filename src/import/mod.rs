@@ -6,6 +6,7 @@ mod envmap;
 mod gltf;
 mod mesh;
 mod obj;
+mod usd;
 
 use std::path::{Path, PathBuf};
 
@@ -29,6 +30,13 @@ pub enum ImportError {
     Gltf { path: PathBuf, message: String },
     #[error("{path}: OBJ: {message}", path = path.display())]
     Obj { path: PathBuf, message: String },
+    /// A USD stage that cannot be read; `prim` is the prim's path, empty for the stage itself.
+    #[error("{path}: USD{}{prim}: {message}", if prim.is_empty() { "" } else { ": " }, path = path.display())]
+    Usd {
+        path: PathBuf,
+        prim: String,
+        message: String,
+    },
     #[error("{path}: bad mesh: {problem}", path = path.display())]
     InvalidMesh { path: PathBuf, problem: String },
     /// An environment map or HDR image that cannot be used; `kind` says which it was read as.
@@ -40,7 +48,7 @@ pub enum ImportError {
     },
 }
 
-/// Reads and validates a mesh file (`.gltf`, `.glb`, `.obj`).
+/// Reads and validates a mesh file (`.gltf`, `.glb`, `.obj`, `.usd`, `.usda`, `.usdc`, `.usdz`).
 pub fn read_mesh(path: &Path) -> Result<Mesh, ImportError> {
     let ext = path
         .extension()
@@ -55,11 +63,12 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, ImportError> {
     let raw = match ext.as_str() {
         "gltf" | "glb" => gltf::read_gltf(path)?,
         "obj" => obj::read_obj(path)?,
+        "usd" | "usda" | "usdc" | "usdz" => usd::read_usd(path)?,
         _ => {
             return Err(ImportError::UnsupportedFormat {
                 path: path.to_path_buf(),
                 extension: ext,
-                expected: "a mesh: .gltf, .glb or .obj",
+                expected: "a mesh: .gltf, .glb, .obj, .usd, .usda, .usdc or .usdz",
             })
         }
     };

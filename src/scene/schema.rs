@@ -58,7 +58,7 @@ pub struct EnvironmentDesc {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectDesc {
-    /// `.gltf`, `.glb` or `.obj`, relative to the scene file's folder.
+    /// `.gltf`, `.glb`, `.obj` or USD (`.usd`, `.usda`, `.usdc`, `.usdz`), relative to the scene file's folder.
     pub mesh: String,
     #[serde(default)]
     pub name: Option<String>,
