@@ -26,9 +26,18 @@ fn cells() -> Vec<(f32, f32)> {
 }
 
 /// A scene of `count` occluders in its own folder beside the shipped meshes and map.
-fn crowd_scene(dir: &Path, count: usize, size: u32, overlap: &str) -> PathBuf {
+/// `far` more occluders are put far outside the view, beyond every visible pixel's ρ_max, where
+/// tile culling must make them free.
+fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &str) -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let mut objects = String::new();
+    for k in 0..far {
+        let (x, z) = (80.0 + 3.0 * (k % 10) as f32, -80.0 - 3.0 * (k / 10) as f32);
+        objects.push_str(&format!(
+            "(mesh: \"{}/meshes/sphere.obj\", scale: 0.25, translation: ({x}, 0.3, {z}), self_shadows: false),\n",
+            root.display()
+        ));
+    }
     for (k, (x, z)) in cells().into_iter().take(count).enumerate() {
         // Offsets break the grid's regularity a little; each bunny is turned differently.
         let (x, z) = (
@@ -57,7 +66,7 @@ fn crowd_scene(dir: &Path, count: usize, size: u32, overlap: &str) -> PathBuf {
             fiv: (grid: "64x33x30", overlap: {overlap}))"#,
         root = root.display()
     );
-    let path = dir.join(format!("crowd-{count}.ron"));
+    let path = dir.join(format!("crowd-{count}-{far}.ron"));
     std::fs::write(&path, text).expect("write scene");
     path
 }
@@ -91,7 +100,7 @@ fn main() {
     let mut first = None;
     let mut last = None;
     for &count in &counts {
-        let path = crowd_scene(dir.path(), count, size, &overlap);
+        let path = crowd_scene(dir.path(), count, 0, size, &overlap);
         let prepared =
             prepare(fiv::scene::load_scene(&path).expect("scene"), Some(&assets)).expect("prepare");
         let camera = prepared.camera(SizeOverride::default());
@@ -130,6 +139,27 @@ fn main() {
             gpu.scene_bytes as f64 / 1048576.0,
         );
     }
+    // Tile culling: the first scene plus 59 occluders far outside everything visible.
+    let path = crowd_scene(dir.path(), counts[0], 59, size, &overlap);
+    let prepared =
+        prepare(fiv::scene::load_scene(&path).expect("scene"), Some(&assets)).expect("prepare");
+    let camera = prepared.camera(SizeOverride::default());
+    let fiv = prepared.fiv_assets(&assets, &()).expect("bake");
+    let cpu = prepared.fiv_renderer(&fiv);
+    let mut gpu = GpuFivRenderer::new(&ctx, &cpu).expect("GPU renderer");
+    let timing = gpu.frame_time(&camera, frames).expect("frame");
+    let shade_far = timing.passes.map_or(f64::NAN, |p| p.shade.as_secs_f64());
+    let shade0 = first.map_or(f64::NAN, |f| f.1);
+    println!();
+    println!(
+        "culling: {} objects + 59 beyond every visible pixel's ρ_max: FIV shading pass {:.1} ms \
+         ({:.0} % of the {}-object pass; {} occluders in the scene)",
+        counts[0],
+        shade_far * 1e3,
+        100.0 * shade_far / shade0,
+        counts[0],
+        fiv.grids.len()
+    );
     if let (Some((r, s)), true) = (last, counts.len() > 1) {
         let verdict = |x: f64| if x >= 0.5 { "met" } else { "MISSED" };
         let (n, n0) = (counts[counts.len() - 1], counts[0]);

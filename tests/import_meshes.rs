@@ -256,7 +256,7 @@ fn unsupported_and_missing_mesh_files() {
     assert_eq!(
         read_mesh(&p).unwrap_err().to_string(),
         format!(
-            "{}: unsupported file type '.stl' (expected a mesh: .gltf, .glb or .obj)",
+            "{}: unsupported file type '.stl' (expected a mesh: .gltf, .glb, .obj, .usd, .usda, .usdc or .usdz)",
             p.display()
         )
     );
