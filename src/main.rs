@@ -92,13 +92,18 @@ pub(crate) enum CacheAction {
 
 #[derive(clap::Args)]
 pub(crate) struct RenderArgs {
-    /// Scene files (RON).
+    /// Scene files (RON), or scene lists: a RON list of paths, or a `.txt`/`.list` file with one
+    /// path a line (relative to the list's folder).
     #[arg(required = true)]
     scenes: Vec<PathBuf>,
     /// Output path without extension (one scene; `.exr` and `.png` are added), or a folder
-    /// (several scenes; each output is named after its scene). Default: `renders/<scene>`.
+    /// (a batch: each output is named after its scene). Default: `renders/<scene>`.
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Render only shard i of n (0-based) of the expanded scene list: every n-th scene from
+    /// the i-th, for job arrays across machines sharing one cache folder.
+    #[arg(long, value_name = "I/N", value_parser = commands::batch::parse_shard)]
+    shard: Option<commands::batch::Shard>,
     /// Rendering method.
     #[arg(long, value_enum, default_value_t = Method::Fiv)]
     method: Method,

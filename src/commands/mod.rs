@@ -1,6 +1,7 @@
 //! The subcommands, one file each; `main.rs` parses arguments and dispatches here.
 
 pub mod bake;
+pub mod batch;
 pub mod device;
 pub mod inspect;
 pub mod progress;

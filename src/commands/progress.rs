@@ -19,6 +19,20 @@ pub(crate) fn row_bar(quiet: bool, rows: usize, message: String) -> ProgressBar 
     bar
 }
 
+/// The overall bar of a batch: scenes done of all.
+pub(crate) fn scene_bar(quiet: bool, scenes: usize) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(scenes as u64);
+    bar.set_style(
+        ProgressStyle::with_template("scenes [{bar:40}] {pos}/{len}, {elapsed}: {msg}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
 pub(crate) fn bars(quiet: bool) -> Bars {
     Bars {
         quiet,

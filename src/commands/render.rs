@@ -4,8 +4,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 
+use super::batch;
 use super::device::LazyDevice;
-use super::progress::{bars, describe, row_bar};
+use super::progress::{bars, describe, row_bar, scene_bar};
 use crate::{Method, RenderArgs};
 use fiv::assets::{AssetCache, Outcome};
 use fiv::pipeline::{prepare, write_frame, SizeOverride};
@@ -13,23 +14,25 @@ use fiv::render::cpu::GroundTruthOptions;
 use fiv::render::Backend;
 use fiv::scene::load_scene;
 
-pub(crate) fn output_base(args: &RenderArgs, scene: &Path) -> PathBuf {
+/// Where a scene's frame goes: `-o` itself for a single scene (a folder gets `<scene>` inside),
+/// `<-o>/<scene>` in a batch, `renders/<scene>` without `-o`.
+pub(crate) fn output_base(output: Option<&Path>, several: bool, scene: &Path) -> PathBuf {
     let stem = scene
         .file_stem()
         .map_or_else(|| "render".into(), |s| s.to_os_string());
-    match (&args.output, args.scenes.len()) {
-        (Some(out), 1) => {
+    match (output, several) {
+        (Some(out), false) => {
             let is_image = matches!(
                 out.extension().and_then(|e| e.to_str()),
                 Some("exr" | "png")
             );
             if is_image || !out.is_dir() {
-                out.clone()
+                out.to_path_buf()
             } else {
                 out.join(stem)
             }
         }
-        (Some(dir), _) => dir.join(stem),
+        (Some(dir), true) => dir.join(stem),
         (None, _) => Path::new("renders").join(stem),
     }
 }
@@ -43,20 +46,47 @@ pub(crate) fn render(
     if args.width == Some(0) || args.height == Some(0) {
         bail!("--width and --height must be at least 1");
     }
+    let expanded = batch::expand(&args.scenes)?;
+    let listed = expanded.len();
+    if listed == 0 {
+        bail!("the scene lists name no scenes");
+    }
+    let scenes = batch::shard(expanded, args.shard);
+    // A batch (a list, several scenes, or a shard) writes into a folder and ends with a summary.
+    let several = listed != args.scenes.len() || listed > 1 || args.shard.is_some();
     let assets = AssetCache::open(cache_dir)?;
     let device = LazyDevice::new(backend);
-    if let [only] = args.scenes.as_slice() {
-        return render_one(args, only, &assets, &device, quiet);
+    if !several {
+        return render_one(args, &scenes[0], &assets, &device, several, quiet).map(|_| ());
     }
-    let mut failed = 0;
-    for scene_path in &args.scenes {
-        if let Err(e) = render_one(args, scene_path, &assets, &device, quiet) {
-            eprintln!("error: {e:#}");
-            failed += 1;
+    if scenes.is_empty() {
+        let shard = args
+            .shard
+            .map_or(String::new(), |s| format!("{}/{}", s.index, s.count));
+        eprintln!("note: shard {shard} of {listed} scenes is empty");
+        return Ok(());
+    }
+    let overall = scene_bar(quiet, scenes.len());
+    let mut outcomes = Vec::new();
+    for scene_path in &scenes {
+        overall.set_message(scene_path.display().to_string());
+        let start = std::time::Instant::now();
+        let result = render_one(args, scene_path, &assets, &device, several, quiet);
+        if let Err(e) = &result {
+            overall.suspend(|| eprintln!("error: {e:#}"));
         }
+        outcomes.push(batch::Outcome {
+            scene: scene_path.clone(),
+            seconds: start.elapsed().as_secs_f64(),
+            result: result.map_err(|e| format!("{e:#}")),
+        });
+        overall.inc(1);
     }
+    overall.finish_and_clear();
+    print!("{}", batch::summary(&outcomes));
+    let failed = outcomes.iter().filter(|o| o.result.is_err()).count();
     if failed > 0 {
-        bail!("{failed} of {} scenes failed", args.scenes.len());
+        bail!("{failed} of {} scenes failed", outcomes.len());
     }
     Ok(())
 }
@@ -66,8 +96,9 @@ pub(crate) fn render_one(
     scene_path: &Path,
     assets: &AssetCache,
     device: &LazyDevice,
+    several: bool,
     quiet: bool,
-) -> Result<()> {
+) -> Result<PathBuf> {
     let prepared = prepare(load_scene(scene_path)?, Some(assets))?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
@@ -128,7 +159,7 @@ pub(crate) fn render_one(
             (image, stats, what)
         }
     };
-    let base = output_base(args, scene_path);
+    let base = output_base(args.output.as_deref(), several, scene_path);
     let [exr, png] = write_frame(&base, &image, &prepared.scene.desc.tonemap)?;
     let rays = if stats.shadow_rays > 0 {
         format!(
@@ -152,7 +183,7 @@ pub(crate) fn render_one(
         png.display(),
         n = prepared.env.layout.n,
     );
-    Ok(())
+    Ok(exr)
 }
 
 pub(crate) fn compare(
