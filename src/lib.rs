@@ -20,6 +20,7 @@ pub mod render;
 pub mod scene;
 pub mod shading;
 pub mod tonemap;
+pub mod watch;
 
 /// Peak resident memory of this process in bytes (Linux `VmHWM`), if the OS reports it.
 pub fn peak_memory_bytes() -> Option<u64> {

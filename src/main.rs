@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use commands::{bake, inspect, render, tonemap};
+use commands::{bake, inspect, render, tonemap, watch};
 use fiv::cache::Cache;
 use fiv::pipeline::SizeOverride;
 use fiv::scene::TonemapDesc;
@@ -67,6 +67,25 @@ pub(crate) enum Command {
     },
     /// Tone-map an HDR image (.hdr/.exr) to an sRGB PNG, or every HDR image of a folder.
     Tonemap(TonemapArgs),
+    /// Render a scene, then again after every change to it, the files it references or the
+    /// shaders; a bad edit is reported and the last good output kept.
+    Watch {
+        /// A scene file (RON).
+        scene: PathBuf,
+        /// Without a window: rewrite OUT.exr and OUT.png after every good reload.
+        #[arg(long)]
+        headless: bool,
+        /// Output path without extension.
+        #[arg(short, long, required = true)]
+        output: PathBuf,
+        /// Shader folder to load (and watch) at run time; default `shaders/` when present,
+        /// else the shaders built into the binary.
+        #[arg(long, value_name = "DIR")]
+        shaders: Option<PathBuf>,
+        /// Stop after this many reloads (default: run until interrupted).
+        #[arg(long, value_name = "N")]
+        reloads: Option<u32>,
+    },
     /// Import a mesh or an environment map and print what was read, with time and memory.
     Inspect {
         /// A mesh (.gltf, .glb, .obj, .usd, .usda, .usdc, .usdz) or an environment map (.hdr, .exr).
@@ -222,6 +241,23 @@ fn main() -> ExitCode {
         ),
         Command::Tonemap(args) => tonemap::tonemap_command(&args, cli.backend.into()),
         Command::Inspect { file } => inspect::inspect(&file),
+        Command::Watch {
+            scene,
+            headless,
+            output,
+            shaders,
+            reloads,
+        } => watch::watch(
+            &watch::WatchArgs {
+                scene: &scene,
+                output: &output,
+                shaders: shaders.as_deref(),
+                headless,
+                reloads,
+            },
+            &cache_dir,
+            cli.backend.into(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,3 +7,4 @@ pub mod inspect;
 pub mod progress;
 pub mod render;
 pub mod tonemap;
+pub mod watch;

@@ -13,5 +13,5 @@ mod timing;
 
 pub use device::{GpuContext, GpuError};
 pub use renderer::{FrameTime, GpuFivRenderer};
-pub use shaders::ShaderError;
+pub use shaders::{ShaderError, ShaderModule};
 pub use timing::PassTimes;
