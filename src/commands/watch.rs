@@ -71,6 +71,13 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
     let mut reloads = 0;
     loop {
         let start = Instant::now();
+        // What the files hold before this reload reads them (see `fiv::watch::snapshot`).
+        let mut before_files = watched.clone();
+        before_files.push(args.scene.to_path_buf());
+        if let Some(dir) = &shader_dir {
+            before_files.extend(shader_files(dir));
+        }
+        let seen = fiv::watch::snapshot(&before_files);
         // Shaders first: a broken one keeps the last good one.
         if reloads > 0 {
             match load_shaders(shader_dir.as_deref()) {
@@ -78,28 +85,28 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
                 Err(e) => eprintln!("error: {e:#} (keeping the last good shaders)"),
             }
         }
-        match render(args, &assets, &device, good_shaders.as_ref()) {
-            Ok(files) => {
-                watched = files;
-                println!(
-                    "rendered {} in {:.2} s -> {}",
-                    args.scene.display(),
-                    start.elapsed().as_secs_f64(),
-                    args.output.display()
-                );
-            }
-            Err(e) => eprintln!("error: {e:#} (keeping the last good output)"),
+        let outcome = render(args, &assets, &device, good_shaders.as_ref());
+        if let Ok(files) = &outcome {
+            watched = files.clone();
         }
         let mut files = watched.clone();
         if !files.iter().any(|f| f == args.scene) {
             files.push(args.scene.to_path_buf());
         }
         if let Some(dir) = &shader_dir {
-            files.extend(
-                [shaders::COMMON, shaders::GBUFFER, shaders::SHADE].map(|f| dir.join(f.name)),
-            );
+            files.extend(shader_files(dir));
         }
-        watch.set_files(files)?;
+        // Watch before saying so: whoever reacts to the message may save at once.
+        watch.set_files(files, Some(&seen))?;
+        match outcome {
+            Ok(_) => println!(
+                "rendered {} in {:.2} s -> {}",
+                args.scene.display(),
+                start.elapsed().as_secs_f64(),
+                args.output.display()
+            ),
+            Err(e) => eprintln!("error: {e:#} (keeping the last good output)"),
+        }
         if args.reloads.is_some_and(|n| reloads >= n) {
             return Ok(());
         }
@@ -109,6 +116,10 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
         }
         reloads += 1;
     }
+}
+
+fn shader_files(dir: &Path) -> [PathBuf; 3] {
+    [shaders::COMMON, shaders::GBUFFER, shaders::SHADE].map(|f| dir.join(f.name))
 }
 
 /// One frame of the scene to `args.output`; returns the files it was made from.

@@ -23,6 +23,21 @@ fn content_hash(path: &Path) -> Option<blake3::Hash> {
     std::fs::read(path).ok().map(|b| blake3::hash(&b))
 }
 
+/// What a set of files holds now, to be taken *before* they are read for a reload: a save
+/// that lands while the reload runs then still counts as a change.
+pub type Snapshot = BTreeMap<PathBuf, Option<blake3::Hash>>;
+
+pub fn snapshot<'a>(files: impl IntoIterator<Item = &'a PathBuf>) -> Snapshot {
+    files
+        .into_iter()
+        .map(|f| {
+            let f = std::path::absolute(f).unwrap_or_else(|_| f.clone());
+            let h = content_hash(&f);
+            (f, h)
+        })
+        .collect()
+}
+
 pub struct FileWatch {
     watcher: notify::RecommendedWatcher,
     events: Receiver<notify::Result<notify::Event>>,
@@ -46,17 +61,22 @@ impl FileWatch {
         })
     }
 
-    /// Watches exactly `files` from now on (their folders, non-recursively), taking their
-    /// current content as seen.
+    /// Watches exactly `files` from now on (their folders, non-recursively). Their content as
+    /// seen is the one in `seen` (taken before they were read) where it has them, else what
+    /// they hold now.
     pub fn set_files(
         &mut self,
         files: impl IntoIterator<Item = PathBuf>,
+        seen: Option<&Snapshot>,
     ) -> Result<(), WatchError> {
-        let files: BTreeMap<PathBuf, Option<blake3::Hash>> = files
+        let files: Snapshot = files
             .into_iter()
             .map(|f| {
                 let f = std::path::absolute(&f).unwrap_or(f);
-                let h = content_hash(&f);
+                let h = match seen.and_then(|s| s.get(&f)) {
+                    Some(h) => *h,
+                    None => content_hash(&f),
+                };
                 (f, h)
             })
             .collect();
@@ -88,6 +108,11 @@ impl FileWatch {
         timeout: Option<Duration>,
     ) -> Option<Vec<PathBuf>> {
         let deadline = timeout.map(|t| Instant::now() + t);
+        // A change made before the folders were watched has no event: look first.
+        let pending = self.changed_files();
+        if !pending.is_empty() {
+            return Some(pending);
+        }
         loop {
             let wait = deadline.map(|d| d.saturating_duration_since(Instant::now()));
             let first = match wait {
@@ -103,21 +128,25 @@ impl FileWatch {
             }
             // Debounce: drain until the folders have been quiet for `debounce`.
             while self.events.recv_timeout(debounce).is_ok() {}
-            let changed: Vec<PathBuf> = self
-                .files
-                .iter_mut()
-                .filter_map(|(f, seen)| {
-                    let now = content_hash(f);
-                    (now != *seen).then(|| {
-                        *seen = now;
-                        f.clone()
-                    })
-                })
-                .collect();
+            let changed = self.changed_files();
             if !changed.is_empty() {
                 return Some(changed);
             }
         }
+    }
+
+    /// Files whose content differs from the last seen, now marked seen.
+    fn changed_files(&mut self) -> Vec<PathBuf> {
+        self.files
+            .iter_mut()
+            .filter_map(|(f, seen)| {
+                let now = content_hash(f);
+                (now != *seen).then(|| {
+                    *seen = now;
+                    f.clone()
+                })
+            })
+            .collect()
     }
 }
 
@@ -131,7 +160,8 @@ mod tests {
         let file = dir.path().join("scene.ron");
         std::fs::write(&file, "one").unwrap();
         let mut w = FileWatch::new().unwrap();
-        w.set_files([file.clone()]).unwrap();
+        let before = snapshot([&file]);
+        w.set_files([file.clone()], None).unwrap();
         let short = Some(Duration::from_millis(600));
         let debounce = Duration::from_millis(100);
         // Same bytes again: no change.
@@ -149,5 +179,11 @@ mod tests {
         // Another file in the folder is not ours.
         std::fs::write(dir.path().join("other.txt"), "x").unwrap();
         assert_eq!(w.next_change(debounce, short), None);
+        // A save that landed while a reload read the files (after the snapshot, before the
+        // watch): seen at once, without an event.
+        let mut late = FileWatch::new().unwrap();
+        assert_eq!(before.values().next().unwrap(), &Some(blake3::hash(b"one")));
+        late.set_files([file.clone()], Some(&before)).unwrap();
+        assert!(late.next_change(debounce, Some(Duration::ZERO)).is_some());
     }
 }
