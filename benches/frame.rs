@@ -12,9 +12,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use fiv::assets::AssetCache;
-use fiv::pipeline::{prepare, SizeOverride};
+use fiv::pipeline::{prepare, FivAssets, PreparedScene, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
 use fiv::render::gpu::{GpuContext, GpuFivRenderer};
+use fiv::render::Camera;
 
 /// Cells of the 10 × 6 layout, nearest the centre first, so every count is a centred crowd.
 fn cells() -> Vec<(f32, f32)> {
@@ -71,6 +72,15 @@ fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &str) -
     path
 }
 
+/// A scene prepared, its camera, and its baked FIV assets.
+fn load(path: &Path, assets: &AssetCache) -> (PreparedScene, Camera, FivAssets) {
+    let prepared =
+        prepare(fiv::scene::load_scene(path).expect("scene"), Some(assets)).expect("prepare");
+    let camera = prepared.camera(SizeOverride::default());
+    let fiv = prepared.fiv_assets(assets, &()).expect("bake");
+    (prepared, camera, fiv)
+}
+
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
     args.iter()
         .position(|a| a == name)
@@ -100,11 +110,8 @@ fn main() {
     let mut first = None;
     let mut last = None;
     for &count in &counts {
-        let path = crowd_scene(dir.path(), count, 0, size, &overlap);
-        let prepared =
-            prepare(fiv::scene::load_scene(&path).expect("scene"), Some(&assets)).expect("prepare");
-        let camera = prepared.camera(SizeOverride::default());
-        let fiv = prepared.fiv_assets(&assets, &()).expect("bake");
+        let (prepared, camera, fiv) =
+            load(&crowd_scene(dir.path(), count, 0, size, &overlap), &assets);
         let cpu = prepared.fiv_renderer(&fiv);
         let mut gpu = GpuFivRenderer::new(&ctx, &cpu).expect("GPU renderer");
         let timing = gpu.frame_time(&camera, frames).expect("frame");
@@ -140,11 +147,10 @@ fn main() {
         );
     }
     // Tile culling: the first scene plus 59 occluders far outside everything visible.
-    let path = crowd_scene(dir.path(), counts[0], 59, size, &overlap);
-    let prepared =
-        prepare(fiv::scene::load_scene(&path).expect("scene"), Some(&assets)).expect("prepare");
-    let camera = prepared.camera(SizeOverride::default());
-    let fiv = prepared.fiv_assets(&assets, &()).expect("bake");
+    let (prepared, camera, fiv) = load(
+        &crowd_scene(dir.path(), counts[0], 59, size, &overlap),
+        &assets,
+    );
     let cpu = prepared.fiv_renderer(&fiv);
     let mut gpu = GpuFivRenderer::new(&ctx, &cpu).expect("GPU renderer");
     let timing = gpu.frame_time(&camera, frames).expect("frame");

@@ -20,17 +20,6 @@ use fiv::render::gpu::{GpuContext, GpuFivRenderer};
 /// GPU against CPU: the bound for every scene.
 const GPU_CPU_BOUND: f64 = 1e-3;
 
-fn gpu() -> Option<GpuContext> {
-    match GpuContext::new() {
-        Ok(ctx) => Some(ctx),
-        Err(e) if std::env::var("FIV_ALLOW_NO_GPU").as_deref() == Ok("1") => {
-            eprintln!("SKIPPED (FIV_ALLOW_NO_GPU=1): {e}");
-            None
-        }
-        Err(e) => panic!("{e} (set FIV_ALLOW_NO_GPU=1 to skip the GPU tests)"),
-    }
-}
-
 struct Frames {
     gt: HdrImage,
     cpu: HdrImage,

@@ -6,21 +6,9 @@ mod common;
 
 use common::*;
 use fiv::hdr::HdrImage;
-use fiv::render::gpu::GpuContext;
 use fiv::tonemap::gpu::GpuTonemapper;
 use fiv::tonemap::{tonemap, Operator, TonemapParams};
 use glam::Vec3;
-
-fn gpu() -> Option<GpuContext> {
-    match GpuContext::new() {
-        Ok(ctx) => Some(ctx),
-        Err(e) if std::env::var("FIV_ALLOW_NO_GPU").as_deref() == Ok("1") => {
-            eprintln!("SKIPPED (FIV_ALLOW_NO_GPU=1): {e}");
-            None
-        }
-        Err(e) => panic!("{e} (set FIV_ALLOW_NO_GPU=1 to skip the GPU tests)"),
-    }
-}
 
 fn photo(name: &str) -> HdrImage {
     let map = fiv::import::read_hdr_image(&scenes().join("photos").join(name)).unwrap();

@@ -377,27 +377,9 @@ impl<'c> GpuTonemapper<'c> {
     }
 }
 
-/// Maps a readback buffer and copies it out.
+/// A readback buffer's contents as `T`s.
 fn read_buffer<T: Pod>(ctx: &GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<T>, GpuError> {
-    let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| GpuError::Readback(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| GpuError::Readback(e.to_string()))?
-        .map_err(|e| GpuError::Readback(e.to_string()))?;
-    let out = {
-        let bytes = slice
-            .get_mapped_range()
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        bytemuck::pod_collect_to_vec(&bytes)
-    };
-    buffer.unmap();
-    Ok(out)
+    Ok(bytemuck::pod_collect_to_vec(&ctx.read_buffer(buffer)?))
 }
 
 #[cfg(test)]

@@ -108,3 +108,16 @@ pub fn prepared(
 /// One sphere of radius 0.5 floating over the plane, without self-shadowing.
 pub const SPHERE: &str =
     r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0), self_shadows: false),"#;
+
+/// The GPU for the GPU tests: without an adapter they fail, unless `FIV_ALLOW_NO_GPU=1`, which
+/// skips them and says so.
+pub fn gpu() -> Option<fiv::render::gpu::GpuContext> {
+    match fiv::render::gpu::GpuContext::new() {
+        Ok(ctx) => Some(ctx),
+        Err(e) if std::env::var("FIV_ALLOW_NO_GPU").as_deref() == Ok("1") => {
+            eprintln!("SKIPPED (FIV_ALLOW_NO_GPU=1): {e}");
+            None
+        }
+        Err(e) => panic!("{e} (set FIV_ALLOW_NO_GPU=1 to skip the GPU tests)"),
+    }
+}

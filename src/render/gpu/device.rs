@@ -80,6 +80,25 @@ impl GpuContext {
         )
     }
 
+    /// Maps a `MAP_READ` buffer once the queue is done with it and copies its bytes out.
+    pub fn read_buffer(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+        let readback = |e: &dyn std::fmt::Display| GpuError::Readback(e.to_string());
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| readback(&e))?;
+        rx.recv()
+            .map_err(|e| readback(&e))?
+            .map_err(|e| readback(&e))?;
+        let bytes = slice.get_mapped_range().map_err(|e| readback(&e))?.to_vec();
+        buffer.unmap();
+        Ok(bytes)
+    }
+
     /// Runs `f` and returns the first validation or out-of-memory error it raised.
     pub fn checked<T>(&self, stage: &'static str, f: impl FnOnce() -> T) -> Result<T, GpuError> {
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);

@@ -161,29 +161,15 @@ impl<'c> GpuFivRenderer<'c> {
             },
         );
         self.ctx.queue.submit([encoder.finish()]);
-        let slice = t.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.wait()?;
-        rx.recv()
-            .map_err(|e| GpuError::Readback(e.to_string()))?
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let bytes = self.ctx.read_buffer(&t.readback)?;
         let (w, h) = (t.width as usize, t.height as usize);
         let mut texels = Vec::with_capacity(w * h);
-        {
-            let bytes = slice
-                .get_mapped_range()
-                .map_err(|e| GpuError::Readback(e.to_string()))?;
-            for y in 0..h {
-                let start = y * t.padded_row_bytes as usize;
-                texels.extend_from_slice(bytemuck::cast_slice::<u8, [f32; 4]>(
-                    &bytes[start..start + w * 16],
-                ));
-            }
+        for y in 0..h {
+            let start = y * t.padded_row_bytes as usize;
+            texels.extend_from_slice(bytemuck::cast_slice::<u8, [f32; 4]>(
+                &bytes[start..start + w * 16],
+            ));
         }
-        t.readback.unmap();
         Ok(texels)
     }
 

@@ -74,24 +74,8 @@ impl PassTimer {
 
     /// The last resolved frame's pass times (after the queue has finished it).
     pub fn read(&self, ctx: &GpuContext) -> Result<PassTimes, GpuError> {
-        let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        ctx.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| GpuError::Readback(e.to_string()))?
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let ticks: [u64; 4] = {
-            let bytes = slice
-                .get_mapped_range()
-                .map_err(|e| GpuError::Readback(e.to_string()))?;
-            bytemuck::pod_read_unaligned(&bytes[..32])
-        };
-        self.readback.unmap();
+        let bytes = ctx.read_buffer(&self.readback)?;
+        let ticks: [u64; 4] = bytemuck::pod_read_unaligned(&bytes[..32]);
         let period = ctx.queue.get_timestamp_period() as f64;
         let span =
             |a: u64, b: u64| Duration::from_nanos((b.saturating_sub(a) as f64 * period) as u64);
