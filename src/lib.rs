@@ -4,7 +4,8 @@
 //!
 //! Data flows one way through the modules, in this order: [`scene`] (RON → resolved scene),
 //! [`import`] (files → meshes and lat-long maps), [`env`] (cube map, irradiance, `FIV_tot`),
-//! [`render`] (geometry, camera, renderers), [`tonemap`], [`output`]. [`pipeline`] wires them.
+//! [`render`] (geometry, camera, renderers), [`tonemap`], [`output`]. [`pipeline`] wires them;
+//! [`watch`] and [`viewer`] are what `fiv watch` adds around them (file watching, the window).
 
 pub mod assets;
 pub mod bake;
@@ -20,6 +21,7 @@ pub mod render;
 pub mod scene;
 pub mod shading;
 pub mod tonemap;
+pub mod viewer;
 pub mod watch;
 
 /// Peak resident memory of this process in bytes (Linux `VmHWM`), if the OS reports it.

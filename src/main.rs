@@ -67,24 +67,35 @@ pub(crate) enum Command {
     },
     /// Tone-map an HDR image (.hdr/.exr) to an sRGB PNG, or every HDR image of a folder.
     Tonemap(TonemapArgs),
-    /// Render a scene, then again after every change to it, the files it references or the
-    /// shaders; a bad edit is reported and the last good output kept.
+    /// Show a scene in a window and re-render it after every change to it, the files it
+    /// references or the shaders; a bad edit is reported and the last good frame kept.
+    ///
+    /// In the window: drag to orbit, scroll to zoom; keys f (FIV), t (ground truth),
+    /// d (|FIV - ground truth|), g/l/s (global/local/selective tone mapper), r (reset camera),
+    /// q or Escape (quit). The title bar shows the frame time and any error.
     Watch {
         /// A scene file (RON).
         scene: PathBuf,
         /// Without a window: rewrite OUT.exr and OUT.png after every good reload.
         #[arg(long)]
         headless: bool,
-        /// Output path without extension.
-        #[arg(short, long, required = true)]
-        output: PathBuf,
+        /// Output path without extension. Headless: rewritten after every reload (required).
+        /// Window: the last frame shown is written to OUT.png on exit.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
         /// Shader folder to load (and watch) at run time; default `shaders/` when present,
         /// else the shaders built into the binary.
         #[arg(long, value_name = "DIR")]
         shaders: Option<PathBuf>,
-        /// Stop after this many reloads (default: run until interrupted).
+        /// Headless: stop after this many reloads (default: run until interrupted).
         #[arg(long, value_name = "N")]
         reloads: Option<u32>,
+        /// Window: close after N frames, each rendered afresh, and print their mean time.
+        #[arg(long, value_name = "N")]
+        frames: Option<u32>,
+        /// Window: what to show first.
+        #[arg(long, value_enum, default_value = "fiv")]
+        show: ShowArg,
     },
     /// Import a mesh or an environment map and print what was read, with time and memory.
     Inspect {
@@ -182,6 +193,24 @@ pub(crate) enum Op {
     Selective,
 }
 
+/// What the window shows first (keys f/t/d switch later).
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum ShowArg {
+    Fiv,
+    Gt,
+    Diff,
+}
+
+impl From<ShowArg> for fiv::viewer::ViewMode {
+    fn from(s: ShowArg) -> Self {
+        match s {
+            ShowArg::Fiv => fiv::viewer::ViewMode::Fiv,
+            ShowArg::Gt => fiv::viewer::ViewMode::GroundTruth,
+            ShowArg::Diff => fiv::viewer::ViewMode::Difference,
+        }
+    }
+}
+
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub(crate) enum BackendArg {
     Auto,
@@ -247,13 +276,17 @@ fn main() -> ExitCode {
             output,
             shaders,
             reloads,
+            frames,
+            show,
         } => watch::watch(
             &watch::WatchArgs {
                 scene: &scene,
-                output: &output,
+                output: output.as_deref(),
                 shaders: shaders.as_deref(),
                 headless,
                 reloads,
+                frames,
+                show: show.into(),
             },
             &cache_dir,
             cli.backend.into(),

@@ -1,6 +1,6 @@
-//! `fiv watch SCENE --headless -o OUT`: render, then re-render OUT after every good change to
-//! the scene, the files it references, or the shaders; a bad edit is reported and the last good
-//! output (and shader) stays until the next good save.
+//! `fiv watch SCENE`: the window (see `viewer.rs`), or with `--headless -o OUT` a loop that
+//! re-renders OUT after every good change to the scene, the files it references, or the shaders;
+//! a bad edit is reported and the last good output (and shader) stays until the next good save.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -8,102 +8,73 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Result};
 
 use super::device::LazyDevice;
+use super::live::{load, watch_list, ShaderSet, ShaderSource};
+use super::viewer;
 use fiv::assets::AssetCache;
-use fiv::pipeline::{prepare, write_frame, SizeOverride};
-use fiv::render::gpu::{shaders, GpuFivRenderer, ShaderModule};
+use fiv::pipeline::{write_frame, SizeOverride};
+use fiv::render::gpu::GpuFivRenderer;
 use fiv::render::Backend;
-use fiv::scene::load_scene;
 use fiv::watch::FileWatch;
 
 /// Debounce: editors write in bursts; 200 ms of quiet ends one.
-const DEBOUNCE: Duration = Duration::from_millis(200);
+pub(crate) const DEBOUNCE: Duration = Duration::from_millis(200);
 
 pub(crate) struct WatchArgs<'a> {
     pub scene: &'a Path,
-    pub output: &'a Path,
+    pub output: Option<&'a Path>,
     pub shaders: Option<&'a Path>,
     pub headless: bool,
     /// Stop after this many reloads (tests, scripted sessions); `None` runs until interrupted.
     pub reloads: Option<u32>,
-}
-
-/// The last shaders that compiled, kept when an edit breaks one.
-struct ShaderSet {
-    gbuffer: ShaderModule,
-    shade: ShaderModule,
-}
-
-fn load_shaders(dir: Option<&Path>) -> Result<ShaderSet> {
-    Ok(match dir {
-        Some(d) => ShaderSet {
-            gbuffer: shaders::compile_from_dir(d, shaders::GBUFFER)?,
-            shade: shaders::compile_from_dir(d, shaders::SHADE)?,
-        },
-        None => ShaderSet {
-            gbuffer: shaders::compile_builtin(shaders::GBUFFER)?,
-            shade: shaders::compile_builtin(shaders::SHADE)?,
-        },
-    })
+    /// Window only: close after presenting this many frames (each rendered afresh).
+    pub frames: Option<u32>,
+    /// Window only: what to show first.
+    pub show: fiv::viewer::ViewMode,
 }
 
 pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Result<()> {
-    if !args.headless {
-        bail!("the windowed viewer is not part of this build yet; run `fiv watch --headless -o OUT SCENE`");
-    }
-    // Shaders: the given folder, else `shaders/` beside the working directory when present,
-    // else the copies built into the binary.
-    let shader_dir = args.shaders.map(Path::to_path_buf).or_else(|| {
-        Path::new("shaders")
-            .is_dir()
-            .then(|| PathBuf::from("shaders"))
-    });
     let assets = AssetCache::open(cache_dir)?;
+    let shaders = ShaderSource::new(args.shaders);
+    if !args.headless {
+        if backend == Backend::Cpu {
+            bail!("the window draws with the GPU; use --headless for CPU rendering");
+        }
+        return viewer::run(args, assets, shaders);
+    }
+    let Some(output) = args.output else {
+        bail!("--headless needs -o OUT (the image rewritten after every reload)");
+    };
+    if args.frames.is_some() {
+        bail!("--frames counts window frames; with --headless use --reloads N");
+    }
     let device = LazyDevice::new(backend);
     let mut watch = FileWatch::new()?;
-    let mut good_shaders = match load_shaders(shader_dir.as_deref()) {
-        Ok(s) => Some(s),
-        Err(e) => {
-            eprintln!("error: {e:#} (using the built-in shaders)");
-            Some(load_shaders(None)?)
-        }
-    };
+    let mut good_shaders = shaders.load_initial()?;
     let mut watched: Vec<PathBuf> = vec![args.scene.to_path_buf()];
     let mut reloads = 0;
     loop {
         let start = Instant::now();
         // What the files hold before this reload reads them (see `fiv::watch::snapshot`).
-        let mut before_files = watched.clone();
-        before_files.push(args.scene.to_path_buf());
-        if let Some(dir) = &shader_dir {
-            before_files.extend(shader_files(dir));
-        }
-        let seen = fiv::watch::snapshot(&before_files);
+        let seen = fiv::watch::snapshot(&watch_list(args.scene, &watched, &shaders));
         // Shaders first: a broken one keeps the last good one.
         if reloads > 0 {
-            match load_shaders(shader_dir.as_deref()) {
-                Ok(s) => good_shaders = Some(s),
+            match shaders.load() {
+                Ok(s) => good_shaders = s,
                 Err(e) => eprintln!("error: {e:#} (keeping the last good shaders)"),
             }
         }
-        let outcome = render(args, &assets, &device, good_shaders.as_ref());
+        let outcome = render(args.scene, output, &assets, &device, &good_shaders);
         if let Ok(files) = &outcome {
             watched = files.clone();
         }
-        let mut files = watched.clone();
-        if !files.iter().any(|f| f == args.scene) {
-            files.push(args.scene.to_path_buf());
-        }
-        if let Some(dir) = &shader_dir {
-            files.extend(shader_files(dir));
-        }
         // Watch before saying so: whoever reacts to the message may save at once.
-        watch.set_files(files, Some(&seen))?;
+        watch.set_files(watch_list(args.scene, &watched, &shaders), Some(&seen))?;
         match outcome {
             Ok(_) => println!(
                 "rendered {} in {:.2} s -> {}",
                 args.scene.display(),
                 start.elapsed().as_secs_f64(),
-                args.output.display()
+                output.display()
             ),
             Err(e) => eprintln!("error: {e:#} (keeping the last good output)"),
         }
@@ -118,42 +89,26 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
     }
 }
 
-fn shader_files(dir: &Path) -> [PathBuf; 3] {
-    [shaders::COMMON, shaders::GBUFFER, shaders::SHADE].map(|f| dir.join(f.name))
-}
-
-/// One frame of the scene to `args.output`; returns the files it was made from.
+/// One frame of the scene to `output`; returns the files it was made from.
 fn render(
-    args: &WatchArgs,
+    scene: &Path,
+    output: &Path,
     assets: &AssetCache,
     device: &LazyDevice,
-    shader_set: Option<&ShaderSet>,
+    shaders: &ShaderSet,
 ) -> Result<Vec<PathBuf>> {
-    let scene = load_scene(args.scene)?;
-    let mut files = vec![scene.path.clone(), scene.environment.clone()];
-    files.extend(scene.meshes.iter().cloned());
-    let prepared = prepare(scene, Some(assets))?;
-    for w in &prepared.warnings {
-        eprintln!("warning: {w}");
-    }
-    // Every file the importers read (a glTF's buffers, a USD's layers) counts.
-    for m in &prepared.meshes {
-        files.extend(m.source_files.iter().cloned());
-    }
+    let loaded = load(scene, assets)?;
+    let prepared = &loaded.prepared;
     let camera = prepared.camera(SizeOverride::default());
-    let fiv = prepared.fiv_assets(assets, &())?;
-    let device = device.get()?;
-    let image = match (&device.gpu, shader_set) {
-        (Some(ctx), Some(s)) => {
-            let cpu = prepared.fiv_renderer(&fiv);
-            GpuFivRenderer::with_shaders(ctx, &cpu, &s.gbuffer, &s.shade)?
+    let image = match &device.get()?.gpu {
+        Some(ctx) => {
+            let cpu = prepared.fiv_renderer(&loaded.fiv);
+            GpuFivRenderer::with_shaders(ctx, &cpu, &shaders.gbuffer, &shaders.shade)?
                 .render(&camera)?
                 .0
         }
-        _ => prepared.render_fiv(&camera, &fiv, &|_| {}).0,
+        None => prepared.render_fiv(&camera, &loaded.fiv, &|_| {}).0,
     };
-    write_frame(args.output, &image, &prepared.scene.desc.tonemap)?;
-    files.sort();
-    files.dedup();
-    Ok(files)
+    write_frame(output, &image, &prepared.scene.desc.tonemap)?;
+    Ok(loaded.files)
 }

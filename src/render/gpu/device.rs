@@ -31,8 +31,11 @@ pub enum GpuError {
     Readback(String),
 }
 
-/// A device and its queue, and what it is.
+/// A device and its queue, and what it is. The instance and adapter are kept so a window can
+/// make a surface on the same device.
 pub struct GpuContext {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
@@ -40,10 +43,23 @@ pub struct GpuContext {
 
 impl GpuContext {
     /// The first adapter the environment allows, with the adapter's own limits (large grids
-    /// need storage buffers past WebGPU's defaults).
+    /// need storage buffers past WebGPU's defaults). Headless: no display is needed.
     pub fn new() -> Result<GpuContext, GpuError> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        Self::open(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+    }
+
+    /// As [`GpuContext::new`], on an instance that knows the windowing system's display, for
+    /// presenting to windows of it.
+    pub fn with_display(
+        display: impl wgpu::rwh::HasDisplayHandle + std::fmt::Debug + Send + Sync + 'static,
+    ) -> Result<GpuContext, GpuError> {
+        Self::open(wgpu::InstanceDescriptor::new_with_display_handle_from_env(
+            Box::new(display),
+        ))
+    }
+
+    fn open(descriptor: wgpu::InstanceDescriptor) -> Result<GpuContext, GpuError> {
+        let instance = wgpu::Instance::new(descriptor);
         let options = wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::from_env()
                 .unwrap_or(wgpu::PowerPreference::HighPerformance),
@@ -66,6 +82,8 @@ impl GpuContext {
                 reason: e.to_string(),
             })?;
         Ok(GpuContext {
+            instance,
+            adapter,
             device,
             queue,
             info,

@@ -1,0 +1,114 @@
+//! What `fiv watch` reloads, shared by the headless loop and the window: the scene with its
+//! baked assets, and the FIV shaders, each kept at its last good version when an edit breaks it.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+
+use fiv::assets::AssetCache;
+use fiv::pipeline::{prepare, FivAssets, PreparedScene};
+use fiv::render::gpu::{shaders, ShaderModule};
+use fiv::scene::load_scene;
+
+/// The FIV shaders that compiled last.
+pub(crate) struct ShaderSet {
+    pub gbuffer: ShaderModule,
+    pub shade: ShaderModule,
+}
+
+/// Where shaders come from: a folder (watched, recompiled on save) or the built-in copies.
+pub(crate) struct ShaderSource {
+    pub dir: Option<PathBuf>,
+}
+
+impl ShaderSource {
+    /// The given folder, else `shaders/` beside the working directory when present, else the
+    /// copies built into the binary.
+    pub fn new(dir: Option<&Path>) -> ShaderSource {
+        let dir = dir.map(Path::to_path_buf).or_else(|| {
+            Path::new("shaders")
+                .is_dir()
+                .then(|| PathBuf::from("shaders"))
+        });
+        ShaderSource { dir }
+    }
+
+    pub fn load(&self) -> Result<ShaderSet> {
+        Ok(match &self.dir {
+            Some(d) => ShaderSet {
+                gbuffer: shaders::compile_from_dir(d, shaders::GBUFFER)?,
+                shade: shaders::compile_from_dir(d, shaders::SHADE)?,
+            },
+            None => builtin()?,
+        })
+    }
+
+    /// The first set: a broken folder falls back to the built-in copies (said on stderr).
+    pub fn load_initial(&self) -> Result<ShaderSet> {
+        self.load().or_else(|e| {
+            eprintln!("error: {e:#} (using the built-in shaders)");
+            builtin()
+        })
+    }
+
+    /// The shader files to watch.
+    pub fn files(&self) -> Vec<PathBuf> {
+        match &self.dir {
+            Some(dir) => [shaders::COMMON, shaders::GBUFFER, shaders::SHADE]
+                .map(|f| dir.join(f.name))
+                .to_vec(),
+            None => Vec::new(),
+        }
+    }
+}
+
+fn builtin() -> Result<ShaderSet> {
+    Ok(ShaderSet {
+        gbuffer: shaders::compile_builtin(shaders::GBUFFER)?,
+        shade: shaders::compile_builtin(shaders::SHADE)?,
+    })
+}
+
+/// A scene read, prepared and baked (through the cache), and every file that went into it.
+pub(crate) struct LoadedScene {
+    pub prepared: PreparedScene,
+    pub fiv: FivAssets,
+    pub files: Vec<PathBuf>,
+}
+
+pub(crate) fn load(scene_path: &Path, assets: &AssetCache) -> Result<LoadedScene> {
+    let scene = load_scene(scene_path)?;
+    let mut files = vec![scene.path.clone(), scene.environment.clone()];
+    files.extend(scene.meshes.iter().cloned());
+    let prepared = prepare(scene, Some(assets))?;
+    for w in &prepared.warnings {
+        eprintln!("warning: {w}");
+    }
+    // Every file the importers read (a glTF's buffers, a USD's layers) counts.
+    for m in &prepared.meshes {
+        files.extend(m.source_files.iter().cloned());
+    }
+    let fiv = prepared.fiv_assets(assets, &())?;
+    files.sort();
+    files.dedup();
+    Ok(LoadedScene {
+        prepared,
+        fiv,
+        files,
+    })
+}
+
+/// The files a watch follows: the scene's (or just the scene file, before it ever loaded) and
+/// the shaders.
+pub(crate) fn watch_list(
+    scene: &Path,
+    scene_files: &[PathBuf],
+    shaders: &ShaderSource,
+) -> Vec<PathBuf> {
+    let mut files = scene_files.to_vec();
+    if !files.iter().any(|f| f == scene) {
+        files.push(scene.to_path_buf());
+    }
+    files.extend(shaders.files());
+    files
+}

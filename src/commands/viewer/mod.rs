@@ -1,0 +1,474 @@
+//! `fiv watch SCENE`'s window: the FIV frame (GPU) tone mapped, an orbit/zoom camera, keys for
+//! the method and the tone mapper (`fiv::viewer::KEYS`), frame time and errors in the title bar,
+//! and the same hot reload as the headless loop: a watcher thread reports saves, the scene and
+//! shaders reload, and a bad edit keeps the last good frame on screen.
+//!
+//! The ground truth takes seconds, so it renders on a worker thread for the current camera and
+//! shows when it arrives; a stale one (the camera moved, the scene changed) is dropped.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{channel, Sender, TryRecvError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context, Result};
+use winit::dpi::{PhysicalPosition, PhysicalSize};
+use winit::event_loop::{ActiveEventLoop, EventLoop, EventLoopProxy};
+use winit::window::Window;
+
+mod events;
+
+use crate::commands::live::{load, watch_list, LoadedScene, ShaderSet, ShaderSource};
+use crate::commands::watch::{WatchArgs, DEBOUNCE};
+use fiv::assets::AssetCache;
+use fiv::hdr::HdrImage;
+use fiv::metrics::difference_image;
+use fiv::render::gpu::{GpuContext, GpuFivRenderer};
+use fiv::render::Camera;
+use fiv::tonemap::gpu::GpuTonemapper;
+use fiv::tonemap::{Operator, TonemapParams};
+use fiv::viewer::present::Presenter;
+use fiv::viewer::{operator_label, Action, OrbitCamera, ViewMode};
+use fiv::watch::{FileWatch, Snapshot};
+
+/// Window size before any scene has loaded (a scene broken from the start).
+const FALLBACK_SIZE: (u32, u32) = (512, 512);
+
+enum ViewerEvent {
+    /// Watched files whose content changed.
+    Changed(Vec<PathBuf>),
+    GroundTruth {
+        key: FrameKey,
+        image: HdrImage,
+        seconds: f64,
+    },
+}
+
+/// What a ground-truth frame was rendered for.
+#[derive(Debug, Clone, PartialEq)]
+struct FrameKey {
+    generation: u64,
+    origin: [u32; 3],
+    size: (usize, usize),
+}
+
+/// Per-frame times of the last frame rendered afresh, in seconds.
+#[derive(Debug, Clone, Copy, Default)]
+struct FrameTimes {
+    fiv: f64,
+    tonemap: f64,
+    total: f64,
+}
+
+pub(crate) fn run(args: &WatchArgs, assets: AssetCache, shaders: ShaderSource) -> Result<()> {
+    let event_loop = EventLoop::<ViewerEvent>::with_user_event()
+        .build()
+        .map_err(|e| {
+            anyhow!("cannot open a window ({e}); set DISPLAY or WAYLAND_DISPLAY, or use --headless -o OUT")
+        })?;
+    let ctx = GpuContext::with_display(event_loop.owned_display_handle())?;
+    println!("viewer on {}", ctx.describe());
+    let tonemapper = GpuTonemapper::new(&ctx)?;
+    let good_shaders = shaders.load_initial()?;
+    let proxy = event_loop.create_proxy();
+    let watcher = spawn_watcher(proxy.clone())?;
+    let mut viewer = Viewer {
+        ctx: &ctx,
+        tonemapper,
+        scene_path: args.scene.to_path_buf(),
+        output: args.output.map(Path::to_path_buf),
+        frames_wanted: args.frames,
+        assets,
+        shaders,
+        good_shaders,
+        proxy,
+        watcher,
+        window: None,
+        presenter: None,
+        scene: None,
+        renderer: None,
+        orbit: None,
+        mode: args.show,
+        operator: Operator::Global,
+        generation: 0,
+        scene_error: None,
+        shader_error: None,
+        dirty: true,
+        fiv_frame: None,
+        ground_truth: None,
+        gt_in_flight: None,
+        drag: None,
+        cursor: PhysicalPosition::new(0.0, 0.0),
+        last: FrameTimes::default(),
+        fresh_frames: 0,
+        fresh_sum: FrameTimes::default(),
+        screenshot: None,
+        fatal: None,
+    };
+    viewer.reload();
+    event_loop.run_app(&mut viewer)?;
+    viewer.finish()
+}
+
+/// A thread that owns the file watch: it takes new file lists from the returned sender and
+/// posts changes to the event loop.
+fn spawn_watcher(proxy: EventLoopProxy<ViewerEvent>) -> Result<Sender<(Vec<PathBuf>, Snapshot)>> {
+    let mut watch = FileWatch::new()?;
+    let (tx, rx) = channel::<(Vec<PathBuf>, Snapshot)>();
+    std::thread::spawn(move || loop {
+        loop {
+            match rx.try_recv() {
+                Ok((files, seen)) => {
+                    if let Err(e) = watch.set_files(files, Some(&seen)) {
+                        eprintln!("error: {e}");
+                    }
+                }
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => return,
+            }
+        }
+        if let Some(changed) = watch.next_change(DEBOUNCE, Some(Duration::from_millis(100))) {
+            if proxy.send_event(ViewerEvent::Changed(changed)).is_err() {
+                return;
+            }
+        }
+    });
+    Ok(tx)
+}
+
+struct Viewer<'c> {
+    ctx: &'c GpuContext,
+    tonemapper: GpuTonemapper<'c>,
+    scene_path: PathBuf,
+    output: Option<PathBuf>,
+    frames_wanted: Option<u32>,
+    assets: AssetCache,
+    shaders: ShaderSource,
+    good_shaders: ShaderSet,
+    proxy: EventLoopProxy<ViewerEvent>,
+    watcher: Sender<(Vec<PathBuf>, Snapshot)>,
+    window: Option<Arc<Window>>,
+    presenter: Option<Presenter<'static>>,
+    /// The last scene that loaded, and its renderer.
+    scene: Option<Arc<LoadedScene>>,
+    renderer: Option<GpuFivRenderer<'c>>,
+    orbit: Option<OrbitCamera>,
+    mode: ViewMode,
+    operator: Operator,
+    /// Counts scene loads, so a ground truth of an older scene is recognised.
+    generation: u64,
+    scene_error: Option<String>,
+    shader_error: Option<String>,
+    /// The frame must be rendered again (camera, scene, mode, size or tone mapper changed).
+    dirty: bool,
+    fiv_frame: Option<HdrImage>,
+    ground_truth: Option<(FrameKey, HdrImage)>,
+    gt_in_flight: Option<FrameKey>,
+    drag: Option<PhysicalPosition<f64>>,
+    cursor: PhysicalPosition<f64>,
+    last: FrameTimes,
+    /// Frames rendered afresh showing what was asked (not a ground truth still on its way), and
+    /// the sum of their times.
+    fresh_frames: u32,
+    fresh_sum: FrameTimes,
+    /// The last frame shown: width, height, RGBA8.
+    screenshot: Option<(u32, u32, Vec<u8>)>,
+    fatal: Option<anyhow::Error>,
+}
+
+impl Viewer<'_> {
+    /// Re-reads shaders and scene; whatever fails keeps its last good version and is reported.
+    fn reload(&mut self) {
+        let scene_files = self
+            .scene
+            .as_ref()
+            .map(|s| s.files.clone())
+            .unwrap_or_default();
+        let seen = fiv::watch::snapshot(&watch_list(&self.scene_path, &scene_files, &self.shaders));
+        let start = Instant::now();
+        match self.shaders.load() {
+            Ok(s) => {
+                self.good_shaders = s;
+                self.shader_error = None;
+            }
+            Err(e) => {
+                eprintln!("error: {e:#} (keeping the last good shaders)");
+                self.shader_error = Some(format!("{e:#}"));
+            }
+        }
+        let mut files = scene_files;
+        match self.load_scene() {
+            Ok(loaded) => {
+                files = loaded.files.clone();
+                self.scene_error = None;
+                println!(
+                    "loaded {} in {:.2} s",
+                    self.scene_path.display(),
+                    start.elapsed().as_secs_f64()
+                );
+            }
+            Err(e) => {
+                eprintln!("error: {e:#} (keeping the last good scene)");
+                self.scene_error = Some(format!("{e:#}"));
+            }
+        }
+        let list = watch_list(&self.scene_path, &files, &self.shaders);
+        if self.watcher.send((list, seen)).is_err() {
+            self.fatal = Some(anyhow!("the file watcher stopped"));
+        }
+        self.dirty = true;
+        self.update_title();
+        if let Some(w) = &self.window {
+            w.request_redraw();
+        }
+    }
+
+    /// Loads the scene and builds its renderer; swaps both in only when both succeed.
+    fn load_scene(&mut self) -> Result<Arc<LoadedScene>> {
+        let loaded = Arc::new(load(&self.scene_path, &self.assets)?);
+        let cpu = loaded.prepared.fiv_renderer(&loaded.fiv);
+        let renderer = GpuFivRenderer::with_shaders(
+            self.ctx,
+            &cpu,
+            &self.good_shaders.gbuffer,
+            &self.good_shaders.shade,
+        )?;
+        let desc = &loaded.prepared.scene.desc;
+        // A user's orbit survives edits that leave the scene's camera alone.
+        let camera_changed = self
+            .scene
+            .as_ref()
+            .is_none_or(|old| old.prepared.scene.desc.camera != desc.camera);
+        if camera_changed {
+            self.orbit = Some(OrbitCamera::new(&desc.camera));
+        }
+        if self.scene.is_none() {
+            self.operator = TonemapParams::from_desc(&desc.tonemap).operator;
+        }
+        self.renderer = Some(renderer);
+        self.scene = Some(loaded.clone());
+        self.generation += 1;
+        self.ground_truth = None;
+        Ok(loaded)
+    }
+
+    fn frame_size(&self) -> (usize, usize) {
+        match &self.presenter {
+            Some(p) => {
+                let (w, h) = p.size();
+                (w as usize, h as usize)
+            }
+            None => (FALLBACK_SIZE.0 as usize, FALLBACK_SIZE.1 as usize),
+        }
+    }
+
+    fn camera(&self) -> Option<Camera> {
+        let (w, h) = self.frame_size();
+        self.orbit.as_ref().map(|o| o.camera(w, h))
+    }
+
+    fn frame_key(&self, camera: &Camera) -> FrameKey {
+        FrameKey {
+            generation: self.generation,
+            origin: camera.origin.to_array().map(f32::to_bits),
+            size: (camera.width, camera.height),
+        }
+    }
+
+    /// Starts a ground truth for `key` unless one is on its way (a stale one is replaced when
+    /// it arrives).
+    fn request_ground_truth(&mut self, key: FrameKey, camera: Camera) {
+        if self.gt_in_flight.is_some() {
+            return;
+        }
+        let Some(scene) = self.scene.clone() else {
+            return;
+        };
+        self.gt_in_flight = Some(key.clone());
+        let proxy = self.proxy.clone();
+        std::thread::spawn(move || {
+            let start = Instant::now();
+            let (image, _) =
+                scene
+                    .prepared
+                    .render_ground_truth(&camera, Default::default(), &|_| {});
+            let _ = proxy.send_event(ViewerEvent::GroundTruth {
+                key,
+                image,
+                seconds: start.elapsed().as_secs_f64(),
+            });
+        });
+    }
+
+    /// Renders (when something changed) and presents one frame.
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        if self.frames_wanted.is_some() {
+            self.dirty = true;
+        }
+        let mut shows_what_was_asked = true;
+        let mut rendered = false;
+        if self.dirty {
+            if let (Some(camera), Some(_)) = (self.camera(), &self.renderer) {
+                let start = Instant::now();
+                let renderer = self.renderer.as_mut().expect("checked above");
+                let (fiv, _) = renderer.render(&camera)?;
+                let fiv_done = Instant::now();
+                let key = self.frame_key(&camera);
+                let have_gt = self.ground_truth.as_ref().is_some_and(|(k, _)| *k == key);
+                if self.mode.needs_ground_truth() && !have_gt {
+                    shows_what_was_asked = false;
+                    self.request_ground_truth(key, camera);
+                }
+                let gt = self
+                    .ground_truth
+                    .as_ref()
+                    .filter(|_| have_gt)
+                    .map(|(_, g)| g);
+                let params = self.tonemap_params();
+                let display = match (self.mode, gt) {
+                    (ViewMode::GroundTruth, Some(gt)) => {
+                        self.tonemapper.tonemap(gt, &params)?.display
+                    }
+                    (ViewMode::Difference, Some(gt)) => difference_image(gt, &fiv, None),
+                    _ => self.tonemapper.tonemap(&fiv, &params)?.display,
+                };
+                let presenter = self
+                    .presenter
+                    .as_mut()
+                    .ok_or_else(|| anyhow!("no window"))?;
+                let bytes = presenter.set_frame(self.ctx, &display);
+                self.screenshot = Some((display.width as u32, display.height as u32, bytes));
+                let done = Instant::now();
+                self.last = FrameTimes {
+                    fiv: (fiv_done - start).as_secs_f64(),
+                    tonemap: (done - fiv_done).as_secs_f64(),
+                    total: (done - start).as_secs_f64(),
+                };
+                self.fiv_frame = Some(fiv);
+                rendered = true;
+                self.dirty = !shows_what_was_asked && self.frames_wanted.is_some();
+            }
+        }
+        if let Some(p) = self.presenter.as_mut() {
+            let start = Instant::now();
+            p.present(self.ctx)?;
+            self.last.total += start.elapsed().as_secs_f64();
+        }
+        if rendered && shows_what_was_asked {
+            self.fresh_frames += 1;
+            self.fresh_sum.fiv += self.last.fiv;
+            self.fresh_sum.tonemap += self.last.tonemap;
+            self.fresh_sum.total += self.last.total;
+        }
+        self.update_title();
+        if let Some(n) = self.frames_wanted {
+            if self.fresh_frames >= n {
+                event_loop.exit();
+            }
+        }
+        Ok(())
+    }
+
+    fn tonemap_params(&self) -> TonemapParams {
+        let mut p = match &self.scene {
+            Some(s) => TonemapParams::from_desc(&s.prepared.scene.desc.tonemap),
+            None => TonemapParams::default(),
+        };
+        p.operator = self.operator;
+        p
+    }
+
+    fn update_title(&self) {
+        let Some(window) = &self.window else { return };
+        let name = self
+            .scene_path
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let mut title = format!(
+            "fiv watch — {name} — {} · {} — {:.1} ms (FIV {:.1} + tone map {:.1})",
+            self.mode.label(),
+            operator_label(self.operator),
+            self.last.total * 1e3,
+            self.last.fiv * 1e3,
+            self.last.tonemap * 1e3,
+        );
+        if self.gt_in_flight.is_some() && self.mode.needs_ground_truth() {
+            title.push_str(" — ground truth rendering…");
+        }
+        if let Some(e) = self.scene_error.as_ref().or(self.shader_error.as_ref()) {
+            let first = e.lines().next().unwrap_or_default();
+            title.push_str(&format!(" — ERROR (last good kept): {first}"));
+        }
+        window.set_title(&title);
+    }
+
+    fn act(&mut self, action: Action, event_loop: &ActiveEventLoop) {
+        match action {
+            Action::Show(mode) => self.mode = mode,
+            Action::ToneMap(op) => self.operator = op,
+            Action::ResetCamera => {
+                if let Some(o) = self.orbit.as_mut() {
+                    o.reset();
+                }
+            }
+            Action::Quit => event_loop.exit(),
+        }
+        self.dirty = true;
+    }
+
+    /// What the run ends with: the first fatal error, else a summary and the screenshot.
+    fn finish(self) -> Result<()> {
+        if let Some(e) = self.fatal {
+            return Err(e);
+        }
+        if self.fresh_frames > 0 {
+            let n = self.fresh_frames as f64;
+            let (w, h) = self.frame_size();
+            println!(
+                "presented {} frames at {w}x{h}: mean {:.1} ms (FIV {:.1} ms, tone map {:.1} ms)",
+                self.fresh_frames,
+                self.fresh_sum.total / n * 1e3,
+                self.fresh_sum.fiv / n * 1e3,
+                self.fresh_sum.tonemap / n * 1e3,
+            );
+        }
+        if let (Some(out), Some((w, h, bytes))) = (&self.output, &self.screenshot) {
+            let png = out.with_extension("png");
+            image::save_buffer(&png, bytes, *w, *h, image::ExtendedColorType::Rgba8)
+                .with_context(|| format!("writing {}", png.display()))?;
+            println!("last frame -> {}", png.display());
+        }
+        Ok(())
+    }
+
+    fn open_window(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        let (w, h) = match &self.scene {
+            Some(s) => {
+                let c = &s.prepared.scene.desc.camera;
+                (c.width, c.height)
+            }
+            None => FALLBACK_SIZE,
+        };
+        let attributes = Window::default_attributes()
+            .with_title("fiv watch")
+            .with_inner_size(PhysicalSize::new(w, h));
+        let window = Arc::new(event_loop.create_window(attributes)?);
+        let surface = self
+            .ctx
+            .instance
+            .create_surface(window.clone())
+            .context("creating the window's surface")?;
+        let size = window.inner_size();
+        self.presenter = Some(Presenter::new(self.ctx, surface, size.width, size.height)?);
+        self.window = Some(window.clone());
+        self.dirty = true;
+        self.update_title();
+        window.request_redraw();
+        Ok(())
+    }
+
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: anyhow::Error) {
+        self.fatal.get_or_insert(e);
+        event_loop.exit();
+    }
+}
