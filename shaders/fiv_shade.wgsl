@@ -32,7 +32,7 @@ var<workgroup> tile_count: atomic<u32>;
 // shading::occlusion::lookup, with corners inside the mesh carried as zero data and a zero
 // validity bit, so the renormalised trilinear weights are the CPU's. Returns the FIV's three
 // channel vectors in the occluder frame in rows 0..2 and the total weight in row 3's x
-// (0 when out of range or when no corner is valid).
+// (0 when out of range or when no corner is valid). Faded to zero over the last radial interval.
 fn grid_lookup(g: Grid, q: vec3f) -> array<vec4f, 4> {
     var out: array<vec4f, 4>;
     let rho = length(q);
@@ -94,9 +94,11 @@ fn grid_lookup(g: Grid, q: vec3f) -> array<vec4f, 4> {
         }
     }
     if total > 1e-6 {
-        out[0] /= total;
-        out[1] /= total;
-        out[2] /= total;
+        // The fade to zero over the last radial interval (see shading::occlusion::lookup).
+        let fade = clamp(nr - 1.0 - fk, 0.0, 1.0);
+        out[0] *= fade / total;
+        out[1] *= fade / total;
+        out[2] *= fade / total;
     } else {
         total = 0.0;
     }

@@ -238,16 +238,32 @@ pub(crate) enum Method {
 }
 
 fn main() -> ExitCode {
+    // Die quietly on a closed pipe (`fiv compare ... | head -1`), as command-line tools do,
+    // instead of panicking in `println!`. Rust ignores SIGPIPE by default.
+    #[cfg(unix)]
+    // SAFETY: restoring a signal's default disposition before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    let cli = Cli::parse();
     // Without a Wayland session (no XDG_RUNTIME_DIR, no WAYLAND_DISPLAY) libwayland, probed by
     // the Vulkan driver when wgpu starts, prints "XDG_RUNTIME_DIR is invalid" to stderr. An
     // absolute display path that cannot exist makes that probe fail quietly; a session with a
-    // display is left alone. Set before any thread starts.
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none()
+    // display is left alone, and so is the window (winit looks for Wayland first, then X11).
+    // Set before any thread starts.
+    let opens_window = matches!(
+        cli.command,
+        Command::Watch {
+            headless: false,
+            ..
+        }
+    );
+    if !opens_window
+        && std::env::var_os("XDG_RUNTIME_DIR").is_none()
         && std::env::var_os("WAYLAND_DISPLAY").is_none()
     {
         std::env::set_var("WAYLAND_DISPLAY", "/nonexistent/fiv-headless");
     }
-    let cli = Cli::parse();
     let cache_dir = Cache::resolve_dir(cli.cache_dir.as_deref());
     let result = match cli.command {
         Command::Render(args) => render::render(&args, &cache_dir, cli.backend.into(), cli.quiet),

@@ -63,16 +63,19 @@ fn xvfb() -> Option<Xvfb> {
     })
 }
 
-/// `fiv watch` in a window on `x`, with the GPU environment of the tests.
-fn viewer(x: &Xvfb, runtime: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_fiv"))
-        .arg("watch")
+/// `fiv watch` in a window on `x`, with the GPU environment of the tests; `runtime` is the
+/// session's XDG_RUNTIME_DIR (`None`: unset, as over SSH or in CI).
+fn viewer(x: &Xvfb, runtime: Option<&Path>, args: &[&str]) -> std::process::Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_fiv"));
+    cmd.arg("watch")
         .args(args)
         .env("DISPLAY", &x.display)
-        .env_remove("WAYLAND_DISPLAY")
-        .env("XDG_RUNTIME_DIR", runtime)
-        .output()
-        .unwrap()
+        .env_remove("WAYLAND_DISPLAY");
+    match runtime {
+        Some(dir) => cmd.env("XDG_RUNTIME_DIR", dir),
+        None => cmd.env_remove("XDG_RUNTIME_DIR"),
+    };
+    cmd.output().unwrap()
 }
 
 fn rgba(path: &Path) -> image::RgbaImage {
@@ -93,7 +96,7 @@ fn window_presents_the_rendered_frame_and_exits_after_n_frames() {
     let win = tmp.path().join("window");
     let out = viewer(
         &x,
-        tmp.path(),
+        Some(tmp.path()),
         &[
             "scenes/tiny.ron",
             "--frames",
@@ -162,7 +165,7 @@ fn difference_view_waits_for_the_ground_truth() {
     let diff = tmp.path().join("diff");
     let out = viewer(
         &x,
-        tmp.path(),
+        Some(tmp.path()),
         &[
             "scenes/tiny.ron",
             "--show",

@@ -11,6 +11,10 @@ use crate::scene::OverlapMode;
 /// Trilinear interpolation of the grid at offset `q` from its centre (occluder frame), in index
 /// space with θ wrapped. Corners inside the mesh are left out and the weights renormalised
 /// (§1.4 (a)); `None` beyond `ρ_max` or when no corner is valid.
+///
+/// Over the last radial interval the value fades linearly to zero at `ρ_max` (§1.15's "fade over
+/// the last interval"): the grid stops there, and without the fade its shadow would end in a step
+/// — a visible ring on the receiver — instead of meeting the unshadowed value.
 pub fn lookup(grid: &FivGrid, q: Vec3) -> Option<Fiv> {
     let spec = &grid.spec;
     if q.length() > spec.rho_max_factor * grid.radius {
@@ -46,7 +50,8 @@ pub fn lookup(grid: &FivGrid, q: Vec3) -> Option<Fiv> {
             }
         }
     }
-    (total > 1e-6).then(|| Fiv(acc.map(|a| a / total)))
+    let fade = ((nr - 1) as f32 - fk).clamp(0.0, 1.0);
+    (total > 1e-6).then(|| Fiv(acc.map(|a| a / total * fade)))
 }
 
 /// `∫_cap max(0, N·ω) dω` for a cap of `sin²α = s2` whose axis makes `cos β = c` with `N`

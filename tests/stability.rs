@@ -1,0 +1,310 @@
+//! The stability suite: one scene in `scenes/stability/` per known failure mode of the methods
+//! (algorithms.md §1.14 and §3.5). Each test states the bound it holds against the brute-force
+//! ground truth and fails past it; every frame, CPU and GPU, must be free of NaN, Inf and
+//! negative values. Measured values and the thesis's figures: docs/stability.md.
+
+mod common;
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use common::*;
+use fiv::assets::AssetCache;
+use fiv::hdr::HdrImage;
+use fiv::metrics::nrmse;
+use fiv::pipeline::{prepare, FivAssets, PreparedScene, SizeOverride};
+use fiv::render::cpu::GroundTruthOptions;
+use fiv::render::gpu::GpuFivRenderer;
+use fiv::scene::{load_scene, FivDesc, OverlapMode, PartialMode};
+use glam::Vec3;
+
+/// One cache for the whole suite (scenes share grids; the cache is safe for parallel tests).
+fn cache() -> &'static AssetCache {
+    static DIR: OnceLock<(tempfile::TempDir, AssetCache)> = OnceLock::new();
+    &DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = AssetCache::open(dir.path()).unwrap();
+        (dir, cache)
+    })
+    .1
+}
+
+fn scene(name: &str) -> PathBuf {
+    scenes().join("stability").join(format!("{name}.ron"))
+}
+
+struct Loaded {
+    prepared: PreparedScene,
+    fiv: FivAssets,
+    gt: HdrImage,
+}
+
+fn load(name: &str) -> Loaded {
+    let prepared = prepare(load_scene(&scene(name)).unwrap(), Some(cache())).unwrap();
+    let fiv = prepared.fiv_assets(cache(), &()).unwrap();
+    let cam = prepared.camera(SizeOverride::default());
+    let (gt, _) = prepared.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
+    assert_clean(&gt, name, "ground truth");
+    Loaded { prepared, fiv, gt }
+}
+
+fn assert_clean(image: &HdrImage, scene: &str, what: &str) {
+    let bad = image
+        .pixels
+        .iter()
+        .filter(|c| !c.is_finite() || c.min_element() < 0.0)
+        .count();
+    assert_eq!(
+        bad, 0,
+        "{scene}: {what} has {bad} NaN, Inf or negative pixels"
+    );
+}
+
+/// The FIV frame under `settings` on the CPU, and on the GPU (which must be clean too).
+fn render(l: &Loaded, name: &str, settings: &FivDesc) -> HdrImage {
+    let mut cpu = l.prepared.fiv_renderer(&l.fiv);
+    cpu.settings = settings.clone();
+    let cam = l.prepared.camera(SizeOverride::default());
+    let (image, _) = cpu.render(&cam, &|_| {});
+    assert_clean(&image, name, "CPU FIV frame");
+    if let Some(ctx) = gpu() {
+        let (gpu_image, _) = GpuFivRenderer::new(&ctx, &cpu)
+            .unwrap()
+            .render(&cam)
+            .unwrap();
+        assert_clean(&gpu_image, name, "GPU FIV frame");
+        // Where rasterization and ray casting see the same surface the twins agree (see
+        // tests/gpu_render.rs); here only the frame-wide error is bounded.
+        match nrmse(&image, &gpu_image) {
+            Ok(e) => assert!(e < 0.02, "{name}: GPU vs CPU NRMSE {e}"),
+            // A constant frame (an all-zero map): the twins must match exactly.
+            Err(_) => assert_eq!(image.pixels, gpu_image.pixels, "{name}: GPU vs CPU"),
+        }
+    }
+    image
+}
+
+/// NRMSE of the scene's own settings, with `change` applied.
+fn error(l: &Loaded, name: &str, change: impl Fn(&mut FivDesc)) -> f64 {
+    let mut settings = l.prepared.scene.desc.fiv.clone();
+    change(&mut settings);
+    let e = nrmse(&l.gt, &render(l, name, &settings)).unwrap();
+    eprintln!("{name} {settings:?}: NRMSE {e:.4}");
+    e
+}
+
+#[test]
+fn point_light() {
+    // One lit texel: binary visibility interpolated over grid corners gives a blurred shadow
+    // edge. Measured 0.042 (thesis, bunny at 256x129x30: 0.1).
+    let l = load("point_light");
+    let e = error(&l, "point_light", |_| {});
+    assert!(e < 0.055, "NRMSE {e}");
+}
+
+#[test]
+fn sun_like_map() {
+    // Measured 0.030.
+    let l = load("sun");
+    let e = error(&l, "sun", |_| {});
+    assert!(e < 0.04, "NRMSE {e}");
+}
+
+#[test]
+fn partial_occluder_raw_dot_and_cap_clip() {
+    let l = load("straddle");
+    let raw = error(&l, "straddle", |s| s.partial = PartialMode::RawDot);
+    let clip = error(&l, "straddle", |s| s.partial = PartialMode::CapClip);
+    // Measured RawDot 0.0049, CapClip 0.0118. Under this overcast sky the light blocked below
+    // the receivers' horizon is the dark ground's, but CapClip models the blocked light as
+    // uniform over the bounding cap (§1.8), so it adds back too much and over-darkens the contact
+    // ring: the reverse of the Kerner map's bright surroundings, where CapClip is 5× better
+    // (tests/fiv_render.rs). Both stay bounded and non-negative.
+    assert!(raw < 0.0065, "RawDot NRMSE {raw}");
+    assert!(clip < 0.015, "CapClip NRMSE {clip}");
+}
+
+fn overlap_modes(name: &str, bounds: [f64; 3]) -> [f64; 3] {
+    let l = load(name);
+    let modes = [
+        OverlapMode::None,
+        OverlapMode::CapOverlap,
+        OverlapMode::Multiplicative,
+    ];
+    let errors = modes.map(|m| error(&l, name, |s| s.overlap = m));
+    for ((m, e), b) in modes.iter().zip(errors).zip(bounds) {
+        assert!(e < b, "{name} {m:?}: NRMSE {e} (bound {b})");
+    }
+    errors
+}
+
+#[test]
+fn two_overlapping_occluders_every_mode() {
+    // Measured None 0.020, CapOverlap 0.013, Multiplicative 0.014.
+    let [none, cap, _] = overlap_modes("overlap2", [0.025, 0.016, 0.018]);
+    assert!(cap < none, "CapOverlap {cap} vs None {none}");
+}
+
+#[test]
+fn five_overlapping_occluders_under_a_sun_every_mode() {
+    // Measured None 0.052, CapOverlap 0.037, Multiplicative 0.043. Subtracting every occluder's
+    // share of the same sun double-counts it; the corrections keep the shadow from going black.
+    let [none, cap, _] = overlap_modes("overlap5", [0.065, 0.046, 0.054]);
+    assert!(cap < none, "CapOverlap {cap} vs None {none}");
+}
+
+#[test]
+fn receiver_inside_rho_min() {
+    // The ground in the torus's hole is closer to the grid's centre than ρ_min: lookups clamp
+    // to the first shell. Measured 0.026.
+    let l = load("contact");
+    let e = error(&l, "contact", |_| {});
+    assert!(e < 0.033, "NRMSE {e}");
+}
+
+#[test]
+fn receiver_beyond_rho_max_has_no_ring() {
+    let l = load("far_field");
+    let frame = render(&l, "far_field", &l.prepared.scene.desc.fiv);
+    let e = nrmse(&l.gt, &frame).unwrap();
+    // Measured 0.0039.
+    assert!(e < 0.005, "NRMSE {e}");
+    // Where the grid stops (ρ = ρ_max = 8 R = 1.2 from the centre) neighbouring ground pixels
+    // must step no more than the ground truth does there: no ring. Ground points come from the
+    // camera rays meeting y = 0.
+    let cam = l.prepared.camera(SizeOverride::default());
+    let centre = Vec3::new(0.0, 0.35, 0.0);
+    let rho_max = 8.0 * 0.15;
+    let rho = |x: usize, y: usize| {
+        let d = cam.ray_direction(x as f32 + 0.5, y as f32 + 0.5);
+        (d.y < 0.0).then(|| (cam.origin + d * (-cam.origin.y / d.y) - centre).length())
+    };
+    let lum =
+        |img: &HdrImage, x: usize, y: usize| img.pixels[y * cam.width + x].element_sum() / 3.0;
+    let (mut worst, mut pairs) = (0.0f32, 0);
+    for y in 0..cam.height {
+        for x in 0..cam.width - 1 {
+            let (Some(a), Some(b)) = (rho(x, y), rho(x + 1, y)) else {
+                continue;
+            };
+            if (a - rho_max) * (b - rho_max) > 0.0 {
+                continue;
+            }
+            let step = |img: &HdrImage| (lum(img, x + 1, y) - lum(img, x, y)).abs();
+            let value = lum(&l.gt, x, y);
+            // Only where the ground truth itself is smooth (not across the sphere's outline).
+            if step(&l.gt) > 0.01 * value {
+                continue;
+            }
+            worst = worst.max((step(&frame) - step(&l.gt)) / value);
+            pairs += 1;
+        }
+    }
+    assert!(pairs > 20, "only {pairs} pixel pairs straddle ρ_max");
+    // Measured 0.0008 with the fade; a hard cut-off at ρ_max steps 0.0041 here.
+    eprintln!("far_field: worst extra step across ρ_max {worst:.4} over {pairs} pairs");
+    assert!(
+        worst < 0.002,
+        "a ring at ρ_max: extra step {worst} of the pixel value"
+    );
+}
+
+#[test]
+fn thin_two_sided_card() {
+    // A zero-thickness card: its self-shadow FIVs see the card's other side and miss the lower
+    // hemisphere, so it is too dark (algorithms.md §1.10). Measured 0.076.
+    let l = load("thin");
+    let e = error(&l, "thin", |_| {});
+    assert!(e < 0.095, "NRMSE {e}");
+}
+
+#[test]
+fn open_mesh() {
+    // The inside of an open bowl: the outside's self-shadow FIVs do not fit it (black where the
+    // ground truth is lit) and the grid's inside test has no inside. Measured 0.136.
+    let l = load("open_mesh");
+    let e = error(&l, "open_mesh", |_| {});
+    assert!(e < 0.17, "NRMSE {e}");
+}
+
+#[test]
+fn occluder_rotated_against_the_map() {
+    // The grid baked unrotated turns with the box, so the sun shadow turns with it (§1.7's
+    // documented approximation). Measured 0.149.
+    let l = load("rotated");
+    let e = error(&l, "rotated", |_| {});
+    assert!(e < 0.18, "NRMSE {e}");
+}
+
+#[test]
+fn zero_area_mesh_is_refused_with_its_name() {
+    let scene = load_scene(&scene("zero_area")).unwrap();
+    let err = prepare(scene, Some(cache()))
+        .err()
+        .expect("a zero-area mesh must be refused");
+    let text = err.to_string();
+    assert!(text.contains("meshes/degenerate.obj"), "{text}");
+    assert!(
+        text.contains("all 3 triangles are degenerate (zero area)"),
+        "{text}"
+    );
+}
+
+#[test]
+fn all_zero_map_renders_exactly_zero() {
+    let l = load("zero_env");
+    assert!(l.gt.pixels.iter().all(|c| *c == Vec3::ZERO));
+    let frame = render(&l, "zero_env", &l.prepared.scene.desc.fiv);
+    assert!(frame.pixels.iter().all(|c| *c == Vec3::ZERO));
+    // NRMSE is undefined against a constant reference, and says so.
+    assert_eq!(
+        nrmse(&l.gt, &frame).unwrap_err(),
+        "the reference image is constant: NRMSE is undefined"
+    );
+}
+
+#[test]
+fn map_with_nan_inf_and_negative_texels() {
+    let l = load("bad_env");
+    let warning = l.prepared.warnings.join("\n");
+    assert!(
+        warning.contains("153 negative, 150 NaN and 101 infinite channel values clamped to 0"),
+        "{warning}"
+    );
+    // Measured 0.0018: what is left is a smooth sky.
+    let e = error(&l, "bad_env", |_| {});
+    assert!(e < 0.0025, "NRMSE {e}");
+}
+
+#[test]
+fn all_zero_photograph_through_every_tone_mapper() {
+    use fiv::tonemap::{tonemap, Operator, TonemapParams};
+    let map = fiv::import::read_hdr_image(&scenes().join("stability/black.exr")).unwrap();
+    let image = HdrImage {
+        width: map.width,
+        height: map.height,
+        pixels: map.texels,
+    };
+    let gpu = gpu();
+    let mapper = gpu
+        .as_ref()
+        .map(|c| fiv::tonemap::gpu::GpuTonemapper::new(c).unwrap());
+    for op in [Operator::Global, Operator::Local, Operator::Selective] {
+        let p = TonemapParams {
+            operator: op,
+            ..TonemapParams::default()
+        };
+        let cpu = tonemap(&image, &p).display;
+        assert!(
+            cpu.pixels.iter().all(|c| *c == Vec3::ZERO),
+            "{op:?} on the CPU"
+        );
+        if let Some(m) = &mapper {
+            let g = m.tonemap(&image, &p).unwrap().display;
+            assert!(
+                g.pixels.iter().all(|c| *c == Vec3::ZERO),
+                "{op:?} on the GPU"
+            );
+        }
+    }
+}
