@@ -103,8 +103,9 @@ fn main() {
         let hit = Instant::now();
         let fresh = fiv::assets::AssetCache::open(cache.path()).expect("cache");
         let imported = fiv::pipeline::import_scene(scene()).expect("import");
-        let reports = fiv::pipeline::bake_scene(&imported, &fresh, &mut Default::default(), &())
-            .expect("bake");
+        let (reports, _) =
+            fiv::pipeline::bake_scene(&imported, &fresh, &mut Default::default(), &())
+                .expect("bake");
         let hit_s = hit.elapsed().as_secs_f64();
         assert!(reports
             .iter()

@@ -20,6 +20,7 @@ pub mod raycast;
 pub mod render;
 pub mod scene;
 pub mod shading;
+pub mod study;
 pub mod tonemap;
 pub mod viewer;
 pub mod watch;

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use commands::{bake, inspect, render, tonemap, watch};
+use commands::{bake, inspect, render, study, tonemap, watch};
 use fiv::cache::Cache;
 use fiv::pipeline::SizeOverride;
 use fiv::scene::TonemapDesc;
@@ -67,6 +67,26 @@ pub(crate) enum Command {
     },
     /// Tone-map an HDR image (.hdr/.exr) to an sRGB PNG, or every HDR image of a folder.
     Tonemap(TonemapArgs),
+    /// Speed against accuracy: sweep grid sizes, f32/f16 storage and the partial and overlap
+    /// modes; measure grid memory, bake time, CPU and GPU frame time and the error against the
+    /// ground truth (HDR NRMSE; NRMSE and FLIP after each tone mapper). Writes DIR/<scene>.csv,
+    /// DIR/<scene>.svg and .png (charts with Pareto fronts) and DIR/study.csv. Measured points
+    /// are kept in the cache: an interrupted study resumes.
+    Study {
+        /// Scene files (RON).
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(short, long, default_value = "renders/study")]
+        output: PathBuf,
+        /// Grid sizes to sweep, comma-separated (default: the five presets).
+        #[arg(long, value_delimiter = ',', value_parser = fiv::scene::GridSize::parse)]
+        grids: Option<Vec<fiv::scene::GridSize>>,
+        #[arg(long)]
+        width: Option<u32>,
+        #[arg(long)]
+        height: Option<u32>,
+    },
     /// Show a scene in a window and re-render it after every change to it, the files it
     /// references or the shaders; a bad edit is reported and the last good frame kept.
     ///
@@ -268,6 +288,23 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render::render(&args, &cache_dir, cli.backend.into(), cli.quiet),
         Command::Bake { scenes } => bake::bake(&scenes, &cache_dir, cli.quiet),
+        Command::Study {
+            scenes,
+            output,
+            grids,
+            width,
+            height,
+        } => study::study(
+            &study::StudyArgs {
+                scenes: &scenes,
+                output: &output,
+                grids,
+                size: SizeOverride { width, height },
+                quiet: cli.quiet,
+            },
+            &cache_dir,
+            cli.backend.into(),
+        ),
         Command::Cache { action } => bake::cache_command(action, &cache_dir),
         Command::Compare {
             scene,

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::assets::{AssetCache, AssetJob, AssetReport};
+use crate::assets::{AssetCache, AssetJob, AssetReport, Skipped};
 use crate::cache::{CacheError, CacheKey};
 use crate::env::{EnvLighting, EnvPlacement, Fiv};
 use crate::hdr::HdrImage;
@@ -113,9 +113,9 @@ impl ImportedScene {
                 None,
             )),
             Some(cache) => {
-                let jobs = cache.plan(&self.scene, &self.meshes)?;
+                let env_job = cache.env_job(&self.scene)?;
                 let (env, report) =
-                    cache.env_products(&jobs[0], self.map.clone(), self.placement(), n)?;
+                    cache.env_products(&env_job, self.map.clone(), self.placement(), n)?;
                 Ok((env, Some(report)))
             }
         }
@@ -207,6 +207,8 @@ pub struct FivAssets {
     pub grids: Vec<PlacedGrid>,
     pub self_fivs: Vec<Option<Arc<Vec<Fiv>>>>,
     pub reports: Vec<AssetReport>,
+    /// What was not baked because no receiver needs it.
+    pub skipped: Vec<Skipped>,
 }
 
 impl PreparedScene {
@@ -220,12 +222,13 @@ impl PreparedScene {
         let mut selves = std::collections::HashMap::new();
         let mut reports = Vec::new();
         let progress = |k: u64| observer.progress(k);
-        for job in assets.plan(&self.scene, &self.meshes)?.iter().skip(1) {
+        let plan = assets.plan(&self.scene, &self.meshes)?;
+        for job in plan.jobs.iter().skip(1) {
             let Some((m, shape)) = job.mesh else { continue };
             let tag = (m, shape.to_array().map(f32::to_bits));
             let mesh = &self.meshes[m];
             if job.kind == "occluder-grid" {
-                observer.start(job, self.scene.desc.fiv.grid.samples());
+                observer.start(job, job.units(0));
                 let (grid, report) =
                     assets.occluder_grid(job, mesh, &self.env, &self.scene, &progress)?;
                 observer.finish(&report);
@@ -269,6 +272,7 @@ impl PreparedScene {
             grids: placed,
             self_fivs,
             reports,
+            skipped: plan.skipped,
         })
     }
 
@@ -352,8 +356,9 @@ pub fn bake_scene(
     assets: &AssetCache,
     done: &mut HashSet<CacheKey>,
     observer: &dyn BakeObserver,
-) -> Result<Vec<AssetReport>, Error> {
-    let jobs = assets.plan(&imported.scene, &imported.meshes)?;
+) -> Result<(Vec<AssetReport>, Vec<Skipped>), Error> {
+    let plan = assets.plan(&imported.scene, &imported.meshes)?;
+    let jobs = &plan.jobs;
     let n = imported.scene.desc.environment.cube_size as usize;
     let mut reports = Vec::new();
     observer.start(&jobs[0], 1);
@@ -373,7 +378,7 @@ pub fn bake_scene(
         };
         let mesh = &imported.meshes[mesh_index];
         let report = if job.kind == "occluder-grid" {
-            observer.start(job, imported.scene.desc.fiv.grid.samples());
+            observer.start(job, job.units(0));
             assets
                 .occluder_grid(job, mesh, &env, &imported.scene, &progress)?
                 .1
@@ -387,5 +392,5 @@ pub fn bake_scene(
         done.insert(report.key);
         reports.push(report);
     }
-    Ok(reports)
+    Ok((reports, plan.skipped))
 }

@@ -37,7 +37,7 @@ fn scene_text(mesh: &str, grid: &str) -> String {
         r#"(version: 1,
             camera: (origin: (0, 1.5, 3), target: (0, 0.4, 0), width: 16, height: 12),
             environment: (path: "envmaps/sky.hdr", cube_size: 8),
-            fiv: (grid: "{grid}"),
+            fiv: (grid: "{grid}", bake_only_needed: false),
             objects: [
               (mesh: "{mesh}", scale: 0.5, translation: (0, 0.6, 0)),
               (mesh: "meshes/plane.obj", scale: 2, casts_shadows: false, self_shadows: false),
@@ -51,6 +51,7 @@ fn keys(assets: &AssetCache, scene: &Path) -> Vec<CacheKey> {
     assets
         .plan(&imported.scene, &imported.meshes)
         .unwrap()
+        .jobs
         .iter()
         .map(|j| j.recipe.key())
         .collect()
@@ -159,7 +160,9 @@ fn recipe_key_covers_baker_version_settings_and_inputs() {
 
 fn bake_with(assets: &AssetCache, scene: &Path) -> Vec<fiv::assets::AssetReport> {
     let imported = import_scene(load_scene(scene).unwrap()).unwrap();
-    fiv::pipeline::bake_scene(&imported, assets, &mut Default::default(), &()).unwrap()
+    fiv::pipeline::bake_scene(&imported, assets, &mut Default::default(), &())
+        .unwrap()
+        .0
 }
 
 fn reasons(reports: &[fiv::assets::AssetReport]) -> Vec<String> {
@@ -192,10 +195,16 @@ fn every_bake_says_why_and_damaged_entries_are_rebaked() {
         reasons(&bake_with(&assets, &scene))[1],
         "corrupt entry (checksum mismatch)"
     );
+    // The same payload again (the entry's text header records the new bake's time, so only
+    // that line may differ).
+    let payload = |bytes: &[u8]| {
+        let key = first[1].key;
+        fiv::cache::entry::decode(bytes, &key).unwrap().1.to_vec()
+    };
     assert_eq!(
-        std::fs::read(&grid_entry).unwrap(),
-        original,
-        "rebaked to the same bytes"
+        payload(&std::fs::read(&grid_entry).unwrap()),
+        payload(&original),
+        "rebaked to the same payload"
     );
     // A truncated file.
     std::fs::write(&grid_entry, &original[..original.len() / 2]).unwrap();

@@ -4,7 +4,9 @@
 mod common;
 
 use common::*;
-use fiv::scene::{load_scene, GridSize, OverlapMode, PartialMode, SceneError, SCENE_VERSION};
+use fiv::scene::{
+    load_scene, GridChoice, GridSize, OverlapMode, PartialMode, SceneError, SCENE_VERSION,
+};
 use std::path::Path;
 
 const ENV: &str = "envmaps/sky.exr";
@@ -56,7 +58,8 @@ fn minimal_scene_gets_defaults() {
     assert_eq!(o.albedo, glam::Vec3::splat(0.8));
     assert!(!o.two_sided && o.casts_shadows && o.self_shadows);
     assert_eq!(o.transform, glam::Affine3A::IDENTITY);
-    assert_eq!(s.desc.fiv.grid, GridSize::DEFAULT);
+    assert_eq!(s.desc.fiv.grid, GridChoice::Fixed(GridSize::DEFAULT));
+    assert!(s.desc.fiv.bake_only_needed);
     assert_eq!(
         (s.desc.fiv.partial, s.desc.fiv.overlap),
         (PartialMode::CapClip, OverlapMode::CapOverlap)
@@ -198,11 +201,51 @@ fn out_of_range_values_are_located() {
             p.display()
         )
     );
+    for (grid, message) in [
+        (
+            "Auto(max_nrmse: -1)",
+            "Auto's max_nrmse must be positive, found -1",
+        ),
+        (
+            "Auto(max_error: 0.1)",
+            "unknown field `max_error` of Auto, expected `max_nrmse`",
+        ),
+        (
+            "Auto()",
+            "Expected a grid size such as \"64x33x30\" or Auto(max_nrmse: 0.01)",
+        ),
+    ] {
+        let text = format!(
+            "(version: 1, camera: (origin: (0, 1, 3), target: (0, 0, 0)), environment: (path: \"{ENV}\"),\n fiv: (grid: {grid}))"
+        );
+        let (e, _) = error_of(dir.path(), &text);
+        assert!(e.contains(".ron:2:") && e.contains(message), "{grid}: {e}");
+    }
     let text = format!(
         "(version: 1, camera: (origin: (0, 1, 3), target: (0, 0, 0)), environment: (path: \"{ENV}\"),\n objects: [(mesh: \"meshes/plane.obj\", albedo: (1.5, 0, 0))])"
     );
     let (e, _) = error_of(dir.path(), &text);
     assert!(e.ends_with("field `albedo`: expected an RGB albedo with each channel in [0, 1], found [1.5, 0.0, 0.0]"), "{e}");
+}
+
+#[test]
+fn auto_grid_reads_and_writes_back() {
+    let dir = scene_dir();
+    let p = write(
+        dir.path(),
+        "scene.ron",
+        &format!(
+            r#"(version: 1, camera: (origin: (0, 1, 3), target: (0, 0, 0)), environment: (path: "{ENV}"),
+               fiv: (grid: Auto(max_nrmse: 0.004), bake_only_needed: false))"#
+        ),
+    );
+    let s = load_scene(&p).unwrap();
+    assert_eq!(s.desc.fiv.grid, GridChoice::Auto { max_nrmse: 0.004 });
+    assert!(!s.desc.fiv.bake_only_needed);
+    assert_eq!(s.desc.fiv.grid.to_string(), "Auto(max_nrmse: 0.004)");
+    let text = ron::to_string(&s.desc.fiv).unwrap();
+    let back: fiv::scene::FivDesc = ron::from_str(&text).unwrap();
+    assert_eq!(back, s.desc.fiv, "{text}");
 }
 
 #[test]

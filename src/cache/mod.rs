@@ -233,10 +233,20 @@ impl Cache {
 
     /// The payload stored under `recipe`'s key, or why there is none usable.
     pub fn get(&self, recipe: &Recipe, identity: &str) -> Result<Vec<u8>, MissReason> {
+        self.get_with_meta(recipe, identity)
+            .map(|(_, payload)| payload)
+    }
+
+    /// As [`Cache::get`], with the entry's metadata text (what `put` was given as `meta`).
+    pub fn get_with_meta(
+        &self,
+        recipe: &Recipe,
+        identity: &str,
+    ) -> Result<(String, Vec<u8>), MissReason> {
         let key = recipe.key();
         match std::fs::read(self.entry_path(&key)) {
             Ok(bytes) => match entry::decode(&bytes, &key) {
-                Ok((_, payload)) => Ok(payload.to_vec()),
+                Ok((meta, payload)) => Ok((meta.to_string(), payload.to_vec())),
                 Err(problem) => Err(MissReason::Unusable(problem)),
             },
             Err(_) => Err(match std::fs::read_to_string(self.index_path(identity)) {

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Result};
 
-use super::progress::{bars, format_bytes};
+use super::progress::{bars, describe_skipped, format_bytes};
 use crate::CacheAction;
 use fiv::assets::{AssetCache, Outcome};
 use fiv::cache::{Cache, CacheKey};
@@ -30,7 +30,10 @@ pub(crate) fn bake(scenes: &[PathBuf], cache_dir: &Path, quiet: bool) -> Result<
                 bake_scene(&imported, &assets, &mut done, &observer)
             });
         match result {
-            Ok(reports) => {
+            Ok((reports, skipped)) => {
+                for s in &skipped {
+                    println!("{}", describe_skipped(s));
+                }
                 for r in reports {
                     bytes_total += r.bytes;
                     match r.outcome {
@@ -135,8 +138,12 @@ pub(crate) fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()>
             let mut keep: std::collections::HashSet<CacheKey> = std::collections::HashSet::new();
             for scene_path in &scenes {
                 let imported = import_scene(load_scene(scene_path)?)?;
-                for job in assets.plan(&imported.scene, &imported.meshes)? {
+                for job in assets.plan(&imported.scene, &imported.meshes)?.jobs {
                     keep.insert(job.recipe.key());
+                    // An `Auto` grid keeps its choice and every candidate it may have baked.
+                    for c in job.auto.iter().flat_map(|a| a.candidates.iter()) {
+                        keep.insert(c.recipe.key());
+                    }
                 }
             }
             let removed = cache.gc(&keep)?;

@@ -2,7 +2,7 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use fiv::assets::{AssetJob, AssetReport, Outcome};
+use fiv::assets::{AssetJob, AssetReport, Outcome, Skipped};
 use fiv::pipeline::BakeObserver;
 
 pub(crate) fn row_bar(quiet: bool, rows: usize, message: String) -> ProgressBar {
@@ -60,6 +60,16 @@ pub(crate) fn describe(report: &AssetReport) -> String {
             )
         }
     }
+}
+
+/// `skipped <what> (<size> not baked): <why>`.
+pub(crate) fn describe_skipped(s: &Skipped) -> String {
+    format!(
+        "skipped {} ({} not baked): {}",
+        s.what,
+        format_bytes(s.bytes),
+        s.why
+    )
 }
 
 pub(crate) fn format_bytes(b: u64) -> String {

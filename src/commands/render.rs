@@ -6,7 +6,7 @@ use anyhow::{bail, Result};
 
 use super::batch;
 use super::device::LazyDevice;
-use super::progress::{bars, describe, row_bar, scene_bar};
+use super::progress::{bars, describe, describe_skipped, row_bar, scene_bar};
 use crate::{Method, RenderArgs};
 use fiv::assets::{AssetCache, Outcome};
 use fiv::pipeline::{prepare, write_frame, SizeOverride};
@@ -139,6 +139,11 @@ pub(crate) fn render_one(
         }
         Method::Fiv => {
             let fiv = prepared.fiv_assets(assets, &bars(quiet))?;
+            if !quiet {
+                for s in &fiv.skipped {
+                    eprintln!("{}", describe_skipped(s));
+                }
+            }
             let device = device.get()?;
             let bar = row_bar(
                 quiet,
@@ -198,7 +203,7 @@ pub(crate) fn compare(
     let assets = AssetCache::open(cache_dir)?;
     let mut scene = load_scene(scene_path)?;
     if let Some(g) = grid {
-        scene.desc.fiv.grid = g;
+        scene.desc.fiv.grid = fiv::scene::GridChoice::Fixed(g);
     }
     let prepared = prepare(scene, Some(&assets))?;
     for w in &prepared.warnings {

@@ -138,9 +138,14 @@ impl<'de> Deserialize<'de> for Scale {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FivDesc {
-    /// A preset or explicit size, written `"θxφxρ"`, e.g. `"64x33x30"`.
-    #[serde(deserialize_with = "grid_size")]
-    pub grid: GridSize,
+    /// A preset or explicit size, written `"θxφxρ"`, e.g. `"64x33x30"`; or
+    /// `Auto(max_nrmse: X)`: per occluder and map, the smallest preset whose estimated error at
+    /// the receivers is at most X.
+    pub grid: GridChoice,
+    /// Bake only what some receiver can use: no grid for an occluder whose `ρ_max` sphere
+    /// touches no other object, no radial shells past the farthest receiver, no self-shadow
+    /// FIVs for convex one-sided meshes. `false` bakes every grid in full (to measure the saving).
+    pub bake_only_needed: bool,
     pub partial: PartialMode,
     pub overlap: OverlapMode,
     pub spacing: RadialSpacing,
@@ -150,7 +155,8 @@ pub struct FivDesc {
 impl Default for FivDesc {
     fn default() -> Self {
         FivDesc {
-            grid: GridSize::DEFAULT,
+            grid: GridChoice::Fixed(GridSize::DEFAULT),
+            bake_only_needed: true,
             partial: PartialMode::CapClip,
             overlap: OverlapMode::CapOverlap,
             spacing: RadialSpacing::Geometric,
@@ -431,7 +437,102 @@ fn scales<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
         "a number of scales from 2 to 12",
     )
 }
-fn grid_size<'de, D: Deserializer<'de>>(d: D) -> Result<GridSize, D::Error> {
-    let s = String::deserialize(d)?;
-    GridSize::parse(&s).map_err(serde::de::Error::custom)
+/// `fiv.grid`: a fixed size or an error target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GridChoice {
+    Fixed(GridSize),
+    Auto { max_nrmse: f32 },
+}
+
+impl GridChoice {
+    /// The fixed size, if it is one.
+    pub fn fixed(&self) -> Option<GridSize> {
+        match self {
+            GridChoice::Fixed(g) => Some(*g),
+            GridChoice::Auto { .. } => None,
+        }
+    }
+}
+
+impl std::fmt::Display for GridChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GridChoice::Fixed(g) => write!(f, "{g}"),
+            GridChoice::Auto { max_nrmse } => write!(f, "Auto(max_nrmse: {max_nrmse})"),
+        }
+    }
+}
+
+impl Serialize for GridChoice {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            GridChoice::Fixed(g) => g.serialize(s),
+            GridChoice::Auto { max_nrmse } => {
+                use serde::ser::SerializeStructVariant;
+                let mut v = s.serialize_struct_variant("GridChoice", 1, "Auto", 1)?;
+                v.serialize_field("max_nrmse", max_nrmse)?;
+                v.end()
+            }
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for GridChoice {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<GridChoice, D::Error> {
+        struct Choice;
+        const EXPECTED: &str = "a grid size such as \"64x33x30\" or Auto(max_nrmse: 0.01)";
+        fn target<E: serde::de::Error>(v: f64) -> Result<GridChoice, E> {
+            if v.is_finite() && v > 0.0 {
+                Ok(GridChoice::Auto {
+                    max_nrmse: v as f32,
+                })
+            } else {
+                Err(E::custom(format!(
+                    "Auto's max_nrmse must be positive, found {v}"
+                )))
+            }
+        }
+        impl<'de> serde::de::Visitor<'de> for Choice {
+            type Value = GridChoice;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(EXPECTED)
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<GridChoice, E> {
+                GridSize::parse(v).map(GridChoice::Fixed).map_err(E::custom)
+            }
+            // RON reads `Auto(max_nrmse: X)` as a named struct when the type is not known.
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<GridChoice, A::Error> {
+                let mut value = None;
+                while let Some(key) = map.next_key::<String>()? {
+                    if key != "max_nrmse" {
+                        return Err(serde::de::Error::custom(format!(
+                            "unknown field `{key}` of Auto, expected `max_nrmse`"
+                        )));
+                    }
+                    value = Some(map.next_value::<f64>()?);
+                }
+                match value {
+                    Some(v) => target(v),
+                    None => Err(serde::de::Error::custom("Auto needs `max_nrmse`")),
+                }
+            }
+            fn visit_enum<A: serde::de::EnumAccess<'de>>(
+                self,
+                data: A,
+            ) -> Result<GridChoice, A::Error> {
+                use serde::de::VariantAccess;
+                let (name, variant): (String, _) = data.variant()?;
+                if name != "Auto" {
+                    return Err(serde::de::Error::custom(format!(
+                        "expected {EXPECTED}, found {name}"
+                    )));
+                }
+                variant.struct_variant(&["max_nrmse"], self)
+            }
+        }
+        d.deserialize_any(Choice)
+    }
 }

@@ -1,0 +1,563 @@
+//! The incremental asset pipeline: what a scene needs baked (environment products, occluder
+//! grids, self-shadow FIVs), each fetched from the content-addressed [`Cache`] or baked and
+//! stored, with the reason it was baked.
+//!
+//! Grids are baked in the occluder's own frame, unrotated, under the environment in the scene's
+//! orientation. Translation and uniform scale are exact at lookup; non-uniform scale is baked in
+//! (it is part of the key); rotation reuses the unrotated grid, which amounts to rotating the sky
+//! with the object (algorithms.md §1.7) — so every instance of a mesh shares one grid.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use glam::Vec3;
+
+use crate::bake::codec::{self, Reader, Writer};
+use crate::bake::{
+    bake_occluder_grid, bake_self_shadow, storage_bytes, BakeStats, FivGrid, GridSpec, Occluder,
+};
+use crate::cache::{hash_file, Cache, CacheError, CacheKey, MissReason, Recipe};
+use crate::env::{EnvLighting, EnvPlacement, Fiv};
+use crate::import::{LatLongMap, Mesh};
+use crate::scene::{GridChoice, GridSize, ResolvedScene, Storage};
+
+mod auto_grid;
+pub mod needs;
+
+pub use auto_grid::{AutoChoice, AutoGrid};
+
+/// Bumped whenever a baker's output changes for the same inputs and settings.
+pub const ENV_PRODUCTS_VERSION: u32 = 1;
+pub const OCCLUDER_GRID_VERSION: u32 = 1;
+pub const SELF_SHADOW_VERSION: u32 = 1;
+
+/// What happened to one asset.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    Reused,
+    Baked {
+        reason: MissReason,
+        stats: BakeStats,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct AssetReport {
+    pub kind: &'static str,
+    /// Human-readable: what the asset is for.
+    pub name: String,
+    pub key: CacheKey,
+    pub outcome: Outcome,
+    /// Size of the stored payload.
+    pub bytes: u64,
+    /// Seconds the bake took: now, or when the reused entry was made (entries record it); for
+    /// an `Auto` grid chosen now, every candidate's.
+    pub bake_seconds: Option<f64>,
+    /// What `Auto` chose, for an `Auto` grid.
+    pub auto: Option<AutoChoice>,
+}
+
+/// The part of an object's scale a grid cannot factor out: `Vec3::ONE` for a uniform positive
+/// scale, else the scale divided by its largest magnitude.
+pub fn shape_of(scale: Vec3) -> Vec3 {
+    if scale.x > 0.0 && scale.x == scale.y && scale.y == scale.z {
+        Vec3::ONE
+    } else {
+        scale / scale.abs().max_element()
+    }
+}
+
+/// One asset a scene needs.
+#[derive(Debug, Clone)]
+pub struct AssetJob {
+    pub kind: &'static str,
+    pub name: String,
+    pub identity: String,
+    pub recipe: Recipe,
+    /// Index into the scene's meshes and the baked shape, for grids and self-shadow FIVs.
+    pub mesh: Option<(usize, Vec3)>,
+    /// Where a fixed grid's samples sit (radial shells past the receivers left out).
+    pub spec: Option<GridSpec>,
+    /// An `Auto` grid, chosen when fetched.
+    pub auto: Option<Box<AutoGrid>>,
+}
+
+impl AssetJob {
+    /// A fixed grid's size.
+    pub fn grid_size(&self) -> Option<GridSize> {
+        self.spec.map(|s| s.size)
+    }
+
+    /// Work units of the job's progress bar: samples of a grid (of every candidate of an
+    /// `Auto` one), vertices of self-shadow FIVs (given by the caller), 1 otherwise.
+    pub fn units(&self, vertices: usize) -> u64 {
+        match (&self.spec, &self.auto) {
+            (Some(s), _) => s.size.samples(),
+            (None, Some(a)) => a
+                .candidates
+                .iter()
+                .filter_map(|c| c.grid_size())
+                .map(|g| g.samples())
+                .sum(),
+            _ if self.kind == "self-shadow" => vertices as u64,
+            _ => 1,
+        }
+    }
+}
+
+/// What a scene needs, and what it does not.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub jobs: Vec<AssetJob>,
+    pub skipped: Vec<Skipped>,
+}
+
+/// An asset left out because no receiver would use it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skipped {
+    pub what: String,
+    pub why: String,
+    /// Data not baked: bytes at the scene's storage, and grid samples or vertices.
+    pub bytes: u64,
+    pub samples: u64,
+}
+
+/// Probe points per occluder for `Auto`'s estimate.
+const AUTO_PROBES: usize = 192;
+
+/// The cache plus memoised file hashes (each input file is hashed once per run).
+pub struct AssetCache {
+    pub cache: Cache,
+    hashes: Mutex<HashMap<PathBuf, [u8; 32]>>,
+}
+
+impl AssetCache {
+    pub fn open(dir: &Path) -> Result<AssetCache, CacheError> {
+        Ok(AssetCache {
+            cache: Cache::open(dir)?,
+            hashes: Mutex::new(HashMap::new()),
+        })
+    }
+
+    fn hash(&self, path: &Path) -> Result<[u8; 32], CacheError> {
+        if let Some(h) = self.hashes.lock().expect("hash memo").get(path) {
+            return Ok(*h);
+        }
+        let h = hash_file(path)?;
+        self.hashes
+            .lock()
+            .expect("hash memo")
+            .insert(path.to_path_buf(), h);
+        Ok(h)
+    }
+
+    fn env_settings(scene: &ResolvedScene) -> String {
+        let e = &scene.desc.environment;
+        format!(
+            "rotation_y={} intensity={} cube={}",
+            e.rotation_y, e.intensity, e.cube_size
+        )
+    }
+
+    /// The environment products a scene needs (cube map, `E(N)`, `FIV_tot`).
+    pub fn env_job(&self, scene: &ResolvedScene) -> Result<AssetJob, CacheError> {
+        let env_settings = Self::env_settings(scene);
+        Ok(AssetJob {
+            kind: "env-products",
+            name: format!(
+                "environment products of {} ({env_settings})",
+                file_name(&scene.environment)
+            ),
+            identity: format!(
+                "env-products env={} {env_settings}",
+                scene.environment.display()
+            ),
+            recipe: Recipe {
+                baker: "env-products",
+                version: ENV_PRODUCTS_VERSION,
+                settings: env_settings,
+                inputs: vec![("env".into(), self.hash(&scene.environment)?)],
+            },
+            mesh: None,
+            spec: None,
+            auto: None,
+        })
+    }
+
+    /// Everything `scene` needs, deduplicated across instances: the environment products first,
+    /// then grids and self-shadow FIVs, and what was left out because no receiver needs it (see
+    /// [`needs`]). `meshes` are its imported meshes (their source files are inputs of the grids).
+    pub fn plan(&self, scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Result<Plan, CacheError> {
+        let env_hash = self.hash(&scene.environment)?;
+        let env_settings = Self::env_settings(scene);
+        let env_name = file_name(&scene.environment);
+        let mut jobs = vec![self.env_job(scene)?];
+        let mut skipped = Vec::new();
+        let fiv = &scene.desc.fiv;
+        let only_needed = fiv.bake_only_needed;
+        let bounds = needs::object_bounds(scene, meshes);
+        let mut seen: Vec<(&'static str, usize, [u32; 3])> = Vec::new();
+        for o in &scene.objects {
+            let shape = shape_of(o.scale);
+            let mesh_name = file_name(&scene.meshes[o.mesh]);
+            for kind in ["occluder-grid", "self-shadow"] {
+                let on = if kind == "occluder-grid" {
+                    o.casts_shadows
+                } else {
+                    o.self_shadows
+                };
+                let tag = (kind, o.mesh, shape.to_array().map(f32::to_bits));
+                if !on || seen.contains(&tag) {
+                    continue;
+                }
+                seen.push(tag);
+                let mut inputs = vec![("env".to_string(), env_hash)];
+                for (n, file) in meshes[o.mesh].source_files.iter().enumerate() {
+                    let role = if n == 0 {
+                        "mesh".to_string()
+                    } else {
+                        format!("mesh sidecar {n}")
+                    };
+                    inputs.push((role, self.hash(file)?));
+                }
+                let identity = format!(
+                    "{kind} mesh={} env={} shape={:?}",
+                    scene.meshes[o.mesh].display(),
+                    scene.environment.display(),
+                    shape.to_array()
+                );
+                let mesh = Some((o.mesh, shape));
+                if kind == "self-shadow" {
+                    // Instances of a mesh share its self-shadow data; a two-sided one shows its
+                    // concave side, so only meshes that are one-sided everywhere may skip.
+                    let one_sided = scene
+                        .objects
+                        .iter()
+                        .filter(|x| x.mesh == o.mesh && x.self_shadows)
+                        .all(|x| !x.two_sided);
+                    if only_needed && one_sided && needs::is_convex(&meshes[o.mesh]) {
+                        skipped.push(Skipped {
+                            what: format!("self-shadow FIVs of {mesh_name}"),
+                            why:
+                                "convex and one-sided: E(N) already is its self-shadowed irradiance"
+                                    .into(),
+                            bytes: meshes[o.mesh].positions.len() as u64
+                                * 9
+                                * storage_bytes(fiv.storage),
+                            samples: meshes[o.mesh].positions.len() as u64,
+                        });
+                        continue;
+                    }
+                    jobs.push(AssetJob {
+                        kind,
+                        name: format!("self-shadow FIVs of {mesh_name} under {env_name}"),
+                        identity,
+                        recipe: Recipe {
+                            baker: kind,
+                            version: SELF_SHADOW_VERSION,
+                            settings: format!(
+                                "storage={:?} shape={:?} env: {env_settings}",
+                                fiv.storage,
+                                shape.to_array()
+                            ),
+                            inputs,
+                        },
+                        mesh,
+                        spec: None,
+                        auto: None,
+                    });
+                    continue;
+                }
+                let receivers =
+                    needs::receivers(scene, meshes, &bounds, o.mesh, shape, AUTO_PROBES);
+                let full = |size: GridSize| GridSpec::new(size, fiv.spacing);
+                let spec_for = |size: GridSize| match (only_needed, receivers.reach) {
+                    (true, Some(reach)) => needs::truncated(full(size), reach),
+                    _ => full(size),
+                };
+                if only_needed && receivers.reach.is_none() {
+                    let size = fiv.grid.fixed().unwrap_or(GridSize::PRESETS[0]);
+                    skipped.push(Skipped {
+                        what: format!("{} occluder grid of {mesh_name}", fiv.grid),
+                        why: "no other object within its ρ_max sphere".into(),
+                        bytes: full(size).data_bytes(fiv.storage),
+                        samples: size.samples(),
+                    });
+                    continue;
+                }
+                let grid_job = |size: GridSize| {
+                    let spec = spec_for(size);
+                    AssetJob {
+                        kind,
+                        name: format!(
+                            "{} occluder grid of {mesh_name} under {env_name}",
+                            spec.size
+                        ),
+                        identity: identity.clone(),
+                        recipe: Recipe {
+                            baker: kind,
+                            version: OCCLUDER_GRID_VERSION,
+                            settings: format!(
+                                "{} storage={:?} shape={:?} env: {env_settings}",
+                                spec.canonical(),
+                                fiv.storage,
+                                shape.to_array()
+                            ),
+                            inputs: inputs.clone(),
+                        },
+                        mesh,
+                        spec: Some(spec),
+                        auto: None,
+                    }
+                };
+                let note_shells = |skipped: &mut Vec<Skipped>, size: GridSize| {
+                    let (f, t) = (full(size), spec_for(size));
+                    if t.size.rho < f.size.rho {
+                        skipped.push(Skipped {
+                            what: format!(
+                                "{} of {} radial shells of the {size} grid of {mesh_name}",
+                                f.size.rho - t.size.rho,
+                                f.size.rho
+                            ),
+                            why: format!(
+                                "no receiver beyond {:.2} R (ρ_max is {} R)",
+                                receivers.reach.unwrap_or(0.0),
+                                f.rho_max_factor
+                            ),
+                            bytes: f.data_bytes(fiv.storage) - t.data_bytes(fiv.storage),
+                            samples: f.size.samples() - t.size.samples(),
+                        });
+                    }
+                };
+                match fiv.grid {
+                    GridChoice::Fixed(size) => {
+                        note_shells(&mut skipped, size);
+                        jobs.push(grid_job(size));
+                    }
+                    GridChoice::Auto { max_nrmse } => {
+                        let candidates: Vec<AssetJob> =
+                            GridSize::PRESETS.iter().map(|&g| grid_job(g)).collect();
+                        let mut probe_hash = blake3::Hasher::new();
+                        for p in &receivers.probes {
+                            for v in [p.point, p.normal] {
+                                probe_hash.update(bytemuck::cast_slice(&v.to_array()));
+                            }
+                        }
+                        let choice = Recipe {
+                            baker: "grid-choice",
+                            version: auto_grid::GRID_CHOICE_VERSION,
+                            settings: format!(
+                                "max_nrmse={max_nrmse} partial={:?} candidates={} probes={} storage={:?} shape={:?} env: {env_settings}",
+                                fiv.partial,
+                                candidates.iter().map(|c| c.recipe.settings.clone()).collect::<Vec<_>>().join(";"),
+                                probe_hash.finalize().to_hex(),
+                                fiv.storage,
+                                shape.to_array()
+                            ),
+                            inputs: inputs.clone(),
+                        };
+                        jobs.push(AssetJob {
+                            kind,
+                            name: format!(
+                                "{} occluder grid of {mesh_name} under {env_name}",
+                                fiv.grid
+                            ),
+                            identity: format!("grid-choice {identity}"),
+                            recipe: choice.clone(),
+                            mesh,
+                            spec: None,
+                            auto: Some(Box::new(AutoGrid {
+                                max_nrmse,
+                                candidates,
+                                choice_identity: format!("grid-choice {identity}"),
+                                choice,
+                                probes: receivers.probes.clone(),
+                                partial: fiv.partial,
+                            })),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(Plan { jobs, skipped })
+    }
+
+    fn get_or_bake<T>(
+        &self,
+        job: &AssetJob,
+        decode: impl Fn(&[u8]) -> Result<T, String>,
+        bake: impl FnOnce() -> (T, Vec<u8>, BakeStats),
+    ) -> Result<(T, AssetReport), CacheError> {
+        let key = job.recipe.key();
+        let reason = match self.cache.get_with_meta(&job.recipe, &job.identity) {
+            Ok((meta, payload)) => match decode(&payload) {
+                Ok(value) => {
+                    self.cache.note(&job.recipe, &job.identity);
+                    let report = AssetReport {
+                        kind: job.kind,
+                        name: job.name.clone(),
+                        key,
+                        outcome: Outcome::Reused,
+                        bytes: payload.len() as u64,
+                        bake_seconds: meta
+                            .lines()
+                            .find_map(|l| l.strip_prefix("bake_seconds: "))
+                            .and_then(|v| v.parse().ok()),
+                        auto: None,
+                    };
+                    return Ok((value, report));
+                }
+                Err(why) => MissReason::Unusable(crate::cache::EntryProblem::Corrupt(format!(
+                    "payload: {why}"
+                ))),
+            },
+            Err(reason) => reason,
+        };
+        let (value, payload, stats) = bake();
+        let meta = format!(
+            "kind: {}\nfor: {}\nidentity: {}\nsettings: {}\nbake_seconds: {}\n",
+            job.kind, job.name, job.identity, job.recipe.settings, stats.seconds
+        );
+        self.cache
+            .put(&job.recipe, &job.identity, &meta, &payload)?;
+        let report = AssetReport {
+            kind: job.kind,
+            name: job.name.clone(),
+            key,
+            bake_seconds: Some(stats.seconds),
+            auto: None,
+            outcome: Outcome::Baked { reason, stats },
+            bytes: payload.len() as u64,
+        };
+        Ok((value, report))
+    }
+
+    /// The environment products (cube map, `E(N)`, `FIV_tot`) of a scene.
+    pub fn env_products(
+        &self,
+        job: &AssetJob,
+        map: Arc<LatLongMap>,
+        placement: EnvPlacement,
+        cube_size: usize,
+    ) -> Result<(EnvLighting, AssetReport), CacheError> {
+        let decode = |bytes: &[u8]| {
+            let mut r = Reader::new(bytes);
+            let radiance = r.cube()?;
+            let irradiance = r.cube()?;
+            let (total, _) = r.fivs(Some(1))?;
+            r.finish()?;
+            if radiance.n != cube_size {
+                return Err(format!(
+                    "cube size {} where {cube_size} was asked",
+                    radiance.n
+                ));
+            }
+            Ok(EnvLighting::from_parts(
+                radiance,
+                irradiance,
+                total[0],
+                map.clone(),
+                placement,
+            ))
+        };
+        self.get_or_bake(job, decode, || {
+            let start = std::time::Instant::now();
+            let env = EnvLighting::new(map.clone(), placement, cube_size);
+            let mut w = Writer::default();
+            w.cube(&env.radiance);
+            w.cube(&env.irradiance);
+            w.fivs(&[env.fiv_total], Storage::F32);
+            let stats = BakeStats {
+                seconds: start.elapsed().as_secs_f64(),
+                ..BakeStats::default()
+            };
+            (env, w.0, stats)
+        })
+    }
+
+    /// An occluder grid (`job.kind == "occluder-grid"`); an `Auto` one is chosen first.
+    pub fn occluder_grid(
+        &self,
+        job: &AssetJob,
+        mesh: &Arc<Mesh>,
+        env: &EnvLighting,
+        scene: &ResolvedScene,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(FivGrid, AssetReport), CacheError> {
+        let shape = job.mesh.map_or(Vec3::ONE, |(_, s)| s);
+        let storage = scene.desc.fiv.storage;
+        let fixed = |job: &AssetJob| {
+            let spec = job
+                .spec
+                .unwrap_or_else(|| GridSpec::new(GridSize::DEFAULT, scene.desc.fiv.spacing));
+            self.get_or_bake(
+                job,
+                |bytes| {
+                    let (grid, _) = codec::decode_grid(bytes)?;
+                    if grid.spec != spec {
+                        return Err("grid settings differ from the recipe's".into());
+                    }
+                    Ok(grid)
+                },
+                || {
+                    let occluder = Occluder::new(mesh.clone(), shape);
+                    let (grid, stats) = bake_occluder_grid(&occluder, env, spec, progress);
+                    let payload = codec::encode_grid(&grid, storage);
+                    // Hand back what the cache now holds, so a fresh bake and a reuse agree exactly.
+                    let grid = codec::decode_grid(&payload).map(|(g, _)| g).unwrap_or(grid);
+                    (grid, payload, stats)
+                },
+            )
+        };
+        match &job.auto {
+            Some(auto) => self.auto_grid(
+                auto,
+                job,
+                &fixed,
+                || Occluder::new(mesh.clone(), shape),
+                env,
+            ),
+            None => fixed(job),
+        }
+    }
+
+    /// Per-vertex self-shadow FIVs (`job.kind == "self-shadow"`).
+    pub fn self_shadow(
+        &self,
+        job: &AssetJob,
+        mesh: &Arc<Mesh>,
+        env: &EnvLighting,
+        scene: &ResolvedScene,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<Fiv>, AssetReport), CacheError> {
+        let storage = scene.desc.fiv.storage;
+        let shape = job.mesh.map_or(Vec3::ONE, |(_, s)| s);
+        let vertices = mesh.positions.len();
+        self.get_or_bake(
+            job,
+            |bytes| {
+                let mut r = Reader::new(bytes);
+                let (fivs, _) = r.fivs(Some(vertices))?;
+                r.finish()?;
+                Ok(fivs)
+            },
+            || {
+                let occluder = Occluder::new(mesh.clone(), shape);
+                let (fivs, stats) = bake_self_shadow(&occluder, env, progress);
+                let mut w = Writer::default();
+                w.fivs(&fivs, storage);
+                let mut r = Reader::new(&w.0);
+                let stored = r.fivs(Some(vertices)).map(|(f, _)| f).unwrap_or(fivs);
+                (stored, w.0, stats)
+            },
+        )
+    }
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}

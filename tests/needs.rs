@@ -1,0 +1,149 @@
+//! Modelling no more than a scene needs: grids nobody can see are not baked, nor shells past
+//! the farthest receiver, nor self-shadow data of convex meshes; `grid: Auto(..)` picks the
+//! smallest preset that meets its error target, and remembers the choice.
+
+mod common;
+
+use common::*;
+use fiv::assets::AssetCache;
+use fiv::hdr::HdrImage;
+use fiv::metrics::nrmse;
+use fiv::pipeline::{import_scene, prepare, SizeOverride};
+use fiv::render::cpu::GroundTruthOptions;
+use fiv::scene::load_scene;
+
+fn render(
+    path: &std::path::Path,
+    cache: &AssetCache,
+) -> (HdrImage, fiv::pipeline::FivAssets, HdrImage) {
+    let p = prepare(load_scene(path).unwrap(), Some(cache)).unwrap();
+    let fa = p.fiv_assets(cache, &()).unwrap();
+    let cam = p.camera(SizeOverride::default());
+    let (img, _) = p.render_fiv(&cam, &fa, &|_| {});
+    let (gt, _) = p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
+    (img, fa, gt)
+}
+
+#[test]
+fn an_occluder_that_reaches_nothing_gets_no_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = AssetCache::open(&dir.path().join("cache")).unwrap();
+    // The sphere floats 40 units away from the plane: its ρ_max sphere (8 R = 4) touches nothing.
+    let far = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (40, 0.8, 0), self_shadows: false),"#;
+    let path = sphere_scene(dir.path(), "kerner", far, r#"grid: "64x33x30""#);
+    let imported = import_scene(load_scene(&path).unwrap()).unwrap();
+    let plan = cache.plan(&imported.scene, &imported.meshes).unwrap();
+    assert!(plan.jobs.iter().all(|j| j.kind != "occluder-grid"));
+    let s = &plan.skipped[0];
+    assert_eq!(s.what, "64x33x30 occluder grid of sphere.obj");
+    assert_eq!(s.why, "no other object within its ρ_max sphere");
+    assert_eq!(s.bytes, 64 * 33 * 30 * 36);
+    let (skipping, fa, _) = render(&path, &cache);
+    assert!(fa.grids.is_empty());
+    // Baking it anyway changes no pixel.
+    let all = sphere_scene(
+        dir.path(),
+        "kerner",
+        far,
+        r#"grid: "64x33x30", bake_only_needed: false"#,
+    );
+    let (full, fa, _) = render(&all, &cache);
+    assert_eq!(fa.grids.len(), 1);
+    assert_eq!(skipping.pixels, full.pixels);
+}
+
+#[test]
+fn shells_past_the_farthest_receiver_are_not_baked() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = AssetCache::open(&dir.path().join("cache")).unwrap();
+    // A 6 × 6 plane under a sphere of radius 0.8: its corners are 5.4 R away, ρ_max is 8 R.
+    let big = r#"(mesh: "meshes/sphere.obj", scale: 0.8, translation: (0, 1.0, 0), self_shadows: false),"#;
+    let path = sphere_scene(dir.path(), "kerner", big, r#"grid: "64x33x30""#);
+    let (cut, fa, _) = render(&path, &cache);
+    let spec = fa.grids[0].grid.spec;
+    assert!(spec.size.rho < 30 && spec.rho_max_factor < 8.0, "{spec:?}");
+    let all = sphere_scene(
+        dir.path(),
+        "kerner",
+        big,
+        r#"grid: "64x33x30", bake_only_needed: false"#,
+    );
+    let (full, fa, _) = render(&all, &cache);
+    assert_eq!(fa.grids[0].grid.spec.size.rho, 30);
+    // The shells kept sit where the full grid's do, so receivers see the same values.
+    let e = nrmse(&full, &cut).unwrap();
+    assert!(e < 1e-5, "truncated vs full grid: NRMSE {e}");
+}
+
+#[test]
+fn convex_meshes_need_no_self_shadow_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = AssetCache::open(&dir.path().join("cache")).unwrap();
+    let objects = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0)),"#;
+    let path = sphere_scene(dir.path(), "kerner", objects, r#"grid: "64x33x30""#);
+    let (img, fa, gt) = render(&path, &cache);
+    assert!(fa.self_fivs.iter().all(Option::is_none));
+    assert!(fa
+        .skipped
+        .iter()
+        .any(|s| s.what == "self-shadow FIVs of sphere.obj"));
+    // E(N) is the convex sphere's self-shadowed irradiance: as close to the ground truth as the
+    // per-vertex FIVs were (0.0059 in tests/fiv_render.rs).
+    let e = nrmse(&gt, &img).unwrap();
+    assert!(e < 0.008, "NRMSE {e}");
+    // Two-sided, the same mesh shows its inside: the data is baked.
+    let two =
+        r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0), two_sided: true),"#;
+    let path = sphere_scene(dir.path(), "kerner", two, r#"grid: "64x33x30""#);
+    let (_, fa, _) = render(&path, &cache);
+    assert!(fa.self_fivs[0].is_some());
+}
+
+#[test]
+fn auto_grid_picks_the_smallest_preset_that_meets_the_target_and_remembers() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = AssetCache::open(&dir.path().join("cache")).unwrap();
+    let auto = |target: &str| {
+        sphere_scene(
+            dir.path(),
+            "kerner",
+            SPHERE,
+            &format!("grid: Auto(max_nrmse: {target})"),
+        )
+    };
+    // A loose target: the smallest preset already meets it.
+    let (_, fa, _) = render(&auto("0.5"), &cache);
+    let choice = fa
+        .reports
+        .iter()
+        .find_map(|r| r.auto.clone())
+        .expect("an Auto report");
+    assert_eq!(choice.grid.to_string(), "32x17x15");
+    assert!(choice.met && choice.tried.len() == 1);
+    // A tighter one: presets are tried in order until one meets it; each estimate is recorded.
+    let (_, fa, _) = render(&auto("0.004"), &cache);
+    let report = fa.reports.iter().find(|r| r.auto.is_some()).unwrap();
+    let choice = report.auto.clone().unwrap();
+    eprintln!("{}", report.name);
+    assert!(choice.tried.len() >= 2, "{choice:?}");
+    let (last, e) = *choice.tried.last().unwrap();
+    assert_eq!(last, choice.grid);
+    assert!(!choice.met || e <= 0.004);
+    for (g, e) in &choice.tried[..choice.tried.len() - 1] {
+        assert!(*e > 0.004, "{g} met the target ({e}) but was passed over");
+    }
+    assert!(
+        report.name.contains(&format!("chose {}", choice.grid)),
+        "{}",
+        report.name
+    );
+    // Again: the choice comes from the cache, nothing is tried or baked.
+    let (_, fa, _) = render(&auto("0.004"), &cache);
+    let again = fa.reports.iter().find_map(|r| r.auto.clone()).unwrap();
+    assert_eq!(again.grid, choice.grid);
+    assert!(again.tried.is_empty());
+    assert!(fa
+        .reports
+        .iter()
+        .all(|r| matches!(r.outcome, fiv::assets::Outcome::Reused)));
+}
