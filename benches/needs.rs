@@ -5,7 +5,7 @@
 //! NRMSE against the ground truth, grid and total data, bake time and what was skipped.
 //!
 //! `cargo bench --bench needs` (about 10 minutes on 2 cores), or
-//! `cargo bench --bench needs -- --target 0.004 --width 256 scenes/tiny.ron`.
+//! `cargo bench --bench needs -- --target 0.01 --width 256 scenes/tiny.ron` (default target 0.015).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -25,7 +25,7 @@ fn main() {
             .and_then(|i| args.get(i + 1))
             .map(String::as_str)
     };
-    let target: f32 = value("--target").map_or(0.005, |v| v.parse().expect("--target X"));
+    let target: f32 = value("--target").map_or(0.015, |v| v.parse().expect("--target X"));
     let width: u32 = value("--width").map_or(256, |v| v.parse().expect("--width W"));
     let mut scenes: Vec<PathBuf> = args
         .iter()

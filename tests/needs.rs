@@ -127,10 +127,22 @@ fn auto_grid_picks_the_smallest_preset_that_meets_the_target_and_remembers() {
     eprintln!("{}", report.name);
     assert!(choice.tried.len() >= 2, "{choice:?}");
     let (last, e) = *choice.tried.last().unwrap();
-    assert_eq!(last, choice.grid);
-    assert!(!choice.met || e <= 0.004);
-    for (g, e) in &choice.tried[..choice.tried.len() - 1] {
-        assert!(*e > 0.004, "{g} met the target ({e}) but was passed over");
+    if choice.met {
+        // Stopped at the first preset that met the target.
+        assert_eq!(last, choice.grid);
+        assert!(e <= 0.004);
+        for (g, e) in &choice.tried[..choice.tried.len() - 1] {
+            assert!(*e > 0.004, "{g} met the target ({e}) but was passed over");
+        }
+    } else {
+        // None did: every preset was tried and the lowest estimate kept.
+        assert_eq!(choice.tried.len(), 5);
+        let lowest = choice
+            .tried
+            .iter()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap();
+        assert_eq!((lowest.0, lowest.1), (choice.grid, choice.estimated_nrmse));
     }
     assert!(
         report.name.contains(&format!("chose {}", choice.grid)),

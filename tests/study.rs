@@ -55,7 +55,8 @@ fn sweeps_measures_resumes_and_draws() {
         }
         // --backend cpu: no GPU frame time, and the column says so by being empty.
         assert_eq!(r[col("gpu_frame_ms")], "");
-        // 36 B a sample in f32, 18 in f16 (one occluder grid).
+        // 36 B a sample in f32, 18 in f16 (one occluder grid), of the shells some receiver
+        // reaches: at most the nominal size, and most of it here.
         let samples: f64 = r[col("samples")].parse().unwrap();
         let mib: f64 = r[col("grid_mib")].parse().unwrap();
         let per_sample = if r[col("storage")] == "F32" {
@@ -63,11 +64,17 @@ fn sweeps_measures_resumes_and_draws() {
         } else {
             18.0
         };
-        assert!(
-            (mib * 1048576.0 - samples * per_sample).abs() < 1.0,
-            "{r:?}"
-        );
+        let nominal = samples * per_sample / 1048576.0;
+        assert!(mib <= nominal + 1e-9 && mib > 0.7 * nominal, "{r:?}");
     }
+    let mib = |grid: &str, storage: &str| -> f64 {
+        rows.iter()
+            .find(|r| r[col("grid")] == grid && r[col("storage")] == storage)
+            .unwrap()[col("grid_mib")]
+        .parse()
+        .unwrap()
+    };
+    assert!((mib("64x33x15", "F32") - 2.0 * mib("64x33x15", "F16")).abs() < 1e-5);
     // f16 rounding changes the image a little, never much.
     let err = |grid: &str, storage: &str, partial: &str| -> f64 {
         rows.iter()

@@ -5,8 +5,9 @@
 //! probe itself, clamped by the probe's normal. The error is the RMS difference over the probes
 //! divided by the largest unshadowed irradiance among them, an NRMSE of the shadow alone.
 //!
-//! Candidates are baked smallest first, through the cache, until one meets the target; the
-//! choice and its estimate are a cache entry of their own, so later runs go straight to it.
+//! Candidates are baked smallest first, through the cache, until one meets the target (if none
+//! does, the one with the lowest estimate is kept); the choice and its estimate are a cache entry
+//! of their own, so later runs go straight to it.
 
 use glam::{DVec3, Vec3};
 
@@ -19,7 +20,7 @@ use crate::scene::{GridSize, PartialMode};
 use crate::shading::occlusion::{lookup, occluded_irradiance, Cap};
 
 /// Bumped when the estimate or the choice rule changes.
-pub const GRID_CHOICE_VERSION: u32 = 1;
+pub const GRID_CHOICE_VERSION: u32 = 2;
 
 /// An occluder grid still to be chosen.
 #[derive(Debug, Clone)]
@@ -39,7 +40,7 @@ pub struct AutoGrid {
 pub struct AutoChoice {
     pub grid: GridSize,
     pub estimated_nrmse: f64,
-    /// Whether the target was met (else the largest preset was taken).
+    /// Whether the target was met (else the preset with the lowest estimate was taken).
     pub met: bool,
     /// Every candidate evaluated, with its estimate (empty when the choice came from the cache).
     pub tried: Vec<(GridSize, f64)>,
@@ -161,20 +162,25 @@ impl AssetCache {
         let truth = truth(&occluder, env, &auto.probes);
         let mut tried = Vec::new();
         let mut seconds = 0.0;
-        let mut last = None;
+        // The candidate to keep: the first that meets the target, else the lowest estimate
+        // (a finer grid is not always better where contact and self-shadow errors dominate).
+        let mut best: Option<(FivGrid, AssetReport, GridSize, f64)> = None;
+        let mut met = false;
         for candidate in &auto.candidates {
             let (grid, report) = bake(candidate)?;
             seconds += report.bake_seconds.unwrap_or(0.0);
             let e = estimate(&grid, env, &truth, auto.partial);
             let size = candidate.grid_size().expect("candidates are fixed");
             tried.push((size, e));
-            let met = e <= auto.max_nrmse as f64;
-            last = Some((grid, report, size, e, met));
+            met = e <= auto.max_nrmse as f64;
+            if met || best.as_ref().is_none_or(|b| e < b.3) {
+                best = Some((grid, report, size, e));
+            }
             if met {
                 break;
             }
         }
-        let (grid, mut report, size, e, met) = last.expect("every preset is a candidate");
+        let (grid, mut report, size, e) = best.expect("every preset is a candidate");
         let choice = AutoChoice {
             grid: size,
             estimated_nrmse: e,

@@ -111,7 +111,10 @@ impl BakeObserver for Bars {
         let bar = self.bar.lock().expect("bar");
         bar.finish_and_clear();
         bar.println(describe(report));
-        if bar.is_hidden() && !matches!(report.outcome, Outcome::Reused) {
+        // Without a terminal indicatif prints nothing: bakes, and `Auto`'s choice (the render
+        // log must say which grid it used), still go to stderr.
+        if bar.is_hidden() && (!matches!(report.outcome, Outcome::Reused) || report.auto.is_some())
+        {
             eprintln!("{}", describe(report));
         }
     }

@@ -12,7 +12,7 @@ use super::{
 };
 use crate::assets::AssetCache;
 use crate::bake::codec;
-use crate::bake::{FivGrid, GridSpec};
+use crate::bake::FivGrid;
 use crate::cache::{hash_file, Recipe};
 use crate::hdr::HdrImage;
 use crate::metrics::{flip, nrmse};
@@ -204,17 +204,16 @@ impl Study<'_> {
                 flip_mean: flip(&gt.display[k], &display).map_err(metric)?.mean as f64,
             };
         }
-        let distinct_grids = {
-            let mut seen: Vec<*const FivGrid> =
-                fiv.grids.iter().map(|g| Arc::as_ptr(&g.grid)).collect();
-            seen.sort();
-            seen.dedup();
-            seen.len() as u64
-        };
-        let per_grid =
-            GridSpec::new(point.grid, prepared.scene.desc.fiv.spacing).data_bytes(point.storage);
+        // The grids as baked (radial shells no receiver reaches are not stored), each once.
+        let mut distinct: Vec<&Arc<FivGrid>> = fiv.grids.iter().map(|g| &g.grid).collect();
+        distinct.sort_by_key(|g| Arc::as_ptr(g));
+        distinct.dedup_by_key(|g| Arc::as_ptr(g));
+        let grid_bytes: u64 = distinct
+            .iter()
+            .map(|g| g.spec.data_bytes(point.storage))
+            .sum();
         Ok(Measured {
-            grid_mib: (distinct_grids * per_grid) as f64 / (1024.0 * 1024.0),
+            grid_mib: grid_bytes as f64 / (1024.0 * 1024.0),
             bake_seconds,
             cpu_frame_ms: stats.seconds * 1e3,
             gpu_frame_ms,

@@ -16,7 +16,7 @@ use crate::scene::{GridSize, OverlapMode, PartialMode, ResolvedScene, Storage};
 pub use measure::{Study, StudyObserver};
 
 /// Bumped whenever what a point measures changes (cached points of older versions are redone).
-pub const STUDY_VERSION: u32 = 1;
+pub const STUDY_VERSION: u32 = 2;
 
 #[derive(Debug, Error)]
 pub enum StudyError {
@@ -123,7 +123,8 @@ pub struct ToneMappedError {
 /// What was measured at one point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measured {
-    /// FIV data of the scene's distinct occluder grids at the point's storage (36 or 18 B a sample).
+    /// FIV data of the scene's distinct occluder grids as baked (36 or 18 B a sample; radial
+    /// shells no receiver reaches are not stored).
     pub grid_mib: f64,
     /// Seconds to bake those grids (f16 grids are the f32 bake, stored rounded); `None` when the
     /// cache entry predates recorded bake times.
