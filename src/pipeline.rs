@@ -12,7 +12,7 @@ use crate::env::{EnvLighting, EnvPlacement, Fiv};
 use crate::hdr::HdrImage;
 use crate::import::{read_envmap, read_mesh, ImportError, LatLongMap, Mesh};
 use crate::output::{write_exr, write_png, OutputError};
-use crate::raycast::{Instance, RayScene};
+use crate::raycast::RayScene;
 use crate::render::cpu::{FivRenderer, GroundTruth, GroundTruthOptions, PlacedGrid};
 use crate::render::gpu::GpuFivRenderer;
 use crate::render::{Camera, FivDevice, RenderStats};
@@ -140,19 +140,7 @@ pub fn prepare(scene: ResolvedScene, assets: Option<&AssetCache>) -> Result<Prep
         ..
     } = imported;
     let lighting = start.elapsed().as_secs_f64() - import;
-    let instances = scene
-        .objects
-        .iter()
-        .map(|o| Instance {
-            name: o.name.clone(),
-            mesh: meshes[o.mesh].clone(),
-            transform: o.transform,
-            albedo: o.albedo,
-            two_sided: o.two_sided,
-            casts_shadows: o.casts_shadows,
-            self_shadows: o.self_shadows,
-        })
-        .collect();
+    let instances = crate::raycast::scene_instances(&scene, &meshes);
     let geometry = RayScene::new(instances);
     let timings = PrepareTimings {
         import,

@@ -66,6 +66,23 @@ pub struct RayScene {
     pub extent: f32,
 }
 
+/// One ray-casting instance per object of `scene` (`meshes` are its imported meshes).
+pub fn scene_instances(scene: &crate::scene::ResolvedScene, meshes: &[Arc<Mesh>]) -> Vec<Instance> {
+    scene
+        .objects
+        .iter()
+        .map(|o| Instance {
+            name: o.name.clone(),
+            mesh: meshes[o.mesh].clone(),
+            transform: o.transform,
+            albedo: o.albedo,
+            two_sided: o.two_sided,
+            casts_shadows: o.casts_shadows,
+            self_shadows: o.self_shadows,
+        })
+        .collect()
+}
+
 impl RayScene {
     pub fn new(instances: Vec<Instance>) -> RayScene {
         let mut triangles = Vec::new();

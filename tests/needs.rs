@@ -100,6 +100,54 @@ fn convex_meshes_need_no_self_shadow_data() {
 }
 
 #[test]
+fn objects_the_camera_never_sees_need_no_self_shadow_data_unless_any_view() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("meshes")).unwrap();
+    std::fs::copy(
+        scenes().join("stability/meshes/torus.obj"),
+        dir.path().join("meshes/torus.obj"),
+    )
+    .unwrap();
+    // A torus (not convex: it shadows itself) behind the camera, and one in view.
+    let objects = |x: f32| {
+        format!(r#"(mesh: "meshes/torus.obj", translation: ({x}, 0.1, 0), self_shadows: true),"#)
+    };
+    let plan_of = |assets: &AssetCache, x: f32| {
+        let path = sphere_scene(dir.path(), "kerner", &objects(x), r#"grid: "32x17x15""#);
+        let imported = import_scene(load_scene(&path).unwrap()).unwrap();
+        assets.plan(&imported.scene, &imported.meshes).unwrap()
+    };
+    let assets = AssetCache::open(&dir.path().join("cache")).unwrap();
+    let in_view = plan_of(&assets, 0.0)
+        .jobs
+        .iter()
+        .any(|j| j.kind == "self-shadow");
+    assert!(in_view, "the torus in view keeps its self-shadow data");
+    // Moved behind the camera (at z = 3.2 looking towards -z), it is never seen.
+    let path = sphere_scene(
+        dir.path(),
+        "kerner",
+        r#"(mesh: "meshes/torus.obj", translation: (0, 0.1, 6), self_shadows: true),"#,
+        r#"grid: "32x17x15""#,
+    );
+    let imported = import_scene(load_scene(&path).unwrap()).unwrap();
+    let plan = assets.plan(&imported.scene, &imported.meshes).unwrap();
+    assert!(plan.jobs.iter().all(|j| j.kind != "self-shadow"));
+    let s = plan
+        .skipped
+        .iter()
+        .find(|s| s.what == "self-shadow FIVs of torus.obj")
+        .unwrap();
+    assert_eq!(s.why, "never seen from the scene's camera");
+    // A window's orbit camera may see it: planned for any view, it is baked.
+    let any = AssetCache::open(&dir.path().join("cache"))
+        .unwrap()
+        .for_any_view();
+    let plan = any.plan(&imported.scene, &imported.meshes).unwrap();
+    assert!(plan.jobs.iter().any(|j| j.kind == "self-shadow"));
+}
+
+#[test]
 fn auto_grid_picks_the_smallest_preset_that_meets_the_target_and_remembers() {
     let dir = tempfile::tempdir().unwrap();
     let cache = AssetCache::open(&dir.path().join("cache")).unwrap();

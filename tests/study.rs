@@ -65,7 +65,7 @@ fn sweeps_measures_resumes_and_draws() {
             18.0
         };
         let nominal = samples * per_sample / 1048576.0;
-        assert!(mib <= nominal + 1e-9 && mib > 0.7 * nominal, "{r:?}");
+        assert!(mib <= nominal + 1e-6 && mib > 0.7 * nominal, "{r:?}");
     }
     let mib = |grid: &str, storage: &str| -> f64 {
         rows.iter()

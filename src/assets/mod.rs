@@ -130,6 +130,9 @@ const AUTO_PROBES: usize = 192;
 pub struct AssetCache {
     pub cache: Cache,
     hashes: Mutex<HashMap<PathBuf, [u8; 32]>>,
+    /// Bake for any view, not only the scene's camera (the window's orbit camera sees what the
+    /// scene's does not): self-shadow data is then kept for objects the scene's camera misses.
+    any_view: bool,
 }
 
 impl AssetCache {
@@ -137,7 +140,14 @@ impl AssetCache {
         Ok(AssetCache {
             cache: Cache::open(dir)?,
             hashes: Mutex::new(HashMap::new()),
+            any_view: false,
         })
+    }
+
+    /// See [`AssetCache::any_view`]'s field: plan for a camera that may look anywhere.
+    pub fn for_any_view(mut self) -> AssetCache {
+        self.any_view = true;
+        self
     }
 
     fn hash(&self, path: &Path) -> Result<[u8; 32], CacheError> {
@@ -197,6 +207,12 @@ impl AssetCache {
         let fiv = &scene.desc.fiv;
         let only_needed = fiv.bake_only_needed;
         let bounds = needs::object_bounds(scene, meshes);
+        // Which objects the scene's camera sees, worked out only if a self-shadow job asks.
+        let seen = std::cell::OnceCell::new();
+        let seen_by_camera = || {
+            seen.get_or_init(|| needs::seen_by_camera(scene, meshes))
+                .clone()
+        };
         let mut seen: Vec<(&'static str, usize, [u32; 3])> = Vec::new();
         for o in &scene.objects {
             let shape = shape_of(o.scale);
@@ -236,12 +252,27 @@ impl AssetCache {
                         .iter()
                         .filter(|x| x.mesh == o.mesh && x.self_shadows)
                         .all(|x| !x.two_sided);
-                    if only_needed && one_sided && needs::is_convex(&meshes[o.mesh]) {
+                    let seen_anywhere = || {
+                        let seen = seen_by_camera();
+                        scene
+                            .objects
+                            .iter()
+                            .enumerate()
+                            .any(|(k, x)| x.mesh == o.mesh && x.self_shadows && seen[k])
+                    };
+                    let why = if !only_needed {
+                        None
+                    } else if one_sided && needs::is_convex(&meshes[o.mesh]) {
+                        Some("convex and one-sided: E(N) already is its self-shadowed irradiance")
+                    } else if !self.any_view && !seen_anywhere() {
+                        Some("never seen from the scene's camera")
+                    } else {
+                        None
+                    };
+                    if let Some(why) = why {
                         skipped.push(Skipped {
                             what: format!("self-shadow FIVs of {mesh_name}"),
-                            why:
-                                "convex and one-sided: E(N) already is its self-shadowed irradiance"
-                                    .into(),
+                            why: why.into(),
                             bytes: meshes[o.mesh].positions.len() as u64
                                 * 9
                                 * storage_bytes(fiv.storage),

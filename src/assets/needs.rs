@@ -47,6 +47,34 @@ pub fn is_convex(mesh: &Mesh) -> bool {
     })
 }
 
+/// Which objects the scene's camera sees (a ray through each pixel centre, as the renderers
+/// sample): an object it never sees needs no self-shadow data for that view.
+pub fn seen_by_camera(scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Vec<bool> {
+    use rayon::prelude::*;
+    let geometry = crate::raycast::RayScene::new(crate::raycast::scene_instances(scene, meshes));
+    let c = &scene.desc.camera;
+    let camera = crate::render::Camera::from_desc(c, c.width as usize, c.height as usize);
+    let rows: Vec<Vec<usize>> = (0..camera.height)
+        .into_par_iter()
+        .map(|y| {
+            let mut hit: Vec<usize> = (0..camera.width)
+                .filter_map(|x| {
+                    let d = camera.ray_direction(x as f32 + 0.5, y as f32 + 0.5);
+                    geometry.closest_hit(camera.origin, d).map(|h| h.instance)
+                })
+                .collect();
+            hit.sort_unstable();
+            hit.dedup();
+            hit
+        })
+        .collect();
+    let mut seen = vec![false; scene.objects.len()];
+    for k in rows.into_iter().flatten() {
+        seen[k] = true;
+    }
+    seen
+}
+
 /// A receiver point near an occluder, in the occluder's grid frame (shape applied, relative to
 /// the mesh origin), with the receiver's normal there in the same frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -39,7 +39,8 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
         if backend == Backend::Cpu {
             bail!("the window draws with the GPU; use --headless for CPU rendering");
         }
-        return viewer::run(args, assets, shaders);
+        // The orbit camera may look at what the scene's camera misses: bake for any view.
+        return viewer::run(args, assets.for_any_view(), shaders);
     }
     let Some(output) = args.output else {
         bail!("--headless needs -o OUT (the image rewritten after every reload)");
