@@ -1,0 +1,233 @@
+//! What a scene needs baked: one job per asset, deduplicated across instances, and what is
+//! left out because no receiver would use it ([`super::needs`]).
+
+use std::sync::Arc;
+
+use super::auto_grid::{self, AutoGrid};
+use super::{file_name, needs, shape_of, AssetCache, AssetJob, Plan, Skipped, AUTO_PROBES};
+use super::{OCCLUDER_GRID_VERSION, SELF_SHADOW_VERSION};
+use crate::bake::{storage_bytes, GridSpec};
+use crate::cache::{CacheError, Recipe};
+use crate::import::Mesh;
+use crate::scene::{GridChoice, GridSize, ResolvedScene};
+
+impl AssetCache {
+    /// Everything `scene` needs, deduplicated across instances: the environment products first,
+    /// then grids and self-shadow FIVs, and what was left out because no receiver needs it (see
+    /// [`needs`]). `meshes` are its imported meshes (their source files are inputs of the grids).
+    pub fn plan(&self, scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Result<Plan, CacheError> {
+        let env_hash = self.hash(&scene.environment)?;
+        let env_settings = Self::env_settings(scene);
+        let env_name = file_name(&scene.environment);
+        let mut jobs = vec![self.env_job(scene)?];
+        let mut skipped = Vec::new();
+        let fiv = &scene.desc.fiv;
+        let only_needed = fiv.bake_only_needed;
+        let bounds = needs::object_bounds(scene, meshes);
+        // Which objects the scene's camera sees, worked out only if a self-shadow job asks.
+        let seen = std::cell::OnceCell::new();
+        let seen_by_camera = || {
+            seen.get_or_init(|| needs::seen_by_camera(scene, meshes))
+                .clone()
+        };
+        let mut seen: Vec<(&'static str, usize, [u32; 3])> = Vec::new();
+        for o in &scene.objects {
+            let shape = shape_of(o.scale);
+            let mesh_name = file_name(&scene.meshes[o.mesh]);
+            for kind in ["occluder-grid", "self-shadow"] {
+                let on = if kind == "occluder-grid" {
+                    o.casts_shadows
+                } else {
+                    o.self_shadows
+                };
+                let tag = (kind, o.mesh, shape.to_array().map(f32::to_bits));
+                if !on || seen.contains(&tag) {
+                    continue;
+                }
+                seen.push(tag);
+                let mut inputs = vec![("env".to_string(), env_hash)];
+                for (n, file) in meshes[o.mesh].source_files.iter().enumerate() {
+                    let role = if n == 0 {
+                        "mesh".to_string()
+                    } else {
+                        format!("mesh sidecar {n}")
+                    };
+                    inputs.push((role, self.hash(file)?));
+                }
+                let identity = format!(
+                    "{kind} mesh={} env={} shape={:?}",
+                    scene.meshes[o.mesh].display(),
+                    scene.environment.display(),
+                    shape.to_array()
+                );
+                let mesh = Some((o.mesh, shape));
+                if kind == "self-shadow" {
+                    // Instances of a mesh share its self-shadow data; a two-sided one shows its
+                    // concave side, so only meshes that are one-sided everywhere may skip.
+                    let one_sided = scene
+                        .objects
+                        .iter()
+                        .filter(|x| x.mesh == o.mesh && x.self_shadows)
+                        .all(|x| !x.two_sided);
+                    let seen_anywhere = || {
+                        let seen = seen_by_camera();
+                        scene
+                            .objects
+                            .iter()
+                            .enumerate()
+                            .any(|(k, x)| x.mesh == o.mesh && x.self_shadows && seen[k])
+                    };
+                    let why = if !only_needed {
+                        None
+                    } else if one_sided && needs::is_convex(&meshes[o.mesh]) {
+                        Some("convex and one-sided: E(N) already is its self-shadowed irradiance")
+                    } else if !self.any_view && !seen_anywhere() {
+                        Some("never seen from the scene's camera")
+                    } else {
+                        None
+                    };
+                    if let Some(why) = why {
+                        skipped.push(Skipped {
+                            what: format!("self-shadow FIVs of {mesh_name}"),
+                            why: why.into(),
+                            bytes: meshes[o.mesh].positions.len() as u64
+                                * 9
+                                * storage_bytes(fiv.storage),
+                            samples: meshes[o.mesh].positions.len() as u64,
+                        });
+                        continue;
+                    }
+                    jobs.push(AssetJob {
+                        kind,
+                        name: format!("self-shadow FIVs of {mesh_name} under {env_name}"),
+                        identity,
+                        recipe: Recipe {
+                            baker: kind,
+                            version: SELF_SHADOW_VERSION,
+                            settings: format!(
+                                "storage={:?} shape={:?} env: {env_settings}",
+                                fiv.storage,
+                                shape.to_array()
+                            ),
+                            inputs,
+                        },
+                        mesh,
+                        spec: None,
+                        auto: None,
+                    });
+                    continue;
+                }
+                let receivers =
+                    needs::receivers(scene, meshes, &bounds, o.mesh, shape, AUTO_PROBES);
+                let full = |size: GridSize| GridSpec::new(size, fiv.spacing);
+                let spec_for = |size: GridSize| match (only_needed, receivers.reach) {
+                    (true, Some(reach)) => needs::truncated(full(size), reach),
+                    _ => full(size),
+                };
+                if only_needed && receivers.reach.is_none() {
+                    let size = fiv.grid.fixed().unwrap_or(GridSize::PRESETS[0]);
+                    skipped.push(Skipped {
+                        what: format!("{} occluder grid of {mesh_name}", fiv.grid),
+                        why: "no other object within its ρ_max sphere".into(),
+                        bytes: full(size).data_bytes(fiv.storage),
+                        samples: size.samples(),
+                    });
+                    continue;
+                }
+                let grid_job = |size: GridSize| {
+                    let spec = spec_for(size);
+                    AssetJob {
+                        kind,
+                        name: format!(
+                            "{} occluder grid of {mesh_name} under {env_name}",
+                            spec.size
+                        ),
+                        identity: identity.clone(),
+                        recipe: Recipe {
+                            baker: kind,
+                            version: OCCLUDER_GRID_VERSION,
+                            settings: format!(
+                                "{} storage={:?} shape={:?} env: {env_settings}",
+                                spec.canonical(),
+                                fiv.storage,
+                                shape.to_array()
+                            ),
+                            inputs: inputs.clone(),
+                        },
+                        mesh,
+                        spec: Some(spec),
+                        auto: None,
+                    }
+                };
+                let note_shells = |skipped: &mut Vec<Skipped>, size: GridSize| {
+                    let (f, t) = (full(size), spec_for(size));
+                    if t.size.rho < f.size.rho {
+                        skipped.push(Skipped {
+                            what: format!(
+                                "{} of {} radial shells of the {size} grid of {mesh_name}",
+                                f.size.rho - t.size.rho,
+                                f.size.rho
+                            ),
+                            why: format!(
+                                "no receiver beyond {:.2} R (ρ_max is {} R)",
+                                receivers.reach.unwrap_or(0.0),
+                                f.rho_max_factor
+                            ),
+                            bytes: f.data_bytes(fiv.storage) - t.data_bytes(fiv.storage),
+                            samples: f.size.samples() - t.size.samples(),
+                        });
+                    }
+                };
+                match fiv.grid {
+                    GridChoice::Fixed(size) => {
+                        note_shells(&mut skipped, size);
+                        jobs.push(grid_job(size));
+                    }
+                    GridChoice::Auto { max_nrmse } => {
+                        let candidates: Vec<AssetJob> =
+                            GridSize::PRESETS.iter().map(|&g| grid_job(g)).collect();
+                        let mut probe_hash = blake3::Hasher::new();
+                        for p in &receivers.probes {
+                            for v in [p.point, p.normal] {
+                                probe_hash.update(bytemuck::cast_slice(&v.to_array()));
+                            }
+                        }
+                        let choice = Recipe {
+                            baker: "grid-choice",
+                            version: auto_grid::GRID_CHOICE_VERSION,
+                            settings: format!(
+                                "max_nrmse={max_nrmse} partial={:?} candidates={} probes={} storage={:?} shape={:?} env: {env_settings}",
+                                fiv.partial,
+                                candidates.iter().map(|c| c.recipe.settings.clone()).collect::<Vec<_>>().join(";"),
+                                probe_hash.finalize().to_hex(),
+                                fiv.storage,
+                                shape.to_array()
+                            ),
+                            inputs: inputs.clone(),
+                        };
+                        jobs.push(AssetJob {
+                            kind,
+                            name: format!(
+                                "{} occluder grid of {mesh_name} under {env_name}",
+                                fiv.grid
+                            ),
+                            identity: format!("grid-choice {identity}"),
+                            recipe: choice.clone(),
+                            mesh,
+                            spec: None,
+                            auto: Some(Box::new(AutoGrid {
+                                max_nrmse,
+                                candidates,
+                                choice_identity: format!("grid-choice {identity}"),
+                                choice,
+                                probes: receivers.probes.clone(),
+                                partial: fiv.partial,
+                            })),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(Plan { jobs, skipped })
+    }
+}
