@@ -213,7 +213,7 @@ impl PreparedScene {
         let plan = assets.plan(&self.scene, &self.meshes)?;
         for job in plan.jobs.iter().skip(1) {
             let Some((m, shape)) = job.mesh else { continue };
-            let tag = (m, shape.to_array().map(f32::to_bits));
+            let tag = crate::assets::tag_of(m, shape, job.frame);
             let mesh = &self.meshes[m];
             if job.kind == "occluder-grid" {
                 observer.start(job, job.units(0));
@@ -234,11 +234,10 @@ impl PreparedScene {
         let mut placed = Vec::new();
         let mut self_fivs = Vec::new();
         for (k, o) in self.scene.objects.iter().enumerate() {
-            let tag = (
+            let tag = crate::assets::tag_of(
                 o.mesh,
-                crate::assets::shape_of(o.scale)
-                    .to_array()
-                    .map(f32::to_bits),
+                crate::assets::shape_of(o.scale),
+                crate::assets::frame_of(o, &self.scene.desc.fiv),
             );
             let (_, rotation, translation) = o.transform.to_scale_rotation_translation();
             if let (true, Some(grid)) = (o.casts_shadows, grids.get(&tag)) {

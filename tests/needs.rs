@@ -207,3 +207,36 @@ fn auto_grid_picks_the_smallest_preset_that_meets_the_target_and_remembers() {
         .iter()
         .all(|r| matches!(r.outcome, fiv::assets::Outcome::Reused)));
 }
+
+#[test]
+fn exact_rotation_bakes_one_grid_per_distinct_rotation() {
+    let dir = tempfile::tempdir().unwrap();
+    let assets = AssetCache::open(&dir.path().join("cache")).unwrap();
+    let objects = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (-0.6, 0.8, 0), rotation: (0, 30, 0)),
+                     (mesh: "meshes/sphere.obj", scale: 0.5, translation: (0.6, 0.8, 0), rotation: (0, 30, 0)),
+                     (mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, -0.8), rotation: (10, 0, 0)),"#;
+    let grids = |rotation: &str| {
+        let path = sphere_scene(
+            dir.path(),
+            "kerner",
+            objects,
+            &format!(r#"grid: "32x17x15", rotation: {rotation}"#),
+        );
+        let imported = import_scene(load_scene(&path).unwrap()).unwrap();
+        let plan = assets.plan(&imported.scene, &imported.meshes).unwrap();
+        plan.jobs
+            .iter()
+            .filter(|j| j.kind == "occluder-grid")
+            .map(|j| (j.frame.is_some(), j.recipe.key()))
+            .collect::<Vec<_>>()
+    };
+    // The thesis's sharing: one unrotated grid for all three.
+    let shared = grids("Approximate");
+    assert_eq!(shared.len(), 1);
+    assert!(!shared[0].0);
+    // Exact: the two instances turned alike share one, the third has its own.
+    let exact = grids("Exact");
+    assert_eq!(exact.len(), 2);
+    assert!(exact.iter().all(|(framed, _)| *framed));
+    assert_ne!(exact[0].1, exact[1].1);
+}

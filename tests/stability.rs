@@ -15,7 +15,7 @@ use fiv::metrics::nrmse;
 use fiv::pipeline::{prepare, FivAssets, PreparedScene, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
 use fiv::render::gpu::GpuFivRenderer;
-use fiv::scene::{load_scene, FivDesc, OverlapMode, PartialMode};
+use fiv::scene::{load_scene, FivDesc, OverlapMode, PartialMode, RotationMode};
 use glam::Vec3;
 
 /// One cache for the whole suite (scenes share grids; the cache is safe for parallel tests).
@@ -40,7 +40,14 @@ struct Loaded {
 }
 
 fn load(name: &str) -> Loaded {
-    let prepared = prepare(load_scene(&scene(name)).unwrap(), Some(cache())).unwrap();
+    load_with(name, |_| {})
+}
+
+/// `load` with the scene's FIV settings changed before anything is baked.
+fn load_with(name: &str, change: impl Fn(&mut FivDesc)) -> Loaded {
+    let mut resolved = load_scene(&scene(name)).unwrap();
+    change(&mut resolved.desc.fiv);
+    let prepared = prepare(resolved, Some(cache())).unwrap();
     let fiv = prepared.fiv_assets(cache(), &()).unwrap();
     let cam = prepared.camera(SizeOverride::default());
     let (gt, _) = prepared.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
@@ -234,6 +241,12 @@ fn occluder_rotated_against_the_map() {
     let l = load("rotated");
     let e = error(&l, "rotated", |_| {});
     assert!(e < 0.18, "NRMSE {e}");
+    // `rotation: Exact` bakes the grid under the sky as the turned box sees it: the shadow
+    // lands where it should. Measured 0.041, the sun map's own level (`sun`: 0.030).
+    let exact = load_with("rotated", |f| f.rotation = RotationMode::Exact);
+    let e_exact = error(&exact, "rotated", |_| {});
+    assert!(e_exact < 0.05, "Exact: NRMSE {e_exact}");
+    assert!(e_exact < e / 3.0, "Exact {e_exact} vs Approximate {e}");
 }
 
 #[test]

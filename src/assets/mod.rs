@@ -5,13 +5,14 @@
 //! Grids are baked in the occluder's own frame, unrotated, under the environment in the scene's
 //! orientation. Translation and uniform scale are exact at lookup; non-uniform scale is baked in
 //! (it is part of the key); rotation reuses the unrotated grid, which amounts to rotating the sky
-//! with the object (algorithms.md §1.7) — so every instance of a mesh shares one grid.
+//! with the object (algorithms.md §1.7) — so every instance of a mesh shares one grid — unless
+//! `fiv.rotation: Exact`, where each distinct rotation is baked under the sky in its frame.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
 
 use crate::bake::codec::{self, Reader, Writer};
 use crate::bake::{bake_occluder_grid, bake_self_shadow, BakeStats, FivGrid, GridSpec, Occluder};
@@ -80,6 +81,31 @@ pub struct AssetJob {
     pub spec: Option<GridSpec>,
     /// An `Auto` grid, chosen when fetched.
     pub auto: Option<Box<AutoGrid>>,
+    /// With `rotation: Exact`, the rotation of the instances this grid or self-shadow data is
+    /// for: it is baked under the sky in their frame.
+    pub frame: Option<Quat>,
+}
+
+/// The frame an object's grid and self-shadow data are baked in: its rotation under
+/// `rotation: Exact` (unless it is the identity), else none (the shared unrotated bake).
+pub fn frame_of(o: &crate::scene::ObjectInstance, fiv: &crate::scene::FivDesc) -> Option<Quat> {
+    if fiv.rotation != crate::scene::RotationMode::Exact {
+        return None;
+    }
+    let (_, rotation, _) = o.transform.to_scale_rotation_translation();
+    (!rotation.abs_diff_eq(Quat::IDENTITY, 1e-6)).then_some(rotation)
+}
+
+/// What tells an object's grid or self-shadow data apart from another's: mesh, baked shape and
+/// frame, as bits.
+pub type AssetTag = (usize, [u32; 3], Option<[u32; 4]>);
+
+pub fn tag_of(mesh: usize, shape: Vec3, frame: Option<Quat>) -> AssetTag {
+    (
+        mesh,
+        shape.to_array().map(f32::to_bits),
+        frame.map(|q| q.to_array().map(f32::to_bits)),
+    )
 }
 
 impl AssetJob {
@@ -191,6 +217,7 @@ impl AssetCache {
             mesh: None,
             spec: None,
             auto: None,
+            frame: None,
         })
     }
 
@@ -298,6 +325,8 @@ impl AssetCache {
     ) -> Result<(FivGrid, AssetReport), CacheError> {
         let shape = job.mesh.map_or(Vec3::ONE, |(_, s)| s);
         let storage = scene.desc.fiv.storage;
+        let in_frame = job.frame.map(|q| env.in_frame(q));
+        let env = in_frame.as_ref().unwrap_or(env);
         let fixed = |job: &AssetJob| {
             let spec = job
                 .spec
@@ -345,6 +374,8 @@ impl AssetCache {
         let storage = scene.desc.fiv.storage;
         let shape = job.mesh.map_or(Vec3::ONE, |(_, s)| s);
         let vertices = mesh.positions.len();
+        let in_frame = job.frame.map(|q| env.in_frame(q));
+        let env = in_frame.as_ref().unwrap_or(env);
         self.get_or_bake(
             job,
             |bytes| {

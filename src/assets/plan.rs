@@ -4,7 +4,10 @@
 use std::sync::Arc;
 
 use super::auto_grid::{self, AutoGrid};
-use super::{file_name, needs, shape_of, AssetCache, AssetJob, Plan, Skipped, AUTO_PROBES};
+use super::{
+    file_name, frame_of, needs, shape_of, tag_of, AssetCache, AssetJob, AssetTag, Plan, Skipped,
+    AUTO_PROBES,
+};
 use super::{OCCLUDER_GRID_VERSION, SELF_SHADOW_VERSION};
 use crate::bake::{storage_bytes, GridSpec};
 use crate::cache::{CacheError, Recipe};
@@ -30,9 +33,12 @@ impl AssetCache {
             seen.get_or_init(|| needs::seen_by_camera(scene, meshes))
                 .clone()
         };
-        let mut seen: Vec<(&'static str, usize, [u32; 3])> = Vec::new();
+        let mut seen: Vec<(&'static str, AssetTag)> = Vec::new();
         for o in &scene.objects {
             let shape = shape_of(o.scale);
+            let frame = frame_of(o, fiv);
+            let frame_text =
+                frame.map_or_else(String::new, |q| format!(" frame={:?}", q.to_array()));
             let mesh_name = file_name(&scene.meshes[o.mesh]);
             for kind in ["occluder-grid", "self-shadow"] {
                 let on = if kind == "occluder-grid" {
@@ -40,7 +46,7 @@ impl AssetCache {
                 } else {
                     o.self_shadows
                 };
-                let tag = (kind, o.mesh, shape.to_array().map(f32::to_bits));
+                let tag = (kind, tag_of(o.mesh, shape, frame));
                 if !on || seen.contains(&tag) {
                     continue;
                 }
@@ -55,7 +61,7 @@ impl AssetCache {
                     inputs.push((role, self.hash(file)?));
                 }
                 let identity = format!(
-                    "{kind} mesh={} env={} shape={:?}",
+                    "{kind} mesh={} env={} shape={:?}{frame_text}",
                     scene.meshes[o.mesh].display(),
                     scene.environment.display(),
                     shape.to_array()
@@ -105,7 +111,7 @@ impl AssetCache {
                             baker: kind,
                             version: SELF_SHADOW_VERSION,
                             settings: format!(
-                                "storage={:?} shape={:?} env: {env_settings}",
+                                "storage={:?} shape={:?}{frame_text} env: {env_settings}",
                                 fiv.storage,
                                 shape.to_array()
                             ),
@@ -114,6 +120,7 @@ impl AssetCache {
                         mesh,
                         spec: None,
                         auto: None,
+                        frame,
                     });
                     continue;
                 }
@@ -147,7 +154,7 @@ impl AssetCache {
                             baker: kind,
                             version: OCCLUDER_GRID_VERSION,
                             settings: format!(
-                                "{} storage={:?} shape={:?} env: {env_settings}",
+                                "{} storage={:?} shape={:?}{frame_text} env: {env_settings}",
                                 spec.canonical(),
                                 fiv.storage,
                                 shape.to_array()
@@ -157,6 +164,7 @@ impl AssetCache {
                         mesh,
                         spec: Some(spec),
                         auto: None,
+                        frame,
                     }
                 };
                 let note_shells = |skipped: &mut Vec<Skipped>, size: GridSize| {
@@ -215,6 +223,7 @@ impl AssetCache {
                             recipe: choice.clone(),
                             mesh,
                             spec: None,
+                            frame,
                             auto: Some(Box::new(AutoGrid {
                                 max_nrmse,
                                 candidates,

@@ -150,6 +150,21 @@ impl EnvLighting {
         }
     }
 
+    /// The same lighting expressed in the frame of an object turned by `frame` (object → world):
+    /// direction `d` of the result is world direction `frame · d`. What an occluder grid of a
+    /// rotated instance is baked under, so the lookup's rotation back to world is exact.
+    pub fn in_frame(&self, frame: Quat) -> EnvLighting {
+        let layout = Arc::new(CubeLayout::new(self.layout.n));
+        let to_frame = frame.inverse() * self.placement.to_world();
+        let radiance = resample_latlong(
+            &self.background,
+            to_frame,
+            self.placement.intensity,
+            &layout,
+        );
+        Self::from_cube(radiance, layout, self.background.clone(), self.placement)
+    }
+
     /// Radiance of the sky seen along world direction `d` (full-resolution map, bilinear).
     pub fn background(&self, d: Vec3) -> Vec3 {
         let map_dir = self.placement.to_world().inverse() * d;

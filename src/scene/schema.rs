@@ -150,6 +150,16 @@ pub struct FivDesc {
     pub overlap: OverlapMode,
     pub spacing: RadialSpacing,
     pub storage: Storage,
+    /// `Approximate` (the thesis): every instance of a mesh shares one grid baked unrotated, so
+    /// a rotated instance sees the sky rotated with it. `Exact`: each distinct rotation gets its
+    /// grid and self-shadow data baked under the sky as that instance sees it.
+    pub rotation: RotationMode,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum RotationMode {
+    Approximate,
+    Exact,
 }
 
 impl Default for FivDesc {
@@ -161,6 +171,7 @@ impl Default for FivDesc {
             overlap: OverlapMode::CapOverlap,
             spacing: RadialSpacing::Geometric,
             storage: Storage::F32,
+            rotation: RotationMode::Approximate,
         }
     }
 }
