@@ -119,7 +119,8 @@ fn world_sphere(o: &ObjectInstance, center: Vec3, radius: f32, shape: Vec3) -> (
 }
 
 /// The receivers of the grid of `mesh` under `shape` (its instances are the objects using that
-/// mesh and shape), with up to `probe_count` probe points spread over them by area.
+/// mesh and shape), with up to `probe_count` probe points spread over them by area (0: only
+/// the reach, from the objects' bounds, without touching their triangles).
 pub fn receivers(
     scene: &ResolvedScene,
     meshes: &[Arc<Mesh>],
@@ -159,6 +160,10 @@ pub fn receivers(
                 .fold(0.0f32, f32::max)
                 .min(limit);
             reach = Some(reach.unwrap_or(0.0).max(far / r));
+            // Probes (only `Auto` asks) are the one thing that needs the receivers' triangles.
+            if probe_count == 0 {
+                continue;
+            }
             let other = &scene.objects[j];
             for (t, tri) in meshes[other.mesh].triangles.iter().enumerate() {
                 let [a, b, cc] = tri.map(|i| {

@@ -124,8 +124,12 @@ impl AssetCache {
                     });
                     continue;
                 }
-                let receivers =
-                    needs::receivers(scene, meshes, &bounds, o.mesh, shape, AUTO_PROBES);
+                // Probe points only for `Auto`: a fixed grid needs just the receivers' reach.
+                let probes = match fiv.grid {
+                    GridChoice::Auto { .. } => AUTO_PROBES,
+                    GridChoice::Fixed(_) => 0,
+                };
+                let receivers = needs::receivers(scene, meshes, &bounds, o.mesh, shape, probes);
                 let full = |size: GridSize| GridSpec::new(size, fiv.spacing);
                 let spec_for = |size: GridSize| match (only_needed, receivers.reach) {
                     (true, Some(reach)) => needs::truncated(full(size), reach),

@@ -218,14 +218,7 @@ fn scatter<DB: DrawingBackend>(
             .label(name)
             .legend(|(x, y)| Cross::new((x + 10, y), 6, RED.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(e)
+    legend(&mut chart, SeriesLabelPosition::UpperRight)
 }
 
 /// FLIP after each tone mapper against HDR NRMSE: does tone mapping hide or show the error?
@@ -274,12 +267,20 @@ fn tone_mapped<DB: DrawingBackend>(
             .label(name.as_str())
             .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 5, colour.filled()));
     }
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)
+}
+
+/// The legend box every panel draws.
+fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font((FONT, 14))
-        .position(SeriesLabelPosition::UpperLeft)
+        .position(position)
         .draw()
-        .map_err(e)
+        .map_err(|x| x.to_string())
 }
