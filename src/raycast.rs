@@ -156,7 +156,7 @@ impl RayScene {
     /// The nearest surface along `origin + t·dir`, `t > 0`.
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
         let bvh = self.bvh.as_ref()?;
-        let ray = Ray::new(origin.into(), dir.into(), 0.0, f32::INFINITY);
+        let ray = ray(origin, dir);
         let mut hit = RayHit::none();
         if !bvh.ray_traverse(ray, &mut hit, |r, id| self.triangles[id].intersect(r)) {
             return None;
@@ -190,7 +190,7 @@ impl RayScene {
     /// bakers' single-occluder scenes).
     pub fn blocked(&self, origin: Vec3, dir: Vec3) -> bool {
         let Some(bvh) = &self.bvh else { return false };
-        let ray = Ray::new(origin.into(), dir.into(), 0.0, f32::INFINITY);
+        let ray = ray(origin, dir);
         !bvh.ray_traverse_miss(ray, |r, id| self.triangles[id].intersect(r))
     }
 
@@ -198,7 +198,7 @@ impl RayScene {
     /// on instance `from` (which does not block itself unless it self-shadows).
     pub fn occluded(&self, origin: Vec3, dir: Vec3, from: usize) -> bool {
         let Some(bvh) = &self.bvh else { return false };
-        let ray = Ray::new(origin.into(), dir.into(), 0.0, f32::INFINITY);
+        let ray = ray(origin, dir);
         !bvh.ray_traverse_miss(ray, |r, id| {
             let k = self.owners[id].0 as usize;
             let inst = &self.instances[k];
@@ -209,6 +209,15 @@ impl RayScene {
             }
         })
     }
+}
+
+/// The ray `origin + t·dir`, `t > 0`, for `obvhs`. A direction component of −0 becomes +0:
+/// `obvhs` 0.4 takes the ray's octant from `x < 0` but its inverse from the sign bit, and the
+/// two disagree on −0, so such a ray (a camera ray straight down −Z, say) misses everything.
+fn ray(origin: Vec3, dir: Vec3) -> Ray {
+    // −0 + +0 = +0; every other value is unchanged.
+    let dir = dir + Vec3::ZERO;
+    Ray::new(origin.into(), dir.into(), 0.0, f32::INFINITY)
 }
 
 /// Barycentric weights of `p` (on the triangle's plane) for `v0, v1, v2`.

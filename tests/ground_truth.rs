@@ -357,3 +357,26 @@ fn instances_share_mesh_data() {
     assert!(Arc::ptr_eq(&a.mesh, &b.mesh));
     assert_eq!(prepared.geometry.triangle_count(), 2 * 5120);
 }
+
+#[test]
+fn rays_along_negative_axes_hit_what_they_point_at() {
+    // −Vec3::Z is (−0, −0, −1): obvhs 0.4 alone misses every such ray (its octant and its
+    // inverse direction disagree on the sign of zero).
+    let scene = RayScene::new(vec![instance(&mesh("sphere.obj"), Affine3A::IDENTITY)]);
+    let offset = Vec3::new(0.01, 0.02, 0.03);
+    for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+        for dir in [axis, -axis] {
+            // Aim slightly off the axis (not through a vertex), from 5 units away.
+            let across = offset - dir * dir.dot(offset);
+            let origin = across - dir * 5.0;
+            let hit = scene.closest_hit(origin, dir);
+            let t = hit.map(|h| h.t).unwrap_or(f32::NAN);
+            assert!((t - 4.0).abs() < 0.01, "{dir}: hit at t = {t}, expected 4");
+            assert!(scene.blocked(origin, dir), "{dir}: shadow ray not blocked");
+            assert!(
+                scene.occluded(origin, dir, usize::MAX),
+                "{dir}: not occluded"
+            );
+        }
+    }
+}

@@ -7,17 +7,18 @@
 //! "first hit is a back face" and marked invalid instead of being baked (their FIV would be
 //! `FIV_tot` and would darken contact shadows when interpolated).
 
+use std::cell::RefCell;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
 use glam::{Affine3A, DVec3, Vec3};
 
+use super::bundle::{BundleTracer, Directions, Scratch};
 use super::grid::{FivGrid, GridSpec};
 use crate::env::{EnvLighting, Fiv};
 use crate::import::Mesh;
 use crate::raycast::{Instance, RayScene};
-use obvhs::ray::Ray;
 use obvhs::triangle::Triangle;
 
 /// What a bake cost.
@@ -58,9 +59,31 @@ pub fn lit_texels(env: &EnvLighting) -> Vec<(Vec3, Vec3)> {
         .collect()
 }
 
+/// The lit texels' directions and weights, ready for bundle tracing.
+pub struct LitTexels {
+    pub weights: Vec<Vec3>,
+    pub directions: Directions,
+}
+
+impl LitTexels {
+    pub fn new(env: &EnvLighting) -> LitTexels {
+        let (dirs, weights): (Vec<Vec3>, Vec<Vec3>) = lit_texels(env).into_iter().unzip();
+        let (directions, order) = Directions::new(&dirs);
+        LitTexels {
+            weights: order.iter().map(|&k| weights[k]).collect(),
+            directions,
+        }
+    }
+}
+
+thread_local! {
+    static SCRATCH: RefCell<(Scratch, Vec<u32>)> = RefCell::default();
+}
+
 /// The occluder alone, ready for ray casting, with its bounding sphere.
 pub struct Occluder {
     pub scene: RayScene,
+    tracer: BundleTracer,
     pub center: Vec3,
     pub radius: f32,
 }
@@ -85,6 +108,16 @@ impl Occluder {
             .map(|p| p.distance(center))
             .fold(0.0f32, f32::max)
             .max(1e-6);
+        let triangles: Vec<Triangle> = mesh
+            .triangles
+            .iter()
+            .map(|&[a, b, c]| Triangle {
+                v0: points[a as usize].into(),
+                v1: points[b as usize].into(),
+                v2: points[c as usize].into(),
+            })
+            .collect();
+        let tracer = BundleTracer::new(&triangles);
         let scene = RayScene::new(vec![Instance {
             name: "occluder".into(),
             mesh,
@@ -96,6 +129,7 @@ impl Occluder {
         }]);
         Occluder {
             scene,
+            tracer,
             center,
             radius,
         }
@@ -118,16 +152,10 @@ impl Occluder {
         back * 2 > directions.len()
     }
 
-    /// `FIV_occ` at `x` and the rays it took. Rays start `eps` along their direction. Each ray
-    /// is first tried against `first` (triangles likely to block it, such as a vertex's own
-    /// ring) and only then against the BVH: a hit is a hit, so the result is the same.
-    pub fn fiv_at(
-        &self,
-        x: Vec3,
-        lit: &[(Vec3, Vec3)],
-        eps: f32,
-        first: &[Triangle],
-    ) -> (Fiv, u64) {
+    /// `FIV_occ` at `x` and the rays it took: rays `x + t·d`, `t > eps`, traced as one bundle.
+    /// `first` are triangles likely to block (such as a vertex's own ring), tried before the BVH;
+    /// a hit is a hit, so the result is the same.
+    pub fn fiv_at(&self, x: Vec3, lit: &LitTexels, eps: f32, first: &[Triangle]) -> (Fiv, u64) {
         let to_centre = self.center - x;
         let dist = to_centre.length();
         // Outside the bounding sphere only the cone towards it can be blocked.
@@ -135,28 +163,26 @@ impl Occluder {
             let cos_alpha = (1.0 - (self.radius / dist).powi(2)).max(0.0).sqrt();
             (to_centre / dist, cos_alpha)
         });
-        let mut acc = [DVec3::ZERO; 3];
-        let mut rays = 0;
-        for &(d, w) in lit {
-            if let Some((axis, cos_alpha)) = cone {
-                if d.dot(axis) < cos_alpha {
-                    continue;
+        let dirs = &lit.directions;
+        SCRATCH.with_borrow_mut(|(scratch, candidates)| {
+            candidates.clear();
+            match cone {
+                Some((axis, cos_alpha)) => dirs.in_cone(axis, cos_alpha, candidates),
+                None => candidates.extend(0..dirs.len() as u32),
+            }
+            let hit = self.tracer.trace(x, eps, dirs, candidates, first, scratch);
+            let mut acc = [DVec3::ZERO; 3];
+            for &k in candidates.iter() {
+                let k = k as usize;
+                if hit[k] != 0 {
+                    let (d, w) = (dirs.get(k).as_dvec3(), lit.weights[k]);
+                    acc[0] += d * w.x as f64;
+                    acc[1] += d * w.y as f64;
+                    acc[2] += d * w.z as f64;
                 }
             }
-            rays += 1;
-            let origin = x + d * eps;
-            let near_hit = !first.is_empty() && {
-                let ray = Ray::new(origin.into(), d.into(), 0.0, f32::INFINITY);
-                first.iter().any(|t| t.intersect(&ray) < f32::INFINITY)
-            };
-            if near_hit || self.scene.blocked(origin, d) {
-                let d = d.as_dvec3();
-                acc[0] += d * w.x as f64;
-                acc[1] += d * w.y as f64;
-                acc[2] += d * w.z as f64;
-            }
-        }
-        (Fiv(acc.map(|a| a.as_vec3())), rays)
+            (Fiv(acc.map(|a| a.as_vec3())), candidates.len() as u64)
+        })
     }
 }
 
@@ -169,7 +195,7 @@ pub fn bake_occluder_grid(
     progress: &(dyn Fn(u64) + Sync),
 ) -> (FivGrid, BakeStats) {
     let start = Instant::now();
-    let lit = lit_texels(env);
+    let lit = LitTexels::new(env);
     let eps = 1e-4 * occluder.radius;
     let (nt, np, nr) = (
         spec.size.theta as usize,

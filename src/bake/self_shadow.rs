@@ -8,7 +8,7 @@ use std::time::Instant;
 use glam::{Vec3, Vec3A};
 use obvhs::triangle::Triangle;
 
-use super::occluder::{lit_texels, BakeStats, Occluder};
+use super::occluder::{BakeStats, LitTexels, Occluder};
 use crate::env::{EnvLighting, Fiv};
 
 /// One FIV per vertex of the occluder's mesh (in its frame, `shape` scale applied).
@@ -18,7 +18,7 @@ pub fn bake_self_shadow(
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Vec<Fiv>, BakeStats) {
     let start = Instant::now();
-    let lit = lit_texels(env);
+    let lit = LitTexels::new(env);
     let instance = &occluder.scene.instances[0];
     let (mesh, transform) = (&instance.mesh, instance.transform);
     let normal_matrix = transform.matrix3.inverse().transpose();
