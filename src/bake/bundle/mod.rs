@@ -200,11 +200,15 @@ impl BundleTracer {
                 simd,
             };
         }
-        let bvh = build_bvh2_from_tris(
-            triangles,
-            BvhBuildParams::medium_build(),
-            &mut Duration::default(),
-        );
+        // Big leaves: a leaf's triangles are tested eight rays at a time against edge planes set
+        // up once, which is cheaper than visiting more nodes (64x33x15 bunny bake: 3.1 s with
+        // obvhs's medium preset of 8 a leaf, 2.2–2.3 s with up to 32 and a collapse cost of 16).
+        let params = BvhBuildParams {
+            max_prims_per_leaf: 32,
+            collapse_traversal_cost: 16.0,
+            ..BvhBuildParams::medium_build()
+        };
+        let bvh = build_bvh2_from_tris(triangles, params, &mut Duration::default());
         let triangles = bvh
             .primitive_indices
             .iter()
