@@ -23,7 +23,7 @@ struct Frame {
     fiv_total: array<vec4f, 3>,
     irradiance_n: u32,
     occluder_count: u32,
-    // 0 = RawDot, 1 = CapClip.
+    // 0 = RawDot, 1 = CapClip, 2 = CapFit.
     partial_mode: u32,
     // 0 = None, 1 = CapOverlap, 2 = Multiplicative.
     overlap_mode: u32,
@@ -76,7 +76,11 @@ struct Grid {
     rho_max_factor: f32,
     data_offset: u32,
     valid_offset: u32,
+    // Start of the blocked radiance (3 floats a sample) in grid_data; NO_MASS when not baked.
+    mass_offset: u32,
 }
+
+const NO_MASS: u32 = 0xffffffffu;
 
 fn rotate_rows(m: array<vec4f, 3>, v: vec3f) -> vec3f {
     return vec3f(dot(m[0].xyz, v), dot(m[1].xyz, v), dot(m[2].xyz, v));

@@ -31,8 +31,9 @@ var<workgroup> tile_count: atomic<u32>;
 
 // shading::occlusion::lookup, with corners inside the mesh carried as zero data and a zero
 // validity bit, so the renormalised trilinear weights are the CPU's. Returns the FIV's three
-// channel vectors in the occluder frame in rows 0..2 and the total weight in row 3's x
-// (0 when out of range or when no corner is valid). Faded to zero over the last radial interval.
+// channel vectors in the occluder frame in rows 0..2, the total weight in row 3's x (0 when out
+// of range or when no corner is valid) and the blocked radiance, where the grid has it, in row
+// 3's yzw. Faded to zero over the last radial interval.
 fn grid_lookup(g: Grid, q: vec3f) -> array<vec4f, 4> {
     var out: array<vec4f, 4>;
     let rho = length(q);
@@ -75,6 +76,8 @@ fn grid_lookup(g: Grid, q: vec3f) -> array<vec4f, 4> {
     let j1 = min(j0 + 1u, g.n_phi - 1u);
     let k1 = min(k0 + 1u, g.n_rho - 1u);
     var total = 0.0;
+    var mass = vec3f(0.0);
+    let with_mass = g.mass_offset != NO_MASS;
     for (var c = 0u; c < 8u; c++) {
         let i = select(i0, i1, (c & 1u) != 0u);
         let j = select(j0, j1, (c & 2u) != 0u);
@@ -90,6 +93,10 @@ fn grid_lookup(g: Grid, q: vec3f) -> array<vec4f, 4> {
             out[0] += w * vec4f(grid_data[b], grid_data[b + 1u], grid_data[b + 2u], 0.0);
             out[1] += w * vec4f(grid_data[b + 3u], grid_data[b + 4u], grid_data[b + 5u], 0.0);
             out[2] += w * vec4f(grid_data[b + 6u], grid_data[b + 7u], grid_data[b + 8u], 0.0);
+            if with_mass {
+                let m = g.mass_offset + 3u * s;
+                mass += w * vec3f(grid_data[m], grid_data[m + 1u], grid_data[m + 2u]);
+            }
             total += w;
         }
     }
@@ -99,11 +106,27 @@ fn grid_lookup(g: Grid, q: vec3f) -> array<vec4f, 4> {
         out[0] *= fade / total;
         out[1] *= fade / total;
         out[2] *= fade / total;
+        mass *= fade / total;
     } else {
         total = 0.0;
     }
-    out[3] = vec4f(total, 0.0, 0.0, 0.0);
+    out[3] = vec4f(total, mass);
     return out;
+}
+
+// shading::occlusion::fitted_cap_irradiance: one channel of CapFit.
+fn fitted_cap(fiv: vec3f, mass: f32, n: vec3f) -> f32 {
+    let len = length(fiv);
+    if len <= 0.0 || mass <= 0.0 {
+        return 0.0;
+    }
+    let cos_alpha = clamp(2.0 * len / mass - 1.0, 0.0, 1.0);
+    let s2 = 1.0 - cos_alpha * cos_alpha;
+    let cbc = dot(fiv, n) / len;
+    if s2 < 1e-6 {
+        return len * max(cbc, 0.0);
+    }
+    return len * clamped_cap_integral(cbc, s2) / (PI * s2);
 }
 
 // One occluder's occluded irradiance at (p, n), or vec4(-1) when it cannot shadow the point;
@@ -131,7 +154,11 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -
     // occluded_irradiance.
     let raw = vec3f(dot(fr, n), dot(fg, n), dot(fb, n));
     var corrected = raw;
-    if frame.partial_mode == 1u {
+    if frame.partial_mode == 2u && g.mass_offset != NO_MASS {
+        // CapFit (shading::occlusion::fitted_cap_irradiance), per channel.
+        let m = f[3].yzw;
+        corrected = vec3f(fitted_cap(fr, m.x, n), fitted_cap(fg, m.y, n), fitted_cap(fb, m.z, n));
+    } else if frame.partial_mode != 0u {
         let cbc = dot(axis, n);
         let corr = clamped_cap_integral(cbc, s2) / (PI * s2) - cbc;
         corrected = raw + vec3f(length(fr), length(fg), length(fb)) * max(corr, 0.0);

@@ -229,3 +229,64 @@ fn bakes_are_deterministic() {
     let (b, _) = bake_occluder_grid(&Occluder::new(sphere(), Vec3::ONE), &env, spec, &|_| {});
     assert_eq!(encode_grid(&a, Storage::F32), encode_grid(&b, Storage::F32));
 }
+
+#[test]
+fn blocked_radiance_of_a_sphere_is_its_cap_and_round_trips() {
+    // Under a uniform unit sky the radiance a sphere blocks from a point at distance ρ is its
+    // cap's solid angle, 2π(1 − cos α) with sin α = R/ρ; CapFit's grids store it beside the FIV.
+    let env = uniform_env(64);
+    let occ = Occluder::new(sphere(), Vec3::ONE);
+    let spec = GridSpec::new(SMALL, RadialSpacing::Geometric).with_mass(true);
+    assert_eq!(spec.data_bytes(Storage::F32), spec.samples() as u64 * 48);
+    let (grid, _) = bake_occluder_grid(&occ, &env, spec, &|_| {});
+    assert_eq!(grid.mass.len(), spec.samples());
+    let mut checked = 0;
+    for k in 0..8 {
+        let rho = grid.spec.rho(k, 1.0);
+        if rho < 1.05 {
+            continue;
+        }
+        let expected = 2.0 * PI * (1.0 - (1.0 - 1.0 / (rho * rho)).sqrt());
+        for j in 0..9 {
+            for i in 0..16 {
+                let m = grid.mass[grid.spec.index(i, j, k)];
+                for c in m.to_array() {
+                    // The texel bound of the FIV test above: the cap's edge is quantised to
+                    // texels of angular size π/(2n), a band of relative area δ/α.
+                    let rel = (c - expected).abs() / expected;
+                    let bound = std::f32::consts::FRAC_PI_2 / 64.0 / (1.0 / rho).asin();
+                    assert!(
+                        rel < bound,
+                        "ρ {rho}: blocked radiance {c}, expected {expected}"
+                    );
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 300);
+    // Without the flag nothing extra is baked or stored.
+    let (plain, _) = bake_occluder_grid(&occ, &env, spec.with_mass(false), &|_| {});
+    assert!(plain.mass.is_empty());
+    assert_eq!(plain.data, grid.data, "the FIVs do not depend on the flag");
+    // Round trips: f32 exactly, f16 within its rounding; the section costs 12 B (6 B) a sample.
+    let f32_bytes = encode_grid(&grid, Storage::F32);
+    let plain_bytes = encode_grid(&plain, Storage::F32);
+    assert_eq!(f32_bytes.len() - plain_bytes.len(), 4 + spec.samples() * 12);
+    let (back, _) = decode_grid(&f32_bytes).unwrap();
+    assert_eq!(back, grid);
+    let (plain_back, _) = decode_grid(&plain_bytes).unwrap();
+    assert_eq!(
+        plain_back, plain,
+        "a grid without the section still decodes"
+    );
+    let (half, _) = decode_grid(&encode_grid(&grid, Storage::F16)).unwrap();
+    assert!(half.spec.with_mass);
+    for (a, b) in grid.mass.iter().zip(&half.mass) {
+        assert!((*a - *b).abs().max_element() <= a.max_element() * 1e-3 + 1e-6);
+    }
+    // Trailing bytes that are not a whole section are an error, not a panic.
+    let mut extra = plain_bytes.clone();
+    extra.extend_from_slice(&[7, 0, 0]);
+    assert!(decode_grid(&extra).is_err());
+}

@@ -131,7 +131,7 @@ fn partial_occluder_cap_clip_beats_raw_dot() {
     let low = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.25, 0), self_shadows: false),"#;
     let mut image_errors = Vec::new();
     let mut point_errors = Vec::new();
-    for mode in ["RawDot", "CapClip"] {
+    for mode in ["RawDot", "CapClip", "CapFit"] {
         let path = sphere_scene(
             dir.path(),
             "uniform",
@@ -166,5 +166,22 @@ fn partial_occluder_cap_clip_beats_raw_dot() {
     assert!(
         image_errors[1] < 0.005 && image_errors[1] < image_errors[0],
         "NRMSE {image_errors:?}"
+    );
+    // Under a uniform sky the light a sphere blocks is uniform over its bounding cap, so the
+    // fitted cap is nearly that cap: CapFit is close to CapClip (measured 0.0036 and 0.30 % at
+    // the straddling points; the fit sees a slightly wider cap, because interpolating the FIV
+    // shortens it more than the blocked radiance) and far better than RawDot.
+    eprintln!("partial: NRMSE {image_errors:?}, worst point errors {point_errors:?}");
+    assert!(
+        image_errors[2] < 0.005 && image_errors[2] < image_errors[0] / 2.0,
+        "CapFit NRMSE {} (RawDot {}, CapClip {})",
+        image_errors[2],
+        image_errors[0],
+        image_errors[1]
+    );
+    assert!(
+        point_errors[2] < 0.01,
+        "CapFit point error {}",
+        point_errors[2]
     );
 }

@@ -229,8 +229,9 @@ fn two_overlapping_occluders_in_every_overlap_mode() {
 fn partial_occluder_straddling_the_horizon_in_both_modes() {
     let Some(ctx) = gpu() else { return };
     let low = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.25, 0), self_shadows: false),"#;
-    // CPU measured RawDot 0.013, CapClip 0.0023.
-    for (mode, bound) in [("RawDot", 0.017), ("CapClip", 0.004)] {
+    // CPU measured RawDot 0.013, CapClip 0.0023, CapFit 0.0036 (its grids carry the blocked
+    // radiance, which the GPU reads too).
+    for (mode, bound) in [("RawDot", 0.017), ("CapClip", 0.004), ("CapFit", 0.004)] {
         let f = scene_frames(
             &ctx,
             "uniform",

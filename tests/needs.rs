@@ -240,3 +240,36 @@ fn exact_rotation_bakes_one_grid_per_distinct_rotation() {
     assert!(exact.iter().all(|(framed, _)| *framed));
     assert_ne!(exact[0].1, exact[1].1);
 }
+
+#[test]
+fn cap_fit_grids_carry_the_blocked_radiance_and_are_keyed_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let assets = AssetCache::open(&dir.path().join("cache")).unwrap();
+    let sphere = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0), self_shadows: false),"#;
+    let grid_job = |partial: &str| {
+        let path = sphere_scene(
+            dir.path(),
+            "kerner",
+            sphere,
+            &format!(r#"grid: "32x17x15", partial: {partial}"#),
+        );
+        let imported = import_scene(load_scene(&path).unwrap()).unwrap();
+        let plan = assets.plan(&imported.scene, &imported.meshes).unwrap();
+        let job = plan
+            .jobs
+            .into_iter()
+            .find(|j| j.kind == "occluder-grid")
+            .unwrap();
+        (job.spec.unwrap().with_mass, job.recipe.key(), path)
+    };
+    let (raw_mass, raw_key, _) = grid_job("RawDot");
+    let (clip_mass, clip_key, _) = grid_job("CapClip");
+    let (fit_mass, fit_key, fit_path) = grid_job("CapFit");
+    // RawDot and CapClip use the same grid; CapFit's has 12 values a sample, a key of its own.
+    assert!(!raw_mass && !clip_mass && fit_mass);
+    assert_eq!(raw_key, clip_key);
+    assert_ne!(clip_key, fit_key);
+    let (_, fa, _) = render(&fit_path, &assets);
+    let grid = &fa.grids[0].grid;
+    assert!(grid.spec.with_mass && grid.mass.len() == grid.spec.samples());
+}

@@ -118,7 +118,7 @@ fn sun_like_map() {
 }
 
 #[test]
-fn partial_occluder_raw_dot_and_cap_clip() {
+fn partial_occluder_every_mode() {
     let l = load("straddle");
     let raw = error(&l, "straddle", |s| s.partial = PartialMode::RawDot);
     let clip = error(&l, "straddle", |s| s.partial = PartialMode::CapClip);
@@ -129,6 +129,13 @@ fn partial_occluder_raw_dot_and_cap_clip() {
     // (tests/fiv_render.rs). Both stay bounded and non-negative.
     assert!(raw < 0.0065, "RawDot NRMSE {raw}");
     assert!(clip < 0.015, "CapClip NRMSE {clip}");
+    // CapFit fits the cap to the light actually blocked (its grids carry the blocked radiance):
+    // the dark ground adds nothing to it, so the fitted cap sits above the horizon and the
+    // shadow is the raw dot product's. Measured 0.0051.
+    let fitted = load_with("straddle", |f| f.partial = PartialMode::CapFit);
+    let fit = error(&fitted, "straddle", |_| {});
+    eprintln!("straddle: RawDot {raw:.4}, CapClip {clip:.4}, CapFit {fit:.4}");
+    assert!(fit < 0.0065 && fit < clip / 2.0, "CapFit NRMSE {fit}");
 }
 
 fn overlap_modes(name: &str, bounds: [f64; 3]) -> [f64; 3] {

@@ -35,8 +35,8 @@ fn sweeps_measures_resumes_and_draws() {
     let csv = std::fs::read_to_string(out.join("tiny.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines[0], fiv::study::CSV_HEADER);
-    // 2 grids × {F32, F16} × {RawDot, CapClip}; one occluder, so one overlap mode.
-    assert_eq!(lines.len(), 1 + 8, "{csv}");
+    // 2 grids × {F32, F16} × {RawDot, CapClip, CapFit}; one occluder, so one overlap mode.
+    assert_eq!(lines.len(), 1 + 12, "{csv}");
     let rows: Vec<Vec<&str>> = lines[1..].iter().map(|l| l.split(',').collect()).collect();
     let col = |name: &str| lines[0].split(',').position(|c| c == name).unwrap();
     for r in &rows {
@@ -59,17 +59,23 @@ fn sweeps_measures_resumes_and_draws() {
         // reaches: at most the nominal size, and most of it here.
         let samples: f64 = r[col("samples")].parse().unwrap();
         let mib: f64 = r[col("grid_mib")].parse().unwrap();
-        let per_sample = if r[col("storage")] == "F32" {
-            36.0
+        // CapFit's grids hold 12 values a sample (the blocked radiance), the others 9.
+        let values = if r[col("partial")] == "CapFit" {
+            12.0
         } else {
-            18.0
+            9.0
         };
+        let per_sample = values * if r[col("storage")] == "F32" { 4.0 } else { 2.0 };
         let nominal = samples * per_sample / 1048576.0;
         assert!(mib <= nominal + 1e-6 && mib > 0.7 * nominal, "{r:?}");
     }
     let mib = |grid: &str, storage: &str| -> f64 {
         rows.iter()
-            .find(|r| r[col("grid")] == grid && r[col("storage")] == storage)
+            .find(|r| {
+                r[col("grid")] == grid
+                    && r[col("storage")] == storage
+                    && r[col("partial")] == "CapClip"
+            })
             .unwrap()[col("grid_mib")]
         .parse()
         .unwrap()
@@ -114,7 +120,7 @@ fn sweeps_measures_resumes_and_draws() {
     let second = study(&out, &cache);
     assert!(second.status.success());
     let stderr = String::from_utf8_lossy(&second.stderr);
-    assert_eq!(stderr.matches("(cached)").count(), 8, "{stderr}");
+    assert_eq!(stderr.matches("(cached)").count(), 12, "{stderr}");
     assert_eq!(std::fs::read_to_string(out.join("tiny.csv")).unwrap(), csv);
 }
 

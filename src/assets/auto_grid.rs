@@ -17,7 +17,7 @@ use crate::bake::{lit_texels, FivGrid, Occluder};
 use crate::cache::{CacheError, Recipe};
 use crate::env::EnvLighting;
 use crate::scene::{GridSize, PartialMode};
-use crate::shading::occlusion::{lookup, occluded_irradiance, Cap};
+use crate::shading::occlusion::{lookup, occluded_irradiance, Cap, Partial};
 
 /// Bumped when the estimate or the choice rule changes.
 pub const GRID_CHOICE_VERSION: u32 = 2;
@@ -116,12 +116,8 @@ pub fn estimate(
         let est = if cap.below_horizon(p.normal) {
             Vec3::ZERO
         } else {
-            lookup(grid, p.point - grid.center).map_or(Vec3::ZERO, |f| {
-                occluded_irradiance(
-                    &f,
-                    p.normal,
-                    (partial == PartialMode::CapClip).then_some(&cap),
-                )
+            lookup(grid, p.point - grid.center).map_or(Vec3::ZERO, |v| {
+                occluded_irradiance(&v.fiv, p.normal, Partial::choose(partial, &v, &cap))
             })
         };
         sum += (est - *t).as_dvec3().length_squared() / 3.0;

@@ -328,9 +328,10 @@ impl AssetCache {
         let in_frame = job.frame.map(|q| env.in_frame(q));
         let env = in_frame.as_ref().unwrap_or(env);
         let fixed = |job: &AssetJob| {
-            let spec = job
-                .spec
-                .unwrap_or_else(|| GridSpec::new(GridSize::DEFAULT, scene.desc.fiv.spacing));
+            let spec = job.spec.unwrap_or_else(|| {
+                GridSpec::new(GridSize::DEFAULT, scene.desc.fiv.spacing)
+                    .with_mass(scene.desc.fiv.partial.needs_mass())
+            });
             self.get_or_bake(
                 job,
                 |bytes| {

@@ -130,7 +130,9 @@ impl AssetCache {
                     GridChoice::Fixed(_) => 0,
                 };
                 let receivers = needs::receivers(scene, meshes, &bounds, o.mesh, shape, probes);
-                let full = |size: GridSize| GridSpec::new(size, fiv.spacing);
+                let full = |size: GridSize| {
+                    GridSpec::new(size, fiv.spacing).with_mass(fiv.partial.needs_mass())
+                };
                 let spec_for = |size: GridSize| match (only_needed, receivers.reach) {
                     (true, Some(reach)) => needs::truncated(full(size), reach),
                     _ => full(size),

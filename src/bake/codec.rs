@@ -37,6 +37,16 @@ impl Writer {
             }
         }
     }
+    /// RGB values at the storage precision, after a count.
+    pub fn vec3s(&mut self, data: &[Vec3], storage: Storage) {
+        self.u32(data.len() as u32);
+        for c in data.iter().flat_map(|v| v.to_array()) {
+            match storage {
+                Storage::F32 => self.f32(c),
+                Storage::F16 => self.0.extend_from_slice(&f16::from_f32(c).to_le_bytes()),
+            }
+        }
+    }
     pub fn cube(&mut self, cube: &CubeMap) {
         self.u32(cube.n as u32);
         cube.texels.iter().for_each(|&t| self.vec3(t));
@@ -116,6 +126,34 @@ impl<'a> Reader<'a> {
             .collect();
         Ok((fivs, storage))
     }
+    /// What [`Writer::vec3s`] wrote, `expected_len` values at `storage` precision.
+    pub fn vec3s(&mut self, expected_len: usize, storage: Storage) -> Result<Vec<Vec3>, String> {
+        let len = self.u32()? as usize;
+        if len != expected_len {
+            return Err(format!(
+                "{len} RGB values where {expected_len} were expected"
+            ));
+        }
+        let width = match storage {
+            Storage::F32 => 4,
+            Storage::F16 => 2,
+        };
+        let raw = self.take(len.checked_mul(3 * width).ok_or("RGB count overflows")?)?;
+        let values: Vec<f32> = match storage {
+            Storage::F32 => raw
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes(c.try_into().expect("4")))
+                .collect(),
+            Storage::F16 => raw
+                .chunks_exact(2)
+                .map(|c| f16::from_le_bytes(c.try_into().expect("2")).to_f32())
+                .collect(),
+        };
+        Ok(values.chunks_exact(3).map(Vec3::from_slice).collect())
+    }
+    fn at_end(&self) -> bool {
+        self.at == self.bytes.len()
+    }
     pub fn cube(&mut self) -> Result<CubeMap, String> {
         let n = self.u32()? as usize;
         if n == 0 || n > 4096 {
@@ -168,6 +206,11 @@ pub fn encode_grid(grid: &FivGrid, storage: Storage) -> Vec<u8> {
     }
     w.0.extend_from_slice(&bits);
     w.fivs(&grid.data, storage);
+    // The blocked radiance, when baked, follows as a section of its own (entries without it
+    // end here).
+    if grid.spec.with_mass {
+        w.vec3s(&grid.mass, storage);
+    }
     w.0
 }
 
@@ -181,11 +224,12 @@ pub fn decode_grid(bytes: &[u8]) -> Result<(FivGrid, Storage), String> {
         2 => RadialSpacing::InverseDistance,
         other => return Err(format!("unknown radial spacing code {other}")),
     };
-    let spec = GridSpec {
+    let mut spec = GridSpec {
         size,
         spacing,
         rho_min_factor: r.f32()?,
         rho_max_factor: r.f32()?,
+        with_mass: false,
     };
     let center = r.vec3()?;
     let radius = r.f32()?;
@@ -193,6 +237,12 @@ pub fn decode_grid(bytes: &[u8]) -> Result<(FivGrid, Storage), String> {
     let bits = r.take(n.div_ceil(8))?;
     let valid = (0..n).map(|i| bits[i / 8] & (1 << (i % 8)) != 0).collect();
     let (data, storage) = r.fivs(Some(n))?;
+    spec.with_mass = !r.at_end();
+    let mass = if spec.with_mass {
+        r.vec3s(n, storage)?
+    } else {
+        Vec::new()
+    };
     r.finish()?;
     Ok((
         FivGrid {
@@ -201,6 +251,7 @@ pub fn decode_grid(bytes: &[u8]) -> Result<(FivGrid, Storage), String> {
             radius,
             data,
             valid,
+            mass,
         },
         storage,
     ))

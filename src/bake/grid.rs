@@ -18,6 +18,9 @@ pub struct GridSpec {
     /// `ρ_min` and `ρ_max` as multiples of the bounding radius `R` (Zhou et al.'s 0.2 and 8).
     pub rho_min_factor: f32,
     pub rho_max_factor: f32,
+    /// Also bake the blocked radiance `Σ L Δω` per sample (3 more floats), for
+    /// [`crate::scene::PartialMode::CapFit`].
+    pub with_mass: bool,
 }
 
 impl GridSpec {
@@ -30,6 +33,21 @@ impl GridSpec {
             spacing,
             rho_min_factor: Self::RHO_MIN_FACTOR,
             rho_max_factor: Self::RHO_MAX_FACTOR,
+            with_mass: false,
+        }
+    }
+
+    /// The same grid, with or without the blocked radiance.
+    pub fn with_mass(self, with_mass: bool) -> GridSpec {
+        GridSpec { with_mass, ..self }
+    }
+
+    /// Values stored a sample: the FIV's 9, and 3 more with the blocked radiance.
+    pub fn values_per_sample(&self) -> u64 {
+        if self.with_mass {
+            12
+        } else {
+            9
         }
     }
 
@@ -99,15 +117,17 @@ impl GridSpec {
         ]
     }
 
-    /// Bytes of FIV data (9 values a sample) at the given storage precision.
+    /// Bytes of sample data (9 values a sample, 12 with the blocked radiance) at the given
+    /// storage precision.
     pub fn data_bytes(&self, storage: Storage) -> u64 {
-        self.size.samples() * 9 * storage_bytes(storage)
+        self.size.samples() * self.values_per_sample() * storage_bytes(storage)
     }
 
     /// The canonical text of these settings, for cache keys.
     pub fn canonical(&self) -> String {
+        let mass = if self.with_mass { " mass" } else { "" };
         format!(
-            "grid={} spacing={:?} rho={}..{}",
+            "grid={} spacing={:?} rho={}..{}{mass}",
             self.size, self.spacing, self.rho_min_factor, self.rho_max_factor
         )
     }
@@ -131,6 +151,8 @@ pub struct FivGrid {
     pub data: Vec<Fiv>,
     /// `false` for samples inside the mesh (§1.4): their value must not be interpolated.
     pub valid: Vec<bool>,
+    /// The blocked radiance `Σ L Δω` per sample (RGB), when `spec.with_mass`; empty otherwise.
+    pub mass: Vec<Vec3>,
 }
 
 impl FivGrid {

@@ -156,6 +156,18 @@ impl Occluder {
     /// `first` are triangles likely to block (such as a vertex's own ring), tried before the BVH;
     /// a hit is a hit, so the result is the same.
     pub fn fiv_at(&self, x: Vec3, lit: &LitTexels, eps: f32, first: &[Triangle]) -> (Fiv, u64) {
+        let (fiv, _, rays) = self.blocked_at(x, lit, eps, first);
+        (fiv, rays)
+    }
+
+    /// [`Occluder::fiv_at`] with the blocked radiance `Σ L Δω` (RGB) beside the FIV.
+    pub fn blocked_at(
+        &self,
+        x: Vec3,
+        lit: &LitTexels,
+        eps: f32,
+        first: &[Triangle],
+    ) -> (Fiv, Vec3, u64) {
         let to_centre = self.center - x;
         let dist = to_centre.length();
         // Outside the bounding sphere only the cone towards it can be blocked.
@@ -172,6 +184,7 @@ impl Occluder {
             }
             let hit = self.tracer.trace(x, eps, dirs, candidates, first, scratch);
             let mut acc = [DVec3::ZERO; 3];
+            let mut mass = DVec3::ZERO;
             for &k in candidates.iter() {
                 let k = k as usize;
                 if hit[k] != 0 {
@@ -179,9 +192,11 @@ impl Occluder {
                     acc[0] += d * w.x as f64;
                     acc[1] += d * w.y as f64;
                     acc[2] += d * w.z as f64;
+                    mass += w.as_dvec3();
                 }
             }
-            (Fiv(acc.map(|a| a.as_vec3())), candidates.len() as u64)
+            let fiv = Fiv(acc.map(|a| a.as_vec3()));
+            (fiv, mass.as_vec3(), candidates.len() as u64)
         })
     }
 }
@@ -212,25 +227,26 @@ pub fn bake_occluder_grid(
     }
     let rays = AtomicU64::new(0);
     let inside = AtomicU64::new(0);
-    let results: Vec<(Fiv, bool)> = super::par_map_with_progress(
+    let results: Vec<(Fiv, Vec3, bool)> = super::par_map_with_progress(
         &jobs,
         |&(_, j, _)| if j == 0 || j == np - 1 { nt as u64 } else { 1 },
         |&(i, j, k)| {
             let x = occluder.center + spec.offset(i, j, k, occluder.radius);
             if occluder.is_inside(x) {
                 inside.fetch_add(1, Ordering::Relaxed);
-                (Fiv::default(), false)
+                (Fiv::default(), Vec3::ZERO, false)
             } else {
-                let (fiv, n) = occluder.fiv_at(x, &lit, eps, &[]);
+                let (fiv, mass, n) = occluder.blocked_at(x, &lit, eps, &[]);
                 rays.fetch_add(n, Ordering::Relaxed);
-                (fiv, true)
+                (fiv, mass, true)
             }
         },
         progress,
     );
     let mut data = vec![Fiv::default(); spec.samples()];
     let mut valid = vec![false; spec.samples()];
-    for (&(i, j, k), &(fiv, ok)) in jobs.iter().zip(&results) {
+    let mut mass = vec![Vec3::ZERO; if spec.with_mass { spec.samples() } else { 0 }];
+    for (&(i, j, k), &(fiv, blocked, ok)) in jobs.iter().zip(&results) {
         let columns = if j == 0 || j == np - 1 {
             0..nt
         } else {
@@ -239,6 +255,9 @@ pub fn bake_occluder_grid(
         for c in columns {
             data[spec.index(c, j, k)] = fiv;
             valid[spec.index(c, j, k)] = ok;
+            if spec.with_mass {
+                mass[spec.index(c, j, k)] = blocked;
+            }
         }
     }
     let stats = BakeStats {
@@ -253,6 +272,7 @@ pub fn bake_occluder_grid(
             radius: occluder.radius,
             data,
             valid,
+            mass,
         },
         stats,
     )

@@ -272,6 +272,18 @@ impl std::fmt::Display for GridSize {
 pub enum PartialMode {
     RawDot,
     CapClip,
+    /// CapClip with the blocked light's own cap: grids also store the blocked radiance
+    /// `Σ L Δω` per sample (12 floats, 48 B at f32), and the cap is fitted to it (along the
+    /// FIV, as wide as the ratio `|FIV| / Σ L Δω` implies) instead of taken as the bounding
+    /// sphere's, with its light assumed uniform.
+    CapFit,
+}
+
+impl PartialMode {
+    /// Whether grids need the blocked radiance (the extra RGB scalar) for this mode.
+    pub fn needs_mass(self) -> bool {
+        self == PartialMode::CapFit
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]

@@ -1,21 +1,29 @@
 //! FIV shading math (algorithms.md §1.6–1.11), the reference the GPU shader follows: trilinear
-//! grid lookup, the partial-occluder correction (CapClip), cap overlap and the combination of
-//! several occluders.
+//! grid lookup, the partial-occluder corrections (CapClip, CapFit), cap overlap and the
+//! combination of several occluders.
 
 use glam::Vec3;
 
 use crate::bake::FivGrid;
 use crate::env::Fiv;
-use crate::scene::OverlapMode;
+use crate::scene::{OverlapMode, PartialMode};
+
+/// A grid's value at a point: the FIV and, where the grid stores it, the blocked radiance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridValue {
+    pub fiv: Fiv,
+    pub mass: Option<Vec3>,
+}
 
 /// Trilinear interpolation of the grid at offset `q` from its centre (occluder frame), in index
 /// space with θ wrapped. Corners inside the mesh are left out and the weights renormalised
-/// (§1.4 (a)); `None` beyond `ρ_max` or when no corner is valid.
+/// (§1.4 (a)); `None` beyond `ρ_max` or when no corner is valid. The blocked radiance, where
+/// stored, is interpolated with the same weights.
 ///
 /// Over the last radial interval the value fades linearly to zero at `ρ_max` (§1.15's "fade over
 /// the last interval"): the grid stops there, and without the fade its shadow would end in a step
 /// — a visible ring on the receiver — instead of meeting the unshadowed value.
-pub fn lookup(grid: &FivGrid, q: Vec3) -> Option<Fiv> {
+pub fn lookup(grid: &FivGrid, q: Vec3) -> Option<GridValue> {
     let spec = &grid.spec;
     if q.length() > spec.rho_max_factor * grid.radius {
         return None;
@@ -35,6 +43,8 @@ pub fn lookup(grid: &FivGrid, q: Vec3) -> Option<Fiv> {
     let i1 = (i0 + 1) % nt;
     let (j1, k1) = ((j0 + 1).min(np - 1), (k0 + 1).min(nr - 1));
     let mut acc = [Vec3::ZERO; 3];
+    let mut mass = Vec3::ZERO;
+    let with_mass = spec.with_mass;
     let mut total = 0.0;
     for (k, wk) in [(k0, 1.0 - tk), (k1, tk)] {
         for (j, wj) in [(j0, 1.0 - tj), (j1, tj)] {
@@ -45,13 +55,19 @@ pub fn lookup(grid: &FivGrid, q: Vec3) -> Option<Fiv> {
                     for (a, c) in acc.iter_mut().zip(grid.data[idx].0) {
                         *a += c * w;
                     }
+                    if with_mass {
+                        mass += grid.mass[idx] * w;
+                    }
                     total += w;
                 }
             }
         }
     }
     let fade = ((nr - 1) as f32 - fk).clamp(0.0, 1.0);
-    (total > 1e-6).then(|| Fiv(acc.map(|a| a / total * fade)))
+    (total > 1e-6).then(|| GridValue {
+        fiv: Fiv(acc.map(|a| a / total * fade)),
+        mass: with_mass.then(|| mass / total * fade),
+    })
 }
 
 /// `∫_cap max(0, N·ω) dω` for a cap of `sin²α = s2` whose axis makes `cos β = c` with `N`
@@ -109,20 +125,68 @@ impl Cap {
     }
 }
 
-/// Occluded irradiance of one occluder from its FIV `f` (world frame) at normal `n`: the raw dot
-/// product, or with the CapClip correction for the part of the cap below the horizon (§1.8),
-/// clamped to ≥ 0 per channel.
-pub fn occluded_irradiance(f: &Fiv, n: Vec3, cap: Option<&Cap>) -> Vec3 {
+/// How the part of an occluder's blocked light below a receiver's horizon is accounted for
+/// (§1.8).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Partial<'a> {
+    /// The raw dot product `N·FIV` (below-horizon light cancels part of the shadow).
+    RawDot,
+    /// The blocked light taken as uniform over the occluder's bounding cap, clipped at the
+    /// horizon.
+    CapClip(&'a Cap),
+    /// The blocked light taken as uniform over a cap fitted to it: along the FIV, with the
+    /// half-angle that the blocked radiance `Σ L Δω` (this RGB value) implies.
+    CapFit(Vec3),
+}
+
+impl<'a> Partial<'a> {
+    /// The correction a scene's `mode` asks for, given the grid's value (with or without the
+    /// blocked radiance) and the occluder's bounding cap. A grid without the blocked radiance
+    /// falls back from CapFit to CapClip.
+    pub fn choose(mode: PartialMode, value: &GridValue, cap: &'a Cap) -> Partial<'a> {
+        match (mode, value.mass) {
+            (PartialMode::RawDot, _) => Partial::RawDot,
+            (PartialMode::CapFit, Some(mass)) => Partial::CapFit(mass),
+            (PartialMode::CapClip | PartialMode::CapFit, _) => Partial::CapClip(cap),
+        }
+    }
+}
+
+/// Occluded irradiance of one occluder from its FIV `f` (world frame) at normal `n`, with the
+/// given partial-occluder correction, clamped to ≥ 0 per channel.
+pub fn occluded_irradiance(f: &Fiv, n: Vec3, partial: Partial) -> Vec3 {
     let raw = f.dot(n);
-    let corrected = match cap {
-        None => raw,
-        Some(cap) => {
+    let corrected = match partial {
+        Partial::RawDot => raw,
+        Partial::CapClip(cap) => {
             let cbc = cap.axis.dot(n);
             let corr = clamped_cap_integral(cbc, cap.s2) / (std::f32::consts::PI * cap.s2) - cbc;
             raw + f.lengths() * corr.max(0.0)
         }
+        Partial::CapFit(mass) => Vec3::from_array(std::array::from_fn(|c| {
+            fitted_cap_irradiance(f.0[c], mass[c], n)
+        })),
     };
     corrected.max(Vec3::ZERO)
+}
+
+/// One channel of CapFit. A uniform cap of radiance `ℓ` and half-angle `α` has
+/// `|FIV| = ℓ π sin²α` and `Σ L Δω = ℓ 2π (1 − cos α)`, so `cos α = 2|FIV| / Σ L Δω − 1`; its
+/// clamped irradiance is `ℓ C₊(cos β, sin²α) = |FIV| C₊ / (π sin²α)`. Where the fitted cap is
+/// above the horizon this is `N·FIV` exactly. Caps wider than a hemisphere are taken as one.
+pub fn fitted_cap_irradiance(fiv: Vec3, mass: f32, n: Vec3) -> f32 {
+    let len = fiv.length();
+    if len <= 0.0 || mass <= 0.0 {
+        return 0.0;
+    }
+    let cos_alpha = (2.0 * len / mass - 1.0).clamp(0.0, 1.0);
+    let s2 = 1.0 - cos_alpha * cos_alpha;
+    let cbc = fiv.dot(n) / len;
+    if s2 < 1e-6 {
+        // A point-like cap: nothing to clip but the sign.
+        return len * cbc.max(0.0);
+    }
+    len * clamped_cap_integral(cbc, s2) / (std::f32::consts::PI * s2)
 }
 
 /// Solid angle of the intersection of two caps (Oat & Sander 2007, exact).
@@ -225,11 +289,85 @@ mod tests {
             axis: Vec3::Z,
             s2: 0.1,
         };
-        assert_eq!(occluded_irradiance(&f, Vec3::Z, Some(&cap)), f.dot(Vec3::Z));
+        let clip = Partial::CapClip(&cap);
+        assert_eq!(occluded_irradiance(&f, Vec3::Z, clip), f.dot(Vec3::Z));
         // Straddling: the correction adds back what the raw dot product loses.
         let side = Vec3::X;
         assert!(
-            occluded_irradiance(&f, side, Some(&cap)).x > occluded_irradiance(&f, side, None).x
+            occluded_irradiance(&f, side, clip).x
+                > occluded_irradiance(&f, side, Partial::RawDot).x
+        );
+    }
+
+    /// A uniform cap of radiance 1 and half-angle `alpha` along `axis`: its FIV and blocked
+    /// radiance.
+    fn uniform_cap(alpha: f32, axis: Vec3) -> (Fiv, Vec3) {
+        let fiv = axis * std::f32::consts::PI * alpha.sin().powi(2);
+        let mass = std::f32::consts::TAU * (1.0 - alpha.cos());
+        (Fiv([fiv; 3]), Vec3::splat(mass))
+    }
+
+    #[test]
+    fn cap_fit_equals_cap_clip_for_a_uniform_bounding_cap() {
+        // The fitted cap of a uniformly lit bounding cap is that cap: the two corrections agree
+        // at every horizon crossing.
+        for alpha in [0.2f32, 0.7, 1.2] {
+            let axis = Vec3::new(0.3, 0.2, 1.0).normalize();
+            let (f, mass) = uniform_cap(alpha, axis);
+            let cap = Cap {
+                axis,
+                s2: alpha.sin().powi(2),
+            };
+            for beta in [0.0f32, 0.8, 1.4, 1.7, 2.2] {
+                let n = Vec3::new(beta.sin(), 0.0, beta.cos());
+                let fit = occluded_irradiance(&f, n, Partial::CapFit(mass));
+                let clip = occluded_irradiance(&f, n, Partial::CapClip(&cap));
+                assert!(
+                    (fit - clip).abs().max_element() < 2e-4,
+                    "α {alpha} β {beta}: {fit} vs {clip}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn cap_fit_keeps_the_raw_dot_product_for_light_above_the_horizon() {
+        // Half a cap lit (the part above the horizon), the rest dark: the blocked light is all
+        // above the horizon, so the truth is the raw dot product. CapClip, which spreads the
+        // light over the whole bounding cap, adds shadow; CapFit, which fits a narrower cap
+        // along the FIV, adds far less.
+        let n = Vec3::Y;
+        let cap = Cap {
+            axis: Vec3::X,
+            s2: 0.6f32.sin().powi(2),
+        };
+        // Quadrature over the bounding cap, counting only directions above the horizon.
+        let (mut fiv, mut mass) = (Vec3::ZERO, 0.0);
+        let steps = 400;
+        for a in 0..steps {
+            for b in 0..steps {
+                let theta = 0.6 * (a as f32 + 0.5) / steps as f32;
+                let phi = std::f32::consts::TAU * (b as f32 + 0.5) / steps as f32;
+                let w = theta.sin() * (0.6 / steps as f32) * (std::f32::consts::TAU / steps as f32);
+                let d = Vec3::new(
+                    theta.cos(),
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                );
+                if d.dot(n) > 0.0 {
+                    fiv += d * w;
+                    mass += w;
+                }
+            }
+        }
+        let f = Fiv([fiv; 3]);
+        let truth = fiv.dot(n);
+        let fit = occluded_irradiance(&f, n, Partial::CapFit(Vec3::splat(mass))).x;
+        let clip = occluded_irradiance(&f, n, Partial::CapClip(&cap)).x;
+        assert!(clip > truth * 1.2, "CapClip {clip} vs truth {truth}");
+        assert!(
+            (fit - truth).abs() < 0.3 * (clip - truth),
+            "CapFit {fit}, CapClip {clip}, truth {truth}"
         );
     }
 

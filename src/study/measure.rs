@@ -117,11 +117,15 @@ impl Study<'_> {
                         truth = Some(self.ground_truth(&prepared, &camera, &inputs, path)?);
                     }
                     let gt = truth.as_ref().expect("made above");
-                    let grid_key = format!("{}", point.grid);
+                    // CapFit's grids also hold the blocked radiance: a bake of their own.
+                    let with_mass = point.partial.needs_mass();
+                    let grid_key = format!("{} mass={with_mass}", point.grid);
                     if !baked.contains_key(&grid_key) {
-                        observer.step(&format!("{name}: baking {} grids", point.grid));
+                        let what = if with_mass { " CapFit" } else { "" };
+                        observer.step(&format!("{name}: baking {}{what} grids", point.grid));
                         prepared.scene.desc.fiv.grid = GridChoice::Fixed(point.grid);
                         prepared.scene.desc.fiv.storage = Storage::F32;
+                        prepared.scene.desc.fiv.partial = point.partial;
                         let fiv = prepared.fiv_assets(self.assets, &())?;
                         let seconds = fiv
                             .reports

@@ -66,14 +66,18 @@ pub struct Sweep {
 }
 
 impl Sweep {
-    /// Every grid preset, both storages, both partial modes; the overlap modes only where two
+    /// Every grid preset, both storages, the three partial modes; the overlap modes only where two
     /// or more instances cast shadows (with one they give the same image).
     pub fn for_scene(scene: &ResolvedScene, grids: Option<Vec<GridSize>>) -> Sweep {
         let occluders = scene.objects.iter().filter(|o| o.casts_shadows).count();
         Sweep {
             grids: grids.unwrap_or_else(|| GridSize::PRESETS.to_vec()),
             storages: vec![Storage::F32, Storage::F16],
-            partial: vec![PartialMode::RawDot, PartialMode::CapClip],
+            partial: vec![
+                PartialMode::RawDot,
+                PartialMode::CapClip,
+                PartialMode::CapFit,
+            ],
             overlap: if occluders >= 2 {
                 vec![
                     OverlapMode::None,

@@ -13,9 +13,9 @@ use crate::env::{EnvLighting, Fiv};
 use crate::hdr::HdrImage;
 use crate::raycast::{RayScene, SurfaceHit};
 use crate::render::{Camera, RenderStats};
-use crate::scene::{FivDesc, PartialMode};
+use crate::scene::FivDesc;
 use crate::shading::diffuse_radiance;
-use crate::shading::occlusion::{combine, lookup, occluded_irradiance, Cap};
+use crate::shading::occlusion::{combine, lookup, occluded_irradiance, Cap, GridValue, Partial};
 
 /// One shadow-casting instance and the grid it shares with the other instances of its mesh.
 #[derive(Debug, Clone)]
@@ -38,10 +38,16 @@ impl PlacedGrid {
         self.grid.radius * self.scale
     }
 
-    /// `FIV_occ` at world point `p`, in the world frame; `None` beyond `ρ_max`.
-    pub fn fiv(&self, p: Vec3) -> Option<Fiv> {
+    /// `FIV_occ` (and the blocked radiance, where the grid has it) at world point `p`, in the
+    /// world frame; `None` beyond `ρ_max`.
+    pub fn fiv(&self, p: Vec3) -> Option<GridValue> {
         let q = self.rotation.inverse() * (p - self.translation) / self.scale - self.grid.center;
-        lookup(&self.grid, q).map(|f| Fiv(f.0.map(|c| self.rotation * c)))
+        lookup(&self.grid, q).map(|v| GridValue {
+            fiv: Fiv(v.fiv.0.map(|c| self.rotation * c)),
+            // Radiance is a scalar per channel: the rotation leaves it alone; the scale is
+            // factored out of the FIV's length and the mass alike.
+            mass: v.mass,
+        })
     }
 }
 
@@ -84,9 +90,9 @@ impl FivRenderer<'_> {
             if cap.below_horizon(n) {
                 continue;
             }
-            let Some(f) = g.fiv(p) else { continue };
-            let partial = (self.settings.partial == PartialMode::CapClip).then_some(&cap);
-            let i = occluded_irradiance(&f, n, partial);
+            let Some(v) = g.fiv(p) else { continue };
+            let partial = Partial::choose(self.settings.partial, &v, &cap);
+            let i = occluded_irradiance(&v.fiv, n, partial);
             if i.max_element() > 0.0 {
                 occluders.push((i, cap));
             }

@@ -92,7 +92,14 @@ pub struct GridRecord {
     pub rho_max_factor: f32,
     pub data_offset: u32,
     pub valid_offset: u32,
+    /// Where the blocked radiance (3 floats a sample) starts in the grid data; `NO_MASS` when
+    /// the grid has none.
+    pub mass_offset: u32,
+    pub _pad: [u32; 3],
 }
+
+/// [`GridRecord::mass_offset`] of a grid baked without the blocked radiance.
+pub const NO_MASS: u32 = u32::MAX;
 
 /// A vertex as the G-buffer pass reads it.
 #[repr(C)]
@@ -123,7 +130,8 @@ pub struct PackedScene {
     pub self_fivs: Vec<[f32; 4]>,
     pub occluders: Vec<OccluderRecord>,
     pub grids: Vec<GridRecord>,
-    /// 9 floats a sample, zero where the sample is invalid.
+    /// 9 floats a sample, zero where the sample is invalid; then, for grids with the blocked
+    /// radiance, 3 floats a sample.
     pub grid_data: Vec<f32>,
     /// One bit a sample.
     pub grid_valid: Vec<u32>,
@@ -156,10 +164,24 @@ fn pack_grid(grid: &FivGrid, data: &mut Vec<f32>, valid: &mut Vec<u32>) -> GridR
         rho_max_factor: spec.rho_max_factor,
         data_offset: data.len() as u32,
         valid_offset: valid.len() as u32,
+        mass_offset: NO_MASS,
+        _pad: [0; 3],
     };
     for (f, &ok) in grid.data.iter().zip(&grid.valid) {
         data.extend(if ok { f.to_array() } else { [0.0; 9] });
     }
+    let record = if spec.with_mass {
+        let mass_offset = data.len() as u32;
+        for (m, &ok) in grid.mass.iter().zip(&grid.valid) {
+            data.extend(if ok { m.to_array() } else { [0.0; 3] });
+        }
+        GridRecord {
+            mass_offset,
+            ..record
+        }
+    } else {
+        record
+    };
     valid.extend(grid.valid.chunks(32).map(|bits| {
         bits.iter()
             .enumerate()
@@ -304,6 +326,7 @@ pub fn scene_uniforms(r: &FivRenderer<'_>, occluder_count: u32) -> FrameUniforms
         partial_mode: match r.settings.partial {
             PartialMode::RawDot => 0,
             PartialMode::CapClip => 1,
+            PartialMode::CapFit => 2,
         },
         overlap_mode: match r.settings.overlap {
             OverlapMode::None => 0,
