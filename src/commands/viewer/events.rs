@@ -26,6 +26,10 @@ impl ApplicationHandler<ViewerEvent> for Viewer<'_> {
                 println!("changed: {}", names.join(", "));
                 self.reload();
             }
+            ViewerEvent::Loaded(loaded) => {
+                self.loader.finished();
+                self.apply(*loaded);
+            }
             ViewerEvent::GroundTruth {
                 key,
                 image,

@@ -4,7 +4,9 @@
 //! shaders reload, and a bad edit keeps the last good frame on screen.
 //!
 //! The ground truth takes seconds, so it renders on a worker thread for the current camera and
-//! shows when it arrives; a stale one (the camera moved, the scene changed) is dropped.
+//! shows when it arrives; a stale one (the camera moved, the scene changed) is dropped. Reloads
+//! (and the bakes they need) run on a worker too (`loader`): the last frame stays up and the
+//! camera keeps moving until the new scene is ready.
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, Sender, TryRecvError};
@@ -17,8 +19,9 @@ use winit::event_loop::{ActiveEventLoop, EventLoop, EventLoopProxy};
 use winit::window::Window;
 
 mod events;
+mod loader;
 
-use crate::commands::live::{load, watch_list, LoadedScene, ShaderSet, ShaderSource};
+use crate::commands::live::{watch_list, LoadedScene, ShaderSet, ShaderSource};
 use crate::commands::watch::{WatchArgs, DEBOUNCE};
 use fiv::assets::AssetCache;
 use fiv::hdr::HdrImage;
@@ -30,6 +33,7 @@ use fiv::tonemap::{Operator, TonemapParams};
 use fiv::viewer::present::Presenter;
 use fiv::viewer::{operator_label, Action, OrbitCamera, ViewMode};
 use fiv::watch::{FileWatch, Snapshot};
+use loader::{scene_load, Loaded, SceneLoader};
 
 /// Window size before any scene has loaded (a scene broken from the start).
 const FALLBACK_SIZE: (u32, u32) = (512, 512);
@@ -37,6 +41,8 @@ const FALLBACK_SIZE: (u32, u32) = (512, 512);
 enum ViewerEvent {
     /// Watched files whose content changed.
     Changed(Vec<PathBuf>),
+    /// A scene load finished on the loader's thread.
+    Loaded(Box<Loaded>),
     GroundTruth {
         key: FrameKey,
         image: HdrImage,
@@ -72,13 +78,21 @@ pub(crate) fn run(args: &WatchArgs, assets: AssetCache, shaders: ShaderSource) -
     let good_shaders = shaders.load_initial()?;
     let proxy = event_loop.create_proxy();
     let watcher = spawn_watcher(proxy.clone())?;
+    let to_window = proxy.clone();
+    let loader = SceneLoader::new(
+        scene_load(args.scene, assets),
+        Arc::new(move |l: Loaded| {
+            // The window may be gone (quit during a load): nothing to deliver to.
+            let _ = to_window.send_event(ViewerEvent::Loaded(Box::new(l)));
+        }),
+    );
     let mut viewer = Viewer {
         ctx: &ctx,
         tonemapper,
         scene_path: args.scene.to_path_buf(),
         output: args.output.map(Path::to_path_buf),
         frames_wanted: args.frames,
-        assets,
+        loader,
         shaders,
         good_shaders,
         proxy,
@@ -105,7 +119,10 @@ pub(crate) fn run(args: &WatchArgs, assets: AssetCache, shaders: ShaderSource) -
         screenshot: None,
         fatal: None,
     };
-    viewer.reload();
+    // The first load runs here, before the window opens (its size is the scene camera's).
+    viewer.reload_shaders();
+    let first = viewer.loader.load_now(&viewer.watched());
+    viewer.apply(first);
     event_loop.run_app(&mut viewer)?;
     viewer.finish()
 }
@@ -142,7 +159,7 @@ struct Viewer<'c> {
     scene_path: PathBuf,
     output: Option<PathBuf>,
     frames_wanted: Option<u32>,
-    assets: AssetCache,
+    loader: SceneLoader,
     shaders: ShaderSource,
     good_shaders: ShaderSet,
     proxy: EventLoopProxy<ViewerEvent>,
@@ -177,15 +194,16 @@ struct Viewer<'c> {
 }
 
 impl Viewer<'_> {
-    /// Re-reads shaders and scene; whatever fails keeps its last good version and is reported.
+    /// Re-reads the shaders now and asks for the scene to be loaded again (on the loader's
+    /// thread); whatever fails keeps its last good version and is reported.
     fn reload(&mut self) {
-        let scene_files = self
-            .scene
-            .as_ref()
-            .map(|s| s.files.clone())
-            .unwrap_or_default();
-        let seen = fiv::watch::snapshot(&watch_list(&self.scene_path, &scene_files, &self.shaders));
-        let start = Instant::now();
+        self.reload_shaders();
+        let watched = self.watched();
+        self.loader.request(watched);
+        self.update_title();
+    }
+
+    fn reload_shaders(&mut self) {
         match self.shaders.load() {
             Ok(s) => {
                 self.good_shaders = s;
@@ -196,15 +214,38 @@ impl Viewer<'_> {
                 self.shader_error = Some(format!("{e:#}"));
             }
         }
-        let mut files = scene_files;
-        match self.load_scene() {
-            Ok(loaded) => {
-                files = loaded.files.clone();
+    }
+
+    /// The files to watch now: the last good scene's (or just the scene file) and the shaders.
+    fn watched(&self) -> Vec<PathBuf> {
+        let files = self
+            .scene
+            .as_ref()
+            .map(|s| s.files.clone())
+            .unwrap_or_default();
+        watch_list(&self.scene_path, &files, &self.shaders)
+    }
+
+    /// Takes a finished load: the new scene and its renderer, or its error beside the last good
+    /// frame; then watches the files it read.
+    fn apply(&mut self, loaded: Loaded) {
+        let mut files = self
+            .scene
+            .as_ref()
+            .map(|s| s.files.clone())
+            .unwrap_or_default();
+        match loaded
+            .scene
+            .map_err(|e| anyhow!(e))
+            .and_then(|s| self.install(s))
+        {
+            Ok(scene) => {
+                files = scene.files.clone();
                 self.scene_error = None;
                 println!(
                     "loaded {} in {:.2} s",
                     self.scene_path.display(),
-                    start.elapsed().as_secs_f64()
+                    loaded.seconds
                 );
             }
             Err(e) => {
@@ -213,7 +254,7 @@ impl Viewer<'_> {
             }
         }
         let list = watch_list(&self.scene_path, &files, &self.shaders);
-        if self.watcher.send((list, seen)).is_err() {
+        if self.watcher.send((list, loaded.seen)).is_err() {
             self.fatal = Some(anyhow!("the file watcher stopped"));
         }
         self.dirty = true;
@@ -223,9 +264,9 @@ impl Viewer<'_> {
         }
     }
 
-    /// Loads the scene and builds its renderer; swaps both in only when both succeed.
-    fn load_scene(&mut self) -> Result<Arc<LoadedScene>> {
-        let loaded = Arc::new(load(&self.scene_path, &self.assets)?);
+    /// Builds the loaded scene's renderer; swaps both in only when it succeeds.
+    fn install(&mut self, loaded: LoadedScene) -> Result<Arc<LoadedScene>> {
+        let loaded = Arc::new(loaded);
         let cpu = loaded.prepared.fiv_renderer(&loaded.fiv);
         let renderer = GpuFivRenderer::with_shaders(
             self.ctx,
@@ -394,6 +435,9 @@ impl Viewer<'_> {
         );
         if self.gt_in_flight.is_some() && self.mode.needs_ground_truth() {
             title.push_str(" — ground truth rendering…");
+        }
+        if self.loader.busy() {
+            title.push_str(" — loading the scene…");
         }
         if let Some(e) = self.scene_error.as_ref().or(self.shader_error.as_ref()) {
             let first = e.lines().next().unwrap_or_default();
