@@ -152,8 +152,13 @@ impl AssetCache {
                     AssetJob {
                         kind,
                         name: format!(
-                            "{} occluder grid of {mesh_name} under {env_name}",
-                            spec.size
+                            "{} occluder grid{} of {mesh_name} under {env_name}",
+                            spec.size,
+                            if spec.with_mass {
+                                " with blocked radiance"
+                            } else {
+                                ""
+                            }
                         ),
                         identity: identity.clone(),
                         recipe: Recipe {
