@@ -5,7 +5,7 @@
 use glam::Vec3;
 use half::f16;
 
-use super::grid::{FivGrid, GridSpec};
+use super::grid::{storage_bytes, FivGrid, GridSpec};
 use crate::env::{CubeMap, Fiv};
 use crate::scene::{GridSize, RadialSpacing, Storage};
 
@@ -28,19 +28,15 @@ impl Writer {
             Storage::F16 => 1,
         });
         self.u32(data.len() as u32);
-        for f in data {
-            for c in f.to_array() {
-                match storage {
-                    Storage::F32 => self.f32(c),
-                    Storage::F16 => self.0.extend_from_slice(&f16::from_f32(c).to_le_bytes()),
-                }
-            }
-        }
+        self.floats(data.iter().flat_map(|f| f.to_array()), storage);
     }
     /// RGB values at the storage precision, after a count.
     pub fn vec3s(&mut self, data: &[Vec3], storage: Storage) {
         self.u32(data.len() as u32);
-        for c in data.iter().flat_map(|v| v.to_array()) {
+        self.floats(data.iter().flat_map(|v| v.to_array()), storage);
+    }
+    fn floats(&mut self, values: impl Iterator<Item = f32>, storage: Storage) {
+        for c in values {
             match storage {
                 Storage::F32 => self.f32(c),
                 Storage::F16 => self.0.extend_from_slice(&f16::from_f32(c).to_le_bytes()),
@@ -105,21 +101,7 @@ impl<'a> Reader<'a> {
                 expected_len.unwrap_or(0)
             ));
         }
-        let width = match storage {
-            Storage::F32 => 4,
-            Storage::F16 => 2,
-        };
-        let raw = self.take(len.checked_mul(9 * width).ok_or("FIV count overflows")?)?;
-        let values: Vec<f32> = match storage {
-            Storage::F32 => raw
-                .chunks_exact(4)
-                .map(|c| f32::from_le_bytes(c.try_into().expect("4")))
-                .collect(),
-            Storage::F16 => raw
-                .chunks_exact(2)
-                .map(|c| f16::from_le_bytes(c.try_into().expect("2")).to_f32())
-                .collect(),
-        };
+        let values = self.floats(len, 9, storage)?;
         let fivs = values
             .chunks_exact(9)
             .map(|c| Fiv::from_array(c.try_into().expect("9 values")))
@@ -134,12 +116,17 @@ impl<'a> Reader<'a> {
                 "{len} RGB values where {expected_len} were expected"
             ));
         }
-        let width = match storage {
-            Storage::F32 => 4,
-            Storage::F16 => 2,
-        };
-        let raw = self.take(len.checked_mul(3 * width).ok_or("RGB count overflows")?)?;
-        let values: Vec<f32> = match storage {
+        let values = self.floats(len, 3, storage)?;
+        Ok(values.chunks_exact(3).map(Vec3::from_slice).collect())
+    }
+    /// `len` records of `per` floats each at `storage` precision.
+    fn floats(&mut self, len: usize, per: usize, storage: Storage) -> Result<Vec<f32>, String> {
+        let width = storage_bytes(storage) as usize;
+        let bytes = len
+            .checked_mul(per * width)
+            .ok_or_else(|| format!("{len} records overflow"))?;
+        let raw = self.take(bytes)?;
+        Ok(match storage {
             Storage::F32 => raw
                 .chunks_exact(4)
                 .map(|c| f32::from_le_bytes(c.try_into().expect("4")))
@@ -148,8 +135,7 @@ impl<'a> Reader<'a> {
                 .chunks_exact(2)
                 .map(|c| f16::from_le_bytes(c.try_into().expect("2")).to_f32())
                 .collect(),
-        };
-        Ok(values.chunks_exact(3).map(Vec3::from_slice).collect())
+        })
     }
     fn at_end(&self) -> bool {
         self.at == self.bytes.len()
