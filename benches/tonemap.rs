@@ -1,19 +1,26 @@
-//! Tone-mapping benchmark (issue: tone mapping): for each HDR photograph, the global (GTM),
-//! local (LTM) and selective (STM) Reinhard operators on the CPU and on the GPU path (when an
-//! adapter exists) — time per image (best of 3)
-//! and quality of GTM and STM against LTM by FLIP (mean, share of pixels above 0.1) — with the
-//! STM mask's coverage and the thesis's Gain = speed / error. Checks the targets: STM at least
-//! 2.5× faster than LTM, and STM's share above 0.1 at most a third of GTM's.
+//! Tone-mapping benchmark (issues #5, #16): for each HDR photograph, the global (GTM), local
+//! (LTM) and selective (STM) Reinhard operators on the CPU and on the GPU path (when an adapter
+//! exists) — time per image (best of 3) and quality of GTM and STM against LTM by FLIP (mean,
+//! share of pixels above 0.1) — for the selective operator's two detectors side by side: the
+//! departure detector (the default) and the thesis's Sobel one. Also the mask's coverage, the
+//! coverage an oracle would need (tiles where the exact local result departs from the global
+//! one by more than the tolerance), and the thesis's Gain = speed / error. Checks the targets:
+//! STM at least 2.5× faster than LTM, and STM's share above 0.1 at most a third of GTM's.
 //!
 //! `cargo bench --bench tonemap` runs the photographs shipped in `scenes/photos/`; give other
-//! files as arguments to add them, and `--threshold T --dilate D --feather F` to try other mask
-//! settings (defaults: the operator's).
+//! files as arguments to add them, `--tolerance T[,T..]` to sweep the departure detector's
+//! tolerance, `--threshold T --dilate D --feather F` for other Sobel settings, `--cpu` to leave
+//! the GPU path out.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
-use fiv::hdr::HdrImage;
+use fiv::hdr::{luminance, HdrImage};
 use fiv::metrics::flip;
+use fiv::tonemap::blur::TILE;
+use fiv::tonemap::departure::departure;
+use fiv::tonemap::gpu::GpuTonemapper;
+use fiv::tonemap::selective::Detector;
 use fiv::tonemap::{tonemap, Operator, ToneMapped, TonemapParams};
 
 fn best_of_3(image: &HdrImage, p: &TonemapParams) -> (ToneMapped, f64) {
@@ -28,24 +35,58 @@ fn best_of_3(image: &HdrImage, p: &TonemapParams) -> (ToneMapped, f64) {
     (out.expect("three runs"), best)
 }
 
+/// GPU time, best of 3 after a warm-up, upload and readback included.
+fn gpu_time(m: &GpuTonemapper, image: &HdrImage, p: &TonemapParams) -> f64 {
+    m.tonemap(image, p).expect("GPU tone mapping");
+    (0..3)
+        .map(|_| {
+            let t = Instant::now();
+            m.tonemap(image, p).expect("GPU tone mapping");
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Share of tiles holding a pixel where the local result departs from the global one by more
+/// than `tolerance` (what a perfect departure detector would flag).
+fn oracle_coverage(local: &HdrImage, global: &HdrImage, tolerance: f32) -> f32 {
+    let (w, h) = (local.width, local.height);
+    let (across, down) = (w.div_ceil(TILE), h.div_ceil(TILE));
+    let mut on = vec![false; across * down];
+    for (i, (a, b)) in local.pixels.iter().zip(&global.pixels).enumerate() {
+        if departure(luminance(*a), luminance(*b)) > tolerance {
+            on[(i / w / TILE) * across + (i % w) / TILE] = true;
+        }
+    }
+    on.iter().filter(|&&b| b).count() as f32 / on.len().max(1) as f32
+}
+
+struct Row {
+    speedup: f64,
+    share: f64,
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let value = |name: &str| {
         args.iter()
             .position(|a| a == name)
             .and_then(|i| args.get(i + 1))
-            .and_then(|v| v.parse::<f32>().ok())
     };
+    let number = |name: &str| value(name).and_then(|v| v.parse::<f32>().ok());
     let mut base = TonemapParams::default();
-    if let Some(t) = value("--threshold") {
+    if let Some(t) = number("--threshold") {
         base.selective.threshold = t;
     }
-    if let Some(d) = value("--dilate") {
+    if let Some(d) = number("--dilate") {
         base.selective.dilate = d as usize;
     }
-    if let Some(f) = value("--feather") {
+    if let Some(f) = number("--feather") {
         base.selective.feather = f;
     }
+    let tolerances: Vec<f32> = value("--tolerance").map_or(vec![base.selective.tolerance], |v| {
+        v.split(',').filter_map(|t| t.parse().ok()).collect()
+    });
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files: Vec<PathBuf> = std::fs::read_dir(root.join("scenes/photos"))
         .expect("scenes/photos")
@@ -58,20 +99,27 @@ fn main() {
         if skip {
             skip = false;
         } else if a.starts_with("--") {
-            skip = a != "--bench";
+            skip = !matches!(a.as_str(), "--bench" | "--cpu");
         } else {
             files.push(PathBuf::from(a));
         }
     }
     println!(
-        "mask: threshold {} (log10 luminance per pixel), dilation {} px, feather σ {} px",
-        base.selective.threshold, base.selective.dilate, base.selective.feather
+        "departure detector: tolerance {tolerances:?} (display-value departure), reduction {}x; Sobel detector: threshold {} (log10 luminance per pixel), dilation {} px, feather σ {} px",
+        fiv::tonemap::departure::REDUCTION,
+        base.selective.threshold,
+        base.selective.dilate,
+        base.selective.feather
     );
-    let ctx = fiv::render::gpu::GpuContext::new();
+    let ctx = if args.iter().any(|a| a == "--cpu") {
+        Err("--cpu".to_string())
+    } else {
+        fiv::render::gpu::GpuContext::new().map_err(|e| e.to_string())
+    };
     let gpu = match &ctx {
         Ok(c) => {
             println!("GPU path: {}", c.describe());
-            Some(fiv::tonemap::gpu::GpuTonemapper::new(c).expect("GPU tone mapper"))
+            Some(GpuTonemapper::new(c).expect("GPU tone mapper"))
         }
         Err(e) => {
             println!("GPU path: none ({e})");
@@ -79,10 +127,13 @@ fn main() {
         }
     };
     println!();
-    println!("| image | size | GTM (s) | STM (s) | LTM (s) | STM speed-up vs LTM | GPU GTM / STM / LTM (s) | GPU STM speed-up | mask tiles | mask pixels | GTM FLIP mean | GTM FLIP > 0.1 | STM FLIP mean | STM FLIP > 0.1 | Gain GTM | Gain STM | Gain LTM |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let (mut worst_speedup, mut worst_share) = (f64::INFINITY, 0.0f64);
+    println!("| image | size | detector | GTM (s) | STM (s) | LTM (s) | STM speed-up vs LTM | GPU GTM / STM / LTM (s) | GPU STM speed-up | mask tiles | oracle tiles | GTM FLIP mean | GTM FLIP > 0.1 | STM FLIP mean | STM FLIP > 0.1 | STM share ÷ GTM's | Gain GTM | Gain STM | Gain LTM |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut rows: Vec<(String, String, Row)> = Vec::new();
     for path in &files {
+        let name = path
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
         let map = fiv::import::read_hdr_image(path).expect("HDR image");
         let image = HdrImage {
             width: map.width,
@@ -91,63 +142,91 @@ fn main() {
         };
         let op = |operator| TonemapParams { operator, ..base };
         let (g, tg) = best_of_3(&image, &op(Operator::Global));
-        let (s, ts) = best_of_3(&image, &op(Operator::Selective));
         let (l, tl) = best_of_3(&image, &op(Operator::Local));
-        // GPU path: best of 3 after a warm-up, upload and readback included.
-        let gpu_times = gpu.as_ref().map(|m| {
-            let time = |operator| {
-                let p = op(operator);
-                m.tonemap(&image, &p).expect("GPU tone mapping");
-                (0..3)
-                    .map(|_| {
-                        let t = Instant::now();
-                        m.tonemap(&image, &p).expect("GPU tone mapping");
-                        t.elapsed().as_secs_f64()
-                    })
-                    .fold(f64::INFINITY, f64::min)
-            };
+        let gpu_gl = gpu.as_ref().map(|m| {
             (
-                time(Operator::Global),
-                time(Operator::Selective),
-                time(Operator::Local),
+                gpu_time(m, &image, &op(Operator::Global)),
+                gpu_time(m, &image, &op(Operator::Local)),
             )
         });
         let fg = flip(&l.display, &g.display).expect("flip");
-        let fs = flip(&l.display, &s.display).expect("flip");
-        let mask_pixels = s.mask.as_ref().map_or(0.0, |m| {
-            m.data.iter().filter(|&&v| v > 0.0).count() as f32 / m.data.len() as f32
-        });
-        // Gain = fps / error %, the thesis's figure of merit; LTM is the reference (error 0), so
-        // its Gain is given against GTM's error level for scale: fps / GTM%.
-        let pct = |x: f32| (100.0 * x as f64).max(1e-3);
-        let speedup = tl / ts;
-        let share = fs.above_0_1 as f64 / (fg.above_0_1 as f64).max(1e-9);
-        worst_speedup = worst_speedup.min(speedup);
-        worst_share = worst_share.max(share);
-        println!(
-            "| {} | {}×{} | {tg:.3} | {ts:.3} | {tl:.3} | ×{speedup:.2} | {} | {} | {:.0} % | {:.0} % | {:.4} | {:.1} % | {:.4} | {:.1} % | {:.0} | {:.0} | {:.0} |",
-            path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
-            image.width,
-            image.height,
-            gpu_times.map_or("–".into(), |(g, s, l)| format!("{g:.3} / {s:.3} / {l:.3}")),
-            gpu_times.map_or("–".into(), |(_, s, l)| format!("×{:.2}", l / s)),
-            100.0 * s.local_fraction,
-            100.0 * mask_pixels,
-            fg.mean,
-            100.0 * fg.above_0_1,
-            fs.mean,
-            100.0 * fs.above_0_1,
-            1.0 / tg / pct(fg.above_0_1),
-            1.0 / ts / pct(fs.above_0_1),
-            1.0 / tl / pct(fg.above_0_1),
-        );
+        let mut settings: Vec<(String, TonemapParams, f32)> = tolerances
+            .iter()
+            .map(|&t| {
+                let mut p = op(Operator::Selective);
+                p.selective.detector = Detector::Departure;
+                p.selective.tolerance = t;
+                (format!("departure τ {t}"), p, t)
+            })
+            .collect();
+        let mut sobel = op(Operator::Selective);
+        sobel.selective.detector = Detector::Sobel;
+        settings.push(("Sobel".into(), sobel, f32::NAN));
+        for (label, p, tolerance) in settings {
+            let (s, ts) = best_of_3(&image, &p);
+            let gpu_s = gpu.as_ref().map(|m| gpu_time(m, &image, &p));
+            let fs = flip(&l.display, &s.display).expect("flip");
+            // Gain = fps / error %, the thesis's figure of merit; LTM is the reference (error 0),
+            // so its Gain is given against GTM's error level for scale: fps / GTM%.
+            let pct = |x: f32| (100.0 * x as f64).max(1e-3);
+            let speedup = tl / ts;
+            let share = fs.above_0_1 as f64 / (fg.above_0_1 as f64).max(1e-9);
+            let oracle = if tolerance.is_nan() {
+                "–".to_string()
+            } else {
+                format!(
+                    "{:.0} %",
+                    100.0 * oracle_coverage(&l.display, &g.display, tolerance)
+                )
+            };
+            println!(
+                "| {name} | {}×{} | {label} | {tg:.3} | {ts:.3} | {tl:.3} | ×{speedup:.2} | {} | {} | {:.0} % | {oracle} | {:.4} | {:.1} % | {:.4} | {:.1} % | {share:.2} | {:.0} | {:.0} | {:.0} |",
+                image.width,
+                image.height,
+                match (gpu_gl, gpu_s) {
+                    (Some((g, l)), Some(s)) => format!("{g:.3} / {s:.3} / {l:.3}"),
+                    _ => "–".into(),
+                },
+                match (gpu_gl, gpu_s) {
+                    (Some((_, l)), Some(s)) => format!("×{:.2}", l / s),
+                    _ => "–".into(),
+                },
+                100.0 * s.local_fraction,
+                fg.mean,
+                100.0 * fg.above_0_1,
+                fs.mean,
+                100.0 * fs.above_0_1,
+                1.0 / tg / pct(fg.above_0_1),
+                1.0 / ts / pct(fs.above_0_1),
+                1.0 / tl / pct(fg.above_0_1),
+            );
+            rows.push((name.clone(), label, Row { speedup, share }));
+        }
     }
     let ok = |b: bool| if b { "met" } else { "MISSED" };
     println!();
-    println!(
-        "targets: STM ≥ 2.5× faster than LTM: worst ×{worst_speedup:.2} ({}); STM's FLIP > 0.1 share ≤ 1/3 of GTM's: worst {:.2} of GTM's ({})",
-        ok(worst_speedup >= 2.5),
-        worst_share,
-        ok(worst_share <= 1.0 / 3.0)
-    );
+    let mut labels: Vec<&String> = rows.iter().map(|(_, l, _)| l).collect();
+    labels.dedup();
+    labels.sort();
+    labels.dedup();
+    for label in labels {
+        let of: Vec<&Row> = rows
+            .iter()
+            .filter(|(_, l, _)| l == label)
+            .map(|(_, _, r)| r)
+            .collect();
+        let worst_speedup = of.iter().map(|r| r.speedup).fold(f64::INFINITY, f64::min);
+        let worst_share = of.iter().map(|r| r.share).fold(0.0, f64::max);
+        let both: Vec<&str> = rows
+            .iter()
+            .filter(|(_, l, r)| l == label && r.speedup >= 2.5 && r.share <= 1.0 / 3.0)
+            .map(|(n, _, _)| n.as_str())
+            .collect();
+        println!(
+            "targets, {label}: STM ≥ 2.5× faster than LTM: worst ×{worst_speedup:.2} ({}); STM's FLIP > 0.1 share ≤ 1/3 of GTM's: worst {worst_share:.2} of GTM's ({}); both met on: {}",
+            ok(worst_speedup >= 2.5),
+            ok(worst_share <= 1.0 / 3.0),
+            if both.is_empty() { "none".to_string() } else { both.join(", ") }
+        );
+    }
 }

@@ -19,11 +19,18 @@ struct Params {
     threshold: f32,
     dilate: u32,
     feather_radius: u32,
-    // 0 = global, 1 = local, 2 = selective.
+    // 0 = global, 1 = local, 2 = selective with the Sobel detector, 3 = selective with the
+    // departure detector.
     mode: u32,
     // Workgroups of the luminance pass (partial sums to reduce).
     groups: u32,
-    _pad: u32,
+    // Departure detector: the tolerated departure, the reduced image's size, its reduction.
+    tolerance: f32,
+    small_width: u32,
+    small_height: u32,
+    reduction: u32,
+    // The log-average to use instead of the measured one (partials[0]); 0: the measured one.
+    log_average: f32,
 }
 
 struct Step {
@@ -120,7 +127,7 @@ fn at(p: u32, x: i32, y: i32) -> f32 {
     return planes[plane(p, cy * params.width + cx)];
 }
 
-// L = L_w · key / L_avg; and, for the selective operator, log10(δ + L_w) into step.dst.
+// L = L_w · key / L_avg; and, for the Sobel detector, log10(δ + L_w) into step.dst.
 @compute @workgroup_size(16, 16)
 fn scale_luminance(@builtin(global_invocation_id) gid: vec3u) {
     if gid.x >= params.width || gid.y >= params.height {
@@ -128,7 +135,11 @@ fn scale_luminance(@builtin(global_invocation_id) gid: vec3u) {
     }
     let i = gid.y * params.width + gid.x;
     let lw = planes[plane(PLANE_LW, i)];
-    let scale = params.key / max(partials[0], 1.17549435e-38);
+    var average = partials[0];
+    if params.log_average > 0.0 {
+        average = params.log_average;
+    }
+    let scale = params.key / max(average, 1.17549435e-38);
     planes[plane(PLANE_L, i)] = lw * scale;
     if params.mode == 2u {
         planes[plane(step.dst, i)] = log(params.delta + lw) / log(10.0);
@@ -251,7 +262,153 @@ fn blur_y(@builtin(global_invocation_id) gid: vec3u) {
     planes[plane(step.dst, gid.y * params.width + gid.x)] = acc;
 }
 
-// Scale selection (Reinhard's code), the global curve, the selective blend, and colour.
+// Scale selection (Reinhard's code) over the centre Gaussians at planes[first + k · stride]:
+// the surround V_1 of the first scale whose activity exceeds ε, else the largest.
+// `s` stays in full-resolution pixels on the reduced image too (its blurs were scaled instead).
+fn surround(first: u32, stride: u32) -> f32 {
+    let n = max(params.scales, 2u);
+    let sharpen = pow(2.0, params.phi) * params.key;
+    for (var k = 0u; k < n - 1u; k++) {
+        let v1 = planes[first + k * stride];
+        let v2 = planes[first + (k + 1u) * stride];
+        let s = pow(1.6, f32(k));
+        let activity = (v1 - v2) / (sharpen / (s * s) + v1);
+        if abs(activity) > params.epsilon {
+            return v1;
+        }
+    }
+    return planes[first + (n - 1u) * stride];
+}
+
+fn global_curve(l: f32) -> f32 {
+    return l * (1.0 + l * params.inv_white2) / (1.0 + l);
+}
+
+// The display-value departure of the local result from the global one (departure.rs).
+fn departure(local: f32, global: f32) -> f32 {
+    return abs(sqrt(clamp(local, 0.0, 1.0)) - sqrt(clamp(global, 0.0, 1.0)));
+}
+
+// --- Departure detector (src/tonemap/departure.rs): the surround on a reduced image. ---
+
+fn n_small() -> u32 {
+    return params.small_width * params.small_height;
+}
+
+// Planes of the reduced image: a plane index below PLANE_CENTRES is that plane (the reduced
+// image's samples at its start); PLANE_CENTRES + k is the reduced centre Gaussian of scale k,
+// kept after all the full-resolution planes (the full-resolution blurs reuse PLANE_CENTRES + k).
+fn small_plane(p: u32, i: u32) -> u32 {
+    if p >= PLANE_CENTRES {
+        return plane(PLANE_CENTRES + params.scales, (p - PLANE_CENTRES) * n_small() + i);
+    }
+    return plane(p, i);
+}
+
+fn small_at(p: u32, x: i32, y: i32) -> f32 {
+    let cx = u32(clamp(x, 0, i32(params.small_width) - 1));
+    let cy = u32(clamp(y, 0, i32(params.small_height) - 1));
+    return planes[small_plane(p, cy * params.small_width + cx)];
+}
+
+// PLANE_L box-averaged over reduction² blocks into step.dst (the reduced image's layout).
+@compute @workgroup_size(16, 16)
+fn reduce_l(@builtin(global_invocation_id) gid: vec3u) {
+    if gid.x >= params.small_width || gid.y >= params.small_height {
+        return;
+    }
+    let r = params.reduction;
+    let x1 = min((gid.x + 1u) * r, params.width);
+    let y1 = min((gid.y + 1u) * r, params.height);
+    var acc = 0.0;
+    for (var y = gid.y * r; y < y1; y++) {
+        for (var x = gid.x * r; x < x1; x++) {
+            acc += planes[plane(PLANE_L, y * params.width + x)];
+        }
+    }
+    let count = f32((x1 - gid.x * r) * (y1 - gid.y * r));
+    planes[plane(step.dst, gid.y * params.small_width + gid.x)] = acc / count;
+}
+
+// Separable Gaussian on the reduced image, every sample, along x (axis 0) or y (axis 1).
+fn blur_small(gid: vec2u, axis: u32) {
+    if gid.x >= params.small_width || gid.y >= params.small_height {
+        return;
+    }
+    let r = i32(step.radius);
+    var acc = 0.0;
+    for (var k = -r; k <= r; k++) {
+        var v: f32;
+        if axis == 0u {
+            v = small_at(step.src, i32(gid.x) + k, i32(gid.y));
+        } else {
+            v = small_at(step.src, i32(gid.x), i32(gid.y) + k);
+        }
+        acc += kernels[step.kernel_offset + u32(k + r)] * v;
+    }
+    planes[small_plane(step.dst, gid.y * params.small_width + gid.x)] = acc;
+}
+
+@compute @workgroup_size(16, 16)
+fn blur_small_x(@builtin(global_invocation_id) gid: vec3u) { blur_small(gid.xy, 0u); }
+@compute @workgroup_size(16, 16)
+fn blur_small_y(@builtin(global_invocation_id) gid: vec3u) { blur_small(gid.xy, 1u); }
+
+// The reduced image's surround into step.dst.
+@compute @workgroup_size(16, 16)
+fn surround_small(@builtin(global_invocation_id) gid: vec3u) {
+    if gid.x >= params.small_width || gid.y >= params.small_height {
+        return;
+    }
+    let i = gid.y * params.small_width + gid.x;
+    planes[plane(step.dst, i)] = surround(small_plane(PLANE_CENTRES, i), n_small());
+}
+
+// Bilinear lookup of the reduced plane step.src at a full-resolution pixel.
+fn upsample(x: u32, y: u32) -> f32 {
+    let r = f32(params.reduction);
+    let cx = clamp((f32(x) + 0.5) / r - 0.5, 0.0, f32(params.small_width - 1u));
+    let cy = clamp((f32(y) + 0.5) / r - 0.5, 0.0, f32(params.small_height - 1u));
+    let x0 = min(u32(cx), max(params.small_width, 2u) - 2u);
+    let y0 = min(u32(cy), max(params.small_height, 2u) - 2u);
+    let x1 = min(x0 + 1u, params.small_width - 1u);
+    let y1 = min(y0 + 1u, params.small_height - 1u);
+    let fx = cx - f32(x0);
+    let fy = cy - f32(y0);
+    let a = small_at(step.src, i32(x0), i32(y0));
+    let b = small_at(step.src, i32(x1), i32(y0));
+    let c = small_at(step.src, i32(x0), i32(y1));
+    let d = small_at(step.src, i32(x1), i32(y1));
+    // Along columns first, then rows (departure.rs's order).
+    let left = a + (c - a) * fy;
+    let right = b + (d - b) * fy;
+    return left + (right - left) * fx;
+}
+
+// A reduced centre Gaussian (step.src) interpolated into a full-resolution one (step.dst) on
+// flagged tiles: the selective operator's large scales.
+@compute @workgroup_size(16, 16)
+fn upsample_centre(@builtin(global_invocation_id) gid: vec3u) {
+    if gid.x >= params.width || gid.y >= params.height || !tile_on(gid.x / TILE, gid.y / TILE) {
+        return;
+    }
+    planes[plane(step.dst, gid.y * params.width + gid.x)] = upsample(gid.x, gid.y);
+}
+
+// Flags the tiles holding a pixel whose predicted departure exceeds the tolerance.
+@compute @workgroup_size(16, 16)
+fn predict(@builtin(global_invocation_id) gid: vec3u) {
+    if gid.x >= params.width || gid.y >= params.height {
+        return;
+    }
+    let l = planes[plane(PLANE_L, gid.y * params.width + gid.x)];
+    let local = l / (1.0 + upsample(gid.x, gid.y));
+    if departure(local, global_curve(l)) > params.tolerance {
+        atomicOr(&tiles[(gid.y / TILE) * params.tiles_across + gid.x / TILE], 1u);
+    }
+}
+
+// The global curve, the local operator on flagged tiles, the selective blend, and colour.
 @compute @workgroup_size(16, 16)
 fn compose(@builtin(global_invocation_id) gid: vec3u) {
     if gid.x >= params.width || gid.y >= params.height {
@@ -260,28 +417,29 @@ fn compose(@builtin(global_invocation_id) gid: vec3u) {
     let i = gid.y * params.width + gid.x;
     let lw = planes[plane(PLANE_LW, i)];
     let l = planes[plane(PLANE_L, i)];
-    let global = l * (1.0 + l * params.inv_white2) / (1.0 + l);
+    let global = global_curve(l);
     var ld = global;
     let local_here = params.mode != 0u && tile_on(gid.x / TILE, gid.y / TILE);
+    if params.mode == 3u {
+        planes[plane(PLANE_MASK, i)] = 0.0;
+    }
     if local_here {
-        let n = max(params.scales, 2u);
-        let sharpen = pow(2.0, params.phi) * params.key;
-        var chosen = n - 1u;
-        for (var k = 0u; k < n - 1u; k++) {
-            let v1 = planes[plane(PLANE_CENTRES + k, i)];
-            let v2 = planes[plane(PLANE_CENTRES + k + 1u, i)];
-            let s = pow(1.6, f32(k));
-            let activity = (v1 - v2) / (sharpen / (s * s) + v1);
-            if abs(activity) > params.epsilon {
-                chosen = k;
-                break;
-            }
-        }
-        let local = l / (1.0 + planes[plane(PLANE_CENTRES + chosen, i)]);
+        let local = l / (1.0 + surround(plane(PLANE_CENTRES, i), n_pixels()));
         if params.mode == 1u {
             ld = local;
         } else {
-            let w = planes[plane(PLANE_MASK, i)];
+            var w = 0.0;
+            if params.mode == 2u {
+                w = planes[plane(PLANE_MASK, i)];
+            } else {
+                // smoothstep(τ, 2τ, d), as departure::blend_weight.
+                w = 1.0;
+                if params.tolerance > 0.0 {
+                    let t = clamp((departure(local, global) - params.tolerance) / params.tolerance, 0.0, 1.0);
+                    w = t * t * (3.0 - 2.0 * t);
+                }
+                planes[plane(PLANE_MASK, i)] = w;
+            }
             if w > 0.0 {
                 ld = w * local + (1.0 - w) * global;
             }

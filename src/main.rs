@@ -189,13 +189,20 @@ pub(crate) struct TonemapArgs {
     /// Number of local scales (ratio 1.6 from 1 px).
     #[arg(long, default_value_t = TonemapDesc::default().scales, value_parser = clap::value_parser!(u32).range(2..=12))]
     scales: u32,
-    /// Selective: gradient threshold in log10 luminance per pixel.
+    /// Selective: the detector choosing where the local operator runs: `departure` (where its
+    /// result is predicted to depart from the global curve) or `sobel` (the thesis's edges).
+    #[arg(long, value_enum, default_value_t = DetectorArg::Departure)]
+    detector: DetectorArg,
+    /// Selective, departure detector: display-value departure tolerated (|√local − √global|).
+    #[arg(long, default_value_t = TonemapDesc::default().tolerance)]
+    tolerance: f32,
+    /// Selective, sobel detector: gradient threshold in log10 luminance per pixel.
     #[arg(long, default_value_t = TonemapDesc::default().threshold)]
     threshold: f32,
-    /// Selective: mask dilation radius in pixels.
+    /// Selective, sobel detector: mask dilation radius in pixels.
     #[arg(long, default_value_t = TonemapDesc::default().dilate)]
     dilate: u32,
-    /// Selective: mask feather σ in pixels.
+    /// Selective, sobel detector: mask feather σ in pixels.
     #[arg(long, default_value_t = TonemapDesc::default().feather)]
     feather: f32,
     /// Scaled luminance mapped to white by the global curve (default: none, L/(1+L)).
@@ -204,6 +211,12 @@ pub(crate) struct TonemapArgs {
     /// Selective: also write the feathered mask as a greyscale PNG (a folder for folder input).
     #[arg(long)]
     mask: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum DetectorArg {
+    Departure,
+    Sobel,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -7,8 +7,27 @@ mod common;
 use common::*;
 use fiv::hdr::HdrImage;
 use fiv::tonemap::gpu::GpuTonemapper;
+use fiv::tonemap::selective::Detector;
 use fiv::tonemap::{tonemap, Operator, TonemapParams};
 use glam::Vec3;
+
+/// Every operator, the selective one with each detector.
+fn every_setting() -> Vec<TonemapParams> {
+    let op = |operator, detector| {
+        let mut p = TonemapParams {
+            operator,
+            ..TonemapParams::default()
+        };
+        p.selective.detector = detector;
+        p
+    };
+    vec![
+        op(Operator::Global, Detector::Departure),
+        op(Operator::Local, Detector::Departure),
+        op(Operator::Selective, Detector::Departure),
+        op(Operator::Selective, Detector::Sobel),
+    ]
+}
 
 fn photo(name: &str) -> HdrImage {
     let map = fiv::import::read_hdr_image(&scenes().join("photos").join(name)).unwrap();
@@ -39,11 +58,8 @@ fn every_operator_matches_the_cpu_on_a_photograph() {
     let Some(ctx) = gpu() else { return };
     let tm = GpuTonemapper::new(&ctx).unwrap();
     let image = photo("Desk.exr");
-    for op in [Operator::Global, Operator::Local, Operator::Selective] {
-        let p = TonemapParams {
-            operator: op,
-            ..TonemapParams::default()
-        };
+    for p in every_setting() {
+        let op = (p.operator, p.selective.detector);
         let cpu = tonemap(&image, &p);
         let out = tm.tonemap(&image, &p).unwrap();
         let (gpu, fraction) = (out.display, out.local_fraction);
@@ -92,11 +108,8 @@ fn bad_pixels_and_tiny_images_give_finite_output() {
         height: 1,
         pixels: vec![Vec3::new(2.0, 1.0, 0.5)],
     };
-    for op in [Operator::Global, Operator::Local, Operator::Selective] {
-        let p = TonemapParams {
-            operator: op,
-            ..TonemapParams::default()
-        };
+    for p in every_setting() {
+        let op = (p.operator, p.selective.detector);
         for img in [&image, &one] {
             let gpu = tm.tonemap(img, &p).unwrap().display;
             let cpu = tonemap(img, &p);

@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 
 use super::device::LazyDevice;
-use crate::{Op, TonemapArgs};
+use crate::{DetectorArg, Op, TonemapArgs};
 use fiv::render::Backend;
 use fiv::tonemap::gpu::GpuTonemapper;
 
@@ -23,12 +23,14 @@ pub(crate) fn tonemap_command(args: &TonemapArgs, backend: Backend) -> Result<()
     positive("key", args.key)?;
     positive("phi", args.phi)?;
     positive("epsilon", args.epsilon)?;
-    if !(args.threshold.is_finite()
-        && args.threshold >= 0.0
-        && args.feather.is_finite()
-        && args.feather >= 0.0)
-    {
-        bail!("--threshold and --feather must be finite numbers >= 0");
+    for (name, v) in [
+        ("threshold", args.threshold),
+        ("feather", args.feather),
+        ("tolerance", args.tolerance),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("--{name} must be a finite number >= 0, got {v}");
+        }
     }
     let desc = fiv::scene::TonemapDesc {
         operator: match args.op {
@@ -41,6 +43,11 @@ pub(crate) fn tonemap_command(args: &TonemapArgs, backend: Backend) -> Result<()
         phi: args.phi,
         epsilon: args.epsilon,
         scales: args.scales,
+        detector: match args.detector {
+            DetectorArg::Departure => fiv::scene::TonemapDetector::Departure,
+            DetectorArg::Sobel => fiv::scene::TonemapDetector::Sobel,
+        },
+        tolerance: args.tolerance,
         threshold: args.threshold,
         dilate: args.dilate,
         feather: args.feather,

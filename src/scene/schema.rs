@@ -326,12 +326,18 @@ pub struct TonemapDesc {
     /// Local operator: number of scales (from 1 px, ratio 1.6).
     #[serde(deserialize_with = "scales")]
     pub scales: u32,
-    /// Selective: gradient threshold in log10 luminance per pixel.
+    /// Selective: which detector picks the tiles of the local operator.
+    pub detector: TonemapDetector,
+    /// Selective, departure detector: the display-value departure from the local result
+    /// tolerated where the global curve is kept.
+    #[serde(deserialize_with = "non_negative")]
+    pub tolerance: f32,
+    /// Selective, Sobel detector: gradient threshold in log10 luminance per pixel.
     #[serde(deserialize_with = "non_negative")]
     pub threshold: f32,
-    /// Selective: mask dilation radius in pixels.
+    /// Selective, Sobel detector: mask dilation radius in pixels.
     pub dilate: u32,
-    /// Selective: mask feather σ in pixels.
+    /// Selective, Sobel detector: mask feather σ in pixels.
     #[serde(deserialize_with = "non_negative")]
     pub feather: f32,
 }
@@ -345,6 +351,8 @@ impl Default for TonemapDesc {
             phi: 8.0,
             epsilon: 0.05,
             scales: 8,
+            detector: TonemapDetector::Departure,
+            tolerance: 0.02,
             // Tuned on the shipped photographs (docs/measurements.md, `cargo bench --bench
             // tonemap`): strong edges only, dilated by about half the largest surround.
             threshold: 0.5,
@@ -352,6 +360,15 @@ impl Default for TonemapDesc {
             feather: 6.0,
         }
     }
+}
+
+/// The selective operator's detector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum TonemapDetector {
+    /// Where the local result is predicted (on a reduced image) to depart from the global curve.
+    Departure,
+    /// The thesis's: where a Sobel edge detector on log luminance finds contrast.
+    Sobel,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]

@@ -8,7 +8,9 @@ use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
 use super::blur::{kernel, Plane, TILE};
-use super::local::scale;
+use super::departure::{reduced_sigma, REDUCED_FROM_SIGMA, REDUCTION};
+use super::local::sigma;
+use super::selective::Detector;
 use super::{Operator, ToneMapped, TonemapParams};
 use crate::hdr::HdrImage;
 use crate::render::gpu::{shaders, GpuContext, GpuError};
@@ -44,7 +46,12 @@ struct Params {
     feather_radius: u32,
     mode: u32,
     groups: u32,
-    _pad: u32,
+    tolerance: f32,
+    small_width: u32,
+    small_height: u32,
+    reduction: u32,
+    /// The log-average to use instead of the measured one; 0: the measured one.
+    log_average: f32,
 }
 
 #[repr(C)]
@@ -63,7 +70,7 @@ pub struct GpuTonemapper<'c> {
     pipelines: std::collections::HashMap<&'static str, wgpu::ComputePipeline>,
 }
 
-const ENTRY_POINTS: [&str; 11] = [
+const ENTRY_POINTS: [&str; 17] = [
     "luminance",
     "reduce",
     "scale_luminance",
@@ -75,7 +82,16 @@ const ENTRY_POINTS: [&str; 11] = [
     "finish_mask",
     "blur_x",
     "blur_y",
+    "reduce_l",
+    "blur_small_x",
+    "blur_small_y",
+    "surround_small",
+    "predict",
+    "upsample_centre",
 ];
+
+/// Steps that run over the departure detector's reduced image (dispatched at its size).
+const SMALL_STEPS: [&str; 4] = ["reduce_l", "blur_small_x", "blur_small_y", "surround_small"];
 
 fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
@@ -156,29 +172,39 @@ impl<'c> GpuTonemapper<'c> {
                 display: image.clone(),
                 mask: None,
                 local_fraction: 0.0,
+                log_average: 0.0,
             });
         }
         let n_scales = p.local.scales.max(2) as u32;
-        let plane_count = (PLANE_CENTRES + n_scales) as u64;
+        let (small_w, small_h) = (w.div_ceil(REDUCTION as u32), h.div_ceil(REDUCTION as u32));
+        // Full-resolution planes, then the departure detector's reduced centre Gaussians.
+        let plane_floats = (PLANE_CENTRES + n_scales) as u64 * n_pixels
+            + n_scales as u64 * small_w as u64 * small_h as u64;
         let limit = device.limits().max_storage_buffer_binding_size;
-        if plane_count * n_pixels * 4 > limit || n_pixels * 16 > limit {
+        if plane_floats * 4 > limit || n_pixels * 16 > limit {
             return Err(GpuError::TooLarge {
                 what: "tone-mapping planes",
-                needed: plane_count * n_pixels * 4,
+                needed: plane_floats * 4,
                 limit,
             });
         }
         let (tiles_across, tiles_down) = (w.div_ceil(TILE as u32), h.div_ceil(TILE as u32));
         let groups = n_pixels.div_ceil(256) as u32;
         let (gx, gy) = (groups.min(65535), groups.div_ceil(65535));
-        // Kernels of every scale, concatenated.
+        // Kernels of every scale, concatenated: at full resolution, then for the reduced image.
         let mut weights = Vec::new();
-        let mut blurs = Vec::new();
-        for i in 0..n_scales as usize {
-            let k = kernel(scale(i) / 4.0);
-            blurs.push((weights.len() as u32, (k.len() / 2) as u32));
-            weights.extend(k);
-        }
+        let mut kernels_at = |sigma_of: fn(usize) -> f32| -> Vec<(u32, u32)> {
+            (0..n_scales as usize)
+                .map(|i| {
+                    let k = kernel(sigma_of(i));
+                    let at = (weights.len() as u32, (k.len() / 2) as u32);
+                    weights.extend(k);
+                    at
+                })
+                .collect()
+        };
+        let blurs = kernels_at(sigma);
+        let small_blurs = kernels_at(reduced_sigma);
         let params = Params {
             width: w,
             height: h,
@@ -193,13 +219,21 @@ impl<'c> GpuTonemapper<'c> {
             threshold: p.selective.threshold,
             dilate: p.selective.dilate as u32,
             feather_radius: super::selective::feather_radius(p.selective.feather) as u32,
-            mode: match p.operator {
-                Operator::Global => 0,
-                Operator::Local => 1,
-                Operator::Selective => 2,
+            mode: match (p.operator, p.selective.detector) {
+                (Operator::Global, _) => 0,
+                (Operator::Local, _) => 1,
+                (Operator::Selective, Detector::Sobel) => 2,
+                (Operator::Selective, Detector::Departure) => 3,
             },
             groups: gx * gy,
-            _pad: 0,
+            tolerance: p.selective.tolerance,
+            small_width: small_w,
+            small_height: small_h,
+            reduction: REDUCTION as u32,
+            log_average: p
+                .log_average
+                .filter(|a| a.is_finite() && *a > 0.0)
+                .unwrap_or(0.0),
         };
         // The steps, in order: (entry point, step uniforms, 2D dispatch or 1D).
         let [s0, s1, s2] = SCRATCH;
@@ -211,7 +245,19 @@ impl<'c> GpuTonemapper<'c> {
         };
         let selective = p.operator == Operator::Selective;
         let mut steps: Vec<(&str, Step)> = vec![("scale_luminance", step(0, s0, 0, 0))];
-        if selective {
+        if params.mode == 3 {
+            steps.push(("reduce_l", step(0, s0, 0, 0)));
+            for (i, &(offset, radius)) in small_blurs.iter().enumerate() {
+                steps.push(("blur_small_x", step(s0, s1, offset, radius)));
+                steps.push((
+                    "blur_small_y",
+                    step(s1, PLANE_CENTRES + i as u32, offset, radius),
+                ));
+            }
+            steps.push(("surround_small", step(0, s2, 0, 0)));
+            steps.push(("predict", step(s2, 0, 0, 0)));
+        }
+        if params.mode == 2 {
             let (d, f) = (params.dilate, params.feather_radius);
             steps.push(("sobel", step(s0, s1, 0, 0)));
             steps.push(("dilate_x", step(s1, s2, 0, d)));
@@ -228,8 +274,13 @@ impl<'c> GpuTonemapper<'c> {
         }
         if p.operator != Operator::Global {
             for (i, &(offset, radius)) in blurs.iter().enumerate() {
-                steps.push(("blur_x", step(PLANE_L, s1, offset, radius)));
-                steps.push(("blur_y", step(s1, PLANE_CENTRES + i as u32, offset, radius)));
+                let centre = PLANE_CENTRES + i as u32;
+                if params.mode == 3 && sigma(i) >= REDUCED_FROM_SIGMA {
+                    steps.push(("upsample_centre", step(centre, centre, 0, 0)));
+                } else {
+                    steps.push(("blur_x", step(PLANE_L, s1, offset, radius)));
+                    steps.push(("blur_y", step(s1, centre, offset, radius)));
+                }
             }
         }
         steps.push(("compose", step(0, 0, 0, 0)));
@@ -250,103 +301,118 @@ impl<'c> GpuTonemapper<'c> {
             })
         };
         let storage = wgpu::BufferUsages::STORAGE;
-        let (read_display, read_tiles, read_mask) = self.ctx.checked("tone mapping", || {
-            let params_buf = init(
-                "tm params",
-                bytemuck::bytes_of(&params),
-                wgpu::BufferUsages::UNIFORM,
-            );
-            let rgb_buf = init("tm rgb", bytemuck::cast_slice(&rgb), storage);
-            let planes = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("tm planes"),
-                size: plane_count * n_pixels * 4,
-                usage: storage | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            });
-            let partials = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("tm partial sums"),
-                size: (gx as u64 * gy as u64 + 1) * 4,
-                usage: storage,
-                mapped_at_creation: false,
-            });
-            let kernels = init("tm kernels", bytemuck::cast_slice(&weights), storage);
-            let tiles = init(
-                "tm tiles",
-                bytemuck::cast_slice(&tile_flags),
-                storage | wgpu::BufferUsages::COPY_SRC,
-            );
-            let display = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("tm display"),
-                size: n_pixels * 16,
-                usage: storage | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            });
-            let steps_buf = init("tm steps", &step_bytes, wgpu::BufferUsages::UNIFORM);
-            let bindings = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("tone mapping"),
-                layout: &self.layout,
-                entries: &[
-                    (0, params_buf.as_entire_binding()),
-                    (1, rgb_buf.as_entire_binding()),
-                    (2, planes.as_entire_binding()),
-                    (3, partials.as_entire_binding()),
-                    (4, kernels.as_entire_binding()),
-                    (5, tiles.as_entire_binding()),
-                    (6, display.as_entire_binding()),
-                    (
-                        7,
-                        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                            buffer: &steps_buf,
-                            offset: 0,
-                            size: std::num::NonZeroU64::new(16),
-                        }),
-                    ),
-                ]
-                .map(|(binding, resource)| wgpu::BindGroupEntry { binding, resource }),
-            });
-            let mut encoder = device.create_command_encoder(&Default::default());
-            {
-                let mut pass = encoder.begin_compute_pass(&Default::default());
-                let mut run = |name: &str, k: usize, groups: (u32, u32)| {
-                    pass.set_pipeline(&self.pipelines[name]);
-                    pass.set_bind_group(0, &bindings, &[(k as u64 * STEP_STRIDE) as u32]);
-                    pass.dispatch_workgroups(groups.0, groups.1, 1);
-                };
-                let tiles2d = (w.div_ceil(16), h.div_ceil(16));
-                run("luminance", 0, (gx, gy));
-                run("reduce", 0, (1, 1));
-                for (k, (name, _)) in steps.iter().enumerate() {
-                    run(name, k, tiles2d);
+        let (read_display, read_tiles, read_mask, read_average) =
+            self.ctx.checked("tone mapping", || {
+                let params_buf = init(
+                    "tm params",
+                    bytemuck::bytes_of(&params),
+                    wgpu::BufferUsages::UNIFORM,
+                );
+                let rgb_buf = init("tm rgb", bytemuck::cast_slice(&rgb), storage);
+                let planes = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("tm planes"),
+                    size: plane_floats * 4,
+                    usage: storage | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                });
+                let partials = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("tm partial sums"),
+                    size: (gx as u64 * gy as u64 + 1) * 4,
+                    usage: storage | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                });
+                let kernels = init("tm kernels", bytemuck::cast_slice(&weights), storage);
+                let tiles = init(
+                    "tm tiles",
+                    bytemuck::cast_slice(&tile_flags),
+                    storage | wgpu::BufferUsages::COPY_SRC,
+                );
+                let display = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("tm display"),
+                    size: n_pixels * 16,
+                    usage: storage | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                });
+                let steps_buf = init("tm steps", &step_bytes, wgpu::BufferUsages::UNIFORM);
+                let bindings = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("tone mapping"),
+                    layout: &self.layout,
+                    entries: &[
+                        (0, params_buf.as_entire_binding()),
+                        (1, rgb_buf.as_entire_binding()),
+                        (2, planes.as_entire_binding()),
+                        (3, partials.as_entire_binding()),
+                        (4, kernels.as_entire_binding()),
+                        (5, tiles.as_entire_binding()),
+                        (6, display.as_entire_binding()),
+                        (
+                            7,
+                            wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                                buffer: &steps_buf,
+                                offset: 0,
+                                size: std::num::NonZeroU64::new(16),
+                            }),
+                        ),
+                    ]
+                    .map(|(binding, resource)| wgpu::BindGroupEntry { binding, resource }),
+                });
+                let mut encoder = device.create_command_encoder(&Default::default());
+                {
+                    let mut pass = encoder.begin_compute_pass(&Default::default());
+                    let mut run = |name: &str, k: usize, groups: (u32, u32)| {
+                        pass.set_pipeline(&self.pipelines[name]);
+                        pass.set_bind_group(0, &bindings, &[(k as u64 * STEP_STRIDE) as u32]);
+                        pass.dispatch_workgroups(groups.0, groups.1, 1);
+                    };
+                    let tiles2d = (w.div_ceil(16), h.div_ceil(16));
+                    let small2d = (small_w.div_ceil(16), small_h.div_ceil(16));
+                    run("luminance", 0, (gx, gy));
+                    run("reduce", 0, (1, 1));
+                    for (k, (name, _)) in steps.iter().enumerate() {
+                        let size = if SMALL_STEPS.contains(name) {
+                            small2d
+                        } else {
+                            tiles2d
+                        };
+                        run(name, k, size);
+                    }
                 }
-            }
-            let read_display = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("tm display readback"),
-                size: n_pixels * 16,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let read_tiles = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("tm tiles readback"),
-                size: tile_flags.len() as u64 * 4,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            encoder.copy_buffer_to_buffer(&display, 0, &read_display, 0, None);
-            encoder.copy_buffer_to_buffer(&tiles, 0, &read_tiles, 0, None);
-            let read_mask = selective.then(|| {
-                let b = device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("tm mask readback"),
-                    size: n_pixels * 4,
+                let read_display = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("tm display readback"),
+                    size: n_pixels * 16,
                     usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 });
-                let start = PLANE_MASK as u64 * n_pixels * 4;
-                encoder.copy_buffer_to_buffer(&planes, start, &b, 0, n_pixels * 4);
-                b
-            });
-            self.ctx.queue.submit([encoder.finish()]);
-            (read_display, read_tiles, read_mask)
-        })?;
+                let read_tiles = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("tm tiles readback"),
+                    size: tile_flags.len() as u64 * 4,
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                encoder.copy_buffer_to_buffer(&display, 0, &read_display, 0, None);
+                encoder.copy_buffer_to_buffer(&tiles, 0, &read_tiles, 0, None);
+                let read_average = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("tm log-average readback"),
+                    size: 4,
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                encoder.copy_buffer_to_buffer(&partials, 0, &read_average, 0, 4);
+                let read_mask = selective.then(|| {
+                    let b = device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("tm mask readback"),
+                        size: n_pixels * 4,
+                        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    });
+                    let start = PLANE_MASK as u64 * n_pixels * 4;
+                    encoder.copy_buffer_to_buffer(&planes, start, &b, 0, n_pixels * 4);
+                    b
+                });
+                self.ctx.queue.submit([encoder.finish()]);
+                (read_display, read_tiles, read_mask, read_average)
+            })?;
+        let log_average: Vec<f32> = read_buffer(self.ctx, &read_average)?;
         let texels: Vec<[f32; 4]> = read_buffer(self.ctx, &read_display)?;
         let flags: Vec<u32> = read_buffer(self.ctx, &read_tiles)?;
         let mask = match &read_mask {
@@ -373,6 +439,7 @@ impl<'c> GpuTonemapper<'c> {
             },
             mask,
             local_fraction: fraction,
+            log_average: log_average[0],
         })
     }
 }

@@ -37,13 +37,42 @@ pub fn scale(i: usize) -> f32 {
     SCALE_RATIO.powi(i as i32)
 }
 
-/// `L_d = L / (1 + V_1(chosen scale))` on the given tiles (0 elsewhere).
+/// `L_d = L / (1 + V_1(chosen scale))` on the given tiles (elsewhere `L`: no surround there).
+pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Plane {
+    let v = adaptation(l, p, tiles, |i, active| blur(l, sigma(i), active));
+    display_luminance(l, v)
+}
+
+/// `L / (1 + V)`, in place of the surround `v`.
+pub fn display_luminance(l: &Plane, mut v: Plane) -> Plane {
+    v.data
+        .iter_mut()
+        .zip(&l.data)
+        .for_each(|(v, &l)| *v = l / (1.0 + *v));
+    v
+}
+
+/// The centre Gaussian's σ of scale `i`, in pixels.
+pub fn sigma(i: usize) -> f32 {
+    scale(i) / 4.0
+}
+
+/// The surround each pixel adapts to, `V_1` at its chosen scale, on the given tiles (0
+/// elsewhere), from `centre(i, tiles)`: the centre Gaussian of scale `i` on those tiles. The
+/// local operator blurs `l`; the selective operator's departure detector passes blurs of a
+/// reduced image, and its local operator takes the large scales from there. The activity test
+/// keeps `s` in full-resolution pixels either way.
 ///
 /// Scales are evaluated lazily, which keeps the result exact: the blur of scale `i + 1` is
 /// computed only on tiles that still hold a pixel with no scale chosen yet. Near strong edges
 /// (where the selective mask sends pixels) the choice falls at small scales, so the large,
 /// expensive blurs run on few tiles.
-pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Plane {
+pub fn adaptation(
+    l: &Plane,
+    p: &LocalParams,
+    tiles: &Tiles,
+    mut centre_of: impl FnMut(usize, &Tiles) -> Plane,
+) -> Plane {
     use rayon::prelude::*;
     let n = p.scales.max(2);
     let (w, h) = (l.width, l.height);
@@ -53,9 +82,9 @@ pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Pla
         .map(|i| tiles.on[(i / w / TILE) * tiles.across + (i % w) / TILE])
         .collect();
     let mut active = tiles.clone();
-    let mut centre = blur(l, scale(0) / 4.0, &active);
+    let mut centre = centre_of(0, &active);
     for i in 0..n - 1 {
-        let next = blur(l, scale(i + 1) / 4.0, &active);
+        let next = centre_of(i + 1, &active);
         let s = scale(i);
         let last = i + 1 == n - 1;
         out.par_chunks_mut(w)
@@ -70,10 +99,10 @@ pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Pla
                     let (v1, v2) = (centre.data[idx], next.data[idx]);
                     let activity = (v1 - v2) / (sharpen / (s * s) + v1);
                     if activity.abs() > p.epsilon {
-                        *o = l.data[idx] / (1.0 + v1);
+                        *o = v1;
                         *u = false;
                     } else if last {
-                        *o = l.data[idx] / (1.0 + v2);
+                        *o = v2;
                         *u = false;
                     }
                 }

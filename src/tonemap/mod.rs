@@ -7,17 +7,19 @@
 //! `[0, 1]`), so in a flat region the three give the same value.
 
 pub mod blur;
+pub mod departure;
 mod global;
 pub mod gpu;
 pub mod local;
 pub mod selective;
+pub mod temporal;
 
 pub use global::log_average_luminance;
 
 use crate::hdr::{luminance, HdrImage};
 use blur::{Plane, Tiles};
 use local::{local_display_luminance, LocalParams};
-use selective::{mask, SelectiveParams};
+use selective::{mask, Detector, SelectiveParams};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Operator {
@@ -36,6 +38,9 @@ pub struct TonemapParams {
     pub l_white: Option<f32>,
     /// `δ` of the log-average.
     pub delta: f32,
+    /// Tone-map with this log-average luminance instead of the image's own: the live view's
+    /// adapted exposure ([`temporal`]), or a reference image's when two images are compared.
+    pub log_average: Option<f32>,
 }
 
 impl Default for TonemapParams {
@@ -46,6 +51,7 @@ impl Default for TonemapParams {
             selective: SelectiveParams::default(),
             l_white: None,
             delta: 1e-5,
+            log_average: None,
         }
     }
 }
@@ -59,6 +65,8 @@ pub struct ToneMapped {
     pub mask: Option<Plane>,
     /// Fraction of pixels the local operator was computed on (1 for local, 0 for global).
     pub local_fraction: f32,
+    /// The image's own log-average luminance (measured whether or not it was the one used).
+    pub log_average: f32,
 }
 
 fn world_luminance(image: &HdrImage) -> Plane {
@@ -97,20 +105,21 @@ impl TonemapParams {
                 epsilon: d.epsilon,
                 scales: d.scales as usize,
             },
-            selective: SelectiveParams {
-                threshold: d.threshold,
-                dilate: d.dilate as usize,
-                feather: d.feather,
-            },
+            selective: SelectiveParams::from_desc(d),
             l_white: d.l_white,
             delta: 1e-5,
+            log_average: None,
         }
     }
 }
 
 pub fn tonemap(image: &HdrImage, p: &TonemapParams) -> ToneMapped {
     let lw = world_luminance(image);
-    let avg = log_average_luminance(&lw.data, p.delta);
+    let measured = log_average_luminance(&lw.data, p.delta);
+    let avg = p
+        .log_average
+        .filter(|a| a.is_finite() && *a > 0.0)
+        .unwrap_or(measured);
     let scale = p.local.key / avg.max(f32::MIN_POSITIVE);
     let l = Plane {
         width: lw.width,
@@ -134,8 +143,43 @@ pub fn tonemap(image: &HdrImage, p: &TonemapParams) -> ToneMapped {
             )
         }
         Operator::Selective => {
-            let (m, tiles) = mask(&lw, p.delta, &p.selective);
-            let local = local_display_luminance(&l, &p.local, &tiles);
+            let (tiles, m, local) = match p.selective.detector {
+                Detector::Sobel => {
+                    let (m, tiles) = mask(&lw, p.delta, &p.selective);
+                    let local = local_display_luminance(&l, &p.local, &tiles);
+                    (tiles, Some(m), local)
+                }
+                Detector::Departure => {
+                    let reduced = departure::Reduced::new(&l, &p.local);
+                    let surround = reduced.surround(&p.local);
+                    let tiles = departure::tiles(&l, &global, &surround, p.selective.tolerance);
+                    let local =
+                        departure::selective_display_luminance(&l, &p.local, &tiles, &reduced);
+                    (tiles, None, local)
+                }
+            };
+            // The Sobel mask is the blend weight; the departure detector's weight comes from
+            // the departure found on its tiles (0 elsewhere).
+            let m = m.unwrap_or_else(|| {
+                let on = |i: usize| {
+                    let (x, y) = (i % l.width, i / l.width);
+                    tiles.on[(y / blur::TILE) * tiles.across + x / blur::TILE]
+                };
+                Plane {
+                    width: l.width,
+                    height: l.height,
+                    data: (0..global.len())
+                        .map(|i| {
+                            if on(i) {
+                                let d = departure::departure(local.data[i], global[i]);
+                                departure::blend_weight(d, p.selective.tolerance)
+                            } else {
+                                0.0
+                            }
+                        })
+                        .collect(),
+                }
+            });
             let blended = global
                 .iter()
                 .zip(&local.data)
@@ -167,5 +211,6 @@ pub fn tonemap(image: &HdrImage, p: &TonemapParams) -> ToneMapped {
         },
         mask: mask_plane,
         local_fraction: fraction,
+        log_average: measured,
     }
 }

@@ -1,11 +1,25 @@
-//! The selective mask (algorithms.md §3.3): Sobel on log10 luminance, threshold, square dilation
-//! (running counts), feather (two box passes). The local operator runs only on the 16×16 tiles the
-//! feathered mask touches.
+//! The thesis's selective mask (algorithms.md §3.3): Sobel on log10 luminance, threshold, square
+//! dilation (running counts), feather (two box passes). The local operator runs only on the 16×16
+//! tiles the feathered mask touches. The default detector is [`super::departure`]'s; this one is
+//! kept for the thesis's comparison (`detector: Sobel`).
 
 use super::blur::{Plane, Tiles, TILE};
 
+/// Which detector chooses the tiles the selective operator runs the local operator on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detector {
+    /// Where the local result is predicted to depart from the global curve by more than the
+    /// tolerance ([`super::departure`]).
+    Departure,
+    /// The thesis's: where a Sobel edge detector on log luminance finds contrast (this module).
+    Sobel,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SelectiveParams {
+    pub detector: Detector,
+    /// Departure detector: the display-value departure (`|√L_local − √L_global|`) tolerated.
+    pub tolerance: f32,
     /// Gradient threshold `T` in log10 luminance per pixel.
     pub threshold: f32,
     /// Dilation radius `r_d` in pixels.
@@ -18,7 +32,19 @@ impl Default for SelectiveParams {
     /// The scene format's defaults (one place: [`crate::scene::TonemapDesc`]).
     fn default() -> Self {
         let d = crate::scene::TonemapDesc::default();
+        SelectiveParams::from_desc(&d)
+    }
+}
+
+impl SelectiveParams {
+    /// The selective settings of a scene's (or the command line's) `tonemap` section.
+    pub fn from_desc(d: &crate::scene::TonemapDesc) -> Self {
         SelectiveParams {
+            detector: match d.detector {
+                crate::scene::TonemapDetector::Departure => Detector::Departure,
+                crate::scene::TonemapDetector::Sobel => Detector::Sobel,
+            },
+            tolerance: d.tolerance,
             threshold: d.threshold,
             dilate: d.dilate as usize,
             feather: d.feather,
