@@ -5,6 +5,8 @@ mod common;
 
 use common::*;
 use fiv::hdr::HdrImage;
+use fiv::tonemap::departure::departure;
+use fiv::tonemap::selective::Detector;
 use fiv::tonemap::{tonemap, Operator, TonemapParams};
 use glam::Vec3;
 
@@ -51,12 +53,18 @@ fn a_step_edge_gets_local_contrast_the_global_operator_lacks() {
     );
 }
 
+fn sobel() -> TonemapParams {
+    let mut p = params(Operator::Selective);
+    p.selective.detector = Detector::Sobel;
+    p
+}
+
 #[test]
 fn far_from_edges_selective_equals_local_equals_the_global_curve() {
     let img = step(512, 64, 64);
     let global = tonemap(&img, &params(Operator::Global));
     let local = tonemap(&img, &params(Operator::Local));
-    let selective = tonemap(&img, &params(Operator::Selective));
+    let selective = tonemap(&img, &sobel());
     let mask = selective.mask.as_ref().unwrap();
     // The mask covers the edge (dilation 16 px, feather σ = 8 px: erf(√2) ≈ 0.95 at its centre)
     // and nothing far from it.
@@ -93,6 +101,94 @@ fn far_from_edges_selective_equals_local_equals_the_global_curve() {
     assert!(selective.local_fraction > 0.0 && selective.local_fraction < 0.5);
 }
 
+/// The departure detector's promise, on a shipped photograph with strong local contrast: where
+/// it keeps the global curve the local result departs by little, so the selective result is
+/// within the tolerance of the local one nearly everywhere, it is the global curve exactly on
+/// the tiles it leaves out, and it leaves out a good share of them.
+#[test]
+fn the_departure_detector_keeps_the_global_curve_only_where_the_local_one_agrees() {
+    let map = fiv::import::read_hdr_image(&scenes().join("photos/Desk.exr")).unwrap();
+    let img = HdrImage {
+        width: map.width,
+        height: map.height,
+        pixels: map.texels,
+    };
+    let p = params(Operator::Selective);
+    assert_eq!(p.selective.detector, Detector::Departure, "the default");
+    let tol = p.selective.tolerance;
+    let selective = tonemap(&img, &p);
+    let local = tonemap(&img, &params(Operator::Local)).display;
+    let global = tonemap(&img, &params(Operator::Global)).display;
+    let mask = selective.mask.as_ref().unwrap();
+    let lum = fiv::hdr::luminance;
+    let n = img.pixels.len();
+    let (mut beyond, mut global_kept, mut global_would_miss) = (0usize, 0usize, 0usize);
+    for i in 0..n {
+        let (s, l, g) = (
+            selective.display.pixels[i],
+            local.pixels[i],
+            global.pixels[i],
+        );
+        if departure(lum(s), lum(l)) > 2.0 * tol {
+            beyond += 1;
+        }
+        if departure(lum(g), lum(l)) > 2.0 * tol {
+            global_would_miss += 1;
+        }
+        if mask.data[i] == 0.0 {
+            global_kept += 1;
+            assert_eq!(s, g, "pixel {i}: no weight, the global curve");
+        }
+    }
+    let share = beyond as f32 / n as f32;
+    let share_global = global_would_miss as f32 / n as f32;
+    eprintln!(
+        "beyond 2τ: selective {:.3} %, global {:.1} %; global kept on {:.0} % of pixels, local on {:.0} % of tiles",
+        100.0 * share,
+        100.0 * share_global,
+        100.0 * global_kept as f32 / n as f32,
+        100.0 * selective.local_fraction
+    );
+    assert!(share < 0.005, "{share}");
+    assert!(
+        share_global > 0.2,
+        "the photograph needs the local operator somewhere"
+    );
+    assert!(selective.local_fraction < 0.7 && selective.local_fraction > 0.2);
+}
+
+/// The selective operator's large scales come from the reduced image: on a photograph its
+/// result stays close to the exact local operator's on the tiles it computes.
+#[test]
+fn the_selective_local_result_is_the_exact_one_to_within_a_display_level() {
+    let map = fiv::import::read_hdr_image(&scenes().join("photos/Tree.exr")).unwrap();
+    let img = HdrImage {
+        width: map.width,
+        height: map.height,
+        pixels: map.texels,
+    };
+    let mut p = params(Operator::Selective);
+    p.selective.tolerance = 0.0; // weight 1 on every tile computed
+    let selective = tonemap(&img, &p);
+    let local = tonemap(&img, &params(Operator::Local)).display;
+    let mask = selective.mask.unwrap();
+    let (mut sum, mut count, mut worst) = (0.0f64, 0usize, 0.0f32);
+    for i in 0..img.pixels.len() {
+        if mask.data[i] > 0.0 {
+            let d = (selective.display.pixels[i] - local.pixels[i])
+                .abs()
+                .max_element();
+            sum += d as f64;
+            worst = worst.max(d);
+            count += 1;
+        }
+    }
+    let mean = sum / count.max(1) as f64;
+    eprintln!("on {count} pixels: mean |Δ| {mean:.2e}, worst {worst:.3}");
+    assert!(count > img.pixels.len() / 2);
+    assert!(mean < 1.0 / 255.0, "{mean}");
+}
+
 #[test]
 fn the_mask_is_empty_on_a_flat_image() {
     let img = HdrImage {
@@ -100,6 +196,15 @@ fn the_mask_is_empty_on_a_flat_image() {
         height: 40,
         pixels: vec![Vec3::new(3.0, 2.0, 1.0); 4000],
     };
+    for p in [params(Operator::Selective), sobel()] {
+        let out = tonemap(&img, &p);
+        assert!(out.mask.unwrap().data.iter().all(|&m| m == 0.0));
+        assert_eq!(out.local_fraction, 0.0);
+        assert_eq!(
+            out.display,
+            tonemap(&img, &params(Operator::Global)).display
+        );
+    }
     let out = tonemap(&img, &params(Operator::Selective));
     assert!(out.mask.unwrap().data.iter().all(|&m| m == 0.0));
     assert_eq!(out.local_fraction, 0.0);

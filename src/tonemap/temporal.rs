@@ -71,9 +71,49 @@ impl AdaptiveExposure {
     }
 }
 
+/// Mean display luminance of a tone-mapped frame (Rec.709 weights of the display values).
+pub fn mean_display(display: &crate::hdr::HdrImage) -> f32 {
+    let n = display.pixels.len().max(1) as f64;
+    (display
+        .pixels
+        .iter()
+        .map(|&c| crate::hdr::luminance(c) as f64)
+        .sum::<f64>()
+        / n) as f32
+}
+
+/// Frame-to-frame changes of the mean display value that the scene did not cause: for each
+/// frame, `|Δ_tone-mapped − Δ_fixed|`, where `Δ` is the relative change of the mean from the
+/// frame before, `means` the tone mapper's and `fixed` those of the same frames tone-mapped
+/// with one fixed exposure (what the scene itself changed). Returns one value per frame after
+/// the first.
+pub fn unexplained_jumps(means: &[f32], fixed: &[f32]) -> Vec<f32> {
+    let relative = |m: &[f32]| -> Vec<f32> {
+        m.windows(2)
+            .map(|w| (w[1] - w[0]) / w[0].abs().max(1e-6))
+            .collect()
+    };
+    relative(means)
+        .into_iter()
+        .zip(relative(fixed))
+        .map(|(a, b)| (a - b).abs())
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn jumps_the_scene_explains_are_not_counted() {
+        // The scene brightens by 10 % at frame 2; a tone mapper that follows exactly has no
+        // unexplained jump, one that re-exposes at once (mean held at 1) has −10 % there.
+        let fixed = [1.0, 1.0, 1.1, 1.1];
+        assert!(unexplained_jumps(&fixed, &fixed).iter().all(|&j| j == 0.0));
+        let held = [1.0, 1.0, 1.0, 1.0];
+        let j = unexplained_jumps(&held, &fixed);
+        assert!((j[1] - 0.1).abs() < 1e-6 && j[0] == 0.0 && j[2] == 0.0);
+    }
 
     #[test]
     fn the_first_frame_is_exposed_on_its_own_and_steps_are_capped() {

@@ -29,6 +29,7 @@ use fiv::metrics::difference_image;
 use fiv::render::gpu::{GpuContext, GpuFivRenderer};
 use fiv::render::Camera;
 use fiv::tonemap::gpu::GpuTonemapper;
+use fiv::tonemap::temporal::{Adaptation, AdaptiveExposure};
 use fiv::tonemap::{Operator, TonemapParams};
 use fiv::viewer::present::Presenter;
 use fiv::viewer::{operator_label, Action, OrbitCamera, ViewMode};
@@ -104,6 +105,8 @@ pub(crate) fn run(args: &WatchArgs, assets: AssetCache, shaders: ShaderSource) -
         orbit: None,
         mode: args.show,
         operator: Operator::Global,
+        exposure: AdaptiveExposure::new(Adaptation::default()),
+        settling: false,
         generation: 0,
         scene_error: None,
         shader_error: None,
@@ -153,6 +156,25 @@ fn spawn_watcher(proxy: EventLoopProxy<ViewerEvent>) -> Result<Sender<(Vec<PathB
     Ok(tx)
 }
 
+/// Tone-maps `image` with the adapted exposure and moves the exposure on by this frame;
+/// `settling` says whether it has yet to reach the frame's own.
+fn expose(
+    tonemapper: &GpuTonemapper,
+    exposure: &mut AdaptiveExposure,
+    settling: &mut bool,
+    mut params: TonemapParams,
+    image: &HdrImage,
+) -> Result<HdrImage> {
+    params.log_average = exposure.current();
+    let out = tonemapper.tonemap(image, &params)?;
+    exposure.observe(out.log_average);
+    *settling = out.log_average > 0.0
+        && exposure
+            .current()
+            .is_some_and(|c| (c / out.log_average - 1.0).abs() > 1e-3);
+    Ok(out.display)
+}
+
 struct Viewer<'c> {
     ctx: &'c GpuContext,
     tonemapper: GpuTonemapper<'c>,
@@ -172,6 +194,11 @@ struct Viewer<'c> {
     orbit: Option<OrbitCamera>,
     mode: ViewMode,
     operator: Operator,
+    /// The exposure adapts over frames, as a camera's does, so orbiting does not make the
+    /// image pump; while it is still moving towards the frame's own, frames are tone-mapped
+    /// again (without re-rendering).
+    exposure: AdaptiveExposure,
+    settling: bool,
     /// Counts scene loads, so a ground truth of an older scene is recognised.
     generation: u64,
     scene_error: Option<String>,
@@ -282,6 +309,7 @@ impl Viewer<'_> {
             .is_none_or(|old| old.prepared.scene.desc.camera != desc.camera);
         if camera_changed {
             self.orbit = Some(OrbitCamera::new(&desc.camera));
+            self.exposure.reset();
         }
         if self.scene.is_none() {
             self.operator = TonemapParams::from_desc(&desc.tonemap).operator;
@@ -366,12 +394,13 @@ impl Viewer<'_> {
                     .filter(|_| have_gt)
                     .map(|(_, g)| g);
                 let params = self.tonemap_params();
+                let (tm, exposure) = (&self.tonemapper, &mut self.exposure);
                 let display = match (self.mode, gt) {
                     (ViewMode::GroundTruth, Some(gt)) => {
-                        self.tonemapper.tonemap(gt, &params)?.display
+                        expose(tm, exposure, &mut self.settling, params, gt)?
                     }
                     (ViewMode::Difference, Some(gt)) => difference_image(gt, &fiv, None),
-                    _ => self.tonemapper.tonemap(&fiv, &params)?.display,
+                    _ => expose(tm, exposure, &mut self.settling, params, &fiv)?,
                 };
                 let presenter = self
                     .presenter
@@ -389,6 +418,8 @@ impl Viewer<'_> {
                 rendered = true;
                 self.dirty = !shows_what_was_asked && self.frames_wanted.is_some();
             }
+        } else if self.settling {
+            self.retone()?;
         }
         if let Some(p) = self.presenter.as_mut() {
             let start = Instant::now();
@@ -407,6 +438,35 @@ impl Viewer<'_> {
                 event_loop.exit();
             }
         }
+        if self.settling {
+            if let Some(w) = &self.window {
+                w.request_redraw();
+            }
+        }
+        Ok(())
+    }
+
+    /// The last frame tone-mapped again with the exposure one step further on.
+    fn retone(&mut self) -> Result<()> {
+        let params = self.tonemap_params();
+        let image = match self.mode {
+            ViewMode::Fiv => self.fiv_frame.as_ref(),
+            ViewMode::GroundTruth => self.ground_truth.as_ref().map(|(_, g)| g),
+            ViewMode::Difference => None,
+        };
+        let (Some(image), Some(presenter)) = (image, self.presenter.as_mut()) else {
+            self.settling = false;
+            return Ok(());
+        };
+        let display = expose(
+            &self.tonemapper,
+            &mut self.exposure,
+            &mut self.settling,
+            params,
+            image,
+        )?;
+        let bytes = presenter.set_frame(self.ctx, &display);
+        self.screenshot = Some((display.width as u32, display.height as u32, bytes));
         Ok(())
     }
 
