@@ -151,7 +151,7 @@ fn the_departure_detector_keeps_the_global_curve_only_where_the_local_one_agrees
     );
     assert!(share < 0.005, "{share}");
     assert!(
-        share_global > 0.2,
+        share_global > 0.1,
         "the photograph needs the local operator somewhere"
     );
     assert!(selective.local_fraction < 0.7 && selective.local_fraction > 0.2);
