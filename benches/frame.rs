@@ -8,6 +8,9 @@
 //! included), or `-- --counts 1,60 --size 256 --frames 3 --no-gt --overlap None`. Bakes go through the asset
 //! cache in `target/bench-cache`, so a second run measures frames only.
 
+mod common;
+use common::arg;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -79,14 +82,6 @@ fn load(path: &Path, assets: &AssetCache) -> (PreparedScene, Camera, FivAssets) 
     let camera = prepared.camera(SizeOverride::default());
     let fiv = prepared.fiv_assets(assets, &()).expect("bake");
     (prepared, camera, fiv)
-}
-
-fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
 }
 
 fn main() {

@@ -8,6 +8,9 @@
 //!
 //! `cargo bench --bench temporal [-- --size N --frames N]`
 
+mod common;
+use common::arg;
+
 use std::path::Path;
 
 use fiv::assets::AssetCache;
@@ -16,14 +19,6 @@ use fiv::tonemap::selective::Detector;
 use fiv::tonemap::temporal::{mean_display, unexplained_jumps, Adaptation, AdaptiveExposure};
 use fiv::tonemap::{tonemap, Operator, TonemapParams};
 use fiv::viewer::OrbitCamera;
-
-fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
 
 fn max(v: &[f32]) -> f32 {
     v.iter().copied().fold(0.0, f32::max)

@@ -12,6 +12,9 @@
 //! tolerance, `--threshold T --dilate D --feather F` for other Sobel settings, `--cpu` to leave
 //! the GPU path out.
 
+mod common;
+use common::arg;
+
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -68,25 +71,15 @@ struct Row {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let value = |name: &str| {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1))
-    };
-    let number = |name: &str| value(name).and_then(|v| v.parse::<f32>().ok());
     let mut base = TonemapParams::default();
-    if let Some(t) = number("--threshold") {
-        base.selective.threshold = t;
-    }
-    if let Some(d) = number("--dilate") {
-        base.selective.dilate = d as usize;
-    }
-    if let Some(f) = number("--feather") {
-        base.selective.feather = f;
-    }
-    let tolerances: Vec<f32> = value("--tolerance").map_or(vec![base.selective.tolerance], |v| {
-        v.split(',').filter_map(|t| t.parse().ok()).collect()
-    });
+    let s = &mut base.selective;
+    s.threshold = arg(&args, "--threshold", s.threshold);
+    s.dilate = arg(&args, "--dilate", s.dilate);
+    s.feather = arg(&args, "--feather", s.feather);
+    let tolerances: Vec<f32> = arg(&args, "--tolerance", s.tolerance.to_string())
+        .split(',')
+        .filter_map(|t| t.parse().ok())
+        .collect();
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files: Vec<PathBuf> = std::fs::read_dir(root.join("scenes/photos"))
         .expect("scenes/photos")

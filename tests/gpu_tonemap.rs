@@ -30,12 +30,7 @@ fn every_setting() -> Vec<TonemapParams> {
 }
 
 fn photo(name: &str) -> HdrImage {
-    let map = fiv::import::read_hdr_image(&scenes().join("photos").join(name)).unwrap();
-    HdrImage {
-        width: map.width,
-        height: map.height,
-        pixels: map.texels,
-    }
+    hdr_image(&scenes().join("photos").join(name))
 }
 
 /// (mean |Δ|, share of pixels off by more than 1/255 in any channel) between display images.

@@ -299,12 +299,7 @@ fn map_with_nan_inf_and_negative_texels() {
 #[test]
 fn all_zero_photograph_through_every_tone_mapper() {
     use fiv::tonemap::{tonemap, Operator, TonemapParams};
-    let map = fiv::import::read_hdr_image(&scenes().join("stability/black.exr")).unwrap();
-    let image = HdrImage {
-        width: map.width,
-        height: map.height,
-        pixels: map.texels,
-    };
+    let image = hdr_image(&scenes().join("stability/black.exr"));
     let gpu = gpu();
     let mapper = gpu
         .as_ref()

@@ -107,12 +107,7 @@ fn far_from_edges_selective_equals_local_equals_the_global_curve() {
 /// the tiles it leaves out, and it leaves out a good share of them.
 #[test]
 fn the_departure_detector_keeps_the_global_curve_only_where_the_local_one_agrees() {
-    let map = fiv::import::read_hdr_image(&scenes().join("photos/Desk.exr")).unwrap();
-    let img = HdrImage {
-        width: map.width,
-        height: map.height,
-        pixels: map.texels,
-    };
+    let img = hdr_image(&scenes().join("photos/Desk.exr"));
     let p = params(Operator::Selective);
     assert_eq!(p.selective.detector, Detector::Departure, "the default");
     let tol = p.selective.tolerance;
@@ -161,12 +156,7 @@ fn the_departure_detector_keeps_the_global_curve_only_where_the_local_one_agrees
 /// result stays close to the exact local operator's on the tiles it computes.
 #[test]
 fn the_selective_local_result_is_the_exact_one_to_within_a_display_level() {
-    let map = fiv::import::read_hdr_image(&scenes().join("photos/Tree.exr")).unwrap();
-    let img = HdrImage {
-        width: map.width,
-        height: map.height,
-        pixels: map.texels,
-    };
+    let img = hdr_image(&scenes().join("photos/Tree.exr"));
     let mut p = params(Operator::Selective);
     p.selective.tolerance = 0.0; // weight 1 on every tile computed
     let selective = tonemap(&img, &p);

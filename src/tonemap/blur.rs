@@ -49,6 +49,11 @@ impl Tiles {
         }
     }
 
+    /// Whether the tile holding pixel `(x, y)` is on.
+    pub fn covers(&self, x: usize, y: usize) -> bool {
+        self.on[(y / TILE) * self.across + x / TILE]
+    }
+
     pub fn count(&self) -> usize {
         self.on.iter().filter(|&&b| b).count()
     }

@@ -84,11 +84,36 @@ impl Reduced {
 
     /// The surround on the reduced image.
     pub fn surround(&self, p: &LocalParams) -> Plane {
-        let first = &self.centres[0];
-        adaptation(first, p, &Tiles::all(first.width, first.height), |i, _| {
-            self.centres[i].clone()
-        })
+        let (w, h) = (self.centres[0].width, self.centres[0].height);
+        adaptation(w, h, p, &Tiles::all(w, h), |i, _| self.centres[i].clone())
     }
+}
+
+/// The departure detector's selective step, from scaled luminance `l` and the global curve's
+/// result `global`: the tiles it flags, the blend weight of the local result (0 off them) and
+/// the local result on them.
+pub fn select(l: &Plane, global: &[f32], p: &LocalParams, tolerance: f32) -> (Tiles, Plane, Plane) {
+    use rayon::prelude::*;
+    let reduced = Reduced::new(l, p);
+    let on = tiles(l, global, &reduced.surround(p), tolerance);
+    let local = selective_display_luminance(l, p, &on, &reduced);
+    let w = l.width;
+    let data = (0..global.len())
+        .into_par_iter()
+        .map(|i| {
+            if on.covers(i % w, i / w) {
+                blend_weight(departure(local.data[i], global[i]), tolerance)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let weight = Plane {
+        width: w,
+        height: l.height,
+        data,
+    };
+    (on, weight, local)
 }
 
 /// The selective operator's local result on `tiles`: the full-resolution local operator, with
@@ -99,7 +124,7 @@ pub fn selective_display_luminance(
     tiles: &Tiles,
     reduced: &Reduced,
 ) -> Plane {
-    let v = adaptation(l, p, tiles, |i, active| {
+    let v = adaptation(l.width, l.height, p, tiles, |i, active| {
         if sigma(i) >= REDUCED_FROM_SIGMA {
             upsample(&reduced.centres[i], l.width, l.height, active)
         } else {
@@ -114,16 +139,17 @@ fn upsample(small: &Plane, w: usize, h: usize, tiles: &Tiles) -> Plane {
     use rayon::prelude::*;
     let mut data = vec![0.0f32; w * h];
     let lerp = Bilinear::new(small, w);
-    data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        let band = &tiles.on[(y / TILE) * tiles.across..][..tiles.across];
-        if band.iter().any(|&on| on) {
-            let mut scratch = Vec::new();
-            lerp.row(small, y, &mut scratch, row);
-            for (tx, _) in band.iter().enumerate().filter(|(_, &on)| !on) {
-                row[tx * TILE..((tx + 1) * TILE).min(w)].fill(0.0);
+    data.par_chunks_mut(w)
+        .enumerate()
+        .for_each_init(Vec::new, |scratch, (y, row)| {
+            let band = &tiles.on[(y / TILE) * tiles.across..][..tiles.across];
+            if band.iter().any(|&on| on) {
+                lerp.row(small, y, scratch, row);
+                for (tx, _) in band.iter().enumerate().filter(|(_, &on)| !on) {
+                    row[tx * TILE..((tx + 1) * TILE).min(w)].fill(0.0);
+                }
             }
-        }
-    });
+        });
     Plane {
         width: w,
         height: h,

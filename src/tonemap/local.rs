@@ -39,7 +39,9 @@ pub fn scale(i: usize) -> f32 {
 
 /// `L_d = L / (1 + V_1(chosen scale))` on the given tiles (elsewhere `L`: no surround there).
 pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Plane {
-    let v = adaptation(l, p, tiles, |i, active| blur(l, sigma(i), active));
+    let v = adaptation(l.width, l.height, p, tiles, |i, active| {
+        blur(l, sigma(i), active)
+    });
     display_luminance(l, v)
 }
 
@@ -57,8 +59,8 @@ pub fn sigma(i: usize) -> f32 {
     scale(i) / 4.0
 }
 
-/// The surround each pixel adapts to, `V_1` at its chosen scale, on the given tiles (0
-/// elsewhere), from `centre(i, tiles)`: the centre Gaussian of scale `i` on those tiles. The
+/// The surround each pixel of a `width × height` image adapts to, `V_1` at its chosen scale, on
+/// the given tiles (0 elsewhere), from `centre_of(i, tiles)`: the centre Gaussian of scale `i` on those tiles. The
 /// local operator blurs `l`; the selective operator's departure detector passes blurs of a
 /// reduced image, and its local operator takes the large scales from there. The activity test
 /// keeps `s` in full-resolution pixels either way.
@@ -68,19 +70,17 @@ pub fn sigma(i: usize) -> f32 {
 /// (where the selective mask sends pixels) the choice falls at small scales, so the large,
 /// expensive blurs run on few tiles.
 pub fn adaptation(
-    l: &Plane,
+    w: usize,
+    h: usize,
     p: &LocalParams,
     tiles: &Tiles,
     mut centre_of: impl FnMut(usize, &Tiles) -> Plane,
 ) -> Plane {
     use rayon::prelude::*;
     let n = p.scales.max(2);
-    let (w, h) = (l.width, l.height);
     let sharpen = 2f32.powf(p.phi) * p.key;
     let mut out = vec![0.0f32; w * h];
-    let mut undecided: Vec<bool> = (0..w * h)
-        .map(|i| tiles.on[(i / w / TILE) * tiles.across + (i % w) / TILE])
-        .collect();
+    let mut undecided: Vec<bool> = (0..w * h).map(|i| tiles.covers(i % w, i / w)).collect();
     let mut active = tiles.clone();
     let mut centre = centre_of(0, &active);
     for i in 0..n - 1 {

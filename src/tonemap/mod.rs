@@ -147,39 +147,12 @@ pub fn tonemap(image: &HdrImage, p: &TonemapParams) -> ToneMapped {
                 Detector::Sobel => {
                     let (m, tiles) = mask(&lw, p.delta, &p.selective);
                     let local = local_display_luminance(&l, &p.local, &tiles);
-                    (tiles, Some(m), local)
+                    (tiles, m, local)
                 }
                 Detector::Departure => {
-                    let reduced = departure::Reduced::new(&l, &p.local);
-                    let surround = reduced.surround(&p.local);
-                    let tiles = departure::tiles(&l, &global, &surround, p.selective.tolerance);
-                    let local =
-                        departure::selective_display_luminance(&l, &p.local, &tiles, &reduced);
-                    (tiles, None, local)
+                    departure::select(&l, &global, &p.local, p.selective.tolerance)
                 }
             };
-            // The Sobel mask is the blend weight; the departure detector's weight comes from
-            // the departure found on its tiles (0 elsewhere).
-            let m = m.unwrap_or_else(|| {
-                let on = |i: usize| {
-                    let (x, y) = (i % l.width, i / l.width);
-                    tiles.on[(y / blur::TILE) * tiles.across + x / blur::TILE]
-                };
-                Plane {
-                    width: l.width,
-                    height: l.height,
-                    data: (0..global.len())
-                        .map(|i| {
-                            if on(i) {
-                                let d = departure::departure(local.data[i], global[i]);
-                                departure::blend_weight(d, p.selective.tolerance)
-                            } else {
-                                0.0
-                            }
-                        })
-                        .collect(),
-                }
-            });
             let blended = global
                 .iter()
                 .zip(&local.data)

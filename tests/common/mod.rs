@@ -17,6 +17,16 @@ pub fn data() -> PathBuf {
     repo().join("tests/data")
 }
 
+/// An HDR image file read as an image (a photograph, or a map seen as one).
+pub fn hdr_image(path: &Path) -> fiv::hdr::HdrImage {
+    let map = fiv::import::read_hdr_image(path).unwrap();
+    fiv::hdr::HdrImage {
+        width: map.width,
+        height: map.height,
+        pixels: map.texels,
+    }
+}
+
 pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     if let Some(parent) = p.parent() {
