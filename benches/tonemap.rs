@@ -26,16 +26,16 @@ use fiv::tonemap::gpu::GpuTonemapper;
 use fiv::tonemap::selective::Detector;
 use fiv::tonemap::{tonemap, Operator, ToneMapped, TonemapParams};
 
-fn best_of_3(image: &HdrImage, p: &TonemapParams) -> (ToneMapped, f64) {
+fn best_of_5(image: &HdrImage, p: &TonemapParams) -> (ToneMapped, f64) {
     let mut best = f64::INFINITY;
     let mut out = None;
-    for _ in 0..3 {
+    for _ in 0..5 {
         let t = Instant::now();
         let r = tonemap(image, p);
         best = best.min(t.elapsed().as_secs_f64());
         out = Some(r);
     }
-    (out.expect("three runs"), best)
+    (out.expect("five runs"), best)
 }
 
 /// GPU time, best of 3 after a warm-up, upload and readback included.
@@ -134,8 +134,8 @@ fn main() {
             pixels: map.texels,
         };
         let op = |operator| TonemapParams { operator, ..base };
-        let (g, tg) = best_of_3(&image, &op(Operator::Global));
-        let (l, tl) = best_of_3(&image, &op(Operator::Local));
+        let (g, tg) = best_of_5(&image, &op(Operator::Global));
+        let (l, tl) = best_of_5(&image, &op(Operator::Local));
         let gpu_gl = gpu.as_ref().map(|m| {
             (
                 gpu_time(m, &image, &op(Operator::Global)),
@@ -156,7 +156,7 @@ fn main() {
         sobel.selective.detector = Detector::Sobel;
         settings.push(("Sobel".into(), sobel, f32::NAN));
         for (label, p, tolerance) in settings {
-            let (s, ts) = best_of_3(&image, &p);
+            let (s, ts) = best_of_5(&image, &p);
             let gpu_s = gpu.as_ref().map(|m| gpu_time(m, &image, &p));
             let fs = flip(&l.display, &s.display).expect("flip");
             // Gain = fps / error %, the thesis's figure of merit; LTM is the reference (error 0),

@@ -94,13 +94,19 @@ impl Tiles {
 /// Gaussian blur of `src`, computed only on the pixels of `tiles` (elsewhere 0). The horizontal
 /// pass runs on the tiles grown by the kernel radius, so the vertical pass has what it reads.
 pub fn blur(src: &Plane, sigma: f32, tiles: &Tiles) -> Plane {
+    blur_with(src, sigma, tiles, &mut Vec::new())
+}
+
+/// [`blur`] with the horizontal pass in `scratch`, which a caller blurring many scales keeps
+/// between calls (no allocation and no zeroing per scale: the vertical pass reads only rows the
+/// horizontal pass has just written).
+pub fn blur_with(src: &Plane, sigma: f32, tiles: &Tiles, scratch: &mut Vec<f32>) -> Plane {
     use rayon::prelude::*;
     let (w, h) = (src.width, src.height);
     let k = kernel(sigma);
     let r = (k.len() / 2) as i64;
     let needed = tiles.grown_vertically((r as usize).div_ceil(TILE));
-    let pass = |input: &[f32], along_x: bool, region: &Tiles| -> Vec<f32> {
-        let mut out = vec![0.0f32; w * h];
+    let pass = |input: &[f32], out: &mut [f32], along_x: bool, region: &Tiles| {
         out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
             let ty = y / TILE;
             for tx in 0..region.across {
@@ -122,13 +128,15 @@ pub fn blur(src: &Plane, sigma: f32, tiles: &Tiles) -> Plane {
                 }
             }
         });
-        out
     };
-    let horizontal = pass(&src.data, true, &needed);
+    scratch.resize(w * h, 0.0);
+    pass(&src.data, scratch, true, &needed);
+    let mut data = vec![0.0f32; w * h];
+    pass(scratch, &mut data, false, tiles);
     Plane {
         width: w,
         height: h,
-        data: pass(&horizontal, false, tiles),
+        data,
     }
 }
 

@@ -15,7 +15,7 @@
 //! the error left, `(1 − w) d`, is then a continuous function of `d` on both sides of every tile
 //! border, so no tile edge shows, and it stays below `τ`.
 
-use super::blur::{blur, Plane, Tiles, TILE};
+use super::blur::{blur, blur_with, Plane, Tiles, TILE};
 use super::local::{adaptation, display_luminance, sigma, LocalParams};
 
 /// Samples of the reduced image per full-resolution pixel, in each direction.
@@ -98,16 +98,15 @@ pub fn select(l: &Plane, global: &[f32], p: &LocalParams, tolerance: f32) -> (Ti
     let on = tiles(l, global, &reduced.surround(p), tolerance);
     let local = selective_display_luminance(l, p, &on, &reduced);
     let w = l.width;
-    let data = (0..global.len())
-        .into_par_iter()
-        .map(|i| {
-            if on.covers(i % w, i / w) {
-                blend_weight(departure(local.data[i], global[i]), tolerance)
-            } else {
-                0.0
+    let mut data = vec![0.0f32; global.len()];
+    data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, o) in row.iter_mut().enumerate() {
+            if on.covers(x, y) {
+                let i = y * w + x;
+                *o = blend_weight(departure(local.data[i], global[i]), tolerance);
             }
-        })
-        .collect();
+        }
+    });
     let weight = Plane {
         width: w,
         height: l.height,
@@ -124,11 +123,12 @@ pub fn selective_display_luminance(
     tiles: &Tiles,
     reduced: &Reduced,
 ) -> Plane {
+    let mut scratch = Vec::new();
     let v = adaptation(l.width, l.height, p, tiles, |i, active| {
         if sigma(i) >= REDUCED_FROM_SIGMA {
             upsample(&reduced.centres[i], l.width, l.height, active)
         } else {
-            blur(l, sigma(i), active)
+            blur_with(l, sigma(i), active, &mut scratch)
         }
     });
     display_luminance(l, v)

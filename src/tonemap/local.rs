@@ -3,7 +3,7 @@
 //! with `|V(i)| > ε` and use `V_1` there; if none, the largest scale. The surround at scale `i` is
 //! the centre at scale `i+1` (the scale ratio 1.6 equals `α₂/α₁`), so `n` blurs suffice.
 
-use super::blur::{blur, Plane, Tiles, TILE};
+use super::blur::{blur_with, Plane, Tiles, TILE};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LocalParams {
@@ -39,8 +39,9 @@ pub fn scale(i: usize) -> f32 {
 
 /// `L_d = L / (1 + V_1(chosen scale))` on the given tiles (elsewhere `L`: no surround there).
 pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Plane {
+    let mut scratch = Vec::new();
     let v = adaptation(l.width, l.height, p, tiles, |i, active| {
-        blur(l, sigma(i), active)
+        blur_with(l, sigma(i), active, &mut scratch)
     });
     display_luminance(l, v)
 }
@@ -80,7 +81,15 @@ pub fn adaptation(
     let n = p.scales.max(2);
     let sharpen = 2f32.powf(p.phi) * p.key;
     let mut out = vec![0.0f32; w * h];
-    let mut undecided: Vec<bool> = (0..w * h).map(|i| tiles.covers(i % w, i / w)).collect();
+    let mut undecided = vec![false; w * h];
+    undecided
+        .par_chunks_mut(w)
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (tx, span) in row.chunks_mut(TILE).enumerate() {
+                span.fill(tiles.covers(tx * TILE, y));
+            }
+        });
     let mut active = tiles.clone();
     let mut centre = centre_of(0, &active);
     for i in 0..n - 1 {
@@ -110,13 +119,15 @@ pub fn adaptation(
         if last {
             break;
         }
-        for (t, on) in active.on.iter_mut().enumerate() {
+        let across = active.across;
+        active.on.par_iter_mut().enumerate().for_each(|(t, on)| {
             if *on {
-                let (tx, ty) = (t % active.across, t / active.across);
-                *on = (ty * TILE..((ty + 1) * TILE).min(h))
-                    .any(|y| (tx * TILE..((tx + 1) * TILE).min(w)).any(|x| undecided[y * w + x]));
+                let (tx, ty) = (t % across, t / across);
+                *on = (ty * TILE..((ty + 1) * TILE).min(h)).any(|y| {
+                    undecided[y * w..][tx * TILE..((tx + 1) * TILE).min(w)].contains(&true)
+                });
             }
-        }
+        });
         centre = next;
     }
     Plane {

@@ -19,6 +19,7 @@ pub use global::log_average_luminance;
 use crate::hdr::{luminance, HdrImage};
 use blur::{Plane, Tiles};
 use local::{local_display_luminance, LocalParams};
+use rayon::prelude::*;
 use selective::{mask, Detector, SelectiveParams};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,7 +73,7 @@ pub struct ToneMapped {
 fn world_luminance(image: &HdrImage) -> Plane {
     let data = image
         .pixels
-        .iter()
+        .par_iter()
         .map(|&c| {
             let y = luminance(c);
             if y.is_finite() && y > 0.0 {
@@ -124,12 +125,12 @@ pub fn tonemap(image: &HdrImage, p: &TonemapParams) -> ToneMapped {
     let l = Plane {
         width: lw.width,
         height: lw.height,
-        data: lw.data.iter().map(|&y| y * scale).collect(),
+        data: lw.data.par_iter().map(|&y| y * scale).collect(),
     };
     let inv_white2 = p.l_white.map_or(0.0, |w| 1.0 / (w * w));
     let global: Vec<f32> = l
         .data
-        .iter()
+        .par_iter()
         .map(|&x| x * (1.0 + x * inv_white2) / (1.0 + x))
         .collect();
     let (ld, mask_plane, fraction) = match p.operator {
@@ -154,7 +155,7 @@ pub fn tonemap(image: &HdrImage, p: &TonemapParams) -> ToneMapped {
                 }
             };
             let blended = global
-                .iter()
+                .par_iter()
                 .zip(&local.data)
                 .zip(&m.data)
                 .map(|((&g, &loc), &w)| if w > 0.0 { w * loc + (1.0 - w) * g } else { g })
@@ -165,8 +166,8 @@ pub fn tonemap(image: &HdrImage, p: &TonemapParams) -> ToneMapped {
     };
     let pixels = image
         .pixels
-        .iter()
-        .zip(lw.data.iter().zip(&ld))
+        .par_iter()
+        .zip(lw.data.par_iter().zip(&ld))
         .map(|(&c, (&y, &d))| {
             if y > 0.0 && d.is_finite() {
                 (c.max(glam::Vec3::ZERO) * (d / y)).clamp(glam::Vec3::ZERO, glam::Vec3::ONE)
