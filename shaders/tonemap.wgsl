@@ -19,8 +19,7 @@ struct Params {
     threshold: f32,
     dilate: u32,
     feather_radius: u32,
-    // 0 = global, 1 = local, 2 = selective with the Sobel detector, 3 = selective with the
-    // departure detector.
+    // MODE_* below.
     mode: u32,
     // Workgroups of the luminance pass (partial sums to reduce).
     groups: u32,
@@ -57,6 +56,11 @@ const PLANE_MASK: u32 = 2u;
 // Centre Gaussians of scales 0..n follow from here.
 const PLANE_CENTRES: u32 = 6u;
 const MASK_FLOOR: f32 = 1e-3;
+// The operator: global, local, selective with the Sobel or with the departure detector.
+const MODE_GLOBAL: u32 = 0u;
+const MODE_LOCAL: u32 = 1u;
+const MODE_SOBEL: u32 = 2u;
+const MODE_DEPARTURE: u32 = 3u;
 
 var<workgroup> sums: array<f32, 256>;
 
@@ -121,10 +125,15 @@ fn reduce(@builtin(local_invocation_index) li: u32) {
     }
 }
 
+// Pixel (x, y) of the width × height plane starting at planes[first], clamped to its edges.
+fn sample(first: u32, width: u32, height: u32, x: i32, y: i32) -> f32 {
+    let cx = u32(clamp(x, 0, i32(width) - 1));
+    let cy = u32(clamp(y, 0, i32(height) - 1));
+    return planes[first + cy * width + cx];
+}
+
 fn at(p: u32, x: i32, y: i32) -> f32 {
-    let cx = u32(clamp(x, 0, i32(params.width) - 1));
-    let cy = u32(clamp(y, 0, i32(params.height) - 1));
-    return planes[plane(p, cy * params.width + cx)];
+    return sample(plane(p, 0u), params.width, params.height, x, y);
 }
 
 // L = L_w · key / L_avg; and, for the Sobel detector, log10(δ + L_w) into step.dst.
@@ -141,7 +150,7 @@ fn scale_luminance(@builtin(global_invocation_id) gid: vec3u) {
     }
     let scale = params.key / max(average, 1.17549435e-38);
     planes[plane(PLANE_L, i)] = lw * scale;
-    if params.mode == 2u {
+    if params.mode == MODE_SOBEL {
         planes[plane(step.dst, i)] = log(params.delta + lw) / log(10.0);
     }
 }
@@ -306,9 +315,7 @@ fn small_plane(p: u32, i: u32) -> u32 {
 }
 
 fn small_at(p: u32, x: i32, y: i32) -> f32 {
-    let cx = u32(clamp(x, 0, i32(params.small_width) - 1));
-    let cy = u32(clamp(y, 0, i32(params.small_height) - 1));
-    return planes[small_plane(p, cy * params.small_width + cx)];
+    return sample(small_plane(p, 0u), params.small_width, params.small_height, x, y);
 }
 
 // PLANE_L box-averaged over reduction² blocks into step.dst (the reduced image's layout).
@@ -419,17 +426,17 @@ fn compose(@builtin(global_invocation_id) gid: vec3u) {
     let l = planes[plane(PLANE_L, i)];
     let global = global_curve(l);
     var ld = global;
-    let local_here = params.mode != 0u && tile_on(gid.x / TILE, gid.y / TILE);
-    if params.mode == 3u {
+    let local_here = params.mode != MODE_GLOBAL && tile_on(gid.x / TILE, gid.y / TILE);
+    if params.mode == MODE_DEPARTURE {
         planes[plane(PLANE_MASK, i)] = 0.0;
     }
     if local_here {
         let local = l / (1.0 + surround(plane(PLANE_CENTRES, i), n_pixels()));
-        if params.mode == 1u {
+        if params.mode == MODE_LOCAL {
             ld = local;
         } else {
             var w = 0.0;
-            if params.mode == 2u {
+            if params.mode == MODE_SOBEL {
                 w = planes[plane(PLANE_MASK, i)];
             } else {
                 // smoothstep(τ, 2τ, d), as departure::blend_weight.

@@ -25,6 +25,11 @@ const PLANE_MASK: u32 = 2;
 /// Scratch planes 3, 4, 5; centre Gaussians from 6 (the shader's `PLANE_CENTRES`).
 const SCRATCH: [u32; 3] = [3, 4, 5];
 const PLANE_CENTRES: u32 = 6;
+/// The shader's `params.mode` (its `MODE_*`).
+const MODE_GLOBAL: u32 = 0;
+const MODE_LOCAL: u32 = 1;
+const MODE_SOBEL: u32 = 2;
+const MODE_DEPARTURE: u32 = 3;
 /// Dynamic-offset stride of the per-step uniforms.
 const STEP_STRIDE: u64 = 256;
 
@@ -220,20 +225,17 @@ impl<'c> GpuTonemapper<'c> {
             dilate: p.selective.dilate as u32,
             feather_radius: super::selective::feather_radius(p.selective.feather) as u32,
             mode: match (p.operator, p.selective.detector) {
-                (Operator::Global, _) => 0,
-                (Operator::Local, _) => 1,
-                (Operator::Selective, Detector::Sobel) => 2,
-                (Operator::Selective, Detector::Departure) => 3,
+                (Operator::Global, _) => MODE_GLOBAL,
+                (Operator::Local, _) => MODE_LOCAL,
+                (Operator::Selective, Detector::Sobel) => MODE_SOBEL,
+                (Operator::Selective, Detector::Departure) => MODE_DEPARTURE,
             },
             groups: gx * gy,
             tolerance: p.selective.tolerance,
             small_width: small_w,
             small_height: small_h,
             reduction: REDUCTION as u32,
-            log_average: p
-                .log_average
-                .filter(|a| a.is_finite() && *a > 0.0)
-                .unwrap_or(0.0),
+            log_average: p.fixed_log_average().unwrap_or(0.0),
         };
         // The steps, in order: (entry point, step uniforms, 2D dispatch or 1D).
         let [s0, s1, s2] = SCRATCH;
@@ -245,7 +247,7 @@ impl<'c> GpuTonemapper<'c> {
         };
         let selective = p.operator == Operator::Selective;
         let mut steps: Vec<(&str, Step)> = vec![("scale_luminance", step(0, s0, 0, 0))];
-        if params.mode == 3 {
+        if params.mode == MODE_DEPARTURE {
             steps.push(("reduce_l", step(0, s0, 0, 0)));
             for (i, &(offset, radius)) in small_blurs.iter().enumerate() {
                 steps.push(("blur_small_x", step(s0, s1, offset, radius)));
@@ -257,7 +259,7 @@ impl<'c> GpuTonemapper<'c> {
             steps.push(("surround_small", step(0, s2, 0, 0)));
             steps.push(("predict", step(s2, 0, 0, 0)));
         }
-        if params.mode == 2 {
+        if params.mode == MODE_SOBEL {
             let (d, f) = (params.dilate, params.feather_radius);
             steps.push(("sobel", step(s0, s1, 0, 0)));
             steps.push(("dilate_x", step(s1, s2, 0, d)));
@@ -275,7 +277,7 @@ impl<'c> GpuTonemapper<'c> {
         if p.operator != Operator::Global {
             for (i, &(offset, radius)) in blurs.iter().enumerate() {
                 let centre = PLANE_CENTRES + i as u32;
-                if params.mode == 3 && sigma(i) >= REDUCED_FROM_SIGMA {
+                if params.mode == MODE_DEPARTURE && sigma(i) >= REDUCED_FROM_SIGMA {
                     steps.push(("upsample_centre", step(centre, centre, 0, 0)));
                 } else {
                     steps.push(("blur_x", step(PLANE_L, s1, offset, radius)));
@@ -470,5 +472,15 @@ mod tests {
         assert!(SHADER.source.contains("const PLANE_CENTRES: u32 = 6u;"));
         assert!(SHADER.source.contains("const PLANE_L: u32 = 1u;"));
         assert!(SHADER.source.contains("const PLANE_MASK: u32 = 2u;"));
+        for (name, value) in [
+            ("GLOBAL", MODE_GLOBAL),
+            ("LOCAL", MODE_LOCAL),
+            ("SOBEL", MODE_SOBEL),
+            ("DEPARTURE", MODE_DEPARTURE),
+        ] {
+            assert!(SHADER
+                .source
+                .contains(&format!("const MODE_{name}: u32 = {value}u;")));
+        }
     }
 }

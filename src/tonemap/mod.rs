@@ -91,6 +91,11 @@ fn world_luminance(image: &HdrImage) -> Plane {
 }
 
 impl TonemapParams {
+    /// The log-average to use instead of the image's own, when one is set and usable.
+    pub fn fixed_log_average(&self) -> Option<f32> {
+        self.log_average.filter(|a| a.is_finite() && *a > 0.0)
+    }
+
     /// The settings of a scene's (or the command line's) `tonemap` section.
     pub fn from_desc(d: &crate::scene::TonemapDesc) -> TonemapParams {
         use crate::scene::TonemapOperator as Op;
@@ -117,10 +122,7 @@ impl TonemapParams {
 pub fn tonemap(image: &HdrImage, p: &TonemapParams) -> ToneMapped {
     let lw = world_luminance(image);
     let measured = log_average_luminance(&lw.data, p.delta);
-    let avg = p
-        .log_average
-        .filter(|a| a.is_finite() && *a > 0.0)
-        .unwrap_or(measured);
+    let avg = p.fixed_log_average().unwrap_or(measured);
     let scale = p.local.key / avg.max(f32::MIN_POSITIVE);
     let l = Plane {
         width: lw.width,

@@ -49,12 +49,13 @@ impl AdaptiveExposure {
     }
 
     /// Takes a frame's measured log-average into account (non-finite or non-positive
-    /// measurements, e.g. an all-black frame, leave the exposure where it is).
-    pub fn observe(&mut self, measured: f32) {
+    /// measurements, e.g. an all-black frame, leave the exposure where it is). Returns whether
+    /// the exposure has yet to reach it (to within 0.1 %): the view is still settling.
+    pub fn observe(&mut self, measured: f32) -> bool {
         if !(measured.is_finite() && measured > 0.0) {
-            return;
+            return false;
         }
-        self.current = Some(match self.current {
+        let next = match self.current {
             None => measured,
             Some(now) => {
                 let limit = self.adaptation.max_step.max(1.0).ln();
@@ -62,7 +63,9 @@ impl AdaptiveExposure {
                     .clamp(-limit, limit);
                 now * step.exp()
             }
-        });
+        };
+        self.current = Some(next);
+        (next / measured - 1.0).abs() > 1e-3
     }
 
     /// Forget the history: the next frame is exposed on its own (a new scene, a reset camera).
@@ -119,21 +122,30 @@ mod tests {
     fn the_first_frame_is_exposed_on_its_own_and_steps_are_capped() {
         let mut e = AdaptiveExposure::new(Adaptation::default());
         assert_eq!(e.current(), None);
-        e.observe(0.5);
+        assert!(
+            !e.observe(0.5),
+            "the first frame is exposed on its own: settled"
+        );
         assert_eq!(e.current(), Some(0.5));
         // The scene's key doubles: the exposure moves by at most 1 % a frame, monotonically,
         // and gets there.
         let mut last = 0.5f32;
         let mut frames = 0;
-        while (e.current().unwrap() - 1.0).abs() > 1e-3 {
-            e.observe(1.0);
+        loop {
+            let settling = e.observe(1.0);
             let now = e.current().unwrap();
             assert!(now >= last && now / last <= 1.01 + 1e-6, "{last} -> {now}");
             last = now;
             frames += 1;
             assert!(frames < 200);
+            if !settling {
+                break;
+            }
         }
-        assert!(frames > 60, "{frames}");
+        assert!(
+            frames > 60 && (last - 1.0).abs() <= 1e-3,
+            "{frames}: {last}"
+        );
         // A small change is followed at the rate, under the cap.
         e.observe(1.004);
         let moved = e.current().unwrap() / last;

@@ -167,11 +167,7 @@ fn expose(
 ) -> Result<HdrImage> {
     params.log_average = exposure.current();
     let out = tonemapper.tonemap(image, &params)?;
-    exposure.observe(out.log_average);
-    *settling = out.log_average > 0.0
-        && exposure
-            .current()
-            .is_some_and(|c| (c / out.log_average - 1.0).abs() > 1e-3);
+    *settling = exposure.observe(out.log_average);
     Ok(out.display)
 }
 
