@@ -309,6 +309,26 @@ pub fn tonemap_for_display(image: &HdrImage, desc: &TonemapDesc) -> HdrImage {
     tonemap(image, &TonemapParams::from_desc(desc)).display
 }
 
+/// Display values of a reference frame and of a frame compared with it, both tone-mapped with
+/// the reference's exposure (its log-average): with each image's own, a difference in exposure
+/// (say, a few black pixels dragging one log-average) would be measured as error everywhere.
+pub fn tonemap_pair_for_display(
+    reference: &HdrImage,
+    test: &HdrImage,
+    desc: &TonemapDesc,
+) -> (HdrImage, HdrImage) {
+    let params = TonemapParams::from_desc(desc);
+    let reference = tonemap(reference, &params);
+    let test = tonemap(
+        test,
+        &TonemapParams {
+            log_average: Some(reference.log_average),
+            ..params
+        },
+    );
+    (reference.display, test.display)
+}
+
 /// Writes `<base>.exr` (radiance) and `<base>.png` (tone-mapped); returns both paths.
 pub fn write_frame(
     base: &Path,

@@ -131,25 +131,41 @@ fn ground_truth_and_fiv_methods_and_compare() {
     for f in ["gt.exr", "gt.png", "fiv.exr", "fiv.png", "diff.png"] {
         assert!(dir.path().join("cmp").join(f).is_file(), "{f}");
     }
-    // The unified-pipeline line: the same comparison after tone mapping both frames.
+    // The unified-pipeline lines: the same comparison after tone mapping both frames, with the
+    // ground truth's exposure for both, then each with its own.
     let desc = fiv::scene::load_scene(Path::new("scenes/tiny.ron"))
         .unwrap()
         .desc
         .tonemap;
-    let shown = |name: &str| {
-        let img = fiv::output::read_exr(&dir.path().join("cmp").join(name)).unwrap();
-        fiv::pipeline::tonemap_for_display(&img, &desc)
-    };
-    let expected = fiv::metrics::nrmse(&shown("gt.exr"), &shown("fiv.exr")).unwrap();
-    let second = stdout.lines().nth(1).unwrap_or("");
-    let value: f64 = second
-        .strip_prefix(&format!("tone-mapped ({:?}): NRMSE ", desc.operator))
-        .and_then(|rest| rest.split(',').next())
-        .unwrap_or_else(|| panic!("{second}"))
-        .parse()
-        .unwrap();
-    assert!((value - expected).abs() < 1e-5, "{second} vs {expected}");
-    assert!(second.contains("FLIP mean "), "{second}");
+    let read = |name: &str| fiv::output::read_exr(&dir.path().join("cmp").join(name)).unwrap();
+    let (gt, fiv_img) = (read("gt.exr"), read("fiv.exr"));
+    let (gt_shown, fiv_shown) = fiv::pipeline::tonemap_pair_for_display(&gt, &fiv_img, &desc);
+    let own = |img| fiv::pipeline::tonemap_for_display(img, &desc);
+    for (k, exposure, expected) in [
+        (
+            1,
+            "the ground truth's exposure for both",
+            fiv::metrics::nrmse(&gt_shown, &fiv_shown).unwrap(),
+        ),
+        (
+            2,
+            "each image its own exposure",
+            fiv::metrics::nrmse(&own(&gt), &own(&fiv_img)).unwrap(),
+        ),
+    ] {
+        let line = stdout.lines().nth(k).unwrap_or("");
+        let value: f64 = line
+            .strip_prefix(&format!(
+                "tone-mapped ({:?}, {exposure}): NRMSE ",
+                desc.operator
+            ))
+            .and_then(|rest| rest.split(',').next())
+            .unwrap_or_else(|| panic!("{line}"))
+            .parse()
+            .unwrap();
+        assert!((value - expected).abs() < 1e-5, "{line} vs {expected}");
+        assert!(line.contains("FLIP mean "), "{line}");
+    }
 }
 
 #[test]

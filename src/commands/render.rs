@@ -243,21 +243,28 @@ pub(crate) fn compare(
     )?;
     println!("NRMSE {value:.6}");
     // The unified pipeline (algorithms.md §4): the same error after both frames went through
-    // the scene's tone mapping, as a viewer sees them.
-    let (gt_display, fiv_display) = (
+    // the scene's tone mapping, with the ground truth's exposure for both (what differs is then
+    // the lighting, not the exposure), and as a viewer sees each one on its own.
+    let reference_exposure = fiv::pipeline::tonemap_pair_for_display(&gt, &img, tonemap);
+    let own_exposure = (
         fiv::pipeline::tonemap_for_display(&gt, tonemap),
         fiv::pipeline::tonemap_for_display(&img, tonemap),
     );
-    let displayed = fiv::metrics::nrmse(&gt_display, &fiv_display)
-        .map_err(|e| anyhow::anyhow!("{}: tone-mapped: {e}", scene_path.display()))?;
-    let flip = fiv::metrics::flip(&gt_display, &fiv_display)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", scene_path.display()))?;
-    println!(
-        "tone-mapped ({:?}): NRMSE {displayed:.6}, FLIP mean {:.4}, FLIP > 0.1 {:.2} %",
-        tonemap.operator,
-        flip.mean,
-        100.0 * flip.above_0_1
-    );
+    for ((gt_display, fiv_display), exposure) in [
+        (reference_exposure, "the ground truth's exposure for both"),
+        (own_exposure, "each image its own exposure"),
+    ] {
+        let displayed = fiv::metrics::nrmse(&gt_display, &fiv_display)
+            .map_err(|e| anyhow::anyhow!("{}: tone-mapped: {e}", scene_path.display()))?;
+        let flip = fiv::metrics::flip(&gt_display, &fiv_display)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", scene_path.display()))?;
+        println!(
+            "tone-mapped ({:?}, {exposure}): NRMSE {displayed:.6}, FLIP mean {:.4}, FLIP > 0.1 {:.2} %",
+            tonemap.operator,
+            flip.mean,
+            100.0 * flip.above_0_1
+        );
+    }
     println!(
         "{}: {}x{}, {} grid, all {} pixels counted (background included); gt {:.2} s, fiv ({}) {:.3} s \
          (x{:.0}); images in {}",

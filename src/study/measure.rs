@@ -261,14 +261,23 @@ impl Study<'_> {
                 image
             }
         };
-        let params: Vec<TonemapParams> = TONE_MAPPERS
+        // Each operator with the ground truth's exposure, which the FIV images are then
+        // tone-mapped with too: the figures measure the lighting, not the exposure.
+        let (params, display) = TONE_MAPPERS
             .iter()
-            .map(|&op| TonemapParams {
-                operator: op,
-                ..TonemapParams::from_desc(&prepared.scene.desc.tonemap)
+            .map(|&op| {
+                let p = TonemapParams {
+                    operator: op,
+                    ..TonemapParams::from_desc(&prepared.scene.desc.tonemap)
+                };
+                let out = tonemap(&image, &p);
+                let p = TonemapParams {
+                    log_average: Some(out.log_average),
+                    ..p
+                };
+                (p, out.display)
             })
-            .collect();
-        let display = params.iter().map(|p| tonemap(&image, p).display).collect();
+            .unzip();
         Ok(GroundTruth {
             image,
             params,
@@ -277,7 +286,8 @@ impl Study<'_> {
     }
 }
 
-/// The ground truth and its tone-mapped versions, one per [`TONE_MAPPERS`] entry.
+/// The ground truth and its tone-mapped versions, one per [`TONE_MAPPERS`] entry, with the
+/// settings (its exposure included) the FIV images are tone-mapped with.
 struct GroundTruth {
     image: HdrImage,
     params: Vec<TonemapParams>,

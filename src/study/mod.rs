@@ -16,7 +16,7 @@ use crate::scene::{GridSize, OverlapMode, PartialMode, ResolvedScene, Storage};
 pub use measure::{Study, StudyObserver};
 
 /// Bumped whenever what a point measures changes (cached points of older versions are redone).
-pub const STUDY_VERSION: u32 = 2;
+pub const STUDY_VERSION: u32 = 3;
 
 #[derive(Debug, Error)]
 pub enum StudyError {
