@@ -79,7 +79,7 @@ fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &str) -
 fn load(path: &Path, assets: &AssetCache) -> (PreparedScene, Camera, FivAssets) {
     let prepared =
         prepare(fiv::scene::load_scene(path).expect("scene"), Some(assets)).expect("prepare");
-    let camera = prepared.camera(SizeOverride::default());
+    let camera = prepared.camera(SizeOverride::default()).expect("camera");
     let fiv = prepared.fiv_assets(assets, &()).expect("bake");
     (prepared, camera, fiv)
 }

@@ -77,7 +77,7 @@ fn main() {
             let camera = prepared.camera(SizeOverride {
                 width: Some(width),
                 height: None,
-            });
+            }).expect("camera");
             let t = Instant::now();
             let fiv = prepared.fiv_assets(&assets, &()).expect("bake");
             let bake_s = t.elapsed().as_secs_f64();

@@ -57,9 +57,9 @@ pub(crate) enum Command {
         /// Output folder (default `renders/<scene>-compare`).
         #[arg(short, long)]
         output: Option<PathBuf>,
-        #[arg(long)]
+        #[arg(long, value_parser = fiv::scene::arg::image_size)]
         width: Option<u32>,
-        #[arg(long)]
+        #[arg(long, value_parser = fiv::scene::arg::image_size)]
         height: Option<u32>,
         /// Occluder-grid size to use instead of the scene's (a preset such as `256x129x30`).
         #[arg(long, value_parser = fiv::scene::GridSize::parse)]
@@ -82,9 +82,9 @@ pub(crate) enum Command {
         /// Grid sizes to sweep, comma-separated (default: the five presets).
         #[arg(long, value_delimiter = ',', value_parser = fiv::scene::GridSize::parse)]
         grids: Option<Vec<fiv::scene::GridSize>>,
-        #[arg(long)]
+        #[arg(long, value_parser = fiv::scene::arg::image_size)]
         width: Option<u32>,
-        #[arg(long)]
+        #[arg(long, value_parser = fiv::scene::arg::image_size)]
         height: Option<u32>,
     },
     /// Show a scene in a window and re-render it after every change to it, the files it
@@ -158,10 +158,10 @@ pub(crate) struct RenderArgs {
     #[arg(long, value_enum, default_value_t = Method::Fiv)]
     method: Method,
     /// Image width override (keeps the scene's aspect ratio if --height is not given).
-    #[arg(long)]
+    #[arg(long, value_parser = fiv::scene::arg::image_size)]
     width: Option<u32>,
     /// Image height override.
-    #[arg(long)]
+    #[arg(long, value_parser = fiv::scene::arg::image_size)]
     height: Option<u32>,
     /// Ground truth: sub-samples per pixel axis (k gives k² samples, box-filtered).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=16))]
@@ -178,13 +178,13 @@ pub(crate) struct TonemapArgs {
     #[arg(long, value_enum, default_value_t = Op::Selective)]
     op: Op,
     /// Key `a`.
-    #[arg(long, default_value_t = TonemapDesc::default().key)]
+    #[arg(long, default_value_t = TonemapDesc::default().key, value_parser = fiv::scene::arg::positive)]
     key: f32,
     /// Local operator sharpening φ.
-    #[arg(long, default_value_t = TonemapDesc::default().phi)]
+    #[arg(long, default_value_t = TonemapDesc::default().phi, value_parser = fiv::scene::arg::positive)]
     phi: f32,
     /// Local operator activity threshold ε.
-    #[arg(long, default_value_t = TonemapDesc::default().epsilon)]
+    #[arg(long, default_value_t = TonemapDesc::default().epsilon, value_parser = fiv::scene::arg::positive)]
     epsilon: f32,
     /// Number of local scales (ratio 1.6 from 1 px).
     #[arg(long, default_value_t = TonemapDesc::default().scales, value_parser = clap::value_parser!(u32).range(2..=12))]
@@ -194,19 +194,19 @@ pub(crate) struct TonemapArgs {
     #[arg(long, value_enum, default_value_t = DetectorArg::Departure)]
     detector: DetectorArg,
     /// Selective, departure detector: display-value departure tolerated (|√local − √global|).
-    #[arg(long, default_value_t = TonemapDesc::default().tolerance)]
+    #[arg(long, default_value_t = TonemapDesc::default().tolerance, value_parser = fiv::scene::arg::non_negative)]
     tolerance: f32,
     /// Selective, sobel detector: gradient threshold in log10 luminance per pixel.
-    #[arg(long, default_value_t = TonemapDesc::default().threshold)]
+    #[arg(long, default_value_t = TonemapDesc::default().threshold, value_parser = fiv::scene::arg::non_negative)]
     threshold: f32,
     /// Selective, sobel detector: mask dilation radius in pixels.
     #[arg(long, default_value_t = TonemapDesc::default().dilate)]
     dilate: u32,
     /// Selective, sobel detector: mask feather σ in pixels.
-    #[arg(long, default_value_t = TonemapDesc::default().feather)]
+    #[arg(long, default_value_t = TonemapDesc::default().feather, value_parser = fiv::scene::arg::non_negative)]
     feather: f32,
     /// Scaled luminance mapped to white by the global curve (default: none, L/(1+L)).
-    #[arg(long)]
+    #[arg(long, value_parser = fiv::scene::arg::l_white)]
     l_white: Option<f32>,
     /// Selective: also write the feathered mask as a greyscale PNG (a folder for folder input).
     #[arg(long)]

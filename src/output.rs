@@ -1,7 +1,13 @@
-//! Writing frames: linear float EXR (radiance) and 8-bit sRGB PNG (tone-mapped). Every file is
-//! written to a temporary name in the same folder and renamed into place, so a failed or killed
-//! write never leaves a truncated image under the final name.
+//! Writing frames: linear float EXR (radiance) and 8-bit sRGB PNG (tone-mapped).
+//!
+//! Images are encoded in memory first, then [`write_files`] puts each on disk under a temporary
+//! name in its own folder, writes it in full, syncs it, and only when every file of the set is
+//! safely written renames them all into place (and syncs the folder). So a full disk, a killed
+//! process or a destination that is a folder never leaves a truncated or 0-byte image under the
+//! final name, never replaces a previous good image with a bad one, and never leaves half of an
+//! EXR/PNG pair: the failure is reported and the old files stay as they were.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::hdr::HdrImage;
@@ -10,6 +16,11 @@ use crate::hdr::HdrImage;
 pub enum OutputError {
     #[error("{path}: cannot write: {message}", path = path.display())]
     Write { path: PathBuf, message: String },
+    #[error(
+        "{path}: {count} of the image's pixels are not finite (Inf or NaN); nothing was written",
+        path = path.display()
+    )]
+    NotFinite { path: PathBuf, count: usize },
 }
 
 fn write_err(path: &Path, message: impl ToString) -> OutputError {
@@ -19,65 +30,120 @@ fn write_err(path: &Path, message: impl ToString) -> OutputError {
     }
 }
 
-/// Writes via `path.<pid>.tmp` + rename; `write` receives the temporary path.
-fn atomically(
-    path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), String>,
-) -> Result<(), OutputError> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| write_err(path, e))?;
-    }
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-    // Keep the real extension last: the encoders pick the format from it.
-    let tmp = path.with_extension(format!("tmp{}.{ext}", std::process::id()));
-    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+/// Writes every `(path, bytes)` or none: all temporaries are written and synced before the
+/// first rename. A failure removes the temporaries and leaves every destination untouched.
+pub fn write_files(files: &[(&Path, &[u8])]) -> Result<(), OutputError> {
+    let mut temps: Vec<(PathBuf, &Path)> = Vec::with_capacity(files.len());
+    let result = (|| {
+        for &(path, bytes) in files {
+            if path.is_dir() {
+                return Err(write_err(
+                    path,
+                    "it is a folder; expected the path of a file to write",
+                ));
+            }
+            let dir = path
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            std::fs::create_dir_all(dir).map_err(|e| write_err(path, e))?;
+            let name = path.file_name().map_or_else(
+                || "output".into(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+            let mut file = std::fs::File::create(&tmp).map_err(|e| write_err(path, e))?;
+            temps.push((tmp, path));
+            file.write_all(bytes)
+                .and_then(|()| file.sync_all())
+                .map_err(|e| write_err(path, e))?;
+        }
+        for (tmp, path) in &temps {
+            std::fs::rename(tmp, path).map_err(|e| write_err(path, e))?;
+        }
+        // The renames are durable once the folders are (best effort: not every platform
+        // can open a folder for syncing).
+        for (_, path) in &temps {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                let _ = std::fs::File::open(dir).and_then(|d| d.sync_all());
+            }
+        }
+        Ok(())
+    })();
     if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+        for (tmp, _) in &temps {
+            let _ = std::fs::remove_file(tmp);
+        }
     }
-    result.map_err(|m| write_err(path, m))
+    result
 }
 
-/// Linear RGB float32 OpenEXR (ZIP-compressed scanlines).
-pub fn write_exr(path: &Path, image: &HdrImage) -> Result<(), OutputError> {
+/// Linear RGB float32 OpenEXR (ZIP-compressed scanlines), in memory. Refuses an image with a
+/// non-finite pixel: Inf or NaN in a file is silent wrong output for every tool that reads it.
+pub fn encode_exr(path: &Path, image: &HdrImage) -> Result<Vec<u8>, OutputError> {
     use exr::prelude::*;
-    atomically(path, |tmp| {
-        let channels = SpecificChannels::rgb(|p: Vec2<usize>| {
-            let c = image.at(p.x(), p.y());
-            (c.x, c.y, c.z)
+    let count = image.pixels.iter().filter(|p| !p.is_finite()).count();
+    if count > 0 {
+        return Err(OutputError::NotFinite {
+            path: path.to_path_buf(),
+            count,
         });
-        let mut layer = Layer::new(
-            (image.width, image.height),
-            LayerAttributes::default(),
-            Encoding::SMALL_LOSSLESS,
-            channels,
-        );
-        layer.encoding.line_order = LineOrder::Increasing;
-        Image::from_layer(layer)
-            .write()
-            .to_file(tmp)
-            .map_err(|e| e.to_string())
-    })
+    }
+    let channels = SpecificChannels::rgb(|p: Vec2<usize>| {
+        let c = image.at(p.x(), p.y());
+        (c.x, c.y, c.z)
+    });
+    let mut layer = Layer::new(
+        (image.width, image.height),
+        LayerAttributes::default(),
+        Encoding::SMALL_LOSSLESS,
+        channels,
+    );
+    layer.encoding.line_order = LineOrder::Increasing;
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut bytes)
+        .map_err(|e| write_err(path, e))?;
+    Ok(bytes.into_inner())
 }
 
-/// 8-bit sRGB PNG of display values in `[0, 1]` (already tone-mapped).
-pub fn write_png(path: &Path, display: &HdrImage) -> Result<(), OutputError> {
-    let bytes: Vec<u8> = display
+/// 8-bit sRGB PNG of display values in `[0, 1]` (already tone-mapped), in memory.
+pub fn encode_png(path: &Path, display: &HdrImage) -> Result<Vec<u8>, OutputError> {
+    let count = display.pixels.iter().filter(|p| !p.is_finite()).count();
+    if count > 0 {
+        return Err(OutputError::NotFinite {
+            path: path.to_path_buf(),
+            count,
+        });
+    }
+    let rgb: Vec<u8> = display
         .pixels
         .iter()
         .flat_map(|c| c.to_array().map(srgb_encode))
         .collect();
-    atomically(path, |tmp| {
-        image::save_buffer(
-            tmp,
-            &bytes,
-            display.width as u32,
-            display.height as u32,
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(|e| e.to_string())
-    })
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image::write_buffer_with_format(
+        &mut bytes,
+        &rgb,
+        display.width as u32,
+        display.height as u32,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| write_err(path, e))?;
+    Ok(bytes.into_inner())
 }
 
+/// Linear RGB float32 OpenEXR at `path`.
+pub fn write_exr(path: &Path, image: &HdrImage) -> Result<(), OutputError> {
+    write_files(&[(path, &encode_exr(path, image)?)])
+}
+
+/// 8-bit sRGB PNG at `path` of display values in `[0, 1]`.
+pub fn write_png(path: &Path, display: &HdrImage) -> Result<(), OutputError> {
+    write_files(&[(path, &encode_png(path, display)?)])
+}
 /// Linear `[0, 1]` → 8-bit sRGB.
 pub fn srgb_encode(linear: f32) -> u8 {
     let c = if linear.is_finite() {
@@ -146,5 +212,43 @@ mod tests {
             e.starts_with(&format!("{}: cannot write: ", path.display())),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_pair_is_written_whole_or_not_at_all() {
+        let dir = tempfile::tempdir().unwrap();
+        let exr = dir.path().join("frame.exr");
+        let png = dir.path().join("frame.png");
+        std::fs::write(&exr, "old exr").unwrap();
+        std::fs::create_dir(&png).unwrap();
+        let e = write_files(&[(&exr, b"new exr"), (&png, b"new png")])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            format!(
+                "{}: cannot write: it is a folder; expected the path of a file to write",
+                png.display()
+            )
+        );
+        assert_eq!(std::fs::read(&exr).unwrap(), b"old exr");
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(left.len(), 2, "no temporary file is left behind");
+        std::fs::remove_dir(&png).unwrap();
+        write_files(&[(&exr, b"new exr"), (&png, b"new png")]).unwrap();
+        assert_eq!(std::fs::read(&exr).unwrap(), b"new exr");
+        assert_eq!(std::fs::read(&png).unwrap(), b"new png");
+    }
+
+    #[test]
+    fn non_finite_pixels_never_reach_a_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut img = HdrImage::new(2, 2);
+        img.pixels[1] = Vec3::new(f32::INFINITY, 0.0, 0.0);
+        img.pixels[2] = Vec3::splat(f32::NAN);
+        let path = dir.path().join("frame.exr");
+        let e = write_exr(&path, &img).unwrap_err().to_string();
+        assert!(e.contains("2 of the image's pixels are not finite"), "{e}");
+        assert!(!path.exists());
     }
 }

@@ -11,7 +11,7 @@ use crate::cache::{CacheError, CacheKey};
 use crate::env::{EnvLighting, EnvPlacement, Fiv};
 use crate::hdr::HdrImage;
 use crate::import::{read_envmap, read_mesh, ImportError, LatLongMap, Mesh};
-use crate::output::{write_exr, write_png, OutputError};
+use crate::output::{encode_exr, encode_png, write_files, OutputError};
 use crate::raycast::RayScene;
 use crate::render::cpu::{FivRenderer, GroundTruth, GroundTruthOptions, PlacedGrid};
 use crate::render::gpu::GpuFivRenderer;
@@ -32,7 +32,14 @@ pub enum Error {
     Cache(#[from] CacheError),
     #[error(transparent)]
     Gpu(#[from] crate::render::gpu::GpuError),
+    /// An image size that cannot be rendered (too large, or too much memory for this machine).
+    #[error("{path}: {message}", path = path.display())]
+    Size { path: std::path::PathBuf, message: String },
 }
+
+/// Bytes a frame holds per pixel at its peak, generously: the radiance, the G-buffer (position,
+/// normal, albedo), the tone-mapped copy and its planes, and the encoded files.
+pub const FRAME_BYTES_PER_PIXEL: u64 = 96;
 
 /// A scene with its assets imported and its lighting and ray-casting structures built.
 pub struct PreparedScene {
@@ -69,7 +76,7 @@ pub struct ImportedScene {
 
 /// Imports every file a resolved scene references.
 pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
-    let mut warnings = Vec::new();
+    let mut warnings = scene.warnings.clone();
     let meshes: Vec<Arc<Mesh>> = scene
         .meshes
         .iter()
@@ -80,6 +87,7 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
             warnings.push(format!("{}: {w}", path.display()));
         }
     }
+    check_world_extent(&scene, &meshes)?;
     let map: Arc<LatLongMap> = Arc::new(read_envmap(&scene.environment)?);
     if map.repairs.total() > 0 {
         warnings.push(format!("{}: {}", scene.environment.display(), map.repairs));
@@ -90,6 +98,38 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
         map,
         warnings,
     })
+}
+
+/// Every placed vertex within ±[`MAX_COORDINATE`](crate::import::MAX_COORDINATE): beyond it
+/// squared distances and BVH quantisation overflow f32 (a 1e30 scale crashed the BVH builder).
+fn check_world_extent(scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Result<(), Error> {
+    let limit = crate::import::MAX_COORDINATE;
+    for o in &scene.objects {
+        let (lo, hi) = meshes[o.mesh].bounds();
+        let corners = (0..8).map(|c| {
+            let pick = |bit: u32, a: f32, b: f32| if c & bit == 0 { a } else { b };
+            o.transform.transform_point3(glam::Vec3::new(
+                pick(1, lo.x, hi.x),
+                pick(2, lo.y, hi.y),
+                pick(4, lo.z, hi.z),
+            ))
+        });
+        for p in corners {
+            if !p.is_finite() || p.abs().max_element() > limit {
+                return Err(SceneError::Object {
+                    path: scene.path.clone(),
+                    object: format!("{} ({})", o.name, scene.meshes[o.mesh].display()),
+                    message: format!(
+                        "placed by its scale, rotation and translation it reaches ({:e}, {:e}, {:e}); \
+                         expected every coordinate within ±{limit:e} scene units",
+                        p.x, p.y, p.z
+                    ),
+                }
+                .into());
+            }
+        }
+    }
+    Ok(())
 }
 
 impl ImportedScene {
@@ -158,6 +198,20 @@ pub fn prepare(scene: ResolvedScene, assets: Option<&AssetCache>) -> Result<Prep
     })
 }
 
+/// Memory this machine can still give (Linux: `MemAvailable`), or `None` where unknown.
+fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let kb: u64 = info
+        .lines()
+        .find_map(|l| l.strip_prefix("MemAvailable:"))?
+        .trim()
+        .strip_suffix("kB")?
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb * 1024)
+}
+
 /// Image size overrides from the command line.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SizeOverride {
@@ -168,16 +222,42 @@ pub struct SizeOverride {
 impl PreparedScene {
     /// The scene's camera at its own size, or at the overridden one. With only one of width and
     /// height given, the other keeps the scene's aspect ratio.
-    pub fn camera(&self, size: SizeOverride) -> Camera {
+    ///
+    /// Refuses a size beyond [`MAX_IMAGE_SIZE`](crate::scene::MAX_IMAGE_SIZE) on either axis
+    /// (the derived one included) and a frame whose estimated memory exceeds what this machine
+    /// has available, before anything is allocated.
+    pub fn camera(&self, size: SizeOverride) -> Result<Camera, Error> {
         let c = &self.scene.desc.camera;
         let aspect = c.height as f64 / c.width as f64;
         let (w, h) = match (size.width, size.height) {
-            (Some(w), Some(h)) => (w, h),
-            (Some(w), None) => (w, ((w as f64 * aspect).round() as u32).max(1)),
-            (None, Some(h)) => (((h as f64 / aspect).round() as u32).max(1), h),
-            (None, None) => (c.width, c.height),
+            (Some(w), Some(h)) => (w as f64, h as f64),
+            (Some(w), None) => (w as f64, (w as f64 * aspect).round().max(1.0)),
+            (None, Some(h)) => ((h as f64 / aspect).round().max(1.0), h as f64),
+            (None, None) => (c.width as f64, c.height as f64),
         };
-        Camera::from_desc(c, w as usize, h as usize)
+        let max = crate::scene::MAX_IMAGE_SIZE as f64;
+        let size_error = |message: String| Error::Size {
+            path: self.scene.path.clone(),
+            message,
+        };
+        if !(1.0..=max).contains(&w) || !(1.0..=max).contains(&h) {
+            return Err(size_error(format!(
+                "a {w}×{h} frame (the scene's aspect ratio kept); expected width and height \
+                 from 1 to {max} pixels"
+            )));
+        }
+        let needed = (w * h) as u64 * FRAME_BYTES_PER_PIXEL;
+        if let Some(available) = available_memory() {
+            if needed > available {
+                return Err(size_error(format!(
+                    "a {w}×{h} frame needs about {:.1} GB and {:.1} GB is available; \
+                     expected a smaller --width/--height",
+                    needed as f64 / 1e9,
+                    available as f64 / 1e9
+                )));
+            }
+        }
+        Ok(Camera::from_desc(c, w as usize, h as usize))
     }
 
     pub fn render_ground_truth(
@@ -329,7 +409,8 @@ pub fn tonemap_pair_for_display(
     (reference.display, test.display)
 }
 
-/// Writes `<base>.exr` (radiance) and `<base>.png` (tone-mapped); returns both paths.
+/// Writes `<base>.exr` (radiance) and `<base>.png` (tone-mapped), both or neither; returns both
+/// paths.
 pub fn write_frame(
     base: &Path,
     image: &HdrImage,
@@ -337,8 +418,9 @@ pub fn write_frame(
 ) -> Result<[std::path::PathBuf; 2], Error> {
     let exr = base.with_extension("exr");
     let png = base.with_extension("png");
-    write_exr(&exr, image)?;
-    write_png(&png, &tonemap_for_display(image, tonemap))?;
+    let exr_bytes = encode_exr(&exr, image)?;
+    let png_bytes = encode_png(&png, &tonemap_for_display(image, tonemap))?;
+    write_files(&[(&exr, &exr_bytes), (&png, &png_bytes)])?;
     Ok([exr, png])
 }
 

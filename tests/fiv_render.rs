@@ -12,7 +12,7 @@ use fiv::render::cpu::GroundTruthOptions;
 use glam::Vec3;
 
 fn gt_and_fiv(p: &PreparedScene, assets: &AssetCache) -> (HdrImage, HdrImage) {
-    let cam = p.camera(SizeOverride::default());
+    let cam = p.camera(SizeOverride::default()).unwrap();
     let (gt, _) = p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
     let fa = p.fiv_assets(assets, &()).unwrap();
     let (img, _) = p.render_fiv(&cam, &fa, &|_| {});

@@ -63,7 +63,7 @@ fn frames(
     assets: &fiv::assets::AssetCache,
     size: SizeOverride,
 ) -> Frames {
-    let cam = p.camera(size);
+    let cam = p.camera(size).unwrap();
     let (gt, _) = p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
     let fa = p.fiv_assets(assets, &()).unwrap();
     let cpu_renderer = p.fiv_renderer(&fa);

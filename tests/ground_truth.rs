@@ -287,7 +287,7 @@ fn uniform_sky_scene_file_renders_albedo_everywhere() {
         )"#,
     );
     let prepared = prepare_scene_file(&scene).unwrap();
-    let cam = prepared.camera(SizeOverride::default());
+    let cam = prepared.camera(SizeOverride::default()).unwrap();
     assert_eq!((cam.width, cam.height), (24, 16));
     for k in [1, 2] {
         let (img, stats) = prepared.render_ground_truth(
@@ -315,7 +315,7 @@ fn shipped_tiny_scene_is_finite_and_deterministic() {
     let cam = prepared.camera(SizeOverride {
         width: Some(32),
         height: None,
-    });
+    }).unwrap();
     assert_eq!((cam.width, cam.height), (32, 24), "aspect ratio kept");
     let render = || {
         prepared

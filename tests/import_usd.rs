@@ -217,7 +217,7 @@ fn the_teapot_renders_as_its_obj_export_does() {
     let dir = tempfile::tempdir().unwrap();
     let render = |mesh: &str| {
         let (p, _) = prepared(&teapot_scene(dir.path(), mesh), &dir.path().join("cache"));
-        let cam = p.camera(SizeOverride::default());
+        let cam = p.camera(SizeOverride::default()).unwrap();
         p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {})
             .0
     };

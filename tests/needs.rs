@@ -18,7 +18,7 @@ fn render(
 ) -> (HdrImage, fiv::pipeline::FivAssets, HdrImage) {
     let p = prepare(load_scene(path).unwrap(), Some(cache)).unwrap();
     let fa = p.fiv_assets(cache, &()).unwrap();
-    let cam = p.camera(SizeOverride::default());
+    let cam = p.camera(SizeOverride::default()).unwrap();
     let (img, _) = p.render_fiv(&cam, &fa, &|_| {});
     let (gt, _) = p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
     (img, fa, gt)

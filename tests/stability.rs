@@ -49,7 +49,7 @@ fn load_with(name: &str, change: impl Fn(&mut FivDesc)) -> Loaded {
     change(&mut resolved.desc.fiv);
     let prepared = prepare(resolved, Some(cache())).unwrap();
     let fiv = prepared.fiv_assets(cache(), &()).unwrap();
-    let cam = prepared.camera(SizeOverride::default());
+    let cam = prepared.camera(SizeOverride::default()).unwrap();
     let (gt, _) = prepared.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
     assert_clean(&gt, name, "ground truth");
     Loaded { prepared, fiv, gt }
@@ -71,7 +71,7 @@ fn assert_clean(image: &HdrImage, scene: &str, what: &str) {
 fn render(l: &Loaded, name: &str, settings: &FivDesc) -> HdrImage {
     let mut cpu = l.prepared.fiv_renderer(&l.fiv);
     cpu.settings = settings.clone();
-    let cam = l.prepared.camera(SizeOverride::default());
+    let cam = l.prepared.camera(SizeOverride::default()).unwrap();
     let (image, _) = cpu.render(&cam, &|_| {});
     assert_clean(&image, name, "CPU FIV frame");
     if let Some(ctx) = gpu() {
@@ -186,7 +186,7 @@ fn receiver_beyond_rho_max_has_no_ring() {
     // Where the grid stops (ρ = ρ_max = 8 R = 1.2 from the centre) neighbouring ground pixels
     // must step no more than the ground truth does there: no ring. Ground points come from the
     // camera rays meeting y = 0.
-    let cam = l.prepared.camera(SizeOverride::default());
+    let cam = l.prepared.camera(SizeOverride::default()).unwrap();
     let centre = Vec3::new(0.0, 0.35, 0.0);
     let rho_max = 8.0 * 0.15;
     let rho = |x: usize, y: usize| {

@@ -108,3 +108,99 @@ pub fn decode<'a>(
         .map_err(|_| EntryProblem::Corrupt("metadata is not UTF-8".into()))?;
     Ok((meta, payload))
 }
+
+/// What is at an entry's path, read without trusting it.
+pub enum OnDisk {
+    Missing,
+    /// Exactly the header plus the lengths it declares (checked by [`decode`]).
+    Bytes(Vec<u8>),
+    Unusable(EntryProblem),
+}
+
+/// Reads an entry file. Only a regular file is opened (never through a symbolic link, and
+/// without blocking on a FIFO), and no more is read than its header declares, so a link to
+/// `/dev/zero`, a FIFO, a device or a folder under an entry's name is a corrupt entry (rebaked),
+/// never an endless read, a hang or a failed render.
+pub fn read(path: &std::path::Path) -> OnDisk {
+    use std::io::Read;
+    let corrupt = |why: String| OnDisk::Unusable(EntryProblem::Corrupt(why));
+    let meta = match std::fs::symlink_metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return OnDisk::Missing,
+        Err(e) => return corrupt(format!("cannot inspect it: {e}")),
+    };
+    if !meta.file_type().is_file() {
+        return corrupt(format!("not a regular file but {}", kind_of(&meta.file_type())));
+    }
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        // Swapped for a link or a FIFO between the check above and here: still refused.
+        options.custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK);
+    }
+    let mut file = match options.open(path) {
+        Ok(f) => f,
+        Err(e) => return corrupt(format!("cannot open it: {e}")),
+    };
+    let len = match file.metadata() {
+        Ok(m) if m.is_file() => m.len(),
+        Ok(m) => {
+            return corrupt(format!(
+                "not a regular file but {}",
+                kind_of(&m.file_type())
+            ))
+        }
+        Err(e) => return corrupt(format!("cannot inspect it: {e}")),
+    };
+    let mut head = Vec::with_capacity(HEADER_LEN);
+    if let Err(e) = (&mut file).take(HEADER_LEN as u64).read_to_end(&mut head) {
+        return corrupt(format!("cannot read it: {e}"));
+    }
+    let header = match parse_header(&head) {
+        Ok(h) => h,
+        Err(problem) => return OnDisk::Unusable(problem),
+    };
+    let declared = (HEADER_LEN as u64)
+        .saturating_add(header.meta_len as u64)
+        .saturating_add(header.payload_len);
+    if declared != len {
+        return corrupt(format!(
+            "truncated or padded: the header declares {declared} bytes, the file has {len}"
+        ));
+    }
+    let mut bytes = head;
+    bytes.reserve_exact((declared - HEADER_LEN as u64) as usize);
+    match file.take(declared - HEADER_LEN as u64).read_to_end(&mut bytes) {
+        Ok(_) if bytes.len() as u64 == declared => OnDisk::Bytes(bytes),
+        Ok(_) => corrupt(format!(
+            "truncated while reading: {} of {declared} bytes",
+            bytes.len()
+        )),
+        Err(e) => corrupt(format!("cannot read it: {e}")),
+    }
+}
+
+fn kind_of(t: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_dir() {
+        "a folder"
+    } else if t.is_symlink() {
+        "a symbolic link"
+    } else {
+        "a special file"
+    }
+}

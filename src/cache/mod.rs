@@ -59,9 +59,26 @@ impl CacheKey {
     }
 }
 
-/// Content hash of a file.
+/// Deletes what sits under an entry's name, a folder included (the cache folder is ours).
+fn remove_entry(path: &Path) -> Result<(), CacheError> {
+    let is_dir = std::fs::symlink_metadata(path).is_ok_and(|m| m.is_dir());
+    if is_dir {
+        std::fs::remove_dir_all(path)
+    } else {
+        std::fs::remove_file(path)
+    }
+    .map_err(|e| io_err(path, e))
+}
+
+/// Content hash of a file: a regular one (a FIFO or a device would block or never end).
 pub fn hash_file(path: &Path) -> Result<[u8; 32], CacheError> {
     let mut hasher = blake3::Hasher::new();
+    match std::fs::metadata(path) {
+        Ok(m) if !m.is_file() => {
+            return Err(io_err(path, "not a regular file; expected an asset file"))
+        }
+        _ => {}
+    }
     let mut file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
     std::io::copy(&mut file, &mut hasher).map_err(|e| io_err(path, e))?;
     Ok(*hasher.finalize().as_bytes())
@@ -207,6 +224,12 @@ impl Cache {
     }
 
     pub fn open(dir: &Path) -> Result<Cache, CacheError> {
+        if dir.exists() && !dir.is_dir() {
+            return Err(io_err(
+                dir,
+                "is a file, not a folder; expected the cache folder (or a path to create one at)",
+            ));
+        }
         for sub in ["", "tmp", "index"] {
             let d = dir.join(sub);
             std::fs::create_dir_all(&d).map_err(|e| io_err(&d, e))?;
@@ -214,6 +237,18 @@ impl Cache {
         Ok(Cache {
             dir: dir.to_path_buf(),
         })
+    }
+
+    /// The cache at `dir`, which must exist: for commands that inspect a cache (`ls`, `verify`,
+    /// `clean`, `gc`), where creating an empty one would report success on a mistyped path.
+    pub fn open_existing(dir: &Path) -> Result<Cache, CacheError> {
+        if !dir.exists() {
+            return Err(io_err(
+                dir,
+                "no such folder; expected an existing cache folder (bake creates one)",
+            ));
+        }
+        Cache::open(dir)
     }
 
     pub fn dir(&self) -> &Path {
@@ -244,12 +279,13 @@ impl Cache {
         identity: &str,
     ) -> Result<(String, Vec<u8>), MissReason> {
         let key = recipe.key();
-        match std::fs::read(self.entry_path(&key)) {
-            Ok(bytes) => match entry::decode(&bytes, &key) {
+        match entry::read(&self.entry_path(&key)) {
+            entry::OnDisk::Bytes(bytes) => match entry::decode(&bytes, &key) {
                 Ok((meta, payload)) => Ok((meta.to_string(), payload.to_vec())),
                 Err(problem) => Err(MissReason::Unusable(problem)),
             },
-            Err(_) => Err(match std::fs::read_to_string(self.index_path(identity)) {
+            entry::OnDisk::Unusable(problem) => Err(MissReason::Unusable(problem)),
+            entry::OnDisk::Missing => Err(match std::fs::read_to_string(self.index_path(identity)) {
                 Ok(previous) => MissReason::Changed(recipe.explain_change(&previous)),
                 Err(_) => MissReason::NeverBaked,
             }),
@@ -269,7 +305,7 @@ impl Cache {
         let target = self.entry_path(&key);
         self.write_atomically(&target, &bytes, |existing| {
             // First complete entry wins: an identical key means identical content.
-            std::fs::read(existing).is_ok_and(|b| entry::decode(&b, &key).is_ok())
+            matches!(entry::read(existing), entry::OnDisk::Bytes(b) if entry::decode(&b, &key).is_ok())
         })?;
         let index = self.index_path(identity);
         self.write_atomically(&index, recipe.record(identity).as_bytes(), |_| false)
@@ -305,15 +341,24 @@ impl Cache {
             let mut f = std::fs::File::create(&tmp)?;
             f.write_all(bytes)?;
             f.sync_all()?;
-            if target.exists() && keep_existing(target) {
-                std::fs::remove_file(&tmp)?;
-                return Ok(());
+            if let Ok(meta) = std::fs::symlink_metadata(target) {
+                if keep_existing(target) {
+                    std::fs::remove_file(&tmp)?;
+                    return Ok(());
+                }
+                // A folder, link or FIFO squatting on the name: rename cannot replace a folder,
+                // and the others are not ours to follow.
+                if meta.is_dir() {
+                    std::fs::remove_dir_all(target)?;
+                } else if !meta.file_type().is_file() {
+                    std::fs::remove_file(target)?;
+                }
             }
             std::fs::rename(&tmp, target)
         })();
         result.map_err(|e| {
             let _ = std::fs::remove_file(&tmp);
-            io_err(target, e)
+            io_err(target, format!("cannot write: {e}"))
         })
     }
 
@@ -330,15 +375,19 @@ impl Cache {
                 .file_stem()
                 .and_then(|s| s.to_str())
                 .and_then(CacheKey::from_hex);
-            let bytes = std::fs::read(&path).unwrap_or_default();
-            let meta = match key {
-                Some(k) => entry::decode(&bytes, &k).map(|(m, _)| m.to_string()),
-                None => Err(EntryProblem::Corrupt("file name is not a cache key".into())),
+            let size = std::fs::symlink_metadata(&path).map_or(0, |m| m.len());
+            let meta = match (key, entry::read(&path)) {
+                (None, _) => Err(EntryProblem::Corrupt("file name is not a cache key".into())),
+                (Some(k), entry::OnDisk::Bytes(bytes)) => {
+                    entry::decode(&bytes, &k).map(|(m, _)| m.to_string())
+                }
+                (Some(_), entry::OnDisk::Unusable(problem)) => Err(problem),
+                (Some(_), entry::OnDisk::Missing) => continue,
             };
             out.push(EntryInfo {
                 key,
                 path,
-                bytes: bytes.len() as u64,
+                bytes: size,
                 meta,
             });
         }
@@ -350,7 +399,7 @@ impl Cache {
     pub fn clean(&self) -> Result<u64, CacheError> {
         let mut freed = 0;
         for e in self.entries()? {
-            std::fs::remove_file(&e.path).map_err(|err| io_err(&e.path, err))?;
+            remove_entry(&e.path)?;
             freed += e.bytes;
         }
         for sub in ["tmp", "index"] {
@@ -370,7 +419,7 @@ impl Cache {
         for e in self.entries()? {
             let needed = e.meta.is_ok() && e.key.is_some_and(|k| keep.contains(&k));
             if !needed {
-                std::fs::remove_file(&e.path).map_err(|err| io_err(&e.path, err))?;
+                remove_entry(&e.path)?;
                 removed.push(e);
             }
         }

@@ -76,7 +76,7 @@ pub(crate) fn bake(scenes: &[PathBuf], cache_dir: &Path, quiet: bool) -> Result<
 }
 
 pub(crate) fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()> {
-    let cache = Cache::open(cache_dir)?;
+    let cache = Cache::open_existing(cache_dir)?;
     match action {
         CacheAction::Ls => {
             let entries = cache.entries()?;

@@ -111,7 +111,7 @@ pub(crate) fn render_one(
     let camera = prepared.camera(SizeOverride {
         width: args.width,
         height: args.height,
-    });
+    })?;
     let options = GroundTruthOptions {
         samples_per_axis: args.spp_axis as usize,
     };
@@ -209,7 +209,7 @@ pub(crate) fn compare(
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
     }
-    let camera = prepared.camera(size);
+    let camera = prepared.camera(size)?;
     let fiv = prepared.fiv_assets(&assets, &bars(quiet))?;
     let lazy = LazyDevice::new(backend);
     let device = lazy.get()?;

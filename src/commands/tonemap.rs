@@ -143,15 +143,24 @@ where
         None => fiv::tonemap::tonemap(&image, params),
     };
     let secs = start.elapsed().as_secs_f64();
-    fiv::output::write_png(output, &mapped.display)?;
+    // The picture and its mask are one result: both are written, or neither.
+    let mut files = vec![(
+        output.to_path_buf(),
+        fiv::output::encode_png(output, &mapped.display)?,
+    )];
     if let (Some(path), Some(m)) = (mask, &mapped.mask) {
         let grey = fiv::hdr::HdrImage {
             width: m.width,
             height: m.height,
             pixels: m.data.iter().map(|&v| glam::Vec3::splat(v)).collect(),
         };
-        fiv::output::write_png(path, &grey)?;
+        files.push((path.to_path_buf(), fiv::output::encode_png(path, &grey)?));
     }
+    let files: Vec<(&Path, &[u8])> = files
+        .iter()
+        .map(|(p, b)| (p.as_path(), b.as_slice()))
+        .collect();
+    fiv::output::write_files(&files)?;
     println!(
         "{}: {:?} ({}) {}x{} in {:.3} s, local operator on {:.1} % of the image -> {}",
         input.display(),

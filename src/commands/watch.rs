@@ -100,7 +100,7 @@ fn render(
 ) -> Result<Vec<PathBuf>> {
     let loaded = load(scene, assets)?;
     let prepared = &loaded.prepared;
-    let camera = prepared.camera(SizeOverride::default());
+    let camera = prepared.camera(SizeOverride::default())?;
     let image = match &device.get()?.gpu {
         Some(ctx) => {
             let cpu = prepared.fiv_renderer(&loaded.fiv);

@@ -26,11 +26,18 @@ pub struct TexelRepairs {
     pub negative: usize,
     pub nan: usize,
     pub infinite: usize,
+    /// Values above [`MAX_RADIANCE`], lowered to it.
+    pub huge: usize,
 }
+
+/// The largest radiance a texel keeps (brighter than the Sun's disc seen from Earth, about 2e9
+/// W/(sr m²) in these units only if a map is scaled absurdly): beyond it the irradiance
+/// integrals, squared errors and tone-mapping sums overflow f32 to Inf.
+pub const MAX_RADIANCE: f32 = 1e9;
 
 impl TexelRepairs {
     pub fn total(&self) -> usize {
-        self.negative + self.nan + self.infinite
+        self.negative + self.nan + self.infinite + self.huge
     }
 }
 
@@ -40,7 +47,11 @@ impl std::fmt::Display for TexelRepairs {
             f,
             "{} negative, {} NaN and {} infinite channel values clamped to 0",
             self.negative, self.nan, self.infinite
-        )
+        )?;
+        if self.huge > 0 {
+            write!(f, "; {} above {MAX_RADIANCE:e} lowered to it", self.huge)?;
+        }
+        Ok(())
     }
 }
 
@@ -61,6 +72,10 @@ impl LatLongMap {
                     repairs.infinite += 1;
                 } else if *c < 0.0 {
                     repairs.negative += 1;
+                } else if *c > MAX_RADIANCE {
+                    repairs.huge += 1;
+                    *c = MAX_RADIANCE;
+                    continue;
                 } else {
                     continue;
                 }
@@ -162,9 +177,9 @@ fn check_size(
 }
 
 fn read_hdr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> {
-    let bytes = std::fs::read(path).map_err(|source| ImportError::Read {
+    let bytes = std::fs::read(path).map_err(|error| ImportError::Read {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     let bytes = signature_first(bytes);
     let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Hdr)

@@ -18,6 +18,19 @@ pub fn read_gltf(path: &Path) -> Result<RawMesh, ImportError> {
     };
     let gltf::Gltf { document, blob } = gltf::Gltf::open(path).map_err(|e| err(e.to_string()))?;
     let base = path.parent().unwrap_or(Path::new("."));
+    // The crate's error for a missing buffer file does not name it.
+    for buffer in document.buffers() {
+        if let gltf::buffer::Source::Uri(uri) = buffer.source() {
+            let file = base.join(percent_decode(uri));
+            if !uri.starts_with("data:") && !file.is_file() {
+                return Err(err(format!(
+                    "buffer {} \"{uri}\": {} not found; expected the buffer file the glTF names",
+                    buffer.index(),
+                    file.display()
+                )));
+            }
+        }
+    }
     let buffers =
         gltf::import_buffers(&document, Some(base), blob).map_err(|e| err(e.to_string()))?;
 
@@ -67,10 +80,20 @@ fn append_primitive(
         ));
         return Ok(());
     }
+    let position_accessor = primitive
+        .get(&gltf::Semantic::Positions)
+        .ok_or("primitive has no POSITION attribute")?;
+    check_accessor(&position_accessor, buffers, "POSITION")?;
+    if let Some(a) = primitive.get(&gltf::Semantic::Normals) {
+        check_accessor(&a, buffers, "NORMAL")?;
+    }
+    if let Some(a) = primitive.indices() {
+        check_accessor(&a, buffers, "indices")?;
+    }
     let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
     let positions: Vec<Vec3> = reader
         .read_positions()
-        .ok_or("primitive has no POSITION attribute")?
+        .ok_or("the POSITION accessor cannot be read (sparse or of an unsupported type)")?
         .map(Vec3::from)
         .collect();
     let base = raw.positions.len() as u32;
@@ -110,6 +133,48 @@ fn append_primitive(
     Ok(())
 }
 
+/// That an accessor's elements lie inside its bufferView, and the view inside its buffer: the
+/// crate's reader answers `None` for data past the end, which would read as a missing attribute.
+fn check_accessor(
+    accessor: &gltf::Accessor,
+    buffers: &[gltf::buffer::Data],
+    what: &str,
+) -> Result<(), String> {
+    let Some(view) = accessor.view() else {
+        return Ok(());
+    };
+    let element = accessor.size();
+    let stride = view.stride().unwrap_or(element);
+    let needed = match accessor.count() {
+        0 => 0,
+        n => accessor
+            .offset()
+            .saturating_add(stride.saturating_mul(n - 1))
+            .saturating_add(element),
+    };
+    if needed > view.length() {
+        return Err(format!(
+            "accessor {} ({what}): {} elements from byte {} need {needed} bytes of bufferView {}, \
+             which has {}",
+            accessor.index(),
+            accessor.count(),
+            accessor.offset(),
+            view.index(),
+            view.length()
+        ));
+    }
+    let buffer = view.buffer().index();
+    let have = buffers.get(buffer).map_or(0, |d| d.0.len());
+    let end = view.offset().saturating_add(view.length());
+    if end > have {
+        return Err(format!(
+            "bufferView {} ends at byte {end} of buffer {buffer}, which has {have} bytes",
+            view.index()
+        ));
+    }
+    Ok(())
+}
+
 /// Files referenced by relative URI (buffers and images): they are part of the asset's content.
 fn external_files(document: &gltf::Document, base: &Path) -> Vec<PathBuf> {
     let buffer_uris = document.buffers().filter_map(|b| match b.source() {
@@ -133,7 +198,7 @@ fn percent_decode(uri: &str) -> String {
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
     while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
+        if bytes[i] == b'%' && i + 3 <= bytes.len() {
             let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).unwrap_or("");
             if let Ok(v) = u8::from_str_radix(hex, 16) {
                 out.push(v);

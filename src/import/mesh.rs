@@ -9,6 +9,11 @@ use glam::Vec3;
 
 use super::ImportError;
 
+/// The largest coordinate magnitude accepted, in a file and in the placed scene: squared
+/// distances and areas of coordinates this size still fit an f32 many times over, and no real
+/// scene needs more (1e8 m is a quarter of the way to the Moon).
+pub const MAX_COORDINATE: f32 = 1e8;
+
 /// A triangle mesh in the file's own space (node transforms of a glTF already applied).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mesh {
@@ -25,6 +30,8 @@ pub struct Mesh {
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct MeshStats {
     pub degenerate_dropped: usize,
+    /// Triangles that repeat an earlier one's corner positions in the same winding.
+    pub duplicates_merged: usize,
     /// Vertices in the file that no triangle uses (an OBJ reader drops them).
     pub unreferenced_vertices: usize,
     /// Vertices whose normal was computed (absent, zero or non-finite in the file).
@@ -66,6 +73,17 @@ impl Mesh {
                 p.x, p.y, p.z
             )));
         }
+        if let Some((i, p)) = raw
+            .positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.abs().max_element() > MAX_COORDINATE)
+        {
+            return Err(invalid(format!(
+                "vertex {i} lies at ({:e}, {:e}, {:e}); expected coordinates within ±{MAX_COORDINATE:e}",
+                p.x, p.y, p.z
+            )));
+        }
         if !raw.indices.len().is_multiple_of(3) {
             return Err(invalid(format!(
                 "index count {} is not a multiple of 3",
@@ -86,12 +104,18 @@ impl Mesh {
         }
         let mut triangles = Vec::with_capacity(raw.indices.len() / 3);
         let mut degenerate = 0;
+        let mut duplicates = 0;
+        let mut seen = std::collections::HashSet::with_capacity(raw.indices.len() / 3);
         for t in raw.indices.chunks_exact(3) {
             let tri = [t[0], t[1], t[2]];
-            if triangle_area2(&raw.positions, tri) > 0.0 {
-                triangles.push(tri);
-            } else {
+            if triangle_area2(&raw.positions, tri) <= 0.0 {
                 degenerate += 1;
+            } else if !seen.insert(corner_key(&raw.positions, tri)) {
+                // A coincident copy adds nothing but cost: thousands of them made the bake and
+                // the BVH build quadratic.
+                duplicates += 1;
+            } else {
+                triangles.push(tri);
             }
         }
         if triangles.is_empty() {
@@ -123,12 +147,18 @@ impl Mesh {
         if degenerate > 0 {
             warnings.push(format!("dropped {degenerate} degenerate triangles"));
         }
+        if duplicates > 0 {
+            warnings.push(format!(
+                "merged {duplicates} exact duplicate triangles (same corners, same winding)"
+            ));
+        }
         Ok(Mesh {
             positions: raw.positions,
             normals,
             triangles,
             stats: MeshStats {
                 degenerate_dropped: degenerate,
+                duplicates_merged: duplicates,
                 unreferenced_vertices: raw.unreferenced_vertices,
                 normals_computed,
                 warnings,
@@ -161,6 +191,14 @@ fn triangle_area2(positions: &[Vec3], [a, b, c]: [u32; 3]) -> f32 {
         positions[c as usize],
     );
     (b - a).cross(c - a).length()
+}
+
+/// A triangle's corner positions (bit patterns), rotated so the smallest comes first: equal for
+/// copies of one triangle, whichever vertices they index, in the same winding.
+fn corner_key(positions: &[Vec3], tri: [u32; 3]) -> [[u32; 3]; 3] {
+    let c = tri.map(|v| positions[v as usize].to_array().map(f32::to_bits));
+    let first = (0..3).min_by_key(|&k| c[k]).unwrap_or(0);
+    [c[first], c[(first + 1) % 3], c[(first + 2) % 3]]
 }
 
 /// Area-weighted vertex normals; a vertex no triangle uses gets +Y so the invariant holds.

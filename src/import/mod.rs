@@ -11,14 +11,15 @@ mod usd;
 use std::path::{Path, PathBuf};
 
 pub use envmap::{read_envmap, read_hdr_image, LatLongMap, TexelRepairs};
-pub use mesh::{smooth_normals, Mesh, MeshStats, RawMesh};
+pub use mesh::{smooth_normals, Mesh, MeshStats, RawMesh, MAX_COORDINATE};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
-    #[error("{path}: cannot read: {source}", path = path.display())]
+    #[error("{path}: cannot read: {error}", path = path.display())]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        // Not a `source`: the message already says it, and a chain would say it twice.
+        error: std::io::Error,
     },
     #[error("{path}: unsupported file type '.{extension}' (expected {expected})", path = path.display())]
     UnsupportedFormat {
@@ -56,9 +57,9 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, ImportError> {
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
     // Fail on an unreadable file the same way for every format, before a reader words it its own way.
-    std::fs::metadata(path).map_err(|source| ImportError::Read {
+    std::fs::metadata(path).map_err(|error| ImportError::Read {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     let raw = match ext.as_str() {
         "gltf" | "glb" => gltf::read_gltf(path)?,

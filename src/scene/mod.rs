@@ -13,16 +13,24 @@ pub use schema::*;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    #[error("{path}: cannot read scene file: {source}", path = path.display())]
+    #[error("{path}: cannot read scene file: {error}", path = path.display())]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        // Not a `source`: the message already says it, and a chain would say it twice.
+        error: std::io::Error,
     },
     #[error("{path}:{line}:{col}: {message}", path = path.display())]
     Parse {
         path: PathBuf,
         line: usize,
         col: usize,
+        message: String,
+    },
+    /// An object that parses but cannot be placed (found once its mesh is read).
+    #[error("{path}: {object}: {message}", path = path.display())]
+    Object {
+        path: PathBuf,
+        object: String,
         message: String,
     },
     #[error("{path}: {n} missing file{s}:{list}", path = path.display(), n = files.len(),
@@ -62,11 +70,33 @@ impl std::fmt::Display for MissingFile {
 }
 
 /// Reads, parses and resolves a scene file.
+/// The scene file's text: UTF-8, a leading byte-order mark (which some editors write) skipped.
+fn scene_text<'a>(path: &Path, bytes: &'a [u8]) -> Result<&'a str, SceneError> {
+    let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
+    std::str::from_utf8(bytes).map_err(|e| {
+        let at = e.valid_up_to();
+        let good = std::str::from_utf8(&bytes[..at]).unwrap_or_default();
+        let line = good.matches('\n').count() + 1;
+        let col = good.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        SceneError::Parse {
+            path: path.to_path_buf(),
+            line,
+            col,
+            message: format!(
+                "byte {at} (0x{:02x}) is not valid UTF-8; expected a UTF-8 text file \
+                 (re-save it as UTF-8)",
+                bytes[at]
+            ),
+        }
+    })
+}
+
 pub fn load_scene(path: &Path) -> Result<ResolvedScene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+    let bytes = std::fs::read(path).map_err(|error| SceneError::Read {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
+    let text = scene_text(path, &bytes)?;
     let desc = parse_scene(path, &text)?;
     resolve_scene(path, &text, desc)
 }

@@ -153,6 +153,11 @@ fn field_before(prefix: &str) -> Option<&str> {
 
 /// Line and column (1-based) of the first `name:` in the text.
 pub fn find_field(text: &str, name: &str) -> Option<(usize, usize)> {
+    find_nth_field(text, name, 0)
+}
+
+/// Line and column (1-based) of the `nth` (0-based) `name:` in the text.
+pub fn find_nth_field(text: &str, name: &str, mut nth: usize) -> Option<(usize, usize)> {
     let mut search = 0;
     while let Some(p) = text[search..].find(name) {
         let at = search + p;
@@ -162,7 +167,10 @@ pub fn find_field(text: &str, name: &str) -> Option<(usize, usize)> {
             .is_none_or(|c| !(c.is_ascii_alphanumeric() || c == '_'));
         let after = text[at + name.len()..].trim_start();
         if before_ok && after.starts_with(':') {
-            return Some(offset_to_line_col(text, at));
+            if nth == 0 {
+                return Some(offset_to_line_col(text, at));
+            }
+            nth -= 1;
         }
         search = at + name.len();
     }

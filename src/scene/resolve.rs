@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{Affine3A, Quat, Vec3};
 
-use super::parse::{find_field, find_string_literal};
+use super::parse::{find_field, find_nth_field, find_string_literal};
 use super::schema::SceneDesc;
 use super::{MissingFile, SceneError};
 
@@ -19,6 +19,8 @@ pub struct ResolvedScene {
     /// Distinct mesh files; objects refer to them by index, so instances share one import.
     pub meshes: Vec<PathBuf>,
     pub objects: Vec<ObjectInstance>,
+    /// Non-fatal remarks (exact duplicate objects merged).
+    pub warnings: Vec<String>,
 }
 
 /// One placed object.
@@ -53,7 +55,11 @@ pub fn resolve_scene(
         let nth = occurrences.iter().filter(|(w, _)| w == written).count();
         occurrences.push((written.to_string(), nth));
         if !resolved.is_file() {
-            let (line, col) = find_string_literal(text, written, nth).unwrap_or((0, 0));
+            // A literal written with escapes differs from its value: then the field it was
+            // given in locates it.
+            let (line, col) = find_string_literal(text, written, nth)
+                .or_else(|| field_location(text, &field))
+                .unwrap_or((1, 1));
             missing.push(MissingFile {
                 field,
                 written: written.to_string(),
@@ -68,6 +74,8 @@ pub fn resolve_scene(
     let mut meshes: Vec<PathBuf> = Vec::new();
     let mut keys: Vec<PathBuf> = Vec::new();
     let mut objects = Vec::with_capacity(desc.objects.len());
+    let mut duplicates: Vec<(usize, usize)> = Vec::new();
+    let mut seen = std::collections::HashMap::new();
     for (i, o) in desc.objects.iter().enumerate() {
         let resolved = check(format!("objects[{i}].mesh"), &o.mesh);
         // The same file reached by two spellings is one mesh.
@@ -83,7 +91,7 @@ pub fn resolve_scene(
         let r = o.rotation.map(f32::to_radians);
         let rotation =
             Quat::from_rotation_z(r[2]) * Quat::from_rotation_y(r[1]) * Quat::from_rotation_x(r[0]);
-        objects.push(ObjectInstance {
+        let instance = ObjectInstance {
             name: o.name.clone().unwrap_or_else(|| format!("objects[{i}]")),
             mesh,
             transform: Affine3A::from_scale_rotation_translation(
@@ -96,7 +104,29 @@ pub fn resolve_scene(
             two_sided: o.two_sided,
             casts_shadows: o.casts_shadows,
             self_shadows: o.self_shadows,
-        });
+        };
+        // An exact copy adds nothing to the picture (the surfaces coincide) but costs every
+        // stage: thousands of copies made the BVH build and the bakes quadratic.
+        match seen.entry(instance.surfaces_key()) {
+            std::collections::hash_map::Entry::Occupied(k) => duplicates.push((i, *k.get())),
+            std::collections::hash_map::Entry::Vacant(v) => {
+                v.insert(objects.len());
+                objects.push(instance);
+            }
+        }
+    }
+    let mut warnings = Vec::new();
+    if let Some(&(first, kept)) = duplicates.first() {
+        warnings.push(format!(
+            "{}: {} object{} exactly duplicate{} an earlier one (same mesh, transform, albedo and flags; \
+             objects[{first}] repeats {}) and {} merged into it",
+            path.display(),
+            duplicates.len(),
+            if duplicates.len() == 1 { "" } else { "s" },
+            if duplicates.len() == 1 { "s" } else { "" },
+            objects[kept].name,
+            if duplicates.len() == 1 { "was" } else { "were" },
+        ));
     }
     if !missing.is_empty() {
         return Err(SceneError::MissingFiles {
@@ -110,7 +140,42 @@ pub fn resolve_scene(
         environment,
         meshes,
         objects,
+        warnings,
     })
+}
+
+impl ObjectInstance {
+    /// Equal for the same surfaces shaded the same way (names may differ): the mesh, the
+    /// transform's and albedo's bits, and the flags.
+    fn surfaces_key(&self) -> (usize, Vec<u32>, [bool; 3]) {
+        let bits = self
+            .transform
+            .to_cols_array()
+            .into_iter()
+            .chain(self.albedo.to_array())
+            .map(f32::to_bits)
+            .collect();
+        (
+            self.mesh,
+            bits,
+            [self.two_sided, self.casts_shadows, self.self_shadows],
+        )
+    }
+}
+
+/// Where `environment.path` or `objects[i].mesh` is written: the first `path:` after
+/// `environment:`, or the i-th `mesh:` (every object has one).
+fn field_location(text: &str, field: &str) -> Option<(usize, usize)> {
+    if let Some(i) = field
+        .strip_prefix("objects[")
+        .and_then(|r| r.strip_suffix("].mesh"))
+    {
+        return find_nth_field(text, "mesh", i.parse().ok()?);
+    }
+    let (line, _) = find_field(text, "environment")?;
+    let start: usize = text.split_inclusive('\n').take(line - 1).map(str::len).sum();
+    let (l, c) = find_field(&text[start..], "path")?;
+    Some((line + l - 1, c))
 }
 
 fn check_camera(path: &Path, text: &str, desc: &SceneDesc) -> Result<(), SceneError> {

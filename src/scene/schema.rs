@@ -25,9 +25,9 @@ pub struct SceneDesc {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
-    #[serde(deserialize_with = "finite3")]
+    #[serde(deserialize_with = "coordinates")]
     pub origin: [f32; 3],
-    #[serde(deserialize_with = "finite3")]
+    #[serde(deserialize_with = "coordinates")]
     pub target: [f32; 3],
     #[serde(default = "default_up", deserialize_with = "finite3")]
     pub up: [f32; 3],
@@ -45,7 +45,7 @@ pub struct CameraDesc {
 pub struct EnvironmentDesc {
     /// A lat-long `.hdr` or `.exr`, relative to the scene file's folder.
     pub path: String,
-    #[serde(default = "one", deserialize_with = "non_negative")]
+    #[serde(default = "one", deserialize_with = "intensity")]
     pub intensity: f32,
     /// Degrees about +Y, right-handed (+Z toward +X).
     #[serde(default, deserialize_with = "finite")]
@@ -62,7 +62,7 @@ pub struct ObjectDesc {
     pub mesh: String,
     #[serde(default)]
     pub name: Option<String>,
-    #[serde(default, deserialize_with = "finite3")]
+    #[serde(default, deserialize_with = "coordinates")]
     pub translation: [f32; 3],
     /// Euler angles in degrees, applied about X, then Y, then Z.
     #[serde(default, deserialize_with = "finite3")]
@@ -124,11 +124,11 @@ impl<'de> Deserialize<'de> for Scale {
             Either::Uniform(s) => Scale::Uniform(s),
             Either::PerAxis(s) => Scale::PerAxis(s),
         };
-        let v = scale.as_vec3();
-        if !v.is_finite() || v.cmpeq(glam::Vec3::ZERO).any() {
-            return Err(serde::de::Error::custom(
-                "`scale` must be finite and non-zero on every axis",
-            ));
+        if !scale_ok(scale.as_vec3()) {
+            return Err(serde::de::Error::custom(format!(
+                "expected a scale whose magnitude is from 1e-6 to 1e6 on every axis, found {:?}",
+                scale.as_vec3().to_array()
+            )));
         }
         Ok(scale)
     }
@@ -219,6 +219,12 @@ impl GridSize {
         },
     ];
 
+    /// Bounds on a grid: 16 times the samples of the largest preset (570 MB at f32), so a typo
+    /// is an error, not minutes of baking or an aborted allocation.
+    pub const MAX_SAMPLES: u64 = 16 * 256 * 129 * 30;
+    pub const MAX_THETA: u32 = 1024;
+    pub const MAX_RHO: u32 = 256;
+
     /// Parses `"θxφxρ"`; φ must be θ/2 + 1 (both poles sampled, equal angular steps).
     pub fn parse(s: &str) -> Result<GridSize, String> {
         let parts: Vec<&str> = s.split(['x', 'X', '×']).collect();
@@ -247,6 +253,17 @@ impl GridSize {
         }
         if g.rho < 2 {
             return Err(format!("grid ρ needs at least 2 shells, found {}", g.rho));
+        }
+        if g.theta > Self::MAX_THETA || g.rho > Self::MAX_RHO || g.samples() > Self::MAX_SAMPLES {
+            return Err(format!(
+                "grid {s} has {} samples ({:.1} GB at f32); expected θ ≤ {}, ρ ≤ {} and at most \
+                 {} samples (16 times the largest preset, 256x129x30)",
+                g.samples(),
+                (g.samples() * 36) as f64 / 1e9,
+                Self::MAX_THETA,
+                Self::MAX_RHO,
+                Self::MAX_SAMPLES
+            ));
         }
         Ok(g)
     }
@@ -316,6 +333,7 @@ pub struct TonemapDesc {
     #[serde(deserialize_with = "positive")]
     pub key: f32,
     /// Scaled luminance mapped to white by the global curve; `None` is `L/(1+L)`.
+    #[serde(deserialize_with = "l_white")]
     pub l_white: Option<f32>,
     /// Local operator: sharpening `φ`.
     #[serde(deserialize_with = "positive")]
@@ -428,6 +446,16 @@ fn finite3<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
         "three finite numbers",
     )
 }
+fn coordinates<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
+    checked(
+        d,
+        |v: &[f32; 3]| {
+            v.iter()
+                .all(|c| c.is_finite() && c.abs() <= crate::import::MAX_COORDINATE)
+        },
+        "three numbers within ±1e8",
+    )
+}
 fn non_negative<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
     checked(
         d,
@@ -442,6 +470,30 @@ fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
         "a finite number > 0",
     )
 }
+/// `l_white`'s range: the curve divides by its square, so below 1e-3 (or at 0) every pixel came
+/// out Inf or NaN, which the PNG showed as black.
+pub const L_WHITE_RANGE: std::ops::RangeInclusive<f32> = 1e-3..=1e6;
+fn l_white<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    checked(
+        d,
+        |v: &Option<f32>| v.is_none_or(|v| L_WHITE_RANGE.contains(&v)),
+        "Some(a number from 0.001 to 1e6) or None",
+    )
+}
+/// The largest environment intensity: with texels up to `MAX_RADIANCE` (1e9) the radiance
+/// stays far from f32 overflow (1e20 turned pixels black, 1e37 Inf).
+pub const MAX_INTENSITY: f32 = 1e6;
+fn intensity<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    checked(
+        d,
+        |v: &f32| v.is_finite() && (0.0..=MAX_INTENSITY).contains(v),
+        "an intensity from 0 to 1e6",
+    )
+}
+/// Scale magnitudes outside [1e-6, 1e6] on any axis make triangles vanish or overflow.
+fn scale_ok(v: glam::Vec3) -> bool {
+    v.is_finite() && v.abs().cmpge(glam::Vec3::splat(1e-6)).all() && v.abs().cmple(glam::Vec3::splat(1e6)).all()
+}
 fn fov<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
     checked(
         d,
@@ -449,12 +501,65 @@ fn fov<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
         "a field of view in degrees, 0 < fov < 180",
     )
 }
+/// The largest image width or height, in the scene file and on the command line.
+pub const MAX_IMAGE_SIZE: u32 = 16384;
+
 fn image_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     checked(
         d,
-        |v: &u32| (1..=16384).contains(v),
+        |v: &u32| (1..=MAX_IMAGE_SIZE).contains(v),
         "an image size from 1 to 16384 pixels",
     )
+}
+
+/// Command-line twins of the scene file's checks, so `--width 0` or `--l-white -1` is refused
+/// with the same expectation the scene file states.
+pub mod arg {
+    use super::MAX_IMAGE_SIZE;
+
+    fn number<T: std::str::FromStr>(s: &str) -> Result<T, String> {
+        s.trim()
+            .parse()
+            .map_err(|_| format!("expected a number, found \"{s}\""))
+    }
+
+    pub fn image_size(s: &str) -> Result<u32, String> {
+        let v: u64 = number(s)?;
+        if (1..=MAX_IMAGE_SIZE as u64).contains(&v) {
+            Ok(v as u32)
+        } else {
+            Err(format!(
+                "expected an image size from 1 to {MAX_IMAGE_SIZE} pixels, found {v}"
+            ))
+        }
+    }
+
+    pub fn positive(s: &str) -> Result<f32, String> {
+        let v: f32 = number(s)?;
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(format!("expected a finite number > 0, found {v}"))
+        }
+    }
+
+    pub fn l_white(s: &str) -> Result<f32, String> {
+        let v: f32 = number(s)?;
+        if super::L_WHITE_RANGE.contains(&v) {
+            Ok(v)
+        } else {
+            Err(format!("expected a number from 0.001 to 1e6, found {v}"))
+        }
+    }
+
+    pub fn non_negative(s: &str) -> Result<f32, String> {
+        let v: f32 = number(s)?;
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(format!("expected a finite number ≥ 0, found {v}"))
+        }
+    }
 }
 fn cube_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     checked(

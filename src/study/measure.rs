@@ -64,7 +64,7 @@ impl Study<'_> {
         );
         let sweep = sweep(&scene);
         let mut prepared = prepare(scene, Some(self.assets))?;
-        let camera = prepared.camera(self.size);
+        let camera = prepared.camera(self.size)?;
         let inputs = scene_inputs(&prepared)?;
         let device = self.gpu.map_or_else(|| "cpu".to_string(), |g| g.describe());
         let point_recipe = |p: &StudyPoint| Recipe {

@@ -30,11 +30,6 @@ pub enum StudyError {
     Metric { scene: String, message: String },
     #[error("drawing {path}: {message}")]
     Chart { path: String, message: String },
-    #[error("writing {path}: {source}")]
-    Write {
-        path: String,
-        source: std::io::Error,
-    },
 }
 
 /// One point of a sweep: what the FIV renderer is run with.
