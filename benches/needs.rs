@@ -74,10 +74,12 @@ fn main() {
             scene.desc.fiv.grid = grid;
             scene.desc.fiv.bake_only_needed = only_needed;
             let prepared = prepare(scene, Some(&assets)).expect("prepare");
-            let camera = prepared.camera(SizeOverride {
-                width: Some(width),
-                height: None,
-            }).expect("camera");
+            let camera = prepared
+                .camera(SizeOverride {
+                    width: Some(width),
+                    height: None,
+                })
+                .expect("camera");
             let t = Instant::now();
             let fiv = prepared.fiv_assets(&assets, &()).expect("bake");
             let bake_s = t.elapsed().as_secs_f64();
@@ -91,7 +93,7 @@ fn main() {
             let grid_bytes: u64 = fiv
                 .reports
                 .iter()
-                .filter(|r| r.kind == "occluder-grid")
+                .filter(|r| r.kind == fiv::assets::JobKind::OccluderGrid)
                 .map(|r| r.bytes)
                 .sum();
             let all_bytes: u64 = fiv.reports.iter().map(|r| r.bytes).sum();

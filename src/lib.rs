@@ -1,11 +1,16 @@
-//! fiv: diffuse objects lit by a distant HDR environment map, with soft shadows, rendered by
-//! brute force (ground truth) and — in later stages — with Fullsphere Irradiance Vectors;
-//! HDR output tone-mapped for display.
+//! fiv: diffuse objects lit by a distant HDR environment map, with soft shadows from other
+//! objects and from themselves, rendered in real time with Fullsphere Irradiance Vectors (FIV
+//! grids baked around each occluder, per-vertex self-shadow FIVs) on the GPU or its CPU twin, and
+//! by brute force (the ground truth they are measured against); HDR output tone-mapped for
+//! display by Reinhard's global, local or selective operator.
 //!
 //! Data flows one way through the modules, in this order: [`scene`] (RON → resolved scene),
 //! [`import`] (files → meshes and lat-long maps), [`env`] (cube map, irradiance, `FIV_tot`),
-//! [`render`] (geometry, camera, renderers), [`tonemap`], [`output`]. [`pipeline`] wires them;
-//! [`watch`] and [`viewer`] are what `fiv watch` adds around them (file watching, the window).
+//! [`bake`] and [`assets`] (FIV grids and self-shadow FIVs, through the content-addressed
+//! [`cache`]), [`render`] (geometry, camera, the FIV renderers and the ground truth, with
+//! [`shading`] shared by CPU and GPU), [`tonemap`], [`output`]. [`pipeline`] wires them;
+//! [`study`] sweeps speed against accuracy; [`watch`] and [`viewer`] are what `fiv watch` adds
+//! around them (file watching, the window).
 
 pub mod assets;
 pub mod bake;

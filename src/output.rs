@@ -46,11 +46,22 @@ pub fn write_files(files: &[(&Path, &[u8])]) -> Result<(), OutputError> {
                 .parent()
                 .filter(|d| !d.as_os_str().is_empty())
                 .unwrap_or(Path::new("."));
-            std::fs::create_dir_all(dir).map_err(|e| write_err(path, e))?;
-            let name = path.file_name().map_or_else(
-                || "output".into(),
-                |n| n.to_string_lossy().into_owned(),
-            );
+            std::fs::create_dir_all(dir).map_err(|e| {
+                match dir.ancestors().find(|a| a.is_file()) {
+                    Some(file) => write_err(
+                        path,
+                        format!(
+                            "{} is a file; expected a folder to write into",
+                            file.display()
+                        ),
+                    ),
+                    None => write_err(path, e),
+                }
+            })?;
+            let name = path
+                .file_name()
+                .map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
+            remove_stale_temporaries(dir, &name);
             let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
             let mut file = std::fs::File::create(&tmp).map_err(|e| write_err(path, e))?;
             temps.push((tmp, path));
@@ -76,6 +87,30 @@ pub fn write_files(files: &[(&Path, &[u8])]) -> Result<(), OutputError> {
         }
     }
     result
+}
+
+/// Removes `.NAME.PID.tmp` files a killed writer of `NAME` left (its process is gone). Only
+/// where the OS lists processes under `/proc`; elsewhere they stay (hidden, harmless).
+fn remove_stale_temporaries(dir: &Path, name: &str) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let prefix = format!(".{name}.");
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let pid = file
+            .strip_prefix(&prefix)
+            .and_then(|rest| rest.strip_suffix(".tmp"))
+            .and_then(|pid| pid.parse::<u32>().ok());
+        if let Some(pid) = pid {
+            if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
 }
 
 /// Linear RGB float32 OpenEXR (ZIP-compressed scanlines), in memory. Refuses an image with a
@@ -161,15 +196,27 @@ pub fn srgb_encode(linear: f32) -> u8 {
 
 /// Reads a float EXR back (used by tests and by comparisons against saved references).
 pub fn read_exr(path: &Path) -> Result<HdrImage, String> {
-    let image = exr::prelude::read_first_rgba_layer_from_file(
-        path,
-        |size, _| HdrImage::new(size.width(), size.height()),
-        |img: &mut HdrImage, p, (r, g, b, _a): (f32, f32, f32, f32)| {
-            let w = img.width;
-            img.pixels[p.y() * w + p.x()] = glam::Vec3::new(r, g, b);
-        },
-    )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    decode_exr(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// An EXR in memory (as [`encode_exr`] writes it) back to an image.
+pub fn decode_exr(bytes: &[u8]) -> Result<HdrImage, String> {
+    use exr::prelude::*;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |size, _| HdrImage::new(size.width(), size.height()),
+            |img: &mut HdrImage, p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
+                let w = img.width;
+                img.pixels[p.y() * w + p.x()] = glam::Vec3::new(r, g, b);
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .map_err(|e| e.to_string())?;
     Ok(image.layer_data.channel_data.pixels)
 }
 
@@ -250,5 +297,22 @@ mod tests {
         let e = write_exr(&path, &img).unwrap_err().to_string();
         assert!(e.contains("2 of the image's pixels are not finite"), "{e}");
         assert!(!path.exists());
+    }
+
+    #[test]
+    fn a_killed_writers_temporary_is_removed_by_the_next_write() {
+        let dir = tempfile::tempdir().unwrap();
+        let png = dir.path().join("frame.png");
+        // No process has this pid (above the kernel's pid_max).
+        let stale = dir.path().join(".frame.png.4194305.tmp");
+        let other = dir.path().join(".other.png.4194305.tmp");
+        std::fs::write(&stale, "half").unwrap();
+        std::fs::write(&other, "half").unwrap();
+        write_files(&[(&png, b"png")]).unwrap();
+        assert!(!stale.exists());
+        assert!(
+            other.exists(),
+            "only the temporaries of the file written are touched"
+        );
     }
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::assets::{AssetCache, AssetJob, AssetReport, Skipped};
+use crate::assets::{AssetCache, AssetJob, AssetReport, JobKind, Skipped};
 use crate::cache::{CacheError, CacheKey};
 use crate::env::{EnvLighting, EnvPlacement, Fiv};
 use crate::hdr::HdrImage;
@@ -34,7 +34,10 @@ pub enum Error {
     Gpu(#[from] crate::render::gpu::GpuError),
     /// An image size that cannot be rendered (too large, or too much memory for this machine).
     #[error("{path}: {message}", path = path.display())]
-    Size { path: std::path::PathBuf, message: String },
+    Size {
+        path: std::path::PathBuf,
+        message: String,
+    },
 }
 
 /// Bytes a frame holds per pixel at its peak, generously: the radiance, the G-buffer (position,
@@ -289,27 +292,27 @@ impl PreparedScene {
         let mut grids = std::collections::HashMap::new();
         let mut selves = std::collections::HashMap::new();
         let mut reports = Vec::new();
-        let progress = |k: u64| observer.progress(k);
         let plan = assets.plan(&self.scene, &self.meshes)?;
-        for job in plan.jobs.iter().skip(1) {
+        for job in &plan.mesh_jobs {
             let Some((m, shape)) = job.mesh else { continue };
             let tag = crate::assets::tag_of(m, shape, job.frame);
-            let mesh = &self.meshes[m];
-            if job.kind == "occluder-grid" {
-                observer.start(job, job.units(0));
-                let (grid, report) =
-                    assets.occluder_grid(job, mesh, &self.env, &self.scene, &progress)?;
-                observer.finish(&report);
-                grids.insert(tag, Arc::new(grid));
-                reports.push(report);
-            } else {
-                observer.start(job, mesh.positions.len() as u64);
-                let (fivs, report) =
-                    assets.self_shadow(job, mesh, &self.env, &self.scene, &progress)?;
-                observer.finish(&report);
-                selves.insert(tag, Arc::new(fivs));
-                reports.push(report);
+            let (asset, report) = bake_mesh_job(
+                assets,
+                job,
+                &self.meshes[m],
+                &self.env,
+                &self.scene,
+                observer,
+            )?;
+            match asset {
+                MeshAsset::Grid(grid) => {
+                    grids.insert(tag, Arc::new(grid));
+                }
+                MeshAsset::SelfShadow(fivs) => {
+                    selves.insert(tag, Arc::new(fivs));
+                }
             }
+            reports.push(report);
         }
         let mut placed = Vec::new();
         let mut self_fivs = Vec::new();
@@ -424,6 +427,40 @@ pub fn write_frame(
     Ok([exr, png])
 }
 
+/// What a grid or self-shadow job produced.
+enum MeshAsset {
+    Grid(crate::bake::FivGrid),
+    SelfShadow(Vec<Fiv>),
+}
+
+/// Fetches (or bakes) one occluder-grid or self-shadow job, telling `observer`: the one loop
+/// body of [`PreparedScene::fiv_assets`] and [`bake_scene`].
+fn bake_mesh_job(
+    assets: &AssetCache,
+    job: &AssetJob,
+    mesh: &Arc<Mesh>,
+    env: &EnvLighting,
+    scene: &ResolvedScene,
+    observer: &dyn BakeObserver,
+) -> Result<(MeshAsset, AssetReport), Error> {
+    let progress = |k: u64| observer.progress(k);
+    let (asset, report) = match job.kind {
+        JobKind::OccluderGrid => {
+            observer.start(job, job.units(0));
+            let (grid, report) = assets.occluder_grid(job, mesh, env, scene, &progress)?;
+            (MeshAsset::Grid(grid), report)
+        }
+        JobKind::SelfShadow => {
+            observer.start(job, mesh.positions.len() as u64);
+            let (fivs, report) = assets.self_shadow(job, mesh, env, scene, &progress)?;
+            (MeshAsset::SelfShadow(fivs), report)
+        }
+        JobKind::EnvProducts => unreachable!("a plan keeps the environment job out of mesh_jobs"),
+    };
+    observer.finish(&report);
+    Ok((asset, report))
+}
+
 /// Told about each asset of a bake as it starts, progresses and ends (the CLI draws bars).
 pub trait BakeObserver: Sync {
     fn start(&self, job: &AssetJob, units: u64);
@@ -447,37 +484,28 @@ pub fn bake_scene(
     observer: &dyn BakeObserver,
 ) -> Result<(Vec<AssetReport>, Vec<Skipped>), Error> {
     let plan = assets.plan(&imported.scene, &imported.meshes)?;
-    let jobs = &plan.jobs;
     let n = imported.scene.desc.environment.cube_size as usize;
     let mut reports = Vec::new();
-    observer.start(&jobs[0], 1);
+    observer.start(&plan.env, 1);
     let (env, report) =
-        assets.env_products(&jobs[0], imported.map.clone(), imported.placement(), n)?;
+        assets.env_products(&plan.env, imported.map.clone(), imported.placement(), n)?;
     observer.finish(&report);
     if done.insert(report.key) {
         reports.push(report);
     }
-    let progress = |k: u64| observer.progress(k);
-    for job in &jobs[1..] {
+    for job in &plan.mesh_jobs {
         if done.contains(&job.recipe.key()) {
             continue;
         }
-        let Some((mesh_index, _)) = job.mesh else {
-            continue;
-        };
-        let mesh = &imported.meshes[mesh_index];
-        let report = if job.kind == "occluder-grid" {
-            observer.start(job, job.units(0));
-            assets
-                .occluder_grid(job, mesh, &env, &imported.scene, &progress)?
-                .1
-        } else {
-            observer.start(job, mesh.positions.len() as u64);
-            assets
-                .self_shadow(job, mesh, &env, &imported.scene, &progress)?
-                .1
-        };
-        observer.finish(&report);
+        let Some((m, _)) = job.mesh else { continue };
+        let (_, report) = bake_mesh_job(
+            assets,
+            job,
+            &imported.meshes[m],
+            &env,
+            &imported.scene,
+            observer,
+        )?;
         done.insert(report.key);
         reports.push(report);
     }

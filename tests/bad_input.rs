@@ -207,7 +207,10 @@ fn copy_tiny(dir: &Path) {
 fn replace_entries(dir: &Path, how: &str) -> Result<(), String> {
     let cache = dir.join("cache");
     let mut n = 0;
-    for e in std::fs::read_dir(&cache).map_err(|e| e.to_string())?.flatten() {
+    for e in std::fs::read_dir(&cache)
+        .map_err(|e| e.to_string())?
+        .flatten()
+    {
         let p = e.path();
         if p.extension().and_then(|x| x.to_str()) != Some("fiv") {
             continue;
@@ -279,7 +282,8 @@ fn exr_is_finite(p: &Path) -> Result<bool, String> {
     Ok(img.pixels.iter().all(|c| c.is_finite()))
 }
 
-fn run_case(case: &Case) -> Result<(), String> {
+/// Runs a case; `Ok` carries its error line, else the last line of its stderr (for the report).
+fn run_case(case: &Case) -> Result<String, String> {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     setup(dir, case)?;
@@ -332,7 +336,10 @@ fn run_case(case: &Case) -> Result<(), String> {
         }
     }
     if problems.is_empty() {
-        Ok(())
+        let error = o.stderr.lines().find(|l| l.starts_with("error:"));
+        let last = o.stderr.lines().rev().find(|l| !l.trim().is_empty());
+        let line = error.or(last).unwrap_or("");
+        Ok(line.replace(&dir.display().to_string(), "{dir}"))
     } else {
         Err(format!(
             "{}\n    args: {:?}\n    stderr: {}\n    stdout: {}",
@@ -375,23 +382,34 @@ fn every_bad_input_gets_its_expected_error_and_loses_nothing() {
         .map(|(_, c)| c)
         .filter(|c| only.as_deref().is_none_or(|o| c.name.contains(o)))
         .collect();
-    let failures: Vec<String> = std::thread::scope(|s| {
+    let results: Vec<(&Case, Result<String, String>)> = std::thread::scope(|s| {
         let chunks: Vec<_> = selected
             .chunks(selected.len().div_ceil(2).max(1))
             .map(|chunk| {
-                s.spawn(move || {
-                    chunk
-                        .iter()
-                        .filter_map(|c| run_case(c).err().map(|e| format!("{}: {e}", c.name)))
-                        .collect::<Vec<_>>()
-                })
+                s.spawn(move || chunk.iter().map(|c| (*c, run_case(c))).collect::<Vec<_>>())
             })
             .collect();
-        chunks
-            .into_iter()
-            .flat_map(|h| h.join().unwrap())
-            .collect()
+        chunks.into_iter().flat_map(|h| h.join().unwrap()).collect()
     });
+    // FIV_CORPUS_REPORT=FILE: each case's exit code and message, a Markdown table (docs/).
+    if let Ok(report) = std::env::var("FIV_CORPUS_REPORT") {
+        let mut table = String::from("| case | exit | message (the error line, else the last line of stderr) |\n|---|---|---|\n");
+        for (c, r) in &results {
+            if let Ok(message) = r {
+                table.push_str(&format!(
+                    "| {} | {} | {} |\n",
+                    c.name,
+                    c.exit.unwrap_or(-1),
+                    message.replace('|', "\\|")
+                ));
+            }
+        }
+        std::fs::write(report, table).unwrap();
+    }
+    let failures: Vec<String> = results
+        .iter()
+        .filter_map(|(c, r)| r.as_ref().err().map(|e| format!("{}: {e}", c.name)))
+        .collect();
     assert!(
         failures.is_empty(),
         "{} of {} cases failed:\n{}",

@@ -119,7 +119,26 @@ fn shards_split_a_list_and_share_one_cache_across_processes() {
         p1.wait_with_output().unwrap(),
     );
     assert!(o0.status.success() && o1.status.success());
-    // Shard 0 of [a, b, c] is a and c; shard 1 is b.
+    // Shard 0 of [a, b, c] is a and c; shard 1 is b: each process says which it rendered.
+    let rendered = |o: &Output| {
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        ["a", "b", "c"]
+            .into_iter()
+            .filter(|n| text.contains(&format!("{n}.exr")))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        rendered(&o0),
+        ["a", "c"],
+        "{}",
+        String::from_utf8_lossy(&o0.stdout)
+    );
+    assert_eq!(
+        rendered(&o1),
+        ["b"],
+        "{}",
+        String::from_utf8_lossy(&o1.stdout)
+    );
     for name in ["a", "b", "c"] {
         assert!(out.join(format!("{name}.exr")).is_file(), "{name}");
     }

@@ -4,6 +4,9 @@
 
 mod common;
 
+#[path = "../build/baker_code.rs"]
+mod baker_code;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -51,8 +54,7 @@ fn keys(assets: &AssetCache, scene: &Path) -> Vec<CacheKey> {
     assets
         .plan(&imported.scene, &imported.meshes)
         .unwrap()
-        .jobs
-        .iter()
+        .jobs()
         .map(|j| j.recipe.key())
         .collect()
 }
@@ -481,4 +483,43 @@ fn ls_verify_gc_and_clean() {
         .entries()
         .unwrap()
         .is_empty());
+}
+
+/// The fingerprint in every key is the one of the sources the binary was built from, and it
+/// moves when a baker's source does: no hand-bumped version can be forgotten.
+#[test]
+fn keys_follow_the_baking_code() {
+    assert_eq!(fiv::cache::BAKER_CODE, baker_code::baker_code(&repo()));
+    let copy = tempfile::tempdir().unwrap();
+    for source in baker_code::BAKER_SOURCES {
+        let from = repo().join(source);
+        let to = copy.path().join(source);
+        std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+        let status = std::process::Command::new("cp")
+            .arg("-r")
+            .arg(&from)
+            .arg(&to)
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+    assert_eq!(baker_code::baker_code(copy.path()), fiv::cache::BAKER_CODE);
+    let grid = copy.path().join("src/bake/grid.rs");
+    let mut text = std::fs::read_to_string(&grid).unwrap();
+    text.push_str("\n// an edit\n");
+    std::fs::write(&grid, text).unwrap();
+    let edited = baker_code::baker_code(copy.path());
+    assert_ne!(
+        edited,
+        fiv::cache::BAKER_CODE,
+        "editing a baker changes the fingerprint"
+    );
+    let recipe = fiv::cache::Recipe {
+        baker: "occluder-grid",
+        version: 1,
+        settings: "s".into(),
+        inputs: vec![],
+    };
+    assert_ne!(recipe.key(), recipe.key_with_code(&edited));
+    assert_eq!(recipe.key(), recipe.key_with_code(fiv::cache::BAKER_CODE));
 }

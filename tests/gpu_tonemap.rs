@@ -117,3 +117,83 @@ fn bad_pixels_and_tiny_images_give_finite_output() {
         }
     }
 }
+
+/// The local operator at a vertical step edge, against Reinhard 2002's formulas evaluated
+/// independently of the tone mapper's code: each centre Gaussian's share across the edge in
+/// closed form (the normal CDF, exact for a piecewise-constant image), the scale chosen by
+/// the paper's activity test, and `L_d = L / (1 + V_1)`. Far from the edge both sides reduce to
+/// the global curve `L/(1+L)`; next to it the dark side is burnt and the bright side dodged.
+#[test]
+fn the_local_operator_at_a_step_edge_matches_its_gaussian_sums() {
+    let (w, h, edge) = (256usize, 32usize, 128usize);
+    let (dark, bright) = (0.05f32, 5.0f32);
+    let mut image = HdrImage::new(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            image.pixels[y * w + x] = Vec3::splat(if x < edge { dark } else { bright });
+        }
+    }
+    let mut p = TonemapParams {
+        operator: Operator::Local,
+        ..TonemapParams::default()
+    };
+    // With the log-average pinned to the key, scaled luminance is the pixel's own.
+    p.log_average = Some(p.local.key);
+    let (key, phi, epsilon, n) = (p.local.key, p.local.phi, p.local.epsilon, p.local.scales);
+    // V_1 at pixel x for σ: the image is piecewise constant over its pixels, so the Gaussian's
+    // share beyond the edge (at x = edge − ½ in pixel-centre coordinates) is Φ((x − edge + ½)/σ).
+    let centre = |x: usize, sigma: f64| {
+        let t = 0.5 * (1.0 + libm::erf((x as f64 - edge as f64 + 0.5) / (sigma * 2f64.sqrt())));
+        dark as f64 * (1.0 - t) + bright as f64 * t
+    };
+    let expected = |x: usize| {
+        let l = if x < edge { dark } else { bright } as f64;
+        let scale = |i: usize| 1.6f64.powi(i as i32);
+        let sharpen = 2f64.powf(phi as f64) * key as f64;
+        let mut v = centre(x, scale(n - 1) / 4.0);
+        for i in 0..n - 1 {
+            let (v1, v2) = (centre(x, scale(i) / 4.0), centre(x, scale(i + 1) / 4.0));
+            if ((v1 - v2) / (sharpen / (scale(i) * scale(i)) + v1)).abs() > epsilon as f64 {
+                v = v1;
+                break;
+            }
+        }
+        l / (1.0 + v)
+    };
+    let check = |who: &str, display: &HdrImage| {
+        let y = h / 2;
+        let mut worst = (0.0f64, 0);
+        for x in 0..w {
+            // Display values clamp at white (the dodged pixel by the edge exceeds it).
+            let d = (display.pixels[y * w + x].x as f64 - expected(x).min(1.0)).abs();
+            if d > worst.0 {
+                worst = (d, x);
+            }
+        }
+        assert!(
+            worst.0 < 2e-4,
+            "{who}: off by {:.2e} at x = {}",
+            worst.0,
+            worst.1
+        );
+        // The analytic picture itself: global far away, burnt and dodged at the edge.
+        let global = |l: f64| l / (1.0 + l);
+        assert!((expected(0) - global(dark as f64)).abs() < 1e-4);
+        assert!((expected(w - 1) - global(bright as f64)).abs() < 1e-4);
+        assert!(
+            expected(edge - 1) < 0.8 * global(dark as f64),
+            "burnt next to the edge"
+        );
+        assert!(
+            expected(edge) > 1.05 * global(bright as f64),
+            "dodged next to the edge"
+        );
+    };
+    check("cpu", &tonemap(&image, &p).display);
+    let Some(ctx) = gpu() else { return };
+    let out = GpuTonemapper::new(&ctx)
+        .unwrap()
+        .tonemap(&image, &p)
+        .unwrap();
+    check("gpu", &out.display);
+}

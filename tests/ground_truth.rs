@@ -312,10 +312,12 @@ fn uniform_sky_scene_file_renders_albedo_everywhere() {
 fn shipped_tiny_scene_is_finite_and_deterministic() {
     let prepared = prepare_scene_file(&scenes().join("tiny.ron")).unwrap();
     assert!(prepared.warnings.is_empty(), "{:?}", prepared.warnings);
-    let cam = prepared.camera(SizeOverride {
-        width: Some(32),
-        height: None,
-    }).unwrap();
+    let cam = prepared
+        .camera(SizeOverride {
+            width: Some(32),
+            height: None,
+        })
+        .unwrap();
     assert_eq!((cam.width, cam.height), (32, 24), "aspect ratio kept");
     let render = || {
         prepared

@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use fiv::assets::AssetCache;
+use fiv::assets::{AssetCache, JobKind};
 use fiv::hdr::HdrImage;
 use fiv::metrics::nrmse;
 use fiv::pipeline::{import_scene, prepare, SizeOverride};
@@ -33,7 +33,7 @@ fn an_occluder_that_reaches_nothing_gets_no_grid() {
     let path = sphere_scene(dir.path(), "kerner", far, r#"grid: "64x33x30""#);
     let imported = import_scene(load_scene(&path).unwrap()).unwrap();
     let plan = cache.plan(&imported.scene, &imported.meshes).unwrap();
-    assert!(plan.jobs.iter().all(|j| j.kind != "occluder-grid"));
+    assert!(plan.jobs().all(|j| j.kind != JobKind::OccluderGrid));
     let s = &plan.skipped[0];
     assert_eq!(s.what, "64x33x30 occluder grid of sphere.obj");
     assert_eq!(s.why, "no other object within its ρ_max sphere");
@@ -119,9 +119,8 @@ fn objects_the_camera_never_sees_need_no_self_shadow_data_unless_any_view() {
     };
     let assets = AssetCache::open(&dir.path().join("cache")).unwrap();
     let in_view = plan_of(&assets, 0.0)
-        .jobs
-        .iter()
-        .any(|j| j.kind == "self-shadow");
+        .jobs()
+        .any(|j| j.kind == JobKind::SelfShadow);
     assert!(in_view, "the torus in view keeps its self-shadow data");
     // Moved behind the camera (at z = 3.2 looking towards -z), it is never seen.
     let path = sphere_scene(
@@ -132,7 +131,7 @@ fn objects_the_camera_never_sees_need_no_self_shadow_data_unless_any_view() {
     );
     let imported = import_scene(load_scene(&path).unwrap()).unwrap();
     let plan = assets.plan(&imported.scene, &imported.meshes).unwrap();
-    assert!(plan.jobs.iter().all(|j| j.kind != "self-shadow"));
+    assert!(plan.jobs().all(|j| j.kind != JobKind::SelfShadow));
     let s = plan
         .skipped
         .iter()
@@ -144,7 +143,7 @@ fn objects_the_camera_never_sees_need_no_self_shadow_data_unless_any_view() {
         .unwrap()
         .for_any_view();
     let plan = any.plan(&imported.scene, &imported.meshes).unwrap();
-    assert!(plan.jobs.iter().any(|j| j.kind == "self-shadow"));
+    assert!(plan.jobs().any(|j| j.kind == JobKind::SelfShadow));
 }
 
 #[test]
@@ -224,9 +223,8 @@ fn exact_rotation_bakes_one_grid_per_distinct_rotation() {
         );
         let imported = import_scene(load_scene(&path).unwrap()).unwrap();
         let plan = assets.plan(&imported.scene, &imported.meshes).unwrap();
-        plan.jobs
-            .iter()
-            .filter(|j| j.kind == "occluder-grid")
+        plan.jobs()
+            .filter(|j| j.kind == JobKind::OccluderGrid)
             .map(|j| (j.frame.is_some(), j.recipe.key()))
             .collect::<Vec<_>>()
     };
@@ -256,9 +254,8 @@ fn cap_fit_grids_carry_the_blocked_radiance_and_are_keyed_apart() {
         let imported = import_scene(load_scene(&path).unwrap()).unwrap();
         let plan = assets.plan(&imported.scene, &imported.meshes).unwrap();
         let job = plan
-            .jobs
-            .into_iter()
-            .find(|j| j.kind == "occluder-grid")
+            .jobs()
+            .find(|j| j.kind == JobKind::OccluderGrid)
             .unwrap();
         (job.spec.unwrap().with_mass, job.recipe.key(), path)
     };

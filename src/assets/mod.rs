@@ -27,10 +27,47 @@ mod plan;
 
 pub use auto_grid::{AutoChoice, AutoGrid};
 
-/// Bumped whenever a baker's output changes for the same inputs and settings.
+/// Bumped whenever a baker's output format changes for the same inputs and settings. A change
+/// of the code that bakes needs no bump: every key also holds [`crate::cache::BAKER_CODE`].
 pub const ENV_PRODUCTS_VERSION: u32 = 1;
 pub const OCCLUDER_GRID_VERSION: u32 = 1;
 pub const SELF_SHADOW_VERSION: u32 = 1;
+
+/// What an asset job bakes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum JobKind {
+    /// The cube map, `E(N)` and `FIV_tot` of the scene's environment.
+    EnvProducts,
+    /// An occluder's (θ, φ, ρ) grid of FIVs (a fixed size, or an `Auto` choice).
+    OccluderGrid,
+    /// A mesh's per-vertex self-shadow FIVs.
+    SelfShadow,
+}
+
+impl JobKind {
+    /// The baker's name in cache keys and entry metadata (never change one: keys would change).
+    pub const fn baker(self) -> &'static str {
+        match self {
+            JobKind::EnvProducts => "env-products",
+            JobKind::OccluderGrid => "occluder-grid",
+            JobKind::SelfShadow => "self-shadow",
+        }
+    }
+
+    pub const fn version(self) -> u32 {
+        match self {
+            JobKind::EnvProducts => ENV_PRODUCTS_VERSION,
+            JobKind::OccluderGrid => OCCLUDER_GRID_VERSION,
+            JobKind::SelfShadow => SELF_SHADOW_VERSION,
+        }
+    }
+}
+
+impl std::fmt::Display for JobKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.baker())
+    }
+}
 
 /// What happened to one asset.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,7 +81,7 @@ pub enum Outcome {
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct AssetReport {
-    pub kind: &'static str,
+    pub kind: JobKind,
     /// Human-readable: what the asset is for.
     pub name: String,
     pub key: CacheKey,
@@ -71,7 +108,7 @@ pub fn shape_of(scale: Vec3) -> Vec3 {
 /// One asset a scene needs.
 #[derive(Debug, Clone)]
 pub struct AssetJob {
-    pub kind: &'static str,
+    pub kind: JobKind,
     pub name: String,
     pub identity: String,
     pub recipe: Recipe,
@@ -125,7 +162,7 @@ impl AssetJob {
                 .filter_map(|c| c.grid_size())
                 .map(|g| g.samples())
                 .sum(),
-            _ if self.kind == "self-shadow" => vertices as u64,
+            _ if self.kind == JobKind::SelfShadow => vertices as u64,
             _ => 1,
         }
     }
@@ -134,8 +171,18 @@ impl AssetJob {
 /// What a scene needs, and what it does not.
 #[derive(Debug, Clone)]
 pub struct Plan {
-    pub jobs: Vec<AssetJob>,
+    /// The environment products (every scene has them).
+    pub env: AssetJob,
+    /// Occluder grids and self-shadow FIVs, one per distinct (mesh, shape, frame).
+    pub mesh_jobs: Vec<AssetJob>,
     pub skipped: Vec<Skipped>,
+}
+
+impl Plan {
+    /// Every job: the environment products, then the mesh jobs.
+    pub fn jobs(&self) -> impl Iterator<Item = &AssetJob> {
+        std::iter::once(&self.env).chain(&self.mesh_jobs)
+    }
 }
 
 /// An asset left out because no receiver would use it.
@@ -199,7 +246,7 @@ impl AssetCache {
     pub fn env_job(&self, scene: &ResolvedScene) -> Result<AssetJob, CacheError> {
         let env_settings = Self::env_settings(scene);
         Ok(AssetJob {
-            kind: "env-products",
+            kind: JobKind::EnvProducts,
             name: format!(
                 "environment products of {} ({env_settings})",
                 file_name(&scene.environment)
@@ -209,8 +256,8 @@ impl AssetCache {
                 scene.environment.display()
             ),
             recipe: Recipe {
-                baker: "env-products",
-                version: ENV_PRODUCTS_VERSION,
+                baker: JobKind::EnvProducts.baker(),
+                version: JobKind::EnvProducts.version(),
                 settings: env_settings,
                 inputs: vec![("env".into(), self.hash(&scene.environment)?)],
             },
@@ -314,7 +361,7 @@ impl AssetCache {
         })
     }
 
-    /// An occluder grid (`job.kind == "occluder-grid"`); an `Auto` one is chosen first.
+    /// An occluder grid (`job.kind == JobKind::OccluderGrid`); an `Auto` one is chosen first.
     pub fn occluder_grid(
         &self,
         job: &AssetJob,
@@ -363,7 +410,7 @@ impl AssetCache {
         }
     }
 
-    /// Per-vertex self-shadow FIVs (`job.kind == "self-shadow"`).
+    /// Per-vertex self-shadow FIVs (`job.kind == JobKind::SelfShadow`).
     pub fn self_shadow(
         &self,
         job: &AssetJob,

@@ -4,11 +4,11 @@
 use std::sync::Arc;
 
 use super::auto_grid::{self, AutoGrid};
+use super::JobKind;
 use super::{
     file_name, frame_of, needs, shape_of, tag_of, AssetCache, AssetJob, AssetTag, Plan, Skipped,
     AUTO_PROBES,
 };
-use super::{OCCLUDER_GRID_VERSION, SELF_SHADOW_VERSION};
 use crate::bake::{storage_bytes, GridSpec};
 use crate::cache::{CacheError, Recipe};
 use crate::import::Mesh;
@@ -22,7 +22,8 @@ impl AssetCache {
         let env_hash = self.hash(&scene.environment)?;
         let env_settings = Self::env_settings(scene);
         let env_name = file_name(&scene.environment);
-        let mut jobs = vec![self.env_job(scene)?];
+        let env = self.env_job(scene)?;
+        let mut jobs = Vec::new();
         let mut skipped = Vec::new();
         let fiv = &scene.desc.fiv;
         let only_needed = fiv.bake_only_needed;
@@ -33,18 +34,17 @@ impl AssetCache {
             seen.get_or_init(|| needs::seen_by_camera(scene, meshes))
                 .clone()
         };
-        let mut seen: Vec<(&'static str, AssetTag)> = Vec::new();
+        let mut seen: Vec<(JobKind, AssetTag)> = Vec::new();
         for o in &scene.objects {
             let shape = shape_of(o.scale);
             let frame = frame_of(o, fiv);
             let frame_text =
                 frame.map_or_else(String::new, |q| format!(" frame={:?}", q.to_array()));
             let mesh_name = file_name(&scene.meshes[o.mesh]);
-            for kind in ["occluder-grid", "self-shadow"] {
-                let on = if kind == "occluder-grid" {
-                    o.casts_shadows
-                } else {
-                    o.self_shadows
+            for kind in [JobKind::OccluderGrid, JobKind::SelfShadow] {
+                let on = match kind {
+                    JobKind::OccluderGrid => o.casts_shadows,
+                    _ => o.self_shadows,
                 };
                 let tag = (kind, tag_of(o.mesh, shape, frame));
                 if !on || seen.contains(&tag) {
@@ -67,7 +67,7 @@ impl AssetCache {
                     shape.to_array()
                 );
                 let mesh = Some((o.mesh, shape));
-                if kind == "self-shadow" {
+                if kind == JobKind::SelfShadow {
                     // Instances of a mesh share its self-shadow data; a two-sided one shows its
                     // concave side, so only meshes that are one-sided everywhere may skip.
                     let one_sided = scene
@@ -108,8 +108,8 @@ impl AssetCache {
                         name: format!("self-shadow FIVs of {mesh_name} under {env_name}"),
                         identity,
                         recipe: Recipe {
-                            baker: kind,
-                            version: SELF_SHADOW_VERSION,
+                            baker: kind.baker(),
+                            version: kind.version(),
                             settings: format!(
                                 "storage={:?} shape={:?}{frame_text} env: {env_settings}",
                                 fiv.storage,
@@ -162,8 +162,8 @@ impl AssetCache {
                         ),
                         identity: identity.clone(),
                         recipe: Recipe {
-                            baker: kind,
-                            version: OCCLUDER_GRID_VERSION,
+                            baker: kind.baker(),
+                            version: kind.version(),
                             settings: format!(
                                 "{} storage={:?} shape={:?}{frame_text} env: {env_settings}",
                                 spec.canonical(),
@@ -248,6 +248,10 @@ impl AssetCache {
                 }
             }
         }
-        Ok(Plan { jobs, skipped })
+        Ok(Plan {
+            env,
+            mesh_jobs: jobs,
+            skipped,
+        })
     }
 }

@@ -130,7 +130,10 @@ pub fn read(path: &std::path::Path) -> OnDisk {
         Err(e) => return corrupt(format!("cannot inspect it: {e}")),
     };
     if !meta.file_type().is_file() {
-        return corrupt(format!("not a regular file but {}", kind_of(&meta.file_type())));
+        return corrupt(format!(
+            "not a regular file but {}",
+            kind_of(&meta.file_type())
+        ));
     }
     let mut options = std::fs::OpenOptions::new();
     options.read(true);
@@ -172,7 +175,10 @@ pub fn read(path: &std::path::Path) -> OnDisk {
     }
     let mut bytes = head;
     bytes.reserve_exact((declared - HEADER_LEN as u64) as usize);
-    match file.take(declared - HEADER_LEN as u64).read_to_end(&mut bytes) {
+    match file
+        .take(declared - HEADER_LEN as u64)
+        .read_to_end(&mut bytes)
+    {
         Ok(_) if bytes.len() as u64 == declared => OnDisk::Bytes(bytes),
         Ok(_) => corrupt(format!(
             "truncated while reading: {} of {declared} bytes",

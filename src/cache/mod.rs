@@ -1,7 +1,8 @@
 //! The content-addressed asset cache. No GPU types, no knowledge of what a payload means.
 //!
-//! - A key is blake3 over the baker's name and version, its canonical settings text, and the
-//!   content hash of every input file, with each input's role. Never a path or an mtime: renaming
+//! - A key is blake3 over the baker's name and version, the fingerprint of the baking code
+//!   ([`BAKER_CODE`], computed from the sources at build time), its canonical settings text, and
+//!   the content hash of every input file, with each input's role. Never a path or an mtime: renaming
 //!   or touching a file changes nothing, changing a byte of it changes the key.
 //! - An entry (`<dir>/<key>.fiv`, format in [`entry`]) is written to `<dir>/tmp/` and renamed
 //!   into place, so a killed writer never leaves a valid-looking partial entry, and two writers
@@ -17,6 +18,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 pub use entry::{EntryProblem, FORMAT_VERSION};
+
+/// The fingerprint of the code that bakes (build/baker_code.rs): part of every key, so assets
+/// baked by other baking code are misses, never silently reused.
+pub const BAKER_CODE: &str = env!("FIV_BAKER_CODE");
 
 /// The environment variable that overrides the default cache folder.
 pub const CACHE_DIR_ENV: &str = "FIV_CACHE_DIR";
@@ -39,23 +44,16 @@ pub struct CacheKey(pub [u8; 32]);
 
 impl std::fmt::Display for CacheKey {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        for b in &self.0 {
-            write!(f, "{b:02x}")?;
-        }
-        Ok(())
+        f.write_str(&blake3::Hash::from_bytes(self.0).to_hex())
     }
 }
 
 impl CacheKey {
+    /// The key a 64-digit hex name spells (as [`Display`](std::fmt::Display) writes it).
     pub fn from_hex(s: &str) -> Option<CacheKey> {
-        if s.len() != 64 {
-            return None;
-        }
-        let mut k = [0u8; 32];
-        for (i, b) in k.iter_mut().enumerate() {
-            *b = u8::from_str_radix(s.get(2 * i..2 * i + 2)?, 16).ok()?;
-        }
-        Some(CacheKey(k))
+        blake3::Hash::from_hex(s)
+            .ok()
+            .map(|h| CacheKey(*h.as_bytes()))
     }
 }
 
@@ -99,11 +97,17 @@ pub struct Recipe {
 
 impl Recipe {
     pub fn key(&self) -> CacheKey {
+        self.key_with_code(BAKER_CODE)
+    }
+
+    /// The key as baking code with fingerprint `code` would compute it.
+    pub fn key_with_code(&self, code: &str) -> CacheKey {
         let mut h = blake3::Hasher::new();
         h.update(b"fiv-cache-key\0");
         for part in [
             self.baker.as_bytes(),
             &self.version.to_le_bytes(),
+            code.as_bytes(),
             self.settings.as_bytes(),
         ] {
             h.update(&(part.len() as u64).to_le_bytes());
@@ -120,7 +124,7 @@ impl Recipe {
     /// The index record: one `name value` line per component.
     fn record(&self, identity: &str) -> String {
         let mut s = format!(
-            "identity {identity}\nkey {}\nbaker {} v{}\nsettings {}\n",
+            "identity {identity}\nkey {}\nbaker {} v{}\ncode {BAKER_CODE}\nsettings {}\n",
             self.key(),
             self.baker,
             self.version,
@@ -135,11 +139,14 @@ impl Recipe {
     /// What differs between a previously recorded recipe and this one.
     fn explain_change(&self, previous: &str) -> String {
         let mut old_baker = None;
+        let mut old_code = None;
         let mut old_settings = None;
         let mut old_inputs = Vec::new();
         for line in previous.lines() {
             if let Some(v) = line.strip_prefix("baker ") {
                 old_baker = Some(v.to_string());
+            } else if let Some(v) = line.strip_prefix("code ") {
+                old_code = Some(v.to_string());
             } else if let Some(v) = line.strip_prefix("settings ") {
                 old_settings = Some(v.to_string());
             } else if let Some(v) = line.strip_prefix("input ") {
@@ -153,6 +160,12 @@ impl Recipe {
             return format!(
                 "baker version changed ({} -> {baker})",
                 old_baker.unwrap_or_default()
+            );
+        }
+        if old_code.as_deref() != Some(BAKER_CODE) {
+            return format!(
+                "the baking code changed (fiv was built from other sources: {} -> {BAKER_CODE})",
+                old_code.as_deref().unwrap_or("none recorded")
             );
         }
         let changed: Vec<&str> = self
@@ -234,9 +247,11 @@ impl Cache {
             let d = dir.join(sub);
             std::fs::create_dir_all(&d).map_err(|e| io_err(&d, e))?;
         }
-        Ok(Cache {
+        let cache = Cache {
             dir: dir.to_path_buf(),
-        })
+        };
+        cache.remove_dead_writers_parts();
+        Ok(cache)
     }
 
     /// The cache at `dir`, which must exist: for commands that inspect a cache (`ls`, `verify`,
@@ -285,10 +300,12 @@ impl Cache {
                 Err(problem) => Err(MissReason::Unusable(problem)),
             },
             entry::OnDisk::Unusable(problem) => Err(MissReason::Unusable(problem)),
-            entry::OnDisk::Missing => Err(match std::fs::read_to_string(self.index_path(identity)) {
-                Ok(previous) => MissReason::Changed(recipe.explain_change(&previous)),
-                Err(_) => MissReason::NeverBaked,
-            }),
+            entry::OnDisk::Missing => {
+                Err(match std::fs::read_to_string(self.index_path(identity)) {
+                    Ok(previous) => MissReason::Changed(recipe.explain_change(&previous)),
+                    Err(_) => MissReason::NeverBaked,
+                })
+            }
         }
     }
 
@@ -360,6 +377,30 @@ impl Cache {
             let _ = std::fs::remove_file(&tmp);
             io_err(target, format!("cannot write: {e}"))
         })
+    }
+
+    /// Removes `tmp/NAME.PID.N.part` files whose writer process is gone (killed mid-write): they
+    /// were never renamed into place, so nothing refers to them. Only where the OS lists
+    /// processes under `/proc`; elsewhere `cache gc` and `cache clean` remove them.
+    fn remove_dead_writers_parts(&self) {
+        if !Path::new("/proc/self").exists() {
+            return;
+        }
+        let Ok(entries) = std::fs::read_dir(self.dir.join("tmp")) else {
+            return;
+        };
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let pid = name
+                .strip_suffix(".part")
+                .and_then(|rest| rest.rsplit('.').nth(1))
+                .and_then(|pid| pid.parse::<u32>().ok());
+            if let Some(pid) = pid {
+                if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+                    let _ = std::fs::remove_file(entry.path());
+                }
+            }
+        }
     }
 
     /// Every entry file, sorted by name, with its metadata or its problem.

@@ -138,7 +138,7 @@ pub(crate) fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()>
             let mut keep: std::collections::HashSet<CacheKey> = std::collections::HashSet::new();
             for scene_path in &scenes {
                 let imported = import_scene(load_scene(scene_path)?)?;
-                for job in assets.plan(&imported.scene, &imported.meshes)?.jobs {
+                for job in assets.plan(&imported.scene, &imported.meshes)?.jobs() {
                     keep.insert(job.recipe.key());
                     // An `Auto` grid keeps its choice and every candidate it may have baked.
                     for c in job.auto.iter().flat_map(|a| a.candidates.iter()) {

@@ -157,6 +157,33 @@ fn env_err(path: &Path, kind: &'static str, message: impl Into<String>) -> Impor
     }
 }
 
+/// The largest image read: 16384 texels on a side and 16384 × 8192 in all (the largest
+/// lat-long maps published), 1.6 GB as RGB f32.
+pub const MAX_IMAGE_SIDE: usize = 16384;
+pub const MAX_IMAGE_TEXELS: usize = 16384 * 8192;
+
+fn check_limits(
+    path: &Path,
+    kind: &'static str,
+    width: usize,
+    height: usize,
+) -> Result<(), ImportError> {
+    if width > MAX_IMAGE_SIDE
+        || height > MAX_IMAGE_SIDE
+        || width.saturating_mul(height) > MAX_IMAGE_TEXELS
+    {
+        return Err(env_err(
+            path,
+            kind,
+            format!(
+                "is {width}x{height}; expected at most {MAX_IMAGE_SIDE} texels on a side and \
+                 {MAX_IMAGE_TEXELS} in all"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn check_size(
     path: &Path,
     kind: &'static str,
@@ -182,7 +209,16 @@ fn read_hdr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> 
         error,
     })?;
     let bytes = signature_first(bytes);
-    let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Hdr)
+    let mut reader =
+        image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Hdr);
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE as u32);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE as u32);
+    // The decoded RGB f32 image and the crate's own buffer.
+    limits.max_alloc = Some(2 * 12 * MAX_IMAGE_TEXELS as u64);
+    reader.limits(limits);
+    let img = reader
+        .decode()
         .map_err(|e| {
             env_err(
                 path,
@@ -230,6 +266,14 @@ fn signature_first(bytes: Vec<u8>) -> Vec<u8> {
 
 fn read_exr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> {
     use exr::prelude::*;
+    // The pixels are allocated from the header's size: check it first, so a hostile header is an
+    // error, not an aborted allocation.
+    let meta = exr::meta::MetaData::read_from_file(path, false)
+        .map_err(|e| env_err(path, kind, describe_exr_error(e)))?;
+    for header in &meta.headers {
+        let size = header.layer_size;
+        check_limits(path, kind, size.width(), size.height())?;
+    }
     struct Pixels {
         width: usize,
         texels: Vec<Vec3>,

@@ -4,6 +4,7 @@
 
 mod envmap;
 mod gltf;
+mod guard;
 mod mesh;
 mod obj;
 mod usd;

@@ -53,6 +53,17 @@ fn error(path: &Path, prim: &str, message: impl std::fmt::Display) -> ImportErro
 
 /// Reads every mesh of the stage at `path` into one mesh in fiv's frame (+Y up, metres).
 pub fn read_usd(path: &Path) -> Result<RawMesh, ImportError> {
+    // openusd indexes its tables with values from the file and panics on a hostile one.
+    super::guard::catch_panics(|| read_stage(path)).unwrap_or_else(|panic| {
+        Err(error(
+            path,
+            "",
+            format!("the file is damaged or not USD (the USD reader failed: {panic})"),
+        ))
+    })
+}
+
+fn read_stage(path: &Path) -> Result<RawMesh, ImportError> {
     let text = path
         .to_str()
         .ok_or_else(|| error(path, "", "the path is not valid UTF-8"))?;

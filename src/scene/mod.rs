@@ -97,6 +97,6 @@ pub fn load_scene(path: &Path) -> Result<ResolvedScene, SceneError> {
         error,
     })?;
     let text = scene_text(path, &bytes)?;
-    let desc = parse_scene(path, &text)?;
-    resolve_scene(path, &text, desc)
+    let desc = parse_scene(path, text)?;
+    resolve_scene(path, text, desc)
 }

@@ -173,7 +173,11 @@ fn field_location(text: &str, field: &str) -> Option<(usize, usize)> {
         return find_nth_field(text, "mesh", i.parse().ok()?);
     }
     let (line, _) = find_field(text, "environment")?;
-    let start: usize = text.split_inclusive('\n').take(line - 1).map(str::len).sum();
+    let start: usize = text
+        .split_inclusive('\n')
+        .take(line - 1)
+        .map(str::len)
+        .sum();
     let (l, c) = find_field(&text[start..], "path")?;
     Some((line + l - 1, c))
 }

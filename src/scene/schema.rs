@@ -492,7 +492,9 @@ fn intensity<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
 }
 /// Scale magnitudes outside [1e-6, 1e6] on any axis make triangles vanish or overflow.
 fn scale_ok(v: glam::Vec3) -> bool {
-    v.is_finite() && v.abs().cmpge(glam::Vec3::splat(1e-6)).all() && v.abs().cmple(glam::Vec3::splat(1e6)).all()
+    v.is_finite()
+        && v.abs().cmpge(glam::Vec3::splat(1e-6)).all()
+        && v.abs().cmple(glam::Vec3::splat(1e6)).all()
 }
 fn fov<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
     checked(

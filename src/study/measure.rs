@@ -130,7 +130,7 @@ impl Study<'_> {
                         let seconds = fiv
                             .reports
                             .iter()
-                            .filter(|r| r.kind == "occluder-grid")
+                            .filter(|r| r.kind == crate::assets::JobKind::OccluderGrid)
                             .map(|r| r.bake_seconds)
                             .sum::<Option<f64>>();
                         baked.insert(grid_key.clone(), (fiv, seconds));
@@ -237,7 +237,7 @@ impl Study<'_> {
         let recipe = Recipe {
             baker: "study-ground-truth",
             version: STUDY_VERSION,
-            settings: format!("{}x{} centre sample", camera.width, camera.height),
+            settings: format!("{}x{} centre sample exr", camera.width, camera.height),
             inputs: inputs.to_vec(),
         };
         let identity = format!("study-ground-truth scene={}", path.display());
@@ -256,7 +256,8 @@ impl Study<'_> {
                     &recipe,
                     &identity,
                     &format!("kind: study-ground-truth\nfor: {}\n", path.display()),
-                    &encode_image(&image),
+                    &crate::output::encode_exr(path, &image)
+                        .map_err(crate::pipeline::Error::from)?,
                 )?;
                 image
             }
@@ -351,34 +352,9 @@ fn rounded_to_f16(assets: &FivAssets) -> FivAssets {
     }
 }
 
-fn encode_image(image: &HdrImage) -> Vec<u8> {
-    let mut out = Vec::with_capacity(8 + image.pixels.len() * 12);
-    out.extend((image.width as u32).to_le_bytes());
-    out.extend((image.height as u32).to_le_bytes());
-    for p in &image.pixels {
-        for c in p.to_array() {
-            out.extend(c.to_le_bytes());
-        }
-    }
-    out
-}
-
+/// A cached image is an EXR (the format fiv writes frames in): any EXR tool can open it.
 fn decode_image(bytes: &[u8], camera: &Camera) -> Option<HdrImage> {
-    let word = |i: usize| Some(u32::from_le_bytes(bytes.get(i..i + 4)?.try_into().ok()?));
-    let (w, h) = (word(0)? as usize, word(4)? as usize);
-    if (w, h) != (camera.width, camera.height) || bytes.len() != 8 + w * h * 12 {
-        return None;
-    }
-    let f = |i: usize| f32::from_le_bytes(bytes[i..i + 4].try_into().expect("4 bytes"));
-    let pixels = (0..w * h)
-        .map(|k| {
-            let b = 8 + k * 12;
-            glam::Vec3::new(f(b), f(b + 4), f(b + 8))
-        })
-        .collect();
-    Some(HdrImage {
-        width: w,
-        height: h,
-        pixels,
-    })
+    crate::output::decode_exr(bytes)
+        .ok()
+        .filter(|image| (image.width, image.height) == (camera.width, camera.height))
 }

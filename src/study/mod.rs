@@ -7,8 +7,6 @@
 pub mod charts;
 mod measure;
 
-use std::fmt::Write as _;
-
 use thiserror::Error;
 
 use crate::scene::{GridSize, OverlapMode, PartialMode, ResolvedScene, Storage};
@@ -146,82 +144,131 @@ pub struct Row {
 
 pub const CSV_HEADER: &str = "scene,grid,samples,storage,partial,overlap,grid_mib,bake_s,cpu_frame_ms,gpu_frame_ms,nrmse_hdr,nrmse_global,flip_global,nrmse_local,flip_local,nrmse_selective,flip_selective";
 
-fn opt(v: Option<f64>) -> String {
-    v.map_or_else(String::new, |v| format!("{v:.6}"))
+/// [`Measured`] as CSV columns (the names are [`CSV_HEADER`]'s, from `grid_mib` on).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct MeasuredRecord {
+    grid_mib: f64,
+    bake_s: Option<f64>,
+    cpu_frame_ms: f64,
+    gpu_frame_ms: Option<f64>,
+    nrmse_hdr: f64,
+    nrmse_global: f64,
+    flip_global: f64,
+    nrmse_local: f64,
+    flip_local: f64,
+    nrmse_selective: f64,
+    flip_selective: f64,
+}
+
+/// A [`Row`] as CSV columns. (csv cannot serialise a flattened struct: the measured columns
+/// are repeated here.)
+#[derive(serde::Serialize)]
+struct RowRecord<'a> {
+    scene: &'a str,
+    grid: String,
+    samples: u64,
+    storage: String,
+    partial: String,
+    overlap: String,
+    grid_mib: f64,
+    bake_s: Option<f64>,
+    cpu_frame_ms: f64,
+    gpu_frame_ms: Option<f64>,
+    nrmse_hdr: f64,
+    nrmse_global: f64,
+    flip_global: f64,
+    nrmse_local: f64,
+    flip_local: f64,
+    nrmse_selective: f64,
+    flip_selective: f64,
 }
 
 impl Measured {
-    /// The measured columns of [`CSV_HEADER`] (from `grid_mib` on).
-    pub fn to_csv(&self) -> String {
-        let mut s = format!(
-            "{:.6},{},{:.6},{},{:.6}",
-            self.grid_mib,
-            opt(self.bake_seconds),
-            self.cpu_frame_ms,
-            opt(self.gpu_frame_ms),
-            self.nrmse_hdr
-        );
-        for t in &self.tonemapped {
-            write!(s, ",{:.6},{:.6}", t.nrmse, t.flip_mean).unwrap();
+    fn record(&self) -> MeasuredRecord {
+        let [g, l, s] = self.tonemapped;
+        MeasuredRecord {
+            grid_mib: self.grid_mib,
+            bake_s: self.bake_seconds,
+            cpu_frame_ms: self.cpu_frame_ms,
+            gpu_frame_ms: self.gpu_frame_ms,
+            nrmse_hdr: self.nrmse_hdr,
+            nrmse_global: g.nrmse,
+            flip_global: g.flip_mean,
+            nrmse_local: l.nrmse,
+            flip_local: l.flip_mean,
+            nrmse_selective: s.nrmse,
+            flip_selective: s.flip_mean,
         }
-        s
+    }
+
+    /// The measured columns of [`CSV_HEADER`] (from `grid_mib` on), one record, no header.
+    pub fn to_csv(&self) -> String {
+        let mut w = csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(Vec::new());
+        w.serialize(self.record()).expect("numbers serialise");
+        String::from_utf8(w.into_inner().expect("in memory")).expect("CSV of numbers is UTF-8")
     }
 
     /// Reads back [`Measured::to_csv`].
     pub fn from_csv(line: &str) -> Option<Measured> {
-        let f: Vec<&str> = line.trim().split(',').collect();
-        if f.len() != 11 {
-            return None;
-        }
-        let num = |i: usize| f[i].parse::<f64>().ok();
-        let maybe = |i: usize| {
-            if f[i].is_empty() {
-                Some(None)
-            } else {
-                num(i).map(Some)
-            }
-        };
-        let tm = |i: usize| {
-            Some(ToneMappedError {
-                nrmse: num(i)?,
-                flip_mean: num(i + 1)?,
-            })
-        };
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(line.trim().as_bytes());
+        let m: MeasuredRecord = r.deserialize().next()?.ok()?;
+        let tm = |nrmse, flip_mean| ToneMappedError { nrmse, flip_mean };
         Some(Measured {
-            grid_mib: num(0)?,
-            bake_seconds: maybe(1)?,
-            cpu_frame_ms: num(2)?,
-            gpu_frame_ms: maybe(3)?,
-            nrmse_hdr: num(4)?,
-            tonemapped: [tm(5)?, tm(7)?, tm(9)?],
+            grid_mib: m.grid_mib,
+            bake_seconds: m.bake_s,
+            cpu_frame_ms: m.cpu_frame_ms,
+            gpu_frame_ms: m.gpu_frame_ms,
+            nrmse_hdr: m.nrmse_hdr,
+            tonemapped: [
+                tm(m.nrmse_global, m.flip_global),
+                tm(m.nrmse_local, m.flip_local),
+                tm(m.nrmse_selective, m.flip_selective),
+            ],
         })
     }
 }
 
 impl Row {
-    pub fn to_csv(&self) -> String {
+    fn record(&self) -> RowRecord<'_> {
         let p = &self.point;
-        format!(
-            "{},{},{},{:?},{:?},{:?},{}",
-            self.scene,
-            p.grid,
-            p.grid.samples(),
-            p.storage,
-            p.partial,
-            p.overlap,
-            self.measured.to_csv()
-        )
+        let m = self.measured.record();
+        RowRecord {
+            scene: &self.scene,
+            grid: p.grid.to_string(),
+            samples: p.grid.samples(),
+            storage: format!("{:?}", p.storage),
+            partial: format!("{:?}", p.partial),
+            overlap: format!("{:?}", p.overlap),
+            grid_mib: m.grid_mib,
+            bake_s: m.bake_s,
+            cpu_frame_ms: m.cpu_frame_ms,
+            gpu_frame_ms: m.gpu_frame_ms,
+            nrmse_hdr: m.nrmse_hdr,
+            nrmse_global: m.nrmse_global,
+            flip_global: m.flip_global,
+            nrmse_local: m.nrmse_local,
+            flip_local: m.flip_local,
+            nrmse_selective: m.nrmse_selective,
+            flip_selective: m.flip_selective,
+        }
     }
 }
 
-/// The whole table, header first.
+/// The whole table, header first (a scene name with a comma or quote is quoted).
 pub fn to_csv(rows: &[Row]) -> String {
-    let mut s = format!("{CSV_HEADER}\n");
-    for r in rows {
-        s.push_str(&r.to_csv());
-        s.push('\n');
+    let mut w = csv::Writer::from_writer(Vec::new());
+    if rows.is_empty() {
+        w.write_record(CSV_HEADER.split(',')).expect("in memory");
     }
-    s
+    for r in rows {
+        w.serialize(r.record())
+            .expect("numbers and names serialise");
+    }
+    String::from_utf8(w.into_inner().expect("in memory")).expect("UTF-8 in, UTF-8 out")
 }
 
 /// Indices of the points no other point beats on both cost (`x`) and error (`y`), by
@@ -293,7 +340,28 @@ mod tests {
         assert_eq!(Measured::from_csv("1,2,3"), None);
         assert_eq!(
             CSV_HEADER.split(',').count(),
-            6 + m.to_csv().split(',').count()
+            6 + m.to_csv().trim().split(',').count()
         );
+        let row = Row {
+            scene: "a, \"b\"".into(),
+            point: StudyPoint {
+                grid: GridSize::PRESETS[0],
+                storage: Storage::F16,
+                partial: PartialMode::CapClip,
+                overlap: OverlapMode::CapOverlap,
+            },
+            measured: m,
+        };
+        let table = to_csv(&[row]);
+        let mut lines = table.lines();
+        assert_eq!(
+            lines.next(),
+            Some(CSV_HEADER),
+            "the header is the serialised field names"
+        );
+        assert!(lines
+            .next()
+            .unwrap()
+            .starts_with("\"a, \"\"b\"\"\",32x17x15,"));
     }
 }

@@ -460,14 +460,12 @@ mod tests {
         let m = shaders::compile(SHADER.source, SHADER.name, "")
             .unwrap()
             .module;
-        assert_eq!(
-            shaders::struct_size(&m, "Params").unwrap() as usize,
-            std::mem::size_of::<Params>()
-        );
-        assert_eq!(
-            shaders::struct_size(&m, "Step").unwrap() as usize,
-            std::mem::size_of::<Step>()
-        );
+        let params = crate::host_fields!(Params: width, height, tiles_across, tiles_down, key,
+            delta, inv_white2, phi, epsilon, scales, threshold, dilate, feather_radius, mode, groups,
+            tolerance, small_width, small_height, reduction, log_average);
+        shaders::check_mirror(&m, "Params", &params, std::mem::size_of::<Params>()).unwrap();
+        let step = crate::host_fields!(Step: src, dst, kernel_offset, radius);
+        shaders::check_mirror(&m, "Step", &step, std::mem::size_of::<Step>()).unwrap();
         // The shader's plane constants are the host's.
         assert!(SHADER.source.contains("const PLANE_CENTRES: u32 = 6u;"));
         assert!(SHADER.source.contains("const PLANE_L: u32 = 1u;"));

@@ -371,11 +371,24 @@ mod tests {
     #[test]
     fn host_structs_match_the_shader_layout() {
         let m = shaders::compile_builtin(shaders::SHADE).unwrap().module;
-        let size = |n: &str| shaders::struct_size(&m, n).unwrap_or_else(|| panic!("{n}")) as usize;
-        assert_eq!(size("Frame"), std::mem::size_of::<FrameUniforms>());
-        assert_eq!(size("Instance"), std::mem::size_of::<InstanceRecord>());
-        assert_eq!(size("Occluder"), std::mem::size_of::<OccluderRecord>());
-        assert_eq!(size("Grid"), std::mem::size_of::<GridRecord>());
+        use std::mem::size_of;
+        let frame = crate::host_fields!(FrameUniforms: origin, width, forward, height, right,
+            tan_half_x, up, tan_half_y, world_to_map, fiv_total, irradiance_n, occluder_count,
+            partial_mode, overlap_mode, env_intensity, near);
+        let instance = crate::host_fields!(InstanceRecord: model, normal_matrix, rotation, albedo,
+            flags, self_offset, base_vertex);
+        let occluder = crate::host_fields!(OccluderRecord: inverse_rotation, rotation, translation,
+            scale, world_center, world_radius, grid, instance);
+        let grid = crate::host_fields!(GridRecord: center, radius, n_theta, n_phi, n_rho, spacing,
+            rho_min_factor, rho_max_factor, data_offset, valid_offset, mass_offset);
+        for (name, host, size) in [
+            ("Frame", &frame[..], size_of::<FrameUniforms>()),
+            ("Instance", &instance[..], size_of::<InstanceRecord>()),
+            ("Occluder", &occluder[..], size_of::<OccluderRecord>()),
+            ("Grid", &grid[..], size_of::<GridRecord>()),
+        ] {
+            shaders::check_mirror(&m, name, host, size).unwrap();
+        }
     }
 
     #[test]

@@ -111,14 +111,56 @@ pub fn compile_from_dir(dir: &Path, file: ShaderFile) -> Result<ShaderModule, Sh
 }
 
 /// Size in bytes of the WGSL struct `name` as naga lays it out.
-pub fn struct_size(module: &naga::Module, name: &str) -> Option<u32> {
+/// A WGSL struct's members with their byte offsets (naga's layout), padding members
+/// (`_pad…`) left out, and its size.
+pub fn struct_layout(module: &naga::Module, name: &str) -> Option<(Vec<(String, u32)>, u32)> {
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).ok()?;
-    module
+    let (handle, ty) = module
         .types
         .iter()
-        .find(|(_, ty)| ty.name.as_deref() == Some(name))
-        .map(|(handle, _)| layouter[handle].size)
+        .find(|(_, ty)| ty.name.as_deref() == Some(name))?;
+    let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+        return None;
+    };
+    let fields = members
+        .iter()
+        .filter_map(|m| Some((m.name.clone()?, m.offset)))
+        .filter(|(n, _)| !n.starts_with("_pad"))
+        .collect();
+    Some((fields, layouter[handle].size))
+}
+
+/// Checks that a host `#[repr(C)]` mirror matches the WGSL struct `name` member by member: the
+/// same fields (padding aside) at the same offsets, and the same size. `host` lists the host
+/// fields as [`std::mem::offset_of!`] gives them.
+pub fn check_mirror(
+    module: &naga::Module,
+    name: &str,
+    host: &[(&str, usize)],
+    host_size: usize,
+) -> Result<(), String> {
+    let (fields, size) = struct_layout(module, name).ok_or(format!("no struct {name}"))?;
+    let host: Vec<(String, u32)> = host
+        .iter()
+        .filter(|(n, _)| !n.starts_with("_pad"))
+        .map(|&(n, o)| (n.to_string(), o as u32))
+        .collect();
+    if fields != host {
+        return Err(format!("{name}: shader {fields:?}, host {host:?}"));
+    }
+    if size as usize != host_size {
+        return Err(format!("{name}: shader size {size}, host {host_size}"));
+    }
+    Ok(())
+}
+
+/// `(field, offset)` of each named field of a host struct, for [`check_mirror`].
+#[macro_export]
+macro_rules! host_fields {
+    ($t:ty: $($f:ident),* $(,)?) => {
+        [$((stringify!($f), std::mem::offset_of!($t, $f))),*]
+    };
 }
 
 #[cfg(test)]
