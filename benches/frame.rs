@@ -15,9 +15,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use fiv::assets::AssetCache;
+use fiv::gpu::GpuContext;
 use fiv::pipeline::{prepare, FivAssets, PreparedScene, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
-use fiv::render::gpu::{GpuContext, GpuFivRenderer};
+use fiv::render::gpu::GpuFivRenderer;
 use fiv::render::Camera;
 
 /// Cells of the 10 × 6 layout, nearest the centre first, so every count is a centred crowd.

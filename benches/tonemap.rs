@@ -107,7 +107,7 @@ fn main() {
     let ctx = if args.iter().any(|a| a == "--cpu") {
         Err("--cpu".to_string())
     } else {
-        fiv::render::gpu::GpuContext::new().map_err(|e| e.to_string())
+        fiv::gpu::GpuContext::new().map_err(|e| e.to_string())
     };
     let gpu = match &ctx {
         Ok(c) => {

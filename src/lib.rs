@@ -16,6 +16,7 @@ pub mod assets;
 pub mod bake;
 pub mod cache;
 pub mod env;
+pub mod gpu;
 pub mod hdr;
 pub mod import;
 pub mod metrics;

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use commands::{bake, inspect, render, study, tonemap, watch};
+use commands::{bake, inspect, live, render, study, tonemap, watch};
 use fiv::cache::Cache;
 use fiv::pipeline::SizeOverride;
 use fiv::scene::TonemapDesc;
@@ -345,7 +345,7 @@ fn main() -> ExitCode {
             frames,
             show,
         } => watch::watch(
-            &watch::WatchArgs {
+            &live::WatchArgs {
                 scene: &scene,
                 output: output.as_deref(),
                 shaders: shaders.as_deref(),

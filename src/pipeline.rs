@@ -31,7 +31,7 @@ pub enum Error {
     #[error(transparent)]
     Cache(#[from] CacheError),
     #[error(transparent)]
-    Gpu(#[from] crate::render::gpu::GpuError),
+    Gpu(#[from] crate::gpu::GpuError),
     /// An image size that cannot be rendered (too large, or too much memory for this machine).
     #[error("{path}: {message}", path = path.display())]
     Size {

@@ -11,11 +11,12 @@ mod common;
 use std::path::Path;
 
 use common::*;
+use fiv::gpu::GpuContext;
 use fiv::hdr::HdrImage;
 use fiv::metrics::nrmse;
 use fiv::pipeline::{PreparedScene, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
-use fiv::render::gpu::{GpuContext, GpuFivRenderer};
+use fiv::render::gpu::GpuFivRenderer;
 
 /// GPU against CPU: the bound for every scene.
 const GPU_CPU_BOUND: f64 = 1e-3;

@@ -270,3 +270,33 @@ fn cap_fit_grids_carry_the_blocked_radiance_and_are_keyed_apart() {
     let grid = &fa.grids[0].grid;
     assert!(grid.spec.with_mass && grid.mass.len() == grid.spec.samples());
 }
+
+/// `Auto`'s estimate against the error it predicts. For every preset `Auto` tried (a target no
+/// preset meets, so all five are), the estimate at the receivers' probes is compared with the
+/// NRMSE the frame really has with that grid, against the ground truth, on two maps: within a
+/// factor of 3 either way.
+#[test]
+fn auto_estimates_track_the_measured_error() {
+    for env in ["kerner", "uniform"] {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = AssetCache::open(&dir.path().join("cache")).unwrap();
+        let auto = sphere_scene(dir.path(), env, SPHERE, "grid: Auto(max_nrmse: 1e-9)");
+        let (_, fa, _) = render(&auto, &cache);
+        let choice = fa.reports.iter().find_map(|r| r.auto.clone()).unwrap();
+        assert_eq!(choice.tried.len(), 5, "{choice:?}");
+        for (grid, estimate) in &choice.tried {
+            let fixed = sphere_scene(dir.path(), env, SPHERE, &format!("grid: \"{grid}\""));
+            let (img, _, gt) = render(&fixed, &cache);
+            let measured = nrmse(&gt, &img).unwrap();
+            let ratio = estimate / measured;
+            eprintln!(
+                "{env} {grid}: estimate {estimate:.5}, measured {measured:.5}, ratio {ratio:.2}"
+            );
+            // Measured 0.64–1.81 (docs/robustness.md): a factor of 3 either way is the bound.
+            assert!(
+                (1.0 / 3.0..=3.0).contains(&ratio),
+                "{env} {grid}: estimate {estimate:.5} vs measured {measured:.5}"
+            );
+        }
+    }
+}

@@ -2,13 +2,30 @@
 //! baked assets, and the FIV shaders, each kept at its last good version when an edit breaks it.
 
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use anyhow::Result;
 
 use fiv::assets::AssetCache;
+use fiv::gpu::{shaders, ShaderModule};
 use fiv::pipeline::{prepare, FivAssets, PreparedScene};
-use fiv::render::gpu::{shaders, ShaderModule};
 use fiv::scene::load_scene;
+
+/// Debounce: editors write in bursts; 200 ms of quiet ends one.
+pub(crate) const DEBOUNCE: Duration = Duration::from_millis(200);
+
+pub(crate) struct WatchArgs<'a> {
+    pub scene: &'a Path,
+    pub output: Option<&'a Path>,
+    pub shaders: Option<&'a Path>,
+    pub headless: bool,
+    /// Stop after this many reloads (tests, scripted sessions); `None` runs until interrupted.
+    pub reloads: Option<u32>,
+    /// Window only: close after presenting this many frames (each rendered afresh).
+    pub frames: Option<u32>,
+    /// Window only: what to show first.
+    pub show: fiv::viewer::ViewMode,
+}
 
 /// The FIV shaders that compiled last.
 pub(crate) struct ShaderSet {

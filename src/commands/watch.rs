@@ -3,34 +3,18 @@
 //! a bad edit is reported and the last good output (and shader) stays until the next good save.
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use anyhow::{bail, Result};
 
 use super::device::LazyDevice;
-use super::live::{load, watch_list, ShaderSet, ShaderSource};
+use super::live::{load, watch_list, ShaderSet, ShaderSource, WatchArgs, DEBOUNCE};
 use super::viewer;
 use fiv::assets::AssetCache;
 use fiv::pipeline::{write_frame, SizeOverride};
 use fiv::render::gpu::GpuFivRenderer;
 use fiv::render::Backend;
 use fiv::watch::FileWatch;
-
-/// Debounce: editors write in bursts; 200 ms of quiet ends one.
-pub(crate) const DEBOUNCE: Duration = Duration::from_millis(200);
-
-pub(crate) struct WatchArgs<'a> {
-    pub scene: &'a Path,
-    pub output: Option<&'a Path>,
-    pub shaders: Option<&'a Path>,
-    pub headless: bool,
-    /// Stop after this many reloads (tests, scripted sessions); `None` runs until interrupted.
-    pub reloads: Option<u32>,
-    /// Window only: close after presenting this many frames (each rendered afresh).
-    pub frames: Option<u32>,
-    /// Window only: what to show first.
-    pub show: fiv::viewer::ViewMode,
-}
 
 pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Result<()> {
     let assets = AssetCache::open(cache_dir)?;

@@ -16,9 +16,6 @@ pub use irradiance::{fiv_total, irradiance, irradiance_cube, weighted_radiance};
 
 use crate::import::LatLongMap;
 
-/// Default cube-map face size: the thesis's 6×32×32.
-pub const DEFAULT_CUBE_SIZE: usize = 32;
-
 /// Face size of the irradiance cube map `E(N)`. `E` is the radiance convolved with a clamped
 /// cosine, so it is smooth: finer faces cost `O(n⁴)` to build and change nothing visible.
 pub const IRRADIANCE_CUBE_SIZE: usize = 32;
@@ -61,21 +58,9 @@ impl Fiv {
     }
 }
 
-/// `(u, v)` lat-long coordinates of a unit direction.
-pub fn direction_to_latlong(d: Vec3) -> (f32, f32) {
-    let u = d.x.atan2(-d.z) / std::f32::consts::TAU;
-    let u = if u < 0.0 { u + 1.0 } else { u };
-    let u = if u >= 1.0 { 0.0 } else { u };
-    (u, d.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI)
-}
-
-/// The unit direction of lat-long coordinates `(u, v)`.
-pub fn latlong_to_direction(u: f32, v: f32) -> Vec3 {
-    let (phi, theta) = (std::f32::consts::TAU * u, std::f32::consts::PI * v);
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = phi.sin_cos();
-    Vec3::new(st * sp, ct, -st * cp)
-}
+// The lat-long convention belongs to the map (import reads it); re-exported here, where the
+// lighting uses it.
+pub use crate::import::{direction_to_latlong, latlong_to_direction};
 
 /// How the scene places the map: `rotation_y` degrees about +Y (+Z toward +X), times `intensity`.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -97,7 +97,7 @@ impl LatLongMap {
 
     /// Radiance seen along `d` (map space, unit), bilinear, wrapping in u and clamping in v.
     pub fn sample(&self, d: Vec3) -> Vec3 {
-        let (u, v) = crate::env::direction_to_latlong(d);
+        let (u, v) = direction_to_latlong(d);
         let x = u * self.width as f32 - 0.5;
         let y = (v * self.height as f32 - 0.5).clamp(0.0, (self.height - 1) as f32);
         let (x0, y0) = (x.floor(), y.floor());
@@ -111,6 +111,24 @@ impl LatLongMap {
         let bottom = self.texel(i0, j1).lerp(self.texel(i1, j1), fx);
         top.lerp(bottom, fy)
     }
+}
+
+/// The lat-long mapping of conventions.md (Mitsuba's): `u` from the azimuth (0 toward −Z, a
+/// quarter toward +X), `v` from the zenith angle.
+/// `(u, v)` lat-long coordinates of a unit direction.
+pub fn direction_to_latlong(d: Vec3) -> (f32, f32) {
+    let u = d.x.atan2(-d.z) / std::f32::consts::TAU;
+    let u = if u < 0.0 { u + 1.0 } else { u };
+    let u = if u >= 1.0 { 0.0 } else { u };
+    (u, d.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI)
+}
+
+/// The unit direction of lat-long coordinates `(u, v)`.
+pub fn latlong_to_direction(u: f32, v: f32) -> Vec3 {
+    let (phi, theta) = (std::f32::consts::TAU * u, std::f32::consts::PI * v);
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = phi.sin_cos();
+    Vec3::new(st * sp, ct, -st * cp)
 }
 
 /// Reads a `.hdr` or `.exr` lat-long map, chosen by extension.

@@ -11,7 +11,10 @@ mod usd;
 
 use std::path::{Path, PathBuf};
 
-pub use envmap::{read_envmap, read_hdr_image, LatLongMap, TexelRepairs};
+pub use envmap::{
+    direction_to_latlong, latlong_to_direction, read_envmap, read_hdr_image, LatLongMap,
+    TexelRepairs,
+};
 pub use mesh::{smooth_normals, Mesh, MeshStats, RawMesh, MAX_COORDINATE};
 
 #[derive(Debug, thiserror::Error)]

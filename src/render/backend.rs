@@ -1,7 +1,7 @@
 //! Which FIV renderer runs a frame: the GPU path, or its CPU twin (the reference, and the
 //! fallback when no adapter exists).
 
-use super::gpu::{GpuContext, GpuError};
+use crate::gpu::{GpuContext, GpuError};
 
 /// What the user asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -140,9 +140,12 @@ fn field_before(prefix: &str) -> Option<&str> {
         i -= 1;
         if bytes[i] == b':' {
             let end = prefix[..i].trim_end().len();
+            // Past the last character that is not part of an identifier (it may be multi-byte).
             let start = prefix[..end]
-                .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-                .map_or(0, |p| p + 1);
+                .char_indices()
+                .rev()
+                .find(|&(_, c)| !(c.is_ascii_alphanumeric() || c == '_'))
+                .map_or(0, |(p, c)| p + c.len_utf8());
             if start < end {
                 return Some(&prefix[start..end]);
             }
@@ -201,6 +204,8 @@ mod tests {
         assert_eq!(field_before("(camera: (fov: "), Some("fov"));
         assert_eq!(field_before("(a: 1, b_2 :"), Some("b_2"));
         assert_eq!(field_before("(1, 2"), None);
+        // Found by fuzzing: a multi-byte character right before the name.
+        assert_eq!(field_before("// §ion_y: "), Some("ion_y"));
     }
 
     #[test]

@@ -408,8 +408,11 @@ fn default_fov() -> f32 {
 fn default_size() -> u32 {
     512
 }
+/// Default cube-map face size: the thesis's 6×32×32.
+pub const DEFAULT_CUBE_SIZE: u32 = 32;
+
 fn default_cube_size() -> u32 {
-    crate::env::DEFAULT_CUBE_SIZE as u32
+    DEFAULT_CUBE_SIZE
 }
 fn default_albedo() -> [f32; 3] {
     [0.8, 0.8, 0.8]

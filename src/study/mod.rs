@@ -23,7 +23,7 @@ pub enum StudyError {
     #[error(transparent)]
     Cache(#[from] crate::cache::CacheError),
     #[error(transparent)]
-    Gpu(#[from] crate::render::gpu::GpuError),
+    Gpu(#[from] crate::gpu::GpuError),
     #[error("{scene}: {message}")]
     Metric { scene: String, message: String },
     #[error("drawing {path}: {message}")]

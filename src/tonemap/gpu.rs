@@ -12,8 +12,8 @@ use super::departure::{reduced_sigma, REDUCED_FROM_SIGMA, REDUCTION};
 use super::local::sigma;
 use super::selective::Detector;
 use super::{Operator, ToneMapped, TonemapParams};
+use crate::gpu::{shaders, GpuContext, GpuError};
 use crate::hdr::HdrImage;
-use crate::render::gpu::{shaders, GpuContext, GpuError};
 
 pub const SHADER: shaders::ShaderFile = shaders::ShaderFile {
     name: "tonemap.wgsl",

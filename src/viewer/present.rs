@@ -3,9 +3,9 @@
 
 use wgpu::util::DeviceExt;
 
+use crate::gpu::{shaders, GpuContext, GpuError};
 use crate::hdr::HdrImage;
 use crate::output::srgb_encode;
-use crate::render::gpu::{shaders, GpuContext, GpuError};
 
 const SHADER: shaders::ShaderFile = shaders::ShaderFile {
     name: "present.wgsl",

@@ -121,8 +121,8 @@ pub const SPHERE: &str =
 
 /// The GPU for the GPU tests: without an adapter they fail, unless `FIV_ALLOW_NO_GPU=1`, which
 /// skips them and says so.
-pub fn gpu() -> Option<fiv::render::gpu::GpuContext> {
-    match fiv::render::gpu::GpuContext::new() {
+pub fn gpu() -> Option<fiv::gpu::GpuContext> {
+    match fiv::gpu::GpuContext::new() {
         Ok(ctx) => Some(ctx),
         Err(e) if std::env::var("FIV_ALLOW_NO_GPU").as_deref() == Ok("1") => {
             eprintln!("SKIPPED (FIV_ALLOW_NO_GPU=1): {e}");

@@ -22,11 +22,12 @@ mod events;
 mod loader;
 
 use crate::commands::live::{watch_list, LoadedScene, ShaderSet, ShaderSource};
-use crate::commands::watch::{WatchArgs, DEBOUNCE};
+use crate::commands::live::{WatchArgs, DEBOUNCE};
 use fiv::assets::AssetCache;
+use fiv::gpu::GpuContext;
 use fiv::hdr::HdrImage;
 use fiv::metrics::difference_image;
-use fiv::render::gpu::{GpuContext, GpuFivRenderer};
+use fiv::render::gpu::GpuFivRenderer;
 use fiv::render::Camera;
 use fiv::tonemap::gpu::GpuTonemapper;
 use fiv::tonemap::temporal::{Adaptation, AdaptiveExposure};

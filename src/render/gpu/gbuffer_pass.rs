@@ -1,11 +1,11 @@
 //! Pass 1: rasterize every instance into the G-buffer (`shaders/fiv_gbuffer.wgsl`).
 
-use super::device::{GpuContext, GpuError};
 use super::layout::{Draw, Vertex};
 use super::resources::{
     FrameTargets, SceneResources, BASE_FORMAT, DEPTH_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
 };
-use super::shaders::ShaderModule;
+use crate::gpu::ShaderModule;
+use crate::gpu::{GpuContext, GpuError};
 
 pub struct GBufferPass {
     pipeline: wgpu::RenderPipeline,

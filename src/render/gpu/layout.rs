@@ -365,7 +365,7 @@ pub fn apply_rows(m: &Rows, v: Vec3) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::gpu::shaders;
+    use crate::gpu::shaders;
     use glam::Quat;
 
     #[test]

@@ -1,17 +1,11 @@
 //! The GPU FIV renderer (wgpu + WGSL from `shaders/`), the twin of [`crate::render::cpu::fiv`]:
-//! device selection, shader validation, host mirrors of the shader structs, and one pass per
-//! file.
+//! host mirrors of the shader structs, the scene's GPU resources, and one pass per file. The
+//! device and the shader loader it shares with the tone mapper and the viewer are [`crate::gpu`].
 
-mod device;
 mod gbuffer_pass;
 pub mod layout;
 mod renderer;
 mod resources;
 mod shade_pass;
-pub mod shaders;
-mod timing;
 
-pub use device::{GpuContext, GpuError};
 pub use renderer::{FrameTime, GpuFivRenderer};
-pub use shaders::{ShaderError, ShaderModule};
-pub use timing::PassTimes;

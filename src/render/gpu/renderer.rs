@@ -5,13 +5,13 @@ use std::time::{Duration, Instant};
 
 use glam::Vec3;
 
-use super::device::{GpuContext, GpuError};
 use super::gbuffer_pass::GBufferPass;
 use super::layout::{scene_uniforms, Draw, FrameUniforms, PackedScene};
 use super::resources::{FrameTargets, SceneResources};
 use super::shade_pass::ShadePass;
-use super::shaders::{self, ShaderModule};
-use super::timing::{PassTimer, PassTimes};
+use crate::gpu::shaders::{self, ShaderModule};
+use crate::gpu::timing::{PassTimer, PassTimes};
+use crate::gpu::{GpuContext, GpuError};
 use crate::hdr::HdrImage;
 use crate::render::cpu::FivRenderer;
 use crate::render::{Camera, RenderStats};

@@ -3,8 +3,8 @@
 
 use wgpu::util::DeviceExt;
 
-use super::device::{GpuContext, GpuError};
 use super::layout::{FrameUniforms, PackedScene};
+use crate::gpu::{GpuContext, GpuError};
 
 pub const POSITION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;

@@ -1,10 +1,10 @@
 //! Pass 2: tile-culled FIV shading of the G-buffer into the HDR image
 //! (`shaders/fiv_shade.wgsl`).
 
-use super::device::{GpuContext, GpuError};
 use super::gbuffer_pass::{storage_entry, uniform_entry};
 use super::resources::{FrameTargets, SceneResources, IMAGE_FORMAT};
-use super::shaders::ShaderModule;
+use crate::gpu::ShaderModule;
+use crate::gpu::{GpuContext, GpuError};
 
 /// Pixels a side of the tile one workgroup shades (the shader's `TILE`).
 pub const TILE: u32 = 8;

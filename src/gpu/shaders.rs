@@ -12,15 +12,15 @@ use thiserror::Error;
 /// The shared declarations every FIV entry file is compiled with.
 pub const COMMON: ShaderFile = ShaderFile {
     name: "fiv_common.wgsl",
-    source: include_str!("../../../shaders/fiv_common.wgsl"),
+    source: include_str!("../../shaders/fiv_common.wgsl"),
 };
 pub const GBUFFER: ShaderFile = ShaderFile {
     name: "fiv_gbuffer.wgsl",
-    source: include_str!("../../../shaders/fiv_gbuffer.wgsl"),
+    source: include_str!("../../shaders/fiv_gbuffer.wgsl"),
 };
 pub const SHADE: ShaderFile = ShaderFile {
     name: "fiv_shade.wgsl",
-    source: include_str!("../../../shaders/fiv_shade.wgsl"),
+    source: include_str!("../../shaders/fiv_shade.wgsl"),
 };
 /// Every FIV entry file.
 pub const ENTRY_FILES: [ShaderFile; 2] = [GBUFFER, SHADE];
