@@ -15,6 +15,7 @@
 //! setup: run render tiny.ron -o out/frame   a command that must succeed before the case
 //! setup: replace-entries fifo|dir|zero-link|truncate N   every cache entry replaced so
 //! setup: mkdir P | remove P | fifo P | symlink P -> T   file system objects
+//! setup: copy R P                          a repository file R copied to P
 //! setup: file-size-limit KB                 the case's command runs under `ulimit -f KB`
 //!                                           (writes past it fail with EFBIG, as on a full disk)
 //! check: unchanged P                        P holds what it held before the command
@@ -258,6 +259,10 @@ fn setup(dir: &Path, case: &Case) -> Result<(), String> {
             "tiny" => copy_tiny(dir),
             "mkdir" => std::fs::create_dir_all(dir.join(rest)).unwrap(),
             "remove" => std::fs::remove_file(dir.join(rest)).unwrap(),
+            "copy" => {
+                let (from, to) = rest.split_once(' ').expect("copy REPO-PATH P");
+                std::fs::copy(common::repo().join(from), dir.join(to)).unwrap();
+            }
             "fifo" => mkfifo(&dir.join(rest)),
             "symlink" => {
                 let (p, target) = rest.split_once(" -> ").expect("symlink P -> T");

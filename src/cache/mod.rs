@@ -474,3 +474,34 @@ impl Cache {
         Ok(removed)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn opening_removes_only_the_parts_of_writers_that_are_gone() {
+        let dir = tempfile::tempdir().unwrap();
+        Cache::open(dir.path()).unwrap();
+        // No process has pid 4194305 (above the kernel's pid_max); this one is alive.
+        let dead = dir.path().join("tmp/abc.fiv.4194305.0.part");
+        let alive = dir
+            .path()
+            .join(format!("tmp/abc.fiv.{}.7.part", std::process::id()));
+        std::fs::write(&dead, "half").unwrap();
+        std::fs::write(&alive, "half").unwrap();
+        Cache::open(dir.path()).unwrap();
+        assert!(!dead.exists());
+        assert!(alive.exists(), "a live writer's part is left to it");
+    }
+
+    #[test]
+    fn keys_spell_as_hex_and_back() {
+        let key = CacheKey(*blake3::hash(b"x").as_bytes());
+        let text = key.to_string();
+        assert_eq!(text.len(), 64);
+        assert_eq!(CacheKey::from_hex(&text), Some(key));
+        assert_eq!(CacheKey::from_hex(&text[..63]), None);
+        assert_eq!(CacheKey::from_hex(&"g".repeat(64)), None);
+    }
+}

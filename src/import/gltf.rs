@@ -12,6 +12,17 @@ use gltf::mesh::Mode;
 use super::{ImportError, RawMesh};
 
 pub fn read_gltf(path: &Path) -> Result<RawMesh, ImportError> {
+    // The gltf crate indexes arrays with values from the file in places (its validator
+    // included) and panics on a hostile one; found by fuzzing (fuzz/regressions/gltf, glb).
+    super::guard::catch_panics(|| read_document(path)).unwrap_or_else(|panic| {
+        Err(ImportError::Gltf {
+            path: path.to_path_buf(),
+            message: format!("the file is damaged (the glTF reader failed: {panic})"),
+        })
+    })
+}
+
+fn read_document(path: &Path) -> Result<RawMesh, ImportError> {
     let err = |message: String| ImportError::Gltf {
         path: path.to_path_buf(),
         message,
