@@ -31,6 +31,15 @@ pub mod tonemap;
 pub mod viewer;
 pub mod watch;
 
+/// Whether process `pid` (another one) has exited: `Some` only where the OS lists processes under
+/// `/proc`. For removing the temporary files of writers that were killed mid-write.
+pub fn process_has_exited(pid: u32) -> Option<bool> {
+    if !std::path::Path::new("/proc/self").exists() {
+        return None;
+    }
+    Some(pid != std::process::id() && !std::path::Path::new(&format!("/proc/{pid}")).exists())
+}
+
 /// Peak resident memory of this process in bytes (Linux `VmHWM`), if the OS reports it.
 pub fn peak_memory_bytes() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;

@@ -92,9 +92,6 @@ pub fn write_files(files: &[(&Path, &[u8])]) -> Result<(), OutputError> {
 /// Removes `.NAME.PID.tmp` files a killed writer of `NAME` left (its process is gone). Only
 /// where the OS lists processes under `/proc`; elsewhere they stay (hidden, harmless).
 fn remove_stale_temporaries(dir: &Path, name: &str) {
-    if !Path::new("/proc/self").exists() {
-        return;
-    }
     let prefix = format!(".{name}.");
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
@@ -106,24 +103,29 @@ fn remove_stale_temporaries(dir: &Path, name: &str) {
             .and_then(|rest| rest.strip_suffix(".tmp"))
             .and_then(|pid| pid.parse::<u32>().ok());
         if let Some(pid) = pid {
-            if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            if crate::process_has_exited(pid) == Some(true) {
                 let _ = std::fs::remove_file(entry.path());
             }
         }
     }
 }
 
-/// Linear RGB float32 OpenEXR (ZIP-compressed scanlines), in memory. Refuses an image with a
-/// non-finite pixel: Inf or NaN in a file is silent wrong output for every tool that reads it.
-pub fn encode_exr(path: &Path, image: &HdrImage) -> Result<Vec<u8>, OutputError> {
-    use exr::prelude::*;
-    let count = image.pixels.iter().filter(|p| !p.is_finite()).count();
-    if count > 0 {
-        return Err(OutputError::NotFinite {
+/// Inf or NaN in a file is silent wrong output for every tool that reads it.
+fn refuse_non_finite(path: &Path, image: &HdrImage) -> Result<(), OutputError> {
+    match image.pixels.iter().filter(|p| !p.is_finite()).count() {
+        0 => Ok(()),
+        count => Err(OutputError::NotFinite {
             path: path.to_path_buf(),
             count,
-        });
+        }),
     }
+}
+
+/// Linear RGB float32 OpenEXR (ZIP-compressed scanlines), in memory; refuses an image with a
+/// non-finite pixel.
+pub fn encode_exr(path: &Path, image: &HdrImage) -> Result<Vec<u8>, OutputError> {
+    use exr::prelude::*;
+    refuse_non_finite(path, image)?;
     let channels = SpecificChannels::rgb(|p: Vec2<usize>| {
         let c = image.at(p.x(), p.y());
         (c.x, c.y, c.z)
@@ -145,13 +147,7 @@ pub fn encode_exr(path: &Path, image: &HdrImage) -> Result<Vec<u8>, OutputError>
 
 /// 8-bit sRGB PNG of display values in `[0, 1]` (already tone-mapped), in memory.
 pub fn encode_png(path: &Path, display: &HdrImage) -> Result<Vec<u8>, OutputError> {
-    let count = display.pixels.iter().filter(|p| !p.is_finite()).count();
-    if count > 0 {
-        return Err(OutputError::NotFinite {
-            path: path.to_path_buf(),
-            count,
-        });
-    }
+    refuse_non_finite(path, display)?;
     let rgb: Vec<u8> = display
         .pixels
         .iter()

@@ -383,9 +383,6 @@ impl Cache {
     /// were never renamed into place, so nothing refers to them. Only where the OS lists
     /// processes under `/proc`; elsewhere `cache gc` and `cache clean` remove them.
     fn remove_dead_writers_parts(&self) {
-        if !Path::new("/proc/self").exists() {
-            return;
-        }
         let Ok(entries) = std::fs::read_dir(self.dir.join("tmp")) else {
             return;
         };
@@ -396,7 +393,7 @@ impl Cache {
                 .and_then(|rest| rest.rsplit('.').nth(1))
                 .and_then(|pid| pid.parse::<u32>().ok());
             if let Some(pid) = pid {
-                if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+                if crate::process_has_exited(pid) == Some(true) {
                     let _ = std::fs::remove_file(entry.path());
                 }
             }

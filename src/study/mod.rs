@@ -160,27 +160,16 @@ struct MeasuredRecord {
     flip_selective: f64,
 }
 
-/// A [`Row`] as CSV columns. (csv cannot serialise a flattened struct: the measured columns
-/// are repeated here.)
+/// A [`Row`]'s point columns (the first six of [`CSV_HEADER`]); a row is written as this and its
+/// [`MeasuredRecord`] side by side.
 #[derive(serde::Serialize)]
-struct RowRecord<'a> {
+struct PointRecord<'a> {
     scene: &'a str,
     grid: String,
     samples: u64,
     storage: String,
     partial: String,
     overlap: String,
-    grid_mib: f64,
-    bake_s: Option<f64>,
-    cpu_frame_ms: f64,
-    gpu_frame_ms: Option<f64>,
-    nrmse_hdr: f64,
-    nrmse_global: f64,
-    flip_global: f64,
-    nrmse_local: f64,
-    flip_local: f64,
-    nrmse_selective: f64,
-    flip_selective: f64,
 }
 
 impl Measured {
@@ -233,39 +222,27 @@ impl Measured {
 }
 
 impl Row {
-    fn record(&self) -> RowRecord<'_> {
+    fn point_record(&self) -> PointRecord<'_> {
         let p = &self.point;
-        let m = self.measured.record();
-        RowRecord {
+        PointRecord {
             scene: &self.scene,
             grid: p.grid.to_string(),
             samples: p.grid.samples(),
             storage: format!("{:?}", p.storage),
             partial: format!("{:?}", p.partial),
             overlap: format!("{:?}", p.overlap),
-            grid_mib: m.grid_mib,
-            bake_s: m.bake_s,
-            cpu_frame_ms: m.cpu_frame_ms,
-            gpu_frame_ms: m.gpu_frame_ms,
-            nrmse_hdr: m.nrmse_hdr,
-            nrmse_global: m.nrmse_global,
-            flip_global: m.flip_global,
-            nrmse_local: m.nrmse_local,
-            flip_local: m.flip_local,
-            nrmse_selective: m.nrmse_selective,
-            flip_selective: m.flip_selective,
         }
     }
 }
 
 /// The whole table, header first (a scene name with a comma or quote is quoted).
 pub fn to_csv(rows: &[Row]) -> String {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    if rows.is_empty() {
-        w.write_record(CSV_HEADER.split(',')).expect("in memory");
-    }
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    w.write_record(CSV_HEADER.split(',')).expect("in memory");
     for r in rows {
-        w.serialize(r.record())
+        w.serialize((r.point_record(), r.measured.record()))
             .expect("numbers and names serialise");
     }
     String::from_utf8(w.into_inner().expect("in memory")).expect("UTF-8 in, UTF-8 out")
