@@ -7,6 +7,7 @@ const PI: f32 = 3.14159265358979;
 const TAU: f32 = 6.28318530717959;
 const FLAG_TWO_SIDED: u32 = 1u;
 const FLAG_SELF_SHADOWED: u32 = 2u;
+const FLAG_ALBEDO_OVERRIDE: u32 = 4u;
 
 struct Frame {
     origin: vec3f,
@@ -38,6 +39,7 @@ struct Instance {
     model: array<vec4f, 3>,
     normal_matrix: array<vec4f, 3>,
     rotation: array<vec4f, 3>,
+    // The scene's albedo override (with FLAG_ALBEDO_OVERRIDE), else unused.
     albedo: vec3f,
     flags: u32,
     // First vec4 of this instance's self-shadow FIVs (3 per vertex) and the mesh's first vertex.

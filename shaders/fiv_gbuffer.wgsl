@@ -3,7 +3,10 @@
 //          1 = the shading normal turned towards the viewer, w = 1 if the surface reflects
 //              (0 for the back of a one-sided surface, which is black, as on the CPU);
 //          2 = the unshadowed irradiance: E(N) from the irradiance cube map, or for a
-//              self-shadowing instance max(0, (FIV_tot − FIV_self)·N).
+//              self-shadowing instance max(0, (FIV_tot − FIV_self)·N);
+//          3 = the albedo (shading::material::surface_albedo): the instance's override, or
+//              base colour × vertex colour × texture, the texture's level of detail from the
+//              UV footprint of one pixel, as the CPU twin computes it from ray differentials.
 // Depth is reversed and infinite (near / z), so precision follows the camera's distance.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -11,9 +14,20 @@
 @group(0) @binding(2) var<storage, read> self_fivs: array<vec4f>;
 @group(0) @binding(3) var<storage, read> irradiance: array<vec4f>;
 
+// One material (layout::MaterialRecord); group 1 changes between draws.
+struct Material {
+    base_color: vec3f,
+    textured: u32,
+}
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var material_texture: texture_2d<f32>;
+@group(1) @binding(2) var material_sampler: sampler;
+
 struct VertexIn {
     @location(0) position: vec3f,
     @location(1) normal: vec3f,
+    @location(2) uv: vec2f,
+    @location(3) color: vec3f,
 }
 
 struct VertexOut {
@@ -24,6 +38,8 @@ struct VertexOut {
     @location(3) self_g: vec3f,
     @location(4) self_b: vec3f,
     @location(5) @interpolate(flat) instance: u32,
+    @location(6) uv: vec2f,
+    @location(7) color: vec3f,
 }
 
 @vertex
@@ -51,6 +67,8 @@ fn vs_main(v: VertexIn, @builtin(vertex_index) vertex: u32, @builtin(instance_in
         out.self_b = self_fivs[base + 2u].xyz;
     }
     out.instance = instance;
+    out.uv = v.uv;
+    out.color = v.color;
     return out;
 }
 
@@ -78,10 +96,14 @@ struct GBuffer {
     @location(0) position: vec4f,
     @location(1) normal: vec4f,
     @location(2) base: vec4f,
+    @location(3) albedo: vec4f,
 }
 
 @fragment
 fn fs_main(in: VertexOut) -> GBuffer {
+    // Derivatives first, in uniform control flow: the UV footprint of one pixel.
+    let duv_dx = dpdxFine(in.uv);
+    let duv_dy = dpdyFine(in.uv);
     let inst = instances[in.instance];
     let dir = normalize(in.world - frame.origin);
     // SurfaceHit::facing_normal (a zero-length interpolated normal cannot occur for the
@@ -112,5 +134,15 @@ fn fs_main(in: VertexOut) -> GBuffer {
     out.position = vec4f(in.world, f32(in.instance + 1u));
     out.normal = vec4f(n, reflects);
     out.base = vec4f(base, 0.0);
+    var albedo = inst.albedo;
+    if (inst.flags & FLAG_ALBEDO_OVERRIDE) == 0u {
+        albedo = material.base_color * in.color;
+        if material.textured != 0u {
+            let size = vec2f(textureDimensions(material_texture, 0));
+            let lod = log2(max(length(duv_dx * size), length(duv_dy * size)));
+            albedo *= textureSampleLevel(material_texture, material_sampler, in.uv, lod).rgb;
+        }
+    }
+    out.albedo = vec4f(clamp(albedo, vec3f(0.0), vec3f(1.0)), 0.0);
     return out;
 }

@@ -15,6 +15,7 @@
 @group(0) @binding(8) var gbuffer_normal: texture_2d<f32>;
 @group(0) @binding(9) var gbuffer_base: texture_2d<f32>;
 @group(0) @binding(10) var image: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(11) var gbuffer_albedo: texture_2d<f32>;
 
 const TILE: u32 = 8u;
 const TILE_PIXELS: u32 = 64u;
@@ -288,6 +289,6 @@ fn cs_main(
         occluded = min(max(combined, largest), max(base, largest));
     }
     let irradiance = max(base - occluded, vec3f(0.0));
-    let albedo = instances[instance].albedo;
+    let albedo = textureLoad(gbuffer_albedo, pix, 0).xyz;
     textureStore(image, pix, vec4f(albedo * irradiance / PI, 1.0));
 }

@@ -80,11 +80,34 @@ pub struct ImportedScene {
 /// Imports every file a resolved scene references.
 pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
     let mut warnings = scene.warnings.clone();
-    let meshes: Vec<Arc<Mesh>> = scene
-        .meshes
-        .iter()
-        .map(|p| read_mesh(p).map(Arc::new))
-        .collect::<Result<_, _>>()?;
+    let mut meshes: Vec<Arc<Mesh>> = Vec::with_capacity(scene.meshes.len());
+    // Textures the meshes name are reported together, as the scene's own missing files are.
+    let mut missing = Vec::new();
+    for (k, path) in scene.meshes.iter().enumerate() {
+        match read_mesh(path) {
+            Ok(mesh) => meshes.push(Arc::new(mesh)),
+            Err(ImportError::MissingFiles { files, .. }) => {
+                let (line, col) = scene.mesh_locations[k];
+                missing.extend(files.into_iter().map(|(written, resolved)| {
+                    crate::scene::MissingFile {
+                        field: format!("texture of {} ({})", scene.mesh_fields[k], path.display()),
+                        written,
+                        resolved,
+                        line,
+                        col,
+                    }
+                }));
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+    if !missing.is_empty() {
+        return Err(SceneError::MissingFiles {
+            path: scene.path.clone(),
+            files: missing,
+        }
+        .into());
+    }
     for (mesh, path) in meshes.iter().zip(&scene.meshes) {
         for w in &mesh.stats.warnings {
             warnings.push(format!("{}: {w}", path.display()));

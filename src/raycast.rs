@@ -20,7 +20,9 @@ pub struct Instance {
     pub name: String,
     pub mesh: Arc<Mesh>,
     pub transform: Affine3A,
-    pub albedo: Vec3,
+    /// The scene's albedo override; `None` shades with the mesh's materials
+    /// ([`crate::shading::material::surface_albedo`]).
+    pub albedo: Option<Vec3>,
     pub two_sided: bool,
     pub casts_shadows: bool,
     pub self_shadows: bool,

@@ -305,6 +305,25 @@ fn shipped_scenes_match_the_cpu() {
             },
             0.005,
         ),
+        // Textured (glTF base-colour textures, mip-mapped): the albedo lookups must agree too.
+        // Measured GPU vs CPU 3.0e-4 and 3.7e-4; against ground truth 0.031 and 0.026, the FIV
+        // model's own error on these assets (the box's contact band, the sunset's sun).
+        (
+            "materials/box_textured",
+            SizeOverride {
+                width: Some(128),
+                height: None,
+            },
+            0.045,
+        ),
+        (
+            "materials/duck",
+            SizeOverride {
+                width: Some(128),
+                height: None,
+            },
+            0.04,
+        ),
     ] {
         let (p, assets) = prepared(&scenes().join(format!("{name}.ron")), cache.path());
         let f = frames(&ctx, &p, &assets, size);

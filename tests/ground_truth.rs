@@ -30,7 +30,7 @@ fn instance(mesh: &Arc<Mesh>, transform: Affine3A) -> Instance {
         name: "test".into(),
         mesh: mesh.clone(),
         transform,
-        albedo: Vec3::ONE,
+        albedo: Some(Vec3::ONE),
         two_sided: false,
         casts_shadows: true,
         self_shadows: true,
@@ -225,7 +225,7 @@ fn back_faces_are_black_unless_two_sided() {
     let plane = |two_sided| {
         let mut i = instance(&mesh("plane.obj"), Affine3A::from_scale(Vec3::splat(100.0)));
         i.two_sided = two_sided;
-        i.albedo = Vec3::new(0.5, 0.25, 1.0);
+        i.albedo = Some(Vec3::new(0.5, 0.25, 1.0));
         RayScene::new(vec![i])
     };
     let env = uniform_env(32);

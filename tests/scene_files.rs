@@ -55,7 +55,7 @@ fn minimal_scene_gets_defaults() {
     let e = &s.desc.environment;
     assert_eq!((e.intensity, e.rotation_y, e.cube_size), (1.0, 0.0, 32));
     let o = &s.objects[0];
-    assert_eq!(o.albedo, glam::Vec3::splat(0.8));
+    assert_eq!(o.albedo, None, "absent: the mesh's own materials");
     assert!(!o.two_sided && o.casts_shadows && o.self_shadows);
     assert_eq!(o.transform, glam::Affine3A::IDENTITY);
     assert_eq!(s.desc.fiv.grid, GridChoice::Fixed(GridSize::DEFAULT));

@@ -17,7 +17,7 @@ use crate::scene::{GridChoice, GridSize, ResolvedScene};
 impl AssetCache {
     /// Everything `scene` needs, deduplicated across instances: the environment products first,
     /// then grids and self-shadow FIVs, and what was left out because no receiver needs it (see
-    /// [`needs`]). `meshes` are its imported meshes (their source files are inputs of the grids).
+    /// [`needs`]). `meshes` are its imported meshes (their geometry is an input of the grids).
     pub fn plan(&self, scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Result<Plan, CacheError> {
         let env_hash = self.hash(&scene.environment)?;
         let env_settings = Self::env_settings(scene);
@@ -51,15 +51,12 @@ impl AssetCache {
                     continue;
                 }
                 seen.push(tag);
-                let mut inputs = vec![("env".to_string(), env_hash)];
-                for (n, file) in meshes[o.mesh].source_files.iter().enumerate() {
-                    let role = if n == 0 {
-                        "mesh".to_string()
-                    } else {
-                        format!("mesh sidecar {n}")
-                    };
-                    inputs.push((role, self.hash(file)?));
-                }
+                // The imported surfaces, not the files: a texture, a colour or a .mtl edit
+                // changes no bake.
+                let inputs = vec![
+                    ("env".to_string(), env_hash),
+                    ("mesh geometry".to_string(), meshes[o.mesh].geometry_hash()),
+                ];
                 let identity = format!(
                     "{kind} mesh={} env={} shape={:?}{frame_text}",
                     scene.meshes[o.mesh].display(),

@@ -122,7 +122,7 @@ impl Occluder {
             name: "occluder".into(),
             mesh,
             transform,
-            albedo: Vec3::ONE,
+            albedo: Some(Vec3::ONE),
             two_sided: false,
             casts_shadows: true,
             self_shadows: true,

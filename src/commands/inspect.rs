@@ -59,6 +59,35 @@ pub(crate) fn inspect(file: &Path) -> Result<()> {
             fiv::peak_memory_bytes()
                 .map_or("unknown".to_string(), |b| format!("{:.1} MiB", b as f64 / (1024.0 * 1024.0))),
         );
+        for (k, m) in mesh.materials.iter().enumerate() {
+            let triangles = mesh
+                .triangle_materials
+                .iter()
+                .filter(|&&t| t as usize == k)
+                .count();
+            let texture = m.texture.map_or(String::new(), |b| {
+                let t = &mesh.textures[b.texture];
+                format!(
+                    ", texture {} ({}x{}, {} mip levels, {:?})",
+                    t.name,
+                    t.width(),
+                    t.height(),
+                    t.levels.len(),
+                    b.sampler
+                )
+            });
+            println!(
+                "  {}: base colour {:.3?}{texture}, {triangles} triangles",
+                m.name,
+                m.base_color.to_array()
+            );
+        }
+        if !mesh.colors.is_empty() {
+            println!("  vertex colours");
+        }
+        if let Some(summary) = &mesh.stats.materials {
+            println!("  {summary}");
+        }
         for w in &mesh.stats.warnings {
             println!("  warning: {w}");
         }

@@ -1,14 +1,16 @@
 //! glTF 2.0 (`.gltf` with external or data-URI buffers, and `.glb`) through the `gltf` crate.
 //!
 //! Every triangle primitive of every mesh node of the default scene (or of every scene when none
-//! is marked default) is flattened into one mesh with its node's world transform applied.
-//! Images are never decoded: only geometry is used.
+//! is marked default) is flattened into one mesh with its node's world transform applied. Each
+//! primitive keeps its material's diffuse inputs: `baseColorFactor`, `baseColorTexture` (its
+//! sampler, `texCoord` set and `KHR_texture_transform`, applied to the UVs here) and `COLOR_0`.
 
 use std::path::{Path, PathBuf};
 
-use glam::{Mat3, Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3};
 use gltf::mesh::Mode;
 
+use super::material::{self, Filter, Material, Sampler, TextureBinding, Wrap};
 use super::{ImportError, RawMesh};
 
 pub fn read_gltf(path: &Path) -> Result<RawMesh, ImportError> {
@@ -50,6 +52,7 @@ fn read_document(path: &Path) -> Result<RawMesh, ImportError> {
         ..Default::default()
     };
     raw.source_files.extend(external_files(&document, base));
+    let materials = read_materials(&document, &buffers, base, &mut raw).map_err(err)?;
 
     let roots: Vec<gltf::Node> = match document.default_scene() {
         Some(scene) => scene.nodes().collect(),
@@ -66,7 +69,7 @@ fn read_document(path: &Path) -> Result<RawMesh, ImportError> {
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         if let Some(mesh) = node.mesh() {
             for primitive in mesh.primitives() {
-                append_primitive(&mut raw, &buffers, &node, &primitive, world).map_err(|m| {
+                append_primitive(&mut raw, &buffers, &materials, &node, &primitive, world).map_err(|m| {
                     err(format!("node {} mesh {}: {m}", node.index(), mesh.index()))
                 })?;
             }
@@ -79,6 +82,7 @@ fn read_document(path: &Path) -> Result<RawMesh, ImportError> {
 fn append_primitive(
     raw: &mut RawMesh,
     buffers: &[gltf::buffer::Data],
+    materials: &[MaterialUse],
     node: &gltf::Node,
     primitive: &gltf::Primitive,
     world: Mat4,
@@ -124,6 +128,32 @@ fn append_primitive(
         raw.normals_incomplete = true;
     }
     let count = positions.len() as u32;
+    // The glTF default material (no `material`) is the mesh default: the last entry.
+    let use_ = match primitive.material().index() {
+        Some(i) => &materials[i],
+        None => materials.last().ok_or("no default material")?,
+    };
+    if let Some(set) = use_.tex_coord {
+        match reader.read_tex_coords(set) {
+            Some(uvs) => {
+                let m = use_.uv_transform;
+                raw.push_uvs(
+                    base as usize,
+                    uvs.into_f32().map(|t| (m * Vec2::from(t).extend(1.0)).truncate()),
+                );
+            }
+            None => raw.warnings.push(format!(
+                "node {}: material {} is textured but the primitive has no TEXCOORD_{set}: \
+                 its texture is sampled at (0, 0)",
+                node.index(),
+                use_.index
+            )),
+        }
+    }
+    if let Some(colors) = reader.read_colors(0) {
+        raw.push_colors(base as usize, colors.into_rgb_f32().map(Vec3::from));
+    }
+    let first_triangle = raw.indices.len() / 3;
     let indices: Vec<u32> = match reader.read_indices() {
         Some(ix) => ix.into_u32().collect(),
         None => (0..count).collect(),
@@ -141,7 +171,235 @@ fn append_primitive(
             raw.indices.extend([base + a, base + b, base + c]);
         }
     }
+    raw.assign_material(first_triangle, use_.index as u32);
     Ok(())
+}
+
+/// A glTF material as its primitives use it: its index in [`RawMesh::materials`], and the UV
+/// set and transform its base-colour texture reads (`None`: untextured).
+struct MaterialUse {
+    index: usize,
+    tex_coord: Option<u32>,
+    /// `KHR_texture_transform` as a 3×3 matrix on `(u, v, 1)`.
+    uv_transform: Mat3,
+}
+
+/// Every material of the document, in order, then the default one (for primitives without a
+/// material); decodes each base-colour image once.
+fn read_materials(
+    document: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+    base: &Path,
+    raw: &mut RawMesh,
+) -> Result<Vec<MaterialUse>, String> {
+    let mut textures: Vec<Option<Option<usize>>> = vec![None; document.images().len()];
+    let mut uses = Vec::new();
+    for m in document.materials() {
+        let index = raw.materials.len();
+        let name = match m.name() {
+            Some(n) => format!("material {index} \"{n}\""),
+            None => format!("material {index}"),
+        };
+        let pbr = m.pbr_metallic_roughness();
+        let [r, g, b, _] = pbr.base_color_factor();
+        let mut material = Material {
+            name,
+            base_color: Vec3::new(r, g, b),
+            texture: None,
+        };
+        raw.material_report.use_input("baseColorFactor");
+        let mut tex_coord = None;
+        let mut uv_transform = Mat3::IDENTITY;
+        if let Some(info) = pbr.base_color_texture() {
+            let image = info.texture().source();
+            let slot = textures
+                .get_mut(image.index())
+                .ok_or_else(|| format!("texture {} names a missing image", info.texture().index()))?;
+            let decoded = match slot {
+                Some(t) => *t,
+                None => {
+                    let t = read_image(&image, buffers, base, raw)?;
+                    *slot = Some(t);
+                    t
+                }
+            };
+            match decoded {
+                Some(texture) => {
+                    raw.material_report.use_input("baseColorTexture");
+                    material.texture = Some(TextureBinding {
+                        texture,
+                        sampler: sampler(&info.texture().sampler()),
+                    });
+                    tex_coord = Some(info.tex_coord());
+                    if let Some(t) = info.texture_transform() {
+                        raw.material_report.use_input("KHR_texture_transform");
+                        tex_coord = Some(t.tex_coord().unwrap_or(info.tex_coord()));
+                        uv_transform = texture_transform(t.offset(), t.rotation(), t.scale());
+                    }
+                }
+                // Unreadable: said once by read_image; the surface is the default grey.
+                None => material.base_color = material::DEFAULT_ALBEDO,
+            }
+        }
+        if pbr.metallic_factor() > 0.0 || pbr.metallic_roughness_texture().is_some() {
+            raw.material_report.ignore("metallic/roughness");
+        }
+        if m.normal_texture().is_some() {
+            raw.material_report.ignore("normalTexture");
+        }
+        if m.occlusion_texture().is_some() {
+            raw.material_report.ignore("occlusionTexture");
+        }
+        if m.emissive_factor() != [0.0; 3] || m.emissive_texture().is_some() {
+            raw.material_report.ignore("emissive");
+        }
+        if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
+            raw.material_report.ignore("alphaMode (surfaces are opaque)");
+        }
+        raw.materials.push(material);
+        uses.push(MaterialUse {
+            index,
+            tex_coord,
+            uv_transform,
+        });
+    }
+    raw.materials.push(Material::default_grey());
+    uses.push(MaterialUse {
+        index: raw.materials.len() - 1,
+        tex_coord: None,
+        uv_transform: Mat3::IDENTITY,
+    });
+    if document.meshes().any(|mesh| {
+        mesh.primitives()
+            .any(|p| p.get(&gltf::Semantic::Colors(0)).is_some())
+    }) {
+        raw.material_report.use_input("COLOR_0");
+    }
+    Ok(uses)
+}
+
+/// `KHR_texture_transform`'s `T · R · S` (the rotation turns the UVs counter-clockwise).
+fn texture_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> Mat3 {
+    let (s, c) = rotation.sin_cos();
+    let t = Mat3::from_cols(
+        Vec3::X,
+        Vec3::Y,
+        Vec3::new(offset[0], offset[1], 1.0),
+    );
+    // Column-major: the spec's rows (c, s, 0) and (−s, c, 0).
+    let r = Mat3::from_cols(Vec3::new(c, -s, 0.0), Vec3::new(s, c, 0.0), Vec3::Z);
+    t * r * Mat3::from_diagonal(Vec3::new(scale[0], scale[1], 1.0))
+}
+
+fn sampler(s: &gltf::texture::Sampler) -> Sampler {
+    use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+    let wrap = |w| match w {
+        WrappingMode::Repeat => Wrap::Repeat,
+        WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+    };
+    let default = Sampler::default();
+    let (minify, mipmaps) = match s.min_filter() {
+        None => (default.minify, default.mipmaps),
+        Some(MinFilter::Nearest) => (Filter::Nearest, None),
+        Some(MinFilter::Linear) => (Filter::Linear, None),
+        Some(MinFilter::NearestMipmapNearest) => (Filter::Nearest, Some(Filter::Nearest)),
+        Some(MinFilter::LinearMipmapNearest) => (Filter::Linear, Some(Filter::Nearest)),
+        Some(MinFilter::NearestMipmapLinear) => (Filter::Nearest, Some(Filter::Linear)),
+        Some(MinFilter::LinearMipmapLinear) => (Filter::Linear, Some(Filter::Linear)),
+    };
+    Sampler {
+        wrap: [wrap(s.wrap_s()), wrap(s.wrap_t())],
+        magnify: match s.mag_filter() {
+            Some(MagFilter::Nearest) => Filter::Nearest,
+            _ => Filter::Linear,
+        },
+        minify,
+        mipmaps,
+    }
+}
+
+/// Decodes image `image` into `raw.textures`: its index, or `None` (with a warning) when it
+/// cannot be read; a missing file is recorded in `raw.missing_files` instead.
+fn read_image(
+    image: &gltf::Image,
+    buffers: &[gltf::buffer::Data],
+    base: &Path,
+    raw: &mut RawMesh,
+) -> Result<Option<usize>, String> {
+    let what = format!("image {}", image.index());
+    let decoded = match image.source() {
+        gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {
+            gltf::image::Data::from_source(image.source(), Some(base), buffers)
+                .map_err(|e| e.to_string())
+                .and_then(|d| from_gltf_pixels(what.clone(), d))
+        }
+        gltf::image::Source::Uri { uri, .. } => {
+            let file = base.join(percent_decode(uri));
+            match std::fs::read(&file) {
+                Ok(bytes) => material::decode_texture(file.display().to_string(), &bytes),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                    raw.missing_files.push((uri.to_string(), file));
+                    return Ok(None);
+                }
+                Err(e) => Err(format!("{}: {e}", file.display())),
+            }
+        }
+        gltf::image::Source::View { view, .. } => {
+            let data = buffers.get(view.buffer().index()).map_or(&[][..], |d| &d.0[..]);
+            match data.get(view.offset()..view.offset().saturating_add(view.length())) {
+                Some(bytes) => material::decode_texture(what.clone(), bytes),
+                None => Err(format!(
+                    "bufferView {} lies outside its buffer",
+                    view.index()
+                )),
+            }
+        }
+    };
+    match decoded {
+        Ok(t) => {
+            raw.textures.push(t);
+            Ok(Some(raw.textures.len() - 1))
+        }
+        Err(e) => {
+            raw.warnings.push(format!(
+                "{what} cannot be used as a texture ({e}): its surfaces are grey (0.8)"
+            ));
+            Ok(None)
+        }
+    }
+}
+
+/// The gltf crate's decoded pixels (data URIs) as sRGB RGBA8.
+fn from_gltf_pixels(name: String, d: gltf::image::Data) -> Result<material::Texture, String> {
+    use gltf::image::Format;
+    material::check_size(d.width, d.height)?;
+    let p = &d.pixels;
+    let wide = |i: usize| (u16::from_ne_bytes([p[i], p[i + 1]]) >> 8) as u8;
+    let float = |i: usize| {
+        material::linear_to_srgb(f32::from_ne_bytes([p[i], p[i + 1], p[i + 2], p[i + 3]]))
+    };
+    let n = d.width as usize * d.height as usize;
+    let texels: Vec<[u8; 4]> = match d.format {
+        Format::R8 => p.iter().take(n).map(|&g| [g, g, g, 255]).collect(),
+        Format::R8G8 => p.chunks_exact(2).map(|c| [c[0], c[0], c[0], c[1]]).collect(),
+        Format::R8G8B8 => p.chunks_exact(3).map(|c| [c[0], c[1], c[2], 255]).collect(),
+        Format::R8G8B8A8 => p.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
+        Format::R16 => (0..n).map(|i| [wide(2 * i); 3]).map(|[r, g, b]| [r, g, b, 255]).collect(),
+        Format::R16G16 => (0..n).map(|i| { let g = wide(4 * i); [g, g, g, wide(4 * i + 2)] }).collect(),
+        Format::R16G16B16 => (0..n).map(|i| [wide(6 * i), wide(6 * i + 2), wide(6 * i + 4), 255]).collect(),
+        Format::R16G16B16A16 => (0..n)
+            .map(|i| [wide(8 * i), wide(8 * i + 2), wide(8 * i + 4), wide(8 * i + 6)])
+            .collect(),
+        Format::R32G32B32FLOAT => (0..n).map(|i| [float(12 * i), float(12 * i + 4), float(12 * i + 8), 255]).collect(),
+        Format::R32G32B32A32FLOAT => (0..n)
+            .map(|i| [float(16 * i), float(16 * i + 4), float(16 * i + 8), 255])
+            .collect(),
+    };
+    if texels.len() != n {
+        return Err("the decoded image is shorter than its size".into());
+    }
+    Ok(material::Texture::from_srgb8(name, d.width, d.height, texels))
 }
 
 /// That an accessor's elements lie inside its bufferView, and the view inside its buffer: the

@@ -5,8 +5,9 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
+use super::material::{Material, MaterialReport, Texture};
 use super::ImportError;
 
 /// The largest coordinate magnitude accepted, in a file and in the placed scene: squared
@@ -21,8 +22,21 @@ pub struct Mesh {
     /// Unit vertex normals: the file's, or area-weighted smooth normals where it has none.
     pub normals: Vec<Vec3>,
     pub triangles: Vec<[u32; 3]>,
+    /// Texture coordinates, one per vertex (glTF's convention: v = 0 is the image's top row), or
+    /// empty when no material is textured.
+    pub uvs: Vec<Vec2>,
+    /// Linear vertex colours, one per vertex, or empty (white).
+    pub colors: Vec<Vec3>,
+    /// Per triangle, its index into `materials`; triangles are sorted by it, so each material
+    /// is one contiguous run (one GPU draw).
+    pub triangle_materials: Vec<u32>,
+    /// At least one ([`Material::default_grey`] when the file has none).
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
     pub stats: MeshStats,
-    /// Every file read to build the mesh (a glTF's `.bin` buffers included), for content hashing.
+    /// Every file read to build the mesh (a glTF's `.bin` buffers, textures and `.mtl` files
+    /// included): what a watch follows and what images depend on. Bakes depend on the geometry
+    /// only ([`Mesh::geometry_hash`]).
     pub source_files: Vec<PathBuf>,
 }
 
@@ -36,8 +50,10 @@ pub struct MeshStats {
     pub unreferenced_vertices: usize,
     /// Vertices whose normal was computed (absent, zero or non-finite in the file).
     pub normals_computed: usize,
-    /// Non-fatal remarks (skipped primitives and the like).
+    /// Non-fatal remarks (skipped primitives, ignored material inputs and the like).
     pub warnings: Vec<String>,
+    /// Which material inputs were used and which left out, once per mesh.
+    pub materials: Option<String>,
 }
 
 /// Raw mesh data as a format reader hands it over, before validation.
@@ -53,6 +69,38 @@ pub struct RawMesh {
     pub unreferenced_vertices: usize,
     pub warnings: Vec<String>,
     pub source_files: Vec<PathBuf>,
+    /// Either empty or one per position (a reader pads vertices of untextured parts with 0).
+    pub uvs: Vec<Vec2>,
+    /// Either empty or one per position (padded with white).
+    pub colors: Vec<Vec3>,
+    /// Either empty (all material 0) or one per triangle of `indices`.
+    pub triangle_materials: Vec<u32>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub material_report: MaterialReport,
+    /// Files the mesh names (textures) that do not exist: `(as written, resolved)`.
+    pub missing_files: Vec<(String, PathBuf)>,
+}
+
+impl RawMesh {
+    /// Appends texture coordinates for the vertices from `first` on, padding earlier vertices.
+    pub fn push_uvs(&mut self, first: usize, uvs: impl IntoIterator<Item = Vec2>) {
+        self.uvs.resize(first, Vec2::ZERO);
+        self.uvs.extend(uvs);
+    }
+
+    /// Appends vertex colours for the vertices from `first` on, padding earlier vertices.
+    pub fn push_colors(&mut self, first: usize, colors: impl IntoIterator<Item = Vec3>) {
+        self.colors.resize(first, Vec3::ONE);
+        self.colors.extend(colors);
+    }
+
+    /// Gives the triangles appended since `first_triangle` material `material`.
+    pub fn assign_material(&mut self, first_triangle: usize, material: u32) {
+        let total = self.indices.len() / 3;
+        self.triangle_materials.resize(first_triangle, 0);
+        self.triangle_materials.resize(total, material);
+    }
 }
 
 impl Mesh {
@@ -62,6 +110,12 @@ impl Mesh {
             path: path.to_path_buf(),
             problem,
         };
+        if !raw.missing_files.is_empty() {
+            return Err(ImportError::MissingFiles {
+                path: path.to_path_buf(),
+                files: raw.missing_files,
+            });
+        }
         if let Some((i, p)) = raw
             .positions
             .iter()
@@ -102,11 +156,23 @@ impl Mesh {
                 i / 3
             )));
         }
+        let material_count = raw.materials.len().max(1);
+        if let Some((t, &m)) = raw
+            .triangle_materials
+            .iter()
+            .enumerate()
+            .find(|(_, &m)| m as usize >= material_count)
+        {
+            return Err(invalid(format!(
+                "triangle {t} uses material {m}, but the mesh has {material_count}"
+            )));
+        }
         let mut triangles = Vec::with_capacity(raw.indices.len() / 3);
+        let mut materials_of = Vec::with_capacity(raw.indices.len() / 3);
         let mut degenerate = 0;
         let mut duplicates = 0;
         let mut seen = std::collections::HashSet::with_capacity(raw.indices.len() / 3);
-        for t in raw.indices.chunks_exact(3) {
+        for (k, t) in raw.indices.chunks_exact(3).enumerate() {
             let tri = [t[0], t[1], t[2]];
             if triangle_area2(&raw.positions, tri) <= 0.0 {
                 degenerate += 1;
@@ -116,7 +182,15 @@ impl Mesh {
                 duplicates += 1;
             } else {
                 triangles.push(tri);
+                materials_of.push(raw.triangle_materials.get(k).copied().unwrap_or(0));
             }
+        }
+        // One contiguous run per material; stable, so a one-material mesh keeps its order.
+        if materials_of.windows(2).any(|w| w[0] > w[1]) {
+            let mut order: Vec<usize> = (0..triangles.len()).collect();
+            order.sort_by_key(|&k| materials_of[k]);
+            triangles = order.iter().map(|&k| triangles[k]).collect();
+            materials_of = order.iter().map(|&k| materials_of[k]).collect();
         }
         if triangles.is_empty() {
             return Err(invalid(if degenerate > 0 {
@@ -152,16 +226,46 @@ impl Mesh {
                 "merged {duplicates} exact duplicate triangles (same corners, same winding)"
             ));
         }
+        let mut uvs = raw.uvs;
+        if !uvs.is_empty() {
+            uvs.resize(n, Vec2::ZERO);
+        }
+        if let Some((i, _)) = uvs.iter().enumerate().find(|(_, uv)| !uv.is_finite()) {
+            return Err(invalid(format!(
+                "vertex {i} has non-finite texture coordinates"
+            )));
+        }
+        let mut colors = raw.colors;
+        if !colors.is_empty() {
+            colors.resize(n, Vec3::ONE);
+        }
+        if let Some((i, _)) = colors.iter().enumerate().find(|(_, c)| !c.is_finite()) {
+            return Err(invalid(format!("vertex {i} has a non-finite colour")));
+        }
+        let mut materials = raw.materials;
+        if materials.is_empty() {
+            materials.push(Material::default_grey());
+        }
+        let summary = raw.material_report.summary();
+        if !raw.material_report.ignored.is_empty() {
+            warnings.extend(summary.clone());
+        }
         Ok(Mesh {
             positions: raw.positions,
             normals,
             triangles,
+            uvs,
+            colors,
+            triangle_materials: materials_of,
+            materials,
+            textures: raw.textures,
             stats: MeshStats {
                 degenerate_dropped: degenerate,
                 duplicates_merged: duplicates,
                 unreferenced_vertices: raw.unreferenced_vertices,
                 normals_computed,
                 warnings,
+                materials: summary,
             },
             source_files: raw.source_files,
         })
@@ -175,11 +279,38 @@ impl Mesh {
         )
     }
 
-    /// Bytes held by the vertex and index arrays.
+    /// Bytes held by the vertex, index and material arrays and the textures.
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of_val(self.positions.as_slice())
             + std::mem::size_of_val(self.normals.as_slice())
             + std::mem::size_of_val(self.triangles.as_slice())
+            + std::mem::size_of_val(self.uvs.as_slice())
+            + std::mem::size_of_val(self.colors.as_slice())
+            + std::mem::size_of_val(self.triangle_materials.as_slice())
+            + self.textures.iter().map(Texture::memory_bytes).sum::<usize>()
+    }
+
+    /// blake3 of what the bakes read (positions, normals, triangles): the key of a mesh's
+    /// grids and self-shadow FIVs, so that editing a texture, a colour or a `.mtl` rebakes
+    /// nothing while any change to the surfaces does.
+    pub fn geometry_hash(&self) -> [u8; 32] {
+        let mut h = blake3::Hasher::new();
+        h.update(b"fiv mesh geometry v1");
+        for part in [
+            bytemuck::cast_slice::<Vec3, u8>(&self.positions),
+            bytemuck::cast_slice::<Vec3, u8>(&self.normals),
+            bytemuck::cast_slice::<[u32; 3], u8>(&self.triangles),
+        ] {
+            h.update(&(part.len() as u64).to_le_bytes());
+            h.update(part);
+        }
+        *h.finalize().as_bytes()
+    }
+
+    /// The material of triangle `t`.
+    pub fn material_of(&self, t: usize) -> &Material {
+        let m = self.triangle_materials.get(t).copied().unwrap_or(0) as usize;
+        &self.materials[m.min(self.materials.len() - 1)]
     }
 }
 

@@ -5,6 +5,7 @@
 mod envmap;
 mod gltf;
 mod guard;
+pub mod material;
 mod mesh;
 mod obj;
 mod usd;
@@ -15,6 +16,7 @@ pub use envmap::{
     direction_to_latlong, latlong_to_direction, read_envmap, read_hdr_image, LatLongMap,
     TexelRepairs,
 };
+pub use material::{Material, Texture};
 pub use mesh::{smooth_normals, Mesh, MeshStats, RawMesh, MAX_COORDINATE};
 
 #[derive(Debug, thiserror::Error)]
@@ -41,6 +43,14 @@ pub enum ImportError {
         path: PathBuf,
         prim: String,
         message: String,
+    },
+    /// Files the mesh names (its textures) that do not exist: `(as written, resolved)`.
+    #[error("{path}: {n} missing file{s} the mesh names:{list}", path = path.display(),
+            n = files.len(), s = if files.len() == 1 { "" } else { "s" },
+            list = files.iter().map(|(w, r)| format!("\n  \"{w}\" (resolved to {})", r.display())).collect::<String>())]
+    MissingFiles {
+        path: PathBuf,
+        files: Vec<(String, PathBuf)>,
     },
     #[error("{path}: bad mesh: {problem}", path = path.display())]
     InvalidMesh { path: PathBuf, problem: String },

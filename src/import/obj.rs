@@ -1,9 +1,12 @@
-//! Wavefront OBJ through `tobj`: every object of the file merged into one triangulated mesh.
+//! Wavefront OBJ through `tobj`: every object of the file merged into one triangulated mesh,
+//! each part keeping its `usemtl` material from the `mtllib` files (`Kd`, `map_Kd`; the rest of
+//! MTL describes non-diffuse light and is named in the report).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
+use super::material::{self, Material, Sampler, TextureBinding};
 use super::{ImportError, RawMesh};
 
 pub fn read_obj(path: &Path) -> Result<RawMesh, ImportError> {
@@ -12,8 +15,7 @@ pub fn read_obj(path: &Path) -> Result<RawMesh, ImportError> {
         single_index: true,
         ..Default::default()
     };
-    // Materials are not used (diffuse albedo comes from the scene), so a missing .mtl is fine.
-    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| ImportError::Obj {
+    let (models, materials) = tobj::load_obj(path, &options).map_err(|e| ImportError::Obj {
         path: path.to_path_buf(),
         message: describe_tobj_error(path, e),
     })?;
@@ -21,12 +23,66 @@ pub fn read_obj(path: &Path) -> Result<RawMesh, ImportError> {
         source_files: vec![path.to_path_buf()],
         ..Default::default()
     };
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let libraries = material_libraries(path, &text);
+    // A missing or unreadable .mtl leaves the surfaces grey: OBJ files often travel without theirs.
+    let materials = match materials {
+        Ok(m) => m,
+        Err(e) => {
+            if !libraries.is_empty() {
+                raw.warnings.push(format!(
+                    "its material library cannot be read ({}: {e}): surfaces are grey (0.8)",
+                    libraries
+                        .iter()
+                        .map(|l| l.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
+            Vec::new()
+        }
+    };
+    raw.source_files
+        .extend(libraries.iter().filter(|l| l.is_file()).cloned());
+    let mtl_dir = libraries
+        .first()
+        .and_then(|l| l.parent())
+        .unwrap_or_else(|| path.parent().unwrap_or(Path::new(".")))
+        .to_path_buf();
+    read_materials(&materials, &mtl_dir, &mut raw);
     let all_have_normals = models
         .iter()
         .all(|m| m.mesh.normals.len() == m.mesh.positions.len());
+    let default_material = raw.materials.len() as u32;
+    raw.materials.push(Material::default_grey());
     for model in &models {
         let m = &model.mesh;
         let base = raw.positions.len() as u32;
+        let first_triangle = raw.indices.len() / 3;
+        let material = m
+            .material_id
+            .filter(|&id| id < materials.len())
+            .map_or(default_material, |id| id as u32);
+        if raw.materials[material as usize].texture.is_some()
+            && m.texcoords.len() / 2 == m.positions.len() / 3
+        {
+            // OBJ puts v = 0 at the image's bottom; fiv's UVs (glTF's) at its top.
+            raw.push_uvs(
+                base as usize,
+                m.texcoords
+                    .chunks_exact(2)
+                    .map(|t| Vec2::new(t[0], 1.0 - t[1])),
+            );
+        }
+        if m.vertex_color.len() == m.positions.len() {
+            raw.material_report.use_input("vertex colours");
+            raw.push_colors(
+                base as usize,
+                m.vertex_color
+                    .chunks_exact(3)
+                    .map(|c| Vec3::new(c[0], c[1], c[2])),
+            );
+        }
         raw.positions.extend(
             m.positions
                 .chunks_exact(3)
@@ -40,16 +96,109 @@ pub fn read_obj(path: &Path) -> Result<RawMesh, ImportError> {
             );
         }
         raw.indices.extend(m.indices.iter().map(|&i| base + i));
+        raw.assign_material(first_triangle, material);
     }
     // tobj keeps only vertices that faces use; count the file's own for the record.
-    if let Ok(text) = std::fs::read_to_string(path) {
-        let in_file = text
-            .lines()
-            .filter(|l| l.trim_start().starts_with("v "))
-            .count();
-        raw.unreferenced_vertices = in_file.saturating_sub(raw.positions.len());
-    }
+    let in_file = text
+        .lines()
+        .filter(|l| l.trim_start().starts_with("v "))
+        .count();
+    raw.unreferenced_vertices = in_file.saturating_sub(raw.positions.len());
     Ok(raw)
+}
+
+/// The `mtllib` files the OBJ names, resolved against its folder (as tobj resolves them).
+fn material_libraries(path: &Path, text: &str) -> Vec<PathBuf> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    text.lines()
+        .filter_map(|l| l.trim_start().strip_prefix("mtllib "))
+        .map(|name| dir.join(name.trim()))
+        .collect()
+}
+
+/// tobj's materials, in order, into `raw.materials` (so `material_id` indexes them).
+fn read_materials(materials: &[tobj::Material], dir: &Path, raw: &mut RawMesh) {
+    for m in materials {
+        let mut material = Material {
+            name: format!("usemtl {}", m.name),
+            base_color: m.diffuse.map_or(material::DEFAULT_ALBEDO, Vec3::from),
+            texture: None,
+        };
+        if m.diffuse.is_some() {
+            raw.material_report.use_input("Kd");
+        }
+        if let Some(map) = &m.diffuse_texture {
+            material.texture = read_texture(map, dir, raw).map(|texture| TextureBinding {
+                texture,
+                sampler: Sampler::default(),
+            });
+            if material.texture.is_some() {
+                raw.material_report.use_input("map_Kd");
+                // MTL scales the map by Kd; without Kd the map is the colour.
+                if m.diffuse.is_none() {
+                    material.base_color = Vec3::ONE;
+                }
+            } else {
+                material.base_color = material::DEFAULT_ALBEDO;
+            }
+        }
+        let ignored = [
+            (m.specular.is_some_and(|s| s != [0.0; 3]) || m.specular_texture.is_some(), "Ks/map_Ks"),
+            (m.shininess_texture.is_some(), "map_Ns"),
+            (m.normal_texture.is_some(), "bump/norm"),
+            (m.emissive.is_some_and(|e| e != [0.0; 3]), "Ke"),
+            (m.dissolve.is_some_and(|d| d < 1.0) || m.dissolve_texture.is_some(), "d (opacity)"),
+        ];
+        for (present, what) in ignored {
+            if present {
+                raw.material_report.ignore(what);
+            }
+        }
+        raw.materials.push(material);
+    }
+}
+
+/// A `map_Kd` texture (options such as `-s 1 1 1` before the file name are skipped): its index
+/// in `raw.textures`; a missing file goes to `raw.missing_files`, an unreadable one is a warning.
+fn read_texture(map: &str, dir: &Path, raw: &mut RawMesh) -> Option<usize> {
+    let name = if map.starts_with('-') {
+        map.split_whitespace().last().unwrap_or(map)
+    } else {
+        map
+    };
+    let file = dir.join(name);
+    let shown = file.display().to_string();
+    if let Some(i) = raw.textures.iter().position(|t| t.name == shown) {
+        return Some(i);
+    }
+    let bytes = match std::fs::read(&file) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            raw.missing_files.push((name.to_string(), file));
+            return None;
+        }
+        Err(e) => {
+            raw.warnings.push(format!(
+                "map_Kd {}: cannot read: {e}; its surfaces are grey (0.8)",
+                file.display()
+            ));
+            return None;
+        }
+    };
+    raw.source_files.push(file.clone());
+    match material::decode_texture(shown, &bytes) {
+        Ok(t) => {
+            raw.textures.push(t);
+            Some(raw.textures.len() - 1)
+        }
+        Err(e) => {
+            raw.warnings.push(format!(
+                "map_Kd {} cannot be used as a texture ({e}): its surfaces are grey (0.8)",
+                file.display()
+            ));
+            None
+        }
+    }
 }
 
 /// `tobj` says what went wrong but not where: find the line ourselves for the common cases.

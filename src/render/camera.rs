@@ -63,6 +63,27 @@ impl Camera {
         (self.forward + sx * self.right + sy * self.up).normalize()
     }
 
+    /// The direction through film point `(x, y)`, and those through the points `step` pixels
+    /// away along x and along y: a ray and its differentials, from which a texture lookup takes
+    /// its footprint (as a GPU takes it from neighbouring fragments).
+    pub fn ray_with_neighbours(&self, x: f32, y: f32, step: [f32; 2]) -> (Vec3, [Vec3; 2]) {
+        (
+            self.ray_direction(x, y),
+            [
+                self.ray_direction(x + step[0], y),
+                self.ray_direction(x, y + step[1]),
+            ],
+        )
+    }
+
+    /// The steps to pixel `(x, y)`'s neighbours within its 2×2 quad: a GPU's fine derivatives
+    /// difference a fragment with the other one of its quad (to the right in even columns, to
+    /// the left in odd ones), so a footprint taken this way matches the GPU's.
+    pub fn quad_neighbour_steps(x: usize, y: usize) -> [f32; 2] {
+        let step = |i: usize| if i.is_multiple_of(2) { 1.0 } else { -1.0 };
+        [step(x), step(y)]
+    }
+
     /// Film point `(x, y)` in pixels where a world point projects, if it is in front.
     pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
         let v = p - self.origin;

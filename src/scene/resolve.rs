@@ -18,6 +18,11 @@ pub struct ResolvedScene {
     pub environment: PathBuf,
     /// Distinct mesh files; objects refer to them by index, so instances share one import.
     pub meshes: Vec<PathBuf>,
+    /// Per mesh, where the scene first names it (line, column), for errors about files the
+    /// mesh itself names (its textures).
+    pub mesh_locations: Vec<(usize, usize)>,
+    /// Per mesh, the field that first names it (`objects[2].mesh`).
+    pub mesh_fields: Vec<String>,
     pub objects: Vec<ObjectInstance>,
     /// Non-fatal remarks (exact duplicate objects merged).
     pub warnings: Vec<String>,
@@ -33,7 +38,8 @@ pub struct ObjectInstance {
     pub transform: Affine3A,
     /// The scale part of `transform`, per axis.
     pub scale: Vec3,
-    pub albedo: Vec3,
+    /// The scene's albedo override (`None`: the mesh file's materials).
+    pub albedo: Option<Vec3>,
     pub two_sided: bool,
     pub casts_shadows: bool,
     pub self_shadows: bool,
@@ -72,6 +78,7 @@ pub fn resolve_scene(
     };
     let environment = check("environment.path".to_string(), &desc.environment.path);
     let mut meshes: Vec<PathBuf> = Vec::new();
+    let mut mesh_fields: Vec<String> = Vec::new();
     let mut keys: Vec<PathBuf> = Vec::new();
     let mut objects = Vec::with_capacity(desc.objects.len());
     let mut duplicates: Vec<(usize, usize)> = Vec::new();
@@ -85,6 +92,7 @@ pub fn resolve_scene(
             None => {
                 keys.push(key);
                 meshes.push(resolved);
+                mesh_fields.push(format!("objects[{i}].mesh"));
                 meshes.len() - 1
             }
         };
@@ -100,7 +108,7 @@ pub fn resolve_scene(
                 Vec3::from(o.translation),
             ),
             scale: o.scale.as_vec3(),
-            albedo: Vec3::from(o.albedo),
+            albedo: o.albedo.map(Vec3::from),
             two_sided: o.two_sided,
             casts_shadows: o.casts_shadows,
             self_shadows: o.self_shadows,
@@ -134,11 +142,17 @@ pub fn resolve_scene(
             files: missing,
         });
     }
+    let mesh_locations = mesh_fields
+        .iter()
+        .map(|f| field_location(text, f).unwrap_or((1, 1)))
+        .collect();
     Ok(ResolvedScene {
         path: path.to_path_buf(),
         desc,
         environment,
         meshes,
+        mesh_locations,
+        mesh_fields,
         objects,
         warnings,
     })
@@ -152,7 +166,7 @@ impl ObjectInstance {
             .transform
             .to_cols_array()
             .into_iter()
-            .chain(self.albedo.to_array())
+            .chain(self.albedo.map_or([f32::NAN; 3], |a| a.to_array()))
             .map(f32::to_bits)
             .collect();
         (

@@ -69,8 +69,10 @@ pub struct ObjectDesc {
     pub rotation: [f32; 3],
     #[serde(default)]
     pub scale: Scale,
-    #[serde(default = "default_albedo", deserialize_with = "albedo")]
-    pub albedo: [f32; 3],
+    /// Overrides the mesh file's materials with one RGB albedo; absent, the file's materials
+    /// apply (0.8 grey where the file has none).
+    #[serde(default, deserialize_with = "albedo", skip_serializing_if = "Option::is_none")]
+    pub albedo: Option<[f32; 3]>,
     #[serde(default)]
     pub two_sided: bool,
     #[serde(default = "yes")]
@@ -414,9 +416,6 @@ pub const DEFAULT_CUBE_SIZE: u32 = 32;
 fn default_cube_size() -> u32 {
     DEFAULT_CUBE_SIZE
 }
-fn default_albedo() -> [f32; 3] {
-    [0.8, 0.8, 0.8]
-}
 fn one() -> f32 {
     1.0
 }
@@ -573,12 +572,14 @@ fn cube_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
         "a cube face size from 1 to 512",
     )
 }
-fn albedo<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
+/// Written as a plain `(r, g, b)`: present means it overrides the file's materials.
+fn albedo<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f32; 3]>, D::Error> {
     checked(
         d,
         |v: &[f32; 3]| v.iter().all(|c| (0.0..=1.0).contains(c)),
         "an RGB albedo with each channel in [0, 1]",
     )
+    .map(Some)
 }
 fn scales<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     checked(

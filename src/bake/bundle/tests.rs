@@ -72,7 +72,7 @@ fn bundles_agree_with_single_rays() {
         name: "bunny".into(),
         mesh: mesh.clone(),
         transform: Affine3A::IDENTITY,
-        albedo: Vec3::ONE,
+        albedo: Some(Vec3::ONE),
         two_sided: false,
         casts_shadows: true,
         self_shadows: true,

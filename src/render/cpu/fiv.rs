@@ -15,6 +15,7 @@ use crate::raycast::{RayScene, SurfaceHit};
 use crate::render::{Camera, RenderStats};
 use crate::scene::FivDesc;
 use crate::shading::diffuse_radiance;
+use crate::shading::material::surface_albedo;
 use crate::shading::occlusion::{combine, lookup, occluded_irradiance, Cap, GridValue, Partial};
 
 /// One shadow-casting instance and the grid it shares with the other instances of its mesh.
@@ -101,14 +102,18 @@ impl FivRenderer<'_> {
         (base - occluded).max(Vec3::ZERO)
     }
 
-    /// Radiance along a camera ray.
-    pub fn radiance(&self, origin: Vec3, dir: Vec3) -> Vec3 {
+    /// Radiance along a camera ray; `neighbours` are the directions through the next pixel to
+    /// the right and below (the texture footprint).
+    pub fn radiance(&self, origin: Vec3, dir: Vec3, neighbours: Option<[Vec3; 2]>) -> Vec3 {
         let Some(hit) = self.geometry.closest_hit(origin, dir) else {
             return self.env.background(dir);
         };
         let inst = &self.geometry.instances[hit.instance];
         match hit.facing_normal(dir, inst.two_sided) {
-            Some(n) => diffuse_radiance(inst.albedo, self.irradiance(&hit, n)),
+            Some(n) => diffuse_radiance(
+                surface_albedo(inst, &hit, origin, neighbours),
+                self.irradiance(&hit, n),
+            ),
             None => Vec3::ZERO,
         }
     }
@@ -127,8 +132,12 @@ impl FivRenderer<'_> {
             .enumerate()
             .for_each(|(y, row)| {
                 for (x, px) in row.iter_mut().enumerate() {
-                    let d = camera.ray_direction(x as f32 + 0.5, y as f32 + 0.5);
-                    *px = self.radiance(camera.origin, d);
+                    let (d, neighbours) = camera.ray_with_neighbours(
+                        x as f32 + 0.5,
+                        y as f32 + 0.5,
+                        Camera::quad_neighbour_steps(x, y),
+                    );
+                    *px = self.radiance(camera.origin, d, Some(neighbours));
                 }
                 progress(1);
             });

@@ -13,6 +13,7 @@ use crate::hdr::HdrImage;
 use crate::raycast::RayScene;
 use crate::render::{Camera, RenderStats};
 use crate::shading::diffuse_radiance;
+use crate::shading::material::surface_albedo;
 
 /// Options of the ground-truth render.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -69,8 +70,14 @@ impl<'a> GroundTruth<'a> {
         (sum.as_vec3(), rays)
     }
 
-    /// Radiance along the camera ray `(origin, dir)`, and the shadow rays it cost.
-    pub fn radiance(&self, origin: Vec3, dir: Vec3) -> (Vec3, u64) {
+    /// Radiance along the camera ray `(origin, dir)`, and the shadow rays it cost; `neighbours`
+    /// are the directions one sub-sample step to the right and below (the texture footprint).
+    pub fn radiance(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        neighbours: Option<[Vec3; 2]>,
+    ) -> (Vec3, u64) {
         let Some(hit) = self.geometry.closest_hit(origin, dir) else {
             return (self.env.background(dir), 0);
         };
@@ -86,7 +93,8 @@ impl<'a> GroundTruth<'a> {
         };
         let p = hit.position + ng * self.geometry.ray_offset();
         let (e, rays) = self.irradiance(p, n, hit.instance);
-        (diffuse_radiance(inst.albedo, e), rays)
+        let albedo = surface_albedo(inst, &hit, origin, neighbours);
+        (diffuse_radiance(albedo, e), rays)
     }
 
     /// Renders the full frame. `progress` is called with the number of rows just finished.
@@ -112,7 +120,11 @@ impl<'a> GroundTruth<'a> {
                         for sx in 0..k {
                             let fx = x as f32 + (sx as f32 + 0.5) / k as f32;
                             let fy = y as f32 + (sy as f32 + 0.5) / k as f32;
-                            let (l, r) = self.radiance(camera.origin, camera.ray_direction(fx, fy));
+                            // A sub-sample's footprint: one sub-sample step (a pixel at k = 1,
+                            // taken within the pixel's quad as the GPU and the CPU twin take it).
+                            let steps = Camera::quad_neighbour_steps(x, y).map(|s| s / k as f32);
+                            let (d, neighbours) = camera.ray_with_neighbours(fx, fy, steps);
+                            let (l, r) = self.radiance(camera.origin, d, Some(neighbours));
                             sum += l;
                             rays += r;
                         }

@@ -2,7 +2,8 @@
 
 use super::layout::{Draw, Vertex};
 use super::resources::{
-    FrameTargets, SceneResources, BASE_FORMAT, DEPTH_FORMAT, NORMAL_FORMAT, POSITION_FORMAT,
+    FrameTargets, SceneResources, ALBEDO_FORMAT, BASE_FORMAT, DEPTH_FORMAT, NORMAL_FORMAT,
+    POSITION_FORMAT,
 };
 use crate::gpu::ShaderModule;
 use crate::gpu::{GpuContext, GpuError};
@@ -10,6 +11,8 @@ use crate::gpu::{GpuContext, GpuError};
 pub struct GBufferPass {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+    /// Group 1: one material's record, texture and sampler.
+    material_layout: wgpu::BindGroupLayout,
 }
 
 pub(super) fn storage_entry(
@@ -62,9 +65,33 @@ impl GBufferPass {
                     storage_entry(3, wgpu::ShaderStages::FRAGMENT),
                 ],
             });
+            let fs = wgpu::ShaderStages::FRAGMENT;
+            let material_layout =
+                device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("g-buffer material bindings"),
+                    entries: &[
+                        uniform_entry(0, fs),
+                        wgpu::BindGroupLayoutEntry {
+                            binding: 1,
+                            visibility: fs,
+                            ty: wgpu::BindingType::Texture {
+                                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                                view_dimension: wgpu::TextureViewDimension::D2,
+                                multisampled: false,
+                            },
+                            count: None,
+                        },
+                        wgpu::BindGroupLayoutEntry {
+                            binding: 2,
+                            visibility: fs,
+                            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                            count: None,
+                        },
+                    ],
+                });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("g-buffer"),
-                bind_group_layouts: &[Some(&layout)],
+                bind_group_layouts: &[Some(&layout), Some(&material_layout)],
                 immediate_size: 0,
             });
             let target = |format| {
@@ -84,7 +111,9 @@ impl GBufferPass {
                     buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<Vertex>() as u64,
                         step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+                        attributes: &wgpu::vertex_attr_array![
+                            0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3
+                        ],
                     })],
                 },
                 // No culling: the CPU's rays see back faces too (black unless two-sided).
@@ -106,13 +135,46 @@ impl GBufferPass {
                         target(POSITION_FORMAT),
                         target(NORMAL_FORMAT),
                         target(BASE_FORMAT),
+                        target(ALBEDO_FORMAT),
                     ],
                 }),
                 multiview_mask: None,
                 cache: None,
             });
-            GBufferPass { pipeline, layout }
+            GBufferPass {
+                pipeline,
+                layout,
+                material_layout,
+            }
         })
+    }
+
+    /// One bind group per material of `scene`, in order.
+    pub fn bind_materials(&self, ctx: &GpuContext, scene: &SceneResources) -> Vec<wgpu::BindGroup> {
+        scene
+            .materials
+            .iter()
+            .map(|m| {
+                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("g-buffer material"),
+                    layout: &self.material_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: m.record.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(&m.texture),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: wgpu::BindingResource::Sampler(&m.sampler),
+                        },
+                    ],
+                })
+            })
+            .collect()
     }
 
     pub fn bind(&self, ctx: &GpuContext, scene: &SceneResources) -> wgpu::BindGroup {
@@ -143,6 +205,7 @@ impl GBufferPass {
         targets: &FrameTargets,
         scene: &SceneResources,
         bindings: &wgpu::BindGroup,
+        materials: &[wgpu::BindGroup],
         draws: &[Draw],
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
@@ -163,6 +226,7 @@ impl GBufferPass {
                 clear(&targets.position),
                 clear(&targets.normal),
                 clear(&targets.base),
+                clear(&targets.albedo),
             ],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth,
@@ -180,7 +244,12 @@ impl GBufferPass {
         pass.set_bind_group(0, bindings, &[]);
         pass.set_vertex_buffer(0, scene.vertices.slice(..));
         pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
+        let mut bound = None;
         for d in draws {
+            if bound != Some(d.material) {
+                pass.set_bind_group(1, &materials[d.material as usize], &[]);
+                bound = Some(d.material);
+            }
             pass.draw_indexed(
                 d.first_index..d.first_index + d.index_count,
                 d.base_vertex,

@@ -12,6 +12,8 @@ use crate::scene::{OverlapMode, PartialMode, RadialSpacing};
 
 pub const FLAG_TWO_SIDED: u32 = 1;
 pub const FLAG_SELF_SHADOWED: u32 = 2;
+/// The instance's `albedo` overrides its mesh's materials.
+pub const FLAG_ALBEDO_OVERRIDE: u32 = 4;
 
 type Rows = [[f32; 4]; 3];
 
@@ -107,15 +109,43 @@ pub const NO_MASS: u32 = u32::MAX;
 pub struct Vertex {
     pub position: [f32; 3],
     pub normal: [f32; 3],
+    pub uv: [f32; 2],
+    /// Linear vertex colour (white where the mesh has none).
+    pub color: [f32; 3],
 }
 
-/// One indexed draw: a mesh's index range, its first vertex, and the instance drawn.
+/// One material as the G-buffer pass reads it (a uniform buffer per material).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct MaterialRecord {
+    pub base_color: [f32; 3],
+    /// 1 if the material samples its texture.
+    pub textured: u32,
+}
+
+/// A material's GPU inputs: its record and, if textured, which of [`PackedScene::textures`] it
+/// samples and how.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackedMaterial {
+    pub record: MaterialRecord,
+    pub texture: Option<(usize, crate::import::material::Sampler)>,
+}
+
+impl PartialEq for MaterialRecord {
+    fn eq(&self, other: &Self) -> bool {
+        bytemuck::bytes_of(self) == bytemuck::bytes_of(other)
+    }
+}
+
+/// One indexed draw: a run of a mesh's triangles that share a material, its first vertex, the
+/// instance drawn and the material (an index into [`PackedScene::materials`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Draw {
     pub first_index: u32,
     pub index_count: u32,
     pub base_vertex: i32,
     pub instance: u32,
+    pub material: u32,
 }
 
 /// Everything a FIV frame reads, packed for upload. Meshes and grids shared by several instances
@@ -125,6 +155,11 @@ pub struct PackedScene {
     pub vertices: Vec<Vertex>,
     pub indices: Vec<u32>,
     pub draws: Vec<Draw>,
+    pub materials: Vec<PackedMaterial>,
+    /// The textures materials sample (each with its mip chain), shared across instances.
+    pub textures: Vec<std::sync::Arc<crate::import::Mesh>>,
+    /// For each of `textures`: the mesh's texture index.
+    pub texture_index: Vec<usize>,
     pub instances: Vec<InstanceRecord>,
     /// Per-vertex self-shadow FIVs, three `[r, g, b]` vectors (w unused) a vertex.
     pub self_fivs: Vec<[f32; 4]>,
@@ -195,31 +230,25 @@ impl PackedScene {
     /// cannot drift apart.
     pub fn from_renderer(r: &FivRenderer<'_>) -> PackedScene {
         let mut p = PackedScene::default();
-        // Meshes by identity: instances of one mesh share vertices and indices.
-        let mut meshes: Vec<(*const crate::import::Mesh, u32, u32, i32)> = Vec::new();
+        // Meshes by identity: instances of one mesh share vertices, indices and materials.
+        let mut meshes: Vec<(*const crate::import::Mesh, u32, i32, u32)> = Vec::new();
         let mut self_sets: Vec<(*const Vec<crate::env::Fiv>, u32)> = Vec::new();
         for (k, inst) in r.geometry.instances.iter().enumerate() {
             let key = std::sync::Arc::as_ptr(&inst.mesh);
-            let (first_index, index_count, base_vertex) = match meshes.iter().find(|m| m.0 == key) {
-                Some(&(_, f, c, b)) => (f, c, b),
-                None => {
-                    let entry = (
-                        p.indices.len() as u32,
-                        inst.mesh.triangles.len() as u32 * 3,
-                        p.vertices.len() as i32,
-                    );
-                    p.vertices
-                        .extend(inst.mesh.positions.iter().zip(&inst.mesh.normals).map(
-                            |(pos, n)| Vertex {
-                                position: pos.to_array(),
-                                normal: n.to_array(),
-                            },
-                        ));
-                    p.indices.extend(inst.mesh.triangles.iter().flatten());
-                    meshes.push((key, entry.0, entry.1, entry.2));
-                    entry
-                }
-            };
+            let (first_index, base_vertex, first_material) =
+                match meshes.iter().find(|m| m.0 == key) {
+                    Some(&(_, f, b, m)) => (f, b, m),
+                    None => {
+                        let entry = (
+                            p.indices.len() as u32,
+                            p.vertices.len() as i32,
+                            p.materials.len() as u32,
+                        );
+                        p.pack_mesh(&inst.mesh);
+                        meshes.push((key, entry.0, entry.1, entry.2));
+                        entry
+                    }
+                };
             let self_offset = match &r.self_fivs[k] {
                 Some(set) => {
                     let key = std::sync::Arc::as_ptr(set);
@@ -239,23 +268,33 @@ impl PackedScene {
             };
             let (_, rotation, _) = inst.transform.to_scale_rotation_translation();
             let flags = u32::from(inst.two_sided) * FLAG_TWO_SIDED
-                + u32::from(r.self_fivs[k].is_some()) * FLAG_SELF_SHADOWED;
+                + u32::from(r.self_fivs[k].is_some()) * FLAG_SELF_SHADOWED
+                + u32::from(inst.albedo.is_some()) * FLAG_ALBEDO_OVERRIDE;
             p.instances.push(InstanceRecord {
                 model: affine_rows(&inst.transform),
                 normal_matrix: rows(Mat3::from(inst.transform.matrix3).inverse().transpose()),
                 rotation: rows(Mat3::from_quat(rotation)),
-                albedo: inst.albedo.to_array(),
+                albedo: inst.albedo.unwrap_or(Vec3::ZERO).to_array(),
                 flags,
                 self_offset,
                 base_vertex: base_vertex as u32,
                 _pad: [0; 2],
             });
-            p.draws.push(Draw {
-                first_index,
-                index_count,
-                base_vertex,
-                instance: k as u32,
-            });
+            // One draw per run of triangles sharing a material (Mesh sorts them so).
+            let materials = &inst.mesh.triangle_materials;
+            let mut start = 0;
+            while start < materials.len() {
+                let m = materials[start];
+                let end = start + materials[start..].iter().take_while(|&&x| x == m).count();
+                p.draws.push(Draw {
+                    first_index: first_index + 3 * start as u32,
+                    index_count: 3 * (end - start) as u32,
+                    base_vertex,
+                    instance: k as u32,
+                    material: first_material + m,
+                });
+                start = end;
+            }
         }
         let mut grids: Vec<*const FivGrid> = Vec::new();
         for g in &r.grids {
@@ -290,6 +329,39 @@ impl PackedScene {
         p
     }
 
+    /// Appends a mesh's vertices, indices, materials and textures.
+    fn pack_mesh(&mut self, mesh: &std::sync::Arc<crate::import::Mesh>) {
+        let n = mesh.positions.len();
+        self.vertices.extend((0..n).map(|v| Vertex {
+            position: mesh.positions[v].to_array(),
+            normal: mesh.normals[v].to_array(),
+            uv: mesh.uvs.get(v).map_or([0.0; 2], |uv| uv.to_array()),
+            color: mesh.colors.get(v).map_or([1.0; 3], |c| c.to_array()),
+        }));
+        self.indices.extend(mesh.triangles.iter().flatten());
+        let first_texture = self.textures.len();
+        for t in 0..mesh.textures.len() {
+            self.textures.push(mesh.clone());
+            self.texture_index.push(t);
+        }
+        for m in &mesh.materials {
+            // Without UVs a texture cannot be placed: the CPU samples none either.
+            let texture = m.texture.filter(|_| !mesh.uvs.is_empty());
+            self.materials.push(PackedMaterial {
+                record: MaterialRecord {
+                    base_color: m.base_color.to_array(),
+                    textured: u32::from(texture.is_some()),
+                },
+                texture: texture.map(|b| (first_texture + b.texture, b.sampler)),
+            });
+        }
+    }
+
+    /// The `i`-th texture to upload.
+    pub fn texture(&self, i: usize) -> &crate::import::Texture {
+        &self.textures[i].textures[self.texture_index[i]]
+    }
+
     /// Bytes the frame's buffers and textures take on the device (G-buffer and image excluded).
     pub fn device_bytes(&self) -> u64 {
         fn bytes<T>(v: &[T]) -> u64 {
@@ -305,6 +377,10 @@ impl PackedScene {
             + bytes(&self.grid_valid)
             + bytes(&self.irradiance)
             + bytes(&self.background)
+            // Uploaded as half floats: 8 bytes a texel.
+            + (0..self.textures.len())
+                .map(|i| 2 * self.texture(i).memory_bytes() as u64)
+                .sum::<u64>()
     }
 }
 

@@ -27,6 +27,7 @@ pub struct GpuFivRenderer<'c> {
     gbuffer: GBufferPass,
     shade: ShadePass,
     scene: SceneResources,
+    material_bindings: Vec<wgpu::BindGroup>,
     draws: Vec<Draw>,
     uniforms: FrameUniforms,
     sized: Option<SizedTargets>,
@@ -52,9 +53,11 @@ impl<'c> GpuFivRenderer<'c> {
     ) -> Result<GpuFivRenderer<'c>, GpuError> {
         let packed = PackedScene::from_renderer(cpu);
         let scene = SceneResources::upload(ctx, &packed)?;
+        let gbuffer = GBufferPass::new(ctx, gbuffer)?;
         Ok(GpuFivRenderer {
             ctx,
-            gbuffer: GBufferPass::new(ctx, gbuffer)?,
+            material_bindings: gbuffer.bind_materials(ctx, &scene),
+            gbuffer,
             shade: ShadePass::new(ctx, shade)?,
             uniforms: scene_uniforms(cpu, scene.occluder_count),
             scene,
@@ -104,6 +107,7 @@ impl<'c> GpuFivRenderer<'c> {
                 &sized.targets,
                 &this.scene,
                 &sized.gbuffer_bindings,
+                &this.material_bindings,
                 &this.draws,
                 this.timer.as_ref().map(PassTimer::render_writes),
             );

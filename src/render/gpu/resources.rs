@@ -4,11 +4,34 @@
 use wgpu::util::DeviceExt;
 
 use super::layout::{FrameUniforms, PackedScene};
+use crate::import::material::{Filter, Sampler, Wrap};
 use crate::gpu::{GpuContext, GpuError};
 
 pub const POSITION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const BASE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+/// Albedo in [0, 1]: half floats hold it to 2.4e-4, far below the twins' agreement bound.
+pub const ALBEDO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Material textures, decoded from sRGB on the host by the CPU's own table and stored as linear
+/// half floats (2.4e-4 relative), so the sampler filters the values the CPU filters. An
+/// `Rgba8UnormSrgb` texture would halve the memory, but drivers decode sRGB approximately
+/// (lavapipe: 2 % off at byte 30), which the twins' agreement cannot absorb.
+pub const MATERIAL_TEXTURE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// A level's texels as [`MATERIAL_TEXTURE_FORMAT`] bytes.
+fn linear_half_texels(texels: &[[u8; 4]]) -> impl Iterator<Item = u8> + '_ {
+    use crate::import::material::srgb_to_linear;
+    texels.iter().flat_map(|t| {
+        let c = [
+            srgb_to_linear(t[0]),
+            srgb_to_linear(t[1]),
+            srgb_to_linear(t[2]),
+            t[3] as f32 / 255.0,
+        ];
+        c.into_iter()
+            .flat_map(|v| half::f16::from_f32(v).to_le_bytes())
+    })
+}
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// The HDR frame: full float, so the CPU twin can be matched to 1e-3 NRMSE without a
 /// half-float rounding floor.
@@ -27,6 +50,140 @@ pub struct SceneResources {
     pub irradiance: wgpu::Buffer,
     pub background: wgpu::TextureView,
     pub occluder_count: u32,
+    /// One per [`PackedScene::materials`] entry, in order.
+    pub materials: Vec<MaterialResources>,
+}
+
+/// What one material's draws bind: its record, its texture (a 1×1 white one when untextured)
+/// and its sampler.
+pub struct MaterialResources {
+    pub record: wgpu::Buffer,
+    pub texture: wgpu::TextureView,
+    pub sampler: wgpu::Sampler,
+}
+
+fn address_mode(w: Wrap) -> wgpu::AddressMode {
+    match w {
+        Wrap::Repeat => wgpu::AddressMode::Repeat,
+        Wrap::MirroredRepeat => wgpu::AddressMode::MirrorRepeat,
+        Wrap::ClampToEdge => wgpu::AddressMode::ClampToEdge,
+    }
+}
+
+fn filter_mode(f: Filter) -> wgpu::FilterMode {
+    match f {
+        Filter::Nearest => wgpu::FilterMode::Nearest,
+        Filter::Linear => wgpu::FilterMode::Linear,
+    }
+}
+
+fn sampler_descriptor(s: &Sampler) -> wgpu::SamplerDescriptor<'static> {
+    wgpu::SamplerDescriptor {
+        label: Some("material sampler"),
+        address_mode_u: address_mode(s.wrap[0]),
+        address_mode_v: address_mode(s.wrap[1]),
+        mag_filter: filter_mode(s.magnify),
+        min_filter: filter_mode(s.minify),
+        mipmap_filter: match s.mipmaps {
+            Some(Filter::Linear) => wgpu::MipmapFilterMode::Linear,
+            _ => wgpu::MipmapFilterMode::Nearest,
+        },
+        // Without mip-maps the view has one level (see `upload_materials`): the level of detail
+        // still chooses between the magnification and minification filters, as on the CPU.
+        lod_min_clamp: 0.0,
+        lod_max_clamp: 32.0,
+        ..Default::default()
+    }
+}
+
+/// Uploads every material texture with its mip chain, and each material's bindings.
+fn upload_materials(
+    ctx: &GpuContext,
+    scene: &PackedScene,
+) -> Result<Vec<MaterialResources>, GpuError> {
+    let device = &ctx.device;
+    let max_dim = device.limits().max_texture_dimension_2d;
+    let mut textures = Vec::with_capacity(scene.textures.len());
+    for i in 0..scene.textures.len() {
+        let t = scene.texture(i);
+        if t.width() > max_dim || t.height() > max_dim {
+            return Err(GpuError::TextureTooLarge {
+                width: t.width(),
+                height: t.height(),
+                limit: max_dim,
+            });
+        }
+        let data: Vec<u8> = t
+            .levels
+            .iter()
+            .flat_map(|l| linear_half_texels(&l.texels))
+            .collect();
+        textures.push(device.create_texture_with_data(
+            &ctx.queue,
+            &wgpu::TextureDescriptor {
+                label: Some("material texture"),
+                size: wgpu::Extent3d {
+                    width: t.width(),
+                    height: t.height(),
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: t.levels.len() as u32,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: MATERIAL_TEXTURE_FORMAT,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            &data,
+        ));
+    }
+    let white = device.create_texture_with_data(
+        &ctx.queue,
+        &wgpu::TextureDescriptor {
+            label: Some("white texture"),
+            size: wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: MATERIAL_TEXTURE_FORMAT,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        &linear_half_texels(&[[255; 4]]).collect::<Vec<u8>>(),
+    );
+    let mut out = Vec::with_capacity(scene.materials.len());
+    for m in &scene.materials {
+        let (texture, sampler) = match m.texture {
+            Some((i, sampler)) => {
+                let view = textures[i].create_view(&wgpu::TextureViewDescriptor {
+                    mip_level_count: if sampler.mipmaps.is_some() {
+                        None
+                    } else {
+                        Some(1)
+                    },
+                    ..Default::default()
+                });
+                (view, sampler)
+            }
+            None => (white.create_view(&Default::default()), Sampler::default()),
+        };
+        out.push(MaterialResources {
+            record: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("material"),
+                contents: bytemuck::bytes_of(&m.record),
+                usage: wgpu::BufferUsages::UNIFORM,
+            }),
+            texture,
+            sampler: device.create_sampler(&sampler_descriptor(&sampler)),
+        });
+    }
+    Ok(out)
 }
 
 /// A storage buffer with `data`, or one zeroed element when `data` is empty (WebGPU has no empty
@@ -76,7 +233,7 @@ impl SceneResources {
                 mapped_at_creation: false,
             });
             let vertex_data: &[u8] = if scene.vertices.is_empty() {
-                &[0; 24]
+                &[0; std::mem::size_of::<super::layout::Vertex>()]
             } else {
                 bytemuck::cast_slice(&scene.vertices)
             };
@@ -127,6 +284,7 @@ impl SceneResources {
                 irradiance: storage(ctx, "irradiance cube", &scene.irradiance)?,
                 background: texture.create_view(&Default::default()),
                 occluder_count: scene.occluders.len() as u32,
+                materials: upload_materials(ctx, scene)?,
             })
         })?
     }
@@ -140,6 +298,7 @@ pub struct FrameTargets {
     pub position: wgpu::TextureView,
     pub normal: wgpu::TextureView,
     pub base: wgpu::TextureView,
+    pub albedo: wgpu::TextureView,
     pub depth: wgpu::TextureView,
     pub image: wgpu::Texture,
     pub image_view: wgpu::TextureView,
@@ -198,6 +357,7 @@ impl FrameTargets {
                 position_texture,
                 normal: view(texture("g-buffer normal", NORMAL_FORMAT, gbuffer)),
                 base: view(texture("g-buffer base irradiance", BASE_FORMAT, gbuffer)),
+                albedo: view(texture("g-buffer albedo", ALBEDO_FORMAT, gbuffer)),
                 depth: view(texture(
                     "depth",
                     DEPTH_FORMAT,

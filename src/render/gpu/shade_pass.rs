@@ -49,6 +49,7 @@ impl ShadePass {
                     texture_entry(7),
                     texture_entry(8),
                     texture_entry(9),
+                    texture_entry(11),
                     wgpu::BindGroupLayoutEntry {
                         binding: 10,
                         visibility: cs,
@@ -98,6 +99,7 @@ impl ShadePass {
             &targets.normal,
             &targets.base,
             &targets.image_view,
+            &targets.albedo,
         ];
         let mut entries: Vec<wgpu::BindGroupEntry> = buffers
             .iter()
