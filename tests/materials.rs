@@ -15,7 +15,12 @@ use glam::Vec3;
 
 /// The 4×4 test texture: distinct sRGB bytes per texel, spanning the curve's both branches.
 fn texel_bytes(tx: u32, ty: u32) -> [u8; 4] {
-    [(tx * 70 + 5) as u8, (ty * 60 + 30) as u8, [0, 10, 128, 255][tx as usize], 255]
+    [
+        (tx * 70 + 5) as u8,
+        (ty * 60 + 30) as u8,
+        [0, 10, 128, 255][tx as usize],
+        255,
+    ]
 }
 
 /// IEC 61966-2-1, written out here independently of the library's table.
@@ -32,7 +37,13 @@ fn srgb(byte: u8) -> f32 {
 /// own material, under a uniform white sky; the camera looks straight at it so that pixel
 /// `(i, j)` of the 12×12 image sees UV ((i + ½)/12, (j + ½)/12): pixel (3tx + 1, 3ty + 1) is the
 /// centre of texel (tx, ty).
-fn quad_scene(dir: &Path, left: &str, right: &str, albedo: &str, extra_objects: &str) -> std::path::PathBuf {
+fn quad_scene(
+    dir: &Path,
+    left: &str,
+    right: &str,
+    albedo: &str,
+    extra_objects: &str,
+) -> std::path::PathBuf {
     write(
         dir,
         "quad.obj",
@@ -87,7 +98,13 @@ fn texels_read_back_at_known_uvs_on_every_path_with_srgb_decoding() {
     let scene = quad_scene(dir.path(), textured, textured, "", "");
     // The same quad with albedo 1: what each path's irradiance makes of a white surface.
     let white_dir = tempfile::tempdir().unwrap();
-    let white = quad_scene(white_dir.path(), textured, textured, ", albedo: (1, 1, 1)", "");
+    let white = quad_scene(
+        white_dir.path(),
+        textured,
+        textured,
+        ", albedo: (1, 1, 1)",
+        "",
+    );
     let lit = renders(&white, cache.path());
     let seen = renders(&scene, cache.path());
     assert_eq!(seen.len(), lit.len());
@@ -116,14 +133,21 @@ fn each_part_keeps_its_own_material_colour() {
     let cache = tempfile::tempdir().unwrap();
     let scene = quad_scene(dir.path(), "Kd 0.9 0.1 0.2", "Kd 0.1 0.3 0.7", "", "");
     let white_dir = tempfile::tempdir().unwrap();
-    let white = quad_scene(white_dir.path(), "Kd 1 1 1", "Kd 1 1 1", ", albedo: (1, 1, 1)", "");
+    let white = quad_scene(
+        white_dir.path(),
+        "Kd 1 1 1",
+        "Kd 1 1 1",
+        ", albedo: (1, 1, 1)",
+        "",
+    );
     let lit = renders(&white, cache.path());
     for ((path, image), (_, white)) in renders(&scene, cache.path()).iter().zip(&lit) {
         for (x, kd) in [(2, Vec3::new(0.9, 0.1, 0.2)), (9, Vec3::new(0.1, 0.3, 0.7))] {
             let i = 6 * 12 + x;
             let expected = kd * white.pixels[i];
             assert!(
-                (image.pixels[i] - expected).abs().max_element() <= 1e-3 * white.pixels[i].max_element(),
+                (image.pixels[i] - expected).abs().max_element()
+                    <= 1e-3 * white.pixels[i].max_element(),
                 "{path}: pixel ({x}, 6) is {}, expected {expected} (Kd {kd})",
                 image.pixels[i]
             );
@@ -131,12 +155,19 @@ fn each_part_keeps_its_own_material_colour() {
     }
     // The scene's albedo overrides both.
     let grey_dir = tempfile::tempdir().unwrap();
-    let grey = quad_scene(grey_dir.path(), "Kd 0.9 0.1 0.2", "Kd 0.1 0.3 0.7", ", albedo: (0.25, 0.25, 0.25)", "");
+    let grey = quad_scene(
+        grey_dir.path(),
+        "Kd 0.9 0.1 0.2",
+        "Kd 0.1 0.3 0.7",
+        ", albedo: (0.25, 0.25, 0.25)",
+        "",
+    );
     for ((path, image), (_, white)) in renders(&grey, cache.path()).iter().zip(&lit) {
         for i in [6 * 12 + 2, 6 * 12 + 9] {
             let expected = white.pixels[i] * 0.25;
             assert!(
-                (image.pixels[i] - expected).abs().max_element() <= 1e-3 * white.pixels[i].max_element(),
+                (image.pixels[i] - expected).abs().max_element()
+                    <= 1e-3 * white.pixels[i].max_element(),
                 "{path}: the override gave {} where {expected} was expected",
                 image.pixels[i]
             );
@@ -158,9 +189,10 @@ fn texture_and_mtl_edits_change_the_image_but_rebake_nothing() {
         r#", (mesh: "quad.obj", translation: (0, 0, -2), scale: 3, albedo: (0.5, 0.5, 0.5))"#,
     );
     // Make the first quad a shadow caster with self-shadows.
-    let text = std::fs::read_to_string(&scene)
-        .unwrap()
-        .replace("casts_shadows: false, self_shadows: false", "rotation: (0, 20, 0)");
+    let text = std::fs::read_to_string(&scene).unwrap().replace(
+        "casts_shadows: false, self_shadows: false",
+        "rotation: (0, 20, 0)",
+    );
     std::fs::write(&scene, text).unwrap();
     let assets = fiv::assets::AssetCache::open(cache.path()).unwrap();
     let bake = || {
@@ -171,7 +203,9 @@ fn texture_and_mtl_edits_change_the_image_but_rebake_nothing() {
     };
     let first = bake();
     assert!(
-        first.iter().any(|r| matches!(r.outcome, Outcome::Baked { .. })),
+        first
+            .iter()
+            .any(|r| matches!(r.outcome, Outcome::Baked { .. })),
         "the first bake bakes"
     );
     let before = renders(&scene, cache.path());
@@ -180,7 +214,11 @@ fn texture_and_mtl_edits_change_the_image_but_rebake_nothing() {
         .save(dir.path().join("texture.png"))
         .unwrap();
     let mtl = std::fs::read_to_string(dir.path().join("quad.mtl")).unwrap();
-    std::fs::write(dir.path().join("quad.mtl"), mtl.replacen("Kd 1 1 1", "Kd 0.5 1 1", 1)).unwrap();
+    std::fs::write(
+        dir.path().join("quad.mtl"),
+        mtl.replacen("Kd 1 1 1", "Kd 0.5 1 1", 1),
+    )
+    .unwrap();
     let second = bake();
     assert_eq!(first.len(), second.len());
     for r in &second {
@@ -216,12 +254,19 @@ fn gltf_textures_read_the_same_from_files_data_uris_and_glb() {
         .collect();
     for (m, f) in meshes.iter().zip(forms) {
         assert_eq!(m.textures.len(), 1, "{f}");
-        assert_eq!((m.textures[0].width(), m.textures[0].height()), (211, 211), "{f}");
+        assert_eq!(
+            (m.textures[0].width(), m.textures[0].height()),
+            (211, 211),
+            "{f}"
+        );
         assert_eq!(m.uvs.len(), m.positions.len(), "{f}: one UV a vertex");
         let binding = m.materials[0].texture.expect("textured");
         assert_eq!(binding.texture, 0);
         assert_eq!(m.materials[0].base_color, Vec3::ONE, "{f}");
-        assert_eq!(m.stats.materials.as_deref(), Some("materials: used baseColorFactor, baseColorTexture"));
+        assert_eq!(
+            m.stats.materials.as_deref(),
+            Some("materials: used baseColorFactor, baseColorTexture")
+        );
     }
     // The PNG is the same bytes in all three forms.
     assert_eq!(meshes[0].textures[0].levels, meshes[1].textures[0].levels);
@@ -233,19 +278,31 @@ fn gltf_textures_read_the_same_from_files_data_uris_and_glb() {
         [Wrap::MirroredRepeat, Wrap::ClampToEdge]
     );
     // The texture is the file's: the texture file is one of the mesh's source files.
-    assert!(meshes[0].source_files.iter().any(|f| f.ends_with("CesiumLogoFlat.png")));
+    assert!(meshes[0]
+        .source_files
+        .iter()
+        .any(|f| f.ends_with("CesiumLogoFlat.png")));
 }
 
 #[test]
 fn a_missing_texture_is_a_missing_file_and_a_broken_one_is_grey_with_a_warning() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = quad_scene(dir.path(), "map_Kd texture.png", "map_Kd nowhere/gone.png", "", "");
+    let scene = quad_scene(
+        dir.path(),
+        "map_Kd texture.png",
+        "map_Kd nowhere/gone.png",
+        "",
+        "",
+    );
     let err = fiv::pipeline::prepare(fiv::scene::load_scene(&scene).unwrap(), None)
         .err()
         .expect("a missing texture fails");
     let msg = err.to_string();
     assert!(msg.contains("1 missing file:"), "{msg}");
-    assert!(msg.contains("line 4:") && msg.contains("texture of objects[0].mesh"), "{msg}");
+    assert!(
+        msg.contains("line 4:") && msg.contains("texture of objects[0].mesh"),
+        "{msg}"
+    );
     assert!(msg.contains("\"nowhere/gone.png\""), "{msg}");
     // A file that is not an image: a warning, and the part is grey.
     std::fs::create_dir_all(dir.path().join("nowhere")).unwrap();
@@ -260,4 +317,118 @@ fn a_missing_texture_is_a_missing_file_and_a_broken_one_is_grey_with_a_warning()
     let mesh = &p.meshes[0];
     assert_eq!(mesh.materials[1].base_color, Vec3::splat(0.8));
     assert!(mesh.materials[1].texture.is_none());
+}
+
+#[test]
+fn usd_display_color_in_each_interpolation_and_preview_surface_colour() {
+    let mesh = fiv::import::read_mesh(&scenes().join("meshes/usd/display_color.usda")).unwrap();
+    let names: Vec<&str> = mesh.materials.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["displayColor", "material /Blocks/Looks/Clay"]);
+    assert_eq!(mesh.materials[1].base_color, Vec3::new(0.75, 0.55, 0.4));
+    assert_eq!(mesh.colors.len(), mesh.positions.len());
+    let colour_of = |t: usize| mesh.triangles[t].map(|v| mesh.colors[v as usize]);
+    // Uniform: both triangles of each face of the first box carry that face's colour.
+    let faces = [
+        Vec3::new(0.8, 0.1, 0.1),
+        Vec3::new(0.1, 0.7, 0.1),
+        Vec3::new(0.1, 0.2, 0.8),
+        Vec3::new(0.9, 0.8, 0.1),
+        Vec3::new(0.8, 0.2, 0.8),
+        Vec3::new(0.1, 0.8, 0.8),
+    ];
+    for (f, c) in faces.iter().enumerate() {
+        for t in [2 * f, 2 * f + 1] {
+            assert_eq!(colour_of(t), [*c; 3], "face {f} triangle {t}");
+        }
+    }
+    // Vertex: the tower's points at y = 0 and y = 1 have their own colours.
+    for t in 12..24 {
+        for v in mesh.triangles[t] {
+            let y = mesh.positions[v as usize].y;
+            let expected = if y == 0.0 {
+                Vec3::new(0.9, 0.5, 0.1)
+            } else {
+                Vec3::new(0.2, 0.4, 0.9)
+            };
+            assert_eq!(mesh.colors[v as usize], expected, "vertex at y = {y}");
+        }
+    }
+    // The bound material wins over the prim's own (constant) displayColor.
+    for t in 24..36 {
+        assert_eq!(mesh.triangle_materials[t], 1);
+    }
+    // Normals stay the authored flat ones although colours split the points.
+    assert_eq!(mesh.stats.normals_computed, 0);
+    assert!(mesh
+        .stats
+        .warnings
+        .iter()
+        .any(|w| w.contains("ignored metallic/roughness")));
+}
+
+#[test]
+fn usd_preview_surface_texture_reads_primvars_st_and_a_missing_file_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    image::RgbaImage::from_fn(2, 2, |x, y| {
+        image::Rgba([(x * 255) as u8, (y * 255) as u8, 0, 255])
+    })
+    .save(dir.path().join("tex.png"))
+    .unwrap();
+    let usda = |file: &str| {
+        format!(
+            r#"#usda 1.0
+(
+    upAxis = "Y"
+    metersPerUnit = 1
+)
+def Mesh "Quad"
+{{
+    uniform token subdivisionScheme = "none"
+    point3f[] points = [(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)]
+    int[] faceVertexCounts = [4]
+    int[] faceVertexIndices = [0, 1, 2, 3]
+    texCoord2f[] primvars:st = [(0, 0), (1, 0), (1, 1), (0, 1)] (
+        interpolation = "faceVarying"
+    )
+    rel material:binding = </Looks/Tex>
+}}
+def Scope "Looks"
+{{
+    def Material "Tex"
+    {{
+        token outputs:surface.connect = </Looks/Tex/Surface.outputs:surface>
+        def Shader "Surface"
+        {{
+            uniform token info:id = "UsdPreviewSurface"
+            color3f inputs:diffuseColor.connect = </Looks/Tex/Image.outputs:rgb>
+            token outputs:surface
+        }}
+        def Shader "Image"
+        {{
+            uniform token info:id = "UsdUVTexture"
+            asset inputs:file = @{file}@
+            float3 outputs:rgb
+        }}
+    }}
+}}
+"#
+        )
+    };
+    let path = write(dir.path(), "quad.usda", &usda("tex.png"));
+    let mesh = fiv::import::read_mesh(&path).unwrap();
+    assert_eq!(mesh.textures.len(), 1);
+    assert_eq!(mesh.materials[0].base_color, Vec3::ONE);
+    assert!(mesh.materials[0].texture.is_some());
+    // USD's t = 0 is the image's bottom: the point at y = -1 gets v = 1 (the last row).
+    for (p, uv) in mesh.positions.iter().zip(&mesh.uvs) {
+        assert_eq!(uv.x, (p.x + 1.0) / 2.0);
+        assert_eq!(uv.y, (1.0 - p.y) / 2.0);
+    }
+    assert!(mesh.source_files.iter().any(|f| f.ends_with("tex.png")));
+    let missing = write(dir.path(), "missing.usda", &usda("gone/tex.png"));
+    let err = fiv::import::read_mesh(&missing).unwrap_err().to_string();
+    assert!(
+        err.contains("1 missing file the mesh names") && err.contains("\"gone/tex.png\""),
+        "{err}"
+    );
 }

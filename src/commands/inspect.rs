@@ -65,6 +65,9 @@ pub(crate) fn inspect(file: &Path) -> Result<()> {
                 .iter()
                 .filter(|&&t| t as usize == k)
                 .count();
+            if triangles == 0 {
+                continue;
+            }
             let texture = m.texture.map_or(String::new(), |b| {
                 let t = &mesh.textures[b.texture];
                 format!(
@@ -85,7 +88,13 @@ pub(crate) fn inspect(file: &Path) -> Result<()> {
         if !mesh.colors.is_empty() {
             println!("  vertex colours");
         }
-        if let Some(summary) = &mesh.stats.materials {
+        // Said among the warnings when something was left out.
+        if let Some(summary) = mesh
+            .stats
+            .materials
+            .as_ref()
+            .filter(|s| !mesh.stats.warnings.contains(s))
+        {
             println!("  {summary}");
         }
         for w in &mesh.stats.warnings {

@@ -69,9 +69,10 @@ fn read_document(path: &Path) -> Result<RawMesh, ImportError> {
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         if let Some(mesh) = node.mesh() {
             for primitive in mesh.primitives() {
-                append_primitive(&mut raw, &buffers, &materials, &node, &primitive, world).map_err(|m| {
-                    err(format!("node {} mesh {}: {m}", node.index(), mesh.index()))
-                })?;
+                append_primitive(&mut raw, &buffers, &materials, &node, &primitive, world)
+                    .map_err(|m| {
+                        err(format!("node {} mesh {}: {m}", node.index(), mesh.index()))
+                    })?;
             }
         }
         stack.extend(node.children().map(|c| (c, world)));
@@ -139,7 +140,8 @@ fn append_primitive(
                 let m = use_.uv_transform;
                 raw.push_uvs(
                     base as usize,
-                    uvs.into_f32().map(|t| (m * Vec2::from(t).extend(1.0)).truncate()),
+                    uvs.into_f32()
+                        .map(|t| (m * Vec2::from(t).extend(1.0)).truncate()),
                 );
             }
             None => raw.warnings.push(format!(
@@ -212,9 +214,9 @@ fn read_materials(
         let mut uv_transform = Mat3::IDENTITY;
         if let Some(info) = pbr.base_color_texture() {
             let image = info.texture().source();
-            let slot = textures
-                .get_mut(image.index())
-                .ok_or_else(|| format!("texture {} names a missing image", info.texture().index()))?;
+            let slot = textures.get_mut(image.index()).ok_or_else(|| {
+                format!("texture {} names a missing image", info.texture().index())
+            })?;
             let decoded = match slot {
                 Some(t) => *t,
                 None => {
@@ -254,7 +256,8 @@ fn read_materials(
             raw.material_report.ignore("emissive");
         }
         if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
-            raw.material_report.ignore("alphaMode (surfaces are opaque)");
+            raw.material_report
+                .ignore("alphaMode (surfaces are opaque)");
         }
         raw.materials.push(material);
         uses.push(MaterialUse {
@@ -281,11 +284,7 @@ fn read_materials(
 /// `KHR_texture_transform`'s `T · R · S` (the rotation turns the UVs counter-clockwise).
 fn texture_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> Mat3 {
     let (s, c) = rotation.sin_cos();
-    let t = Mat3::from_cols(
-        Vec3::X,
-        Vec3::Y,
-        Vec3::new(offset[0], offset[1], 1.0),
-    );
+    let t = Mat3::from_cols(Vec3::X, Vec3::Y, Vec3::new(offset[0], offset[1], 1.0));
     // Column-major: the spec's rows (c, s, 0) and (−s, c, 0).
     let r = Mat3::from_cols(Vec3::new(c, -s, 0.0), Vec3::new(s, c, 0.0), Vec3::Z);
     t * r * Mat3::from_diagonal(Vec3::new(scale[0], scale[1], 1.0))
@@ -346,7 +345,9 @@ fn read_image(
             }
         }
         gltf::image::Source::View { view, .. } => {
-            let data = buffers.get(view.buffer().index()).map_or(&[][..], |d| &d.0[..]);
+            let data = buffers
+                .get(view.buffer().index())
+                .map_or(&[][..], |d| &d.0[..]);
             match data.get(view.offset()..view.offset().saturating_add(view.length())) {
                 Some(bytes) => material::decode_texture(what.clone(), bytes),
                 None => Err(format!(
@@ -382,16 +383,41 @@ fn from_gltf_pixels(name: String, d: gltf::image::Data) -> Result<material::Text
     let n = d.width as usize * d.height as usize;
     let texels: Vec<[u8; 4]> = match d.format {
         Format::R8 => p.iter().take(n).map(|&g| [g, g, g, 255]).collect(),
-        Format::R8G8 => p.chunks_exact(2).map(|c| [c[0], c[0], c[0], c[1]]).collect(),
-        Format::R8G8B8 => p.chunks_exact(3).map(|c| [c[0], c[1], c[2], 255]).collect(),
-        Format::R8G8B8A8 => p.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
-        Format::R16 => (0..n).map(|i| [wide(2 * i); 3]).map(|[r, g, b]| [r, g, b, 255]).collect(),
-        Format::R16G16 => (0..n).map(|i| { let g = wide(4 * i); [g, g, g, wide(4 * i + 2)] }).collect(),
-        Format::R16G16B16 => (0..n).map(|i| [wide(6 * i), wide(6 * i + 2), wide(6 * i + 4), 255]).collect(),
-        Format::R16G16B16A16 => (0..n)
-            .map(|i| [wide(8 * i), wide(8 * i + 2), wide(8 * i + 4), wide(8 * i + 6)])
+        Format::R8G8 => p
+            .chunks_exact(2)
+            .map(|c| [c[0], c[0], c[0], c[1]])
             .collect(),
-        Format::R32G32B32FLOAT => (0..n).map(|i| [float(12 * i), float(12 * i + 4), float(12 * i + 8), 255]).collect(),
+        Format::R8G8B8 => p.chunks_exact(3).map(|c| [c[0], c[1], c[2], 255]).collect(),
+        Format::R8G8B8A8 => p
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]])
+            .collect(),
+        Format::R16 => (0..n)
+            .map(|i| [wide(2 * i); 3])
+            .map(|[r, g, b]| [r, g, b, 255])
+            .collect(),
+        Format::R16G16 => (0..n)
+            .map(|i| {
+                let g = wide(4 * i);
+                [g, g, g, wide(4 * i + 2)]
+            })
+            .collect(),
+        Format::R16G16B16 => (0..n)
+            .map(|i| [wide(6 * i), wide(6 * i + 2), wide(6 * i + 4), 255])
+            .collect(),
+        Format::R16G16B16A16 => (0..n)
+            .map(|i| {
+                [
+                    wide(8 * i),
+                    wide(8 * i + 2),
+                    wide(8 * i + 4),
+                    wide(8 * i + 6),
+                ]
+            })
+            .collect(),
+        Format::R32G32B32FLOAT => (0..n)
+            .map(|i| [float(12 * i), float(12 * i + 4), float(12 * i + 8), 255])
+            .collect(),
         Format::R32G32B32A32FLOAT => (0..n)
             .map(|i| [float(16 * i), float(16 * i + 4), float(16 * i + 8), 255])
             .collect(),
@@ -399,7 +425,9 @@ fn from_gltf_pixels(name: String, d: gltf::image::Data) -> Result<material::Text
     if texels.len() != n {
         return Err("the decoded image is shorter than its size".into());
     }
-    Ok(material::Texture::from_srgb8(name, d.width, d.height, texels))
+    Ok(material::Texture::from_srgb8(
+        name, d.width, d.height, texels,
+    ))
 }
 
 /// That an accessor's elements lie inside its bufferView, and the view inside its buffer: the

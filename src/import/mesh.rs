@@ -287,7 +287,11 @@ impl Mesh {
             + std::mem::size_of_val(self.uvs.as_slice())
             + std::mem::size_of_val(self.colors.as_slice())
             + std::mem::size_of_val(self.triangle_materials.as_slice())
-            + self.textures.iter().map(Texture::memory_bytes).sum::<usize>()
+            + self
+                .textures
+                .iter()
+                .map(Texture::memory_bytes)
+                .sum::<usize>()
     }
 
     /// blake3 of what the bakes read (positions, normals, triangles): the key of a mesh's

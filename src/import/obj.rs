@@ -143,11 +143,17 @@ fn read_materials(materials: &[tobj::Material], dir: &Path, raw: &mut RawMesh) {
             }
         }
         let ignored = [
-            (m.specular.is_some_and(|s| s != [0.0; 3]) || m.specular_texture.is_some(), "Ks/map_Ks"),
+            (
+                m.specular.is_some_and(|s| s != [0.0; 3]) || m.specular_texture.is_some(),
+                "Ks/map_Ks",
+            ),
             (m.shininess_texture.is_some(), "map_Ns"),
             (m.normal_texture.is_some(), "bump/norm"),
             (m.emissive.is_some_and(|e| e != [0.0; 3]), "Ke"),
-            (m.dissolve.is_some_and(|d| d < 1.0) || m.dissolve_texture.is_some(), "d (opacity)"),
+            (
+                m.dissolve.is_some_and(|d| d < 1.0) || m.dissolve_texture.is_some(),
+                "d (opacity)",
+            ),
         ];
         for (present, what) in ignored {
             if present {

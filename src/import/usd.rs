@@ -7,15 +7,19 @@
 //! Read at the earliest time sample (fiv's scenes are static). A subdivision surface is taken
 //! as its control cage, and schemas that are not meshes are skipped, each with a warning naming
 //! the prim.
+//!
+//! Colour: a bound `UsdPreviewSurface`'s `diffuseColor` (a value, or a `UsdUVTexture` read
+//! through `primvars:st`), else `primvars:displayColor` (any interpolation), else 0.8 grey.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use glam::{DMat3, DMat4, DVec3, Vec3};
+use glam::{DMat3, DMat4, DVec3, Vec2, Vec3};
 use openusd::schemas::geom::{Gprim, Mesh, PointBased, Xform, Xformable};
 use openusd::sdf;
 use openusd::usd::{Prim, Stage, TimeCode};
 
+use super::material::{self, Material, Sampler, TextureBinding};
 use super::mesh::RawMesh;
 use super::ImportError;
 
@@ -41,7 +45,19 @@ struct Reader<'a> {
     path: &'a Path,
     stage: Stage,
     raw: RawMesh,
+    /// Materials already read, by prim path (or `displayColor` / `default`).
+    materials: HashMap<String, u32>,
 }
+
+/// What colours one Mesh prim.
+struct Surface {
+    material: u32,
+    colors: Primvar<Vec3>,
+    uvs: Primvar<Vec2>,
+}
+
+/// `UsdPreviewSurface`'s `diffuseColor` where unauthored.
+const PREVIEW_SURFACE_DEFAULT: Vec3 = Vec3::splat(0.18);
 
 fn error(path: &Path, prim: &str, message: impl std::fmt::Display) -> ImportError {
     ImportError::Usd {
@@ -72,11 +88,14 @@ fn read_stage(path: &Path) -> Result<RawMesh, ImportError> {
         path,
         stage,
         raw: RawMesh::default(),
+        materials: HashMap::new(),
     };
     let to_fiv = reader.stage_frame()?;
     let root = reader.stage.prim(sdf::Path::abs_root());
     reader.walk(&root, to_fiv)?;
+    let textures: Vec<PathBuf> = std::mem::take(&mut reader.raw.source_files);
     reader.raw.source_files = reader.layer_files();
+    reader.raw.source_files.extend(textures);
     if reader.raw.indices.is_empty() {
         return Err(error(path, "", "the stage holds no Mesh prim with faces"));
     }
@@ -256,40 +275,50 @@ impl Reader<'_> {
             Some("leftHanded")
         );
         let normals = self.normals(prim, points.len(), &counts, indices.len())?;
+        let surface = self.surface(prim, points.len(), &counts, indices.len())?;
         // A mirroring transform flips the winding as leftHanded does.
         let flip = left_handed ^ (DMat3::from_mat4(world).determinant() < 0.0);
         let normal_matrix = DMat3::from_mat4(world).inverse().transpose();
         let base = self.raw.positions.len() as u32;
-        // One output vertex per (point, normal) pair.
-        let mut vertex_of: HashMap<(u32, u32), u32> = HashMap::new();
+        // One output vertex per (point, normal, colour, UV) combination.
+        let mut vertex_of: HashMap<[u32; 4], u32> = HashMap::new();
         let mut used = vec![false; points.len()];
         let mut corner_vertex = Vec::with_capacity(indices.len());
+        let (mut colors, mut uvs) = (Vec::new(), Vec::new());
+        // The point of each output vertex, and its world position.
+        let mut vertex_point: Vec<u32> = Vec::new();
         for (corner, &pi) in indices.iter().enumerate() {
             let pi = pi as u32;
             used[pi as usize] = true;
-            let ni = match &normals {
-                Normals::None => 0,
-                Normals::PerPoint(_) => pi,
-                Normals::PerCorner(_) => corner as u32,
-                Normals::PerFace(_, face_of) => face_of[corner],
-            };
-            let key = (pi, ni);
+            let key = [
+                pi,
+                normals.index(corner, pi),
+                surface.colors.index(corner, pi),
+                surface.uvs.index(corner, pi),
+            ];
             let next = base + vertex_of.len() as u32;
             let v = *vertex_of.entry(key).or_insert(next);
             if v == next {
                 let p = points[pi as usize];
                 let p = world.transform_point3(DVec3::new(p.x as f64, p.y as f64, p.z as f64));
                 self.raw.positions.push(p.as_vec3());
-                if let Some(n) = normals.at(ni) {
+                vertex_point.push(pi);
+                if let Some(n) = normals.at(key[1]) {
                     let n = normal_matrix * n.as_dvec3();
                     self.raw.normals.push(n.normalize_or_zero().as_vec3());
                 }
+                colors.extend(surface.colors.at(key[2]));
+                uvs.extend(surface.uvs.at(key[3]));
             }
             corner_vertex.push(v);
         }
-        if matches!(normals, Normals::None) {
-            self.raw.normals_incomplete = true;
+        if !colors.is_empty() {
+            self.raw.push_colors(base as usize, colors);
         }
+        if !uvs.is_empty() {
+            self.raw.push_uvs(base as usize, uvs);
+        }
+        let first_triangle = self.raw.indices.len() / 3;
         self.raw.unreferenced_vertices += used.iter().filter(|&&u| !u).count();
         let mut start = 0usize;
         let mut degenerate_faces = 0;
@@ -308,6 +337,20 @@ impl Reader<'_> {
                     .extend(if flip { [a, c, b] } else { [a, b, c] });
             }
         }
+        self.raw.assign_material(first_triangle, surface.material);
+        if matches!(normals, Primvar::None) {
+            let used_points = used.iter().filter(|&&u| u).count();
+            if vertex_point.len() > used_points {
+                // Colours or UVs per face split the points: smooth normals over the points, so
+                // that colour data does not facet the surface.
+                self.point_normals(first_triangle, base, &vertex_point);
+            } else {
+                // Zero: computed by Mesh::new from the triangles, as for any file without normals.
+                self.raw
+                    .normals
+                    .resize(self.raw.positions.len(), Vec3::ZERO);
+            }
+        }
         if degenerate_faces > 0 {
             self.raw.warnings.push(format!(
                 "{}: {}: {degenerate_faces} faces with fewer than 3 vertices skipped",
@@ -316,6 +359,229 @@ impl Reader<'_> {
             ));
         }
         Ok(())
+    }
+
+    /// Area-weighted normals per point for the vertices from `base` on (the triangles from
+    /// `first_triangle` on), each vertex getting its point's.
+    fn point_normals(&mut self, first_triangle: usize, base: u32, vertex_point: &[u32]) {
+        let points = vertex_point.iter().max().map_or(0, |&m| m as usize + 1);
+        let mut sum = vec![Vec3::ZERO; points];
+        for t in self.raw.indices[3 * first_triangle..].chunks_exact(3) {
+            let p = |k: usize| self.raw.positions[t[k] as usize];
+            let n = (p(1) - p(0)).cross(p(2) - p(0));
+            for &v in t {
+                sum[vertex_point[(v - base) as usize] as usize] += n;
+            }
+        }
+        self.raw.normals.resize(base as usize, Vec3::ZERO);
+        self.raw.normals.extend(
+            vertex_point
+                .iter()
+                .map(|&pi| sum[pi as usize].normalize_or_zero()),
+        );
+    }
+
+    /// The prim's colour inputs (see the module's note).
+    fn surface(
+        &mut self,
+        prim: &Prim,
+        points: usize,
+        counts: &[i32],
+        corners: usize,
+    ) -> Result<Surface, ImportError> {
+        if let Some(bound) = self.bound_material(prim)? {
+            let read = openusd::schemas::shade::read_preview_surface(&self.stage, &bound)
+                .map_err(|e| self.fail(prim, e))?;
+            if let Some(ps) = read {
+                let textured = ps.diffuse_color.texture().is_some();
+                let material = self.preview_material(bound.as_str(), &ps);
+                let uvs = if textured {
+                    let st = self.primvar(
+                        prim,
+                        "primvars:st",
+                        // USD's t = 0 is the image's bottom; fiv's v = 0 its top.
+                        |t: &openusd::gf::Vec2f| Vec2::new(t.x, 1.0 - t.y),
+                        points,
+                        counts,
+                        corners,
+                    )?;
+                    if matches!(st, Primvar::None) {
+                        self.raw.warnings.push(format!(
+                            "{}: {} has a diffuse texture but no primvars:st: it is sampled at (0, 0)",
+                            self.path.display(),
+                            prim.path().as_str()
+                        ));
+                    }
+                    st
+                } else {
+                    Primvar::None
+                };
+                return Ok(Surface {
+                    material,
+                    colors: Primvar::None,
+                    uvs,
+                });
+            }
+        }
+        let colors = self.primvar(
+            prim,
+            "primvars:displayColor",
+            |c: &openusd::gf::Vec3f| Vec3::new(c.x, c.y, c.z),
+            points,
+            counts,
+            corners,
+        )?;
+        let material = if matches!(colors, Primvar::None) {
+            self.shared_material("default", Material::default_grey)
+        } else {
+            self.raw.material_report.use_input("displayColor");
+            self.shared_material("displayColor", || Material {
+                name: "displayColor".into(),
+                base_color: Vec3::ONE,
+                texture: None,
+            })
+        };
+        Ok(Surface {
+            material,
+            colors,
+            uvs: Primvar::None,
+        })
+    }
+
+    fn shared_material(&mut self, key: &str, make: impl FnOnce() -> Material) -> u32 {
+        if let Some(&m) = self.materials.get(key) {
+            return m;
+        }
+        self.raw.materials.push(make());
+        let m = self.raw.materials.len() as u32 - 1;
+        self.materials.insert(key.to_string(), m);
+        m
+    }
+
+    /// The `material:binding` of the prim or its nearest ancestor that has one.
+    fn bound_material(&self, prim: &Prim) -> Result<Option<sdf::Path>, ImportError> {
+        let mut path = Some(prim.path().clone());
+        while let Some(p) = path {
+            if p.is_abs_root() {
+                break;
+            }
+            let here = self.stage.prim(p.clone());
+            let targets = here
+                .relationship("material:binding")
+                .targets()
+                .unwrap_or_default();
+            if let Some(t) = targets.into_iter().next() {
+                return Ok(Some(t));
+            }
+            path = p.parent();
+        }
+        Ok(None)
+    }
+
+    /// A `UsdPreviewSurface` material (read once per material prim).
+    fn preview_material(
+        &mut self,
+        key: &str,
+        ps: &openusd::schemas::shade::ReadPreviewSurface,
+    ) -> u32 {
+        if let Some(&m) = self.materials.get(key) {
+            return m;
+        }
+        use openusd::schemas::shade::Channel;
+        let mut material = Material {
+            name: format!("material {key}"),
+            base_color: PREVIEW_SURFACE_DEFAULT,
+            texture: None,
+        };
+        match &ps.diffuse_color {
+            Channel::Value(c) => {
+                self.raw.material_report.use_input("diffuseColor");
+                material.base_color = Vec3::new(c.x, c.y, c.z);
+            }
+            Channel::Texture(file) => {
+                if let Some(texture) = self.texture(file) {
+                    self.raw.material_report.use_input("diffuseColor texture");
+                    material.base_color = Vec3::ONE;
+                    material.texture = Some(TextureBinding {
+                        texture,
+                        sampler: Sampler::default(),
+                    });
+                } else {
+                    material.base_color = material::DEFAULT_ALBEDO;
+                }
+            }
+            Channel::Unset => self
+                .raw
+                .material_report
+                .use_input("diffuseColor (default 0.18)"),
+        }
+        let ignored = [
+            (
+                ps.metallic.is_set() || ps.roughness.is_set(),
+                "metallic/roughness",
+            ),
+            (ps.specular_color.is_set(), "specularColor"),
+            (ps.emissive_color.is_set(), "emissiveColor"),
+            (ps.normal.is_set(), "normal"),
+            (ps.occlusion.is_set(), "occlusion"),
+            (ps.opacity.is_set(), "opacity"),
+            (ps.clearcoat.is_set(), "clearcoat"),
+        ];
+        for (set, what) in ignored {
+            if set {
+                self.raw.material_report.ignore(what);
+            }
+        }
+        self.raw.materials.push(material);
+        let m = self.raw.materials.len() as u32 - 1;
+        self.materials.insert(key.to_string(), m);
+        m
+    }
+
+    /// A `UsdUVTexture`'s file, relative to the stage's folder: its index in the mesh's
+    /// textures; a missing file is recorded, an unreadable one is a warning.
+    fn texture(&mut self, file: &str) -> Option<usize> {
+        let full = self.path.parent().unwrap_or(Path::new(".")).join(file);
+        let shown = full.display().to_string();
+        if let Some(i) = self.raw.textures.iter().position(|t| t.name == shown) {
+            return Some(i);
+        }
+        let bytes = match std::fs::read(&full) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                if self
+                    .path
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("usdz"))
+                {
+                    self.raw.warnings.push(format!(
+                        "texture \"{file}\": textures packed inside a .usdz are not read; its surfaces are grey (0.8)"
+                    ));
+                } else {
+                    self.raw.missing_files.push((file.to_string(), full));
+                }
+                return None;
+            }
+            Err(e) => {
+                self.raw.warnings.push(format!(
+                    "texture {shown}: cannot read: {e}; its surfaces are grey (0.8)"
+                ));
+                return None;
+            }
+        };
+        self.raw.source_files.push(full);
+        match material::decode_texture(shown.clone(), &bytes) {
+            Ok(t) => {
+                self.raw.textures.push(t);
+                Some(self.raw.textures.len() - 1)
+            }
+            Err(e) => {
+                self.raw.warnings.push(format!(
+                    "texture {shown} cannot be used as a texture ({e}): its surfaces are grey (0.8)"
+                ));
+                None
+            }
+        }
     }
 
     /// An `int[]` attribute (the crate decodes arrays of ints to `sdf::Value` only).
@@ -350,47 +616,82 @@ impl Reader<'_> {
         points: usize,
         counts: &[i32],
         corners: usize,
-    ) -> Result<Normals, ImportError> {
-        let primvar = prim.attribute("primvars:normals");
-        let (attr, indices) = match primvar.get::<Vec<openusd::gf::Vec3f>>() {
-            Ok(Some(v)) => {
-                let idx = self.int_array(prim, "primvars:normals:indices")?;
-                (Some((v, primvar)), idx)
-            }
-            _ => {
-                let plain = prim.attribute("normals");
-                match plain
-                    .get::<Vec<openusd::gf::Vec3f>>()
-                    .map_err(|e| self.fail(prim, e))?
-                {
-                    Some(v) => (Some((v, plain)), None),
-                    None => (None, None),
-                }
-            }
+    ) -> Result<Primvar<Vec3>, ImportError> {
+        let to_vec3 = |v: &openusd::gf::Vec3f| Vec3::new(v.x, v.y, v.z);
+        let primvar = self.primvar(prim, "primvars:normals", to_vec3, points, counts, corners)?;
+        if !matches!(primvar, Primvar::None) {
+            return Ok(primvar);
+        }
+        let plain = prim.attribute("normals");
+        match plain
+            .get::<Vec<openusd::gf::Vec3f>>()
+            .map_err(|e| self.fail(prim, e))?
+        {
+            Some(v) => self.interpolate(
+                prim,
+                "normals",
+                &plain,
+                v.iter().map(to_vec3).collect(),
+                points,
+                counts,
+                corners,
+            ),
+            None => Ok(Primvar::None),
+        }
+    }
+
+    /// Primvar `name` (an array of `T` read as `V`) with its `:indices`, by its interpolation.
+    fn primvar<T, V>(
+        &self,
+        prim: &Prim,
+        name: &str,
+        convert: impl Fn(&T) -> V,
+        points: usize,
+        counts: &[i32],
+        corners: usize,
+    ) -> Result<Primvar<V>, ImportError>
+    where
+        Vec<T>: TryFrom<sdf::Value>,
+        <Vec<T> as TryFrom<sdf::Value>>::Error: std::error::Error + Send + Sync + 'static,
+    {
+        let attr = prim.attribute(name);
+        let values: Vec<T> = match attr.get::<Vec<T>>() {
+            Ok(Some(v)) => v,
+            _ => return Ok(Primvar::None),
         };
-        let Some((values, attr)) = attr else {
-            return Ok(Normals::None);
-        };
-        let values: Vec<Vec3> = match indices {
+        let values: Vec<V> = match self.int_array(prim, &format!("{name}:indices"))? {
             Some(idx) => idx
                 .iter()
                 .map(|&i| {
-                    values
-                        .get(i as usize)
-                        .map(|n| Vec3::new(n.x, n.y, n.z))
-                        .ok_or_else(|| {
-                            self.fail(
-                                prim,
-                                format!(
-                                    "primvars:normals:indices holds {i}, beyond the {} normals",
-                                    values.len()
-                                ),
-                            )
-                        })
+                    values.get(i as usize).map(&convert).ok_or_else(|| {
+                        self.fail(
+                            prim,
+                            format!(
+                                "{name}:indices holds {i}, beyond the {} values",
+                                values.len()
+                            ),
+                        )
+                    })
                 })
                 .collect::<Result<_, _>>()?,
-            None => values.iter().map(|n| Vec3::new(n.x, n.y, n.z)).collect(),
+            None => values.iter().map(convert).collect(),
         };
+        self.interpolate(prim, name, &attr, values, points, counts, corners)
+    }
+
+    /// `values` of attribute `name` laid out by its `interpolation` metadata (inferred from the
+    /// count where unauthored, as readers commonly do).
+    #[allow(clippy::too_many_arguments)]
+    fn interpolate<V>(
+        &self,
+        prim: &Prim,
+        name: &str,
+        attr: &openusd::usd::Attribute,
+        values: Vec<V>,
+        points: usize,
+        counts: &[i32],
+        corners: usize,
+    ) -> Result<Primvar<V>, ImportError> {
         let interpolation: Option<openusd::tf::Token> =
             attr.get_metadata("interpolation").unwrap_or(None);
         let interpolation = interpolation.as_ref().map(|t| t.as_str().to_string());
@@ -417,7 +718,7 @@ impl Reader<'_> {
             return Err(self.fail(
                 prim,
                 format!(
-                    "{} normals do not fit interpolation {} ({} points, {} faces, {corners} face-vertices)",
+                    "{name}: {} values do not fit interpolation {} ({} points, {} faces, {corners} face-vertices)",
                     n,
                     interpolation.as_deref().unwrap_or("(unauthored)"),
                     points,
@@ -426,35 +727,46 @@ impl Reader<'_> {
             ));
         }
         Ok(match kind {
-            "vertex" => Normals::PerPoint(values),
-            "faceVarying" => Normals::PerCorner(values),
+            "vertex" => Primvar::PerPoint(values),
+            "faceVarying" => Primvar::PerCorner(values),
             _ => {
                 let mut face_of = Vec::with_capacity(corners);
                 for (f, &c) in counts.iter().enumerate() {
                     let f = if kind == "constant" { 0 } else { f as u32 };
                     face_of.extend(std::iter::repeat_n(f, c as usize));
                 }
-                Normals::PerFace(values, face_of)
+                Primvar::PerFace(values, face_of)
             }
         })
     }
 }
 
-enum Normals {
+/// A primvar's values by interpolation.
+enum Primvar<V> {
     None,
-    PerPoint(Vec<Vec3>),
-    PerCorner(Vec<Vec3>),
+    PerPoint(Vec<V>),
+    PerCorner(Vec<V>),
     /// Per face (or one for all), with the face (or 0) of every corner.
-    PerFace(Vec<Vec3>, Vec<u32>),
+    PerFace(Vec<V>, Vec<u32>),
 }
 
-impl Normals {
-    fn at(&self, i: u32) -> Option<Vec3> {
+impl<V: Copy> Primvar<V> {
+    fn at(&self, i: u32) -> Option<V> {
         match self {
-            Normals::None => None,
-            Normals::PerPoint(v) | Normals::PerCorner(v) | Normals::PerFace(v, _) => {
+            Primvar::None => None,
+            Primvar::PerPoint(v) | Primvar::PerCorner(v) | Primvar::PerFace(v, _) => {
                 v.get(i as usize).copied()
             }
+        }
+    }
+
+    /// The value index of face-vertex `corner`, which is point `point`.
+    fn index(&self, corner: usize, point: u32) -> u32 {
+        match self {
+            Primvar::None => 0,
+            Primvar::PerPoint(_) => point,
+            Primvar::PerCorner(_) => corner as u32,
+            Primvar::PerFace(_, face_of) => face_of[corner],
         }
     }
 }

@@ -71,7 +71,11 @@ pub struct ObjectDesc {
     pub scale: Scale,
     /// Overrides the mesh file's materials with one RGB albedo; absent, the file's materials
     /// apply (0.8 grey where the file has none).
-    #[serde(default, deserialize_with = "albedo", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "albedo",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub albedo: Option<[f32; 3]>,
     #[serde(default)]
     pub two_sided: bool,

@@ -103,7 +103,10 @@ pub fn sample(texture: &Texture, sampler: &Sampler, uv: Vec2, lod: f32) -> Vec3 
             if t == 0.0 || hi == lo {
                 return a;
             }
-            a.lerp(filtered(&texture.levels[hi], sampler, sampler.minify, uv), t)
+            a.lerp(
+                filtered(&texture.levels[hi], sampler, sampler.minify, uv),
+                t,
+            )
         }
     }
 }
@@ -114,7 +117,11 @@ fn filtered(level: &TextureLevel, sampler: &Sampler, filter: Filter, uv: Vec2) -
         let x = wrap(i, w, sampler.wrap[0]);
         let y = wrap(j, h, sampler.wrap[1]);
         let t = level.texels[(y * w + x) as usize];
-        Vec3::new(srgb_to_linear(t[0]), srgb_to_linear(t[1]), srgb_to_linear(t[2]))
+        Vec3::new(
+            srgb_to_linear(t[0]),
+            srgb_to_linear(t[1]),
+            srgb_to_linear(t[2]),
+        )
     };
     // Texel space; a huge or non-finite UV must not overflow the integer part.
     let u = (uv.x as f64 * w as f64).clamp(-1e12, 1e12);
@@ -159,7 +166,12 @@ mod tests {
         let texels = (0..2)
             .flat_map(|y| {
                 (0..4).map(move |x| {
-                    [linear_to_srgb(x as f32 / 4.0), linear_to_srgb(y as f32 / 2.0), 0, 255]
+                    [
+                        linear_to_srgb(x as f32 / 4.0),
+                        linear_to_srgb(y as f32 / 2.0),
+                        0,
+                        255,
+                    ]
                 })
             })
             .collect();
@@ -201,7 +213,8 @@ mod tests {
         assert!(sample(&t, &s, uv, 1.0).abs_diff_eq(l1, 1e-6));
         assert!(sample(&t, &s, uv, 1.5).abs_diff_eq((l1 + l2) * 0.5, 1e-6));
         // Beyond the last level: the last level.
-        assert!(sample(&t, &s, uv, 40.0).abs_diff_eq(filtered(&t.levels[2], &s, Filter::Linear, uv), 1e-6));
+        assert!(sample(&t, &s, uv, 40.0)
+            .abs_diff_eq(filtered(&t.levels[2], &s, Filter::Linear, uv), 1e-6));
         let no_mips = Sampler { mipmaps: None, ..s };
         assert!(sample(&t, &no_mips, uv, 3.0)
             .abs_diff_eq(filtered(&t.levels[0], &s, Filter::Linear, uv), 1e-6));

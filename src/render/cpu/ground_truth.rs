@@ -72,12 +72,7 @@ impl<'a> GroundTruth<'a> {
 
     /// Radiance along the camera ray `(origin, dir)`, and the shadow rays it cost; `neighbours`
     /// are the directions one sub-sample step to the right and below (the texture footprint).
-    pub fn radiance(
-        &self,
-        origin: Vec3,
-        dir: Vec3,
-        neighbours: Option<[Vec3; 2]>,
-    ) -> (Vec3, u64) {
+    pub fn radiance(&self, origin: Vec3, dir: Vec3, neighbours: Option<[Vec3; 2]>) -> (Vec3, u64) {
         let Some(hit) = self.geometry.closest_hit(origin, dir) else {
             return (self.env.background(dir), 0);
         };

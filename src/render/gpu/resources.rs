@@ -4,8 +4,8 @@
 use wgpu::util::DeviceExt;
 
 use super::layout::{FrameUniforms, PackedScene};
-use crate::import::material::{Filter, Sampler, Wrap};
 use crate::gpu::{GpuContext, GpuError};
+use crate::import::material::{Filter, Sampler, Wrap};
 
 pub const POSITION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
