@@ -432,3 +432,87 @@ def Scope "Looks"
         "{err}"
     );
 }
+
+#[test]
+fn gltf_primitives_keep_their_materials_colors_and_texture_transforms() {
+    let dir = tempfile::tempdir().unwrap();
+    let f32s = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let mut buffer = f32s(&[
+        // Two quads side by side (primitive 0 on the left, 1 on the right).
+        -1.0, -1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, -1.0, 1.0, 0.0, //
+        0.0, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0,
+    ]);
+    buffer.extend(f32s(&[0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0])); // UVs of quad 1 (32 bytes)
+    buffer.extend(f32s(&[
+        1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0,
+    ])); // COLOR_0 of quad 0
+    buffer.extend([0u16, 1, 2, 0, 2, 3].iter().flat_map(|i| i.to_le_bytes()));
+    let mut png = Vec::new();
+    image::RgbaImage::from_pixel(2, 2, image::Rgba([255, 128, 0, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let gltf = format!(
+        r#"{{
+  "asset": {{"version": "2.0"}},
+  "extensionsUsed": ["KHR_texture_transform"],
+  "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{b64}"}}],
+  "bufferViews": [
+    {{"buffer": 0, "byteOffset": 0, "byteLength": 96}},
+    {{"buffer": 0, "byteOffset": 96, "byteLength": 32}},
+    {{"buffer": 0, "byteOffset": 128, "byteLength": 48}},
+    {{"buffer": 0, "byteOffset": 176, "byteLength": 12}}
+  ],
+  "accessors": [
+    {{"bufferView": 0, "byteOffset": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [0, 1, 0]}},
+    {{"bufferView": 0, "byteOffset": 48, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, -1, 0], "max": [1, 1, 0]}},
+    {{"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"}},
+    {{"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC3"}},
+    {{"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}}
+  ],
+  "images": [{{"uri": "data:image/png;base64,{png64}"}}],
+  "samplers": [{{"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 10497}}],
+  "textures": [{{"source": 0, "sampler": 0}}],
+  "materials": [
+    {{"name": "violet", "pbrMetallicRoughness": {{"baseColorFactor": [0.5, 0.25, 1, 1], "metallicFactor": 0}}}},
+    {{"name": "painted", "normalTexture": {{"index": 0}}, "pbrMetallicRoughness": {{"metallicFactor": 0,
+      "baseColorTexture": {{"index": 0, "extensions": {{"KHR_texture_transform": {{"offset": [0.5, 0], "scale": [0.5, 0.5]}}}}}}}}}}
+  ],
+  "meshes": [{{"primitives": [
+    {{"attributes": {{"POSITION": 0, "COLOR_0": 3}}, "indices": 4, "material": 0}},
+    {{"attributes": {{"POSITION": 1, "TEXCOORD_0": 2}}, "indices": 4, "material": 1}}
+  ]}}],
+  "nodes": [{{"mesh": 0}}],
+  "scenes": [{{"nodes": [0]}}],
+  "scene": 0
+}}"#,
+        len = buffer.len(),
+        b64 = base64(&buffer),
+        png64 = base64(&png),
+    );
+    let path = write(dir.path(), "two.gltf", &gltf);
+    let mesh = fiv::import::read_mesh(&path).unwrap();
+    assert_eq!(mesh.materials[0].name, "material 0 \"violet\"");
+    assert_eq!(mesh.materials[0].base_color, Vec3::new(0.5, 0.25, 1.0));
+    assert_eq!(mesh.triangle_materials, [0, 0, 1, 1]);
+    // COLOR_0 on the left quad's vertices, white (no colour) on the right's.
+    assert_eq!(mesh.colors[..4], [Vec3::X, Vec3::Y, Vec3::Z, Vec3::ONE]);
+    assert_eq!(mesh.colors[4..], [Vec3::ONE; 4]);
+    // KHR_texture_transform applied: uv' = offset + scale · uv.
+    let expect = [[0.5, 0.5], [1.0, 0.5], [1.0, 0.0], [0.5, 0.0]];
+    for (uv, e) in mesh.uvs[4..].iter().zip(expect) {
+        assert_eq!(uv.to_array(), e);
+    }
+    use fiv::import::material::{Filter, Wrap};
+    let s = mesh.materials[1].texture.unwrap().sampler;
+    assert_eq!(s.wrap, [Wrap::ClampToEdge, Wrap::Repeat]);
+    assert_eq!(
+        (s.magnify, s.minify, s.mipmaps),
+        (Filter::Nearest, Filter::Nearest, None)
+    );
+    let report = mesh.stats.materials.as_deref().unwrap();
+    assert!(
+        report.contains("KHR_texture_transform") && report.contains("COLOR_0"),
+        "{report}"
+    );
+    assert!(report.contains("ignored normalTexture"), "{report}");
+}

@@ -4,7 +4,7 @@
 mod common;
 
 use std::io::{BufRead, BufReader};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::mpsc::{channel, Receiver};
 use std::time::Duration;
@@ -122,4 +122,92 @@ fn headless_watch_reloads_scenes_and_shaders_and_survives_bad_edits() {
     expect(&stdout, "rendered ");
     assert_eq!(read().pixels, first.pixels);
     assert!(child.wait().unwrap().success());
+}
+
+#[test]
+fn headless_watch_reloads_an_edited_texture_and_mtl_without_rebaking() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = sphere_scene(dir.path(), "uniform", "", r#"grid: "32x17x15""#);
+    // A textured OBJ box over the plane (its .mtl names the texture).
+    write(
+        dir.path(),
+        "meshes/box.obj",
+        "mtllib box.mtl\nv -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv -1 1 -1\nv 1 1 -1\nv 1 1 1\nv -1 1 1\n\
+         vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl painted\n\
+         f 5/1 8/2 7/3 6/4\nf 1/1 2/2 3/3 4/4\nf 4/1 3/2 7/3 8/4\nf 2/1 1/2 5/3 6/4\nf 3/1 2/2 6/3 7/4\nf 1/1 4/2 8/3 5/4\n",
+    );
+    write(
+        dir.path(),
+        "meshes/box.mtl",
+        "newmtl painted\nKd 1 1 1\nmap_Kd paint.png\n",
+    );
+    let paint = dir.path().join("meshes/paint.png");
+    image::RgbaImage::from_pixel(8, 8, image::Rgba([200, 200, 200, 255]))
+        .save(&paint)
+        .unwrap();
+    let text = std::fs::read_to_string(&scene).unwrap().replace(
+        "objects: [",
+        r#"objects: [(mesh: "meshes/box.obj", scale: 0.3, translation: (0, 0.1, 0)),"#,
+    );
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.path().join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fiv"))
+        .args(["watch", "--headless", "--reloads", "2", "-o"])
+        .arg(&out)
+        .arg("--cache-dir")
+        .arg(dir.path().join("cache"))
+        .arg(&scene)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stdout = lines(child.stdout.take().unwrap());
+    let exr = out.with_extension("exr");
+    let read = || fiv::output::read_exr(&exr).unwrap();
+    expect(&stdout, "rendered ");
+    let first = read();
+    let baked = cache_entries(&dir.path().join("cache"));
+    assert!(!baked.is_empty(), "the first load bakes the box's grid");
+
+    // 1. The texture is repainted: a reload, a new image.
+    image::RgbaImage::from_pixel(8, 8, image::Rgba([220, 40, 40, 255]))
+        .save(&paint)
+        .unwrap();
+    let changed = expect(&stdout, "changed: ");
+    assert!(changed.contains("paint.png"), "{changed}");
+    expect(&stdout, "rendered ");
+    let red = read();
+    assert_ne!(red.pixels, first.pixels);
+
+    // 2. The .mtl is edited: the same.
+    std::fs::write(
+        dir.path().join("meshes/box.mtl"),
+        "newmtl painted\nKd 0.2 1 1\nmap_Kd paint.png\n",
+    )
+    .unwrap();
+    let changed = expect(&stdout, "changed: ");
+    assert!(changed.contains("box.mtl"), "{changed}");
+    expect(&stdout, "rendered ");
+    assert_ne!(read().pixels, red.pixels);
+    assert!(child.wait().unwrap().success());
+    // Neither edit rebaked anything: the cache holds the same entries, unchanged.
+    assert_eq!(cache_entries(&dir.path().join("cache")), baked);
+}
+
+/// Every file under the cache folder with its size and modification time.
+fn cache_entries(dir: &Path) -> Vec<(PathBuf, u64, std::time::SystemTime)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let m = e.metadata().unwrap();
+            if m.is_dir() {
+                stack.push(e.path());
+            } else {
+                out.push((e.path(), m.len(), m.modified().unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
 }

@@ -8,6 +8,12 @@ use super::resources::{
 use crate::gpu::ShaderModule;
 use crate::gpu::{GpuContext, GpuError};
 
+/// What a G-buffer pass binds: the scene's group 0 and one group 1 per material.
+pub struct GBufferBindings<'a> {
+    pub scene: &'a wgpu::BindGroup,
+    pub materials: &'a [wgpu::BindGroup],
+}
+
 pub struct GBufferPass {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
@@ -204,8 +210,7 @@ impl GBufferPass {
         encoder: &mut wgpu::CommandEncoder,
         targets: &FrameTargets,
         scene: &SceneResources,
-        bindings: &wgpu::BindGroup,
-        materials: &[wgpu::BindGroup],
+        bindings: GBufferBindings<'_>,
         draws: &[Draw],
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
@@ -241,13 +246,13 @@ impl GBufferPass {
             multiview_mask: None,
         });
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, bindings, &[]);
+        pass.set_bind_group(0, bindings.scene, &[]);
         pass.set_vertex_buffer(0, scene.vertices.slice(..));
         pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
         let mut bound = None;
         for d in draws {
             if bound != Some(d.material) {
-                pass.set_bind_group(1, &materials[d.material as usize], &[]);
+                pass.set_bind_group(1, &bindings.materials[d.material as usize], &[]);
                 bound = Some(d.material);
             }
             pass.draw_indexed(

@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use glam::Vec3;
 
-use super::gbuffer_pass::GBufferPass;
+use super::gbuffer_pass::{GBufferBindings, GBufferPass};
 use super::layout::{scene_uniforms, Draw, FrameUniforms, PackedScene};
 use super::resources::{FrameTargets, SceneResources};
 use super::shade_pass::ShadePass;
@@ -106,8 +106,10 @@ impl<'c> GpuFivRenderer<'c> {
                 &mut encoder,
                 &sized.targets,
                 &this.scene,
-                &sized.gbuffer_bindings,
-                &this.material_bindings,
+                GBufferBindings {
+                    scene: &sized.gbuffer_bindings,
+                    materials: &this.material_bindings,
+                },
                 &this.draws,
                 this.timer.as_ref().map(PassTimer::render_writes),
             );
