@@ -4,6 +4,9 @@
 //! the GPU path and on its CPU twin, and the ground truth of the same frame for the speed-up.
 //! Checks the target: 60 objects at no less than half the 1-object frame rate.
 //!
+//! Then the cost of texturing: the shipped textured scenes (`scenes/materials/`) with their files'
+//! materials against the same frames with one flat albedo (`-- --textures` runs only that).
+//!
 //! `cargo bench --bench frame` (about 4 minutes on 2 cores with lavapipe, the ground truth
 //! included), or `-- --counts 1,60 --size 256 --frames 3 --no-gt --overlap None`. Bakes go through the asset
 //! cache in `target/bench-cache`, so a second run measures frames only.
@@ -101,6 +104,10 @@ fn main() {
     let ctx = GpuContext::new().expect("a GPU adapter (install mesa-vulkan-drivers)");
     println!("device: {}", ctx.describe());
     println!();
+    if args.iter().any(|a| a == "--textures") {
+        texturing_cost(&ctx, &assets, size, frames);
+        return;
+    }
     println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | G-buffer pass (ms) | FIV shading pass (ms) | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut first = None;
@@ -174,5 +181,49 @@ fn main() {
             s * 100.0,
             verdict(s)
         );
+    }
+}
+
+/// Frame times of the textured shipped scenes, with the files' materials and with one flat
+/// albedo (the override every path honours), on the GPU path and the CPU twin.
+fn texturing_cost(ctx: &GpuContext, assets: &AssetCache, size: u32, frames: u32) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/materials");
+    println!("texturing cost at {size}x{size} (mean of {frames} GPU frames; CPU twin: best of 3):");
+    println!();
+    println!("| scene | materials | GPU frame (ms) | G-buffer pass (ms) | CPU twin (ms) |");
+    println!("|---|---|---|---|---|");
+    for name in ["box_textured", "duck", "obj_mtl", "usd_display_color"] {
+        let (mut prepared, _, fiv) = load(&root.join(format!("{name}.ron")), assets);
+        let camera = prepared
+            .camera(SizeOverride {
+                width: Some(size),
+                height: Some(size),
+            })
+            .expect("camera");
+        for flat in [false, true] {
+            if flat {
+                for i in &mut prepared.geometry.instances {
+                    i.albedo.get_or_insert(glam::Vec3::splat(0.8));
+                }
+            }
+            let cpu = prepared.fiv_renderer(&fiv);
+            let mut gpu = GpuFivRenderer::new(ctx, &cpu).expect("GPU renderer");
+            let timing = gpu.frame_time(&camera, frames).expect("frame");
+            let gbuffer = timing.passes.map_or(f64::NAN, |p| p.gbuffer.as_secs_f64());
+            let cpu_s = (0..3)
+                .map(|_| {
+                    let t = Instant::now();
+                    let _ = cpu.render(&camera, &|_| {});
+                    t.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min);
+            println!(
+                "| {name} | {} | {:.2} | {:.2} | {:.1} |",
+                if flat { "flat albedo" } else { "the file's" },
+                timing.wall.as_secs_f64() * 1e3,
+                gbuffer * 1e3,
+                cpu_s * 1e3
+            );
+        }
     }
 }

@@ -49,6 +49,27 @@ fn scene_text(mesh: &str, grid: &str) -> String {
 }
 
 /// The key of each asset the scene needs, in plan order (env products, grid, self-shadow).
+/// An OBJ's text with its first vertex pushed 1 % outward: a change to the surface.
+fn moved_first_vertex(obj: &[u8]) -> Vec<u8> {
+    let text = String::from_utf8(obj.to_vec()).unwrap();
+    let mut done = false;
+    let lines: Vec<String> = text
+        .lines()
+        .map(|l| match l.strip_prefix("v ") {
+            Some(rest) if !done => {
+                done = true;
+                let c: Vec<String> = rest
+                    .split_whitespace()
+                    .map(|x| (x.parse::<f32>().unwrap() * 1.01).to_string())
+                    .collect();
+                format!("v {}", c.join(" "))
+            }
+            _ => l.to_string(),
+        })
+        .collect();
+    (lines.join("\n") + "\n").into_bytes()
+}
+
 fn keys(assets: &AssetCache, scene: &Path) -> Vec<CacheKey> {
     let imported = import_scene(load_scene(scene).unwrap()).unwrap();
     assets
@@ -98,15 +119,22 @@ fn keys_follow_content_settings_and_version_not_paths() {
         (true, false, true)
     );
 
-    // One changed byte of the mesh changes what depends on the mesh, not the env products.
+    // A comment added to the mesh file changes no surface: nothing.
     write(
         dir.path(),
         "scene.ron",
         &scene_text("meshes/ball.obj", "32x17x15"),
     );
-    let mut edited = text.clone();
-    edited.extend_from_slice(b"# edited\n");
-    std::fs::write(dir.path().join("meshes/ball.obj"), &edited).unwrap();
+    let mut commented = text.clone();
+    commented.extend_from_slice(b"# edited\n");
+    std::fs::write(dir.path().join("meshes/ball.obj"), &commented).unwrap();
+    assert_eq!(keys(&AssetCache::open(cache.path()).unwrap(), &scene), base);
+    // A moved vertex changes what depends on the mesh, not the env products.
+    std::fs::write(
+        dir.path().join("meshes/ball.obj"),
+        moved_first_vertex(&text),
+    )
+    .unwrap();
     let k = keys(&AssetCache::open(cache.path()).unwrap(), &scene);
     assert_eq!(
         (k[0] == base[0], k[1] == base[1], k[2] == base[2]),
@@ -233,18 +261,21 @@ fn every_bake_says_why_and_damaged_entries_are_rebaked() {
     // Changed input and changed settings are named.
     std::fs::write(
         dir.path().join("meshes/sphere.obj"),
-        [
-            std::fs::read(dir.path().join("meshes/sphere.obj")).unwrap(),
-            b"# x\n".to_vec(),
-        ]
-        .concat(),
+        moved_first_vertex(&std::fs::read(dir.path().join("meshes/sphere.obj")).unwrap()),
     )
     .unwrap();
     let r = reasons(&bake_with(
         &AssetCache::open(cache_dir.path()).unwrap(),
         &scene,
     ));
-    assert_eq!(r, ["reused", "input changed: mesh", "input changed: mesh"]);
+    assert_eq!(
+        r,
+        [
+            "reused",
+            "input changed: mesh geometry",
+            "input changed: mesh geometry"
+        ]
+    );
     write(
         dir.path(),
         "scene.ron",
