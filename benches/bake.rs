@@ -81,7 +81,7 @@ fn main() {
         );
     }
     if wanted.is_empty() || wanted.iter().any(|w| w == "self") {
-        let (fivs, stats) = bake_self_shadow(&occluder, &env, &|_| {});
+        let (fivs, stats) = bake_self_shadow(&occluder, &env, false, &|_| {});
         println!(
             "\nself-shadow FIVs: {} vertices in {:.2} s, {:.3e} rays, {:.3e} rays/s, {:.2} MiB (f32)",
             fivs.len(),

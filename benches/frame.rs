@@ -71,7 +71,7 @@ fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &str) -
             environment: (path: "{root}/envmaps/KernerEnvLatLong.exr", rotation_y: 20),
             objects: [{objects}
               (mesh: "{root}/meshes/plane.obj", scale: 5, albedo: (0.5, 0.5, 0.5), casts_shadows: false, self_shadows: false)],
-            fiv: (grid: "64x33x30", overlap: {overlap}))"#,
+            fiv: (grid: "64x33x30", overlap: {overlap}, rotation: Approximate))"#,
         root = root.display()
     );
     let path = dir.join(format!("crowd-{count}-{far}.ron"));

@@ -8,6 +8,7 @@ const TAU: f32 = 6.28318530717959;
 const FLAG_TWO_SIDED: u32 = 1u;
 const FLAG_SELF_SHADOWED: u32 = 2u;
 const FLAG_ALBEDO_OVERRIDE: u32 = 4u;
+const FLAG_SELF_BACK: u32 = 8u;
 
 struct Frame {
     origin: vec3f,
@@ -45,8 +46,9 @@ struct Instance {
     // First vec4 of this instance's self-shadow FIVs (3 per vertex) and the mesh's first vertex.
     self_offset: u32,
     base_vertex: u32,
+    // The back's self-shadow FIVs (with FLAG_SELF_BACK: a two-sided surface seen from behind).
+    self_back_offset: u32,
     _pad0: u32,
-    _pad1: u32,
 }
 
 // One shadow-casting instance (PlacedGrid on the CPU).

@@ -40,6 +40,9 @@ struct VertexOut {
     @location(5) @interpolate(flat) instance: u32,
     @location(6) uv: vec2f,
     @location(7) color: vec3f,
+    @location(8) back_r: vec3f,
+    @location(9) back_g: vec3f,
+    @location(10) back_b: vec3f,
 }
 
 @vertex
@@ -60,11 +63,20 @@ fn vs_main(v: VertexIn, @builtin(vertex_index) vertex: u32, @builtin(instance_in
     out.self_r = vec3f(0.0);
     out.self_g = vec3f(0.0);
     out.self_b = vec3f(0.0);
+    out.back_r = vec3f(0.0);
+    out.back_g = vec3f(0.0);
+    out.back_b = vec3f(0.0);
     if (inst.flags & FLAG_SELF_SHADOWED) != 0u {
         let base = inst.self_offset + 3u * (vertex - inst.base_vertex);
         out.self_r = self_fivs[base].xyz;
         out.self_g = self_fivs[base + 1u].xyz;
         out.self_b = self_fivs[base + 2u].xyz;
+        if (inst.flags & FLAG_SELF_BACK) != 0u {
+            let back = inst.self_back_offset + 3u * (vertex - inst.base_vertex);
+            out.back_r = self_fivs[back].xyz;
+            out.back_g = self_fivs[back + 1u].xyz;
+            out.back_b = self_fivs[back + 2u].xyz;
+        }
     }
     out.instance = instance;
     out.uv = v.uv;
@@ -110,18 +122,28 @@ fn fs_main(in: VertexOut) -> GBuffer {
     // importer's unit normals short of exact cancellation; it then stays unlit).
     var n = normalize(in.normal);
     var reflects = 1.0;
+    var back = false;
     if dot(n, dir) > 0.0 {
         if (inst.flags & FLAG_TWO_SIDED) != 0u {
             n = -n;
+            back = true;
         } else {
             reflects = 0.0;
         }
     }
     var base: vec3f;
     if (inst.flags & FLAG_SELF_SHADOWED) != 0u {
-        let own_r = rotate_rows(inst.rotation, in.self_r);
-        let own_g = rotate_rows(inst.rotation, in.self_g);
-        let own_b = rotate_rows(inst.rotation, in.self_b);
+        var fiv_r = in.self_r;
+        var fiv_g = in.self_g;
+        var fiv_b = in.self_b;
+        if back && (inst.flags & FLAG_SELF_BACK) != 0u {
+            fiv_r = in.back_r;
+            fiv_g = in.back_g;
+            fiv_b = in.back_b;
+        }
+        let own_r = rotate_rows(inst.rotation, fiv_r);
+        let own_g = rotate_rows(inst.rotation, fiv_g);
+        let own_b = rotate_rows(inst.rotation, fiv_b);
         base = max(vec3f(
             dot(frame.fiv_total[0].xyz - own_r, n),
             dot(frame.fiv_total[1].xyz - own_g, n),

@@ -85,7 +85,14 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
     let mut missing = Vec::new();
     for (k, path) in scene.meshes.iter().enumerate() {
         match read_mesh(path) {
-            Ok(mesh) => meshes.push(Arc::new(mesh)),
+            Ok(mesh) => {
+                let self_shadowed = scene.objects.iter().any(|o| o.mesh == k && o.self_shadows);
+                meshes.push(Arc::new(if self_shadowed {
+                    refined_for_self_shadows(mesh)
+                } else {
+                    mesh
+                }))
+            }
             Err(ImportError::MissingFiles { files, .. }) => {
                 let (line, col) = scene.mesh_locations[k];
                 missing.extend(files.into_iter().map(|(written, resolved)| {
@@ -124,6 +131,22 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
         map,
         warnings,
     })
+}
+
+/// The longest edge a self-shadowed mesh keeps, in bounding radii: self-shadow FIVs are baked
+/// per vertex and interpolated across triangles, so a coarse mesh's long triangles would smear
+/// one vertex's occlusion over a whole face (docs/accuracy.md measures it).
+pub const SELF_SHADOW_MAX_EDGE: f32 = 0.1;
+
+fn refined_for_self_shadows(mesh: Mesh) -> Mesh {
+    let (lo, hi) = mesh.bounds();
+    let radius = (hi - lo).length() * 0.5;
+    let (refined, added) = mesh.refined(SELF_SHADOW_MAX_EDGE * radius);
+    if added == 0 {
+        mesh
+    } else {
+        refined
+    }
 }
 
 /// Every placed vertex within ±[`MAX_COORDINATE`](crate::import::MAX_COORDINATE): beyond it

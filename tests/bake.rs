@@ -173,7 +173,7 @@ fn self_shadow_of_a_convex_mesh_is_its_lower_hemisphere() {
     // (FIV_tot − FIV_self)·N = π (the unblocked irradiance).
     let env = uniform_env(32);
     let occ = Occluder::new(sphere(), Vec3::ONE);
-    let (fivs, _) = bake_self_shadow(&occ, &env, &|_| {});
+    let (fivs, _) = bake_self_shadow(&occ, &env, false, &|_| {});
     let mesh = sphere();
     assert_eq!(fivs.len(), mesh.positions.len());
     for (f, &n) in fivs.iter().zip(&mesh.normals).step_by(37) {

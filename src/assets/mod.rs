@@ -121,6 +121,9 @@ pub struct AssetJob {
     /// With `rotation: Exact`, the rotation of the instances this grid or self-shadow data is
     /// for: it is baked under the sky in their frame.
     pub frame: Option<Quat>,
+    /// Self-shadow FIVs for both sides of every vertex (a two-sided instance shows the back):
+    /// the front's from `x + εN`, then the back's from `x − εN`.
+    pub both_sides: bool,
 }
 
 /// The frame an object's grid and self-shadow data are baked in: its rotation under
@@ -265,6 +268,7 @@ impl AssetCache {
             spec: None,
             auto: None,
             frame: None,
+            both_sides: false,
         })
     }
 
@@ -421,7 +425,7 @@ impl AssetCache {
     ) -> Result<(Vec<Fiv>, AssetReport), CacheError> {
         let storage = scene.desc.fiv.storage;
         let shape = job.mesh.map_or(Vec3::ONE, |(_, s)| s);
-        let vertices = mesh.positions.len();
+        let vertices = mesh.positions.len() * if job.both_sides { 2 } else { 1 };
         let in_frame = job.frame.map(|q| env.in_frame(q));
         let env = in_frame.as_ref().unwrap_or(env);
         self.get_or_bake(
@@ -434,7 +438,7 @@ impl AssetCache {
             },
             || {
                 let occluder = Occluder::new(mesh.clone(), shape);
-                let (fivs, stats) = bake_self_shadow(&occluder, env, progress);
+                let (fivs, stats) = bake_self_shadow(&occluder, env, job.both_sides, progress);
                 let mut w = Writer::default();
                 w.fivs(&fivs, storage);
                 let mut r = Reader::new(&w.0);

@@ -72,6 +72,7 @@ impl AssetCache {
                         .iter()
                         .filter(|x| x.mesh == o.mesh && x.self_shadows)
                         .all(|x| !x.two_sided);
+                    let sides = if one_sided { "" } else { " sides=2" };
                     let seen_anywhere = || {
                         let seen = seen_by_camera();
                         scene
@@ -108,7 +109,7 @@ impl AssetCache {
                             baker: kind.baker(),
                             version: kind.version(),
                             settings: format!(
-                                "storage={:?} shape={:?}{frame_text} env: {env_settings}",
+                                "storage={:?} shape={:?}{frame_text}{sides} env: {env_settings}",
                                 fiv.storage,
                                 shape.to_array()
                             ),
@@ -118,6 +119,7 @@ impl AssetCache {
                         spec: None,
                         auto: None,
                         frame,
+                        both_sides: !one_sided,
                     });
                     continue;
                 }
@@ -173,6 +175,7 @@ impl AssetCache {
                         spec: Some(spec),
                         auto: None,
                         frame,
+                        both_sides: false,
                     }
                 };
                 let note_shells = |skipped: &mut Vec<Skipped>, size: GridSize| {
@@ -240,6 +243,7 @@ impl AssetCache {
                                 probes: receivers.probes.clone(),
                                 partial: fiv.partial,
                             })),
+                            both_sides: false,
                         });
                     }
                 }

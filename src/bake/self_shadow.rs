@@ -11,10 +11,14 @@ use obvhs::triangle::Triangle;
 use super::occluder::{BakeStats, LitTexels, Occluder};
 use crate::env::{EnvLighting, Fiv};
 
-/// One FIV per vertex of the occluder's mesh (in its frame, `shape` scale applied).
+/// One FIV per vertex of the occluder's mesh (in its frame, `shape` scale applied); with
+/// `both_sides`, then one per vertex for its back (from `x − εN`, the lower hemisphere of `−N`
+/// blocked by the surface), which a two-sided surface seen from behind needs: the front's FIV
+/// dotted with `−N` subtracts the whole unblocked front hemisphere and clamps open parts black.
 pub fn bake_self_shadow(
     occluder: &Occluder,
     env: &EnvLighting,
+    both_sides: bool,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Vec<Fiv>, BakeStats) {
     let start = Instant::now();
@@ -37,13 +41,18 @@ pub fn bake_self_shadow(
         }
     }
     let rays = AtomicU64::new(0);
-    let vertices: Vec<usize> = (0..mesh.positions.len()).collect();
+    let n_vertices = mesh.positions.len();
+    // (vertex, side): the front of every vertex, then (with `both_sides`) every back.
+    let samples: Vec<(usize, f32)> = (0..n_vertices)
+        .map(|v| (v, 1.0))
+        .chain((0..n_vertices).filter(|_| both_sides).map(|v| (v, -1.0)))
+        .collect();
     let fivs = super::par_map_with_progress(
-        &vertices,
+        &samples,
         |_| 1,
-        |&v| {
+        |&(v, side)| {
             let x = Vec3::from(world[v]);
-            let n: Vec3 = (normal_matrix * mesh.normals[v]).normalize_or(Vec3::Y);
+            let n: Vec3 = side * (normal_matrix * mesh.normals[v]).normalize_or(Vec3::Y);
             let near: Vec<Triangle> = ring[v]
                 .iter()
                 .map(|&t| {

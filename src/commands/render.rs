@@ -242,9 +242,44 @@ pub(crate) fn compare(
         &fiv::metrics::difference_image(&gt, &img, None),
     )?;
     println!("NRMSE {value:.6}");
-    // The unified pipeline (algorithms.md §4): the same error after both frames went through
-    // the scene's tone mapping, with the ground truth's exposure for both (what differs is then
-    // the lighting, not the exposure), and as a viewer sees each one on its own.
+    // docs/accuracy.md: the error where there is geometry, spurious black, where it sits, and
+    // after tone mapping with the ground truth's exposure for both (what differs is then the
+    // lighting, not the exposure).
+    let regions = fiv::study::accuracy::classify(&prepared.geometry, &camera);
+    match fiv::study::accuracy::measure(&gt, &img, &regions, tonemap) {
+        Ok(a) => {
+            println!(
+                "geometry-only NRMSE {:.6} ({} pixels see a surface); clamped to zero where the \
+                 ground truth is lit: {:.2} % of them",
+                a.geometry_nrmse,
+                a.occluder.pixels + a.contact.pixels + a.ground.pixels,
+                100.0 * a.zero_clamped
+            );
+            for (name, r) in [
+                ("occluders", a.occluder),
+                (
+                    "contact band (receivers within 0.5 R of an occluder)",
+                    a.contact,
+                ),
+                ("rest of the receivers", a.ground),
+            ] {
+                println!(
+                    "  {name}: {} pixels, NRMSE {:.6} (of the geometry range), {:.0} % of the squared error",
+                    r.pixels,
+                    r.nrmse,
+                    100.0 * r.share
+                );
+            }
+            println!(
+                "tone-mapped ({:?}, the ground truth's exposure for both): FLIP mean {:.4}, FLIP > 0.1 {:.2} %",
+                tonemap.operator,
+                a.flip_mean,
+                100.0 * a.flip_above_0_1
+            );
+        }
+        Err(e) => println!("geometry-only figures: none ({e})"),
+    }
+    // As a viewer sees each one on its own (each its own exposure), for comparison.
     let reference_exposure = fiv::pipeline::tonemap_pair_for_display(&gt, &img, tonemap);
     let own_exposure = (
         fiv::pipeline::tonemap_for_display(&gt, tonemap),

@@ -8,6 +8,7 @@ mod guard;
 pub mod material;
 mod mesh;
 mod obj;
+mod refine;
 mod usd;
 
 use std::path::{Path, PathBuf};
@@ -18,6 +19,7 @@ pub use envmap::{
 };
 pub use material::{Material, Texture};
 pub use mesh::{smooth_normals, Mesh, MeshStats, RawMesh, MAX_COORDINATE};
+pub use refine::MAX_REFINED_VERTICES;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {

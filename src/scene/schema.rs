@@ -156,9 +156,11 @@ pub struct FivDesc {
     pub overlap: OverlapMode,
     pub spacing: RadialSpacing,
     pub storage: Storage,
+    /// `Exact` (the default): each distinct rotation gets its grid and self-shadow data baked
+    /// under the sky as that instance sees it (an unrotated instance costs nothing more).
     /// `Approximate` (the thesis): every instance of a mesh shares one grid baked unrotated, so
-    /// a rotated instance sees the sky rotated with it. `Exact`: each distinct rotation gets its
-    /// grid and self-shadow data baked under the sky as that instance sees it.
+    /// a rotated instance sees the sky rotated with it — on the accuracy matrix that alone made
+    /// a teapot turned 60° under the Kerner map 5× worse (0.118 against 0.023, docs/accuracy.md).
     pub rotation: RotationMode,
 }
 
@@ -177,7 +179,7 @@ impl Default for FivDesc {
             overlap: OverlapMode::CapOverlap,
             spacing: RadialSpacing::Geometric,
             storage: Storage::F32,
-            rotation: RotationMode::Approximate,
+            rotation: RotationMode::Exact,
         }
     }
 }

@@ -4,6 +4,7 @@
 //! each of the three tone mappers. Points and the ground truth are kept in the asset cache, so a
 //! study that stops resumes where it was. [`charts`] draws the results.
 
+pub mod accuracy;
 pub mod charts;
 mod measure;
 

@@ -70,9 +70,13 @@ impl FivRenderer<'_> {
             Some(fivs) => {
                 let [a, b, c] = inst.mesh.triangles[hit.triangle];
                 let w = hit.barycentric;
+                // Seen from behind (a two-sided surface), the back's FIVs where they were baked.
+                let vertices = inst.mesh.positions.len();
+                let back = fivs.len() == 2 * vertices && n.dot(hit.shading_normal) < 0.0;
+                let first = if back { vertices } else { 0 };
                 let mut local = [Vec3::ZERO; 3];
                 for (v, wv) in [(a, w[0]), (b, w[1]), (c, w[2])] {
-                    for (l, x) in local.iter_mut().zip(fivs[v as usize].0) {
+                    for (l, x) in local.iter_mut().zip(fivs[first + v as usize].0) {
                         *l += x * wv;
                     }
                 }

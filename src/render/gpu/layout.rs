@@ -14,6 +14,8 @@ pub const FLAG_TWO_SIDED: u32 = 1;
 pub const FLAG_SELF_SHADOWED: u32 = 2;
 /// The instance's `albedo` overrides its mesh's materials.
 pub const FLAG_ALBEDO_OVERRIDE: u32 = 4;
+/// The instance's self-shadow FIVs include its back's (a two-sided surface).
+pub const FLAG_SELF_BACK: u32 = 8;
 
 type Rows = [[f32; 4]; 3];
 
@@ -64,7 +66,9 @@ pub struct InstanceRecord {
     pub flags: u32,
     pub self_offset: u32,
     pub base_vertex: u32,
-    pub _pad: [u32; 2],
+    /// Where the back's self-shadow FIVs start (with [`FLAG_SELF_BACK`]).
+    pub self_back_offset: u32,
+    pub _pad: u32,
 }
 
 #[repr(C)]
@@ -267,9 +271,14 @@ impl PackedScene {
                 None => 0,
             };
             let (_, rotation, _) = inst.transform.to_scale_rotation_translation();
+            let vertices = inst.mesh.positions.len();
+            let with_back = r.self_fivs[k]
+                .as_ref()
+                .is_some_and(|f| f.len() == 2 * vertices);
             let flags = u32::from(inst.two_sided) * FLAG_TWO_SIDED
                 + u32::from(r.self_fivs[k].is_some()) * FLAG_SELF_SHADOWED
-                + u32::from(inst.albedo.is_some()) * FLAG_ALBEDO_OVERRIDE;
+                + u32::from(inst.albedo.is_some()) * FLAG_ALBEDO_OVERRIDE
+                + u32::from(with_back) * FLAG_SELF_BACK;
             p.instances.push(InstanceRecord {
                 model: affine_rows(&inst.transform),
                 normal_matrix: rows(Mat3::from(inst.transform.matrix3).inverse().transpose()),
@@ -278,7 +287,8 @@ impl PackedScene {
                 flags,
                 self_offset,
                 base_vertex: base_vertex as u32,
-                _pad: [0; 2],
+                self_back_offset: self_offset + 3 * vertices as u32,
+                _pad: 0,
             });
             // One draw per run of triangles sharing a material (Mesh sorts them so).
             let materials = &inst.mesh.triangle_materials;
@@ -452,7 +462,7 @@ mod tests {
             tan_half_x, up, tan_half_y, world_to_map, fiv_total, irradiance_n, occluder_count,
             partial_mode, overlap_mode, env_intensity, near);
         let instance = crate::host_fields!(InstanceRecord: model, normal_matrix, rotation, albedo,
-            flags, self_offset, base_vertex);
+            flags, self_offset, base_vertex, self_back_offset);
         let occluder = crate::host_fields!(OccluderRecord: inverse_rotation, rotation, translation,
             scale, world_center, world_radius, grid, instance);
         let grid = crate::host_fields!(GridRecord: center, radius, n_theta, n_phi, n_rho, spacing,
