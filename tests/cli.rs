@@ -141,7 +141,7 @@ fn ground_truth_and_fiv_methods_and_compare() {
     let (gt, fiv_img) = (read("gt.exr"), read("fiv.exr"));
     let (gt_shown, fiv_shown) = fiv::pipeline::tonemap_pair_for_display(&gt, &fiv_img, &desc);
     let own = |img| fiv::pipeline::tonemap_for_display(img, &desc);
-    for (k, exposure, expected) in [
+    for (_k, exposure, expected) in [
         (
             1,
             "the ground truth's exposure for both",
@@ -153,7 +153,11 @@ fn ground_truth_and_fiv_methods_and_compare() {
             fiv::metrics::nrmse(&own(&gt), &own(&fiv_img)).unwrap(),
         ),
     ] {
-        let line = stdout.lines().nth(k).unwrap_or("");
+        let prefix = format!("tone-mapped ({:?}, {exposure}): NRMSE ", desc.operator);
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&prefix))
+            .unwrap_or("");
         let value: f64 = line
             .strip_prefix(&format!(
                 "tone-mapped ({:?}, {exposure}): NRMSE ",
@@ -165,6 +169,21 @@ fn ground_truth_and_fiv_methods_and_compare() {
             .unwrap();
         assert!((value - expected).abs() < 1e-5, "{line} vs {expected}");
         assert!(line.contains("FLIP mean "), "{line}");
+    }
+    // docs/accuracy.md's figures: geometry-only NRMSE, black-clamped share, and the regions.
+    let geometry = stdout
+        .lines()
+        .find(|l| l.starts_with("geometry-only NRMSE "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(
+        geometry.contains("clamped to zero where the ground truth is lit"),
+        "{geometry}"
+    );
+    for region in ["occluders:", "contact band", "rest of the receivers:"] {
+        assert!(
+            stdout.lines().any(|l| l.trim_start().starts_with(region)),
+            "{region}: {stdout}"
+        );
     }
 }
 

@@ -270,16 +270,11 @@ pub(crate) fn compare(
                     100.0 * r.share
                 );
             }
-            println!(
-                "tone-mapped ({:?}, the ground truth's exposure for both): FLIP mean {:.4}, FLIP > 0.1 {:.2} %",
-                tonemap.operator,
-                a.flip_mean,
-                100.0 * a.flip_above_0_1
-            );
         }
         Err(e) => println!("geometry-only figures: none ({e})"),
     }
-    // As a viewer sees each one on its own (each its own exposure), for comparison.
+    // After tone mapping: with the ground truth's exposure for both (the lighting's error), and
+    // as a viewer sees each one on its own (each its own exposure), for comparison.
     let reference_exposure = fiv::pipeline::tonemap_pair_for_display(&gt, &img, tonemap);
     let own_exposure = (
         fiv::pipeline::tonemap_for_display(&gt, tonemap),

@@ -29,19 +29,22 @@ impl Mesh {
         let limit2 = max_edge * max_edge;
         let start = m.positions.len();
         loop {
-            // The longest edge of every triangle that has one too long.
+            // The longest edge of every triangle that has one too long, in the order found (so
+            // the new vertices' order, and the geometry's hash, is the same on every run).
             let mut split: HashMap<(u32, u32), u32> = HashMap::new();
+            let mut order: Vec<(u32, u32)> = Vec::new();
             for t in &m.triangles {
                 let (len2, (a, b)) = longest_edge(&m.positions, *t);
-                if len2 > limit2 {
-                    split.entry(key(a, b)).or_insert(u32::MAX);
+                if len2 > limit2 && split.insert(key(a, b), u32::MAX).is_none() {
+                    order.push(key(a, b));
                 }
             }
             if split.is_empty() || m.positions.len() + split.len() > MAX_REFINED_VERTICES {
                 break;
             }
-            for ((a, b), mid) in split.iter_mut() {
-                *mid = m.midpoint(*a, *b);
+            for (a, b) in order {
+                let mid = m.midpoint(a, b);
+                split.insert((a, b), mid);
             }
             let mut triangles = Vec::with_capacity(m.triangles.len() * 2);
             let mut materials = Vec::with_capacity(m.triangles.len() * 2);
@@ -168,6 +171,14 @@ mod tests {
         );
         assert!(count.values().all(|&n| n <= 2));
         assert_eq!(r.triangle_materials.len(), r.triangles.len());
+    }
+
+    #[test]
+    fn refinement_is_deterministic() {
+        let a = quad().refined(0.3).0;
+        for _ in 0..5 {
+            assert_eq!(quad().refined(0.3).0.geometry_hash(), a.geometry_hash());
+        }
     }
 
     #[test]
