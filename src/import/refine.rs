@@ -23,7 +23,7 @@ impl Mesh {
     /// would pass [`MAX_REFINED_VERTICES`]). Returns how many vertices were added.
     pub fn refined(&self, max_edge: f32) -> (Mesh, usize) {
         let mut m = self.clone();
-        if !(max_edge > 0.0) {
+        if max_edge.is_nan() || max_edge <= 0.0 {
             return (m, 0);
         }
         let limit2 = max_edge * max_edge;

@@ -188,7 +188,7 @@ pub fn measure(
             (lo.min(c as f64), hi.max(c as f64))
         });
     let range = hi - lo;
-    if !(range > 0.0) {
+    if range.is_nan() || range <= 0.0 {
         return Err(
             "no surface with any light is in view: geometry-only NRMSE is undefined".into(),
         );
