@@ -264,3 +264,39 @@ fn unsupported_and_missing_mesh_files() {
     let e = read_mesh(&missing).unwrap_err();
     assert!(matches!(e, ImportError::Read { .. }), "{e}");
 }
+
+/// glTF 2.0 §3.7.2.1: "When normals are not specified, client implementations MUST calculate
+/// flat normals": a tetrahedron without NORMAL gets one vertex per face corner, each with its
+/// face's normal.
+#[test]
+fn gltf_without_normals_is_flat_shaded() {
+    let dir = tempfile::tempdir().unwrap();
+    let p: [f32; 12] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+    let mut buffer: Vec<u8> = p.iter().flat_map(|x| x.to_le_bytes()).collect();
+    buffer.extend(
+        [0u16, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3]
+            .iter()
+            .flat_map(|i| i.to_le_bytes()),
+    );
+    let gltf = format!(
+        r#"{{"asset": {{"version": "2.0"}},
+  "buffers": [{{"byteLength": {}, "uri": "data:application/octet-stream;base64,{}"}}],
+  "bufferViews": [{{"buffer": 0, "byteLength": 48}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 24}}],
+  "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 1]}},
+                {{"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+  "nodes": [{{"mesh": 0}}], "scenes": [{{"nodes": [0]}}], "scene": 0}}"#,
+        buffer.len(),
+        base64(&buffer)
+    );
+    let mesh = read_mesh(&write(dir.path(), "tet.gltf", &gltf)).unwrap();
+    assert_eq!(mesh.positions.len(), 12);
+    assert_eq!(mesh.stats.normals_computed, 12);
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+        let face = (b - a).cross(c - a).normalize();
+        for &v in t {
+            assert!(mesh.normals[v as usize].abs_diff_eq(face, 1e-6));
+        }
+    }
+}

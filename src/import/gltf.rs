@@ -77,6 +77,11 @@ fn read_document(path: &Path) -> Result<RawMesh, ImportError> {
         }
         stack.extend(node.children().map(|c| (c, world)));
     }
+    // The glTF specification: "When normals are not specified, client implementations MUST
+    // calculate flat normals."
+    if raw.normals_incomplete {
+        raw.crease_deg = Some(0.0);
+    }
     Ok(raw)
 }
 

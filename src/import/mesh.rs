@@ -80,6 +80,9 @@ pub struct RawMesh {
     pub material_report: MaterialReport,
     /// Files the mesh names (textures) that do not exist: `(as written, resolved)`.
     pub missing_files: Vec<(String, PathBuf)>,
+    /// Where the file has no normals at all: the crease angle (degrees) of the normals computed
+    /// in their place (`import::normals`); `None` computes smooth normals (USD, as Hydra does).
+    pub crease_deg: Option<f32>,
 }
 
 impl RawMesh {
@@ -199,23 +202,36 @@ impl Mesh {
                 "the mesh has no triangles".to_string()
             }));
         }
-        let smooth = smooth_normals(&raw.positions, &triangles);
+        let mut positions = raw.positions;
+        let mut uvs = raw.uvs;
+        if !uvs.is_empty() {
+            uvs.resize(n, Vec2::ZERO);
+        }
+        let mut colors = raw.colors;
+        if !colors.is_empty() {
+            colors.resize(n, Vec3::ONE);
+        }
         let mut normals_computed = 0;
-        let normals = if raw.normals.len() == n {
-            raw.normals
-                .iter()
-                .zip(&smooth)
-                .map(|(&given, &computed)| match given.try_normalize() {
-                    Some(unit) => unit,
-                    None => {
-                        normals_computed += 1;
-                        computed
-                    }
-                })
-                .collect()
-        } else {
-            normals_computed = n;
-            smooth
+        let normals = match raw.crease_deg {
+            Some(crease) if raw.normals.len() != n => {
+                // No normals in the file: computed with creases, splitting vertices on them.
+                let (source, normals, split) =
+                    super::normals::crease_normals(&positions, &triangles, crease);
+                fn pick<T: Copy>(source: &[u32], v: &[T]) -> Vec<T> {
+                    source.iter().map(|&s| v[s as usize]).collect()
+                }
+                if !uvs.is_empty() {
+                    uvs = pick(&source, &uvs);
+                }
+                if !colors.is_empty() {
+                    colors = pick(&source, &colors);
+                }
+                positions = pick(&source, &positions);
+                triangles = split;
+                normals_computed = normals.len();
+                normals
+            }
+            _ => smooth_or_given(&positions, &triangles, &raw.normals, &mut normals_computed),
         };
         let mut warnings = raw.warnings;
         if degenerate > 0 {
@@ -226,18 +242,10 @@ impl Mesh {
                 "merged {duplicates} exact duplicate triangles (same corners, same winding)"
             ));
         }
-        let mut uvs = raw.uvs;
-        if !uvs.is_empty() {
-            uvs.resize(n, Vec2::ZERO);
-        }
         if let Some((i, _)) = uvs.iter().enumerate().find(|(_, uv)| !uv.is_finite()) {
             return Err(invalid(format!(
                 "vertex {i} has non-finite texture coordinates"
             )));
-        }
-        let mut colors = raw.colors;
-        if !colors.is_empty() {
-            colors.resize(n, Vec3::ONE);
         }
         if let Some((i, _)) = colors.iter().enumerate().find(|(_, c)| !c.is_finite()) {
             return Err(invalid(format!("vertex {i} has a non-finite colour")));
@@ -251,7 +259,7 @@ impl Mesh {
             warnings.extend(summary.clone());
         }
         Ok(Mesh {
-            positions: raw.positions,
+            positions,
             normals,
             triangles,
             uvs,
@@ -334,6 +342,31 @@ fn corner_key(positions: &[Vec3], tri: [u32; 3]) -> [[u32; 3]; 3] {
     let c = tri.map(|v| positions[v as usize].to_array().map(f32::to_bits));
     let first = (0..3).min_by_key(|&k| c[k]).unwrap_or(0);
     [c[first], c[(first + 1) % 3], c[(first + 2) % 3]]
+}
+
+/// The file's normals where they are usable, smooth ones (counted in `computed`) elsewhere.
+fn smooth_or_given(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    given: &[Vec3],
+    computed: &mut usize,
+) -> Vec<Vec3> {
+    let smooth = smooth_normals(positions, triangles);
+    if given.len() != positions.len() {
+        *computed = positions.len();
+        return smooth;
+    }
+    given
+        .iter()
+        .zip(smooth)
+        .map(|(&g, s)| match g.try_normalize() {
+            Some(unit) => unit,
+            None => {
+                *computed += 1;
+                s
+            }
+        })
+        .collect()
 }
 
 /// Area-weighted vertex normals; a vertex no triangle uses gets +Y so the invariant holds.

@@ -7,6 +7,7 @@ mod gltf;
 mod guard;
 pub mod material;
 mod mesh;
+mod normals;
 mod obj;
 mod refine;
 mod usd;
