@@ -82,6 +82,8 @@ struct Grid {
     valid_offset: u32,
     // Start of the blocked radiance (3 floats a sample) in grid_data; NO_MASS when not baked.
     mass_offset: u32,
+    // 1: the data are f16 pairs (offsets count halves), 0: f32.
+    half: u32,
 }
 
 const NO_MASS: u32 = 0xffffffffu;

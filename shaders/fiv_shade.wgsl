@@ -8,7 +8,9 @@
 @group(0) @binding(1) var<storage, read> instances: array<Instance>;
 @group(0) @binding(2) var<storage, read> occluders: array<Occluder>;
 @group(0) @binding(3) var<storage, read> grids: array<Grid>;
-@group(0) @binding(4) var<storage, read> grid_data: array<f32>;
+// f32 values, or for a grid with `half` set f16 values two to a word (Storage::F16 grids go to
+// the device as they are stored in the cache: half the bytes).
+@group(0) @binding(4) var<storage, read> grid_data: array<u32>;
 @group(0) @binding(5) var<storage, read> grid_valid: array<u32>;
 @group(0) @binding(6) var background: texture_2d<f32>;
 @group(0) @binding(7) var gbuffer_position: texture_2d<f32>;
@@ -29,6 +31,15 @@ var<workgroup> tile_lo: array<vec3f, TILE_PIXELS>;
 var<workgroup> tile_hi: array<vec3f, TILE_PIXELS>;
 var<workgroup> tile_list: array<u32, MAX_TILE_OCCLUDERS>;
 var<workgroup> tile_count: atomic<u32>;
+
+// Value `i` of grid `g`'s data (offsets count values, in the grid's own precision).
+fn grid_value(g: Grid, i: u32) -> f32 {
+    if g.half != 0u {
+        let pair = unpack2x16float(grid_data[i >> 1u]);
+        return select(pair.x, pair.y, (i & 1u) != 0u);
+    }
+    return bitcast<f32>(grid_data[i]);
+}
 
 // shading::occlusion::lookup, with corners inside the mesh carried as zero data and a zero
 // validity bit, so the renormalised trilinear weights are the CPU's. Returns the FIV's three
@@ -91,12 +102,12 @@ fn grid_lookup(g: Grid, q: vec3f) -> array<vec4f, 4> {
         let valid = (grid_valid[g.valid_offset + s / 32u] >> (s % 32u)) & 1u;
         if w > 0.0 && valid != 0u {
             let b = g.data_offset + 9u * s;
-            out[0] += w * vec4f(grid_data[b], grid_data[b + 1u], grid_data[b + 2u], 0.0);
-            out[1] += w * vec4f(grid_data[b + 3u], grid_data[b + 4u], grid_data[b + 5u], 0.0);
-            out[2] += w * vec4f(grid_data[b + 6u], grid_data[b + 7u], grid_data[b + 8u], 0.0);
+            out[0] += w * vec4f(grid_value(g, b), grid_value(g, b + 1u), grid_value(g, b + 2u), 0.0);
+            out[1] += w * vec4f(grid_value(g, b + 3u), grid_value(g, b + 4u), grid_value(g, b + 5u), 0.0);
+            out[2] += w * vec4f(grid_value(g, b + 6u), grid_value(g, b + 7u), grid_value(g, b + 8u), 0.0);
             if with_mass {
                 let m = g.mass_offset + 3u * s;
-                mass += w * vec3f(grid_data[m], grid_data[m + 1u], grid_data[m + 2u]);
+                mass += w * vec3f(grid_value(g, m), grid_value(g, m + 1u), grid_value(g, m + 2u));
             }
             total += w;
         }

@@ -181,6 +181,43 @@ fn one_occluder_over_a_plane() {
     check("one_occluder", &f, 0.008);
 }
 
+/// `storage: F16` grids go to the device as half floats (packed pairs, `unpack2x16float`): half
+/// the grid bytes, the CPU twin's image (it reads the same f16-rounded values), and within 1e-4
+/// of the f32 grids' frame.
+#[test]
+fn f16_grids_are_uploaded_as_halves() {
+    let Some(ctx) = gpu() else { return };
+    let settings =
+        |storage: &str| format!(r#"grid: "64x33x30", storage: {storage}, partial: CapFit"#);
+    let words = |storage: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = tempfile::tempdir().unwrap();
+        let path = sphere_scene(dir.path(), "kerner", SPHERE, &settings(storage));
+        let (p, assets) = prepared(&path, cache.path());
+        let fa = p.fiv_assets(&assets, &()).unwrap();
+        fiv::render::gpu::layout::PackedScene::from_renderer(&p.fiv_renderer(&fa))
+            .grid_data
+            .len()
+    };
+    // 12 values a sample with the blocked radiance (CapFit): 12 words in f32, 6 in f16.
+    let (words32, words16) = (words("F32"), words("F16"));
+    assert_eq!(
+        words16 * 2,
+        words32,
+        "grid words f16 {words16}, f32 {words32}"
+    );
+    let f32_frames = scene_frames(&ctx, "kerner", SPHERE, &settings("F32"));
+    let f16_frames = scene_frames(&ctx, "kerner", SPHERE, &settings("F16"));
+    check("f16_grids", &f16_frames, 0.008);
+    let change = nrmse(&f32_frames.gpu, &f16_frames.gpu).unwrap();
+    eprintln!(
+        "f16 grids: {words16} words against {words32}; F16 vs F32 frame {change:.2e} on the GPU \
+         ({:.2e} on the CPU)",
+        nrmse(&f32_frames.cpu, &f16_frames.cpu).unwrap()
+    );
+    assert!(change <= 1e-4, "F16 against F32: NRMSE {change}");
+}
+
 #[test]
 fn self_shadowing_mesh() {
     let Some(ctx) = gpu() else { return };

@@ -74,9 +74,11 @@ pub fn compile(entry: &str, entry_name: &str, common: &str) -> Result<ShaderModu
         };
         locate(e.location(&source), format!("{}{detail}", e.message()))
     })?;
+    // `unpack2x16float` (f16 grids) needs SHADER_FLOAT16_IN_FLOAT32, which wgpu grants wherever
+    // the downlevel flag SHADER_F16_IN_F32 is set: every Vulkan, Metal and DX12 device.
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
+        naga::valid::Capabilities::default() | naga::valid::Capabilities::SHADER_FLOAT16_IN_FLOAT32,
     )
     .validate(&module)
     .map_err(|e| {

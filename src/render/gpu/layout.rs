@@ -101,7 +101,9 @@ pub struct GridRecord {
     /// Where the blocked radiance (3 floats a sample) starts in the grid data; `NO_MASS` when
     /// the grid has none.
     pub mass_offset: u32,
-    pub _pad: [u32; 3],
+    /// 1 when the grid's data are f16 pairs (its offsets then count halves), 0 for f32.
+    pub half: u32,
+    pub _pad: [u32; 2],
 }
 
 /// [`GridRecord::mass_offset`] of a grid baked without the blocked radiance.
@@ -169,9 +171,10 @@ pub struct PackedScene {
     pub self_fivs: Vec<[f32; 4]>,
     pub occluders: Vec<OccluderRecord>,
     pub grids: Vec<GridRecord>,
-    /// 9 floats a sample, zero where the sample is invalid; then, for grids with the blocked
-    /// radiance, 3 floats a sample.
-    pub grid_data: Vec<f32>,
+    /// Per grid: 9 values a sample, zero where the sample is invalid; then, for grids with the
+    /// blocked radiance, 3 values a sample. As 32-bit words: an f32 value each, or for
+    /// `Storage::F16` grids two f16 values each (the cache's precision: half the bytes).
+    pub grid_data: Vec<u32>,
     /// One bit a sample.
     pub grid_valid: Vec<u32>,
     /// The irradiance cube map, `6 × n × n`, in [`crate::env::CubeMap`] order.
@@ -190,7 +193,26 @@ fn spacing_code(s: RadialSpacing) -> u32 {
     }
 }
 
-fn pack_grid(grid: &FivGrid, data: &mut Vec<f32>, valid: &mut Vec<u32>) -> GridRecord {
+/// Appends `values` to `data` as f32 words, or as f16 pairs; the index (in those units) of the
+/// first value.
+fn append_values(data: &mut Vec<u32>, values: &[f32], half: bool) -> u32 {
+    if !half {
+        let first = data.len() as u32;
+        data.extend(values.iter().map(|v| v.to_bits()));
+        return first;
+    }
+    let first = 2 * data.len() as u32;
+    data.extend(values.chunks(2).map(|pair| {
+        let lo = half::f16::from_f32(pair[0]).to_bits() as u32;
+        let hi = pair
+            .get(1)
+            .map_or(0, |&v| half::f16::from_f32(v).to_bits() as u32);
+        lo | (hi << 16)
+    }));
+    first
+}
+
+fn pack_grid(grid: &FivGrid, half: bool, data: &mut Vec<u32>, valid: &mut Vec<u32>) -> GridRecord {
     let spec = &grid.spec;
     let record = GridRecord {
         center: grid.center.to_array(),
@@ -201,21 +223,31 @@ fn pack_grid(grid: &FivGrid, data: &mut Vec<f32>, valid: &mut Vec<u32>) -> GridR
         spacing: spacing_code(spec.spacing),
         rho_min_factor: spec.rho_min_factor,
         rho_max_factor: spec.rho_max_factor,
-        data_offset: data.len() as u32,
+        data_offset: 0,
         valid_offset: valid.len() as u32,
         mass_offset: NO_MASS,
-        _pad: [0; 3],
+        half: u32::from(half),
+        _pad: [0; 2],
     };
-    for (f, &ok) in grid.data.iter().zip(&grid.valid) {
-        data.extend(if ok { f.to_array() } else { [0.0; 9] });
-    }
+    let values: Vec<f32> = grid
+        .data
+        .iter()
+        .zip(&grid.valid)
+        .flat_map(|(f, &ok)| if ok { f.to_array() } else { [0.0; 9] })
+        .collect();
+    let record = GridRecord {
+        data_offset: append_values(data, &values, half),
+        ..record
+    };
     let record = if spec.with_mass {
-        let mass_offset = data.len() as u32;
-        for (m, &ok) in grid.mass.iter().zip(&grid.valid) {
-            data.extend(if ok { m.to_array() } else { [0.0; 3] });
-        }
+        let mass: Vec<f32> = grid
+            .mass
+            .iter()
+            .zip(&grid.valid)
+            .flat_map(|(m, &ok)| if ok { m.to_array() } else { [0.0; 3] })
+            .collect();
         GridRecord {
-            mass_offset,
+            mass_offset: append_values(data, &mass, half),
             ..record
         }
     } else {
@@ -307,13 +339,20 @@ impl PackedScene {
             }
         }
         let mut grids: Vec<*const FivGrid> = Vec::new();
+        // F16 grids were rounded to half precision in the cache: packing them as halves loses
+        // nothing and halves their device memory.
+        let half = r.settings.storage == crate::scene::Storage::F16;
         for g in &r.grids {
             let key = std::sync::Arc::as_ptr(&g.grid);
             let index = match grids.iter().position(|&k| k == key) {
                 Some(i) => i,
                 None => {
-                    p.grids
-                        .push(pack_grid(&g.grid, &mut p.grid_data, &mut p.grid_valid));
+                    p.grids.push(pack_grid(
+                        &g.grid,
+                        half,
+                        &mut p.grid_data,
+                        &mut p.grid_valid,
+                    ));
                     grids.push(key);
                     grids.len() - 1
                 }
@@ -466,7 +505,7 @@ mod tests {
         let occluder = crate::host_fields!(OccluderRecord: inverse_rotation, rotation, translation,
             scale, world_center, world_radius, grid, instance);
         let grid = crate::host_fields!(GridRecord: center, radius, n_theta, n_phi, n_rho, spacing,
-            rho_min_factor, rho_max_factor, data_offset, valid_offset, mass_offset);
+            rho_min_factor, rho_max_factor, data_offset, valid_offset, mass_offset, half);
         for (name, host, size) in [
             ("Frame", &frame[..], size_of::<FrameUniforms>()),
             ("Instance", &instance[..], size_of::<InstanceRecord>()),
