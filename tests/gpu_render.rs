@@ -233,12 +233,15 @@ fn rotated_occluders_and_self_shadowing() {
     // and the per-vertex FIVs' rotation into the world is exercised on both paths.
     let objects = r#"(mesh: "meshes/sphere.obj", scale: 0.4, translation: (-0.35, 0.6, 0), rotation: (20, 35, 10)),
                      (mesh: "meshes/sphere.obj", scale: 0.3, translation: (0.45, 0.45, 0.1), rotation: (-50, 120, 0), self_shadows: false),"#;
+    // `rotation: Exact` (the default) bakes each rotation under the sky as it sees it: 0.0107
+    // against the ground truth.
     let f = scene_frames(&ctx, "kerner", objects, r#"grid: "64x33x30""#);
-    // Rotation is the documented approximation of algorithms.md §1.7: the looked-up FIV is
-    // turned with the object, as if the sky turned with it. Against the ground truth this scene
-    // measures 0.047 (the sun-lit Kerner map is far from rotation-invariant); the twins agree
-    // to 2e-4.
-    check("rotated", &f, 0.06);
+    check("rotated", &f, 0.015);
+    // `Approximate` is algorithms.md §1.7's: the looked-up FIV is turned with the object, as if
+    // the sky turned with it: 0.045 here (the sun-lit Kerner map is far from
+    // rotation-invariant). The twins agree to 3e-4 either way.
+    let f = scene_frames(&ctx, "kerner", objects, r#"grid: "64x33x30", rotation: Approximate"#);
+    check("rotated_approximate", &f, 0.06);
 }
 
 #[test]
