@@ -225,20 +225,22 @@ fn receiver_beyond_rho_max_has_no_ring() {
 
 #[test]
 fn thin_two_sided_card() {
-    // A zero-thickness card: its self-shadow FIVs see the card's other side and miss the lower
-    // hemisphere, so it is too dark (algorithms.md §1.10). Measured 0.076.
+    // A zero-thickness card: each side now has its own self-shadow FIVs (the back's baked from
+    // x − εN, its lower hemisphere blocked by the card), and its rotation is baked exactly.
+    // Measured 0.0183 (0.076 with one FIV a vertex and the rotation approximated).
     let l = load("thin");
     let e = error(&l, "thin", |_| {});
-    assert!(e < 0.095, "NRMSE {e}");
+    assert!(e < 0.025, "NRMSE {e}");
 }
 
 #[test]
 fn open_mesh() {
-    // The inside of an open bowl: the outside's self-shadow FIVs do not fit it (black where the
-    // ground truth is lit) and the grid's inside test has no inside. Measured 0.136.
+    // The inside of an open bowl: seen from inside it shows its backs, which have their own
+    // self-shadow FIVs now (the front's made them black where the ground truth is lit).
+    // Measured 0.0272 (0.136 before).
     let l = load("open_mesh");
     let e = error(&l, "open_mesh", |_| {});
-    assert!(e < 0.17, "NRMSE {e}");
+    assert!(e < 0.035, "NRMSE {e}");
 }
 
 #[test]
