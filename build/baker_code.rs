@@ -14,7 +14,7 @@ pub const BAKER_SOURCES: [&str; 9] = [
     "src/assets",
     "src/import",
     "src/shading",
-    "src/raycast.rs",
+    "src/raycast",
     "src/render/camera.rs",
     "vendor/openusd/src",
     "Cargo.lock",

@@ -294,6 +294,7 @@ fn uniform_sky_scene_file_renders_albedo_everywhere() {
             &cam,
             GroundTruthOptions {
                 samples_per_axis: k,
+                ..Default::default()
             },
             &|_| {},
         );
@@ -380,5 +381,48 @@ fn rays_along_negative_axes_hit_what_they_point_at() {
                 "{dir}: not occluded"
             );
         }
+    }
+}
+
+/// The bundle tracer casts the very rays the per-ray path casts (same origins, directions and
+/// counts); only rays grazing a triangle edge may round the other way.
+#[test]
+fn bundled_shadow_rays_give_the_per_ray_ground_truth() {
+    use fiv::render::cpu::ShadowTracing;
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    // A self-shadowing sphere, one that does not shadow itself (its own tracer), and the plane.
+    let objects = r#"(mesh: "meshes/sphere.obj", scale: 0.4, translation: (-0.4, 0.6, 0)),
+                     (mesh: "meshes/sphere.obj", scale: 0.3, translation: (0.45, 0.45, 0.1), self_shadows: false),"#;
+    let spheres = sphere_scene(dir.path(), "kerner", objects, "");
+    for scene in [spheres, scenes().join("bunny.ron")] {
+        let (p, _) = prepared(&scene, cache.path());
+        let cam = p
+            .camera(fiv::pipeline::SizeOverride {
+                width: Some(48),
+                height: Some(36),
+            })
+            .unwrap();
+        let render = |tracing| {
+            p.render_ground_truth(
+                &cam,
+                GroundTruthOptions {
+                    tracing,
+                    ..Default::default()
+                },
+                &|_| {},
+            )
+        };
+        let (bundle, b) = render(ShadowTracing::Bundle);
+        let (per_ray, r) = render(ShadowTracing::PerRay);
+        assert_eq!(b.shadow_rays, r.shadow_rays, "{}", scene.display());
+        let e = fiv::metrics::nrmse(&per_ray, &bundle).unwrap();
+        eprintln!(
+            "{}: bundle vs per ray NRMSE {e:.2e}; {:.3e} vs {:.3e} rays/s",
+            scene.display(),
+            b.rays_per_second(),
+            r.rays_per_second()
+        );
+        assert!(e < 1e-4, "{}: NRMSE {e}", scene.display());
     }
 }

@@ -1,6 +1,5 @@
 //! Bakers (CPU, no GPU types): occluder FIV grids, per-vertex self-shadow FIVs.
 
-pub mod bundle;
 pub mod codec;
 pub mod grid;
 pub mod occluder;

@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use glam::{Affine3A, DVec3, Vec3};
 
-use super::bundle::{BundleTracer, Directions, Scratch};
+use crate::raycast::bundle::{BundleTracer, Directions, Scratch};
 use super::grid::{FivGrid, GridSpec};
 use crate::env::{EnvLighting, Fiv};
 use crate::import::Mesh;

@@ -114,6 +114,7 @@ pub(crate) fn render_one(
     })?;
     let options = GroundTruthOptions {
         samples_per_axis: args.spp_axis as usize,
+        ..GroundTruthOptions::default()
     };
     let (image, stats, what) = match args.method {
         Method::Gt => {

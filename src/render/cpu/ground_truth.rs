@@ -1,15 +1,24 @@
 //! Brute-force ground truth (algorithms.md §1.12): per pixel, primary visibility, then
 //! `E = Σ_t L(ω_t) V(p, ω_t) max(0, N·ω_t) Δω_t` over every cube texel, each with a shadow ray
 //! against all scene geometry. The reference every other method is measured against.
+//!
+//! A pixel's shadow rays share their origin, so they are traced as one bundle
+//! ([`crate::raycast::bundle`], the bakers' tracer), one tracer per visibility class (every
+//! caster; every caster but an object that does not shadow itself). [`ShadowTracing::PerRay`]
+//! casts them one by one through the scene's BVH instead, for checking one against the other.
 
+use std::cell::RefCell;
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use glam::Vec3;
+use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
 use crate::env::EnvLighting;
 use crate::hdr::HdrImage;
+use crate::raycast::bundle::{BundleTracer, Directions, Scratch};
 use crate::raycast::RayScene;
 use crate::render::{Camera, RenderStats};
 use crate::shading::diffuse_radiance;
@@ -21,12 +30,96 @@ pub struct GroundTruthOptions {
     /// Sub-samples per pixel axis on a regular grid (1 = the pixel centre); the pixel value is
     /// their mean (a box filter, as conventions.md asks).
     pub samples_per_axis: usize,
+    pub tracing: ShadowTracing,
+}
+
+/// How the ground truth casts a pixel's shadow rays (the same rays either way).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ShadowTracing {
+    /// As one bundle per pixel (the default: 2–3× the rays per second).
+    #[default]
+    Bundle,
+    /// One at a time through the scene's BVH.
+    PerRay,
 }
 
 impl Default for GroundTruthOptions {
     fn default() -> Self {
         GroundTruthOptions {
             samples_per_axis: 1,
+            tracing: ShadowTracing::Bundle,
+        }
+    }
+}
+
+/// More objects that cast shadows but do not self-shadow than this are traced per ray (each
+/// needs a tracer of all casters but itself).
+const MAX_EXCLUSION_TRACERS: usize = 8;
+
+thread_local! {
+    static SCRATCH: RefCell<(Scratch, Vec<u32>)> = RefCell::default();
+}
+
+/// The lit directions in bundle order with their weights, and the tracers.
+struct Bundles {
+    directions: Directions,
+    weights: Vec<Vec3>,
+    /// Every shadow caster.
+    casters: BundleTracer,
+    /// Per caster that does not shadow itself: every other caster.
+    without: HashMap<usize, BundleTracer>,
+}
+
+impl Bundles {
+    fn new(geometry: &RayScene, lit: &[(Vec3, Vec3)]) -> Bundles {
+        let dirs: Vec<Vec3> = lit.iter().map(|l| l.0).collect();
+        let (directions, order) = Directions::new(&dirs);
+        let weights = order.iter().map(|&k| lit[k].1).collect();
+        let world = |k: usize| -> Vec<Triangle> {
+            let inst = &geometry.instances[k];
+            let p: Vec<glam::Vec3A> = inst
+                .mesh
+                .positions
+                .iter()
+                .map(|&v| inst.transform.transform_point3a(v.into()))
+                .collect();
+            inst.mesh
+                .triangles
+                .iter()
+                .map(|&[a, b, c]| Triangle {
+                    v0: p[a as usize],
+                    v1: p[b as usize],
+                    v2: p[c as usize],
+                })
+                .collect()
+        };
+        let casting: Vec<usize> = (0..geometry.instances.len())
+            .filter(|&k| geometry.instances[k].casts_shadows)
+            .collect();
+        let triangles: Vec<Vec<Triangle>> = casting.iter().map(|&k| world(k)).collect();
+        let all: Vec<Triangle> = triangles.iter().flatten().copied().collect();
+        let excluded: Vec<usize> = casting
+            .iter()
+            .copied()
+            .filter(|&k| !geometry.instances[k].self_shadows)
+            .collect();
+        let mut without = HashMap::new();
+        if excluded.len() <= MAX_EXCLUSION_TRACERS {
+            for &k in &excluded {
+                let others: Vec<Triangle> = casting
+                    .iter()
+                    .zip(&triangles)
+                    .filter(|(&c, _)| c != k)
+                    .flat_map(|(_, t)| t.iter().copied())
+                    .collect();
+                without.insert(k, BundleTracer::new(&others));
+            }
+        }
+        Bundles {
+            directions,
+            weights,
+            casters: BundleTracer::new(&all),
+            without,
         }
     }
 }
@@ -37,6 +130,8 @@ pub struct GroundTruth<'a> {
     pub env: &'a EnvLighting,
     /// Cube texels with any light, as `(direction, L·Δω)`: dark texels cast no rays.
     lit: Vec<(Vec3, Vec3)>,
+    bundles: Bundles,
+    tracing: ShadowTracing,
 }
 
 impl<'a> GroundTruth<'a> {
@@ -48,13 +143,68 @@ impl<'a> GroundTruth<'a> {
             .zip(&env.weighted)
             .filter(|(_, w)| w.max_element() > 0.0)
             .map(|(&d, &w)| (d, w))
-            .collect();
-        GroundTruth { geometry, env, lit }
+            .collect::<Vec<_>>();
+        let bundles = Bundles::new(geometry, &lit);
+        GroundTruth {
+            geometry,
+            env,
+            lit,
+            bundles,
+            tracing: ShadowTracing::Bundle,
+        }
+    }
+
+    /// The same ground truth with its shadow rays cast as `tracing` says.
+    pub fn with_tracing(mut self, tracing: ShadowTracing) -> Self {
+        self.tracing = tracing;
+        self
     }
 
     /// Irradiance at `p` with unit normal `n` on instance `instance`; also returns the number of
     /// shadow rays cast. `p` should already be offset off the surface.
     pub fn irradiance(&self, p: Vec3, n: Vec3, instance: usize) -> (Vec3, u64) {
+        self.irradiance_with(p, n, instance, self.tracing)
+    }
+
+    fn irradiance_with(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        instance: usize,
+        tracing: ShadowTracing,
+    ) -> (Vec3, u64) {
+        let inst = &self.geometry.instances[instance];
+        let tracer = if !inst.casts_shadows || inst.self_shadows {
+            Some(&self.bundles.casters)
+        } else {
+            self.bundles.without.get(&instance)
+        };
+        match (tracing, tracer) {
+            (ShadowTracing::Bundle, Some(tracer)) => self.irradiance_bundle(p, n, tracer),
+            _ => self.irradiance_per_ray(p, n, instance),
+        }
+    }
+
+    fn irradiance_bundle(&self, p: Vec3, n: Vec3, tracer: &BundleTracer) -> (Vec3, u64) {
+        let b = &self.bundles;
+        SCRATCH.with_borrow_mut(|(scratch, candidates)| {
+            candidates.clear();
+            b.directions.in_cone(n, 0.0, candidates);
+            candidates.retain(|&k| n.dot(b.directions.get(k as usize)) > 0.0);
+            let hit = tracer.trace(p, 0.0, &b.directions, candidates, &[], scratch);
+            let mut sum = glam::DVec3::ZERO;
+            for &k in candidates.iter() {
+                let k = k as usize;
+                if hit[k] == 0 {
+                    let c = n.dot(b.directions.get(k));
+                    sum += (b.weights[k] * c).as_dvec3();
+                }
+            }
+            (sum.as_vec3(), candidates.len() as u64)
+        })
+    }
+
+    fn irradiance_per_ray(&self, p: Vec3, n: Vec3, instance: usize) -> (Vec3, u64) {
         let mut sum = glam::DVec3::ZERO;
         let mut rays = 0u64;
         for &(d, w) in &self.lit {
@@ -73,6 +223,16 @@ impl<'a> GroundTruth<'a> {
     /// Radiance along the camera ray `(origin, dir)`, and the shadow rays it cost; `neighbours`
     /// are the directions one sub-sample step to the right and below (the texture footprint).
     pub fn radiance(&self, origin: Vec3, dir: Vec3, neighbours: Option<[Vec3; 2]>) -> (Vec3, u64) {
+        self.radiance_with(origin, dir, neighbours, self.tracing)
+    }
+
+    fn radiance_with(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        neighbours: Option<[Vec3; 2]>,
+        tracing: ShadowTracing,
+    ) -> (Vec3, u64) {
         let Some(hit) = self.geometry.closest_hit(origin, dir) else {
             return (self.env.background(dir), 0);
         };
@@ -87,7 +247,7 @@ impl<'a> GroundTruth<'a> {
             hit.geometric_normal
         };
         let p = hit.position + ng * self.geometry.ray_offset();
-        let (e, rays) = self.irradiance(p, n, hit.instance);
+        let (e, rays) = self.irradiance_with(p, n, hit.instance, tracing);
         let albedo = surface_albedo(inst, &hit, origin, neighbours);
         (diffuse_radiance(albedo, e), rays)
     }
@@ -119,7 +279,12 @@ impl<'a> GroundTruth<'a> {
                             // taken within the pixel's quad as the GPU and the CPU twin take it).
                             let steps = Camera::quad_neighbour_steps(x, y).map(|s| s / k as f32);
                             let (d, neighbours) = camera.ray_with_neighbours(fx, fy, steps);
-                            let (l, r) = self.radiance(camera.origin, d, Some(neighbours));
+                            let (l, r) = self.radiance_with(
+                                camera.origin,
+                                d,
+                                Some(neighbours),
+                                options.tracing,
+                            );
                             sum += l;
                             rays += r;
                         }

@@ -4,4 +4,4 @@ pub mod fiv;
 pub mod ground_truth;
 
 pub use fiv::{FivRenderer, PlacedGrid};
-pub use ground_truth::{GroundTruth, GroundTruthOptions};
+pub use ground_truth::{GroundTruth, GroundTruthOptions, ShadowTracing};

@@ -1,6 +1,9 @@
 //! Ray casting against placed meshes (used by the ground truth and by the bakers): every instance's triangles in one `obvhs`
 //! compressed wide BVH, with closest-hit queries for primary rays and any-hit queries for
-//! shadow rays that honour each object's `casts_shadows` and `self_shadows`.
+//! shadow rays that honour each object's `casts_shadows` and `self_shadows`. [`bundle`] traces
+//! many rays from one origin at once (the bakers' visibility, and the ground truth's).
+
+pub mod bundle;
 
 use std::sync::Arc;
 use std::time::Duration;
