@@ -30,7 +30,10 @@ fn main() {
     println!();
     println!("| shadow rays | seconds | rays | rays/s |");
     println!("|---|---|---|---|");
-    for (name, tracing) in [("one bundle a pixel", ShadowTracing::Bundle), ("one at a time", ShadowTracing::PerRay)] {
+    for (name, tracing) in [
+        ("one bundle a pixel", ShadowTracing::Bundle),
+        ("one at a time", ShadowTracing::PerRay),
+    ] {
         let options = GroundTruthOptions {
             tracing,
             ..Default::default()

@@ -163,9 +163,14 @@ pub(crate) struct RenderArgs {
     /// Image height override.
     #[arg(long, value_parser = fiv::scene::arg::image_size)]
     height: Option<u32>,
-    /// Ground truth: sub-samples per pixel axis (k gives k² samples, box-filtered).
+    /// Ground truth: sub-samples per pixel axis (k gives k² samples, box-filtered); sub-sample
+    /// (i, j) casts its shadow rays through stratum (i, j) of every cube texel.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=16))]
     spp_axis: u32,
+    /// Ground truth: its own cube-map size (6 × N × N texels, one shadow ray each), instead of
+    /// the scene's `environment.cube_size`.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=512))]
+    gt_cube: Option<u32>,
 }
 
 #[derive(clap::Args)]

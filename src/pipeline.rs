@@ -315,7 +315,13 @@ impl PreparedScene {
         options: GroundTruthOptions,
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
-        GroundTruth::new(&self.geometry, &self.env).render(camera, options, progress)
+        match options.cube_size.filter(|&n| n != self.env.layout.n) {
+            Some(n) => {
+                let env = EnvLighting::new(self.env.background.clone(), self.env.placement, n);
+                GroundTruth::new(&self.geometry, &env).render(camera, options, progress)
+            }
+            None => GroundTruth::new(&self.geometry, &self.env).render(camera, options, progress),
+        }
     }
 }
 

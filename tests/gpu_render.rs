@@ -240,7 +240,12 @@ fn rotated_occluders_and_self_shadowing() {
     // `Approximate` is algorithms.md §1.7's: the looked-up FIV is turned with the object, as if
     // the sky turned with it: 0.045 here (the sun-lit Kerner map is far from
     // rotation-invariant). The twins agree to 3e-4 either way.
-    let f = scene_frames(&ctx, "kerner", objects, r#"grid: "64x33x30", rotation: Approximate"#);
+    let f = scene_frames(
+        &ctx,
+        "kerner",
+        objects,
+        r#"grid: "64x33x30", rotation: Approximate"#,
+    );
     check("rotated_approximate", &f, 0.06);
 }
 

@@ -426,3 +426,46 @@ fn bundled_shadow_rays_give_the_per_ray_ground_truth() {
         assert!(e < 1e-4, "{}: NRMSE {e}", scene.display());
     }
 }
+
+/// With k × k sub-samples each pixel integrates every cube texel on a k × k grid of strata, so
+/// the ground truth converges to the continuous integral: a plane under a uniform white sky has
+/// E = π exactly, and on a coarse 6×4×4 cube (texels straddling the horizon counted whole or
+/// not at all at their centres) the error falls as k grows. Its own cube size does the same.
+#[test]
+fn stratified_sub_samples_converge_to_the_integral() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_mesh(dir.path(), "plane.obj");
+    write_latlong_exr(&dir.path().join("sky.exr"), 64, 32, |_, _| Vec3::ONE);
+    // Tilted 30° so that its horizon crosses texels.
+    let scene = write(
+        dir.path(),
+        "scene.ron",
+        r#"(version: 1,
+            camera: (origin: (0, 3, 0.01), target: (0, 0, 0), fov: 20, width: 8, height: 8),
+            environment: (path: "sky.exr", cube_size: 4),
+            objects: [(mesh: "meshes/plane.obj", rotation: (30, 10, 0), albedo: (1, 1, 1),
+                       casts_shadows: false, self_shadows: false)])"#,
+    );
+    let (p, _) = prepared(&scene, tempfile::tempdir().unwrap().path());
+    let cam = p.camera(SizeOverride::default()).unwrap();
+    let error = |k: usize, cube: Option<usize>| {
+        let (img, _) = p.render_ground_truth(
+            &cam,
+            GroundTruthOptions {
+                samples_per_axis: k,
+                cube_size: cube,
+                ..Default::default()
+            },
+            &|_| {},
+        );
+        // Radiance = albedo · E / π = 1 everywhere on the plane.
+        (img.pixels[4 * 8 + 4].x - 1.0).abs()
+    };
+    let (e1, e2, e4) = (error(1, None), error(2, None), error(4, None));
+    eprintln!("uniform sky, 6x4x4 cube: |E/π − 1| at k = 1, 2, 4: {e1:.2e} {e2:.2e} {e4:.2e}");
+    assert!(e1 > 1e-3, "the coarse cube's point samples are off: {e1}");
+    assert!(e4 < e2 && e2 < e1, "{e1} {e2} {e4}");
+    assert!(e4 < e1 / 4.0, "{e1} -> {e4}");
+    let fine = error(1, Some(32));
+    assert!(fine < e1 / 4.0, "its own 6x32x32 cube: {fine}");
+}

@@ -14,10 +14,10 @@ use std::time::Instant;
 
 use glam::{Affine3A, DVec3, Vec3};
 
-use crate::raycast::bundle::{BundleTracer, Directions, Scratch};
 use super::grid::{FivGrid, GridSpec};
 use crate::env::{EnvLighting, Fiv};
 use crate::import::Mesh;
+use crate::raycast::bundle::{BundleTracer, Directions, Scratch};
 use crate::raycast::{Instance, RayScene};
 use obvhs::triangle::Triangle;
 

@@ -114,6 +114,7 @@ pub(crate) fn render_one(
     })?;
     let options = GroundTruthOptions {
         samples_per_axis: args.spp_axis as usize,
+        cube_size: args.gt_cube.map(|n| n as usize),
         ..GroundTruthOptions::default()
     };
     let (image, stats, what) = match args.method {
@@ -126,15 +127,18 @@ pub(crate) fn render_one(
             let (image, stats) = prepared.render_ground_truth(&camera, options, &|n| bar.inc(n));
             bar.finish_and_clear();
             let what = format!(
-                "gt {}x{} ({} sample{}/pixel",
+                "gt {}x{} ({} sample{}/pixel{}",
                 camera.width,
                 camera.height,
                 options.samples_per_axis.pow(2),
                 if options.samples_per_axis == 1 {
                     ""
                 } else {
-                    "s"
-                }
+                    "s, each through its stratum of every texel"
+                },
+                options.cube_size.map_or(String::new(), |n| format!(
+                    ", shadow rays on its own 6x{n}x{n} cube"
+                ))
             );
             (image, stats, what)
         }

@@ -60,19 +60,24 @@ pub fn direction_to_face(d: Vec3) -> (usize, f32, f32) {
     }
 }
 
+/// Exact solid angle of the face rectangle `[u0, u1] × [v0, v1]` (face coordinates).
+pub fn rect_solid_angle(u0: f64, u1: f64, v0: f64, v1: f64) -> f64 {
+    // Solid angle of the face rectangle from the face centre to (u, v).
+    let area = |u: f64, v: f64| (u * v).atan2((u * u + v * v + 1.0).sqrt());
+    area(u0, v0) - area(u0, v1) - area(u1, v0) + area(u1, v1)
+}
+
 impl CubeLayout {
     pub fn new(n: usize) -> CubeLayout {
         assert!(n > 0, "cube size must be positive");
         let edge = |k: usize| -1.0 + 2.0 * k as f64 / n as f64;
-        // Solid angle of the face rectangle from the face centre to (u, v).
-        let area = |u: f64, v: f64| (u * v).atan2((u * u + v * v + 1.0).sqrt());
         let mut directions = Vec::with_capacity(6 * n * n);
         let mut solid_angles = Vec::with_capacity(6 * n * n);
         for face in 0..6 {
             for j in 0..n {
                 for i in 0..n {
                     let (u0, u1, v0, v1) = (edge(i), edge(i + 1), edge(j), edge(j + 1));
-                    let omega = area(u0, v0) - area(u0, v1) - area(u1, v0) + area(u1, v1);
+                    let omega = rect_solid_angle(u0, u1, v0, v1);
                     solid_angles.push(omega as f32);
                     let (uc, vc) = (0.5 * (u0 + u1), 0.5 * (v0 + v1));
                     directions.push(face_direction(face, uc as f32, vc as f32).normalize());

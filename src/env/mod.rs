@@ -11,7 +11,9 @@ use std::sync::Arc;
 
 use glam::{Quat, Vec3};
 
-pub use cubemap::{direction_to_face, face_direction, resample_latlong, CubeLayout, CubeMap};
+pub use cubemap::{
+    direction_to_face, face_direction, rect_solid_angle, resample_latlong, CubeLayout, CubeMap,
+};
 pub use irradiance::{fiv_total, irradiance, irradiance_cube, weighted_radiance};
 
 use crate::import::LatLongMap;

@@ -31,6 +31,8 @@ pub struct GroundTruthOptions {
     /// their mean (a box filter, as conventions.md asks).
     pub samples_per_axis: usize,
     pub tracing: ShadowTracing,
+    /// The ground truth's own cube-map size (`None`: the scene's lighting cube).
+    pub cube_size: Option<usize>,
 }
 
 /// How the ground truth casts a pixel's shadow rays (the same rays either way).
@@ -48,6 +50,7 @@ impl Default for GroundTruthOptions {
         GroundTruthOptions {
             samples_per_axis: 1,
             tracing: ShadowTracing::Bundle,
+            cube_size: None,
         }
     }
 }
@@ -60,10 +63,52 @@ thread_local! {
     static SCRATCH: RefCell<(Scratch, Vec<u32>)> = RefCell::default();
 }
 
-/// The lit directions in bundle order with their weights, and the tracers.
-struct Bundles {
+/// One set of shadow-ray directions, in bundle order, with their weights `L·Δω`.
+struct DirectionSet {
     directions: Directions,
     weights: Vec<Vec3>,
+}
+
+impl DirectionSet {
+    fn new(lit: &[(Vec3, Vec3)]) -> DirectionSet {
+        let dirs: Vec<Vec3> = lit.iter().map(|l| l.0).collect();
+        let (directions, order) = Directions::new(&dirs);
+        let weights = order.iter().map(|&k| lit[k].1).collect();
+        DirectionSet {
+            directions,
+            weights,
+        }
+    }
+
+    /// Stratum `(sx, sy)` of `k × k` of every lit cube texel: the direction through the
+    /// stratum's centre and `L` times its exact solid angle, times `k²` (so that each stratum
+    /// alone estimates the whole integral and their mean is the integral over every texel).
+    fn stratum(env: &EnvLighting, k: usize, sx: usize, sy: usize) -> DirectionSet {
+        let n = env.layout.n;
+        let step = 2.0 / n as f64;
+        let sub = step / k as f64;
+        let lit: Vec<(Vec3, Vec3)> = (0..env.layout.len())
+            .filter(|&t| env.weighted[t].max_element() > 0.0)
+            .map(|t| {
+                let (face, j, i) = (t / (n * n), (t / n) % n, t % n);
+                let u0 = -1.0 + step * i as f64 + sub * sx as f64;
+                let v0 = -1.0 + step * j as f64 + sub * sy as f64;
+                let omega = crate::env::rect_solid_angle(u0, u0 + sub, v0, v0 + sub);
+                let d = crate::env::face_direction(
+                    face,
+                    (u0 + 0.5 * sub) as f32,
+                    (v0 + 0.5 * sub) as f32,
+                )
+                .normalize();
+                (d, env.radiance.texels[t] * (omega * (k * k) as f64) as f32)
+            })
+            .collect();
+        DirectionSet::new(&lit)
+    }
+}
+
+/// The tracers, one per visibility class.
+struct Bundles {
     /// Every shadow caster.
     casters: BundleTracer,
     /// Per caster that does not shadow itself: every other caster.
@@ -71,10 +116,7 @@ struct Bundles {
 }
 
 impl Bundles {
-    fn new(geometry: &RayScene, lit: &[(Vec3, Vec3)]) -> Bundles {
-        let dirs: Vec<Vec3> = lit.iter().map(|l| l.0).collect();
-        let (directions, order) = Directions::new(&dirs);
-        let weights = order.iter().map(|&k| lit[k].1).collect();
+    fn new(geometry: &RayScene) -> Bundles {
         let world = |k: usize| -> Vec<Triangle> {
             let inst = &geometry.instances[k];
             let p: Vec<glam::Vec3A> = inst
@@ -116,8 +158,6 @@ impl Bundles {
             }
         }
         Bundles {
-            directions,
-            weights,
             casters: BundleTracer::new(&all),
             without,
         }
@@ -128,8 +168,8 @@ impl Bundles {
 pub struct GroundTruth<'a> {
     pub geometry: &'a RayScene,
     pub env: &'a EnvLighting,
-    /// Cube texels with any light, as `(direction, L·Δω)`: dark texels cast no rays.
-    lit: Vec<(Vec3, Vec3)>,
+    /// Cube texels with any light, through their centres, with `L·Δω`: dark texels cast no rays.
+    centres: DirectionSet,
     bundles: Bundles,
     tracing: ShadowTracing,
 }
@@ -144,12 +184,11 @@ impl<'a> GroundTruth<'a> {
             .filter(|(_, w)| w.max_element() > 0.0)
             .map(|(&d, &w)| (d, w))
             .collect::<Vec<_>>();
-        let bundles = Bundles::new(geometry, &lit);
         GroundTruth {
             geometry,
             env,
-            lit,
-            bundles,
+            centres: DirectionSet::new(&lit),
+            bundles: Bundles::new(geometry),
             tracing: ShadowTracing::Bundle,
         }
     }
@@ -163,7 +202,7 @@ impl<'a> GroundTruth<'a> {
     /// Irradiance at `p` with unit normal `n` on instance `instance`; also returns the number of
     /// shadow rays cast. `p` should already be offset off the surface.
     pub fn irradiance(&self, p: Vec3, n: Vec3, instance: usize) -> (Vec3, u64) {
-        self.irradiance_with(p, n, instance, self.tracing)
+        self.irradiance_with(p, n, instance, &self.centres, self.tracing)
     }
 
     fn irradiance_with(
@@ -171,6 +210,7 @@ impl<'a> GroundTruth<'a> {
         p: Vec3,
         n: Vec3,
         instance: usize,
+        set: &DirectionSet,
         tracing: ShadowTracing,
     ) -> (Vec3, u64) {
         let inst = &self.geometry.instances[instance];
@@ -180,13 +220,12 @@ impl<'a> GroundTruth<'a> {
             self.bundles.without.get(&instance)
         };
         match (tracing, tracer) {
-            (ShadowTracing::Bundle, Some(tracer)) => self.irradiance_bundle(p, n, tracer),
-            _ => self.irradiance_per_ray(p, n, instance),
+            (ShadowTracing::Bundle, Some(tracer)) => Self::irradiance_bundle(p, n, set, tracer),
+            _ => self.irradiance_per_ray(p, n, instance, set),
         }
     }
 
-    fn irradiance_bundle(&self, p: Vec3, n: Vec3, tracer: &BundleTracer) -> (Vec3, u64) {
-        let b = &self.bundles;
+    fn irradiance_bundle(p: Vec3, n: Vec3, b: &DirectionSet, tracer: &BundleTracer) -> (Vec3, u64) {
         SCRATCH.with_borrow_mut(|(scratch, candidates)| {
             candidates.clear();
             b.directions.in_cone(n, 0.0, candidates);
@@ -204,10 +243,17 @@ impl<'a> GroundTruth<'a> {
         })
     }
 
-    fn irradiance_per_ray(&self, p: Vec3, n: Vec3, instance: usize) -> (Vec3, u64) {
+    fn irradiance_per_ray(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        instance: usize,
+        set: &DirectionSet,
+    ) -> (Vec3, u64) {
         let mut sum = glam::DVec3::ZERO;
         let mut rays = 0u64;
-        for &(d, w) in &self.lit {
+        let lit = (0..set.directions.len()).map(|k| (set.directions.get(k), set.weights[k]));
+        for (d, w) in lit {
             let c = n.dot(d);
             if c <= 0.0 {
                 continue;
@@ -223,7 +269,7 @@ impl<'a> GroundTruth<'a> {
     /// Radiance along the camera ray `(origin, dir)`, and the shadow rays it cost; `neighbours`
     /// are the directions one sub-sample step to the right and below (the texture footprint).
     pub fn radiance(&self, origin: Vec3, dir: Vec3, neighbours: Option<[Vec3; 2]>) -> (Vec3, u64) {
-        self.radiance_with(origin, dir, neighbours, self.tracing)
+        self.radiance_with(origin, dir, neighbours, &self.centres, self.tracing)
     }
 
     fn radiance_with(
@@ -231,6 +277,7 @@ impl<'a> GroundTruth<'a> {
         origin: Vec3,
         dir: Vec3,
         neighbours: Option<[Vec3; 2]>,
+        set: &DirectionSet,
         tracing: ShadowTracing,
     ) -> (Vec3, u64) {
         let Some(hit) = self.geometry.closest_hit(origin, dir) else {
@@ -247,7 +294,7 @@ impl<'a> GroundTruth<'a> {
             hit.geometric_normal
         };
         let p = hit.position + ng * self.geometry.ray_offset();
-        let (e, rays) = self.irradiance_with(p, n, hit.instance, tracing);
+        let (e, rays) = self.irradiance_with(p, n, hit.instance, set, tracing);
         let albedo = surface_albedo(inst, &hit, origin, neighbours);
         (diffuse_radiance(albedo, e), rays)
     }
@@ -261,6 +308,17 @@ impl<'a> GroundTruth<'a> {
     ) -> (HdrImage, RenderStats) {
         let start = Instant::now();
         let k = options.samples_per_axis.max(1);
+        // With sub-samples, sub-sample (sx, sy) of every pixel casts its shadow rays through
+        // stratum (sx, sy) of every texel, so k × k sub-samples integrate each texel on a k × k
+        // grid: more samples converge to the continuous integral, not to point samples.
+        let strata: Vec<DirectionSet> = if k > 1 {
+            (0..k * k)
+                .map(|s| DirectionSet::stratum(self.env, k, s % k, s / k))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let set_of = |sx: usize, sy: usize| strata.get(sy * k + sx).unwrap_or(&self.centres);
         let shadow_rays = AtomicU64::new(0);
         let mut image = HdrImage::new(camera.width, camera.height);
         image
@@ -283,6 +341,7 @@ impl<'a> GroundTruth<'a> {
                                 camera.origin,
                                 d,
                                 Some(neighbours),
+                                set_of(sx, sy),
                                 options.tracing,
                             );
                             sum += l;
