@@ -5,9 +5,10 @@
 //! mapping both with the ground truth's exposure, and where the error sits (contact band, rest of
 //! the ground, the occluders). Mean and worst cell per map.
 //!
-//! `cargo bench --bench accuracy` (160×120; about 10 minutes on 2 cores, bakes cached in
-//! `target/bench-cache`), or `-- --size 96x72 --meshes bunny,plate --maps kerner --no-auto
-//! --auto-target 0.005`. Writes `target/accuracy.csv` too.
+//! `cargo bench --bench accuracy` (160×120; 2.5 minutes on 2 cores with `--no-auto`, about 40
+//! with `Auto`'s bakes; cached in `target/bench-cache`), or `-- --size 96x72 --meshes
+//! bunny,plate --maps kerner --no-auto --auto-target 0.005`; `--fiv "partial: CapFit"` adds
+//! settings to every cell's `fiv` section. Writes `target/accuracy.csv` too.
 
 mod common;
 use common::arg;
@@ -37,6 +38,11 @@ fn main() {
     let maps = pick("--maps");
     let with_auto = !args.iter().any(|a| a == "--no-auto");
     let auto_target: f32 = arg(&args, "--auto-target", 0.005);
+    let extra: String = arg(&args, "--fiv", String::new());
+    let settings = |grid: &str| match extra.as_str() {
+        "" => grid.to_string(),
+        more => format!("{grid}, {more}"),
+    };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let assets = AssetCache::open(&root.join("target/bench-cache")).expect("cache");
     let dir = tempfile::tempdir().expect("temp dir");
@@ -60,8 +66,11 @@ fn main() {
                 .is_none_or(|l| l.iter().any(|x| x == m.name))
         }) {
             let path = dir.path().join(format!("{}-{}.ron", mesh.name, map.name));
-            std::fs::write(&path, matrix_scene(root, mesh, map, "\"64x33x30\"", w, h))
-                .expect("scene");
+            std::fs::write(
+                &path,
+                matrix_scene(root, mesh, map, &settings("\"64x33x30\""), w, h),
+            )
+            .expect("scene");
             let prepared = prepare(fiv::scene::load_scene(&path).expect("scene"), Some(&assets))
                 .expect("prepare");
             let camera = prepared.camera(SizeOverride::default()).expect("camera");
@@ -79,7 +88,7 @@ fn main() {
                         root,
                         mesh,
                         map,
-                        &format!("Auto(max_nrmse: {auto_target})"),
+                        &settings(&format!("Auto(max_nrmse: {auto_target})")),
                         w,
                         h,
                     ),

@@ -480,11 +480,11 @@ fn ls_verify_gc_and_clean() {
     assert!(cmd(&["bake", "-q", scene_arg]).status.success());
     let ls = String::from_utf8_lossy(&cmd(&["cache", "ls"]).stdout).into_owned();
     assert!(
-        ls.contains("32x17x15 occluder grid of sphere.obj under sky.hdr"),
+        ls.contains("32x17x15 occluder grid with blocked radiance of sphere.obj under sky.hdr"),
         "{ls}"
     );
     assert!(
-        ls.contains("64x33x15 occluder grid of sphere.obj under sky.hdr"),
+        ls.contains("64x33x15 occluder grid with blocked radiance of sphere.obj under sky.hdr"),
         "{ls}"
     );
     assert!(ls.contains("4 entries"), "{ls}");

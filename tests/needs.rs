@@ -37,7 +37,8 @@ fn an_occluder_that_reaches_nothing_gets_no_grid() {
     let s = &plan.skipped[0];
     assert_eq!(s.what, "64x33x30 occluder grid of sphere.obj");
     assert_eq!(s.why, "no other object within its ρ_max sphere");
-    assert_eq!(s.bytes, 64 * 33 * 30 * 36);
+    // CapFit (the default) stores the blocked radiance too: 12 floats a sample.
+    assert_eq!(s.bytes, 64 * 33 * 30 * 48);
     let (skipping, fa, _) = render(&path, &cache);
     assert!(fa.grids.is_empty());
     // Baking it anyway changes no pixel.

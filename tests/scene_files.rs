@@ -62,7 +62,7 @@ fn minimal_scene_gets_defaults() {
     assert!(s.desc.fiv.bake_only_needed);
     assert_eq!(
         (s.desc.fiv.partial, s.desc.fiv.overlap),
-        (PartialMode::CapClip, OverlapMode::CapOverlap)
+        (PartialMode::CapFit, OverlapMode::CapOverlap)
     );
     // Relative paths resolve against the scene file's folder.
     assert_eq!(s.environment, dir.path().join(ENV));

@@ -175,7 +175,7 @@ impl Default for FivDesc {
         FivDesc {
             grid: GridChoice::Fixed(GridSize::DEFAULT),
             bake_only_needed: true,
-            partial: PartialMode::CapClip,
+            partial: PartialMode::CapFit,
             overlap: OverlapMode::CapOverlap,
             spacing: RadialSpacing::Geometric,
             storage: Storage::F32,
