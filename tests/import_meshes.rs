@@ -46,11 +46,7 @@ fn obj_with_normals_keeps_them() {
 
 #[test]
 fn gltf_external_embedded_and_binary_agree() {
-    let forms = [
-        "BoxTextured-glTF/BoxTextured.gltf",
-        "BoxTextured-glTF-Embedded/BoxTextured.gltf",
-        "BoxTextured-glTF-Binary/BoxTextured.glb",
-    ];
+    let forms = BOX_TEXTURED_FORMS;
     let meshes: Vec<_> = forms
         .iter()
         .map(|f| read_mesh(&data().join("gltf").join(f)).unwrap())

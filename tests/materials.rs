@@ -243,11 +243,7 @@ fn texture_and_mtl_edits_change_the_image_but_rebake_nothing() {
 
 #[test]
 fn gltf_textures_read_the_same_from_files_data_uris_and_glb() {
-    let forms = [
-        "BoxTextured-glTF/BoxTextured.gltf",
-        "BoxTextured-glTF-Embedded/BoxTextured.gltf",
-        "BoxTextured-glTF-Binary/BoxTextured.glb",
-    ];
+    let forms = BOX_TEXTURED_FORMS;
     let meshes: Vec<_> = forms
         .iter()
         .map(|f| fiv::import::read_mesh(&data().join("gltf").join(f)).unwrap())

@@ -38,6 +38,36 @@ fn expect(rx: &Receiver<String>, prefix: &str) -> String {
     }
 }
 
+/// `fiv watch --headless` on `scene` for `reloads` reloads, writing `out`, its stdout and stderr
+/// piped.
+fn headless_watch(
+    reloads: u32,
+    out: &Path,
+    cache: &Path,
+    scene: &Path,
+    shaders: Option<&Path>,
+) -> std::process::Child {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_fiv"));
+    cmd.args([
+        "watch",
+        "--headless",
+        "--reloads",
+        &reloads.to_string(),
+        "-o",
+    ])
+    .arg(out)
+    .arg("--cache-dir")
+    .arg(cache);
+    if let Some(s) = shaders {
+        cmd.arg("--shaders").arg(s);
+    }
+    cmd.arg(scene)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 fn replace_by_rename(path: &Path, text: &str) {
     let tmp = path.with_extension("tmp-save");
     std::fs::write(&tmp, text).unwrap();
@@ -55,18 +85,7 @@ fn headless_watch_reloads_scenes_and_shaders_and_survives_bad_edits() {
         std::fs::copy(repo().join("shaders").join(f), shaders.join(f)).unwrap();
     }
     let out = dir.path().join("out");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_fiv"))
-        .args(["watch", "--headless", "--reloads", "4", "-o"])
-        .arg(&out)
-        .arg("--shaders")
-        .arg(&shaders)
-        .arg("--cache-dir")
-        .arg(dir.path().join("cache"))
-        .arg(&scene)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = headless_watch(4, &out, &dir.path().join("cache"), &scene, Some(&shaders));
     let stdout = lines(child.stdout.take().unwrap());
     let stderr = lines(child.stderr.take().unwrap());
     let exr = out.with_extension("exr");
@@ -151,16 +170,7 @@ fn headless_watch_reloads_an_edited_texture_and_mtl_without_rebaking() {
     );
     std::fs::write(&scene, text).unwrap();
     let out = dir.path().join("out");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_fiv"))
-        .args(["watch", "--headless", "--reloads", "2", "-o"])
-        .arg(&out)
-        .arg("--cache-dir")
-        .arg(dir.path().join("cache"))
-        .arg(&scene)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = headless_watch(2, &out, &dir.path().join("cache"), &scene, None);
     let stdout = lines(child.stdout.take().unwrap());
     let exr = out.with_extension("exr");
     let read = || fiv::output::read_exr(&exr).unwrap();

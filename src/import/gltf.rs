@@ -225,7 +225,7 @@ fn read_materials(
             let decoded = match slot {
                 Some(t) => *t,
                 None => {
-                    let t = read_image(&image, buffers, base, raw)?;
+                    let t = read_image(&image, buffers, base, raw);
                     *slot = Some(t);
                     t
                 }
@@ -324,13 +324,14 @@ fn sampler(s: &gltf::texture::Sampler) -> Sampler {
 }
 
 /// Decodes image `image` into `raw.textures`: its index, or `None` (with a warning) when it
-/// cannot be read; a missing file is recorded in `raw.missing_files` instead.
+/// cannot be read; a missing file is recorded in `raw.missing_files` instead
+/// ([`RawMesh::texture_file`]).
 fn read_image(
     image: &gltf::Image,
     buffers: &[gltf::buffer::Data],
     base: &Path,
     raw: &mut RawMesh,
-) -> Result<Option<usize>, String> {
+) -> Option<usize> {
     let what = format!("image {}", image.index());
     let decoded = match image.source() {
         gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {
@@ -339,15 +340,7 @@ fn read_image(
                 .and_then(|d| from_gltf_pixels(what.clone(), d))
         }
         gltf::image::Source::Uri { uri, .. } => {
-            let file = base.join(percent_decode(uri));
-            match std::fs::read(&file) {
-                Ok(bytes) => material::decode_texture(file.display().to_string(), &bytes),
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                    raw.missing_files.push((uri.to_string(), file));
-                    return Ok(None);
-                }
-                Err(e) => Err(format!("{}: {e}", file.display())),
-            }
+            return raw.texture_file(&what, uri, base.join(percent_decode(uri)));
         }
         gltf::image::Source::View { view, .. } => {
             let data = buffers
@@ -362,18 +355,7 @@ fn read_image(
             }
         }
     };
-    match decoded {
-        Ok(t) => {
-            raw.textures.push(t);
-            Ok(Some(raw.textures.len() - 1))
-        }
-        Err(e) => {
-            raw.warnings.push(format!(
-                "{what} cannot be used as a texture ({e}): its surfaces are grey (0.8)"
-            ));
-            Ok(None)
-        }
-    }
+    raw.add_texture(&what, decoded)
 }
 
 /// The gltf crate's decoded pixels (data URIs) as sRGB RGBA8.

@@ -98,6 +98,51 @@ impl RawMesh {
         self.colors.extend(colors);
     }
 
+    /// A texture file a material names (`written` as the file has it, `file` resolved): its
+    /// index in `textures`, each file decoded once. A missing file goes to `missing_files` (the
+    /// scene reports it with its own); an unreadable or undecodable one is a warning naming
+    /// `what`, and the surfaces using it are grey.
+    pub fn texture_file(&mut self, what: &str, written: &str, file: PathBuf) -> Option<usize> {
+        let shown = file.display().to_string();
+        if let Some(i) = self.textures.iter().position(|t| t.name == shown) {
+            return Some(i);
+        }
+        let bytes = match std::fs::read(&file) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                self.missing_files.push((written.to_string(), file));
+                return None;
+            }
+            Err(e) => {
+                self.warnings.push(format!(
+                    "{what} {shown}: cannot read: {e}; its surfaces are grey (0.8)"
+                ));
+                return None;
+            }
+        };
+        if !self.source_files.contains(&file) {
+            self.source_files.push(file);
+        }
+        let decoded = super::material::decode_texture(shown.clone(), &bytes);
+        self.add_texture(&format!("{what} {shown}"), decoded)
+    }
+
+    /// Adds a decoded texture (its index), or warns that `what` cannot be used as one.
+    pub fn add_texture(&mut self, what: &str, decoded: Result<Texture, String>) -> Option<usize> {
+        match decoded {
+            Ok(t) => {
+                self.textures.push(t);
+                Some(self.textures.len() - 1)
+            }
+            Err(e) => {
+                self.warnings.push(format!(
+                    "{what} cannot be used as a texture ({e}): its surfaces are grey (0.8)"
+                ));
+                None
+            }
+        }
+    }
+
     /// Gives the triangles appended since `first_triangle` material `material`.
     pub fn assign_material(&mut self, first_triangle: usize, material: u32) {
         let total = self.indices.len() / 3;

@@ -172,39 +172,7 @@ fn read_texture(map: &str, dir: &Path, raw: &mut RawMesh) -> Option<usize> {
     } else {
         map
     };
-    let file = dir.join(name);
-    let shown = file.display().to_string();
-    if let Some(i) = raw.textures.iter().position(|t| t.name == shown) {
-        return Some(i);
-    }
-    let bytes = match std::fs::read(&file) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            raw.missing_files.push((name.to_string(), file));
-            return None;
-        }
-        Err(e) => {
-            raw.warnings.push(format!(
-                "map_Kd {}: cannot read: {e}; its surfaces are grey (0.8)",
-                file.display()
-            ));
-            return None;
-        }
-    };
-    raw.source_files.push(file.clone());
-    match material::decode_texture(shown, &bytes) {
-        Ok(t) => {
-            raw.textures.push(t);
-            Some(raw.textures.len() - 1)
-        }
-        Err(e) => {
-            raw.warnings.push(format!(
-                "map_Kd {} cannot be used as a texture ({e}): its surfaces are grey (0.8)",
-                file.display()
-            ));
-            None
-        }
-    }
+    raw.texture_file("map_Kd", name, dir.join(name))
 }
 
 /// `tobj` says what went wrong but not where: find the line ourselves for the common cases.

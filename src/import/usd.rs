@@ -542,46 +542,17 @@ impl Reader<'_> {
     /// textures; a missing file is recorded, an unreadable one is a warning.
     fn texture(&mut self, file: &str) -> Option<usize> {
         let full = self.path.parent().unwrap_or(Path::new(".")).join(file);
-        let shown = full.display().to_string();
-        if let Some(i) = self.raw.textures.iter().position(|t| t.name == shown) {
-            return Some(i);
+        let packaged = self
+            .path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("usdz"));
+        if packaged && !full.exists() {
+            self.raw.warnings.push(format!(
+                "texture \"{file}\": textures packed inside a .usdz are not read; its surfaces are grey (0.8)"
+            ));
+            return None;
         }
-        let bytes = match std::fs::read(&full) {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                if self
-                    .path
-                    .extension()
-                    .is_some_and(|e| e.eq_ignore_ascii_case("usdz"))
-                {
-                    self.raw.warnings.push(format!(
-                        "texture \"{file}\": textures packed inside a .usdz are not read; its surfaces are grey (0.8)"
-                    ));
-                } else {
-                    self.raw.missing_files.push((file.to_string(), full));
-                }
-                return None;
-            }
-            Err(e) => {
-                self.raw.warnings.push(format!(
-                    "texture {shown}: cannot read: {e}; its surfaces are grey (0.8)"
-                ));
-                return None;
-            }
-        };
-        self.raw.source_files.push(full);
-        match material::decode_texture(shown.clone(), &bytes) {
-            Ok(t) => {
-                self.raw.textures.push(t);
-                Some(self.raw.textures.len() - 1)
-            }
-            Err(e) => {
-                self.raw.warnings.push(format!(
-                    "texture {shown} cannot be used as a texture ({e}): its surfaces are grey (0.8)"
-                ));
-                None
-            }
-        }
+        self.raw.texture_file("texture", file, full)
     }
 
     /// An `int[]` attribute (the crate decodes arrays of ints to `sdf::Value` only).

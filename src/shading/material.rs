@@ -7,7 +7,6 @@
 use glam::{Vec2, Vec3};
 
 use crate::import::material::{srgb_to_linear, Filter, Sampler, Texture, TextureLevel, Wrap};
-use crate::import::Mesh;
 use crate::raycast::{Instance, SurfaceHit};
 
 /// The albedo at `hit` on `inst`. `origin` and `neighbours` are the camera ray's origin and the
@@ -37,7 +36,8 @@ pub fn surface_albedo(
         let lod = match neighbours {
             Some(dirs) => {
                 let size = Vec2::new(texture.width() as f32, texture.height() as f32);
-                let [dx, dy] = dirs.map(|d| match plane_barycentric(inst, mesh, hit, origin, d) {
+                let world = [a, b, c].map(|v| inst.transform.transform_point3(mesh.positions[v]));
+                let [dx, dy] = dirs.map(|d| match plane_barycentric(&world, origin, d) {
                     Some(wn) => ((uv_at(wn) - uv) * size).length(),
                     // The neighbour's ray runs parallel to the plane: the footprint is unbounded.
                     None => f32::INFINITY,
@@ -52,16 +52,8 @@ pub fn surface_albedo(
 }
 
 /// Barycentric weights (not clamped: the point may lie outside) of where `origin + t·dir` meets
-/// the plane of `hit`'s triangle.
-fn plane_barycentric(
-    inst: &Instance,
-    mesh: &Mesh,
-    hit: &SurfaceHit,
-    origin: Vec3,
-    dir: Vec3,
-) -> Option<[f32; 3]> {
-    let [a, b, c] = mesh.triangles[hit.triangle]
-        .map(|v| inst.transform.transform_point3(mesh.positions[v as usize]));
+/// the plane of the world-space triangle `[a, b, c]`.
+fn plane_barycentric(&[a, b, c]: &[Vec3; 3], origin: Vec3, dir: Vec3) -> Option<[f32; 3]> {
     let n = (b - a).cross(c - a);
     let denom = n.dot(dir);
     if denom.abs() <= 1e-12 * n.length() {

@@ -17,6 +17,14 @@ pub fn data() -> PathBuf {
     repo().join("tests/data")
 }
 
+/// Khronos's BoxTextured in its three forms (under `data()/gltf`): .gltf with a .bin and a PNG
+/// beside it, .gltf with data URIs, and .glb.
+pub const BOX_TEXTURED_FORMS: [&str; 3] = [
+    "BoxTextured-glTF/BoxTextured.gltf",
+    "BoxTextured-glTF-Embedded/BoxTextured.gltf",
+    "BoxTextured-glTF-Binary/BoxTextured.glb",
+];
+
 /// An HDR image file read as an image (a photograph, or a map seen as one).
 pub fn hdr_image(path: &Path) -> fiv::hdr::HdrImage {
     let map = fiv::import::read_hdr_image(path).unwrap();

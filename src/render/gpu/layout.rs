@@ -162,10 +162,9 @@ pub struct PackedScene {
     pub indices: Vec<u32>,
     pub draws: Vec<Draw>,
     pub materials: Vec<PackedMaterial>,
-    /// The textures materials sample (each with its mip chain), shared across instances.
-    pub textures: Vec<std::sync::Arc<crate::import::Mesh>>,
-    /// For each of `textures`: the mesh's texture index.
-    pub texture_index: Vec<usize>,
+    /// The textures materials sample (each with its mip chain), shared across instances: the
+    /// mesh that holds one and its index there (not copied).
+    pub textures: Vec<(std::sync::Arc<crate::import::Mesh>, usize)>,
     pub instances: Vec<InstanceRecord>,
     /// Per-vertex self-shadow FIVs, three `[r, g, b]` vectors (w unused) a vertex.
     pub self_fivs: Vec<[f32; 4]>,
@@ -389,10 +388,8 @@ impl PackedScene {
         }));
         self.indices.extend(mesh.triangles.iter().flatten());
         let first_texture = self.textures.len();
-        for t in 0..mesh.textures.len() {
-            self.textures.push(mesh.clone());
-            self.texture_index.push(t);
-        }
+        self.textures
+            .extend((0..mesh.textures.len()).map(|t| (mesh.clone(), t)));
         for m in &mesh.materials {
             // Without UVs a texture cannot be placed: the CPU samples none either.
             let texture = m.texture.filter(|_| !mesh.uvs.is_empty());
@@ -408,7 +405,8 @@ impl PackedScene {
 
     /// The `i`-th texture to upload.
     pub fn texture(&self, i: usize) -> &crate::import::Texture {
-        &self.textures[i].textures[self.texture_index[i]]
+        let (mesh, t) = &self.textures[i];
+        &mesh.textures[*t]
     }
 
     /// Bytes the frame's buffers and textures take on the device (G-buffer and image excluded).

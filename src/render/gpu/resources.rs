@@ -103,9 +103,7 @@ fn upload_materials(
 ) -> Result<Vec<MaterialResources>, GpuError> {
     let device = &ctx.device;
     let max_dim = device.limits().max_texture_dimension_2d;
-    let mut textures = Vec::with_capacity(scene.textures.len());
-    for i in 0..scene.textures.len() {
-        let t = scene.texture(i);
+    let upload = |t: &crate::import::Texture| -> Result<wgpu::Texture, GpuError> {
         if t.width() > max_dim || t.height() > max_dim {
             return Err(GpuError::TextureTooLarge {
                 width: t.width(),
@@ -118,7 +116,7 @@ fn upload_materials(
             .iter()
             .flat_map(|l| linear_half_texels(&l.texels))
             .collect();
-        textures.push(device.create_texture_with_data(
+        Ok(device.create_texture_with_data(
             &ctx.queue,
             &wgpu::TextureDescriptor {
                 label: Some("material texture"),
@@ -136,27 +134,18 @@ fn upload_materials(
             },
             wgpu::util::TextureDataOrder::LayerMajor,
             &data,
-        ));
-    }
-    let white = device.create_texture_with_data(
-        &ctx.queue,
-        &wgpu::TextureDescriptor {
-            label: Some("white texture"),
-            size: wgpu::Extent3d {
-                width: 1,
-                height: 1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: MATERIAL_TEXTURE_FORMAT,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        },
-        wgpu::util::TextureDataOrder::LayerMajor,
-        &linear_half_texels(&[[255; 4]]).collect::<Vec<u8>>(),
-    );
+        ))
+    };
+    let textures = (0..scene.textures.len())
+        .map(|i| upload(scene.texture(i)))
+        .collect::<Result<Vec<_>, _>>()?;
+    // What untextured materials bind: one white texel.
+    let white = upload(&crate::import::Texture::from_srgb8(
+        "white".into(),
+        1,
+        1,
+        vec![[255; 4]],
+    ))?;
     let mut out = Vec::with_capacity(scene.materials.len());
     for m in &scene.materials {
         let (texture, sampler) = match m.texture {
