@@ -64,6 +64,13 @@ pub(crate) enum Command {
         /// Occluder-grid size to use instead of the scene's (a preset such as `256x129x30`).
         #[arg(long, value_parser = fiv::scene::GridSize::parse)]
         grid: Option<fiv::scene::GridSize>,
+        /// Ground truth: sub-samples per pixel axis (as `render --spp-axis`).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=16))]
+        spp_axis: u32,
+        /// Ground truth: its own cube-map size (as `render --gt-cube`); a small light needs
+        /// texels smaller than itself to be integrated, not smeared over one texel.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=512))]
+        gt_cube: Option<u32>,
     },
     /// Tone-map an HDR image (.hdr/.exr) to an sRGB PNG, or every HDR image of a folder.
     Tonemap(TonemapArgs),
@@ -330,11 +337,18 @@ fn main() -> ExitCode {
             width,
             height,
             grid,
+            spp_axis,
+            gt_cube,
         } => render::compare(
             &scene,
             output,
             SizeOverride { width, height },
             grid,
+            fiv::render::cpu::GroundTruthOptions {
+                samples_per_axis: spp_axis as usize,
+                cube_size: gt_cube.map(|n| n as usize),
+                ..Default::default()
+            },
             &cache_dir,
             cli.backend.into(),
             cli.quiet,

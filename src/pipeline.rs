@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use crate::assets::{AssetCache, AssetJob, AssetReport, JobKind, Skipped};
 use crate::cache::{CacheError, CacheKey};
-use crate::env::{EnvLighting, EnvPlacement, Fiv};
+use crate::env::{extract_lights, EnvLighting, EnvPlacement, Extraction, Fiv, LightSplit};
 use crate::hdr::HdrImage;
 use crate::import::{read_envmap, read_mesh, ImportError, LatLongMap, Mesh};
 use crate::output::{encode_exr, encode_png, write_files, OutputError};
@@ -16,6 +16,7 @@ use crate::raycast::RayScene;
 use crate::render::cpu::{FivRenderer, GroundTruth, GroundTruthOptions, PlacedGrid};
 use crate::render::gpu::GpuFivRenderer;
 use crate::render::{Camera, FivDevice, RenderStats};
+use crate::shading::light_shadow::ShadowedLight;
 use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc};
 use crate::tonemap::{tonemap, TonemapParams};
 
@@ -50,6 +51,8 @@ pub struct PreparedScene {
     /// One per distinct mesh file, shared by its instances.
     pub meshes: Vec<Arc<Mesh>>,
     pub env: EnvLighting,
+    /// What light extraction found in the map (env::lights), for the user.
+    pub extraction: Extraction,
     pub geometry: RayScene,
     /// Non-fatal remarks from import (dropped triangles, clamped texels, ...).
     pub warnings: Vec<String>,
@@ -74,6 +77,8 @@ pub struct ImportedScene {
     pub scene: ResolvedScene,
     pub meshes: Vec<Arc<Mesh>>,
     pub map: Arc<LatLongMap>,
+    /// The map's dominant sources, split off as the scene's `environment.lights` says.
+    pub extraction: Extraction,
     pub warnings: Vec<String>,
 }
 
@@ -125,10 +130,12 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
     if map.repairs.total() > 0 {
         warnings.push(format!("{}: {}", scene.environment.display(), map.repairs));
     }
+    let extraction = extract_lights(&map, &scene.desc.environment.lights);
     Ok(ImportedScene {
         scene,
         meshes,
         map,
+        extraction,
         warnings,
     })
 }
@@ -196,18 +203,24 @@ impl ImportedScene {
         assets: Option<&AssetCache>,
     ) -> Result<(EnvLighting, Option<AssetReport>), Error> {
         let n = self.scene.desc.environment.cube_size as usize;
+        let split = self.split();
         match assets {
             None => Ok((
-                EnvLighting::new(self.map.clone(), self.placement(), n),
+                EnvLighting::split(self.map.clone(), &split, self.placement(), n),
                 None,
             )),
             Some(cache) => {
                 let env_job = cache.env_job(&self.scene)?;
                 let (env, report) =
-                    cache.env_products(&env_job, self.map.clone(), self.placement(), n)?;
+                    cache.env_products(&env_job, self.map.clone(), &split, self.placement(), n)?;
                 Ok((env, Some(report)))
             }
         }
+    }
+
+    /// The map as the FIV path sees it and the lights taken out of it.
+    pub fn split(&self) -> LightSplit {
+        LightSplit::from_extraction(&self.map, &self.extraction)
     }
 }
 
@@ -226,6 +239,7 @@ pub fn prepare(scene: ResolvedScene, assets: Option<&AssetCache>) -> Result<Prep
         scene,
         meshes,
         warnings,
+        extraction,
         ..
     } = imported;
     let lighting = start.elapsed().as_secs_f64() - import;
@@ -240,6 +254,7 @@ pub fn prepare(scene: ResolvedScene, assets: Option<&AssetCache>) -> Result<Prep
         scene,
         meshes,
         env,
+        extraction,
         geometry,
         warnings,
         timings,
@@ -315,13 +330,9 @@ impl PreparedScene {
         options: GroundTruthOptions,
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
-        match options.cube_size.filter(|&n| n != self.env.layout.n) {
-            Some(n) => {
-                let env = EnvLighting::new(self.env.background.clone(), self.env.placement, n);
-                GroundTruth::new(&self.geometry, &env).render(camera, options, progress)
-            }
-            None => GroundTruth::new(&self.geometry, &self.env).render(camera, options, progress),
-        }
+        // The ground truth integrates the whole map: the lights are not split off there.
+        let env = self.env.whole(options.cube_size.unwrap_or(self.env.layout.n));
+        GroundTruth::new(&self.geometry, &env).render(camera, options, progress)
     }
 }
 
@@ -332,6 +343,10 @@ pub struct FivAssets {
     pub reports: Vec<AssetReport>,
     /// What was not baked because no receiver needs it.
     pub skipped: Vec<Skipped>,
+    /// The lights split from the map, with their shadow frames.
+    pub lights: Vec<ShadowedLight>,
+    /// The CPU twin's shadow maps of `lights`, ray-cast on first use.
+    pub light_maps: Arc<std::sync::OnceLock<Vec<Option<crate::shading::light_shadow::ShadowMap>>>>,
 }
 
 impl PreparedScene {
@@ -395,7 +410,20 @@ impl PreparedScene {
             self_fivs,
             reports,
             skipped: plan.skipped,
+            lights: self.shadowed_lights(),
+            light_maps: Default::default(),
         })
+    }
+
+    /// The scene's extracted lights with shadow maps fitted to its casters.
+    pub fn shadowed_lights(&self) -> Vec<ShadowedLight> {
+        let bounds = self.geometry.caster_bounds();
+        let size = self.scene.desc.environment.lights.shadow_map;
+        self.env
+            .lights
+            .iter()
+            .map(|&l| ShadowedLight::fit(l, &bounds, size))
+            .collect()
     }
 
     /// The CPU FIV renderer over this scene and its baked assets.
@@ -406,6 +434,8 @@ impl PreparedScene {
             grids: fiv.grids.clone(),
             self_fivs: fiv.self_fivs.clone(),
             settings: self.scene.desc.fiv.clone(),
+            lights: fiv.lights.clone(),
+            light_maps: fiv.light_maps.clone(),
         }
     }
 
@@ -539,8 +569,13 @@ pub fn bake_scene(
     let n = imported.scene.desc.environment.cube_size as usize;
     let mut reports = Vec::new();
     observer.start(&plan.env, 1);
-    let (env, report) =
-        assets.env_products(&plan.env, imported.map.clone(), imported.placement(), n)?;
+    let (env, report) = assets.env_products(
+        &plan.env,
+        imported.map.clone(),
+        &imported.split(),
+        imported.placement(),
+        n,
+    )?;
     observer.finish(&report);
     if done.insert(report.key) {
         reports.push(report);

@@ -17,7 +17,7 @@ use glam::{Quat, Vec3};
 use crate::bake::codec::{self, Reader, Writer};
 use crate::bake::{bake_occluder_grid, bake_self_shadow, BakeStats, FivGrid, GridSpec, Occluder};
 use crate::cache::{hash_file, Cache, CacheError, CacheKey, MissReason, Recipe};
-use crate::env::{EnvLighting, EnvPlacement, Fiv};
+use crate::env::{EnvLighting, EnvPlacement, Fiv, LightSplit};
 use crate::import::{LatLongMap, Mesh};
 use crate::scene::{GridSize, ResolvedScene, Storage};
 
@@ -240,8 +240,8 @@ impl AssetCache {
     fn env_settings(scene: &ResolvedScene) -> String {
         let e = &scene.desc.environment;
         format!(
-            "rotation_y={} intensity={} cube={}",
-            e.rotation_y, e.intensity, e.cube_size
+            "rotation_y={} intensity={} cube={} {}",
+            e.rotation_y, e.intensity, e.cube_size, e.lights
         )
     }
 
@@ -327,6 +327,7 @@ impl AssetCache {
         &self,
         job: &AssetJob,
         map: Arc<LatLongMap>,
+        split: &LightSplit,
         placement: EnvPlacement,
         cube_size: usize,
     ) -> Result<(EnvLighting, AssetReport), CacheError> {
@@ -347,12 +348,13 @@ impl AssetCache {
                 irradiance,
                 total[0],
                 map.clone(),
+                split,
                 placement,
             ))
         };
         self.get_or_bake(job, decode, || {
             let start = std::time::Instant::now();
-            let env = EnvLighting::new(map.clone(), placement, cube_size);
+            let env = EnvLighting::split(map.clone(), split, placement, cube_size);
             let mut w = Writer::default();
             w.cube(&env.radiance);
             w.cube(&env.irradiance);

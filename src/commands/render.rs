@@ -196,11 +196,22 @@ pub(crate) fn render_one(
     Ok(exr)
 }
 
+/// What light extraction split off the scene's map, and why (stderr, with the warnings).
+pub(crate) fn print_lights(prepared: &fiv::pipeline::PreparedScene) {
+    if prepared.extraction.candidates.is_empty() {
+        return;
+    }
+    for line in prepared.extraction.summary() {
+        eprintln!("{}: {line}", prepared.scene.environment.display());
+    }
+}
+
 pub(crate) fn compare(
     scene_path: &Path,
     output: Option<PathBuf>,
     size: SizeOverride,
     grid: Option<fiv::scene::GridSize>,
+    gt_options: GroundTruthOptions,
     cache_dir: &Path,
     backend: Backend,
     quiet: bool,
@@ -214,6 +225,7 @@ pub(crate) fn compare(
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
     }
+    print_lights(&prepared);
     let camera = prepared.camera(size)?;
     let fiv = prepared.fiv_assets(&assets, &bars(quiet))?;
     let lazy = LazyDevice::new(backend);
@@ -223,8 +235,7 @@ pub(crate) fn compare(
         camera.height,
         format!("{} (gt)", scene_path.display()),
     );
-    let (gt, gt_stats) =
-        prepared.render_ground_truth(&camera, GroundTruthOptions::default(), &|n| bar.inc(n));
+    let (gt, gt_stats) = prepared.render_ground_truth(&camera, gt_options, &|n| bar.inc(n));
     bar.finish_and_clear();
     let bar = row_bar(
         quiet,

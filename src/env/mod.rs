@@ -6,6 +6,7 @@
 
 mod cubemap;
 mod irradiance;
+pub mod lights;
 
 use std::sync::Arc;
 
@@ -15,6 +16,7 @@ pub use cubemap::{
     direction_to_face, face_direction, rect_solid_angle, resample_latlong, CubeLayout, CubeMap,
 };
 pub use irradiance::{fiv_total, irradiance, irradiance_cube, weighted_radiance};
+pub use lights::{extract_lights, DiscLight, Extraction};
 
 use crate::import::LatLongMap;
 
@@ -89,31 +91,97 @@ pub struct EnvLighting {
     /// `E(N)` on a `6 × min(n, IRRADIANCE_CUBE_SIZE)²` cube map.
     pub irradiance: CubeMap,
     pub fiv_total: Fiv,
-    /// The full-resolution map, for what the camera sees directly.
+    /// The full-resolution map, for what the camera sees directly (lights included).
     pub background: Arc<LatLongMap>,
+    /// The map the cube, `E(N)`, `FIV_tot` and the grids are made from: `background` without
+    /// the extracted lights' excess (the same map when nothing was extracted).
+    pub source: Arc<LatLongMap>,
+    /// The extracted lights, world space, intensity applied: they add to the FIV path's
+    /// irradiance, shadowed by their own technique (render::*::lights).
+    pub lights: Vec<DiscLight>,
     pub placement: EnvPlacement,
 }
 
+/// How a map is split: the map the FIV path sees and the lights taken out of it (map space).
+#[derive(Debug, Clone)]
+pub struct LightSplit {
+    pub residual: Arc<LatLongMap>,
+    pub lights: Vec<DiscLight>,
+}
+
+impl LightSplit {
+    /// No lights: the whole map is the FIV path's.
+    pub fn none(map: &Arc<LatLongMap>) -> LightSplit {
+        LightSplit {
+            residual: map.clone(),
+            lights: Vec::new(),
+        }
+    }
+
+    pub fn from_extraction(map: &Arc<LatLongMap>, e: &Extraction) -> LightSplit {
+        match &e.residual {
+            Some(r) => LightSplit {
+                residual: Arc::new(r.clone()),
+                lights: e.lights.clone(),
+            },
+            None => Self::none(map),
+        }
+    }
+}
+
 impl EnvLighting {
+    /// The whole map as one environment (no lights split off).
     pub fn new(map: Arc<LatLongMap>, placement: EnvPlacement, cube_size: usize) -> EnvLighting {
+        let split = LightSplit::none(&map);
+        Self::split(map, &split, placement, cube_size)
+    }
+
+    /// `background` lit as `split` says: the cube from its residual map, plus its lights.
+    pub fn split(
+        background: Arc<LatLongMap>,
+        split: &LightSplit,
+        placement: EnvPlacement,
+        cube_size: usize,
+    ) -> EnvLighting {
         let layout = Arc::new(CubeLayout::new(cube_size));
-        let radiance = resample_latlong(&map, placement.to_world(), placement.intensity, &layout);
-        Self::from_cube(radiance, layout, map, placement)
+        let radiance = resample_latlong(
+            &split.residual,
+            placement.to_world(),
+            placement.intensity,
+            &layout,
+        );
+        let lights = split
+            .lights
+            .iter()
+            .map(|l| l.placed(placement.to_world(), placement.intensity))
+            .collect();
+        Self::from_cube(radiance, layout, background, split.residual.clone(), lights, placement)
     }
 
     /// Lighting from a radiance cube map that is already in world orientation.
-    pub fn from_cube(
+    fn from_cube(
         radiance: CubeMap,
         layout: Arc<CubeLayout>,
         background: Arc<LatLongMap>,
+        source: Arc<LatLongMap>,
+        lights: Vec<DiscLight>,
         placement: EnvPlacement,
     ) -> EnvLighting {
         let weighted = weighted_radiance(&radiance, &layout);
         let out_layout = CubeLayout::new(layout.n.min(IRRADIANCE_CUBE_SIZE));
         let irradiance = irradiance_cube(&weighted, &layout, &out_layout);
         let fiv_total = fiv_total(&weighted, &layout);
-        // `from_parts` rebuilds the layout and weights: microseconds, and one constructor.
-        Self::from_parts(radiance, irradiance, fiv_total, background, placement)
+        EnvLighting {
+            layout,
+            radiance,
+            weighted,
+            irradiance,
+            fiv_total,
+            background,
+            source,
+            lights,
+            placement,
+        }
     }
 
     /// Lighting from already computed (for example cached) parts.
@@ -122,6 +190,7 @@ impl EnvLighting {
         irradiance: CubeMap,
         fiv_total: Fiv,
         background: Arc<LatLongMap>,
+        split: &LightSplit,
         placement: EnvPlacement,
     ) -> EnvLighting {
         let layout = Arc::new(CubeLayout::new(radiance.n));
@@ -133,7 +202,27 @@ impl EnvLighting {
             irradiance,
             fiv_total,
             background,
+            source: split.residual.clone(),
+            lights: split
+                .lights
+                .iter()
+                .map(|l| l.placed(placement.to_world(), placement.intensity))
+                .collect(),
             placement,
+        }
+    }
+
+    /// The whole map as one environment, lights folded back in: what the ground truth
+    /// integrates. `self` when nothing was split off.
+    pub fn whole(&self, cube_size: usize) -> std::borrow::Cow<'_, EnvLighting> {
+        if self.lights.is_empty() && cube_size == self.layout.n {
+            std::borrow::Cow::Borrowed(self)
+        } else {
+            std::borrow::Cow::Owned(EnvLighting::new(
+                self.background.clone(),
+                self.placement,
+                cube_size,
+            ))
         }
     }
 
@@ -143,13 +232,16 @@ impl EnvLighting {
     pub fn in_frame(&self, frame: Quat) -> EnvLighting {
         let layout = Arc::new(CubeLayout::new(self.layout.n));
         let to_frame = frame.inverse() * self.placement.to_world();
-        let radiance = resample_latlong(
-            &self.background,
-            to_frame,
-            self.placement.intensity,
-            &layout,
-        );
-        Self::from_cube(radiance, layout, self.background.clone(), self.placement)
+        let radiance = resample_latlong(&self.source, to_frame, self.placement.intensity, &layout);
+        let lights = self.lights.iter().map(|l| l.placed(frame.inverse(), 1.0)).collect();
+        Self::from_cube(
+            radiance,
+            layout,
+            self.background.clone(),
+            self.source.clone(),
+            lights,
+            self.placement,
+        )
     }
 
     /// Radiance of the sky seen along world direction `d` (full-resolution map, bilinear).

@@ -199,6 +199,46 @@ impl RayScene {
         !bvh.ray_traverse_miss(ray, |r, id| self.triangles[id].intersect(r))
     }
 
+    /// Distance to the nearest shadow-casting surface along `origin + t·dir`, `t > 0` (a light's
+    /// shadow map, texel by texel).
+    pub fn caster_distance(&self, origin: Vec3, dir: Vec3) -> Option<f32> {
+        let bvh = self.bvh.as_ref()?;
+        let ray = ray(origin, dir);
+        let mut hit = RayHit::none();
+        bvh.ray_traverse(ray, &mut hit, |r, id| {
+            if self.instances[self.owners[id].0 as usize].casts_shadows {
+                self.triangles[id].intersect(r)
+            } else {
+                f32::INFINITY
+            }
+        })
+        .then_some(hit.t)
+    }
+
+    /// World bounding boxes of the shadow-casting instances.
+    pub fn caster_bounds(&self) -> Vec<(Vec3, Vec3)> {
+        self.instances
+            .iter()
+            .filter(|i| i.casts_shadows && !i.mesh.positions.is_empty())
+            .map(|i| {
+                let (lo, hi) = i.mesh.bounds();
+                let mut a = Vec3::splat(f32::INFINITY);
+                let mut b = Vec3::splat(f32::NEG_INFINITY);
+                for c in 0..8 {
+                    let corner = Vec3::new(
+                        if c & 1 == 0 { lo.x } else { hi.x },
+                        if c & 2 == 0 { lo.y } else { hi.y },
+                        if c & 4 == 0 { lo.z } else { hi.z },
+                    );
+                    let p = i.transform.transform_point3(corner);
+                    a = a.min(p);
+                    b = b.max(p);
+                }
+                (a, b)
+            })
+            .collect()
+    }
+
     /// Whether any shadow-casting geometry blocks `origin + t·dir`, `t > 0`, seen from a point
     /// on instance `from` (which does not block itself unless it self-shadows).
     pub fn occluded(&self, origin: Vec3, dir: Vec3, from: usize) -> bool {

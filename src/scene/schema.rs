@@ -53,6 +53,61 @@ pub struct EnvironmentDesc {
     /// Face size n of the 6×n×n cube map the lighting is computed on.
     #[serde(default = "default_cube_size", deserialize_with = "cube_size")]
     pub cube_size: u32,
+    /// Dominant sources split from the map and shadowed exactly (env::lights).
+    #[serde(default)]
+    pub lights: LightsDesc,
+}
+
+/// `environment.lights`: whether and how compact bright sources become disc lights.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LightsDesc {
+    /// `Auto`: keep a region that holds `min_share` of the map's power within
+    /// `max_radius_deg`; `None`: everything stays in the map (the FIV path alone).
+    pub extract: LightExtraction,
+    #[serde(deserialize_with = "share")]
+    pub min_share: f32,
+    #[serde(deserialize_with = "light_radius")]
+    pub max_radius_deg: f32,
+    #[serde(deserialize_with = "max_lights")]
+    pub max_lights: u32,
+    /// Texels a side of each light's shadow map.
+    #[serde(deserialize_with = "shadow_map_size")]
+    pub shadow_map: u32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum LightExtraction {
+    Auto,
+    None,
+}
+
+/// The largest number of lights a scene may extract (the shaders' `MAX_LIGHTS`).
+pub const MAX_LIGHTS: u32 = 4;
+
+impl Default for LightsDesc {
+    fn default() -> Self {
+        LightsDesc {
+            extract: LightExtraction::Auto,
+            min_share: 0.03,
+            max_radius_deg: 10.0,
+            max_lights: MAX_LIGHTS,
+            shadow_map: 1024,
+        }
+    }
+}
+
+impl std::fmt::Display for LightsDesc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.extract {
+            LightExtraction::None => write!(f, "lights=None"),
+            LightExtraction::Auto => write!(
+                f,
+                "lights=Auto(min_share={} max_radius_deg={} max_lights={})",
+                self.min_share, self.max_radius_deg, self.max_lights
+            ),
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -570,6 +625,34 @@ pub mod arg {
             Err(format!("expected a finite number ≥ 0, found {v}"))
         }
     }
+}
+fn share<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    checked(
+        d,
+        |v: &f32| v.is_finite() && *v > 0.0 && *v <= 1.0,
+        "a share of the map's power, 0 < min_share <= 1",
+    )
+}
+fn light_radius<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    checked(
+        d,
+        |v: &f32| v.is_finite() && *v > 0.0 && *v <= 45.0,
+        "an angular radius in degrees, 0 < max_radius_deg <= 45",
+    )
+}
+fn max_lights<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    checked(
+        d,
+        |v: &u32| (1..=MAX_LIGHTS).contains(v),
+        "a number of lights from 1 to 4",
+    )
+}
+fn shadow_map_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    checked(
+        d,
+        |v: &u32| (64..=8192).contains(v),
+        "a shadow-map size from 64 to 8192 texels",
+    )
 }
 fn cube_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     checked(

@@ -350,6 +350,8 @@ fn rounded_to_f16(assets: &FivAssets) -> FivAssets {
         self_fivs,
         reports: Vec::new(),
         skipped: assets.skipped.clone(),
+        lights: assets.lights.clone(),
+        light_maps: assets.light_maps.clone(),
     }
 }
 

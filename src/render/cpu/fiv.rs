@@ -2,7 +2,7 @@
 //! irradiance minus the occluders' FIV-based shadows. The reference the GPU path is checked
 //! against, and the fallback without an adapter.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 use glam::{Quat, Vec3};
@@ -15,6 +15,7 @@ use crate::raycast::{RayScene, SurfaceHit};
 use crate::render::{Camera, RenderStats};
 use crate::scene::FivDesc;
 use crate::shading::diffuse_radiance;
+use crate::shading::light_shadow::{light_irradiance, pixel_rotation, ShadowMap, ShadowedLight};
 use crate::shading::material::surface_albedo;
 use crate::shading::occlusion::{combine, lookup, occluded_irradiance, Cap, GridValue, Partial};
 
@@ -59,6 +60,11 @@ pub struct FivRenderer<'a> {
     /// Per instance: its per-vertex self-shadow FIVs (object frame), if it self-shadows.
     pub self_fivs: Vec<Option<Arc<Vec<Fiv>>>>,
     pub settings: FivDesc,
+    /// The lights split from the map (`env.lights`) and their shadow frames.
+    pub lights: Vec<ShadowedLight>,
+    /// Their shadow maps, ray-cast on first use and kept with the scene's assets (the GPU
+    /// rasterizes its own).
+    pub light_maps: Arc<OnceLock<Vec<Option<ShadowMap>>>>,
 }
 
 impl FivRenderer<'_> {
@@ -106,9 +112,42 @@ impl FivRenderer<'_> {
         (base - occluded).max(Vec3::ZERO)
     }
 
-    /// Radiance along a camera ray; `neighbours` are the directions through the next pixel to
-    /// the right and below (the texture footprint).
-    pub fn radiance(&self, origin: Vec3, dir: Vec3, neighbours: Option<[Vec3; 2]>) -> Vec3 {
+    /// The lights' shadow maps (built once).
+    pub fn shadow_maps(&self) -> &[Option<ShadowMap>] {
+        self.light_maps.get_or_init(|| {
+            self.lights
+                .iter()
+                .map(|l| {
+                    l.frame
+                        .map(|f| crate::render::cpu::lights::shadow_map(self.geometry, &f))
+                })
+                .collect()
+        })
+    }
+
+    /// The extracted lights' shadowed irradiance at `p` (unit normal `n`), for pixel `pixel`
+    /// (which turns the filter's taps).
+    pub fn light_irradiance(&self, p: Vec3, n: Vec3, pixel: [u32; 2]) -> Vec3 {
+        if self.lights.is_empty() {
+            return Vec3::ZERO;
+        }
+        let rotation = pixel_rotation(pixel[0], pixel[1]);
+        self.lights
+            .iter()
+            .zip(self.shadow_maps())
+            .map(|(l, map)| light_irradiance(&l.light, map.as_ref(), p, n, rotation))
+            .sum()
+    }
+
+    /// Radiance along a camera ray through pixel `pixel`; `neighbours` are the directions
+    /// through the next pixel to the right and below (the texture footprint).
+    pub fn radiance(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        neighbours: Option<[Vec3; 2]>,
+        pixel: [u32; 2],
+    ) -> Vec3 {
         let Some(hit) = self.geometry.closest_hit(origin, dir) else {
             return self.env.background(dir);
         };
@@ -116,7 +155,7 @@ impl FivRenderer<'_> {
         match hit.facing_normal(dir, inst.two_sided) {
             Some(n) => diffuse_radiance(
                 surface_albedo(inst, &hit, origin, neighbours),
-                self.irradiance(&hit, n),
+                self.irradiance(&hit, n) + self.light_irradiance(hit.position, n, pixel),
             ),
             None => Vec3::ZERO,
         }
@@ -128,6 +167,8 @@ impl FivRenderer<'_> {
         camera: &Camera,
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
+        // Built with the scene (once), not part of a frame's time.
+        self.shadow_maps();
         let start = Instant::now();
         let mut image = HdrImage::new(camera.width, camera.height);
         image
@@ -141,7 +182,12 @@ impl FivRenderer<'_> {
                         y as f32 + 0.5,
                         Camera::quad_neighbour_steps(x, y),
                     );
-                    *px = self.radiance(camera.origin, d, Some(neighbours));
+                    *px = self.radiance(
+                        camera.origin,
+                        d,
+                        Some(neighbours),
+                        [x as u32, y as u32],
+                    );
                 }
                 progress(1);
             });

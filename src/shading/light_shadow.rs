@@ -1,0 +1,224 @@
+//! Shadows of the extracted disc lights (env::lights): one orthographic shadow map per light,
+//! fitted to the shadow casters, filtered PCSS-style (Fernando 2005) so the penumbra follows the
+//! disc's angular size. The math both renderers share: the GPU rasterizes the map and the CPU
+//! twin ray-casts it at the same texel centres; both filter it here (WGSL twin:
+//! `shaders/fiv_shade.wgsl`, `light_visibility`).
+//!
+//! Depth is measured in scene units from a plane in front of every caster, away from the light.
+//! A receiver's depth at a filter tap is taken on its tangent plane at that tap's texel centre
+//! (receiver-plane depth), so a tilted ground compares against the right depth across a wide
+//! kernel and the only bias left covers facets and float rounding.
+
+use glam::{Vec2, Vec3};
+
+use crate::env::DiscLight;
+
+/// Stored where no caster covers a texel.
+pub const EMPTY_DEPTH: f32 = 3.0e38;
+/// Taps of the blocker search and of the filter: fixed counts, as a real-time budget.
+pub const BLOCKER_TAPS: u32 = 16;
+pub const FILTER_TAPS: u32 = 32;
+/// The widest search or filter radius, in texels; wider penumbrae are sampled more sparsely.
+pub const MAX_KERNEL_TEXELS: f32 = 64.0;
+/// The steepest receiver-plane slope used (depth per unit of offset): grazing light.
+const MAX_SLOPE: f32 = 8.0;
+/// Golden angle: the Vogel spiral's step.
+const GOLDEN_ANGLE: f32 = 2.399_963;
+
+/// Where one light's shadow map lies in the world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowFrame {
+    /// Unit direction to the light.
+    pub to_light: Vec3,
+    /// Texel axes across the map (unit, orthogonal to `to_light` and each other).
+    pub u: Vec3,
+    pub v: Vec3,
+    /// `u·p` and `v·p` at the map's corner.
+    pub origin: Vec2,
+    /// `to_light · p` on the plane depth is measured from.
+    pub near: f32,
+    /// Depth range covered (the far plane, for rasterizing).
+    pub range: f32,
+    /// Texel size, scene units.
+    pub texel: f32,
+    pub size: u32,
+    /// `tan α` of the light.
+    pub tan_radius: f32,
+    /// Depth tolerance, scene units.
+    pub bias: f32,
+}
+
+impl ShadowFrame {
+    /// The frame for `light` over casters bounded by the world boxes `bounds`, `size` texels a
+    /// side; `None` without casters.
+    pub fn fit(light: &DiscLight, bounds: &[(Vec3, Vec3)], size: u32) -> Option<ShadowFrame> {
+        let l = light.direction.normalize();
+        let helper = if l.y.abs() < 0.9 { Vec3::Y } else { Vec3::X };
+        let u = helper.cross(l).normalize();
+        let v = l.cross(u);
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for &(a, b) in bounds {
+            for c in 0..8 {
+                let p = Vec3::new(
+                    if c & 1 == 0 { a.x } else { b.x },
+                    if c & 2 == 0 { a.y } else { b.y },
+                    if c & 4 == 0 { a.z } else { b.z },
+                );
+                let q = Vec3::new(u.dot(p), v.dot(p), l.dot(p));
+                lo = lo.min(q);
+                hi = hi.max(q);
+            }
+        }
+        if !lo.is_finite() || !hi.is_finite() {
+            return None;
+        }
+        // Square texels over the larger span, with room for the filter at the edges.
+        let span = (hi.x - lo.x).max(hi.y - lo.y).max(1e-6);
+        let texel = span / (size as f32 - 4.0).max(1.0);
+        let extent = texel * size as f32;
+        let centre = Vec2::new(hi.x + lo.x, hi.y + lo.y) * 0.5;
+        let depth_span = (hi.z - lo.z).max(1e-6);
+        let margin = 0.01 * depth_span + texel;
+        Some(ShadowFrame {
+            to_light: l,
+            u,
+            v,
+            origin: centre - Vec2::splat(extent * 0.5),
+            near: hi.z + margin,
+            range: depth_span + 2.0 * margin,
+            texel,
+            size,
+            tan_radius: light.radius.tan(),
+            bias: texel + 1e-5 * span,
+        })
+    }
+
+    /// Continuous texel coordinates (texel `(i, j)` spans `[i, i+1) × [j, j+1)`) and depth of `p`.
+    pub fn project(&self, p: Vec3) -> (Vec2, f32) {
+        let t = (Vec2::new(self.u.dot(p), self.v.dot(p)) - self.origin) / self.texel;
+        (t, self.near - self.to_light.dot(p))
+    }
+
+    /// The world point on the near plane at the centre of texel `(i, j)`: where the ray that
+    /// fills it starts (it goes along `-to_light`).
+    pub fn texel_origin(&self, i: u32, j: u32) -> Vec3 {
+        let a = self.origin.x + (i as f32 + 0.5) * self.texel;
+        let b = self.origin.y + (j as f32 + 0.5) * self.texel;
+        self.u * a + self.v * b + self.to_light * self.near
+    }
+}
+
+/// A light's shadow map: depths of the nearest caster, row-major, `EMPTY_DEPTH` where none.
+#[derive(Debug, Clone)]
+pub struct ShadowMap {
+    pub frame: ShadowFrame,
+    pub depth: Vec<f32>,
+}
+
+impl ShadowMap {
+    fn at(&self, i: i32, j: i32) -> f32 {
+        let n = self.frame.size as i32;
+        if i < 0 || j < 0 || i >= n || j >= n {
+            EMPTY_DEPTH
+        } else {
+            self.depth[(j * n + i) as usize]
+        }
+    }
+}
+
+/// A per-pixel rotation of the tap pattern in `[0, 2π)` (PCG hash of the pixel): without it a
+/// fixed pattern bands; with it neighbouring pixels sample differently, the same on both
+/// renderers.
+pub fn pixel_rotation(x: u32, y: u32) -> f32 {
+    let mut h = x.wrapping_mul(1_973).wrapping_add(y.wrapping_mul(9_277)) ^ 0x9E37_79B9;
+    h = h.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+    let word = ((h >> ((h >> 28).wrapping_add(4))) ^ h).wrapping_mul(277_803_737);
+    let word = (word >> 22) ^ word;
+    (word >> 8) as f32 / (1u32 << 24) as f32 * std::f32::consts::TAU
+}
+
+/// Tap `k` of `count` of a Vogel spiral of unit radius, turned by `rotation`.
+pub fn vogel_tap(k: u32, count: u32, rotation: f32) -> Vec2 {
+    let r = ((k as f32 + 0.5) / count as f32).sqrt();
+    let (s, c) = (k as f32 * GOLDEN_ANGLE + rotation).sin_cos();
+    Vec2::new(c, s) * r
+}
+
+/// The fraction of the light's disc that `p` (normal `n`) sees past the casters: PCSS over the
+/// map, taps turned by `rotation`.
+pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
+    let f = &map.frame;
+    // Off the surface by a texel, so its own facets do not shadow it.
+    let (centre, depth) = f.project(p + n * f.texel);
+    let nl = n.dot(f.to_light);
+    let slope = Vec2::new(n.dot(f.u), n.dot(f.v)) / nl.abs().max(1.0 / MAX_SLOPE);
+    let slope = slope.clamp_length_max(MAX_SLOPE);
+    // Receiver depth at the centre of the texel a tap lands in, and that texel's stored depth.
+    let tap = |offset: Vec2| -> (f32, f32) {
+        let t = (centre + offset).floor();
+        let receiver = depth + slope.dot((t + Vec2::splat(0.5) - centre) * f.texel);
+        (receiver, map.at(t.x as i32, t.y as i32))
+    };
+    // Blockers: anything nearer the light within the cone the disc subtends, out to the near
+    // plane.
+    let search = (depth * f.tan_radius / f.texel).clamp(1.0, MAX_KERNEL_TEXELS);
+    let (mut blockers, mut sum) = (0u32, 0.0f32);
+    for k in 0..BLOCKER_TAPS {
+        let (receiver, stored) = tap(vogel_tap(k, BLOCKER_TAPS, rotation) * search);
+        if stored < receiver - f.bias {
+            blockers += 1;
+            sum += receiver - stored;
+        }
+    }
+    if blockers == 0 {
+        return 1.0;
+    }
+    // The penumbra's radius from the mean blocker distance (similar triangles).
+    let distance = sum / blockers as f32;
+    let radius = (distance * f.tan_radius / f.texel).clamp(0.5, MAX_KERNEL_TEXELS);
+    let mut lit = 0u32;
+    for k in 0..FILTER_TAPS {
+        let (receiver, stored) = tap(vogel_tap(k, FILTER_TAPS, rotation) * radius);
+        if stored >= receiver - f.bias {
+            lit += 1;
+        }
+    }
+    lit as f32 / FILTER_TAPS as f32
+}
+
+/// A light and where its shadow map lies (`None` when nothing casts shadows): plain data both
+/// renderers build their maps from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowedLight {
+    pub light: DiscLight,
+    pub frame: Option<ShadowFrame>,
+}
+
+impl ShadowedLight {
+    /// `light` with its map fitted to the casters' world boxes.
+    pub fn fit(light: DiscLight, caster_bounds: &[(Vec3, Vec3)], size: u32) -> ShadowedLight {
+        ShadowedLight {
+            light,
+            frame: ShadowFrame::fit(&light, caster_bounds, size),
+        }
+    }
+}
+
+/// The light's irradiance at `p` with normal `n`: `L ∫_disc max(0, N·ω) dω` times the disc's
+/// visible fraction through `map`.
+pub fn light_irradiance(
+    light: &DiscLight,
+    map: Option<&ShadowMap>,
+    p: Vec3,
+    n: Vec3,
+    rotation: f32,
+) -> Vec3 {
+    let e = light.irradiance(n);
+    if e.max_element() <= 0.0 {
+        return Vec3::ZERO;
+    }
+    match map {
+        Some(map) => e * visibility(map, p, n, rotation),
+        None => e,
+    }
+}
