@@ -31,8 +31,30 @@ struct Frame {
     overlap_mode: u32,
     env_intensity: f32,
     near: f32,
+    light_count: u32,
+    _pad0: u32,
+}
+
+// An extracted disc light and its shadow map's frame (layout::LightRecord,
+// shading::light_shadow::ShadowFrame).
+struct Light {
+    direction: vec3f,
+    sin2: f32,
+    radiance: vec3f,
+    has_map: u32,
+    to_light: vec3f,
+    texel: f32,
+    u: vec3f,
+    near: f32,
+    v: vec3f,
+    range: f32,
+    origin: vec2f,
+    tan_radius: f32,
+    bias: f32,
+    size: u32,
     _pad0: u32,
     _pad1: u32,
+    _pad2: u32,
 }
 
 // One placed mesh. Affine rows: world = (dot(m[0], p1), dot(m[1], p1), dot(m[2], p1)).

@@ -18,6 +18,9 @@
 @group(0) @binding(9) var gbuffer_base: texture_2d<f32>;
 @group(0) @binding(10) var image: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(11) var gbuffer_albedo: texture_2d<f32>;
+// The extracted disc lights and their shadow maps, one layer each (light_shadow.rs).
+@group(0) @binding(12) var<storage, read> lights: array<Light>;
+@group(0) @binding(13) var shadow_maps: texture_2d_array<f32>;
 
 const TILE: u32 = 8u;
 const TILE_PIXELS: u32 = 64u;
@@ -178,6 +181,102 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -
     return max(corrected, vec3f(0.0));
 }
 
+// shading::light_shadow: constants, the per-pixel rotation, the Vogel taps and PCSS.
+const EMPTY_DEPTH: f32 = 3.0e38;
+const BLOCKER_TAPS: u32 = 16u;
+const FILTER_TAPS: u32 = 32u;
+const MAX_KERNEL_TEXELS: f32 = 64.0;
+const MAX_SLOPE: f32 = 8.0;
+const GOLDEN_ANGLE: f32 = 2.399963;
+
+fn pixel_rotation(x: u32, y: u32) -> f32 {
+    var h = (x * 1973u + y * 9277u) ^ 0x9E3779B9u;
+    h = h * 747796405u + 2891336453u;
+    var word = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
+    word = (word >> 22u) ^ word;
+    return f32(word >> 8u) / f32(1u << 24u) * TAU;
+}
+
+fn vogel_tap(k: u32, count: u32, rotation: f32) -> vec2f {
+    let r = sqrt((f32(k) + 0.5) / f32(count));
+    let a = f32(k) * GOLDEN_ANGLE + rotation;
+    return vec2f(cos(a), sin(a)) * r;
+}
+
+fn shadow_depth(layer: u32, size: u32, t: vec2f) -> f32 {
+    let n = i32(size);
+    let i = i32(t.x);
+    let j = i32(t.y);
+    if i < 0 || j < 0 || i >= n || j >= n {
+        return EMPTY_DEPTH;
+    }
+    return textureLoad(shadow_maps, vec2i(i, j), i32(layer), 0).x;
+}
+
+// (receiver depth at the tap's texel centre, stored depth there).
+fn shadow_tap(l: Light, layer: u32, centre: vec2f, depth: f32, slope: vec2f, offset: vec2f) -> vec2f {
+    let t = floor(centre + offset);
+    let receiver = depth + dot(slope, (t + vec2f(0.5) - centre) * l.texel);
+    return vec2f(receiver, shadow_depth(layer, l.size, t));
+}
+
+fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32) -> f32 {
+    let q = p + n * l.texel;
+    let centre = (vec2f(dot(l.u, q), dot(l.v, q)) - l.origin) / l.texel;
+    let depth = l.near - dot(l.to_light, q);
+    let nl = dot(n, l.to_light);
+    var slope = vec2f(dot(n, l.u), dot(n, l.v)) / max(abs(nl), 1.0 / MAX_SLOPE);
+    let slope_len = length(slope);
+    if slope_len > MAX_SLOPE {
+        slope *= MAX_SLOPE / slope_len;
+    }
+    let search = clamp(depth * l.tan_radius / l.texel, 1.0, MAX_KERNEL_TEXELS);
+    var blockers = 0u;
+    var sum = 0.0;
+    for (var k = 0u; k < BLOCKER_TAPS; k++) {
+        let s = shadow_tap(l, layer, centre, depth, slope, vogel_tap(k, BLOCKER_TAPS, rotation) * search);
+        if s.y < s.x - l.bias {
+            blockers += 1u;
+            sum += s.x - s.y;
+        }
+    }
+    if blockers == 0u {
+        return 1.0;
+    }
+    let distance = sum / f32(blockers);
+    let radius = clamp(distance * l.tan_radius / l.texel, 0.5, MAX_KERNEL_TEXELS);
+    var lit = 0u;
+    for (var k = 0u; k < FILTER_TAPS; k++) {
+        let s = shadow_tap(l, layer, centre, depth, slope, vogel_tap(k, FILTER_TAPS, rotation) * radius);
+        if s.y >= s.x - l.bias {
+            lit += 1u;
+        }
+    }
+    return f32(lit) / f32(FILTER_TAPS);
+}
+
+// FivRenderer::light_irradiance: every light's L ∫_disc max(0, N·ω) dω times its visibility.
+fn lights_irradiance(p: vec3f, n: vec3f, pixel: vec2u) -> vec3f {
+    var sum = vec3f(0.0);
+    if frame.light_count == 0u {
+        return sum;
+    }
+    let rotation = pixel_rotation(pixel.x, pixel.y);
+    for (var k = 0u; k < frame.light_count; k++) {
+        let l = lights[k];
+        let e = l.radiance * clamped_cap_integral(dot(n, l.direction), l.sin2);
+        if max(e.x, max(e.y, e.z)) <= 0.0 {
+            continue;
+        }
+        var v = 1.0;
+        if l.has_map != 0u {
+            v = light_visibility(l, k, p, n, rotation);
+        }
+        sum += e * v;
+    }
+    return sum;
+}
+
 @compute @workgroup_size(8, 8, 1)
 fn cs_main(
     @builtin(global_invocation_id) gid: vec3u,
@@ -299,7 +398,7 @@ fn cs_main(
         }
         occluded = min(max(combined, largest), max(base, largest));
     }
-    let irradiance = max(base - occluded, vec3f(0.0));
+    let irradiance = max(base - occluded, vec3f(0.0)) + lights_irradiance(p, n, gid.xy);
     let albedo = textureLoad(gbuffer_albedo, pix, 0).xyz;
     textureStore(image, pix, vec4f(albedo * irradiance / PI, 1.0));
 }

@@ -16,8 +16,8 @@ use crate::raycast::RayScene;
 use crate::render::cpu::{FivRenderer, GroundTruth, GroundTruthOptions, PlacedGrid};
 use crate::render::gpu::GpuFivRenderer;
 use crate::render::{Camera, FivDevice, RenderStats};
-use crate::shading::light_shadow::ShadowedLight;
 use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc};
+use crate::shading::light_shadow::ShadowedLight;
 use crate::tonemap::{tonemap, TonemapParams};
 
 /// Any failure of the pipeline; each variant names the file it concerns.
@@ -331,7 +331,9 @@ impl PreparedScene {
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
         // The ground truth integrates the whole map: the lights are not split off there.
-        let env = self.env.whole(options.cube_size.unwrap_or(self.env.layout.n));
+        let env = self
+            .env
+            .whole(options.cube_size.unwrap_or(self.env.layout.n));
         GroundTruth::new(&self.geometry, &env).render(camera, options, progress)
     }
 }

@@ -143,7 +143,8 @@ fn partial_occluder_cap_clip_beats_raw_dot() {
         image_errors.push(nrmse(&gt, &img).unwrap());
         let fa = p.fiv_assets(&assets, &()).unwrap();
         let renderer = p.fiv_renderer(&fa);
-        let truth = fiv::render::cpu::GroundTruth::new(&p.geometry, &p.env);
+        let whole = p.env.whole(p.env.layout.n);
+        let truth = fiv::render::cpu::GroundTruth::new(&p.geometry, &whole);
         // Plane points where the sphere's cap straddles the horizon.
         let mut worst = 0.0f32;
         for x in [0.7f32, 1.0, 1.4] {

@@ -301,10 +301,15 @@ fn a_translated_occluder_moves_its_shadow() {
             &format!("translation: ({dx}, 0.8, 0)"),
         );
         let path = sphere_scene(dir.path(), "kerner", &objects, r#"grid: "32x17x15""#);
-        let text = std::fs::read_to_string(&path).unwrap().replace(
-            "camera: (origin: (0, 2.2, 3.2), target: (0, 0.3, 0), fov: 50, width: 48, height: 36)",
-            "camera: (origin: (0, 400, 0), target: (0, 0, 0), up: (0, 0, -1), fov: 0.4, width: 64, height: 64)",
-        );
+        // The FIV path alone: the Kerner sun's shadow filter turns its taps per pixel, and the
+        // shifted image puts other pixels over the same shadow.
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace(
+                "camera: (origin: (0, 2.2, 3.2), target: (0, 0.3, 0), fov: 50, width: 48, height: 36)",
+                "camera: (origin: (0, 400, 0), target: (0, 0, 0), up: (0, 0, -1), fov: 0.4, width: 64, height: 64)",
+            )
+            .replace("environment: (", "environment: (lights: (extract: None), ");
         std::fs::write(&path, text).unwrap();
         let (p, assets) = prepared(&path, cache.path());
         frames(&ctx, &p, &assets, SizeOverride::default())

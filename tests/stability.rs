@@ -29,6 +29,14 @@ fn cache() -> &'static AssetCache {
     .1
 }
 
+/// The ground truth's cube face for scenes with extracted lights.
+const GT_LIGHTS_CUBE: usize = 128;
+
+/// The FIV path alone: no lights split off the map.
+fn fiv_only(d: &mut fiv::scene::SceneDesc) {
+    d.environment.lights.extract = fiv::scene::LightExtraction::None;
+}
+
 fn scene(name: &str) -> PathBuf {
     scenes().join("stability").join(format!("{name}.ron"))
 }
@@ -43,14 +51,21 @@ fn load(name: &str) -> Loaded {
     load_with(name, |_| {})
 }
 
-/// `load` with the scene's FIV settings changed before anything is baked.
-fn load_with(name: &str, change: impl Fn(&mut FivDesc)) -> Loaded {
+/// `load` with the scene's settings changed before anything is baked.
+fn load_with(name: &str, change: impl Fn(&mut fiv::scene::SceneDesc)) -> Loaded {
     let mut resolved = load_scene(&scene(name)).unwrap();
-    change(&mut resolved.desc.fiv);
+    change(&mut resolved.desc);
     let prepared = prepare(resolved, Some(cache())).unwrap();
     let fiv = prepared.fiv_assets(cache(), &()).unwrap();
     let cam = prepared.camera(SizeOverride::default()).unwrap();
-    let (gt, _) = prepared.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
+    // A map with lights split off is integrated on a cube whose texels are smaller than they
+    // are (the scenes' 16² faces smear a 1.5° sun over 6°); the FIV path alone is measured
+    // against its own cube.
+    let options = GroundTruthOptions {
+        cube_size: (!prepared.env.lights.is_empty()).then_some(GT_LIGHTS_CUBE),
+        ..GroundTruthOptions::default()
+    };
+    let (gt, _) = prepared.render_ground_truth(&cam, options, &|_| {});
     assert_clean(&gt, name, "ground truth");
     Loaded { prepared, fiv, gt }
 }
@@ -132,14 +147,16 @@ fn partial_occluder_every_mode() {
     // CapFit fits the cap to the light actually blocked (its grids carry the blocked radiance):
     // the dark ground adds nothing to it, so the fitted cap sits above the horizon and the
     // shadow is the raw dot product's. Measured 0.0051.
-    let fitted = load_with("straddle", |f| f.partial = PartialMode::CapFit);
+    let fitted = load_with("straddle", |d| d.fiv.partial = PartialMode::CapFit);
     let fit = error(&fitted, "straddle", |_| {});
     eprintln!("straddle: RawDot {raw:.4}, CapClip {clip:.4}, CapFit {fit:.4}");
     assert!(fit < 0.0065 && fit < clip / 2.0, "CapFit NRMSE {fit}");
 }
 
 fn overlap_modes(name: &str, bounds: [f64; 3]) -> [f64; 3] {
-    let l = load(name);
+    // The FIV path alone: the overlap terms are what is measured (a sun split off as a light
+    // leaves them little to do).
+    let l = load_with(name, fiv_only);
     let modes = [
         OverlapMode::None,
         OverlapMode::CapOverlap,
@@ -245,17 +262,24 @@ fn open_mesh() {
 
 #[test]
 fn occluder_rotated_against_the_map() {
-    // The grid baked unrotated turns with the box, so the sun shadow turns with it (§1.7's
-    // documented approximation). Measured 0.149.
-    let l = load("rotated");
+    // The FIV path alone: the grid baked unrotated turns with the box, so the sun shadow turns
+    // with it (§1.7's documented approximation). Measured 0.149.
+    let l = load_with("rotated", fiv_only);
     let e = error(&l, "rotated", |_| {});
     assert!(e < 0.18, "NRMSE {e}");
     // `rotation: Exact` bakes the grid under the sky as the turned box sees it: the shadow
     // lands where it should. Measured 0.041, the sun map's own level (`sun`: 0.030).
-    let exact = load_with("rotated", |f| f.rotation = RotationMode::Exact);
+    let exact = load_with("rotated", |d| {
+        fiv_only(d);
+        d.fiv.rotation = RotationMode::Exact;
+    });
     let e_exact = error(&exact, "rotated", |_| {});
     assert!(e_exact < 0.05, "Exact: NRMSE {e_exact}");
     assert!(e_exact < e / 3.0, "Exact {e_exact} vs Approximate {e}");
+    // With the sun split off (the default) its shadow is the light's, exact in either mode.
+    let split = load("rotated");
+    let e_split = error(&split, "rotated", |_| {});
+    assert!(e_split < 0.012, "lights: NRMSE {e_split}");
 }
 
 #[test]

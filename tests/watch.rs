@@ -81,7 +81,12 @@ fn headless_watch_reloads_scenes_and_shaders_and_survives_bad_edits() {
     let good = std::fs::read_to_string(&scene).unwrap();
     let shaders = dir.path().join("shaders");
     std::fs::create_dir_all(&shaders).unwrap();
-    for f in ["fiv_common.wgsl", "fiv_gbuffer.wgsl", "fiv_shade.wgsl"] {
+    for f in [
+        "fiv_common.wgsl",
+        "fiv_gbuffer.wgsl",
+        "fiv_shade.wgsl",
+        "fiv_shadow.wgsl",
+    ] {
         std::fs::copy(repo().join("shaders").join(f), shaders.join(f)).unwrap();
     }
     let out = dir.path().join("out");
@@ -128,8 +133,8 @@ fn headless_watch_reloads_scenes_and_shaders_and_survives_bad_edits() {
     std::fs::write(
         &shade,
         text.replace(
-            "let irradiance = max(base - occluded, vec3f(0.0));",
-            "let irradiance = max(base - occluded, vec3f(0.0))",
+            "let albedo = textureLoad(gbuffer_albedo, pix, 0).xyz;",
+            "let albedo = textureLoad(gbuffer_albedo, pix, 0).xyz",
         ),
     )
     .unwrap();

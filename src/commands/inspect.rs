@@ -41,12 +41,14 @@ pub(crate) fn inspect(file: &Path) -> Result<()> {
         );
         // What a scene's default `environment.lights` (Auto) would split off this map.
         let start = Instant::now();
-        let extraction =
-            fiv::env::extract_lights(&map, &fiv::scene::LightsDesc::default());
+        let extraction = fiv::env::extract_lights(&map, &fiv::scene::LightsDesc::default());
         for line in extraction.summary() {
             println!("  {line}");
         }
-        println!("  (light extraction {:.3} s)", start.elapsed().as_secs_f64());
+        println!(
+            "  (light extraction {:.3} s)",
+            start.elapsed().as_secs_f64()
+        );
     } else {
         let mesh = fiv::import::read_mesh(file).with_context(|| "import failed")?;
         let secs = start.elapsed().as_secs_f64();

@@ -7,7 +7,7 @@ use std::time::Duration;
 use anyhow::Result;
 
 use fiv::assets::AssetCache;
-use fiv::gpu::{shaders, ShaderModule};
+use fiv::gpu::shaders;
 use fiv::pipeline::{prepare, FivAssets, PreparedScene};
 use fiv::scene::load_scene;
 
@@ -28,10 +28,7 @@ pub(crate) struct WatchArgs<'a> {
 }
 
 /// The FIV shaders that compiled last.
-pub(crate) struct ShaderSet {
-    pub gbuffer: ShaderModule,
-    pub shade: ShaderModule,
-}
+pub(crate) type ShaderSet = fiv::render::gpu::FivShaders;
 
 /// Where shaders come from: a folder (watched, recompiled on save) or the built-in copies.
 pub(crate) struct ShaderSource {
@@ -52,10 +49,7 @@ impl ShaderSource {
 
     pub fn load(&self) -> Result<ShaderSet> {
         Ok(match &self.dir {
-            Some(d) => ShaderSet {
-                gbuffer: shaders::compile_from_dir(d, shaders::GBUFFER)?,
-                shade: shaders::compile_from_dir(d, shaders::SHADE)?,
-            },
+            Some(d) => ShaderSet::from_dir(d)?,
             None => builtin()?,
         })
     }
@@ -71,19 +65,17 @@ impl ShaderSource {
     /// The shader files to watch.
     pub fn files(&self) -> Vec<PathBuf> {
         match &self.dir {
-            Some(dir) => [shaders::COMMON, shaders::GBUFFER, shaders::SHADE]
+            Some(dir) => std::iter::once(shaders::COMMON)
+                .chain(shaders::ENTRY_FILES)
                 .map(|f| dir.join(f.name))
-                .to_vec(),
+                .collect(),
             None => Vec::new(),
         }
     }
 }
 
 fn builtin() -> Result<ShaderSet> {
-    Ok(ShaderSet {
-        gbuffer: shaders::compile_builtin(shaders::GBUFFER)?,
-        shade: shaders::compile_builtin(shaders::SHADE)?,
-    })
+    Ok(ShaderSet::builtin()?)
 }
 
 /// A scene read, prepared and baked (through the cache), and every file that went into it.

@@ -88,7 +88,7 @@ fn render(
     let image = match &device.get()?.gpu {
         Some(ctx) => {
             let cpu = prepared.fiv_renderer(&loaded.fiv);
-            GpuFivRenderer::with_shaders(ctx, &cpu, &shaders.gbuffer, &shaders.shade)?
+            GpuFivRenderer::with_shaders(ctx, &cpu, shaders)?
                 .render(&camera)?
                 .0
         }

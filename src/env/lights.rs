@@ -191,15 +191,13 @@ pub fn extract_lights(map: &LatLongMap, settings: &LightsDesc) -> Extraction {
             extraction.stopped = format!("lights: max_lights ({}) reached", settings.max_lights);
             break;
         }
-        let Some((seed, peak)) = lum
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| !looked[*k])
-            .fold(None, |best: Option<(usize, f32)>, (k, &y)| match best {
+        let Some((seed, peak)) = lum.iter().enumerate().filter(|(k, _)| !looked[*k]).fold(
+            None,
+            |best: Option<(usize, f32)>, (k, &y)| match best {
                 Some((_, b)) if b >= y => best,
                 _ => Some((k, y)),
-            })
-        else {
+            },
+        ) else {
             break;
         };
         if peak < PEAK_CONTRAST * mean {
@@ -245,11 +243,14 @@ pub fn extract_lights(map: &LatLongMap, settings: &LightsDesc) -> Extraction {
             let d = latlong_to_direction((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32)
                 .as_dvec3();
             let excess = (map.texels[k] - fill.min(map.texels[k])).as_dvec3() * omega[j];
+            // A texel is itself a small disc of its solid angle, mean cosine 1 − Δω/4π: a
+            // one-texel source is as wide as its texel (what the ground truth integrates).
+            let spread = 1.0 - omega[j] / (4.0 * std::f64::consts::PI);
             for (c, v) in channel_vectors.iter_mut().enumerate() {
-                *v += d * excess[c];
+                *v += d * excess[c] * spread;
             }
             let y = luminance(excess.as_vec3()) as f64;
-            lum_vector += d * y;
+            lum_vector += d * y * spread;
             lum_power += y;
         }
         let power_share = (lum_power / power) as f32;
@@ -262,7 +263,8 @@ pub fn extract_lights(map: &LatLongMap, settings: &LightsDesc) -> Extraction {
         let facing: f64 = (0..w * h)
             .map(|k| {
                 let (i, j) = (k % w, k / w);
-                let d = latlong_to_direction((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
+                let d =
+                    latlong_to_direction((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
                 let c = d.dot(direction);
                 if c > 0.0 {
                     lum[k] as f64 * c as f64 * omega[j]
@@ -277,7 +279,8 @@ pub fn extract_lights(map: &LatLongMap, settings: &LightsDesc) -> Extraction {
         let s2 = radius.sin().powi(2);
         let d = direction.as_dvec3();
         let radiance = Vec3::from_array(
-            channel_vectors.map(|v| (v.dot(d).max(0.0) / (std::f64::consts::PI * s2 as f64)) as f32),
+            channel_vectors
+                .map(|v| (v.dot(d).max(0.0) / (std::f64::consts::PI * s2 as f64)) as f32),
         );
         let light = DiscLight {
             direction,
@@ -347,7 +350,10 @@ mod tests {
             .map(|(k, t)| t.x as f64 * row_solid_angle(k / 4096, 4096, 2048))
             .sum();
         let light_power = (l.radiance.x * l.solid_angle()) as f64;
-        assert!((light_power / texel_power - 1.0).abs() < 2e-3, "{light_power} vs {texel_power}");
+        assert!(
+            (light_power / texel_power - 1.0).abs() < 2e-3,
+            "{light_power} vs {texel_power}"
+        );
         // Nothing of it is left in the map.
         let residual = e.residual.as_ref().unwrap();
         assert!(residual.texels.iter().all(|t| t.max_element() == 0.0));
@@ -403,7 +409,11 @@ mod tests {
             .collect();
         let map = LatLongMap::from_texels(w, h, texels);
         let e = extract_lights(&map, &settings());
-        assert!(e.lights.is_empty() && e.residual.is_none(), "{:?}", e.summary());
+        assert!(
+            e.lights.is_empty() && e.residual.is_none(),
+            "{:?}",
+            e.summary()
+        );
         let sun = disc_map(512, 256, Vec3::Y, 2.0, 1000.0);
         let off = LightsDesc {
             extract: LightExtraction::None,
@@ -414,8 +424,9 @@ mod tests {
 
     #[test]
     fn an_extended_source_is_left_to_the_map() {
-        // A 30° bright patch: too wide for a disc light under the default max radius.
-        let map = disc_map(512, 256, Vec3::Y, 30.0, 100.0);
+        // A 15° bright patch: a candidate (far above the mean), too wide for a disc light under
+        // the default max radius.
+        let map = disc_map(512, 256, Vec3::Y, 15.0, 100.0);
         let e = extract_lights(&map, &settings());
         assert!(e.lights.is_empty(), "{:?}", e.summary());
         assert_eq!(e.candidates.len(), 1);

@@ -155,7 +155,14 @@ impl EnvLighting {
             .iter()
             .map(|l| l.placed(placement.to_world(), placement.intensity))
             .collect();
-        Self::from_cube(radiance, layout, background, split.residual.clone(), lights, placement)
+        Self::from_cube(
+            radiance,
+            layout,
+            background,
+            split.residual.clone(),
+            lights,
+            placement,
+        )
     }
 
     /// Lighting from a radiance cube map that is already in world orientation.
@@ -233,7 +240,11 @@ impl EnvLighting {
         let layout = Arc::new(CubeLayout::new(self.layout.n));
         let to_frame = frame.inverse() * self.placement.to_world();
         let radiance = resample_latlong(&self.source, to_frame, self.placement.intensity, &layout);
-        let lights = self.lights.iter().map(|l| l.placed(frame.inverse(), 1.0)).collect();
+        let lights = self
+            .lights
+            .iter()
+            .map(|l| l.placed(frame.inverse(), 1.0))
+            .collect();
         Self::from_cube(
             radiance,
             layout,

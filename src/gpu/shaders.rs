@@ -22,8 +22,12 @@ pub const SHADE: ShaderFile = ShaderFile {
     name: "fiv_shade.wgsl",
     source: include_str!("../../shaders/fiv_shade.wgsl"),
 };
+pub const SHADOW: ShaderFile = ShaderFile {
+    name: "fiv_shadow.wgsl",
+    source: include_str!("../../shaders/fiv_shadow.wgsl"),
+};
 /// Every FIV entry file.
-pub const ENTRY_FILES: [ShaderFile; 2] = [GBUFFER, SHADE];
+pub const ENTRY_FILES: [ShaderFile; 3] = [GBUFFER, SHADE, SHADOW];
 
 /// One WGSL file, by its name in `shaders/`.
 #[derive(Debug, Clone, Copy)]

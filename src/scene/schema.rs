@@ -62,8 +62,8 @@ pub struct EnvironmentDesc {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LightsDesc {
-    /// `Auto`: keep a region that holds `min_share` of the map's power within
-    /// `max_radius_deg`; `None`: everything stays in the map (the FIV path alone).
+    /// `Auto`: keep a region within `max_radius_deg` that gives `min_share` of the irradiance
+    /// of a surface facing it; `None`: everything stays in the map (the FIV path alone).
     pub extract: LightExtraction,
     #[serde(deserialize_with = "share")]
     pub min_share: f32,
@@ -630,7 +630,7 @@ fn share<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
     checked(
         d,
         |v: &f32| v.is_finite() && *v > 0.0 && *v <= 1.0,
-        "a share of the map's power, 0 < min_share <= 1",
+        "a share of the irradiance facing a source, 0 < min_share <= 1",
     )
 }
 fn light_radius<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {

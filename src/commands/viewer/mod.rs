@@ -292,12 +292,7 @@ impl Viewer<'_> {
     fn install(&mut self, loaded: LoadedScene) -> Result<Arc<LoadedScene>> {
         let loaded = Arc::new(loaded);
         let cpu = loaded.prepared.fiv_renderer(&loaded.fiv);
-        let renderer = GpuFivRenderer::with_shaders(
-            self.ctx,
-            &cpu,
-            &self.good_shaders.gbuffer,
-            &self.good_shaders.shade,
-        )?;
+        let renderer = GpuFivRenderer::with_shaders(self.ctx, &cpu, &self.good_shaders)?;
         let desc = &loaded.prepared.scene.desc;
         // A user's orbit survives edits that leave the scene's camera alone.
         let camera_changed = self

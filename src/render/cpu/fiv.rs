@@ -182,12 +182,7 @@ impl FivRenderer<'_> {
                         y as f32 + 0.5,
                         Camera::quad_neighbour_steps(x, y),
                     );
-                    *px = self.radiance(
-                        camera.origin,
-                        d,
-                        Some(neighbours),
-                        [x as u32, y as u32],
-                    );
+                    *px = self.radiance(camera.origin, d, Some(neighbours), [x as u32, y as u32]);
                 }
                 progress(1);
             });

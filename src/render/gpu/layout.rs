@@ -53,7 +53,8 @@ pub struct FrameUniforms {
     pub overlap_mode: u32,
     pub env_intensity: f32,
     pub near: f32,
-    pub _pad: [u32; 2],
+    pub light_count: u32,
+    pub _pad: u32,
 }
 
 #[repr(C)]
@@ -154,6 +155,52 @@ pub struct Draw {
     pub material: u32,
 }
 
+/// One extracted disc light and its shadow map's frame (shading::light_shadow::ShadowFrame).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct LightRecord {
+    pub direction: [f32; 3],
+    pub sin2: f32,
+    pub radiance: [f32; 3],
+    /// 0 when nothing casts shadows (the light is unshadowed).
+    pub has_map: u32,
+    pub to_light: [f32; 3],
+    pub texel: f32,
+    pub u: [f32; 3],
+    pub near: f32,
+    pub v: [f32; 3],
+    pub range: f32,
+    pub origin: [f32; 2],
+    pub tan_radius: f32,
+    pub bias: f32,
+    pub size: u32,
+    pub _pad: [u32; 3],
+}
+
+impl LightRecord {
+    pub fn new(l: &crate::shading::light_shadow::ShadowedLight) -> LightRecord {
+        let f = l.frame;
+        let or_zero = |v: Option<Vec3>| v.unwrap_or(Vec3::ZERO).to_array();
+        LightRecord {
+            direction: l.light.direction.to_array(),
+            sin2: l.light.sin2_radius(),
+            radiance: l.light.radiance.to_array(),
+            has_map: u32::from(f.is_some()),
+            to_light: or_zero(f.map(|f| f.to_light)),
+            texel: f.map_or(1.0, |f| f.texel),
+            u: or_zero(f.map(|f| f.u)),
+            near: f.map_or(0.0, |f| f.near),
+            v: or_zero(f.map(|f| f.v)),
+            range: f.map_or(1.0, |f| f.range),
+            origin: f.map_or([0.0; 2], |f| f.origin.to_array()),
+            tan_radius: f.map_or(0.0, |f| f.tan_radius),
+            bias: f.map_or(0.0, |f| f.bias),
+            size: f.map_or(1, |f| f.size),
+            _pad: [0; 3],
+        }
+    }
+}
+
 /// Everything a FIV frame reads, packed for upload. Meshes and grids shared by several instances
 /// appear once.
 #[derive(Debug, Clone, Default)]
@@ -182,6 +229,11 @@ pub struct PackedScene {
     /// The background map (RGBA, row 0 at the top).
     pub background: Vec<[f32; 4]>,
     pub background_size: (u32, u32),
+    /// The extracted lights; their shadow maps are square, `shadow_size` texels a side.
+    pub lights: Vec<LightRecord>,
+    pub shadow_size: u32,
+    /// The draws of shadow-casting instances (what the shadow maps rasterize).
+    pub shadow_draws: Vec<Draw>,
 }
 
 fn spacing_code(s: RadialSpacing) -> u32 {
@@ -374,6 +426,19 @@ impl PackedScene {
         let bg = &r.env.background;
         p.background = bg.texels.iter().map(|t| [t.x, t.y, t.z, 1.0]).collect();
         p.background_size = (bg.width as u32, bg.height as u32);
+        p.lights = r.lights.iter().map(LightRecord::new).collect();
+        p.shadow_size = r
+            .lights
+            .iter()
+            .filter_map(|l| l.frame.map(|f| f.size))
+            .max()
+            .unwrap_or(1);
+        p.shadow_draws = p
+            .draws
+            .iter()
+            .filter(|d| r.geometry.instances[d.instance as usize].casts_shadows)
+            .copied()
+            .collect();
         p
     }
 
@@ -424,6 +489,9 @@ impl PackedScene {
             + bytes(&self.grid_valid)
             + bytes(&self.irradiance)
             + bytes(&self.background)
+            + bytes(&self.lights)
+            // Each light's R32Float map, and one shared depth buffer to rasterize them.
+            + (self.lights.len() as u64 + 1) * 4 * (self.shadow_size as u64).pow(2)
             // Uploaded as half floats: 8 bytes a texel.
             + (0..self.textures.len())
                 .map(|i| 2 * self.texture(i).memory_bytes() as u64)
@@ -458,6 +526,7 @@ pub fn scene_uniforms(r: &FivRenderer<'_>, occluder_count: u32) -> FrameUniforms
         },
         env_intensity: r.env.placement.intensity,
         near: near_plane(r.geometry.extent),
+        light_count: r.lights.len() as u32,
         ..FrameUniforms::zeroed()
     }
 }
@@ -497,7 +566,9 @@ mod tests {
         use std::mem::size_of;
         let frame = crate::host_fields!(FrameUniforms: origin, width, forward, height, right,
             tan_half_x, up, tan_half_y, world_to_map, fiv_total, irradiance_n, occluder_count,
-            partial_mode, overlap_mode, env_intensity, near);
+            partial_mode, overlap_mode, env_intensity, near, light_count);
+        let light = crate::host_fields!(LightRecord: direction, sin2, radiance, has_map, to_light,
+            texel, u, near, v, range, origin, tan_radius, bias, size);
         let instance = crate::host_fields!(InstanceRecord: model, normal_matrix, rotation, albedo,
             flags, self_offset, base_vertex, self_back_offset);
         let occluder = crate::host_fields!(OccluderRecord: inverse_rotation, rotation, translation,
@@ -509,6 +580,7 @@ mod tests {
             ("Instance", &instance[..], size_of::<InstanceRecord>()),
             ("Occluder", &occluder[..], size_of::<OccluderRecord>()),
             ("Grid", &grid[..], size_of::<GridRecord>()),
+            ("Light", &light[..], size_of::<LightRecord>()),
         ] {
             shaders::check_mirror(&m, name, host, size).unwrap();
         }

@@ -7,5 +7,6 @@ pub mod layout;
 mod renderer;
 mod resources;
 mod shade_pass;
+mod shadow_pass;
 
-pub use renderer::{FrameTime, GpuFivRenderer};
+pub use renderer::{FivShaders, FrameTime, GpuFivRenderer};

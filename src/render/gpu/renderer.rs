@@ -9,12 +9,40 @@ use super::gbuffer_pass::{GBufferBindings, GBufferPass};
 use super::layout::{scene_uniforms, Draw, FrameUniforms, PackedScene};
 use super::resources::{FrameTargets, SceneResources};
 use super::shade_pass::ShadePass;
+use super::shadow_pass::ShadowPass;
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::timing::{PassTimer, PassTimes};
 use crate::gpu::{GpuContext, GpuError};
 use crate::hdr::HdrImage;
 use crate::render::cpu::FivRenderer;
 use crate::render::{Camera, RenderStats};
+
+/// The validated shaders of a FIV frame.
+pub struct FivShaders {
+    pub gbuffer: ShaderModule,
+    pub shade: ShaderModule,
+    pub shadow: ShaderModule,
+}
+
+impl FivShaders {
+    /// The copies built into the binary.
+    pub fn builtin() -> Result<FivShaders, GpuError> {
+        Ok(FivShaders {
+            gbuffer: shaders::compile_builtin(shaders::GBUFFER)?,
+            shade: shaders::compile_builtin(shaders::SHADE)?,
+            shadow: shaders::compile_builtin(shaders::SHADOW)?,
+        })
+    }
+
+    /// The entry files of `dir` (each with its `fiv_common.wgsl`).
+    pub fn from_dir(dir: &std::path::Path) -> Result<FivShaders, GpuError> {
+        Ok(FivShaders {
+            gbuffer: shaders::compile_from_dir(dir, shaders::GBUFFER)?,
+            shade: shaders::compile_from_dir(dir, shaders::SHADE)?,
+            shadow: shaders::compile_from_dir(dir, shaders::SHADOW)?,
+        })
+    }
+}
 
 struct SizedTargets {
     targets: FrameTargets,
@@ -26,9 +54,12 @@ pub struct GpuFivRenderer<'c> {
     ctx: &'c GpuContext,
     gbuffer: GBufferPass,
     shade: ShadePass,
+    shadow: ShadowPass,
     scene: SceneResources,
     material_bindings: Vec<wgpu::BindGroup>,
+    shadow_bindings: Vec<wgpu::BindGroup>,
     draws: Vec<Draw>,
+    shadow_draws: Vec<Draw>,
     uniforms: FrameUniforms,
     sized: Option<SizedTargets>,
     timer: Option<PassTimer>,
@@ -40,25 +71,26 @@ impl<'c> GpuFivRenderer<'c> {
     /// Uploads what `cpu` renders from (the same instances, grids, self-shadow FIVs and
     /// settings) with the built-in shaders.
     pub fn new(ctx: &'c GpuContext, cpu: &FivRenderer<'_>) -> Result<GpuFivRenderer<'c>, GpuError> {
-        let gbuffer = shaders::compile_builtin(shaders::GBUFFER)?;
-        let shade = shaders::compile_builtin(shaders::SHADE)?;
-        Self::with_shaders(ctx, cpu, &gbuffer, &shade)
+        Self::with_shaders(ctx, cpu, &FivShaders::builtin()?)
     }
 
     pub fn with_shaders(
         ctx: &'c GpuContext,
         cpu: &FivRenderer<'_>,
-        gbuffer: &ShaderModule,
-        shade: &ShaderModule,
+        shaders: &FivShaders,
     ) -> Result<GpuFivRenderer<'c>, GpuError> {
         let packed = PackedScene::from_renderer(cpu);
         let scene = SceneResources::upload(ctx, &packed)?;
-        let gbuffer = GBufferPass::new(ctx, gbuffer)?;
+        let gbuffer = GBufferPass::new(ctx, &shaders.gbuffer)?;
+        let shadow = ShadowPass::new(ctx, &shaders.shadow)?;
         Ok(GpuFivRenderer {
             ctx,
             material_bindings: gbuffer.bind_materials(ctx, &scene),
+            shadow_bindings: shadow.bind(ctx, &scene),
+            shadow,
+            shadow_draws: packed.shadow_draws.clone(),
             gbuffer,
-            shade: ShadePass::new(ctx, shade)?,
+            shade: ShadePass::new(ctx, &shaders.shade)?,
             uniforms: scene_uniforms(cpu, scene.occluder_count),
             scene,
             draws: packed.draws.clone(),
@@ -102,6 +134,12 @@ impl<'c> GpuFivRenderer<'c> {
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("frame"),
                 });
+            this.shadow.encode(
+                &mut encoder,
+                &this.scene,
+                &this.shadow_bindings,
+                &this.shadow_draws,
+            );
             this.gbuffer.encode(
                 &mut encoder,
                 &sized.targets,

@@ -33,6 +33,8 @@ fn linear_half_texels(texels: &[[u8; 4]]) -> impl Iterator<Item = u8> + '_ {
     })
 }
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// A light's shadow map: caster depth in scene units, full float as on the CPU twin.
+pub const SHADOW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// The HDR frame: full float, so the CPU twin can be matched to 1e-3 NRMSE without a
 /// half-float rounding floor.
 pub const IMAGE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
@@ -52,6 +54,69 @@ pub struct SceneResources {
     pub occluder_count: u32,
     /// One per [`PackedScene::materials`] entry, in order.
     pub materials: Vec<MaterialResources>,
+    /// The extracted lights (one zero record when there are none: bindings cannot be empty).
+    pub lights: wgpu::Buffer,
+    /// Each light's record alone, as its shadow pass's uniform.
+    pub light_uniforms: Vec<wgpu::Buffer>,
+    /// The shadow maps, one layer a light (one unused layer without lights), as the shading
+    /// pass binds them, and one view per layer to render into.
+    pub shadow_maps: wgpu::TextureView,
+    pub shadow_layers: Vec<wgpu::TextureView>,
+    pub shadow_depth: wgpu::TextureView,
+}
+
+/// The shadow-map array and its per-layer views, and the depth buffer that rasterizes them.
+fn shadow_textures(
+    ctx: &GpuContext,
+    scene: &PackedScene,
+) -> (wgpu::TextureView, Vec<wgpu::TextureView>, wgpu::TextureView) {
+    let device = &ctx.device;
+    let size = scene.shadow_size.max(1);
+    let layers = scene.lights.len().max(1) as u32;
+    let texture = |label, format, layers, usage| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: size,
+                height: size,
+                depth_or_array_layers: layers,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+    };
+    let maps = texture(
+        "shadow maps",
+        SHADOW_FORMAT,
+        layers,
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+    );
+    let array = maps.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    });
+    let layer_views = (0..scene.lights.len() as u32)
+        .map(|l| {
+            maps.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: l,
+                array_layer_count: Some(1),
+                ..Default::default()
+            })
+        })
+        .collect();
+    let depth = texture(
+        "shadow-map depth",
+        DEPTH_FORMAT,
+        1,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+    )
+    .create_view(&Default::default());
+    (array, layer_views, depth)
 }
 
 /// What one material's draws bind: its record, its texture (a 1×1 white one when untextured)
@@ -214,7 +279,16 @@ impl SceneResources {
                 limit: max_dim,
             });
         }
+        let shadow = scene.shadow_size;
+        if !scene.lights.is_empty() && shadow > max_dim {
+            return Err(GpuError::TextureTooLarge {
+                width: shadow,
+                height: shadow,
+                limit: max_dim,
+            });
+        }
         ctx.checked("scene upload", || {
+            let (shadow_maps, shadow_layers, shadow_depth) = shadow_textures(ctx, scene);
             let frame = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("frame uniforms"),
                 size: std::mem::size_of::<FrameUniforms>() as u64,
@@ -274,6 +348,21 @@ impl SceneResources {
                 background: texture.create_view(&Default::default()),
                 occluder_count: scene.occluders.len() as u32,
                 materials: upload_materials(ctx, scene)?,
+                lights: storage(ctx, "lights", &scene.lights)?,
+                light_uniforms: scene
+                    .lights
+                    .iter()
+                    .map(|l| {
+                        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                            label: Some("shadow-map light"),
+                            contents: bytemuck::bytes_of(l),
+                            usage: wgpu::BufferUsages::UNIFORM,
+                        })
+                    })
+                    .collect(),
+                shadow_maps,
+                shadow_layers,
+                shadow_depth,
             })
         })?
     }

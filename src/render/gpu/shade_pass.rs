@@ -50,6 +50,17 @@ impl ShadePass {
                     texture_entry(8),
                     texture_entry(9),
                     texture_entry(11),
+                    storage_entry(12, cs),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 13,
+                        visibility: cs,
+                        ty: wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                            view_dimension: wgpu::TextureViewDimension::D2Array,
+                            multisampled: false,
+                        },
+                        count: None,
+                    },
                     wgpu::BindGroupLayoutEntry {
                         binding: 10,
                         visibility: cs,
@@ -113,6 +124,14 @@ impl ShadePass {
             binding: (buffers.len() + i) as u32,
             resource: wgpu::BindingResource::TextureView(v),
         }));
+        entries.push(wgpu::BindGroupEntry {
+            binding: 12,
+            resource: scene.lights.as_entire_binding(),
+        });
+        entries.push(wgpu::BindGroupEntry {
+            binding: 13,
+            resource: wgpu::BindingResource::TextureView(&scene.shadow_maps),
+        });
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shading"),
             layout: &self.layout,

@@ -1,0 +1,198 @@
+//! Lights split from the environment map (issue #15): a sphere's sun shadow against the
+//! geometry of two spherical caps, the split against the ground truth of the whole map, the
+//! GPU against its CPU twin, and the scene syntax.
+
+mod common;
+
+use common::*;
+use fiv::metrics::nrmse;
+use fiv::pipeline::SizeOverride;
+use fiv::render::cpu::GroundTruthOptions;
+use fiv::shading::occlusion::{cap_intersection, Cap};
+use glam::Vec3;
+
+/// Sun radius (degrees) and radiance of the test map, over a dim uniform sky.
+const SUN_DEG: f32 = 3.0;
+const SUN: f32 = 500.0;
+const SKY: f32 = 0.05;
+
+/// A scene folder: a sphere of radius 0.5 centred 1.0 over the plane, lit by a sky with a sun
+/// at the zenith, with `lights` as the environment's `lights` field.
+fn sun_scene(dir: &std::path::Path, lights: &str) -> std::path::PathBuf {
+    copy_mesh(dir, "sphere.obj");
+    copy_mesh(dir, "plane.obj");
+    std::fs::create_dir_all(dir.join("envmaps")).unwrap();
+    let (w, h) = (1024, 512);
+    let cos_sun = SUN_DEG.to_radians().cos();
+    write_latlong_exr(&dir.join("envmaps/sun.exr"), w, h, |i, j| {
+        let d = fiv::env::latlong_to_direction(
+            (i as f32 + 0.5) / w as f32,
+            (j as f32 + 0.5) / h as f32,
+        );
+        Vec3::splat(if d.y >= cos_sun { SUN } else { SKY })
+    });
+    write(
+        dir,
+        "scene.ron",
+        &format!(
+            r#"(version: 1,
+                camera: (origin: (0, 2.6, 2.6), target: (0, 0.4, 0), fov: 50, width: 64, height: 48),
+                environment: (path: "envmaps/sun.exr", cube_size: 32{lights}),
+                fiv: (grid: "64x33x30"),
+                objects: [
+                  (mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 1.0, 0)),
+                  (mesh: "meshes/plane.obj", scale: 3, casts_shadows: false, self_shadows: false)])"#
+        ),
+    )
+}
+
+#[test]
+fn a_zenith_sun_is_extracted_with_its_size_and_energy() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let (p, _) = prepared(&sun_scene(dir.path(), ""), cache.path());
+    assert_eq!(p.env.lights.len(), 1, "{:?}", p.extraction.summary());
+    let l = p.env.lights[0];
+    assert!(
+        l.direction.angle_between(Vec3::Y).to_degrees() < 0.05,
+        "{l:?}"
+    );
+    // On a 512-row map the texels whose centres lie within 3° of the zenith are 9 whole rows:
+    // the map's disc ends at 9 × 0.352° = 3.16°, the radius the moments find.
+    let map_disc = 9.0 * 180.0 / 512.0;
+    assert!((l.radius.to_degrees() - map_disc).abs() < 0.03, "{l:?}");
+    // What a horizontal surface gets from the map's disc, `L π sin²α`.
+    let sun_e = SUN * std::f32::consts::PI * (map_disc as f32).to_radians().sin().powi(2);
+    let got = l.irradiance(Vec3::Y).x;
+    assert!((got / sun_e - 1.0).abs() < 0.02, "{got} vs {sun_e}");
+}
+
+/// The disc's visible fraction from a plane point, by the geometry of two caps: the sun's and
+/// the sphere's as seen from there.
+fn analytic_visibility(x: f32, sun_radius: f32) -> f32 {
+    let p = Vec3::new(x, 0.0, 0.0);
+    let sun = Cap::new(p, p + Vec3::Y * 1e6, 1e6 * sun_radius.tan());
+    let sphere = Cap::new(p, Vec3::new(0.0, 1.0, 0.0), 0.5);
+    1.0 - cap_intersection(&sun, &sphere) / sun.solid_angle()
+}
+
+#[test]
+fn a_spheres_sun_shadow_lands_where_geometry_says_with_its_penumbra() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let (p, assets) = prepared(&sun_scene(dir.path(), ""), cache.path());
+    let fa = p.fiv_assets(&assets, &()).unwrap();
+    let r = p.fiv_renderer(&fa);
+    let light = p.env.lights[0];
+    // The PCSS visibility at a plane point, averaged over the tap rotations of 64 pixels.
+    let measured = |x: f32| -> f32 {
+        let at = Vec3::new(x, 0.0, 0.0);
+        let sum: f32 = (0..64u32)
+            .map(|k| r.light_irradiance(at, Vec3::Y, [k % 8, k / 8]).x)
+            .sum();
+        sum / 64.0 / light.irradiance(Vec3::Y).x
+    };
+    let xs: Vec<f32> = (0..=60).map(|k| k as f32 * 0.015).collect();
+    let truth: Vec<f32> = xs.iter().map(|&x| analytic_visibility(x, light.radius)).collect();
+    let got: Vec<f32> = xs.iter().map(|&x| measured(x)).collect();
+    let (mut worst, mut sum) = (0.0f32, 0.0f32);
+    for (t, g) in truth.iter().zip(&got) {
+        worst = worst.max((t - g).abs());
+        sum += (t - g).abs();
+    }
+    let crossing = |v: &[f32], level: f32| -> f32 {
+        let k = v.iter().position(|&y| y >= level).unwrap();
+        let (a, b) = (v[k - 1], v[k]);
+        xs[k - 1] + (level - a) / (b - a) * (xs[k] - xs[k - 1])
+    };
+    let (mid_t, mid_g) = (crossing(&truth, 0.5), crossing(&got, 0.5));
+    let width_t = crossing(&truth, 0.9) - crossing(&truth, 0.1);
+    let width_g = crossing(&got, 0.9) - crossing(&got, 0.1);
+    eprintln!(
+        "sun shadow: edge at {mid_g:.4} (geometry {mid_t:.4}), penumbra 10–90 % {width_g:.4} \
+         (geometry {width_t:.4}); visibility error max {worst:.3} mean {:.4}",
+        sum / xs.len() as f32
+    );
+    // Measured: edge 0.4993 against 0.4992, penumbra 0.0851 against 0.0730 (PCSS's mean
+    // blocker distance widens it), visibility off by 0.066 at most, 0.0042 on average.
+    assert!((mid_g - mid_t).abs() < 0.01, "edge {mid_g} vs {mid_t}");
+    assert!(
+        (width_g / width_t - 1.0).abs() < 0.3,
+        "penumbra {width_g} vs {width_t}"
+    );
+    let mean = sum / xs.len() as f32;
+    assert!(worst < 0.12 && mean < 0.02, "max {worst}, mean {mean}");
+}
+
+#[test]
+fn split_lighting_matches_the_whole_maps_ground_truth() {
+    let cache = tempfile::tempdir().unwrap();
+    let mut errors = Vec::new();
+    for lights in ["", ", lights: (extract: None)"] {
+        let dir = tempfile::tempdir().unwrap();
+        let (p, assets) = prepared(&sun_scene(dir.path(), lights), cache.path());
+        let cam = p.camera(SizeOverride::default()).unwrap();
+        // The ground truth's own cube fine enough to resolve the 3° sun (texels under 1°).
+        let options = GroundTruthOptions {
+            cube_size: Some(128),
+            ..GroundTruthOptions::default()
+        };
+        let (gt, _) = p.render_ground_truth(&cam, options, &|_| {});
+        let fa = p.fiv_assets(&assets, &()).unwrap();
+        let (img, _) = p.render_fiv(&cam, &fa, &|_| {});
+        errors.push(nrmse(&gt, &img).unwrap());
+    }
+    eprintln!(
+        "zenith sun: NRMSE with the light split off {:.4}, without {:.4}",
+        errors[0], errors[1]
+    );
+    // Measured: 0.0046 split, 0.0297 without.
+    assert!(errors[0] < 0.01, "split {}", errors[0]);
+    assert!(errors[0] * 3.0 < errors[1], "{errors:?}");
+}
+
+#[test]
+fn the_gpu_shadows_lights_as_the_cpu_twin_does() {
+    let Some(ctx) = gpu() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let (p, assets) = prepared(&sun_scene(dir.path(), ""), cache.path());
+    let cam = p.camera(SizeOverride::default()).unwrap();
+    let fa = p.fiv_assets(&assets, &()).unwrap();
+    let cpu = p.fiv_renderer(&fa);
+    let (cpu_img, _) = cpu.render(&cam, &|_| {});
+    let (gpu_img, _) = fiv::render::gpu::GpuFivRenderer::new(&ctx, &cpu)
+        .unwrap()
+        .render(&cam)
+        .unwrap();
+    let e = nrmse(&cpu_img, &gpu_img).unwrap();
+    eprintln!("lights: GPU vs CPU NRMSE {e:.2e}");
+    // The same taps on the same depths: only a tap on a texel boundary can differ.
+    assert!(e < 2e-3, "GPU vs CPU {e}");
+}
+
+#[test]
+fn bad_light_settings_are_located_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    for (field, expected) in [
+        ("lights: (min_share: 0)", "0 < min_share <= 1"),
+        ("lights: (max_radius_deg: 90)", "0 < max_radius_deg <= 45"),
+        ("lights: (max_lights: 9)", "a number of lights from 1 to 4"),
+        (
+            "lights: (shadow_map: 16)",
+            "a shadow-map size from 64 to 8192",
+        ),
+        ("lights: (extract: Some)", "Auto"),
+        ("lights: (sun: 1)", "sun"),
+    ] {
+        let path = sun_scene(dir.path(), &format!(", {field}"));
+        let e = fiv::scene::load_scene(&path)
+            .err()
+            .expect(field)
+            .to_string();
+        assert!(
+            e.contains("scene.ron:3:") && e.contains(expected),
+            "{field}: {e}"
+        );
+    }
+}
