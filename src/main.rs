@@ -342,12 +342,14 @@ fn main() -> ExitCode {
         } => render::compare(
             &scene,
             output,
-            SizeOverride { width, height },
-            grid,
-            fiv::render::cpu::GroundTruthOptions {
-                samples_per_axis: spp_axis as usize,
-                cube_size: gt_cube.map(|n| n as usize),
-                ..Default::default()
+            render::CompareOptions {
+                size: SizeOverride { width, height },
+                grid,
+                ground_truth: fiv::render::cpu::GroundTruthOptions {
+                    samples_per_axis: spp_axis as usize,
+                    cube_size: gt_cube.map(|n| n as usize),
+                    ..Default::default()
+                },
             },
             &cache_dir,
             cli.backend.into(),

@@ -59,10 +59,10 @@ fn a_zenith_sun_is_extracted_with_its_size_and_energy() {
     );
     // On a 512-row map the texels whose centres lie within 3° of the zenith are 9 whole rows:
     // the map's disc ends at 9 × 0.352° = 3.16°, the radius the moments find.
-    let map_disc = 9.0 * 180.0 / 512.0;
+    let map_disc: f32 = 9.0 * 180.0 / 512.0;
     assert!((l.radius.to_degrees() - map_disc).abs() < 0.03, "{l:?}");
     // What a horizontal surface gets from the map's disc, `L π sin²α`.
-    let sun_e = SUN * std::f32::consts::PI * (map_disc as f32).to_radians().sin().powi(2);
+    let sun_e = SUN * std::f32::consts::PI * map_disc.to_radians().sin().powi(2);
     let got = l.irradiance(Vec3::Y).x;
     assert!((got / sun_e - 1.0).abs() < 0.02, "{got} vs {sun_e}");
 }
@@ -93,7 +93,10 @@ fn a_spheres_sun_shadow_lands_where_geometry_says_with_its_penumbra() {
         sum / 64.0 / light.irradiance(Vec3::Y).x
     };
     let xs: Vec<f32> = (0..=60).map(|k| k as f32 * 0.015).collect();
-    let truth: Vec<f32> = xs.iter().map(|&x| analytic_visibility(x, light.radius)).collect();
+    let truth: Vec<f32> = xs
+        .iter()
+        .map(|&x| analytic_visibility(x, light.radius))
+        .collect();
     let got: Vec<f32> = xs.iter().map(|&x| measured(x)).collect();
     let (mut worst, mut sum) = (0.0f32, 0.0f32);
     for (t, g) in truth.iter().zip(&got) {
@@ -186,10 +189,10 @@ fn bad_light_settings_are_located_errors() {
         ("lights: (sun: 1)", "sun"),
     ] {
         let path = sun_scene(dir.path(), &format!(", {field}"));
-        let e = fiv::scene::load_scene(&path)
-            .err()
-            .expect(field)
-            .to_string();
+        let e = match fiv::scene::load_scene(&path) {
+            Ok(_) => panic!("{field} was accepted"),
+            Err(e) => e.to_string(),
+        };
         assert!(
             e.contains("scene.ron:3:") && e.contains(expected),
             "{field}: {e}"

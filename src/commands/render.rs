@@ -206,21 +206,28 @@ pub(crate) fn print_lights(prepared: &fiv::pipeline::PreparedScene) {
     }
 }
 
+/// What `fiv compare` renders beyond the scene's own settings.
+pub(crate) struct CompareOptions {
+    pub size: SizeOverride,
+    /// The occluder-grid size instead of the scene's.
+    pub grid: Option<fiv::scene::GridSize>,
+    pub ground_truth: GroundTruthOptions,
+}
+
 pub(crate) fn compare(
     scene_path: &Path,
     output: Option<PathBuf>,
-    size: SizeOverride,
-    grid: Option<fiv::scene::GridSize>,
-    gt_options: GroundTruthOptions,
+    options: CompareOptions,
     cache_dir: &Path,
     backend: Backend,
     quiet: bool,
 ) -> Result<()> {
     let assets = AssetCache::open(cache_dir)?;
     let mut scene = load_scene(scene_path)?;
-    if let Some(g) = grid {
+    if let Some(g) = options.grid {
         scene.desc.fiv.grid = fiv::scene::GridChoice::Fixed(g);
     }
+    let size = options.size;
     let prepared = prepare(scene, Some(&assets))?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
@@ -235,7 +242,8 @@ pub(crate) fn compare(
         camera.height,
         format!("{} (gt)", scene_path.display()),
     );
-    let (gt, gt_stats) = prepared.render_ground_truth(&camera, gt_options, &|n| bar.inc(n));
+    let (gt, gt_stats) =
+        prepared.render_ground_truth(&camera, options.ground_truth, &|n| bar.inc(n));
     bar.finish_and_clear();
     let bar = row_bar(
         quiet,
