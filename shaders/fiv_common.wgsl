@@ -32,7 +32,8 @@ struct Frame {
     env_intensity: f32,
     near: f32,
     light_count: u32,
-    _pad0: u32,
+    // 0 = the frame, 1 = the FIV path alone, 2 = the lights alone (render::LightTerms).
+    terms: u32,
 }
 
 // An extracted disc light and its shadow map's frame (layout::LightRecord,
@@ -218,4 +219,21 @@ fn cap_intersection(a: vec4f, b: vec4f) -> f32 {
         - ca * acos(clamp((cb - cg * ca) / (sg * sa), -1.0, 1.0))
         - cb * acos(clamp((ca - cg * cb) / (sg * sb), -1.0, 1.0)));
     return clamp(omega, 0.0, TAU * (1.0 - max(ca, cb)));
+}
+
+// A unit vector as two numbers in [-1, 1] (octahedral mapping), and back.
+fn octahedron_encode(n: vec3f) -> vec2f {
+    let p = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
+    if n.z >= 0.0 {
+        return p;
+    }
+    return (vec2f(1.0) - abs(p.yx)) * select(vec2f(-1.0), vec2f(1.0), p >= vec2f(0.0));
+}
+
+fn octahedron_decode(e: vec2f) -> vec3f {
+    var n = vec3f(e, 1.0 - abs(e.x) - abs(e.y));
+    if n.z < 0.0 {
+        n = vec3f((vec2f(1.0) - abs(n.yx)) * select(vec2f(-1.0), vec2f(1.0), n.xy >= vec2f(0.0)), n.z);
+    }
+    return normalize(n);
 }

@@ -7,6 +7,8 @@
 //          3 = the albedo (shading::material::surface_albedo): the instance's override, or
 //              base colour × vertex colour × texture, the texture's level of detail from the
 //              UV footprint of one pixel, as the CPU twin computes it from ray differentials.
+//          The triangle's own normal (towards the viewer), octahedron-encoded in 2.w and 3.w:
+//          where a light's shadow map is compared, the surface's plane, not its shading normal.
 // Depth is reversed and infinite (near / z), so precision follows the camera's distance.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -116,6 +118,8 @@ fn fs_main(in: VertexOut) -> GBuffer {
     // Derivatives first, in uniform control flow: the UV footprint of one pixel.
     let duv_dx = dpdxFine(in.uv);
     let duv_dy = dpdyFine(in.uv);
+    // The quad's positions all lie on this triangle's plane: their differences span it.
+    let face = cross(dpdxFine(in.world), dpdyFine(in.world));
     let inst = instances[in.instance];
     let dir = normalize(in.world - frame.origin);
     // SurfaceHit::facing_normal (a zero-length interpolated normal cannot occur for the
@@ -152,10 +156,18 @@ fn fs_main(in: VertexOut) -> GBuffer {
     } else {
         base = irradiance_at(n);
     }
+    var geometric = n;
+    if dot(face, face) > 0.0 {
+        geometric = normalize(face);
+        if dot(geometric, dir) > 0.0 {
+            geometric = -geometric;
+        }
+    }
+    let oct = octahedron_encode(geometric);
     var out: GBuffer;
     out.position = vec4f(in.world, f32(in.instance + 1u));
     out.normal = vec4f(n, reflects);
-    out.base = vec4f(base, 0.0);
+    out.base = vec4f(base, oct.x);
     var albedo = inst.albedo;
     if (inst.flags & FLAG_ALBEDO_OVERRIDE) == 0u {
         albedo = material.base_color * in.color;
@@ -165,6 +177,6 @@ fn fs_main(in: VertexOut) -> GBuffer {
             albedo *= textureSampleLevel(material_texture, material_sampler, in.uv, lod).rgb;
         }
     }
-    out.albedo = vec4f(clamp(albedo, vec3f(0.0), vec3f(1.0)), 0.0);
+    out.albedo = vec4f(clamp(albedo, vec3f(0.0), vec3f(1.0)), oct.y);
     return out;
 }

@@ -221,6 +221,7 @@ fn shadow_tap(l: Light, layer: u32, centre: vec2f, depth: f32, slope: vec2f, off
 }
 
 fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32) -> f32 {
+    // `n` is the surface's own (geometric) normal: its plane is what the map is compared with.
     let q = p + n * l.texel;
     let centre = (vec2f(dot(l.u, q), dot(l.v, q)) - l.origin) / l.texel;
     let depth = l.near - dot(l.to_light, q);
@@ -243,6 +244,9 @@ fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32) -> 
     if blockers == 0u {
         return 1.0;
     }
+    if blockers == BLOCKER_TAPS {
+        return 0.0;
+    }
     let distance = sum / f32(blockers);
     let radius = clamp(distance * l.tan_radius / l.texel, 0.5, MAX_KERNEL_TEXELS);
     var lit = 0u;
@@ -256,7 +260,7 @@ fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32) -> 
 }
 
 // FivRenderer::light_irradiance: every light's L ∫_disc max(0, N·ω) dω times its visibility.
-fn lights_irradiance(p: vec3f, n: vec3f, pixel: vec2u) -> vec3f {
+fn lights_irradiance(p: vec3f, n: vec3f, geometric: vec3f, pixel: vec2u) -> vec3f {
     var sum = vec3f(0.0);
     if frame.light_count == 0u {
         return sum;
@@ -270,7 +274,7 @@ fn lights_irradiance(p: vec3f, n: vec3f, pixel: vec2u) -> vec3f {
         }
         var v = 1.0;
         if l.has_map != 0u {
-            v = light_visibility(l, k, p, n, rotation);
+            v = light_visibility(l, k, p, geometric, rotation);
         }
         sum += e * v;
     }
@@ -398,7 +402,14 @@ fn cs_main(
         }
         occluded = min(max(combined, largest), max(base, largest));
     }
-    let irradiance = max(base - occluded, vec3f(0.0)) + lights_irradiance(p, n, gid.xy);
+    var irradiance = vec3f(0.0);
+    if frame.terms != 2u {
+        irradiance += max(base - occluded, vec3f(0.0));
+    }
+    if frame.terms != 1u {
+        let oct = vec2f(textureLoad(gbuffer_base, pix, 0).w, textureLoad(gbuffer_albedo, pix, 0).w);
+        irradiance += lights_irradiance(p, n, octahedron_decode(oct), gid.xy);
+    }
     let albedo = textureLoad(gbuffer_albedo, pix, 0).xyz;
     textureStore(image, pix, vec4f(albedo * irradiance / PI, 1.0));
 }

@@ -244,6 +244,10 @@ pub(crate) enum ShowArg {
     Fiv,
     Gt,
     Diff,
+    /// The FIV path alone (the map without the lights split off it).
+    Residual,
+    /// Only the lights split off the map.
+    Lights,
 }
 
 impl From<ShowArg> for fiv::viewer::ViewMode {
@@ -252,6 +256,8 @@ impl From<ShowArg> for fiv::viewer::ViewMode {
             ShowArg::Fiv => fiv::viewer::ViewMode::Fiv,
             ShowArg::Gt => fiv::viewer::ViewMode::GroundTruth,
             ShowArg::Diff => fiv::viewer::ViewMode::Difference,
+            ShowArg::Residual => fiv::viewer::ViewMode::Residual,
+            ShowArg::Lights => fiv::viewer::ViewMode::Lights,
         }
     }
 }

@@ -45,6 +45,9 @@ pub enum Error {
 /// normal, albedo), the tone-mapped copy and its planes, and the encoded files.
 pub const FRAME_BYTES_PER_PIXEL: u64 = 96;
 
+/// The largest cube face [`PreparedScene::ground_truth_cube`] picks (`--gt-cube` goes to 512).
+pub const MAX_GROUND_TRUTH_CUBE: usize = 256;
+
 /// A scene with its assets imported and its lighting and ray-casting structures built.
 pub struct PreparedScene {
     pub scene: ResolvedScene,
@@ -324,6 +327,23 @@ impl PreparedScene {
         Ok(Camera::from_desc(c, w as usize, h as usize))
     }
 
+    /// The ground truth's cube face unless told otherwise: the scene's, or where lights were
+    /// split off, one whose texels (about `2/n` radians) are no wider than the smallest light's
+    /// radius, at most [`MAX_GROUND_TRUTH_CUBE`]: on coarser texels a light's shadow is
+    /// point-sampled once per texel (the scene's 6×16×16 cube smears a 1.5° sun over 7° and
+    /// doubles its shadow's edge).
+    pub fn ground_truth_cube(&self) -> usize {
+        let n = self.env.layout.n;
+        match self.env.lights.iter().map(|l| l.radius).reduce(f32::min) {
+            Some(r) => {
+                let wanted =
+                    (2.0 / r.max(1e-6)).ceil().min(MAX_GROUND_TRUTH_CUBE as f32) as usize;
+                n.max(wanted.next_multiple_of(16).min(MAX_GROUND_TRUTH_CUBE))
+            }
+            None => n,
+        }
+    }
+
     pub fn render_ground_truth(
         &self,
         camera: &Camera,
@@ -333,7 +353,7 @@ impl PreparedScene {
         // The ground truth integrates the whole map: the lights are not split off there.
         let env = self
             .env
-            .whole(options.cube_size.unwrap_or(self.env.layout.n));
+            .whole(options.cube_size.unwrap_or(self.ground_truth_cube()));
         GroundTruth::new(&self.geometry, &env).render(camera, options, progress)
     }
 }
@@ -438,6 +458,7 @@ impl PreparedScene {
             settings: self.scene.desc.fiv.clone(),
             lights: fiv.lights.clone(),
             light_maps: fiv.light_maps.clone(),
+            terms: Default::default(),
         }
     }
 

@@ -88,7 +88,7 @@ fn a_spheres_sun_shadow_lands_where_geometry_says_with_its_penumbra() {
     let measured = |x: f32| -> f32 {
         let at = Vec3::new(x, 0.0, 0.0);
         let sum: f32 = (0..64u32)
-            .map(|k| r.light_irradiance(at, Vec3::Y, [k % 8, k / 8]).x)
+            .map(|k| r.light_irradiance(at, Vec3::Y, Vec3::Y, [k % 8, k / 8]).x)
             .sum();
         sum / 64.0 / light.irradiance(Vec3::Y).x
     };

@@ -103,6 +103,9 @@ pub(crate) fn render_one(
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
     }
+    if !quiet {
+        print_lights(&prepared);
+    }
     for report in &prepared.assets {
         if !quiet || !matches!(report.outcome, Outcome::Reused) {
             eprintln!("{}", describe(report));
@@ -112,7 +115,7 @@ pub(crate) fn render_one(
         width: args.width,
         height: args.height,
     })?;
-    let options = GroundTruthOptions {
+    let mut options = GroundTruthOptions {
         samples_per_axis: args.spp_axis as usize,
         cube_size: args.gt_cube.map(|n| n as usize),
         ..GroundTruthOptions::default()
@@ -124,6 +127,11 @@ pub(crate) fn render_one(
                 camera.height,
                 format!("{} (gt)", scene_path.display()),
             );
+            note_ground_truth_cube(&prepared, &options);
+            let n = prepared.ground_truth_cube();
+            options.cube_size = options
+                .cube_size
+                .or((n != prepared.env.layout.n).then_some(n));
             let (image, stats) = prepared.render_ground_truth(&camera, options, &|n| bar.inc(n));
             bar.finish_and_clear();
             let what = format!(
@@ -206,6 +214,18 @@ pub(crate) fn print_lights(prepared: &fiv::pipeline::PreparedScene) {
     }
 }
 
+/// Says which cube the ground truth integrates on when the lights chose it.
+fn note_ground_truth_cube(prepared: &fiv::pipeline::PreparedScene, options: &GroundTruthOptions) {
+    let n = prepared.ground_truth_cube();
+    if options.cube_size.is_none() && n != prepared.env.layout.n {
+        eprintln!(
+            "note: ground truth on a 6×{n}×{n} cube (the scene's is 6×{m}×{m}): texels no wider \
+             than the smallest light split off the map; --gt-cube N chooses another",
+            m = prepared.env.layout.n
+        );
+    }
+}
+
 /// What `fiv compare` renders beyond the scene's own settings.
 pub(crate) struct CompareOptions {
     pub size: SizeOverride,
@@ -242,6 +262,7 @@ pub(crate) fn compare(
         camera.height,
         format!("{} (gt)", scene_path.display()),
     );
+    note_ground_truth_cube(&prepared, &options.ground_truth);
     let (gt, gt_stats) =
         prepared.render_ground_truth(&camera, options.ground_truth, &|n| bar.inc(n));
     bar.finish_and_clear();

@@ -8,6 +8,27 @@ pub mod gpu;
 pub use backend::{Backend, FivDevice};
 pub use camera::Camera;
 
+/// Which parts of a FIV frame's irradiance are shown: both (the frame), or, to look at the
+/// split, only the FIV path over the map without its lights, or only the lights.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum LightTerms {
+    #[default]
+    All,
+    Residual,
+    Lights,
+}
+
+impl LightTerms {
+    /// The shader's code for it (`Frame.terms`).
+    pub fn code(self) -> u32 {
+        match self {
+            LightTerms::All => 0,
+            LightTerms::Residual => 1,
+            LightTerms::Lights => 2,
+        }
+    }
+}
+
 /// What a render cost.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RenderStats {

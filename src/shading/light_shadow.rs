@@ -144,8 +144,10 @@ pub fn vogel_tap(k: u32, count: u32, rotation: f32) -> Vec2 {
     Vec2::new(c, s) * r
 }
 
-/// The fraction of the light's disc that `p` (normal `n`) sees past the casters: PCSS over the
-/// map, taps turned by `rotation`.
+/// The fraction of the light's disc that `p` sees past the casters: PCSS over the map, taps
+/// turned by `rotation`. `n` is the surface's own (geometric) normal, facing the viewer: the
+/// receiver plane and the offset off it follow the triangle, not its shading normal (on a
+/// coarse mesh the two differ by tens of degrees at an edge).
 pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
     let f = &map.frame;
     // Off the surface by a texel, so its own facets do not shadow it.
@@ -172,6 +174,10 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
     }
     if blockers == 0 {
         return 1.0;
+    }
+    // Blocked across the whole search region, which holds the filter's: the umbra.
+    if blockers == BLOCKER_TAPS {
+        return 0.0;
     }
     // The penumbra's radius from the mean blocker distance (similar triangles).
     let distance = sum / blockers as f32;
@@ -204,13 +210,14 @@ impl ShadowedLight {
     }
 }
 
-/// The light's irradiance at `p` with normal `n`: `L ∫_disc max(0, N·ω) dω` times the disc's
-/// visible fraction through `map`.
+/// The light's irradiance at `p` with shading normal `n`: `L ∫_disc max(0, N·ω) dω` times the
+/// disc's visible fraction through `map`, found on the plane of geometric normal `g`.
 pub fn light_irradiance(
     light: &DiscLight,
     map: Option<&ShadowMap>,
     p: Vec3,
     n: Vec3,
+    g: Vec3,
     rotation: f32,
 ) -> Vec3 {
     let e = light.irradiance(n);
@@ -218,7 +225,7 @@ pub fn light_irradiance(
         return Vec3::ZERO;
     }
     match map {
-        Some(map) => e * visibility(map, p, n, rotation),
+        Some(map) => e * visibility(map, p, g, rotation),
         None => e,
     }
 }

@@ -21,6 +21,10 @@ pub enum ViewMode {
     GroundTruth,
     /// Per-pixel |FIV − ground truth|, false colour scaled to the largest error.
     Difference,
+    /// The FIV path alone: the map without the lights split off it.
+    Residual,
+    /// The lights split off the map alone, with their shadows.
+    Lights,
 }
 
 impl ViewMode {
@@ -29,11 +33,22 @@ impl ViewMode {
             ViewMode::Fiv => "FIV",
             ViewMode::GroundTruth => "ground truth",
             ViewMode::Difference => "difference",
+            ViewMode::Residual => "FIV without the lights",
+            ViewMode::Lights => "lights only",
         }
     }
 
     pub fn needs_ground_truth(self) -> bool {
-        self != ViewMode::Fiv
+        matches!(self, ViewMode::GroundTruth | ViewMode::Difference)
+    }
+
+    /// What the FIV frame shows in this mode.
+    pub fn terms(self) -> crate::render::LightTerms {
+        match self {
+            ViewMode::Residual => crate::render::LightTerms::Residual,
+            ViewMode::Lights => crate::render::LightTerms::Lights,
+            _ => crate::render::LightTerms::All,
+        }
     }
 }
 
@@ -59,6 +74,16 @@ pub const KEYS: &[(char, Action, &str)] = &[
         'd',
         Action::Show(ViewMode::Difference),
         "show |FIV − ground truth|",
+    ),
+    (
+        'e',
+        Action::Show(ViewMode::Residual),
+        "show the FIV path alone (the map without its lights)",
+    ),
+    (
+        'o',
+        Action::Show(ViewMode::Lights),
+        "show only the lights split off the map",
     ),
     ('g', Action::ToneMap(Operator::Global), "global tone mapper"),
     ('l', Action::ToneMap(Operator::Local), "local tone mapper"),

@@ -372,6 +372,7 @@ impl Viewer<'_> {
             if let (Some(camera), Some(_)) = (self.camera(), &self.renderer) {
                 let start = Instant::now();
                 let renderer = self.renderer.as_mut().expect("checked above");
+                renderer.set_terms(self.mode.terms());
                 let (fiv, _) = renderer.render(&camera)?;
                 let fiv_done = Instant::now();
                 let key = self.frame_key(&camera);
@@ -442,7 +443,7 @@ impl Viewer<'_> {
     fn retone(&mut self) -> Result<()> {
         let params = self.tonemap_params();
         let image = match self.mode {
-            ViewMode::Fiv => self.fiv_frame.as_ref(),
+            ViewMode::Fiv | ViewMode::Residual | ViewMode::Lights => self.fiv_frame.as_ref(),
             ViewMode::GroundTruth => self.ground_truth.as_ref().map(|(_, g)| g),
             ViewMode::Difference => None,
         };

@@ -12,7 +12,7 @@ use crate::bake::FivGrid;
 use crate::env::{EnvLighting, Fiv};
 use crate::hdr::HdrImage;
 use crate::raycast::{RayScene, SurfaceHit};
-use crate::render::{Camera, RenderStats};
+use crate::render::{Camera, LightTerms, RenderStats};
 use crate::scene::FivDesc;
 use crate::shading::diffuse_radiance;
 use crate::shading::light_shadow::{light_irradiance, pixel_rotation, ShadowMap, ShadowedLight};
@@ -65,6 +65,8 @@ pub struct FivRenderer<'a> {
     /// Their shadow maps, ray-cast on first use and kept with the scene's assets (the GPU
     /// rasterizes its own).
     pub light_maps: Arc<OnceLock<Vec<Option<ShadowMap>>>>,
+    /// What the frame shows: everything, or one side of the split.
+    pub terms: LightTerms,
 }
 
 impl FivRenderer<'_> {
@@ -125,9 +127,9 @@ impl FivRenderer<'_> {
         })
     }
 
-    /// The extracted lights' shadowed irradiance at `p` (unit normal `n`), for pixel `pixel`
-    /// (which turns the filter's taps).
-    pub fn light_irradiance(&self, p: Vec3, n: Vec3, pixel: [u32; 2]) -> Vec3 {
+    /// The extracted lights' shadowed irradiance at `p` (shading normal `n`, geometric normal
+    /// `g`, both facing the viewer), for pixel `pixel` (which turns the filter's taps).
+    pub fn light_irradiance(&self, p: Vec3, n: Vec3, g: Vec3, pixel: [u32; 2]) -> Vec3 {
         if self.lights.is_empty() {
             return Vec3::ZERO;
         }
@@ -135,7 +137,7 @@ impl FivRenderer<'_> {
         self.lights
             .iter()
             .zip(self.shadow_maps())
-            .map(|(l, map)| light_irradiance(&l.light, map.as_ref(), p, n, rotation))
+            .map(|(l, map)| light_irradiance(&l.light, map.as_ref(), p, n, g, rotation))
             .sum()
     }
 
@@ -152,13 +154,22 @@ impl FivRenderer<'_> {
             return self.env.background(dir);
         };
         let inst = &self.geometry.instances[hit.instance];
-        match hit.facing_normal(dir, inst.two_sided) {
-            Some(n) => diffuse_radiance(
-                surface_albedo(inst, &hit, origin, neighbours),
-                self.irradiance(&hit, n) + self.light_irradiance(hit.position, n, pixel),
-            ),
-            None => Vec3::ZERO,
-        }
+        let Some(n) = hit.facing_normal(dir, inst.two_sided) else {
+            return Vec3::ZERO;
+        };
+        // The triangle's own normal on the viewer's side (the G-buffer's, on the GPU).
+        let g = if hit.geometric_normal.dot(dir) > 0.0 {
+            -hit.geometric_normal
+        } else {
+            hit.geometric_normal
+        };
+        let lights = || self.light_irradiance(hit.position, n, g, pixel);
+        let irradiance = match self.terms {
+            LightTerms::All => self.irradiance(&hit, n) + lights(),
+            LightTerms::Residual => self.irradiance(&hit, n),
+            LightTerms::Lights => lights(),
+        };
+        diffuse_radiance(surface_albedo(inst, &hit, origin, neighbours), irradiance)
     }
 
     /// Renders the frame, one sample at each pixel centre.

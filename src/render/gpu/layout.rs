@@ -54,7 +54,8 @@ pub struct FrameUniforms {
     pub env_intensity: f32,
     pub near: f32,
     pub light_count: u32,
-    pub _pad: u32,
+    /// [`crate::render::LightTerms::code`].
+    pub terms: u32,
 }
 
 #[repr(C)]
@@ -527,6 +528,7 @@ pub fn scene_uniforms(r: &FivRenderer<'_>, occluder_count: u32) -> FrameUniforms
         env_intensity: r.env.placement.intensity,
         near: near_plane(r.geometry.extent),
         light_count: r.lights.len() as u32,
+        terms: r.terms.code(),
         ..FrameUniforms::zeroed()
     }
 }
@@ -566,7 +568,7 @@ mod tests {
         use std::mem::size_of;
         let frame = crate::host_fields!(FrameUniforms: origin, width, forward, height, right,
             tan_half_x, up, tan_half_y, world_to_map, fiv_total, irradiance_n, occluder_count,
-            partial_mode, overlap_mode, env_intensity, near, light_count);
+            partial_mode, overlap_mode, env_intensity, near, light_count, terms);
         let light = crate::host_fields!(LightRecord: direction, sin2, radiance, has_map, to_light,
             texel, u, near, v, range, origin, tan_radius, bias, size);
         let instance = crate::host_fields!(InstanceRecord: model, normal_matrix, rotation, albedo,

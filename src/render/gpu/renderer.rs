@@ -217,6 +217,11 @@ impl<'c> GpuFivRenderer<'c> {
         Ok(texels)
     }
 
+    /// Shows all of the frame's irradiance, or one side of the light split, from the next frame.
+    pub fn set_terms(&mut self, terms: crate::render::LightTerms) {
+        self.uniforms.terms = terms.code();
+    }
+
     /// Renders one frame and reads it back.
     pub fn render(&mut self, camera: &Camera) -> Result<(HdrImage, RenderStats), GpuError> {
         let start = Instant::now();
