@@ -336,8 +336,7 @@ impl PreparedScene {
         let n = self.env.layout.n;
         match self.env.lights.iter().map(|l| l.radius).reduce(f32::min) {
             Some(r) => {
-                let wanted =
-                    (2.0 / r.max(1e-6)).ceil().min(MAX_GROUND_TRUTH_CUBE as f32) as usize;
+                let wanted = (2.0 / r.max(1e-6)).ceil().min(MAX_GROUND_TRUTH_CUBE as f32) as usize;
                 n.max(wanted.next_multiple_of(16).min(MAX_GROUND_TRUTH_CUBE))
             }
             None => n,

@@ -116,8 +116,8 @@ fn a_spheres_sun_shadow_lands_where_geometry_says_with_its_penumbra() {
          (geometry {width_t:.4}); visibility error max {worst:.3} mean {:.4}",
         sum / xs.len() as f32
     );
-    // Measured: edge 0.4993 against 0.4992, penumbra 0.0851 against 0.0730 (PCSS's mean
-    // blocker distance widens it), visibility off by 0.066 at most, 0.0042 on average.
+    // Measured: edge 0.4993 against 0.4991, penumbra 0.0847 against 0.0767 (PCSS's mean
+    // blocker distance widens it), visibility off by 0.050 at most, 0.0029 on average.
     assert!((mid_g - mid_t).abs() < 0.01, "edge {mid_g} vs {mid_t}");
     assert!(
         (width_g / width_t - 1.0).abs() < 0.3,
@@ -149,7 +149,7 @@ fn split_lighting_matches_the_whole_maps_ground_truth() {
         "zenith sun: NRMSE with the light split off {:.4}, without {:.4}",
         errors[0], errors[1]
     );
-    // Measured: 0.0046 split, 0.0297 without.
+    // Measured: 0.0067 split, 0.0234 without.
     assert!(errors[0] < 0.01, "split {}", errors[0]);
     assert!(errors[0] * 3.0 < errors[1], "{errors:?}");
 }

@@ -113,9 +113,39 @@ impl ShadowFrame {
 pub struct ShadowMap {
     pub frame: ShadowFrame,
     pub depth: Vec<f32>,
+    /// Nearest and farthest depth over blocks of `2^(k+1)` texels a side, `k = 0, 1, ...`: a
+    /// filter region wholly lit (or wholly blocked) is found from four of them instead of its
+    /// taps — the same answer, sooner (the CPU twin's fast path; the GPU takes every tap).
+    levels: Vec<(usize, Vec<f32>, Vec<f32>)>,
 }
 
 impl ShadowMap {
+    /// A map of `frame.size²` depths, row-major, with its min/max pyramid.
+    pub fn new(frame: ShadowFrame, depth: Vec<f32>) -> ShadowMap {
+        let mut levels: Vec<(usize, Vec<f32>, Vec<f32>)> = Vec::new();
+        let mut size = frame.size as usize;
+        let (mut lo, mut hi) = (depth.clone(), depth.clone());
+        while size > 1 {
+            let half = size.div_ceil(2);
+            let mut nlo = vec![EMPTY_DEPTH; half * half];
+            let mut nhi = vec![0.0f32; half * half];
+            for j in 0..size {
+                for i in 0..size {
+                    let k = (j / 2) * half + i / 2;
+                    nlo[k] = nlo[k].min(lo[j * size + i]);
+                    nhi[k] = nhi[k].max(hi[j * size + i]);
+                }
+            }
+            levels.push((half, nlo.clone(), nhi.clone()));
+            (lo, hi, size) = (nlo, nhi, half);
+        }
+        ShadowMap {
+            frame,
+            depth,
+            levels,
+        }
+    }
+
     fn at(&self, i: i32, j: i32) -> f32 {
         let n = self.frame.size as i32;
         if i < 0 || j < 0 || i >= n || j >= n {
@@ -123,6 +153,29 @@ impl ShadowMap {
         } else {
             self.depth[(j * n + i) as usize]
         }
+    }
+
+    /// Nearest and farthest stored depth over the texels `[lo, hi]` (inclusive, texel
+    /// indices), texels outside the map counting as empty.
+    fn range(&self, lo: Vec2, hi: Vec2) -> (f32, f32) {
+        let n = self.frame.size as f32;
+        let outside = lo.x < 0.0 || lo.y < 0.0 || hi.x >= n || hi.y >= n;
+        let span = (hi - lo).max_element().max(1.0);
+        // The level whose blocks are at least the span: the region touches 2×2 of them.
+        let k = (span.log2().ceil() as usize)
+            .saturating_sub(1)
+            .min(self.levels.len() - 1);
+        let (size, mins, maxs) = &self.levels[k];
+        let block = (1u64 << (k + 1)) as f32;
+        let clamp = |v: f32| ((v.max(0.0) / block) as usize).min(size - 1);
+        let (mut near, mut far) = (EMPTY_DEPTH, if outside { EMPTY_DEPTH } else { 0.0 });
+        for j in clamp(lo.y)..=clamp(hi.y) {
+            for i in clamp(lo.x)..=clamp(hi.x) {
+                near = near.min(mins[j * size + i]);
+                far = far.max(maxs[j * size + i]);
+            }
+        }
+        (near, far)
     }
 }
 
@@ -164,6 +217,24 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
     // Blockers: anything nearer the light within the cone the disc subtends, out to the near
     // plane.
     let search = (depth * f.tan_radius / f.texel).clamp(1.0, MAX_KERNEL_TEXELS);
+    // Every tap's texel lies within `search + 1` texels of the centre on each axis, and its
+    // receiver depth within the plane's rise over that: when even the nearest stored depth
+    // there is behind the farthest receiver depth no tap finds a blocker (lit); when even the
+    // farthest is in front of the nearest, every tap does (umbra). The taps would say the same.
+    if map.levels.len() > 1 {
+        let reach = search + 1.0;
+        let rise = (slope.x.abs() + slope.y.abs()) * reach * f.texel;
+        let (near, far) = map.range(
+            (centre - Vec2::splat(reach)).floor(),
+            (centre + Vec2::splat(reach)).floor(),
+        );
+        if near >= depth + rise - f.bias {
+            return 1.0;
+        }
+        if far < depth - rise - f.bias {
+            return 0.0;
+        }
+    }
     let (mut blockers, mut sum) = (0u32, 0.0f32);
     for k in 0..BLOCKER_TAPS {
         let (receiver, stored) = tap(vogel_tap(k, BLOCKER_TAPS, rotation) * search);
@@ -227,5 +298,68 @@ pub fn light_irradiance(
     match map {
         Some(map) => e * visibility(map, p, g, rotation),
         None => e,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pyramid's early answers are the taps' answers: a random height field of casters,
+    /// receivers everywhere, fast path on and off.
+    #[test]
+    fn the_fast_path_agrees_with_every_tap() {
+        let light = DiscLight {
+            direction: Vec3::new(0.2, 1.0, 0.1).normalize(),
+            radius: 2f32.to_radians(),
+            radiance: Vec3::ONE,
+        };
+        let frame =
+            ShadowFrame::fit(&light, &[(Vec3::splat(-1.0), Vec3::splat(1.0))], 256).unwrap();
+        let mut state = 12345u32;
+        let mut next = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        };
+        // Blobs of casters at a few depths, empty elsewhere.
+        let depth: Vec<f32> = (0..256 * 256)
+            .map(|k| {
+                let (i, j) = ((k % 256) as f32, (k / 256) as f32);
+                let blob = ((i / 40.0).sin() * (j / 30.0).cos()) > 0.4;
+                if blob {
+                    0.3 + 0.2 * (i / 90.0).cos()
+                } else {
+                    EMPTY_DEPTH
+                }
+            })
+            .collect();
+        let fast = ShadowMap::new(frame, depth.clone());
+        let slow = ShadowMap {
+            frame,
+            depth,
+            levels: Vec::new(),
+        };
+        let mut differ = 0;
+        let mut decided = 0;
+        for _ in 0..4000 {
+            let p = Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0);
+            let n = Vec3::new(next() - 0.5, 1.0, next() - 0.5).normalize();
+            let rotation = next() * std::f32::consts::TAU;
+            let (a, b) = (
+                visibility(&fast, p, n, rotation),
+                visibility(&slow, p, n, rotation),
+            );
+            if a != b {
+                differ += 1;
+            }
+            if a == 0.0 || a == 1.0 {
+                decided += 1;
+            }
+        }
+        assert_eq!(
+            differ, 0,
+            "fast and full paths differ on {differ} of 4000 points"
+        );
+        assert!(decided > 1000, "only {decided} points lit or in umbra");
     }
 }

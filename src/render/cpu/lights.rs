@@ -19,8 +19,5 @@ pub fn shadow_map(geometry: &RayScene, frame: &ShadowFrame) -> ShadowMap {
             }
         }
     });
-    ShadowMap {
-        frame: *frame,
-        depth,
-    }
+    ShadowMap::new(*frame, depth)
 }
