@@ -5,7 +5,9 @@
 //! (CPU twin; GPU when an adapter exists).
 //!
 //! `cargo bench --bench lights` (160×120, about 6 minutes on 2 cores), or
-//! `-- --size 96x72 --gt-cube 64 --scenes sun,point_light`.
+//! `-- --size 96x72 --gt-cube 64 --scenes sun,point_light`; `-- --maps DIR` adds the bunny
+//! cell of the accuracy matrix under every lat-long map in DIR (the criterion's choices over a
+//! set of maps, each with the error with and without extraction).
 
 mod common;
 use common::arg;
@@ -42,7 +44,13 @@ fn write_sun_map(path: &Path) {
 }
 
 /// `(name, scene path, scene text)` of every scene the bench measures.
-fn scenes(root: &Path, dir: &Path, w: u32, h: u32) -> Vec<(String, PathBuf, String)> {
+fn scenes(
+    root: &Path,
+    dir: &Path,
+    maps: Option<&Path>,
+    w: u32,
+    h: u32,
+) -> Vec<(String, PathBuf, String)> {
     let mut out = Vec::new();
     for (name, rel) in [
         ("sun", "scenes/stability/sun.ron"),
@@ -83,6 +91,33 @@ fn scenes(root: &Path, dir: &Path, w: u32, h: u32) -> Vec<(String, PathBuf, Stri
         &sun_map.display().to_string(),
     );
     out.push(("table × 2° sun".into(), dir.join("table-sun.ron"), text));
+    let kerner = root
+        .join("scenes/envmaps/KernerEnvLatLong.exr")
+        .display()
+        .to_string();
+    let mut files: Vec<PathBuf> = maps
+        .and_then(|d| std::fs::read_dir(d).ok())
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
+            matches!(ext, "hdr" | "exr") && fiv::import::read_envmap(p).is_ok()
+        })
+        .collect();
+    files.sort();
+    for file in files {
+        let file = std::path::absolute(&file).unwrap_or(file);
+        let name = file
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        let text = cell("bunny", "kerner").replace(&kerner, &file.display().to_string());
+        out.push((
+            format!("bunny × {name}"),
+            dir.join(format!("bunny-{name}.ron")),
+            text,
+        ));
+    }
     out
 }
 
@@ -104,21 +139,24 @@ fn main() {
         .split_once('x')
         .and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?)))
         .expect("--size WxH");
-    let gt_cube: usize = arg(&args, "--gt-cube", 128);
+    // 0: the larger of 128 and the cube the scene's lights ask for (PreparedScene::ground_truth_cube).
+    let gt_cube: usize = arg(&args, "--gt-cube", 0);
     let only: String = arg(&args, "--scenes", String::new());
+    let maps: String = arg(&args, "--maps", String::new());
+    let maps = (!maps.is_empty()).then(|| PathBuf::from(maps));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let assets = AssetCache::open(&root.join("target/bench-cache")).expect("cache");
     let dir = tempfile::tempdir().expect("temp dir");
     let device = fiv::gpu::GpuContext::new().ok();
     println!(
-        "lights bench at {w}x{h}: ground truth 1 sample a pixel on a 6x{gt_cube}x{gt_cube} cube; \
+        "lights bench at {w}x{h}: ground truth 1 sample a pixel on a 6xNxN cube (N in the table); \
          FIV 64x33x30; GPU: {}",
         device.as_ref().map_or("none".to_string(), |c| c.describe())
     );
     println!();
-    println!("| scene | extracted | NRMSE (None → Auto) | geometry NRMSE | FLIP > 0.1 (GT exposure) | CPU frame ms | GPU frame ms |");
-    println!("|---|---|---|---|---|---|---|");
-    for (name, path, text) in scenes(root, dir.path(), w, h) {
+    println!("| scene | extracted (radius) | GT cube N | NRMSE (None → Auto) | geometry NRMSE | FLIP > 0.1 (GT exposure) | CPU frame ms | GPU frame ms |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for (name, path, text) in scenes(root, dir.path(), maps.as_deref(), w, h) {
         if !only.is_empty() && !only.split(',').any(|s| s == name) {
             continue;
         }
@@ -130,7 +168,8 @@ fn main() {
         let mut rows = Vec::new();
         let mut extracted = String::new();
         let mut reference = None;
-        for t in [&off_text, &text] {
+        let mut cube_used = 0;
+        for t in [&text, &off_text] {
             let p = load(&path, t, &assets);
             let camera = p
                 .camera(SizeOverride {
@@ -139,8 +178,13 @@ fn main() {
                 })
                 .expect("camera");
             let gt = reference.get_or_insert_with(|| {
+                let cube = match gt_cube {
+                    0 => p.ground_truth_cube().max(128),
+                    n => n,
+                };
+                cube_used = cube;
                 let options = GroundTruthOptions {
-                    cube_size: Some(gt_cube),
+                    cube_size: Some(cube),
                     ..GroundTruthOptions::default()
                 };
                 p.render_ground_truth(&camera, options, &|_| {}).0
@@ -170,10 +214,10 @@ fn main() {
             }
             rows.push((a, cpu_ms, gpu_ms));
         }
-        let (off, on) = (&rows[0], &rows[1]);
+        let (on, off) = (&rows[0], &rows[1]);
         let gpu = |g: Option<f64>| g.map_or("–".to_string(), |v| format!("{v:.1}"));
         println!(
-            "| {name} | {} | {:.4} → {:.4} | {:.4} → {:.4} | {:.1} % → {:.1} % | {:.1} → {:.1} | {} → {} |",
+            "| {name} | {} | {cube_used} | {:.4} → {:.4} | {:.4} → {:.4} | {:.1} % → {:.1} % | {:.1} → {:.1} | {} → {} |",
             if extracted.is_empty() { "nothing" } else { &extracted },
             off.0.nrmse,
             on.0.nrmse,

@@ -98,7 +98,8 @@ pub(crate) enum Command {
     /// references or the shaders; a bad edit is reported and the last good frame kept.
     ///
     /// In the window: drag to orbit, scroll to zoom; keys f (FIV), t (ground truth),
-    /// d (|FIV - ground truth|), g/l/s (global/local/selective tone mapper), r (reset camera),
+    /// d (|FIV - ground truth|), e/o (the FIV path alone / the lights alone), g/l/s
+    /// (global/local/selective tone mapper), r (reset camera),
     /// q or Escape (quit). The title bar shows the frame time and any error.
     Watch {
         /// A scene file (RON).
