@@ -117,19 +117,20 @@ fn error(l: &Loaded, name: &str, change: impl Fn(&mut FivDesc)) -> f64 {
 
 #[test]
 fn point_light() {
-    // One lit texel: binary visibility interpolated over grid corners gives a blurred shadow
-    // edge. Measured 0.042 (thesis, bunny at 256x129x30: 0.1).
+    // One lit texel, split off the map as a disc light the size of its texel and shadowed by its
+    // shadow map: 0.0068 against a ground truth on a 6×128² cube. The FIV path alone blurred
+    // the shadow edge over a grid cell: 0.042 (thesis, bunny at 256x129x30: 0.1).
     let l = load("point_light");
     let e = error(&l, "point_light", |_| {});
-    assert!(e < 0.055, "NRMSE {e}");
+    assert!(e < 0.01, "NRMSE {e}");
 }
 
 #[test]
 fn sun_like_map() {
-    // Measured 0.030.
+    // The 1.5° sun split off as a light: measured 0.0038 (the FIV path alone: 0.030).
     let l = load("sun");
     let e = error(&l, "sun", |_| {});
-    assert!(e < 0.04, "NRMSE {e}");
+    assert!(e < 0.006, "NRMSE {e}");
 }
 
 #[test]
@@ -263,12 +264,12 @@ fn open_mesh() {
 #[test]
 fn occluder_rotated_against_the_map() {
     // The FIV path alone: the grid baked unrotated turns with the box, so the sun shadow turns
-    // with it (§1.7's documented approximation). Measured 0.149.
+    // with it (§1.7's documented approximation). Measured 0.154.
     let l = load_with("rotated", fiv_only);
     let e = error(&l, "rotated", |_| {});
     assert!(e < 0.18, "NRMSE {e}");
     // `rotation: Exact` bakes the grid under the sky as the turned box sees it: the shadow
-    // lands where it should. Measured 0.041, the sun map's own level (`sun`: 0.030).
+    // lands where it should. Measured 0.032, the sun map's own level (`sun` alone: 0.030).
     let exact = load_with("rotated", |d| {
         fiv_only(d);
         d.fiv.rotation = RotationMode::Exact;
@@ -276,10 +277,11 @@ fn occluder_rotated_against_the_map() {
     let e_exact = error(&exact, "rotated", |_| {});
     assert!(e_exact < 0.05, "Exact: NRMSE {e_exact}");
     assert!(e_exact < e / 3.0, "Exact {e_exact} vs Approximate {e}");
-    // With the sun split off (the default) its shadow is the light's, exact in either mode.
+    // With the sun split off (the default) its shadow is the light's, right in either mode:
+    // measured 0.0040.
     let split = load("rotated");
     let e_split = error(&split, "rotated", |_| {});
-    assert!(e_split < 0.012, "lights: NRMSE {e_split}");
+    assert!(e_split < 0.006, "lights: NRMSE {e_split}");
 }
 
 #[test]
