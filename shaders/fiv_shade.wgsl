@@ -226,7 +226,7 @@ fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32) -> 
     let centre = (vec2f(dot(l.u, q), dot(l.v, q)) - l.origin) / l.texel;
     let depth = l.near - dot(l.to_light, q);
     let nl = dot(n, l.to_light);
-    var slope = vec2f(dot(n, l.u), dot(n, l.v)) / max(abs(nl), 1.0 / MAX_SLOPE);
+    var slope = vec2f(dot(n, l.u), dot(n, l.v)) / (max(abs(nl), 1.0 / MAX_SLOPE) * select(-1.0, 1.0, nl >= 0.0));
     let slope_len = length(slope);
     if slope_len > MAX_SLOPE {
         slope *= MAX_SLOPE / slope_len;
@@ -243,9 +243,6 @@ fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32) -> 
     }
     if blockers == 0u {
         return 1.0;
-    }
-    if blockers == BLOCKER_TAPS {
-        return 0.0;
     }
     let distance = sum / f32(blockers);
     let radius = clamp(distance * l.tan_radius / l.texel, 0.5, MAX_KERNEL_TEXELS);
@@ -268,7 +265,13 @@ fn lights_irradiance(p: vec3f, n: vec3f, geometric: vec3f, pixel: vec2u) -> vec3
     let rotation = pixel_rotation(pixel.x, pixel.y);
     for (var k = 0u; k < frame.light_count; k++) {
         let l = lights[k];
-        let e = l.radiance * clamped_cap_integral(dot(n, l.direction), l.sin2);
+        // shading::light_shadow::above_plane: the part of the disc above the triangle's plane.
+        let sin_radius = sqrt(l.sin2);
+        var above = select(0.0, 1.0, dot(geometric, l.direction) > 0.0);
+        if sin_radius > 0.0 {
+            above = clamp((dot(geometric, l.direction) + sin_radius) / (2.0 * sin_radius), 0.0, 1.0);
+        }
+        let e = l.radiance * clamped_cap_integral(dot(n, l.direction), l.sin2) * above;
         if max(e.x, max(e.y, e.z)) <= 0.0 {
             continue;
         }

@@ -206,7 +206,9 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
     // Off the surface by a texel, so its own facets do not shadow it.
     let (centre, depth) = f.project(p + n * f.texel);
     let nl = n.dot(f.to_light);
-    let slope = Vec2::new(n.dot(f.u), n.dot(f.v)) / nl.abs().max(1.0 / MAX_SLOPE);
+    // Depth along the plane rises by `(n·u, n·v) / (n·l)` per unit across the map: signed, so a
+    // face turned away from the light (its shading normal may still see it) slopes the right way.
+    let slope = Vec2::new(n.dot(f.u), n.dot(f.v)) / (nl.abs().max(1.0 / MAX_SLOPE).copysign(nl));
     let slope = slope.clamp_length_max(MAX_SLOPE);
     // Receiver depth at the centre of the texel a tap lands in, and that texel's stored depth.
     let tap = |offset: Vec2| -> (f32, f32) {
@@ -245,10 +247,6 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
     }
     if blockers == 0 {
         return 1.0;
-    }
-    // Blocked across the whole search region, which holds the filter's: the umbra.
-    if blockers == BLOCKER_TAPS {
-        return 0.0;
     }
     // The penumbra's radius from the mean blocker distance (similar triangles).
     let distance = sum / blockers as f32;
@@ -291,7 +289,7 @@ pub fn light_irradiance(
     g: Vec3,
     rotation: f32,
 ) -> Vec3 {
-    let e = light.irradiance(n);
+    let e = light.irradiance(n) * above_plane(g.dot(light.direction), light.radius.sin());
     if e.max_element() <= 0.0 {
         return Vec3::ZERO;
     }
@@ -299,6 +297,17 @@ pub fn light_irradiance(
         Some(map) => e * visibility(map, p, g, rotation),
         None => e,
     }
+}
+
+/// The share of a disc of angular radius `asin(sin_radius)` above a surface's own plane, its
+/// centre at `cos = c` to the plane's normal (linear across the disc's width). A smooth shading
+/// normal can face a light that the triangle itself faces away from; the rays to the part of
+/// the disc below the triangle's plane enter the mesh (what the ground truth finds).
+pub fn above_plane(c: f32, sin_radius: f32) -> f32 {
+    if sin_radius <= 0.0 {
+        return if c > 0.0 { 1.0 } else { 0.0 };
+    }
+    ((c + sin_radius) / (2.0 * sin_radius)).clamp(0.0, 1.0)
 }
 
 #[cfg(test)]
