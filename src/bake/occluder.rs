@@ -152,18 +152,36 @@ impl Occluder {
         back * 2 > directions.len()
     }
 
-    /// `FIV_occ` at `x` and the rays it took: rays `x + t·d`, `t > eps`, traced as one bundle.
-    /// `first` are triangles likely to block (such as a vertex's own ring), tried before the BVH;
-    /// a hit is a hit, so the result is the same.
-    pub fn fiv_at(&self, x: Vec3, lit: &LitTexels, eps: f32, first: &[Triangle]) -> (Fiv, u64) {
-        let (fiv, _, rays) = self.blocked_at(x, lit, eps, first);
+    /// The self-shadow FIV of a surface point `x` with normal `n`, and the rays it took: every
+    /// direction below the horizon of `n` counts as blocked (the surface's own half-space, what
+    /// the clamped cosine of the ground truth drops), the others are traced as in
+    /// [`Occluder::blocked_at`]. So `(FIV_tot − FIV_self)·n` is the irradiance at `x` exactly,
+    /// also where the mesh is open or thin and lower directions escape (counting only hits
+    /// there leaves their light in as negative terms, which clamp fins and rims to black).
+    /// `first` are triangles likely to block (such as a vertex's own ring), tried before the
+    /// BVH; a hit is a hit, so the result is the same.
+    pub fn surface_fiv_at(
+        &self,
+        x: Vec3,
+        n: Vec3,
+        lit: &LitTexels,
+        eps: f32,
+        first: &[Triangle],
+    ) -> (Fiv, u64) {
+        let (fiv, _, rays) = self.blocked_with(x, Some(n), lit, eps, first);
         (fiv, rays)
     }
 
-    /// [`Occluder::fiv_at`] with the blocked radiance `Σ L Δω` (RGB) beside the FIV.
-    pub fn blocked_at(
+    /// `FIV_occ` at `x`, the blocked radiance `Σ L Δω` (RGB) and the rays it took: rays
+    /// `x + t·d`, `t > eps`, traced as one bundle.
+    pub fn blocked_at(&self, x: Vec3, lit: &LitTexels, eps: f32) -> (Fiv, Vec3, u64) {
+        self.blocked_with(x, None, lit, eps, &[])
+    }
+
+    fn blocked_with(
         &self,
         x: Vec3,
+        horizon: Option<Vec3>,
         lit: &LitTexels,
         eps: f32,
         first: &[Triangle],
@@ -182,17 +200,28 @@ impl Occluder {
                 Some((axis, cos_alpha)) => dirs.in_cone(axis, cos_alpha, candidates),
                 None => candidates.extend(0..dirs.len() as u32),
             }
-            let hit = self.tracer.trace(x, eps, dirs, candidates, first, scratch);
             let mut acc = [DVec3::ZERO; 3];
             let mut mass = DVec3::ZERO;
+            let mut add = |k: usize| {
+                let (d, w) = (dirs.get(k).as_dvec3(), lit.weights[k]);
+                acc[0] += d * w.x as f64;
+                acc[1] += d * w.y as f64;
+                acc[2] += d * w.z as f64;
+                mass += w.as_dvec3();
+            };
+            if let Some(n) = horizon {
+                candidates.retain(|&k| {
+                    let above = dirs.get(k as usize).dot(n) > 0.0;
+                    if !above {
+                        add(k as usize);
+                    }
+                    above
+                });
+            }
+            let hit = self.tracer.trace(x, eps, dirs, candidates, first, scratch);
             for &k in candidates.iter() {
-                let k = k as usize;
-                if hit[k] != 0 {
-                    let (d, w) = (dirs.get(k).as_dvec3(), lit.weights[k]);
-                    acc[0] += d * w.x as f64;
-                    acc[1] += d * w.y as f64;
-                    acc[2] += d * w.z as f64;
-                    mass += w.as_dvec3();
+                if hit[k as usize] != 0 {
+                    add(k as usize);
                 }
             }
             let fiv = Fiv(acc.map(|a| a.as_vec3()));
@@ -236,7 +265,7 @@ pub fn bake_occluder_grid(
                 inside.fetch_add(1, Ordering::Relaxed);
                 (Fiv::default(), Vec3::ZERO, false)
             } else {
-                let (fiv, mass, n) = occluder.blocked_at(x, &lit, eps, &[]);
+                let (fiv, mass, n) = occluder.blocked_at(x, &lit, eps);
                 rays.fetch_add(n, Ordering::Relaxed);
                 (fiv, mass, true)
             }

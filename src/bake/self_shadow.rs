@@ -1,6 +1,7 @@
 //! Per-vertex self-shadow FIVs (algorithms.md §1.10): for each vertex,
-//! `FIV_self = Σ_t hit(x_v + ε N_v, ω_t) · L_t ω_t Δω_t` over every texel (lower hemisphere
-//! included), against the object itself. At run time `I = (FIV_tot − FIV_self)·N`.
+//! `FIV_self = Σ_t blocked_t · L_t ω_t Δω_t` over every texel, where a texel is blocked when it
+//! lies below the vertex's horizon or the ray `x_v + ε N_v + t ω_t` hits the object itself.
+//! At run time `I = (FIV_tot − FIV_self)·N`, exact at the vertex for open and thin meshes too.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -64,9 +65,9 @@ pub fn bake_self_shadow(
                     }
                 })
                 .collect();
-            // A surface point is inside the bounding sphere, so every direction is cast (the
-            // lower hemisphere is blocked by the object itself).
-            let (fiv, count) = occluder.fiv_at(x + n * eps, &lit, eps, &near);
+            // A surface point is inside the bounding sphere: every direction above its horizon
+            // is cast, every one below counts as blocked.
+            let (fiv, count) = occluder.surface_fiv_at(x + n * eps, n, &lit, eps, &near);
             rays.fetch_add(count, Ordering::Relaxed);
             fiv
         },
