@@ -5,7 +5,8 @@
 mod common;
 
 use common::*;
-use fiv::pipeline::{prepare, SizeOverride};
+use fiv::assets::AssetCache;
+use fiv::pipeline::{prepare, PreparedScene, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
 use fiv::render::gpu::GpuFivRenderer;
 use fiv::study::accuracy::{
@@ -13,9 +14,14 @@ use fiv::study::accuracy::{
 };
 use glam::Vec3;
 
-/// One matrix cell at 64×48 (CPU twin against the ground truth).
-fn cell(mesh: &str, map: &str) -> FrameAccuracy {
-    let root = repo();
+/// The matrix cell `mesh` × `map` as a scene of `width`×`height` pixels, prepared; its scene
+/// and cache folders live as long as the last value returned.
+fn prepared_cell(
+    mesh: &str,
+    map: &str,
+    width: u32,
+    height: u32,
+) -> (PreparedScene, AssetCache, [tempfile::TempDir; 2]) {
     let mesh = MATRIX_MESHES.iter().find(|m| m.name == mesh).unwrap();
     let map = MATRIX_MAPS.iter().find(|m| m.name == map).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -23,36 +29,46 @@ fn cell(mesh: &str, map: &str) -> FrameAccuracy {
     let path = write(
         dir.path(),
         "cell.ron",
-        &matrix_scene(&root, mesh, map, "\"64x33x30\"", 64, 48),
+        &matrix_scene(&repo(), mesh, map, "\"64x33x30\"", width, height),
     );
     let (p, assets) = prepared(&path, cache.path());
+    (p, assets, [dir, cache])
+}
+
+/// One matrix cell at 64×48 (CPU twin against the ground truth).
+fn cell(mesh: &str, map: &str) -> FrameAccuracy {
+    let (p, assets, _dirs) = prepared_cell(mesh, map, 64, 48);
     let camera = p.camera(SizeOverride::default()).unwrap();
     let (gt, _) = p.render_ground_truth(&camera, GroundTruthOptions::default(), &|_| {});
     let fa = p.fiv_assets(&assets, &()).unwrap();
     let (img, _) = p.fiv_renderer(&fa).render(&camera, &|_| {});
     let regions = classify(&p.geometry, &camera);
     let a = measure(&gt, &img, &regions, &p.scene.desc.tonemap).unwrap();
-    eprintln!("{} × {}: {a:?}", mesh.name, map.name);
+    eprintln!("{mesh} × {map}: {a:?}");
     a
 }
 
 #[test]
 fn matrix_cells_hold_their_bounds() {
     // Bounds: about 1.3× what these cells measure at 64×48 (docs/accuracy.md has the matrix).
-    // The coarse table under an overcast sky was 0.091 before self-shadowed meshes were refined.
+    // The coarse table under an overcast sky was 0.091 before self-shadowed meshes were refined,
+    // 0.034 before self-shadow FIVs counted the light below their faces' horizon as blocked and
+    // OBJ normals kept their creases; it measures 0.0083.
     let table = cell("table", "overcast");
-    assert!(table.geometry_nrmse <= 0.045, "{}", table.geometry_nrmse);
+    assert!(table.geometry_nrmse <= 0.011, "{}", table.geometry_nrmse);
     // The assembly's open, two-sided parts: 15 % of its pixels clamped to black before backs
-    // got their own self-shadow FIVs.
+    // got their own self-shadow FIVs, 4 % before the light escaping below a fin's or a rim's
+    // edge stopped counting as a negative term; now none (0.0206).
     let assembly = cell("assembly", "overcast");
-    assert!(assembly.zero_clamped <= 0.06, "{}", assembly.zero_clamped);
+    assert!(assembly.zero_clamped <= 0.001, "{}", assembly.zero_clamped);
     assert!(
-        assembly.geometry_nrmse <= 0.085,
+        assembly.geometry_nrmse <= 0.027,
         "{}",
         assembly.geometry_nrmse
     );
+    // The bunny under the Kerner map, its sun split off as a disc light: 0.0048.
     let bunny = cell("bunny", "kerner");
-    assert!(bunny.geometry_nrmse <= 0.02, "{}", bunny.geometry_nrmse);
+    assert!(bunny.geometry_nrmse <= 0.0065, "{}", bunny.geometry_nrmse);
     assert_eq!(bunny.zero_clamped, 0.0);
     // Where the error sits adds up.
     for a in [&table, &assembly, &bunny] {
@@ -153,6 +169,90 @@ fn an_open_two_sided_surface_seen_from_behind_is_lit() {
         assert!(
             (v - Vec3::splat(0.5)).abs().max_element() < 0.01,
             "{path}: {v}"
+        );
+    }
+}
+
+/// Every vertex's self-shadow irradiance `(FIV_tot − FIV_self)·N` is the ground truth's at the
+/// point it was baked for, on meshes with rims, thin legs, box edges and open one-sided fins.
+/// Before the bake counted the directions below a vertex's horizon as blocked, the light that
+/// escapes below a rim or a fin's edge stayed in as a negative term (the assembly clamped 4 % of
+/// its pixels to black); before vertices were split at creases, a plate's rim vertex, shared
+/// with its top, baked neither face's half-space.
+#[test]
+fn self_shadow_fivs_match_the_ground_truth_at_their_vertices() {
+    use fiv::bake::self_shadow::bake_point;
+    use fiv::render::cpu::GroundTruth;
+    use obvhs::triangle::Triangle;
+    // (mesh, bound on the worst vertex, on the mean, share of vertices off by more than 5 %), of
+    // E(up). The assembly's fins stand on the housing's top and the block on the base plate: a
+    // vertex on such a foot line lies in the other part's plane, where its rays slip past it
+    // while the faces on either side are half shaded (the ground truth's offset picks a side).
+    let bounds = [
+        ("table", 0.005, 2e-4, 0.0),
+        ("plate", 0.005, 2e-4, 0.0),
+        ("assembly", 1.0, 0.005, 0.02),
+    ];
+    for (name, worst_bound, mean_bound, off_bound) in bounds {
+        let (p, assets, _dirs) = prepared_cell(name, "overcast", 16, 12);
+        let fa = p.fiv_assets(&assets, &()).unwrap();
+        let gt = GroundTruth::new(&p.geometry, &p.env);
+        let inst = &p.geometry.instances[0];
+        let fivs = fa.self_fivs[0].as_ref().expect("self-shadow FIVs");
+        let m = &inst.mesh;
+        let world: Vec<Vec3> = m
+            .positions
+            .iter()
+            .map(|&x| inst.transform.transform_point3(x))
+            .collect();
+        let mut ring: Vec<Vec<Triangle>> = vec![Vec::new(); m.positions.len()];
+        for &[a, b, c] in &m.triangles {
+            let t = Triangle {
+                v0: world[a as usize].into(),
+                v1: world[b as usize].into(),
+                v2: world[c as usize].into(),
+            };
+            for v in [a, b, c] {
+                ring[v as usize].push(t);
+            }
+        }
+        let normal_matrix = inst.transform.matrix3.inverse().transpose();
+        let (_, rotation, _) = inst.transform.to_scale_rotation_translation();
+        let (lo, hi) = m.bounds();
+        let eps = 1e-4 * (hi - lo).length();
+        let e_up = p.env.irradiance.sample(Vec3::Y).x;
+        let sides: &[f32] = if fivs.len() == 2 * m.positions.len() {
+            &[1.0, -1.0]
+        } else {
+            &[1.0]
+        };
+        let (mut worst, mut sum, mut count, mut off) = (0.0f32, 0.0f32, 0, 0);
+        for v in 0..m.positions.len() {
+            let shading = (normal_matrix * m.normals[v]).normalize();
+            let (x, face) = bake_point(world[v], &ring[v], shading);
+            for &side in sides {
+                let k = if side > 0.0 { v } else { v + m.positions.len() };
+                let own = fiv::env::Fiv(fivs[k].0.map(|f| rotation * f));
+                let n = side * shading;
+                let fiv = (p.env.fiv_total - own).dot(n).x.max(0.0);
+                let truth = gt.irradiance(x + side * face * eps, n, 0).0.x;
+                let err = (fiv - truth).abs() / e_up;
+                worst = worst.max(err);
+                sum += err;
+                count += 1;
+                off += usize::from(err > 0.05);
+            }
+        }
+        let mean = sum / count as f32;
+        let off = off as f32 / count as f32;
+        eprintln!(
+            "{name}: {count} vertex sides, error of E(up): worst {worst:.5}, mean {mean:.6}, \
+             {:.3} % off by more than 5 %",
+            100.0 * off
+        );
+        assert!(
+            worst <= worst_bound && mean <= mean_bound && off <= off_bound,
+            "{name}: worst {worst}, mean {mean}, off {off}"
         );
     }
 }

@@ -13,11 +13,17 @@ fn full_stanford_bunny_obj() {
     // shared/data/SOURCES.md: 35,947 `v` and 69,451 triangular `f`; 1,113 vertices are used by no
     // face (counted independently with a line scan of the file), and tobj keeps only used ones.
     assert_eq!(mesh.triangles.len(), 69_451);
-    assert_eq!(
-        mesh.positions.len() + mesh.stats.unreferenced_vertices,
-        35_947
-    );
-    assert_eq!(mesh.positions.len(), 34_834);
+    // The file has no normals: they are computed with an 80° crease (`OBJ_CREASE_DEG`), which
+    // splits 144 vertices of the scan's rough spots into two; the distinct positions are the
+    // file's used vertices.
+    let distinct: std::collections::HashSet<[u32; 3]> = mesh
+        .positions
+        .iter()
+        .map(|p| p.to_array().map(f32::to_bits))
+        .collect();
+    assert_eq!(distinct.len() + mesh.stats.unreferenced_vertices, 35_947);
+    assert_eq!(distinct.len(), 34_834);
+    assert_eq!(mesh.positions.len(), 34_834 + 144);
     assert_eq!(mesh.stats.degenerate_dropped, 0);
     // No normals in the file: all computed, all unit length.
     assert_eq!(mesh.stats.normals_computed, mesh.positions.len());

@@ -152,36 +152,37 @@ impl Occluder {
         back * 2 > directions.len()
     }
 
-    /// The self-shadow FIV of a surface point `x` with normal `n`, and the rays it took: every
-    /// direction below the horizon of `n` counts as blocked (the surface's own half-space, what
-    /// the clamped cosine of the ground truth drops), the others are traced as in
-    /// [`Occluder::blocked_at`]. So `(FIV_tot − FIV_self)·n` is the irradiance at `x` exactly,
-    /// also where the mesh is open or thin and lower directions escape (counting only hits
-    /// there leaves their light in as negative terms, which clamp fins and rims to black).
-    /// `first` are triangles likely to block (such as a vertex's own ring), tried before the
-    /// BVH; a hit is a hit, so the result is the same.
+    /// The self-shadow FIV of a surface point `x`, and the rays it took: every direction below
+    /// one of the `horizons` counts as blocked, the others are traced as in
+    /// [`Occluder::blocked_at`]. With the horizons of the point's face (the surface's own
+    /// half-space) and of its shading normal (what the ground truth's clamped cosine drops),
+    /// `(FIV_tot − FIV_self)·n` is the irradiance at `x` exactly, also where the mesh is open or
+    /// thin and lower directions escape (counting only hits there leaves their light in as
+    /// negative terms, which clamp fins and rims to black). `first` are triangles likely to
+    /// block (such as a vertex's own ring), tried before the BVH; a hit is a hit, so the result
+    /// is the same.
     pub fn surface_fiv_at(
         &self,
         x: Vec3,
-        n: Vec3,
+        horizons: &[Vec3],
         lit: &LitTexels,
         eps: f32,
         first: &[Triangle],
     ) -> (Fiv, u64) {
-        let (fiv, _, rays) = self.blocked_with(x, Some(n), lit, eps, first);
+        let (fiv, _, rays) = self.blocked_with(x, horizons, lit, eps, first);
         (fiv, rays)
     }
 
     /// `FIV_occ` at `x`, the blocked radiance `Σ L Δω` (RGB) and the rays it took: rays
     /// `x + t·d`, `t > eps`, traced as one bundle.
     pub fn blocked_at(&self, x: Vec3, lit: &LitTexels, eps: f32) -> (Fiv, Vec3, u64) {
-        self.blocked_with(x, None, lit, eps, &[])
+        self.blocked_with(x, &[], lit, eps, &[])
     }
 
     fn blocked_with(
         &self,
         x: Vec3,
-        horizon: Option<Vec3>,
+        horizons: &[Vec3],
         lit: &LitTexels,
         eps: f32,
         first: &[Triangle],
@@ -209,9 +210,10 @@ impl Occluder {
                 acc[2] += d * w.z as f64;
                 mass += w.as_dvec3();
             };
-            if let Some(n) = horizon {
+            if !horizons.is_empty() {
                 candidates.retain(|&k| {
-                    let above = dirs.get(k as usize).dot(n) > 0.0;
+                    let d = dirs.get(k as usize);
+                    let above = horizons.iter().all(|&n| d.dot(n) > 0.0);
                     if !above {
                         add(k as usize);
                     }

@@ -1,7 +1,9 @@
 //! Per-vertex self-shadow FIVs (algorithms.md §1.10): for each vertex,
 //! `FIV_self = Σ_t blocked_t · L_t ω_t Δω_t` over every texel, where a texel is blocked when it
-//! lies below the vertex's horizon or the ray `x_v + ε N_v + t ω_t` hits the object itself.
-//! At run time `I = (FIV_tot − FIV_self)·N`, exact at the vertex for open and thin meshes too.
+//! lies below the horizon of the vertex's faces or of its shading normal, or the ray
+//! `x + ε N_f + t ω_t` hits the object itself, from a point `x` just inside the vertex's faces
+//! ([`bake_point`]).
+//! At run time `I = (FIV_tot − FIV_self)·N`, exact there for open and thin meshes too.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -52,8 +54,6 @@ pub fn bake_self_shadow(
         &samples,
         |_| 1,
         |&(v, side)| {
-            let x = Vec3::from(world[v]);
-            let n: Vec3 = side * (normal_matrix * mesh.normals[v]).normalize_or(Vec3::Y);
             let near: Vec<Triangle> = ring[v]
                 .iter()
                 .map(|&t| {
@@ -65,9 +65,13 @@ pub fn bake_self_shadow(
                     }
                 })
                 .collect();
-            // A surface point is inside the bounding sphere: every direction above its horizon
-            // is cast, every one below counts as blocked.
-            let (fiv, count) = occluder.surface_fiv_at(x + n * eps, n, &lit, eps, &near);
+            let shading = (normal_matrix * mesh.normals[v]).normalize_or(Vec3::Y);
+            let (x, face) = bake_point(Vec3::from(world[v]), &near, shading);
+            let (face, shading) = (side * face, side * shading);
+            // A surface point is inside the bounding sphere: every direction above both
+            // horizons is cast, every other counts as blocked.
+            let (fiv, count) =
+                occluder.surface_fiv_at(x + face * eps, &[face, shading], &lit, eps, &near);
             rays.fetch_add(count, Ordering::Relaxed);
             fiv
         },
@@ -79,4 +83,32 @@ pub fn bake_self_shadow(
         inside_samples: 0,
     };
     (fivs, stats)
+}
+
+/// Where a vertex's self-shadow FIV is baked, and its faces' normal (area-weighted; the mesh is
+/// split at creases, so they face one way), whose horizon it needs besides the shading
+/// normal's: that one may be smoothed across an edge and belong to no face, and the surface
+/// blocks the half-space below its faces. The point moves a little into those faces (2 % of the
+/// way to their mean centroid, in their plane): at a rim or at the foot of a wall the vertex
+/// itself lies on the next surface, and rays from it would slip past the wall that shades the
+/// face. On a smooth closed mesh the move is a tiny fraction of an edge. `shading` serves a
+/// vertex whose faces are all degenerate.
+pub fn bake_point(x: Vec3, ring: &[Triangle], shading: Vec3) -> (Vec3, Vec3) {
+    const INSET: f32 = 0.02;
+    let mut area_normal = Vec3::ZERO;
+    let mut centroid = Vec3::ZERO;
+    for t in ring {
+        let (a, b, c) = (Vec3::from(t.v0), Vec3::from(t.v1), Vec3::from(t.v2));
+        area_normal += (b - a).cross(c - a);
+        centroid += (a + b + c) / 3.0;
+    }
+    let Some(n) = area_normal.try_normalize() else {
+        return (x, shading);
+    };
+    // A shading normal pointing into the other half-space (a flipped file normal, an
+    // inconsistent winding) says which side the mesh's author meant: keep its side.
+    let n = if n.dot(shading) < 0.0 { -n } else { n };
+    let to_centre = centroid / ring.len() as f32 - x;
+    let tangential = to_centre - n * to_centre.dot(n);
+    (x + INSET * tangential, n)
 }

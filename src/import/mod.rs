@@ -2,6 +2,7 @@
 //!
 //! One file per format; [`read_mesh`] picks the reader by extension and validates the result.
 
+mod creases;
 mod envmap;
 mod gltf;
 mod guard;
@@ -14,6 +15,7 @@ mod usd;
 
 use std::path::{Path, PathBuf};
 
+pub use creases::CREASE_ANGLE_DEG;
 pub use envmap::{
     direction_to_latlong, latlong_to_direction, read_envmap, read_hdr_image, LatLongMap,
     TexelRepairs,

@@ -3,8 +3,10 @@
 //! corner's own face, and a vertex on a crease is split into one vertex per normal.
 //!
 //! glTF asks for flat normals where a primitive has none (crease angle 0), and gets them. OBJ
-//! (which has no rule) keeps smooth normals: an 80° crease was measured on the accuracy matrix
-//! and left out (docs/accuracy.md: fewer black pixels on the open assembly, but no better error).
+//! has no rule: it gets an 80° crease (`obj::OBJ_CREASE_DEG`), so modelled right-angle edges
+//! stay sharp. Tried before self-shadow FIVs knew their faces' horizon, that crease gave no
+//! better error; with it, it halved the matrix's worst cells (docs/accuracy.md). USD keeps
+//! smooth normals, as Hydra does.
 
 use std::collections::HashMap;
 

@@ -88,6 +88,9 @@ pub fn read_obj(path: &Path) -> Result<RawMesh, ImportError> {
                 .chunks_exact(3)
                 .map(|p| Vec3::new(p[0], p[1], p[2])),
         );
+        if !all_have_normals {
+            raw.crease_deg = Some(OBJ_CREASE_DEG);
+        }
         if all_have_normals {
             raw.normals.extend(
                 m.normals
@@ -106,6 +109,14 @@ pub fn read_obj(path: &Path) -> Result<RawMesh, ImportError> {
     raw.unreferenced_vertices = in_file.saturating_sub(raw.positions.len());
     Ok(raw)
 }
+
+/// The crease angle of the normals computed for an OBJ that has none (OBJ has no rule; glTF
+/// asks for flat ones). Edges sharper than this are modelled edges (a box's, a rim's, a leg's:
+/// 90°); a scanned or subdivided smooth surface turns far less between neighbours (the bunny: 144
+/// of its 34,834 vertices split). Smoothed across a modelled edge, a thin face such as a plate's rim gets a
+/// normal that belongs to the big face beside it, and neither the shading nor the per-vertex
+/// self-shadow data can be right there (docs/accuracy.md measures it).
+pub const OBJ_CREASE_DEG: f32 = 80.0;
 
 /// The `mtllib` files the OBJ names, resolved against its folder (as tobj resolves them).
 fn material_libraries(path: &Path, text: &str) -> Vec<PathBuf> {
