@@ -301,7 +301,12 @@ fn inspect_reports_counts() {
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        text.contains("34834 vertices, 69451 triangles (1113 unreferenced"),
+        text.contains("34978 vertices, 69451 triangles (1113 unreferenced"),
+        "{text}"
+    );
+    // 144 of the file's 34,834 used vertices sit on creases sharper than 80°.
+    assert!(
+        text.contains("34978 normals computed, 144 vertices split on their creases"),
         "{text}"
     );
     let out = fiv()

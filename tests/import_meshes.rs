@@ -24,6 +24,7 @@ fn full_stanford_bunny_obj() {
     assert_eq!(distinct.len() + mesh.stats.unreferenced_vertices, 35_947);
     assert_eq!(distinct.len(), 34_834);
     assert_eq!(mesh.positions.len(), 34_834 + 144);
+    assert_eq!(mesh.stats.crease_splits, 144);
     assert_eq!(mesh.stats.degenerate_dropped, 0);
     // No normals in the file: all computed, all unit length.
     assert_eq!(mesh.stats.normals_computed, mesh.positions.len());

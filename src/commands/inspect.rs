@@ -54,7 +54,7 @@ pub(crate) fn inspect(file: &Path) -> Result<()> {
         let secs = start.elapsed().as_secs_f64();
         let (lo, hi) = mesh.bounds();
         println!(
-            "{}: {} vertices, {} triangles ({} unreferenced vertices in the file, {} degenerate triangles dropped, {} normals computed)\n  bounds {:?} .. {:?}\n  \
+            "{}: {} vertices, {} triangles ({} unreferenced vertices in the file, {} degenerate triangles dropped, {} normals computed, {} vertices split on their creases)\n  bounds {:?} .. {:?}\n  \
              import {:.3} s, mesh data {:.2} MiB, process peak memory {}",
             file.display(),
             mesh.positions.len(),
@@ -62,6 +62,7 @@ pub(crate) fn inspect(file: &Path) -> Result<()> {
             mesh.stats.unreferenced_vertices,
             mesh.stats.degenerate_dropped,
             mesh.stats.normals_computed,
+            mesh.stats.crease_splits,
             lo.to_array(),
             hi.to_array(),
             secs,

@@ -50,6 +50,8 @@ pub struct MeshStats {
     pub unreferenced_vertices: usize,
     /// Vertices whose normal was computed (absent, zero or non-finite in the file).
     pub normals_computed: usize,
+    /// Vertices added by splitting the file's vertices on creases of the computed normals.
+    pub crease_splits: usize,
     /// Non-fatal remarks (skipped primitives, ignored material inputs and the like).
     pub warnings: Vec<String>,
     /// Which material inputs were used and which left out, once per mesh.
@@ -257,6 +259,7 @@ impl Mesh {
             colors.resize(n, Vec3::ONE);
         }
         let mut normals_computed = 0;
+        let mut crease_splits = 0;
         let normals = match raw.crease_deg {
             Some(crease) if raw.normals.len() != n => {
                 // No normals in the file: computed with creases, splitting vertices on them.
@@ -271,6 +274,7 @@ impl Mesh {
                 if !colors.is_empty() {
                     colors = pick(&source, &colors);
                 }
+                crease_splits = source.len() - positions.len();
                 positions = pick(&source, &positions);
                 triangles = split;
                 normals_computed = normals.len();
@@ -317,6 +321,7 @@ impl Mesh {
                 duplicates_merged: duplicates,
                 unreferenced_vertices: raw.unreferenced_vertices,
                 normals_computed,
+                crease_splits,
                 warnings,
                 materials: summary,
             },
