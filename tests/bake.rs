@@ -183,6 +183,33 @@ fn self_shadow_of_a_convex_mesh_is_its_lower_hemisphere() {
 }
 
 #[test]
+fn self_shadow_of_an_open_quad_is_its_whole_upper_hemisphere() {
+    // A lone one-sided quad under a uniform sky: nothing blocks any direction above it, so
+    // (FIV_tot − FIV_self)·N = π at every vertex. At a corner three quarters of the lower
+    // hemisphere escape past the edges; when only hits counted as blocked, their light stayed
+    // in as a negative term and the corners got π/4.
+    let env = uniform_env(32);
+    let raw = fiv::import::RawMesh {
+        positions: vec![
+            Vec3::new(-1.0, 0.0, 1.0),
+            Vec3::new(1.0, 0.0, 1.0),
+            Vec3::new(1.0, 0.0, -1.0),
+            Vec3::new(-1.0, 0.0, -1.0),
+        ],
+        indices: vec![0, 1, 2, 0, 2, 3],
+        ..Default::default()
+    };
+    let quad = Arc::new(Mesh::new(std::path::Path::new("quad"), raw).unwrap());
+    let occ = Occluder::new(quad.clone(), Vec3::ONE);
+    let (fivs, _) = bake_self_shadow(&occ, &env, false, &|_| {});
+    for (f, &n) in fivs.iter().zip(&quad.normals) {
+        assert!(n.abs_diff_eq(Vec3::Y, 1e-6), "{n}");
+        let lit = (env.fiv_total - *f).dot(n);
+        assert!((lit.x / PI - 1.0).abs() < 0.01, "lit {lit}");
+    }
+}
+
+#[test]
 fn f16_storage_halves_the_payload_and_its_error_is_reported() {
     let env = uniform_env(16);
     let occ = Occluder::new(sphere(), Vec3::ONE);
