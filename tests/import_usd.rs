@@ -223,8 +223,9 @@ fn the_teapot_renders_as_its_obj_export_does() {
     };
     let (from_usd, from_obj) = (render("UtahTeapot.usd"), render("UtahTeapot.obj"));
     let e = nrmse(&from_obj, &from_usd).unwrap();
-    // Same points, same fan triangulation, same computed normals: the same image.
-    assert!(e < 1e-6, "NRMSE {e}");
+    // Same points, same fan triangulation; the normals differ only where the OBJ's computed
+    // ones keep an 80° crease (`OBJ_CREASE_DEG`; USD smooths them all, as Hydra does): 0.0084.
+    assert!(e < 0.012, "NRMSE {e}");
     // And the teapot is in the picture: the images differ from the plane alone.
     let covered = from_usd
         .pixels
