@@ -354,10 +354,12 @@ impl PreparedScene {
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
         // The ground truth integrates the whole map: the lights are not split off there.
-        let env = self
-            .env
-            .whole(options.cube_size.unwrap_or(self.ground_truth_cube()));
-        GroundTruth::new(&self.geometry, &env).render(camera, options, progress)
+        if let Some(n) = options.cube_size {
+            let env = self.env.whole(n);
+            return GroundTruth::new(&self.geometry, &env).render(camera, options, progress);
+        }
+        GroundTruth::with_lights_at_map_resolution(&self.geometry, &self.env)
+            .render(camera, options, progress)
     }
 }
 

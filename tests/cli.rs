@@ -84,6 +84,10 @@ fn ground_truth_and_fiv_methods_and_compare() {
                 "32",
                 "--method",
                 method,
+                // The ground truth on a 6×64×64 cube (its default for the sun is 6×256×256,
+                // 16× the rays); compare below uses the same one.
+                "--gt-cube",
+                "64",
                 "-o",
             ])
             .arg(&base)
@@ -108,7 +112,8 @@ fn ground_truth_and_fiv_methods_and_compare() {
     let img = fiv::output::read_exr(&dir.path().join("fiv.exr")).unwrap();
     let e = fiv::metrics::nrmse(&gt, &img).unwrap();
     let out = fiv()
-        .args(["compare", "scenes/tiny.ron", "-q", "--width", "32", "-o"])
+        .args(["compare", "scenes/tiny.ron", "-q", "--width", "32"])
+        .args(["--gt-cube", "64", "-o"])
         .arg(dir.path().join("cmp"))
         .output()
         .unwrap();
@@ -200,6 +205,8 @@ fn compare_takes_a_grid_override_and_rejects_a_bad_one() {
                 "24",
                 "--grid",
                 grid,
+                "--gt-cube",
+                "32",
             ])
             .arg("-o")
             .arg(dir.path().join(grid))

@@ -320,11 +320,13 @@ fn shipped_tiny_scene_is_finite_and_deterministic() {
         })
         .unwrap();
     assert_eq!((cam.width, cam.height), (32, 24), "aspect ratio kept");
-    let render = || {
-        prepared
-            .render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {})
-            .0
+    // On a 6×64×64 cube: determinism does not depend on its size, and the default for this
+    // map's sun (6×256×256) costs 16× the rays.
+    let options = GroundTruthOptions {
+        cube_size: Some(64),
+        ..Default::default()
     };
+    let render = || prepared.render_ground_truth(&cam, options, &|_| {}).0;
     let (a, b) = (render(), render());
     assert_eq!(a, b, "bit-identical across runs");
     assert!(a
@@ -406,8 +408,11 @@ fn bundled_shadow_rays_give_the_per_ray_ground_truth() {
         let render = |tracing| {
             p.render_ground_truth(
                 &cam,
+                // A 6×32×32 cube: the two tracings agree ray for ray at any size, and the
+                // default (texels as fine as the smallest light) would take minutes per ray.
                 GroundTruthOptions {
                     tracing,
+                    cube_size: Some(32),
                     ..Default::default()
                 },
                 &|_| {},
@@ -468,4 +473,92 @@ fn stratified_sub_samples_converge_to_the_integral() {
     assert!(e4 < e1 / 4.0, "{e1} -> {e4}");
     let fine = error(1, Some(32));
     assert!(fine < e1 / 4.0, "its own 6x32x32 cube: {fine}");
+}
+
+/// A sun split off the map is traced at the map's own resolution, the rest on the scene's
+/// cube: on an open plane the irradiance is the residual sky's π plus the sun's excess summed
+/// over its texels with their exact solid angles (no resampling loses or smears any of it), and
+/// it costs a handful of rays more than the cube alone, not a cube fine enough for the sun.
+/// Under a sphere, the sun's texels are blocked where the geometry says.
+#[test]
+fn lights_split_off_the_map_are_traced_at_its_own_resolution() {
+    let (w, h) = (128, 64);
+    let (si, sj) = (40..43, 20..23);
+    let sun = 5000.0;
+    let texels = (0..w * h)
+        .map(|t| {
+            let (i, j) = (t % w, t / w);
+            if si.contains(&i) && sj.contains(&j) {
+                Vec3::splat(sun)
+            } else {
+                Vec3::ONE
+            }
+        })
+        .collect();
+    let map = Arc::new(LatLongMap::from_texels(w, h, texels));
+    let extraction = fiv::env::extract_lights(&map, &fiv::scene::LightsDesc::default());
+    assert_eq!(extraction.lights.len(), 1, "{:?}", extraction.candidates);
+    let split = fiv::env::LightSplit::from_extraction(&map, &extraction);
+    let place = EnvPlacement {
+        rotation_y_deg: 30.0,
+        intensity: 1.0,
+    };
+    let env = EnvLighting::split(map.clone(), &split, place, 16);
+    // The sun's excess over the residual, texel by texel, at world directions.
+    let residual = &split.residual;
+    let sun_texels: Vec<(Vec3, f32)> = sj
+        .clone()
+        .flat_map(|j| si.clone().map(move |i| (i, j)))
+        .map(|(i, j)| {
+            let (u, v) = ((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
+            let t0 = PI * j as f32 / h as f32;
+            let t1 = PI * (j + 1) as f32 / h as f32;
+            let omega = 2.0 * PI / w as f32 * (t0.cos() - t1.cos());
+            let excess = sun - residual.texel(i, j).x;
+            (
+                place.to_world() * latlong_to_direction(u, v),
+                excess * omega,
+            )
+        })
+        .collect();
+    let open = RayScene::new(vec![instance(
+        &mesh("plane.obj"),
+        Affine3A::from_scale(Vec3::splat(100.0)),
+    )]);
+    let gt = GroundTruth::with_lights_at_map_resolution(&open, &env);
+    assert_eq!(gt.directions(), env.layout.len() + 9);
+    let p = Vec3::new(0.3, 1e-3, -0.2);
+    let (e, _) = gt.irradiance(p, Vec3::Y, 0);
+    let sun_e: f32 = sun_texels.iter().map(|(d, we)| we * d.y.max(0.0)).sum();
+    let sky_e = {
+        let sky = GroundTruth::new(&open, &env).irradiance(p, Vec3::Y, 0).0.x;
+        assert!((sky / PI - 1.0).abs() < 2e-3, "residual sky {sky}");
+        sky
+    };
+    assert!(sun_e > 5.0 * PI, "the sun dominates: {sun_e}");
+    let rel = (e.x - (sky_e + sun_e)).abs() / (sky_e + sun_e);
+    assert!(rel < 1e-4, "E = {} vs {} + {}", e.x, sky_e, sun_e);
+    // A sphere straight towards the sun's middle texel blocks it, and only the texels it covers.
+    let (d_mid, _) = sun_texels[4];
+    let ball = mesh("sphere.obj");
+    let scene = RayScene::new(vec![
+        instance(&mesh("plane.obj"), Affine3A::from_scale(Vec3::splat(100.0))),
+        instance(
+            &ball,
+            Affine3A::from_scale_rotation_translation(
+                Vec3::splat(0.05),
+                Quat::IDENTITY,
+                p + 3.0 * d_mid,
+            ),
+        ),
+    ]);
+    let (shadowed, _) =
+        GroundTruth::with_lights_at_map_resolution(&scene, &env).irradiance(p, Vec3::Y, 0);
+    // 0.05 at distance 3 subtends 0.95°: under the 2.8° × 2.1° texel, so one texel goes dark.
+    let lost = e.x - shadowed.x;
+    let one = sun_texels[4].1 * d_mid.y;
+    assert!(
+        (lost - one).abs() < 0.05 * one,
+        "lost {lost}, one sun texel {one}"
+    );
 }

@@ -12,16 +12,21 @@ use fiv::pipeline::{import_scene, prepare, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
 use fiv::scene::load_scene;
 
-fn render(
-    path: &std::path::Path,
-    cache: &AssetCache,
-) -> (HdrImage, fiv::pipeline::FivAssets, HdrImage) {
+/// The scene's FIV frame and the assets it was rendered with.
+fn render(path: &std::path::Path, cache: &AssetCache) -> (HdrImage, fiv::pipeline::FivAssets) {
     let p = prepare(load_scene(path).unwrap(), Some(cache)).unwrap();
     let fa = p.fiv_assets(cache, &()).unwrap();
     let cam = p.camera(SizeOverride::default()).unwrap();
     let (img, _) = p.render_fiv(&cam, &fa, &|_| {});
-    let (gt, _) = p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
-    (img, fa, gt)
+    (img, fa)
+}
+
+/// The scene's ground truth (the slow part of these tests: rendered only where compared).
+fn ground_truth(path: &std::path::Path) -> HdrImage {
+    let p = prepare(load_scene(path).unwrap(), None).unwrap();
+    let cam = p.camera(SizeOverride::default()).unwrap();
+    p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {})
+        .0
 }
 
 #[test]
@@ -39,7 +44,7 @@ fn an_occluder_that_reaches_nothing_gets_no_grid() {
     assert_eq!(s.why, "no other object within its ρ_max sphere");
     // CapFit (the default) stores the blocked radiance too: 12 floats a sample.
     assert_eq!(s.bytes, 64 * 33 * 30 * 48);
-    let (skipping, fa, _) = render(&path, &cache);
+    let (skipping, fa) = render(&path, &cache);
     assert!(fa.grids.is_empty());
     // Baking it anyway changes no pixel.
     let all = sphere_scene(
@@ -48,7 +53,7 @@ fn an_occluder_that_reaches_nothing_gets_no_grid() {
         far,
         r#"grid: "64x33x30", bake_only_needed: false"#,
     );
-    let (full, fa, _) = render(&all, &cache);
+    let (full, fa) = render(&all, &cache);
     assert_eq!(fa.grids.len(), 1);
     assert_eq!(skipping.pixels, full.pixels);
 }
@@ -60,7 +65,7 @@ fn shells_past_the_farthest_receiver_are_not_baked() {
     // A 6 × 6 plane under a sphere of radius 0.8: its corners are 5.4 R away, ρ_max is 8 R.
     let big = r#"(mesh: "meshes/sphere.obj", scale: 0.8, translation: (0, 1.0, 0), self_shadows: false),"#;
     let path = sphere_scene(dir.path(), "kerner", big, r#"grid: "64x33x30""#);
-    let (cut, fa, _) = render(&path, &cache);
+    let (cut, fa) = render(&path, &cache);
     let spec = fa.grids[0].grid.spec;
     assert!(spec.size.rho < 30 && spec.rho_max_factor < 8.0, "{spec:?}");
     let all = sphere_scene(
@@ -69,7 +74,7 @@ fn shells_past_the_farthest_receiver_are_not_baked() {
         big,
         r#"grid: "64x33x30", bake_only_needed: false"#,
     );
-    let (full, fa, _) = render(&all, &cache);
+    let (full, fa) = render(&all, &cache);
     assert_eq!(fa.grids[0].grid.spec.size.rho, 30);
     // The shells kept sit where the full grid's do, so receivers see the same values.
     let e = nrmse(&full, &cut).unwrap();
@@ -82,7 +87,8 @@ fn convex_meshes_need_no_self_shadow_data() {
     let cache = AssetCache::open(&dir.path().join("cache")).unwrap();
     let objects = r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0)),"#;
     let path = sphere_scene(dir.path(), "kerner", objects, r#"grid: "64x33x30""#);
-    let (img, fa, gt) = render(&path, &cache);
+    let (img, fa) = render(&path, &cache);
+    let gt = ground_truth(&path);
     assert!(fa.self_fivs.iter().all(Option::is_none));
     assert!(fa
         .skipped
@@ -96,7 +102,7 @@ fn convex_meshes_need_no_self_shadow_data() {
     let two =
         r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 0.8, 0), two_sided: true),"#;
     let path = sphere_scene(dir.path(), "kerner", two, r#"grid: "64x33x30""#);
-    let (_, fa, _) = render(&path, &cache);
+    let (_, fa) = render(&path, &cache);
     assert!(fa.self_fivs[0].is_some());
 }
 
@@ -160,7 +166,7 @@ fn auto_grid_picks_the_smallest_preset_that_meets_the_target_and_remembers() {
         )
     };
     // A loose target: the smallest preset already meets it.
-    let (_, fa, _) = render(&auto("0.5"), &cache);
+    let (_, fa) = render(&auto("0.5"), &cache);
     let choice = fa
         .reports
         .iter()
@@ -169,7 +175,7 @@ fn auto_grid_picks_the_smallest_preset_that_meets_the_target_and_remembers() {
     assert_eq!(choice.grid.to_string(), "32x17x15");
     assert!(choice.met && choice.tried.len() == 1);
     // A tighter one: presets are tried in order until one meets it; each estimate is recorded.
-    let (_, fa, _) = render(&auto("0.004"), &cache);
+    let (_, fa) = render(&auto("0.004"), &cache);
     let report = fa.reports.iter().find(|r| r.auto.is_some()).unwrap();
     let choice = report.auto.clone().unwrap();
     eprintln!("{}", report.name);
@@ -198,7 +204,7 @@ fn auto_grid_picks_the_smallest_preset_that_meets_the_target_and_remembers() {
         report.name
     );
     // Again: the choice comes from the cache, nothing is tried or baked.
-    let (_, fa, _) = render(&auto("0.004"), &cache);
+    let (_, fa) = render(&auto("0.004"), &cache);
     let again = fa.reports.iter().find_map(|r| r.auto.clone()).unwrap();
     assert_eq!(again.grid, choice.grid);
     assert!(again.tried.is_empty());
@@ -267,7 +273,7 @@ fn cap_fit_grids_carry_the_blocked_radiance_and_are_keyed_apart() {
     assert!(!raw_mass && !clip_mass && fit_mass);
     assert_eq!(raw_key, clip_key);
     assert_ne!(clip_key, fit_key);
-    let (_, fa, _) = render(&fit_path, &assets);
+    let (_, fa) = render(&fit_path, &assets);
     let grid = &fa.grids[0].grid;
     assert!(grid.spec.with_mass && grid.mass.len() == grid.spec.samples());
 }
@@ -282,12 +288,14 @@ fn auto_estimates_track_the_measured_error() {
         let dir = tempfile::tempdir().unwrap();
         let cache = AssetCache::open(&dir.path().join("cache")).unwrap();
         let auto = sphere_scene(dir.path(), env, SPHERE, "grid: Auto(max_nrmse: 1e-9)");
-        let (_, fa, _) = render(&auto, &cache);
+        let (_, fa) = render(&auto, &cache);
+        // The grid changes the FIV frame, not the ground truth: one for all five.
+        let gt = ground_truth(&auto);
         let choice = fa.reports.iter().find_map(|r| r.auto.clone()).unwrap();
         assert_eq!(choice.tried.len(), 5, "{choice:?}");
         for (grid, estimate) in &choice.tried {
             let fixed = sphere_scene(dir.path(), env, SPHERE, &format!("grid: \"{grid}\""));
-            let (img, _, gt) = render(&fixed, &cache);
+            let (img, _) = render(&fixed, &cache);
             let measured = nrmse(&gt, &img).unwrap();
             let ratio = estimate / measured;
             eprintln!(

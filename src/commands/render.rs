@@ -115,7 +115,7 @@ pub(crate) fn render_one(
         width: args.width,
         height: args.height,
     })?;
-    let mut options = GroundTruthOptions {
+    let options = GroundTruthOptions {
         samples_per_axis: args.spp_axis as usize,
         cube_size: args.gt_cube.map(|n| n as usize),
         ..GroundTruthOptions::default()
@@ -127,11 +127,7 @@ pub(crate) fn render_one(
                 camera.height,
                 format!("{} (gt)", scene_path.display()),
             );
-            note_ground_truth_cube(&prepared, &options);
-            let n = prepared.ground_truth_cube();
-            options.cube_size = options
-                .cube_size
-                .or((n != prepared.env.layout.n).then_some(n));
+            note_ground_truth_lights(&prepared, &options);
             let (image, stats) = prepared.render_ground_truth(&camera, options, &|n| bar.inc(n));
             bar.finish_and_clear();
             let what = format!(
@@ -144,9 +140,13 @@ pub(crate) fn render_one(
                 } else {
                     "s, each through its stratum of every texel"
                 },
-                options.cube_size.map_or(String::new(), |n| format!(
-                    ", shadow rays on its own 6x{n}x{n} cube"
-                ))
+                match options.cube_size {
+                    Some(n) => format!(", shadow rays on its own 6x{n}x{n} cube"),
+                    None if !prepared.env.lights.is_empty() => {
+                        ", the lights at the map's own resolution".to_string()
+                    }
+                    None => String::new(),
+                }
             );
             (image, stats, what)
         }
@@ -214,13 +214,12 @@ pub(crate) fn print_lights(prepared: &fiv::pipeline::PreparedScene) {
     }
 }
 
-/// Says which cube the ground truth integrates on when the lights chose it.
-fn note_ground_truth_cube(prepared: &fiv::pipeline::PreparedScene, options: &GroundTruthOptions) {
-    let n = prepared.ground_truth_cube();
-    if options.cube_size.is_none() && n != prepared.env.layout.n {
+/// Says how the ground truth integrates a map that lights were split off.
+fn note_ground_truth_lights(prepared: &fiv::pipeline::PreparedScene, options: &GroundTruthOptions) {
+    if options.cube_size.is_none() && !prepared.env.lights.is_empty() {
         eprintln!(
-            "note: ground truth on a 6×{n}×{n} cube (the scene's is 6×{m}×{m}): texels no wider \
-             than the smallest light split off the map; --gt-cube N chooses another",
+            "note: ground truth: the map's lights traced texel by texel at its own resolution, \
+             the rest on the scene's 6×{m}×{m} cube; --gt-cube N traces all of it on one cube",
             m = prepared.env.layout.n
         );
     }
@@ -262,7 +261,7 @@ pub(crate) fn compare(
         camera.height,
         format!("{} (gt)", scene_path.display()),
     );
-    note_ground_truth_cube(&prepared, &options.ground_truth);
+    note_ground_truth_lights(&prepared, &options.ground_truth);
     let (gt, gt_stats) =
         prepared.render_ground_truth(&camera, options.ground_truth, &|n| bar.inc(n));
     bar.finish_and_clear();

@@ -10,13 +10,14 @@
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
-use crate::env::EnvLighting;
+use crate::env::{latlong_to_direction, EnvLighting};
 use crate::hdr::HdrImage;
 use crate::raycast::bundle::{BundleTracer, Directions, Scratch};
 use crate::raycast::RayScene;
@@ -80,30 +81,115 @@ impl DirectionSet {
         }
     }
 
-    /// Stratum `(sx, sy)` of `k × k` of every lit cube texel: the direction through the
-    /// stratum's centre and `L` times its exact solid angle, times `k²` (so that each stratum
-    /// alone estimates the whole integral and their mean is the integral over every texel).
-    fn stratum(env: &EnvLighting, k: usize, sx: usize, sy: usize) -> DirectionSet {
-        let n = env.layout.n;
-        let step = 2.0 / n as f64;
-        let sub = step / k as f64;
-        let lit: Vec<(Vec3, Vec3)> = (0..env.layout.len())
-            .filter(|&t| env.weighted[t].max_element() > 0.0)
-            .map(|t| {
-                let (face, j, i) = (t / (n * n), (t / n) % n, t % n);
-                let u0 = -1.0 + step * i as f64 + sub * sx as f64;
-                let v0 = -1.0 + step * j as f64 + sub * sy as f64;
+    /// Stratum `(sx, sy)` of `k × k` of every cell: the direction through the stratum's centre
+    /// and the cell's radiance times the stratum's exact solid angle, times `k²` (so that each
+    /// stratum alone estimates the whole integral and their mean is the integral over every
+    /// cell). At `k = 1`, the cells' centres.
+    fn stratum(cells: &Cells, k: usize, sx: usize, sy: usize) -> DirectionSet {
+        use std::f64::consts::{PI, TAU};
+        let (kf, fx, fy) = (k as f64, sx as f64, sy as f64);
+        let cube_step = 2.0 / cells.cube_n as f64;
+        let sub = cube_step / kf;
+        let mut lit: Vec<(Vec3, Vec3)> = cells
+            .cube
+            .iter()
+            .map(|c| {
+                let u0 = -1.0 + cube_step * c.i as f64 + sub * fx;
+                let v0 = -1.0 + cube_step * c.j as f64 + sub * fy;
                 let omega = crate::env::rect_solid_angle(u0, u0 + sub, v0, v0 + sub);
                 let d = crate::env::face_direction(
-                    face,
+                    c.face as usize,
                     (u0 + 0.5 * sub) as f32,
                     (v0 + 0.5 * sub) as f32,
                 )
                 .normalize();
-                (d, env.radiance.texels[t] * (omega * (k * k) as f64) as f32)
+                (d, c.radiance * (omega * kf * kf) as f32)
             })
             .collect();
+        let (w, h) = (cells.latlong_size.0 as f64, cells.latlong_size.1 as f64);
+        let (du, dv) = (1.0 / (w * kf), 1.0 / (h * kf));
+        lit.extend(cells.latlong.iter().map(|c| {
+            let u0 = c.i as f64 / w + du * fx;
+            let v0 = c.j as f64 / h + dv * fy;
+            let omega = TAU * du * ((PI * v0).cos() - (PI * (v0 + dv)).cos());
+            let d = latlong_to_direction((u0 + 0.5 * du) as f32, (v0 + 0.5 * dv) as f32);
+            (cells.to_world * d, c.radiance * (omega * kf * kf) as f32)
+        }));
         DirectionSet::new(&lit)
+    }
+}
+
+/// Texel `(i, j)` of a cube face or of a lat-long map, with its radiance.
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    face: u8,
+    i: u32,
+    j: u32,
+    radiance: Vec3,
+}
+
+/// The map as what casts shadow rays: texels of a cube map, and texels of the map itself where
+/// lights were split off (the ground truth's own, exact, sampling of them).
+struct Cells {
+    cube_n: usize,
+    cube: Vec<Cell>,
+    latlong_size: (usize, usize),
+    /// Map → world.
+    to_world: glam::Quat,
+    latlong: Vec<Cell>,
+}
+
+impl Cells {
+    /// Every lit texel of `env`'s cube.
+    fn cube(env: &EnvLighting) -> Cells {
+        let n = env.layout.n;
+        Cells {
+            cube_n: n,
+            cube: (0..env.layout.len())
+                .filter(|&t| env.weighted[t].max_element() > 0.0)
+                .map(|t| Cell {
+                    face: (t / (n * n)) as u8,
+                    i: (t % n) as u32,
+                    j: ((t / n) % n) as u32,
+                    radiance: env.radiance.texels[t],
+                })
+                .collect(),
+            latlong_size: (1, 1),
+            to_world: env.placement.to_world(),
+            latlong: Vec::new(),
+        }
+    }
+
+    /// `env`'s cube of the residual map, and every texel of the full map that differs from the
+    /// residual (the lights' excess) as a lat-long texel of its own: together the whole map, at
+    /// the map's own resolution where the lights are. A light smaller than a cube texel is
+    /// sampled as finely as the image it came from, and its energy is not resampled at all.
+    fn split(env: &EnvLighting) -> Cells {
+        let mut cells = Self::cube(env);
+        let (full, residual) = (&env.background, &env.source);
+        if Arc::ptr_eq(full, residual)
+            || (full.width, full.height) != (residual.width, residual.height)
+        {
+            return cells;
+        }
+        cells.latlong_size = (full.width, full.height);
+        cells.latlong = (0..full.height)
+            .flat_map(|j| (0..full.width).map(move |i| (i, j)))
+            .filter_map(|(i, j)| {
+                let excess = (full.texel(i, j) - residual.texel(i, j)) * env.placement.intensity;
+                (excess != Vec3::ZERO).then_some(Cell {
+                    face: 0,
+                    i: i as u32,
+                    j: j as u32,
+                    radiance: excess,
+                })
+            })
+            .collect();
+        cells
+    }
+
+    fn len(&self) -> usize {
+        self.cube.len() + self.latlong.len()
     }
 }
 
@@ -168,29 +254,41 @@ impl Bundles {
 pub struct GroundTruth<'a> {
     pub geometry: &'a RayScene,
     pub env: &'a EnvLighting,
-    /// Cube texels with any light, through their centres, with `L·Δω`: dark texels cast no rays.
+    /// The parts of the map that cast shadow rays (dark texels cast none).
+    cells: Cells,
+    /// The cells' centres, with `L·Δω`.
     centres: DirectionSet,
     bundles: Bundles,
     tracing: ShadowTracing,
 }
 
 impl<'a> GroundTruth<'a> {
+    /// One shadow ray through every lit texel of `env`'s cube.
     pub fn new(geometry: &'a RayScene, env: &'a EnvLighting) -> GroundTruth<'a> {
-        let lit = env
-            .layout
-            .directions
-            .iter()
-            .zip(&env.weighted)
-            .filter(|(_, w)| w.max_element() > 0.0)
-            .map(|(&d, &w)| (d, w))
-            .collect::<Vec<_>>();
+        Self::with_cells(geometry, env, Cells::cube(env))
+    }
+
+    /// One shadow ray through every lit texel of the cube of `env`'s residual map, and one
+    /// through every texel of the full map where the lights split off it differ from the
+    /// residual: the whole map, with its lights at the map's own resolution.
+    pub fn with_lights_at_map_resolution(geometry: &'a RayScene, env: &'a EnvLighting) -> Self {
+        Self::with_cells(geometry, env, Cells::split(env))
+    }
+
+    fn with_cells(geometry: &'a RayScene, env: &'a EnvLighting, cells: Cells) -> Self {
         GroundTruth {
             geometry,
             env,
-            centres: DirectionSet::new(&lit),
+            centres: DirectionSet::stratum(&cells, 1, 0, 0),
+            cells,
             bundles: Bundles::new(geometry),
             tracing: ShadowTracing::Bundle,
         }
+    }
+
+    /// How many shadow-ray directions each shaded point has (above and below its horizon).
+    pub fn directions(&self) -> usize {
+        self.cells.len()
     }
 
     /// The same ground truth with its shadow rays cast as `tracing` says.
@@ -313,7 +411,7 @@ impl<'a> GroundTruth<'a> {
         // grid: more samples converge to the continuous integral, not to point samples.
         let strata: Vec<DirectionSet> = if k > 1 {
             (0..k * k)
-                .map(|s| DirectionSet::stratum(self.env, k, s % k, s / k))
+                .map(|s| DirectionSet::stratum(&self.cells, k, s % k, s / k))
                 .collect()
         } else {
             Vec::new()
