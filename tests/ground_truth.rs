@@ -476,10 +476,9 @@ fn stratified_sub_samples_converge_to_the_integral() {
 }
 
 /// A sun split off the map is traced at the map's own resolution, the rest on the scene's
-/// cube: on an open plane the irradiance is the residual sky's π plus the sun's excess summed
-/// over its texels with their exact solid angles (no resampling loses or smears any of it), and
-/// it costs a handful of rays more than the cube alone, not a cube fine enough for the sun.
-/// Under a sphere, the sun's texels are blocked where the geometry says.
+/// cube: on an open plane the irradiance is the residual sky's plus the sun's excess integrated
+/// over its texels (no resampling loses or smears any of it), at a few dozen rays more than the
+/// cube alone, not a cube fine enough for the sun. A sphere covering the sun takes all of it.
 #[test]
 fn lights_split_off_the_map_are_traced_at_its_own_resolution() {
     let (w, h) = (128, 64);
@@ -504,61 +503,61 @@ fn lights_split_off_the_map_are_traced_at_its_own_resolution() {
         intensity: 1.0,
     };
     let env = EnvLighting::split(map.clone(), &split, place, 16);
-    // The sun's excess over the residual, texel by texel, at world directions.
+    // The sun's excess over the residual on a horizontal plane, integrated on 64 × 64 points of
+    // each of its texels, at world directions.
     let residual = &split.residual;
-    let sun_texels: Vec<(Vec3, f32)> = sj
+    let sun_on_plane: f64 = sj
         .clone()
         .flat_map(|j| si.clone().map(move |i| (i, j)))
         .map(|(i, j)| {
-            let (u, v) = ((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
-            let t0 = PI * j as f32 / h as f32;
-            let t1 = PI * (j + 1) as f32 / h as f32;
-            let omega = 2.0 * PI / w as f32 * (t0.cos() - t1.cos());
-            let excess = sun - residual.texel(i, j).x;
-            (
-                place.to_world() * latlong_to_direction(u, v),
-                excess * omega,
-            )
+            let excess = (sun - residual.texel(i, j).x) as f64;
+            let mut e = 0.0;
+            for b in 0..64 {
+                for a in 0..64 {
+                    let u = (i as f64 + (a as f64 + 0.5) / 64.0) / w as f64;
+                    let (v0, dv) = (
+                        (j as f64 + b as f64 / 64.0) / h as f64,
+                        1.0 / (64.0 * h as f64),
+                    );
+                    let omega = std::f64::consts::TAU / (64.0 * w as f64)
+                        * ((std::f64::consts::PI * v0).cos()
+                            - (std::f64::consts::PI * (v0 + dv)).cos());
+                    let d =
+                        place.to_world() * latlong_to_direction(u as f32, (v0 + 0.5 * dv) as f32);
+                    e += excess * omega * d.y.max(0.0) as f64;
+                }
+            }
+            e
         })
-        .collect();
-    let open = RayScene::new(vec![instance(
-        &mesh("plane.obj"),
-        Affine3A::from_scale(Vec3::splat(100.0)),
-    )]);
-    let gt = GroundTruth::with_lights_at_map_resolution(&open, &env);
-    assert_eq!(gt.directions(), env.layout.len() + 9);
-    let p = Vec3::new(0.3, 1e-3, -0.2);
-    let (e, _) = gt.irradiance(p, Vec3::Y, 0);
-    let sun_e: f32 = sun_texels.iter().map(|(d, we)| we * d.y.max(0.0)).sum();
-    let sky_e = {
-        let sky = GroundTruth::new(&open, &env).irradiance(p, Vec3::Y, 0).0.x;
-        assert!((sky / PI - 1.0).abs() < 2e-3, "residual sky {sky}");
-        sky
-    };
+        .sum();
+    let sun_e = sun_on_plane as f32;
     assert!(sun_e > 5.0 * PI, "the sun dominates: {sun_e}");
-    let rel = (e.x - (sky_e + sun_e)).abs() / (sky_e + sun_e);
-    assert!(rel < 1e-4, "E = {} vs {} + {}", e.x, sky_e, sun_e);
-    // A sphere straight towards the sun's middle texel blocks it, and only the texels it covers.
-    let (d_mid, _) = sun_texels[4];
-    let ball = mesh("sphere.obj");
-    let scene = RayScene::new(vec![
-        instance(&mesh("plane.obj"), Affine3A::from_scale(Vec3::splat(100.0))),
-        instance(
-            &ball,
-            Affine3A::from_scale_rotation_translation(
-                Vec3::splat(0.05),
-                Quat::IDENTITY,
-                p + 3.0 * d_mid,
-            ),
-        ),
-    ]);
+    let plane = || instance(&mesh("plane.obj"), Affine3A::from_scale(Vec3::splat(100.0)));
+    let open = RayScene::new(vec![plane()]);
+    let p = Vec3::new(0.3, 1e-3, -0.2);
+    let sky = GroundTruth::new(&open, &env);
+    let (sky_e, _) = sky.irradiance(p, Vec3::Y, 0);
+    assert!((sky_e.x / PI - 1.0).abs() < 2e-3, "residual sky {sky_e}");
+    let gt = GroundTruth::with_lights_at_map_resolution(&open, &env);
+    let extra = gt.directions() - sky.directions();
+    assert!((9..=9 * 64).contains(&extra), "{extra} rays for the sun");
+    let (e, _) = gt.irradiance(p, Vec3::Y, 0);
+    let rel = (e.x - (sky_e.x + sun_e)).abs() / (sky_e.x + sun_e);
+    assert!(rel < 1e-3, "E = {} vs {} + {sun_e}", e.x, sky_e.x);
+    // A sphere of angular radius 8.6° towards the sun's middle texel covers all nine.
+    let (u, v) = (41.5 / w as f32, 21.5 / h as f32);
+    let towards = place.to_world() * latlong_to_direction(u, v);
+    let ball = Affine3A::from_scale_rotation_translation(
+        Vec3::splat(0.45),
+        Quat::IDENTITY,
+        p + 3.0 * towards,
+    );
+    let scene = RayScene::new(vec![plane(), instance(&mesh("sphere.obj"), ball)]);
     let (shadowed, _) =
         GroundTruth::with_lights_at_map_resolution(&scene, &env).irradiance(p, Vec3::Y, 0);
-    // 0.05 at distance 3 subtends 0.95°: under the 2.8° × 2.1° texel, so one texel goes dark.
     let lost = e.x - shadowed.x;
-    let one = sun_texels[4].1 * d_mid.y;
     assert!(
-        (lost - one).abs() < 0.05 * one,
-        "lost {lost}, one sun texel {one}"
+        (lost - sun_e).abs() < 0.01 * sun_e,
+        "lost {lost} of the sun's {sun_e}"
     );
 }

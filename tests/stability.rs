@@ -29,9 +29,6 @@ fn cache() -> &'static AssetCache {
     .1
 }
 
-/// The ground truth's cube face for scenes with extracted lights.
-const GT_LIGHTS_CUBE: usize = 128;
-
 /// The FIV path alone: no lights split off the map.
 fn fiv_only(d: &mut fiv::scene::SceneDesc) {
     d.environment.lights.extract = fiv::scene::LightExtraction::None;
@@ -58,14 +55,9 @@ fn load_with(name: &str, change: impl Fn(&mut fiv::scene::SceneDesc)) -> Loaded 
     let prepared = prepare(resolved, Some(cache())).unwrap();
     let fiv = prepared.fiv_assets(cache(), &()).unwrap();
     let cam = prepared.camera(SizeOverride::default()).unwrap();
-    // A map with lights split off is integrated on a cube whose texels are smaller than they
-    // are (the scenes' 16² faces smear a 1.5° sun over 6°); the FIV path alone is measured
-    // against its own cube.
-    let options = GroundTruthOptions {
-        cube_size: (!prepared.env.lights.is_empty()).then_some(GT_LIGHTS_CUBE),
-        ..GroundTruthOptions::default()
-    };
-    let (gt, _) = prepared.render_ground_truth(&cam, options, &|_| {});
+    // A map with lights split off has them traced at the map's own resolution (the scenes'
+    // 16² faces would smear a 1.5° sun over 6°); the rest of it is on the scene's cube.
+    let (gt, _) = prepared.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
     assert_clean(&gt, name, "ground truth");
     Loaded { prepared, fiv, gt }
 }
@@ -118,7 +110,7 @@ fn error(l: &Loaded, name: &str, change: impl Fn(&mut FivDesc)) -> f64 {
 #[test]
 fn point_light() {
     // One lit texel, split off the map as a disc light the size of its texel and shadowed by its
-    // shadow map: 0.0068 against a ground truth on a 6×128² cube. The FIV path alone blurred
+    // shadow map: 0.0040 (0.0068 against a ground truth on a 6×128² cube, which blurred it). The FIV path alone blurred
     // the shadow edge over a grid cell: 0.042 (thesis, bunny at 256x129x30: 0.1).
     let l = load("point_light");
     let e = error(&l, "point_light", |_| {});
@@ -127,7 +119,7 @@ fn point_light() {
 
 #[test]
 fn sun_like_map() {
-    // The 1.5° sun split off as a light: measured 0.0038 (the FIV path alone: 0.030).
+    // The 1.5° sun split off as a light: measured 0.0039 (the FIV path alone: 0.030).
     let l = load("sun");
     let e = error(&l, "sun", |_| {});
     assert!(e < 0.006, "NRMSE {e}");

@@ -106,11 +106,9 @@ impl DirectionSet {
                 (d, c.radiance * (omega * kf * kf) as f32)
             })
             .collect();
-        let (w, h) = (cells.latlong_size.0 as f64, cells.latlong_size.1 as f64);
-        let (du, dv) = (1.0 / (w * kf), 1.0 / (h * kf));
         lit.extend(cells.latlong.iter().map(|c| {
-            let u0 = c.i as f64 / w + du * fx;
-            let v0 = c.j as f64 / h + dv * fy;
+            let (du, dv) = (c.du / kf, c.dv / kf);
+            let (u0, v0) = (c.u0 + du * fx, c.v0 + dv * fy);
             let omega = TAU * du * ((PI * v0).cos() - (PI * (v0 + dv)).cos());
             let d = latlong_to_direction((u0 + 0.5 * du) as f32, (v0 + 0.5 * dv) as f32);
             (cells.to_world * d, c.radiance * (omega * kf * kf) as f32)
@@ -119,7 +117,7 @@ impl DirectionSet {
     }
 }
 
-/// Texel `(i, j)` of a cube face or of a lat-long map, with its radiance.
+/// Texel `(i, j)` of a cube face, with its radiance.
 #[derive(Debug, Clone, Copy)]
 struct Cell {
     face: u8,
@@ -128,15 +126,32 @@ struct Cell {
     radiance: Vec3,
 }
 
+/// The rectangle `[u0, u0 + du] × [v0, v0 + dv]` of a lat-long map, with its radiance.
+#[derive(Debug, Clone, Copy)]
+struct LatLongCell {
+    u0: f64,
+    v0: f64,
+    du: f64,
+    dv: f64,
+    radiance: Vec3,
+}
+
+/// A light's texels are cut into pieces no wider than this fraction of the smallest light's
+/// radius: a light as wide as a coarse map's texel (or the one lit texel of a point light)
+/// still gets a resolved penumbra, not the hard shadow of one ray.
+const LIGHT_PIECE_FRACTION: f32 = 0.25;
+
+/// At most this many pieces a side per texel (a 64 × 32 map's texel, for a 1.4° light).
+const MAX_PIECES: usize = 64;
+
 /// The map as what casts shadow rays: texels of a cube map, and texels of the map itself where
 /// lights were split off (the ground truth's own, exact, sampling of them).
 struct Cells {
     cube_n: usize,
     cube: Vec<Cell>,
-    latlong_size: (usize, usize),
     /// Map → world.
     to_world: glam::Quat,
-    latlong: Vec<Cell>,
+    latlong: Vec<LatLongCell>,
 }
 
 impl Cells {
@@ -154,7 +169,6 @@ impl Cells {
                     radiance: env.radiance.texels[t],
                 })
                 .collect(),
-            latlong_size: (1, 1),
             to_world: env.placement.to_world(),
             latlong: Vec::new(),
         }
@@ -172,19 +186,42 @@ impl Cells {
         {
             return cells;
         }
-        cells.latlong_size = (full.width, full.height);
-        cells.latlong = (0..full.height)
-            .flat_map(|j| (0..full.width).map(move |i| (i, j)))
-            .filter_map(|(i, j)| {
+        let Some(radius) = env.lights.iter().map(|l| l.radius).reduce(f32::min) else {
+            return cells;
+        };
+        let piece = (LIGHT_PIECE_FRACTION * radius) as f64;
+        let (w, h) = (full.width, full.height);
+        let (du, dv) = (1.0 / w as f64, 1.0 / h as f64);
+        use std::f64::consts::{PI, TAU};
+        let pieces = |width: f64| ((width / piece).ceil() as usize).clamp(1, MAX_PIECES);
+        let sv = pieces(PI * dv);
+        for j in 0..h {
+            // The row's widest circle of latitude sets its pieces across.
+            let (t0, t1) = (PI * j as f64 * dv, PI * (j + 1) as f64 * dv);
+            let widest = if t0 <= PI / 2.0 && t1 >= PI / 2.0 {
+                1.0
+            } else {
+                t0.sin().max(t1.sin())
+            };
+            let su = pieces(TAU * du * widest);
+            for i in 0..w {
                 let excess = (full.texel(i, j) - residual.texel(i, j)) * env.placement.intensity;
-                (excess != Vec3::ZERO).then_some(Cell {
-                    face: 0,
-                    i: i as u32,
-                    j: j as u32,
-                    radiance: excess,
-                })
-            })
-            .collect();
+                if excess == Vec3::ZERO {
+                    continue;
+                }
+                for b in 0..sv {
+                    for a in 0..su {
+                        cells.latlong.push(LatLongCell {
+                            u0: (i as f64 + a as f64 / su as f64) * du,
+                            v0: (j as f64 + b as f64 / sv as f64) * dv,
+                            du: du / su as f64,
+                            dv: dv / sv as f64,
+                            radiance: excess,
+                        });
+                    }
+                }
+            }
+        }
         cells
     }
 
