@@ -49,7 +49,7 @@ fn main() {
     let mut csv = String::from(
         "map,mesh,nrmse,geometry_nrmse,zero_clamped,flip_mean,flip_above_0_1,occluder_nrmse,occluder_share,contact_nrmse,contact_share,ground_nrmse,ground_share,auto_geometry_nrmse,auto_grids\n",
     );
-    println!("accuracy matrix at {w}x{h}: FIV (CPU twin) against the ground truth (1 sample a pixel, cube 32)");
+    println!("accuracy matrix at {w}x{h}: FIV (CPU twin) against the ground truth (1 sample a pixel, cube 32, lights at the map's resolution)");
     for map in MATRIX_MAPS
         .iter()
         .filter(|m| maps.as_ref().is_none_or(|l| l.iter().any(|x| x == m.name)))

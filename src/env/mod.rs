@@ -118,6 +118,14 @@ impl LightSplit {
         }
     }
 
+    /// The lights in world orientation, with the scene's intensity.
+    pub fn placed_lights(&self, placement: EnvPlacement) -> Vec<DiscLight> {
+        self.lights
+            .iter()
+            .map(|l| l.placed(placement.to_world(), placement.intensity))
+            .collect()
+    }
+
     pub fn from_extraction(map: &Arc<LatLongMap>, e: &Extraction) -> LightSplit {
         match &e.residual {
             Some(r) => LightSplit {
@@ -150,11 +158,7 @@ impl EnvLighting {
             placement.intensity,
             &layout,
         );
-        let lights = split
-            .lights
-            .iter()
-            .map(|l| l.placed(placement.to_world(), placement.intensity))
-            .collect();
+        let lights = split.placed_lights(placement);
         Self::from_cube(
             radiance,
             layout,
@@ -210,11 +214,7 @@ impl EnvLighting {
             fiv_total,
             background,
             source: split.residual.clone(),
-            lights: split
-                .lights
-                .iter()
-                .map(|l| l.placed(placement.to_world(), placement.intensity))
-                .collect(),
+            lights: split.placed_lights(placement),
             placement,
         }
     }

@@ -65,6 +65,31 @@ pub struct SceneResources {
     pub shadow_depth: wgpu::TextureView,
 }
 
+/// A 2D texture (or array of `layers`) of one mip level, one sample: what the passes render
+/// or write into (frame targets, shadow maps and their depth buffer).
+fn target_texture(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height, layers): (u32, u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: layers,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
 /// The shadow-map array and its per-layer views, and the depth buffer that rasterizes them.
 fn shadow_textures(
     ctx: &GpuContext,
@@ -74,20 +99,7 @@ fn shadow_textures(
     let size = scene.shadow_size.max(1);
     let layers = scene.lights.len().max(1) as u32;
     let texture = |label, format, layers, usage| {
-        device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size: wgpu::Extent3d {
-                width: size,
-                height: size,
-                depth_or_array_layers: layers,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage,
-            view_formats: &[],
-        })
+        target_texture(device, label, (size, size, layers), format, usage)
     };
     let maps = texture(
         "shadow maps",
@@ -396,22 +408,8 @@ impl FrameTargets {
             });
         }
         ctx.checked("frame targets", || {
-            let size = wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            };
             let texture = |label, format, usage| {
-                device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size,
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                })
+                target_texture(device, label, (width, height, 1), format, usage)
             };
             let gbuffer =
                 wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
