@@ -331,11 +331,12 @@ impl PreparedScene {
         Ok(Camera::from_desc(c, w as usize, h as usize))
     }
 
-    /// The ground truth's cube face unless told otherwise: the scene's, or where lights were
-    /// split off, one whose texels (about `2/n` radians) are no wider than the smallest light's
-    /// radius, at most [`MAX_GROUND_TRUTH_CUBE`]: on coarser texels a light's shadow is
-    /// point-sampled once per texel (the scene's 6×16×16 cube smears a 1.5° sun over 7° and
-    /// doubles its shadow's edge).
+    /// The cube face a whole-map ground truth (`--gt-cube`) needs to resolve the lights: the
+    /// scene's, or where lights were split off, one whose texels (about `2/n` radians) are no
+    /// wider than the smallest light's radius, at most [`MAX_GROUND_TRUTH_CUBE`]: on coarser
+    /// texels a light's shadow is point-sampled once per texel (the scene's 6×16×16 cube smears
+    /// a 1.5° sun over 7°). The default ground truth needs none: it traces the lights at the
+    /// map's own resolution.
     pub fn ground_truth_cube(&self) -> usize {
         let n = self.env.layout.n;
         match self.env.lights.iter().map(|l| l.radius).reduce(f32::min) {
