@@ -130,6 +130,17 @@ impl CubeMap {
 /// roughly `0.6·f^1.5`: 0.64 % measured at 1/24 for a one-texel source (`env` tests).
 const SPLAT_FRACTION: f64 = 1.0 / 24.0;
 
+/// `sin θ` of the widest circle of latitude in the band of a lat-long map from `v0` to `v1`
+/// (`v` from 0 at the top to 1 at the bottom): how wide the band's texels are across.
+pub fn latlong_widest_sin(v0: f64, v1: f64) -> f64 {
+    use std::f64::consts::PI;
+    if v0 <= 0.5 && v1 >= 0.5 {
+        1.0
+    } else {
+        (PI * v0).sin().max((PI * v1).sin())
+    }
+}
+
 /// Resamples a lat-long map into a cube map in world orientation.
 ///
 /// `to_world` turns a map direction into a world direction (the scene's `rotation_y`). Each
@@ -158,11 +169,7 @@ pub fn resample_latlong(
         .map(|r| {
             let (v0, v1) = (r as f64 / rows as f64, (r + 1) as f64 / rows as f64);
             let ring = (PI * v0).cos() - (PI * v1).cos();
-            let widest = if v0 <= 0.5 && v1 >= 0.5 {
-                1.0
-            } else {
-                (PI * v0).sin().max((PI * v1).sin())
-            };
+            let widest = latlong_widest_sin(v0, v1);
             let sub_u = ((TAU / map.width as f64 * widest) / target).ceil().max(1.0) as usize;
             let cols = map.width * sub_u;
             let omega = TAU / cols as f64 * ring;

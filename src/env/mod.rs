@@ -13,7 +13,8 @@ use std::sync::Arc;
 use glam::{Quat, Vec3};
 
 pub use cubemap::{
-    direction_to_face, face_direction, rect_solid_angle, resample_latlong, CubeLayout, CubeMap,
+    direction_to_face, face_direction, latlong_widest_sin, rect_solid_angle, resample_latlong,
+    CubeLayout, CubeMap,
 };
 pub use irradiance::{fiv_total, irradiance, irradiance_cube, weighted_radiance};
 pub use lights::{extract_lights, DiscLight, Extraction};

@@ -197,12 +197,7 @@ impl Cells {
         let sv = pieces(PI * dv);
         for j in 0..h {
             // The row's widest circle of latitude sets its pieces across.
-            let (t0, t1) = (PI * j as f64 * dv, PI * (j + 1) as f64 * dv);
-            let widest = if t0 <= PI / 2.0 && t1 >= PI / 2.0 {
-                1.0
-            } else {
-                t0.sin().max(t1.sin())
-            };
+            let widest = crate::env::latlong_widest_sin(j as f64 * dv, (j + 1) as f64 * dv);
             let su = pieces(TAU * du * widest);
             for i in 0..w {
                 let excess = (full.texel(i, j) - residual.texel(i, j)) * env.placement.intensity;
