@@ -71,6 +71,10 @@ pub(crate) enum Command {
         /// texels smaller than itself to be integrated, not smeared over one texel.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=512))]
         gt_cube: Option<u32>,
+        /// An EXR of the same camera from another renderer (Mitsuba 3, docs/measurements.md):
+        /// also print the ground truth's and FIV's figures against it.
+        #[arg(long)]
+        reference: Option<PathBuf>,
     },
     /// Tone-map an HDR image (.hdr/.exr) to an sRGB PNG, or every HDR image of a folder.
     Tonemap(TonemapArgs),
@@ -346,6 +350,7 @@ fn main() -> ExitCode {
             grid,
             spp_axis,
             gt_cube,
+            reference,
         } => render::compare(
             &scene,
             output,
@@ -357,6 +362,7 @@ fn main() -> ExitCode {
                     cube_size: gt_cube.map(|n| n as usize),
                     ..Default::default()
                 },
+                reference,
             },
             &cache_dir,
             cli.backend.into(),

@@ -192,6 +192,119 @@ fn ground_truth_and_fiv_methods_and_compare() {
     }
 }
 
+/// The value after `prefix` on the line that starts with it (trimmed), up to `;` or `,` or a space.
+fn figure_after(stdout: &str, prefix: &str) -> f64 {
+    let line = stdout
+        .lines()
+        .map(str::trim_start)
+        .find(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no line starting {prefix:?}: {stdout}"));
+    line[prefix.len()..]
+        .split([';', ',', ' '])
+        .next()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{line}"))
+}
+
+#[test]
+fn compare_measures_both_images_against_a_reference_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let compare = |reference: &std::path::Path, width: &str| {
+        fiv()
+            .args(["compare", "scenes/tiny.ron", "-q", "--width", width])
+            .args(["--gt-cube", "32", "--backend", "cpu", "-o"])
+            .arg(dir.path().join("cmp"))
+            .arg("--cache-dir")
+            .arg(dir.path().join("cache"))
+            .arg("--reference")
+            .arg(reference)
+            .output()
+            .unwrap()
+    };
+    // The ground truth itself as the reference, then that image 10 % brighter: the figures
+    // against it are the ones computed here from the images compare wrote.
+    let gt_path = dir.path().join("gt.exr");
+    let out = fiv()
+        .args(["render", "scenes/tiny.ron", "-q", "--width", "24"])
+        .args(["--method", "gt", "--gt-cube", "32", "-o"])
+        .arg(dir.path().join("gt"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let gt = fiv::output::read_exr(&gt_path).unwrap();
+    let mut brighter = gt.clone();
+    for p in &mut brighter.pixels {
+        *p *= 1.1;
+    }
+    let brighter_path = dir.path().join("brighter.exr");
+    fiv::output::write_exr(&brighter_path, &brighter).unwrap();
+    for (reference, image) in [(&gt_path, &gt), (&brighter_path, &brighter)] {
+        let out = compare(reference, "24");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            stdout.contains(&format!("reference {}:", reference.display())),
+            "{stdout}"
+        );
+        let rendered = fiv::output::read_exr(&dir.path().join("cmp/gt.exr")).unwrap();
+        let fiv_img = fiv::output::read_exr(&dir.path().join("cmp/fiv.exr")).unwrap();
+        let (_, against) = stdout.split_once("\nreference ").unwrap();
+        let gt_line = figure_after(against, "ground truth against it: NRMSE ");
+        let fiv_line = figure_after(against, "FIV against it: NRMSE ");
+        let expected_gt = fiv::metrics::nrmse(image, &rendered).unwrap();
+        let expected_fiv = fiv::metrics::nrmse(image, &fiv_img).unwrap();
+        assert!(
+            (gt_line - expected_gt).abs() < 1e-5,
+            "{gt_line} vs {expected_gt}"
+        );
+        assert!(
+            (fiv_line - expected_fiv).abs() < 1e-5,
+            "{fiv_line} vs {expected_fiv}"
+        );
+        if reference == &gt_path {
+            assert_eq!(gt_line, 0.0, "the same renderer, the same image: {stdout}");
+            assert_eq!(
+                figure_after(against, "geometry-only NRMSE "),
+                0.0,
+                "{stdout}"
+            );
+        } else {
+            assert!(gt_line > 0.01, "{stdout}");
+        }
+    }
+    // A reference of another size fails before anything is rendered, naming the file and both
+    // sizes; a file that is not an EXR names the file.
+    let out = compare(&gt_path, "32");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "--reference {}: the image is 24x18, expected the camera's 32x24",
+            gt_path.display()
+        )),
+        "{stderr}"
+    );
+    let not_exr = dir.path().join("gt.png");
+    let out = compare(&not_exr, "24");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "--reference {}: not an OpenEXR image",
+            not_exr.display()
+        )),
+        "{stderr}"
+    );
+}
+
 #[test]
 fn compare_takes_a_grid_override_and_rejects_a_bad_one() {
     let dir = tempfile::tempdir().unwrap();

@@ -231,6 +231,9 @@ pub(crate) struct CompareOptions {
     /// The occluder-grid size instead of the scene's.
     pub grid: Option<fiv::scene::GridSize>,
     pub ground_truth: GroundTruthOptions,
+    /// An image of the same camera from another renderer (Mitsuba 3, docs/measurements.md),
+    /// compared with both of ours.
+    pub reference: Option<PathBuf>,
 }
 
 pub(crate) fn compare(
@@ -253,6 +256,11 @@ pub(crate) fn compare(
     }
     print_lights(&prepared);
     let camera = prepared.camera(size)?;
+    // Read before anything is rendered: a wrong file or size fails in a moment, not minutes.
+    let reference = match &options.reference {
+        Some(path) => Some((path, read_reference(path, &camera)?)),
+        None => None,
+    };
     let fiv = prepared.fiv_assets(&assets, &bars(quiet))?;
     let lazy = LazyDevice::new(backend);
     let device = lazy.get()?;
@@ -291,30 +299,7 @@ pub(crate) fn compare(
     // lighting, not the exposure).
     let regions = fiv::study::accuracy::classify(&prepared.geometry, &camera);
     match fiv::study::accuracy::measure(&gt, &img, &regions, tonemap) {
-        Ok(a) => {
-            println!(
-                "geometry-only NRMSE {:.6} ({} pixels see a surface); clamped to zero where the \
-                 ground truth is lit: {:.2} % of them",
-                a.geometry_nrmse,
-                a.occluder.pixels + a.contact.pixels + a.ground.pixels,
-                100.0 * a.zero_clamped
-            );
-            for (name, r) in [
-                ("occluders", a.occluder),
-                (
-                    "contact band (receivers within 0.5 R of an occluder)",
-                    a.contact,
-                ),
-                ("rest of the receivers", a.ground),
-            ] {
-                println!(
-                    "  {name}: {} pixels, NRMSE {:.6} (of the geometry range), {:.0} % of the squared error",
-                    r.pixels,
-                    r.nrmse,
-                    100.0 * r.share
-                );
-            }
-        }
+        Ok(a) => print_where_the_error_sits(&a, "ground truth", ""),
         Err(e) => println!("geometry-only figures: none ({e})"),
     }
     // After tone mapping: with the ground truth's exposure for both (the lighting's error), and
@@ -339,6 +324,15 @@ pub(crate) fn compare(
             100.0 * flip.above_0_1
         );
     }
+    if let Some((path, reference)) = &reference {
+        compare_with_reference(
+            path,
+            reference,
+            &regions,
+            [("ground truth", &gt), ("FIV", &img)],
+            tonemap,
+        )?;
+    }
     println!(
         "{}: {}x{}, {} grid, all {} pixels counted (background included); gt {:.2} s, fiv ({}) {:.3} s \
          (x{:.0}); images in {}",
@@ -353,5 +347,85 @@ pub(crate) fn compare(
         gt_stats.seconds / fiv_stats.seconds.max(1e-9),
         dir.display()
     );
+    Ok(())
+}
+
+/// The geometry-only figures of one comparison: spurious black, and where the error sits.
+/// `against` names what `a` was measured against.
+fn print_where_the_error_sits(
+    a: &fiv::study::accuracy::FrameAccuracy,
+    against: &str,
+    indent: &str,
+) {
+    let pixels = a.occluder.pixels + a.contact.pixels + a.ground.pixels;
+    println!(
+        "{indent}geometry-only NRMSE {:.6} ({pixels} pixels see a surface); clamped to zero where \
+         the {against} is lit: {:.2} % of them",
+        a.geometry_nrmse,
+        100.0 * a.zero_clamped
+    );
+    for (name, r) in [
+        ("occluders", a.occluder),
+        (
+            "contact band (receivers within 0.5 R of an occluder)",
+            a.contact,
+        ),
+        ("rest of the receivers", a.ground),
+    ] {
+        println!(
+            "{indent}  {name}: {} pixels, NRMSE {:.6} (of the geometry range), {:.0} % of the squared error",
+            r.pixels,
+            r.nrmse,
+            100.0 * r.share
+        );
+    }
+}
+
+/// Another renderer's image of the same camera (`--reference`), checked for its size.
+fn read_reference(path: &Path, camera: &fiv::render::Camera) -> Result<fiv::hdr::HdrImage> {
+    let bytes =
+        std::fs::read(path).map_err(|e| anyhow::anyhow!("--reference {}: {e}", path.display()))?;
+    let reference = fiv::output::decode_exr(&bytes).map_err(|e| {
+        anyhow::anyhow!(
+            "--reference {}: not an OpenEXR image of the same camera ({e})",
+            path.display()
+        )
+    })?;
+    if (reference.width, reference.height) != (camera.width, camera.height) {
+        anyhow::bail!(
+            "--reference {}: the image is {}x{}, expected the camera's {}x{} (render it with the \
+             same camera and size)",
+            path.display(),
+            reference.width,
+            reference.height,
+            camera.width,
+            camera.height
+        );
+    }
+    Ok(reference)
+}
+
+/// Compares our images with another renderer's image of the same camera (`--reference`), the
+/// figures `fiv compare` gives against its own ground truth, the reference taking its place.
+fn compare_with_reference(
+    path: &Path,
+    reference: &fiv::hdr::HdrImage,
+    regions: &[fiv::study::accuracy::Region],
+    ours: [(&str, &fiv::hdr::HdrImage); 2],
+    tonemap: &fiv::scene::TonemapDesc,
+) -> Result<()> {
+    println!("reference {}:", path.display());
+    for (name, image) in ours {
+        let a = fiv::study::accuracy::measure(reference, image, regions, tonemap)
+            .map_err(|e| anyhow::anyhow!("--reference {}: {e}", path.display()))?;
+        println!(
+            "  {name} against it: NRMSE {:.6}; tone-mapped with its exposure: FLIP mean {:.4}, \
+             FLIP > 0.1 {:.2} %",
+            a.nrmse,
+            a.flip_mean,
+            100.0 * a.flip_above_0_1
+        );
+        print_where_the_error_sits(&a, "reference", "  ");
+    }
     Ok(())
 }
