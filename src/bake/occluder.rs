@@ -26,7 +26,8 @@ use obvhs::triangle::Triangle;
 pub struct BakeStats {
     pub seconds: f64,
     pub rays: u64,
-    /// Grid samples found inside the mesh (not baked).
+    /// Grid samples found inside the mesh (not baked); of self-shadow FIVs, the vertices
+    /// buried inside another part of the mesh (given their neighbours' FIVs).
     pub inside_samples: u64,
 }
 
@@ -150,6 +151,24 @@ impl Occluder {
             })
             .count();
         back * 2 > directions.len()
+    }
+
+    /// Whether a surface point `x` (just off its face, whose normal is `n`) lies buried inside
+    /// another part of the mesh, as the end of a teapot's handle inside its body: every vote
+    /// ray into the half-space above the face (the vote's directions mirrored into it) first
+    /// hits the back of a surface, by both its winding and its normal. Every one, not most: at
+    /// the foot of an open one-sided wall (a plate's rim) the rays toward the wall hit its
+    /// back too, but the others escape; a ray slipping through an edge only keeps a point's
+    /// own FIV. Such a point is never seen; its FIV (everything blocked) would only darken the
+    /// visible part of its triangles.
+    pub fn is_buried(&self, x: Vec3, n: Vec3) -> bool {
+        vote_directions().iter().all(|&d| {
+            let along = d.dot(n);
+            let d = if along < 0.0 { d - 2.0 * along * n } else { d };
+            self.scene
+                .closest_hit(x, d)
+                .is_some_and(|h| h.geometric_normal.dot(d) > 0.0 && h.shading_normal.dot(d) > 0.0)
+        })
     }
 
     /// The self-shadow FIV of a surface point `x`, and the rays it took: every direction below

@@ -37,6 +37,20 @@ impl std::ops::Sub for Fiv {
     }
 }
 
+impl std::ops::Add for Fiv {
+    type Output = Fiv;
+    fn add(self, o: Fiv) -> Fiv {
+        Fiv([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
+    }
+}
+
+impl std::ops::Mul<f32> for Fiv {
+    type Output = Fiv;
+    fn mul(self, k: f32) -> Fiv {
+        Fiv(self.0.map(|c| c * k))
+    }
+}
+
 impl Fiv {
     /// Length of each channel's vector.
     pub fn lengths(&self) -> Vec3 {
