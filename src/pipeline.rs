@@ -148,13 +148,15 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
 /// one vertex's occlusion over a whole face (docs/accuracy.md measures it).
 pub const SELF_SHADOW_MAX_EDGE: f32 = 0.1;
 
-/// Then split at creases ([`crate::import::CREASE_ANGLE_DEG`]), so each vertex's FIV is baked
-/// for one side of an edge.
+/// Then split where another part's wall stands on a vertex ([`crate::bake::walls`]) and at
+/// creases ([`crate::import::CREASE_ANGLE_DEG`]), so each vertex's FIV is baked for one side.
 fn refined_for_self_shadows(mesh: Mesh) -> Mesh {
     let (lo, hi) = mesh.bounds();
     let radius = (hi - lo).length() * 0.5;
     let (refined, added) = mesh.refined(SELF_SHADOW_MAX_EDGE * radius);
     let mesh = if added == 0 { mesh } else { refined };
+    let (split, added) = crate::bake::walls::split_at_walls(&mesh);
+    let mesh = if added == 0 { mesh } else { split };
     let (split, added) = mesh.split_at_creases(crate::import::CREASE_ANGLE_DEG);
     if added == 0 {
         mesh

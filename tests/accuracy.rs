@@ -58,14 +58,20 @@ fn matrix_cells_hold_their_bounds() {
     assert!(table.geometry_nrmse <= 0.011, "{}", table.geometry_nrmse);
     // The assembly's open, two-sided parts: 15 % of its pixels clamped to black before backs
     // got their own self-shadow FIVs, 4 % before the light escaping below a fin's or a rim's
-    // edge stopped counting as a negative term; now none (0.0206).
+    // edge stopped counting as a negative term; now none. 0.0206 before the vertices a wall
+    // of another part stands on were split (bake::walls), 0.0148 now.
     let assembly = cell("assembly", "overcast");
     assert!(assembly.zero_clamped <= 0.001, "{}", assembly.zero_clamped);
     assert!(
-        assembly.geometry_nrmse <= 0.027,
+        assembly.geometry_nrmse <= 0.019,
         "{}",
         assembly.geometry_nrmse
     );
+    // The Utah teapot's handle enters its body: the handle's vertices inside darkened its
+    // visible part before buried vertices took their neighbours' FIVs (bake::self_shadow).
+    // 0.0057 (0.0134 before).
+    let teapot = cell("teapot-usd", "overcast");
+    assert!(teapot.geometry_nrmse <= 0.0075, "{}", teapot.geometry_nrmse);
     // The bunny under the Kerner map, its sun split off as a disc light: 0.0048.
     let bunny = cell("bunny", "kerner");
     assert!(bunny.geometry_nrmse <= 0.0065, "{}", bunny.geometry_nrmse);
@@ -185,15 +191,16 @@ fn self_shadow_fivs_match_the_ground_truth_at_their_vertices() {
     use fiv::render::cpu::GroundTruth;
     use obvhs::triangle::Triangle;
     // (mesh, bound on the worst vertex, on the mean, share of vertices off by more than 5 %), of
-    // E(up). The assembly's fins stand on the housing's top and the block on the base plate: a
+    // E(up), and on the share of enclosed vertex sides (the assembly's are mostly the backs of
+    // its two-sided parts where they lie on one another). The assembly's fins stand on the housing's top and the block on the base plate: a
     // vertex on such a foot line lies in the other part's plane, where its rays slip past it
     // while the faces on either side are half shaded (the ground truth's offset picks a side).
     let bounds = [
-        ("table", 0.005, 2e-4, 0.0),
-        ("plate", 0.005, 2e-4, 0.0),
-        ("assembly", 1.0, 0.005, 0.02),
+        ("table", 0.005, 2e-4, 0.0, 0.02),
+        ("plate", 0.005, 2e-4, 0.0, 0.0),
+        ("assembly", 0.5, 0.0025, 0.001, 0.45),
     ];
-    for (name, worst_bound, mean_bound, off_bound) in bounds {
+    for (name, worst_bound, mean_bound, off_bound, enclosed_bound) in bounds {
         let (p, assets, _dirs) = prepared_cell(name, "overcast", 16, 12);
         let fa = p.fiv_assets(&assets, &()).unwrap();
         let gt = GroundTruth::new(&p.geometry, &p.env);
@@ -227,6 +234,9 @@ fn self_shadow_fivs_match_the_ground_truth_at_their_vertices() {
             &[1.0]
         };
         let (mut worst, mut sum, mut count, mut off) = (0.0f32, 0.0f32, 0, 0);
+        // Vertices where no ray escapes are enclosed, never seen: a table leg's top inside its
+        // top, whose FIV is its unburied neighbours' (bake::self_shadow).
+        let mut enclosed = 0;
         for v in 0..m.positions.len() {
             let shading = (normal_matrix * m.normals[v]).normalize();
             let (x, face) = bake_point(world[v], &ring[v], shading);
@@ -236,6 +246,10 @@ fn self_shadow_fivs_match_the_ground_truth_at_their_vertices() {
                 let n = side * shading;
                 let fiv = (p.env.fiv_total - own).dot(n).x.max(0.0);
                 let truth = gt.irradiance(x + side * face * eps, n, 0).0.x;
+                if truth == 0.0 {
+                    enclosed += 1;
+                    continue;
+                }
                 let err = (fiv - truth).abs() / e_up;
                 worst = worst.max(err);
                 sum += err;
@@ -246,9 +260,13 @@ fn self_shadow_fivs_match_the_ground_truth_at_their_vertices() {
         let mean = sum / count as f32;
         let off = off as f32 / count as f32;
         eprintln!(
-            "{name}: {count} vertex sides, error of E(up): worst {worst:.5}, mean {mean:.6}, \
-             {:.3} % off by more than 5 %",
+            "{name}: {count} vertex sides ({enclosed} enclosed left out), error of E(up): worst \
+             {worst:.5}, mean {mean:.6}, {:.3} % off by more than 5 %",
             100.0 * off
+        );
+        assert!(
+            enclosed as f32 <= enclosed_bound * count as f32,
+            "{name}: {enclosed} of {count} enclosed"
         );
         assert!(
             worst <= worst_bound && mean <= mean_bound && off <= off_bound,

@@ -4,6 +4,7 @@ pub mod codec;
 pub mod grid;
 pub mod occluder;
 pub mod self_shadow;
+pub mod walls;
 
 pub use grid::{storage_bytes, FivGrid, GridSpec};
 pub use occluder::{bake_occluder_grid, lit_texels, BakeStats, LitTexels, Occluder};

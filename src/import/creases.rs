@@ -67,7 +67,7 @@ impl Mesh {
     }
 
     /// Appends a copy of vertex `v` with all its attributes; its index.
-    fn copy_vertex(&mut self, v: usize) -> u32 {
+    pub(crate) fn copy_vertex(&mut self, v: usize) -> u32 {
         self.positions.push(self.positions[v]);
         self.normals.push(self.normals[v]);
         if !self.uvs.is_empty() {

@@ -1,0 +1,218 @@
+//! Vertices split where another part of the mesh stands on them, before self-shadow FIVs are
+//! baked at the vertices. A housing's wall standing on a base plate runs along a line of the
+//! plate's (refined) vertices; each of those vertices has faces inside the housing and outside
+//! it, but one FIV, baked on whichever side its point falls: interpolated over the faces on the
+//! other side, it lights them as if the wall were not there, or darkens them (the accuracy
+//! matrix's assembly, docs/accuracy.md). Split, each copy is baked on its own side.
+//!
+//! Two faces of a vertex's fan that share an edge are on the same side when the chord between
+//! their centroids, lifted off their faces by a quarter of its length, is free: a wall on the
+//! edge blocks it, while a smooth surface (faces turned by less than about 50°) leaves it free.
+//! Copies keep the position and attributes (the shading is unchanged, no crack opens), as
+//! `import::creases` does for creases. Only meshes of several parts are searched: one part
+//! cannot stand on itself unless it intersects itself.
+
+use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
+
+use glam::{Affine3A, Vec3};
+
+use crate::import::Mesh;
+use crate::raycast::{Instance, RayScene};
+
+/// A copy of `mesh` with every vertex that a wall of another part divides split into one per
+/// side, and how many vertices were added (0: unchanged).
+pub fn split_at_walls(mesh: &Mesh) -> (Mesh, usize) {
+    // Vertices at one position are one point (files and crease splits duplicate them).
+    let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
+    let point: Vec<u32> = mesh
+        .positions
+        .iter()
+        .map(|p| {
+            let n = ids.len() as u32;
+            *ids.entry(p.to_array().map(f32::to_bits)).or_insert(n)
+        })
+        .collect();
+    if parts(mesh.positions.len(), &mesh.triangles) < 2 {
+        return (mesh.clone(), 0);
+    }
+    let scene = RayScene::new(vec![Instance {
+        name: String::new(),
+        mesh: Arc::new(mesh.clone()),
+        transform: Affine3A::IDENTITY,
+        albedo: None,
+        two_sided: true,
+        casts_shadows: true,
+        self_shadows: true,
+    }]);
+    let corners = |t: usize| mesh.triangles[t].map(|v| mesh.positions[v as usize]);
+    let centroid = |t: usize| corners(t).iter().sum::<Vec3>() / 3.0;
+    let normal = |t: usize| {
+        let [a, b, c] = corners(t);
+        (b - a).cross(c - a).normalize_or_zero()
+    };
+    let free = |s: usize, t: usize| {
+        let d = centroid(s).distance(centroid(t));
+        let (from, to) = (
+            centroid(s) + 0.25 * d * normal(s),
+            centroid(t) + 0.25 * d * normal(t),
+        );
+        let Some(dir) = (to - from).try_normalize() else {
+            return true;
+        };
+        let length = from.distance(to);
+        scene
+            .closest_hit(from, dir)
+            .is_none_or(|h| h.t >= length * (1.0 - 1e-4))
+    };
+    let mut fans: Vec<Vec<(u32, u8)>> = vec![Vec::new(); mesh.positions.len()];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for (corner, &v) in tri.iter().enumerate() {
+            fans[v as usize].push((t as u32, corner as u8));
+        }
+    }
+    let mut m = mesh.clone();
+    let start = m.positions.len();
+    for (v, fan) in fans.iter().enumerate() {
+        let mut group: Vec<usize> = (0..fan.len()).collect();
+        for i in 0..fan.len() {
+            for j in i + 1..fan.len() {
+                let (s, t) = (fan[i].0 as usize, fan[j].0 as usize);
+                let shared = mesh.triangles[s]
+                    .iter()
+                    .filter(|&&a| point[a as usize] != point[v])
+                    .any(|&a| {
+                        mesh.triangles[t]
+                            .iter()
+                            .any(|&b| point[b as usize] == point[a as usize])
+                    });
+                if shared && find(&mut group, i) != find(&mut group, j) && free(s, t) {
+                    let (a, b) = (find(&mut group, i), find(&mut group, j));
+                    group[a] = b;
+                }
+            }
+        }
+        let mut copies: HashMap<usize, u32> = HashMap::new();
+        let first = find(&mut group, 0);
+        for (i, &(t, corner)) in fan.iter().enumerate() {
+            let root = find(&mut group, i);
+            if root != first {
+                let copy = *copies.entry(root).or_insert_with(|| m.copy_vertex(v));
+                m.triangles[t as usize][corner as usize] = copy;
+            }
+        }
+    }
+    let added = m.positions.len() - start;
+    (m, added)
+}
+
+/// The root of `i` in a union-find forest.
+fn find(group: &mut [usize], mut i: usize) -> usize {
+    while group[i] != i {
+        group[i] = group[group[i]];
+        i = group[i];
+    }
+    i
+}
+
+/// How many connected parts the triangles make of `n` vertices (by index: parts that touch at
+/// a position are still two).
+fn parts(n: usize, triangles: &[[u32; 3]]) -> usize {
+    let mut group: Vec<usize> = (0..n).collect();
+    for t in triangles {
+        let [a, b, c] = t.map(|v| v as usize);
+        for (x, y) in [(a, b), (b, c)] {
+            let (x, y) = (find(&mut group, x), find(&mut group, y));
+            group[x] = y;
+        }
+    }
+    let used: HashSet<usize> = triangles.iter().flatten().map(|&v| v as usize).collect();
+    let roots: HashSet<usize> = used.into_iter().map(|v| find(&mut group, v)).collect();
+    roots.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::import::RawMesh;
+
+    fn mesh(positions: Vec<Vec3>, indices: Vec<u32>) -> Mesh {
+        let raw = RawMesh {
+            positions,
+            indices,
+            ..Default::default()
+        };
+        Mesh::new(std::path::Path::new("test"), raw).unwrap()
+    }
+
+    /// A 2×2 floor of quads with a line of vertices at x = 0, facing up, and (with `wall`) a
+    /// separate vertical quad standing on that line.
+    fn floor(wall: Option<f32>) -> Mesh {
+        let mut positions = Vec::new();
+        for z in [-1.0, 0.0, 1.0] {
+            for x in [-1.0, 0.0, 1.0] {
+                positions.push(Vec3::new(x, 0.0, z));
+            }
+        }
+        let mut indices = Vec::new();
+        for (i, j) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            let v = |di: u32, dj: u32| (j + dj) * 3 + i + di;
+            indices.extend([v(0, 0), v(0, 1), v(1, 1), v(0, 0), v(1, 1), v(1, 0)]);
+        }
+        if let Some(height) = wall {
+            let first = positions.len() as u32;
+            positions.extend([
+                Vec3::new(0.0, 0.0, -1.0),
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(0.0, height, 1.0),
+                Vec3::new(0.0, height, -1.0),
+            ]);
+            indices.extend([0, 1, 2, 0, 2, 3].map(|k| first + k));
+        }
+        mesh(positions, indices)
+    }
+
+    #[test]
+    fn a_wall_standing_on_a_line_of_vertices_splits_them_into_one_per_side() {
+        let walled = floor(Some(0.5));
+        let (split, added) = split_at_walls(&walled);
+        assert_eq!(added, 3, "the three floor vertices under the wall");
+        // Every floor face now uses line vertices of its own side only.
+        let side_of = |t: &[u32; 3]| {
+            let c: Vec3 = t.iter().map(|&v| split.positions[v as usize]).sum::<Vec3>() / 3.0;
+            c.x > 0.0
+        };
+        let mut line_vertex_sides: HashMap<u32, HashSet<bool>> = HashMap::new();
+        for t in &split.triangles[..8] {
+            for &v in t {
+                if split.positions[v as usize].x == 0.0 {
+                    line_vertex_sides.entry(v).or_default().insert(side_of(t));
+                }
+            }
+        }
+        assert_eq!(line_vertex_sides.len(), 6);
+        assert!(line_vertex_sides.values().all(|sides| sides.len() == 1));
+        // Positions and normals ride along: the surface is the same.
+        let n = walled.positions.len();
+        assert_eq!(split.positions[..n], walled.positions[..]);
+        assert_eq!(split.normals[..n], walled.normals[..]);
+        for v in n..split.positions.len() {
+            let p = split.positions[v];
+            let floor_vertex = walled.positions[..9].iter().position(|&q| q == p).unwrap();
+            assert_eq!(split.normals[v], walled.normals[floor_vertex]);
+        }
+    }
+
+    #[test]
+    fn nothing_is_split_without_a_wall_or_on_one_part() {
+        assert_eq!(split_at_walls(&floor(None)).1, 0, "one part");
+        // A wall too low to block the chord over the line (a curb of 1 % of a face) and a wall
+        // standing elsewhere leave the floor as it is.
+        assert_eq!(split_at_walls(&floor(Some(0.01))).1, 0, "a curb");
+        let mut apart = floor(Some(0.5));
+        for p in &mut apart.positions[9..] {
+            p.x += 3.0;
+        }
+        assert_eq!(split_at_walls(&apart).1, 0, "a wall standing apart");
+    }
+}
