@@ -8,14 +8,16 @@
 //! Two faces of a vertex's fan that share an edge are on the same side when the chord between
 //! their centroids, lifted off their faces by a quarter of its length, is free: a wall on the
 //! edge blocks it, while a smooth surface (faces turned by less than about 50°) leaves it free.
+//! Only chords that hit another part count (one part does not stand on itself unless it
+//! folds through itself), and only vertices within reach of another part's bounds are searched.
 //! Copies keep the position and attributes (the shading is unchanged, no crack opens), as
-//! `import::creases` does for creases. Only meshes of several parts are searched: one part
-//! cannot stand on itself unless it intersects itself.
+//! `import::creases` does for creases.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use glam::{Affine3A, Vec3};
+use rayon::prelude::*;
 
 use crate::import::Mesh;
 use crate::raycast::{Instance, RayScene};
@@ -23,6 +25,75 @@ use crate::raycast::{Instance, RayScene};
 /// A copy of `mesh` with every vertex that a wall of another part divides split into one per
 /// side, and how many vertices were added (0: unchanged).
 pub fn split_at_walls(mesh: &Mesh) -> (Mesh, usize) {
+    let part = parts(mesh.positions.len(), &mesh.triangles);
+    // Only a vertex within reach of another part's bounds can have its wall standing on it:
+    // most of a mesh of several parts (a scan with a few islands) costs no ray.
+    let mut bounds: HashMap<usize, (Vec3, Vec3)> = HashMap::new();
+    for t in &mesh.triangles {
+        for &v in t {
+            let p = mesh.positions[v as usize];
+            let b = bounds.entry(part[v as usize]).or_insert((p, p));
+            *b = (b.0.min(p), b.1.max(p));
+        }
+    }
+    if bounds.len() < 2 {
+        return (mesh.clone(), 0);
+    }
+    let mut fans: Vec<Vec<(u32, u8)>> = vec![Vec::new(); mesh.positions.len()];
+    let mut reach = vec![0.0f32; mesh.positions.len()];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for (corner, &v) in tri.iter().enumerate() {
+            fans[v as usize].push((t as u32, corner as u8));
+            for &w in tri {
+                let d = mesh.positions[v as usize].distance(mesh.positions[w as usize]);
+                reach[v as usize] = reach[v as usize].max(d);
+            }
+        }
+    }
+    // Where two parts' bounds overlap (grown by the longest edge): the only places a wall of
+    // one can stand on the other. Past a few thousand pairs, the whole mesh's bounds.
+    let grow = reach.iter().fold(0.0f32, |a, &b| a.max(b));
+    let boxes: Vec<(Vec3, Vec3)> = if bounds.len() * bounds.len() > 8192 {
+        let all = bounds.values().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &(a, b)| (lo.min(a), hi.max(b)),
+        );
+        vec![all]
+    } else {
+        let list: Vec<(Vec3, Vec3)> = bounds.values().copied().collect();
+        let mut boxes = Vec::new();
+        for (i, a) in list.iter().enumerate() {
+            for b in &list[i + 1..] {
+                let (lo, hi) = ((a.0.max(b.0)) - grow, (a.1.min(b.1)) + grow);
+                if lo.cmple(hi).all() {
+                    boxes.push((lo, hi));
+                }
+            }
+        }
+        boxes
+    };
+    let inside = |p: Vec3| {
+        boxes
+            .iter()
+            .any(|&(lo, hi)| p.cmpge(lo).all() && p.cmple(hi).all())
+    };
+    let candidates: Vec<usize> = (0..mesh.positions.len())
+        .filter(|&v| fans[v].len() > 1 && inside(mesh.positions[v]))
+        .collect();
+    if candidates.is_empty() {
+        return (mesh.clone(), 0);
+    }
+    // Only the triangles in those places can be a wall: a scan with a few islands traces
+    // against a few hundred triangles, not all of its own.
+    let near: Vec<usize> = (0..mesh.triangles.len())
+        .filter(|&t| {
+            let c = mesh.triangles[t].map(|v| mesh.positions[v as usize]);
+            let (lo, hi) = (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]));
+            boxes
+                .iter()
+                .any(|&(a, b)| lo.cmple(b).all() && hi.cmpge(a).all())
+        })
+        .collect();
     // Vertices at one position are one point (files and crease splits duplicate them).
     let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
     let point: Vec<u32> = mesh
@@ -33,12 +104,14 @@ pub fn split_at_walls(mesh: &Mesh) -> (Mesh, usize) {
             *ids.entry(p.to_array().map(f32::to_bits)).or_insert(n)
         })
         .collect();
-    if parts(mesh.positions.len(), &mesh.triangles) < 2 {
-        return (mesh.clone(), 0);
-    }
+    let walls = Mesh {
+        triangles: near.iter().map(|&t| mesh.triangles[t]).collect(),
+        triangle_materials: vec![0; near.len()],
+        ..mesh.clone()
+    };
     let scene = RayScene::new(vec![Instance {
         name: String::new(),
-        mesh: Arc::new(mesh.clone()),
+        mesh: Arc::new(walls),
         transform: Affine3A::IDENTITY,
         albedo: None,
         two_sided: true,
@@ -51,7 +124,8 @@ pub fn split_at_walls(mesh: &Mesh) -> (Mesh, usize) {
         let [a, b, c] = corners(t);
         (b - a).cross(c - a).normalize_or_zero()
     };
-    let free = |s: usize, t: usize| {
+    // Whether the lifted chord between faces `s` and `t` of part `own` passes no other part.
+    let free = |s: usize, t: usize, own: usize| {
         let d = centroid(s).distance(centroid(t));
         let (from, to) = (
             centroid(s) + 0.25 * d * normal(s),
@@ -61,42 +135,43 @@ pub fn split_at_walls(mesh: &Mesh) -> (Mesh, usize) {
             return true;
         };
         let length = from.distance(to);
-        scene
-            .closest_hit(from, dir)
-            .is_none_or(|h| h.t >= length * (1.0 - 1e-4))
+        scene.closest_hit(from, dir).is_none_or(|h| {
+            h.t >= length * (1.0 - 1e-4)
+                || part[mesh.triangles[near[h.triangle]][0] as usize] == own
+        })
     };
-    let mut fans: Vec<Vec<(u32, u8)>> = vec![Vec::new(); mesh.positions.len()];
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        for (corner, &v) in tri.iter().enumerate() {
-            fans[v as usize].push((t as u32, corner as u8));
-        }
-    }
-    let mut m = mesh.clone();
-    let start = m.positions.len();
-    for (v, fan) in fans.iter().enumerate() {
-        let mut group: Vec<usize> = (0..fan.len()).collect();
-        for i in 0..fan.len() {
-            for j in i + 1..fan.len() {
-                let (s, t) = (fan[i].0 as usize, fan[j].0 as usize);
-                let shared = mesh.triangles[s]
-                    .iter()
-                    .filter(|&&a| point[a as usize] != point[v])
-                    .any(|&a| {
-                        mesh.triangles[t]
-                            .iter()
-                            .any(|&b| point[b as usize] == point[a as usize])
-                    });
-                if shared && find(&mut group, i) != find(&mut group, j) && free(s, t) {
-                    let (a, b) = (find(&mut group, i), find(&mut group, j));
-                    group[a] = b;
+    // Per candidate, its fan's faces grouped by side (a union-find root per face).
+    let sides: Vec<Vec<usize>> = candidates
+        .par_iter()
+        .map(|&v| {
+            let fan = &fans[v];
+            let mut group: Vec<usize> = (0..fan.len()).collect();
+            for i in 0..fan.len() {
+                for j in i + 1..fan.len() {
+                    let (s, t) = (fan[i].0 as usize, fan[j].0 as usize);
+                    let shared = mesh.triangles[s]
+                        .iter()
+                        .filter(|&&a| point[a as usize] != point[v])
+                        .any(|&a| {
+                            mesh.triangles[t]
+                                .iter()
+                                .any(|&b| point[b as usize] == point[a as usize])
+                        });
+                    if shared && find(&mut group, i) != find(&mut group, j) && free(s, t, part[v]) {
+                        let (a, b) = (find(&mut group, i), find(&mut group, j));
+                        group[a] = b;
+                    }
                 }
             }
-        }
+            (0..fan.len()).map(|i| find(&mut group, i)).collect()
+        })
+        .collect();
+    let mut m = mesh.clone();
+    let start = m.positions.len();
+    for (&v, roots) in candidates.iter().zip(&sides) {
         let mut copies: HashMap<usize, u32> = HashMap::new();
-        let first = find(&mut group, 0);
-        for (i, &(t, corner)) in fan.iter().enumerate() {
-            let root = find(&mut group, i);
-            if root != first {
+        for (&(t, corner), &root) in fans[v].iter().zip(roots) {
+            if root != roots[0] {
                 let copy = *copies.entry(root).or_insert_with(|| m.copy_vertex(v));
                 m.triangles[t as usize][corner as usize] = copy;
             }
@@ -115,9 +190,9 @@ fn find(group: &mut [usize], mut i: usize) -> usize {
     i
 }
 
-/// How many connected parts the triangles make of `n` vertices (by index: parts that touch at
-/// a position are still two).
-fn parts(n: usize, triangles: &[[u32; 3]]) -> usize {
+/// Each vertex's connected part (a representative vertex), by index: parts that touch at a
+/// position are still two.
+fn parts(n: usize, triangles: &[[u32; 3]]) -> Vec<usize> {
     let mut group: Vec<usize> = (0..n).collect();
     for t in triangles {
         let [a, b, c] = t.map(|v| v as usize);
@@ -126,13 +201,13 @@ fn parts(n: usize, triangles: &[[u32; 3]]) -> usize {
             group[x] = y;
         }
     }
-    let used: HashSet<usize> = triangles.iter().flatten().map(|&v| v as usize).collect();
-    let roots: HashSet<usize> = used.into_iter().map(|v| find(&mut group, v)).collect();
-    roots.len()
+    (0..n).map(|v| find(&mut group, v)).collect()
 }
 
 #[cfg(test)]
 mod tests {
+    use std::collections::HashSet;
+
     use super::*;
     use crate::import::RawMesh;
 
