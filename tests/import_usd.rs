@@ -40,7 +40,9 @@ fn the_teapot_is_its_control_cage() {
             .iter()
             .any(|w| w.contains("/UtahTeapot/Geometry")
                 && w.contains("catmullClark")
-                && w.contains("control cage")),
+                && w.contains("control cage")
+                // The scene's report names the file once, before the mesh's own remark.
+                && !w.contains("UtahTeapot.usd")),
         "{:?}",
         m.stats.warnings
     );

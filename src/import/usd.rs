@@ -198,8 +198,7 @@ impl Reader<'_> {
                     self.walk(&child, parent)?
                 }
                 t => self.raw.warnings.push(format!(
-                    "{}: skipped {}: schema {t} is not supported (only Mesh prims are read)",
-                    self.path.display(),
+                    "skipped {}: schema {t} is not supported (only Mesh prims are read)",
                     child.path().as_str()
                 )),
             }
@@ -258,8 +257,7 @@ impl Reader<'_> {
         let scheme_name = scheme.as_ref().map(|t| t.as_str().to_string());
         if scheme_name.as_deref() != Some("none") {
             self.raw.warnings.push(format!(
-                "{}: {} is a subdivision surface ({}): its control cage is used, not subdivided",
-                self.path.display(),
+                "{} is a subdivision surface ({}): its control cage is used, not subdivided",
                 prim.path().as_str(),
                 scheme_name
                     .as_deref()
@@ -353,8 +351,7 @@ impl Reader<'_> {
         }
         if degenerate_faces > 0 {
             self.raw.warnings.push(format!(
-                "{}: {}: {degenerate_faces} faces with fewer than 3 vertices skipped",
-                self.path.display(),
+                "{}: {degenerate_faces} faces with fewer than 3 vertices skipped",
                 prim.path().as_str()
             ));
         }
@@ -407,8 +404,7 @@ impl Reader<'_> {
                     )?;
                     if matches!(st, Primvar::None) {
                         self.raw.warnings.push(format!(
-                            "{}: {} has a diffuse texture but no primvars:st: it is sampled at (0, 0)",
-                            self.path.display(),
+                            "{} has a diffuse texture but no primvars:st: it is sampled at (0, 0)",
                             prim.path().as_str()
                         ));
                     }
