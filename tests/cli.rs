@@ -282,27 +282,23 @@ fn compare_measures_both_images_against_a_reference_image() {
     }
     // A reference of another size fails before anything is rendered, naming the file and both
     // sizes; a file that is not an EXR names the file.
-    let out = compare(&gt_path, "32");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(
-        stderr.contains(&format!(
-            "--reference {}: the image is 24x18, expected the camera's 32x24",
-            gt_path.display()
-        )),
-        "{stderr}"
-    );
     let not_exr = dir.path().join("gt.png");
-    let out = compare(&not_exr, "24");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(
-        stderr.contains(&format!(
-            "--reference {}: not an OpenEXR image",
-            not_exr.display()
-        )),
-        "{stderr}"
-    );
+    for (reference, width, expected) in [
+        (
+            &gt_path,
+            "32",
+            "the image is 24x18, expected the camera's 32x24",
+        ),
+        (&not_exr, "24", "not an OpenEXR image"),
+    ] {
+        let out = compare(reference, width);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains(&format!("--reference {}: {expected}", reference.display())),
+            "{stderr}"
+        );
+    }
 }
 
 #[test]

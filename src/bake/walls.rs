@@ -120,10 +120,7 @@ pub fn split_at_walls(mesh: &Mesh) -> (Mesh, usize) {
     }]);
     let corners = |t: usize| mesh.triangles[t].map(|v| mesh.positions[v as usize]);
     let centroid = |t: usize| corners(t).iter().sum::<Vec3>() / 3.0;
-    let normal = |t: usize| {
-        let [a, b, c] = corners(t);
-        (b - a).cross(c - a).normalize_or_zero()
-    };
+    let normal = |t: usize| crate::import::face_normal(&mesh.positions, mesh.triangles[t]);
     // Whether the lifted chord between faces `s` and `t` of part `own` passes no other part.
     let free = |s: usize, t: usize, own: usize| {
         let d = centroid(s).distance(centroid(t));

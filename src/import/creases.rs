@@ -81,7 +81,7 @@ impl Mesh {
 }
 
 /// Unit normal of a triangle by its winding, area-weighted use aside (zero when degenerate).
-fn face_normal(p: &[Vec3], [a, b, c]: [u32; 3]) -> Vec3 {
+pub(crate) fn face_normal(p: &[Vec3], [a, b, c]: [u32; 3]) -> Vec3 {
     let (a, b, c) = (p[a as usize], p[b as usize], p[c as usize]);
     (b - a).cross(c - a).normalize_or_zero()
 }

@@ -15,6 +15,7 @@ mod usd;
 
 use std::path::{Path, PathBuf};
 
+pub(crate) use creases::face_normal;
 pub use creases::CREASE_ANGLE_DEG;
 pub use envmap::{
     direction_to_latlong, latlong_to_direction, read_envmap, read_hdr_image, LatLongMap,
