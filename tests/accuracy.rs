@@ -59,17 +59,18 @@ fn matrix_cells_hold_their_bounds() {
     // The assembly's open, two-sided parts: 15 % of its pixels clamped to black before backs
     // got their own self-shadow FIVs, 4 % before the light escaping below a fin's or a rim's
     // edge stopped counting as a negative term; now none. 0.0206 before the vertices a wall
-    // of another part stands on were split (bake::walls), 0.0148 now.
+    // of another part stands on were split (bake::walls), 0.0148 before the edges such a wall
+    // crosses were refined, 0.0128 now.
     let assembly = cell("assembly", "overcast");
     assert!(assembly.zero_clamped <= 0.001, "{}", assembly.zero_clamped);
     assert!(
-        assembly.geometry_nrmse <= 0.019,
+        assembly.geometry_nrmse <= 0.016,
         "{}",
         assembly.geometry_nrmse
     );
     // The Utah teapot's handle enters its body: the handle's vertices inside darkened its
     // visible part before buried vertices took their neighbours' FIVs (bake::self_shadow).
-    // 0.0057 (0.0134 before).
+    // 0.0055 (0.0134 before).
     let teapot = cell("teapot-usd", "overcast");
     assert!(teapot.geometry_nrmse <= 0.0075, "{}", teapot.geometry_nrmse);
     // The bunny under the Kerner map, its sun split off as a disc light: 0.0048.
@@ -192,11 +193,13 @@ fn self_shadow_fivs_match_the_ground_truth_at_their_vertices() {
     use obvhs::triangle::Triangle;
     // (mesh, bound on the worst vertex, on the mean, share of vertices off by more than 5 %), of
     // E(up), and on the share of enclosed vertex sides (the assembly's are mostly the backs of
-    // its two-sided parts where they lie on one another). The assembly's fins stand on the housing's top and the block on the base plate: a
+    // its two-sided parts where they lie on one another; the table's, its legs' tops inside its
+    // top, refined where the top's faces cross them, bake::walls). The assembly's fins stand on
+    // the housing's top and the block on the base plate: a
     // vertex on such a foot line lies in the other part's plane, where its rays slip past it
     // while the faces on either side are half shaded (the ground truth's offset picks a side).
     let bounds = [
-        ("table", 0.005, 2e-4, 0.0, 0.02),
+        ("table", 0.005, 2e-4, 0.0, 0.03),
         ("plate", 0.005, 2e-4, 0.0, 0.0),
         ("assembly", 0.5, 0.0025, 0.001, 0.45),
     ];

@@ -1,9 +1,12 @@
-//! Vertices split where another part of the mesh stands on them, before self-shadow FIVs are
-//! baked at the vertices. A housing's wall standing on a base plate runs along a line of the
-//! plate's (refined) vertices; each of those vertices has faces inside the housing and outside
-//! it, but one FIV, baked on whichever side its point falls: interpolated over the faces on the
+//! Edges refined where a wall of another part of the mesh crosses them, and vertices split
+//! where one stands on them, before self-shadow FIVs are baked at the vertices. A housing's
+//! wall standing on a base plate runs along a line of the plate's (refined) vertices, or
+//! between two lines of them; a vertex on the line has faces inside the housing and outside it,
+//! a vertex beside it triangles that reach across it, but each has one FIV, baked on whichever
+//! side its point falls: interpolated over the faces on the
 //! other side, it lights them as if the wall were not there, or darkens them (the accuracy
-//! matrix's assembly, docs/accuracy.md). Split, each copy is baked on its own side.
+//! matrix's assembly, docs/accuracy.md). Split, each copy is baked on its own side; refined,
+//! the blend across a wall is a narrow band.
 //!
 //! Two faces of a vertex's fan that share an edge are on the same side when the chord between
 //! their centroids, lifted off their faces by a quarter of its length, is free: a wall on the
@@ -22,78 +25,206 @@ use rayon::prelude::*;
 use crate::import::Mesh;
 use crate::raycast::{Instance, RayScene};
 
-/// A copy of `mesh` with every vertex that a wall of another part divides split into one per
-/// side, and how many vertices were added (0: unchanged).
-pub fn split_at_walls(mesh: &Mesh) -> (Mesh, usize) {
-    let part = parts(mesh.positions.len(), &mesh.triangles);
-    // Only a vertex within reach of another part's bounds can have its wall standing on it:
-    // most of a mesh of several parts (a scan with a few islands) costs no ray.
-    let mut bounds: HashMap<usize, (Vec3, Vec3)> = HashMap::new();
-    for t in &mesh.triangles {
-        for &v in t {
-            let p = mesh.positions[v as usize];
-            let b = bounds.entry(part[v as usize]).or_insert((p, p));
-            *b = (b.0.min(p), b.1.max(p));
-        }
-    }
-    if bounds.len() < 2 {
-        return (mesh.clone(), 0);
-    }
-    let mut fans: Vec<Vec<(u32, u8)>> = vec![Vec::new(); mesh.positions.len()];
-    let mut reach = vec![0.0f32; mesh.positions.len()];
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        for (corner, &v) in tri.iter().enumerate() {
-            fans[v as usize].push((t as u32, corner as u8));
-            for &w in tri {
-                let d = mesh.positions[v as usize].distance(mesh.positions[w as usize]);
-                reach[v as usize] = reach[v as usize].max(d);
-            }
-        }
-    }
-    // Where two parts' bounds overlap (grown by the longest edge): the only places a wall of
-    // one can stand on the other. Past a few thousand pairs, the whole mesh's bounds.
-    let grow = reach.iter().fold(0.0f32, |a, &b| a.max(b));
-    let boxes: Vec<(Vec3, Vec3)> = if bounds.len() * bounds.len() > 8192 {
-        let all = bounds.values().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), &(a, b)| (lo.min(a), hi.max(b)),
-        );
-        vec![all]
-    } else {
-        let list: Vec<(Vec3, Vec3)> = bounds.values().copied().collect();
-        let mut boxes = Vec::new();
-        for (i, a) in list.iter().enumerate() {
-            for b in &list[i + 1..] {
-                let (lo, hi) = ((a.0.max(b.0)) - grow, (a.1.min(b.1)) + grow);
-                if lo.cmple(hi).all() {
-                    boxes.push((lo, hi));
+/// Where a wall of one part of a mesh can stand on another: the places two parts' bounds
+/// overlap, and a ray scene of the triangles there.
+struct Walls {
+    /// Each vertex's part ([`parts`]).
+    part: Vec<usize>,
+    /// The overlaps of two parts' bounds, grown by the longest edge.
+    boxes: Vec<(Vec3, Vec3)>,
+    /// The triangles within `boxes`, as indices of the mesh's, in `scene`'s order.
+    near: Vec<usize>,
+    scene: RayScene,
+}
+
+impl Walls {
+    /// `None` when the mesh is one part, or its parts' bounds are all apart.
+    fn new(mesh: &Mesh) -> Option<Walls> {
+        let part = parts(mesh.positions.len(), &mesh.triangles);
+        // Only a vertex within reach of another part's bounds can have its wall standing on
+        // it: most of a mesh of several parts (a scan with a few islands) costs no ray.
+        let mut bounds: HashMap<usize, (Vec3, Vec3)> = HashMap::new();
+        let mut grow = 0.0f32;
+        for t in &mesh.triangles {
+            for &v in t {
+                let p = mesh.positions[v as usize];
+                let b = bounds.entry(part[v as usize]).or_insert((p, p));
+                *b = (b.0.min(p), b.1.max(p));
+                for &w in t {
+                    grow = grow.max(p.distance(mesh.positions[w as usize]));
                 }
             }
         }
-        boxes
-    };
-    let inside = |p: Vec3| {
-        boxes
+        if bounds.len() < 2 {
+            return None;
+        }
+        // Where two parts' bounds overlap (grown by the longest edge): the only places a wall
+        // of one can stand on the other. Past a few thousand pairs, the whole mesh's bounds.
+        let boxes: Vec<(Vec3, Vec3)> = if bounds.len() * bounds.len() > 8192 {
+            let all = bounds.values().fold(
+                (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                |(lo, hi), &(a, b)| (lo.min(a), hi.max(b)),
+            );
+            vec![all]
+        } else {
+            let list: Vec<(Vec3, Vec3)> = bounds.values().copied().collect();
+            let mut boxes = Vec::new();
+            for (i, a) in list.iter().enumerate() {
+                for b in &list[i + 1..] {
+                    let (lo, hi) = ((a.0.max(b.0)) - grow, (a.1.min(b.1)) + grow);
+                    if lo.cmple(hi).all() {
+                        boxes.push((lo, hi));
+                    }
+                }
+            }
+            boxes
+        };
+        if boxes.is_empty() {
+            return None;
+        }
+        // Only the triangles in those places can be a wall: a scan with a few islands traces
+        // against a few hundred triangles, not all of its own.
+        let near: Vec<usize> = (0..mesh.triangles.len())
+            .filter(|&t| {
+                let (lo, hi) = triangle_bounds(mesh, t);
+                overlaps(&boxes, lo, hi)
+            })
+            .collect();
+        let walls = Mesh {
+            triangles: near.iter().map(|&t| mesh.triangles[t]).collect(),
+            triangle_materials: vec![0; near.len()],
+            ..mesh.clone()
+        };
+        let scene = RayScene::new(vec![Instance {
+            name: String::new(),
+            mesh: Arc::new(walls),
+            transform: Affine3A::IDENTITY,
+            albedo: None,
+            two_sided: true,
+            casts_shadows: true,
+            self_shadows: true,
+        }]);
+        Some(Walls {
+            part,
+            boxes,
+            near,
+            scene,
+        })
+    }
+
+    /// Whether `p` lies where a wall of another part may stand.
+    fn covers(&self, p: Vec3) -> bool {
+        self.boxes
             .iter()
             .any(|&(lo, hi)| p.cmpge(lo).all() && p.cmple(hi).all())
+    }
+
+    /// Whether the segment `from`–`to` (of part `own`) passes a triangle of another part.
+    fn blocked(&self, mesh: &Mesh, from: Vec3, to: Vec3, own: usize) -> bool {
+        self.wall_between(mesh, from, to, own).is_some()
+    }
+
+    /// The first hit of the segment `from`–`to` on another part than `own`: its point and
+    /// face normal.
+    fn wall_between(&self, mesh: &Mesh, from: Vec3, to: Vec3, own: usize) -> Option<(Vec3, Vec3)> {
+        let dir = (to - from).try_normalize()?;
+        let length = from.distance(to);
+        let h = self.scene.closest_hit(from, dir)?;
+        (h.t < length * (1.0 - 1e-4)
+            && self.part[mesh.triangles[self.near[h.triangle]][0] as usize] != own)
+            .then_some((h.position, h.geometric_normal))
+    }
+}
+
+fn overlaps(boxes: &[(Vec3, Vec3)], lo: Vec3, hi: Vec3) -> bool {
+    boxes
+        .iter()
+        .any(|&(a, b)| lo.cmple(b).all() && hi.cmpge(a).all())
+}
+
+fn triangle_bounds(mesh: &Mesh, t: usize) -> (Vec3, Vec3) {
+    let c = mesh.triangles[t].map(|v| mesh.positions[v as usize]);
+    (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]))
+}
+
+/// A copy of `mesh` whose edges that a wall of another part crosses are split until none of
+/// them is longer than `max_edge`, and how many vertices were added (0: unchanged). A wall
+/// that crosses a triangle between its vertices blends the vertices' FIVs of both sides over
+/// it (the housing's side walls across the base plate); split finer there, the blend is a
+/// narrow band, and vertices that land on the wall are split by [`split_at_walls`]. An edge
+/// is crossed when the chord between its ends, lifted off its face by a quarter of its length
+/// (as in [`split_at_walls`]), passes another part whose face there has the ends on either
+/// side of its plane.
+pub fn refine_at_walls(mesh: &Mesh, max_edge: f32) -> (Mesh, usize) {
+    // Each pass's new triangles are tested again (a split edge's halves may still be crossed);
+    // each pass splits each crossed triangle's longest edge, so two or three halve the band.
+    const PASSES: usize = 12;
+    let mut m = mesh.clone();
+    let start = m.positions.len();
+    for _ in 0..PASSES {
+        let Some(walls) = Walls::new(&m) else {
+            break;
+        };
+        let limit2 = max_edge * max_edge;
+        let crossed: Vec<bool> = (0..m.triangles.len())
+            .into_par_iter()
+            .map(|t| {
+                let (lo, hi) = triangle_bounds(&m, t);
+                if !overlaps(&walls.boxes, lo, hi) {
+                    return false;
+                }
+                let tri = m.triangles[t];
+                let c = tri.map(|v| m.positions[v as usize]);
+                let n = crate::import::face_normal(&m.positions, tri);
+                let own = walls.part[tri[0] as usize];
+                (0..3).any(|e| {
+                    let (a, b) = (c[e], c[(e + 1) % 3]);
+                    let d = a.distance_squared(b);
+                    let lift = 0.25 * d.sqrt() * n;
+                    // Crossed, not stood on or grazed: the wall's plane has the edge's ends
+                    // on either side (a rim standing on a plate's outline, or the plate's
+                    // plane under the rim's foot, hold the edge in their plane).
+                    d > limit2
+                        && walls
+                            .wall_between(&m, a + lift, b + lift, own)
+                            .is_some_and(|(p, wn)| {
+                                let margin = 1e-3 * d.sqrt();
+                                let (sa, sb) = ((a - p).dot(wn), (b - p).dot(wn));
+                                (sa > margin && sb < -margin) || (sa < -margin && sb > margin)
+                            })
+                })
+            })
+            .collect();
+        if !crossed.contains(&true) {
+            break;
+        }
+        if m.split_longest_edges(&crossed) == 0 {
+            break;
+        }
+    }
+    let added = m.positions.len() - start;
+    (m, added)
+}
+
+/// A copy of `mesh` with every vertex that a wall of another part divides split into one per
+/// side, and how many vertices were added (0: unchanged).
+pub fn split_at_walls(mesh: &Mesh) -> (Mesh, usize) {
+    let Some(walls) = Walls::new(mesh) else {
+        return (mesh.clone(), 0);
     };
+    let part = &walls.part;
+    let mut fans: Vec<Vec<(u32, u8)>> = vec![Vec::new(); mesh.positions.len()];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for (corner, &v) in tri.iter().enumerate() {
+            fans[v as usize].push((t as u32, corner as u8));
+        }
+    }
     let candidates: Vec<usize> = (0..mesh.positions.len())
-        .filter(|&v| fans[v].len() > 1 && inside(mesh.positions[v]))
+        .filter(|&v| fans[v].len() > 1 && walls.covers(mesh.positions[v]))
         .collect();
     if candidates.is_empty() {
         return (mesh.clone(), 0);
     }
-    // Only the triangles in those places can be a wall: a scan with a few islands traces
-    // against a few hundred triangles, not all of its own.
-    let near: Vec<usize> = (0..mesh.triangles.len())
-        .filter(|&t| {
-            let c = mesh.triangles[t].map(|v| mesh.positions[v as usize]);
-            let (lo, hi) = (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]));
-            boxes
-                .iter()
-                .any(|&(a, b)| lo.cmple(b).all() && hi.cmpge(a).all())
-        })
-        .collect();
     // Vertices at one position are one point (files and crease splits duplicate them).
     let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
     let point: Vec<u32> = mesh
@@ -104,20 +235,6 @@ pub fn split_at_walls(mesh: &Mesh) -> (Mesh, usize) {
             *ids.entry(p.to_array().map(f32::to_bits)).or_insert(n)
         })
         .collect();
-    let walls = Mesh {
-        triangles: near.iter().map(|&t| mesh.triangles[t]).collect(),
-        triangle_materials: vec![0; near.len()],
-        ..mesh.clone()
-    };
-    let scene = RayScene::new(vec![Instance {
-        name: String::new(),
-        mesh: Arc::new(walls),
-        transform: Affine3A::IDENTITY,
-        albedo: None,
-        two_sided: true,
-        casts_shadows: true,
-        self_shadows: true,
-    }]);
     let corners = |t: usize| mesh.triangles[t].map(|v| mesh.positions[v as usize]);
     let centroid = |t: usize| corners(t).iter().sum::<Vec3>() / 3.0;
     let normal = |t: usize| crate::import::face_normal(&mesh.positions, mesh.triangles[t]);
@@ -128,14 +245,7 @@ pub fn split_at_walls(mesh: &Mesh) -> (Mesh, usize) {
             centroid(s) + 0.25 * d * normal(s),
             centroid(t) + 0.25 * d * normal(t),
         );
-        let Some(dir) = (to - from).try_normalize() else {
-            return true;
-        };
-        let length = from.distance(to);
-        scene.closest_hit(from, dir).is_none_or(|h| {
-            h.t >= length * (1.0 - 1e-4)
-                || part[mesh.triangles[near[h.triangle]][0] as usize] == own
-        })
+        !walls.blocked(mesh, from, to, own)
     };
     // Per candidate, its fan's faces grouped by side (a union-find root per face).
     let sides: Vec<Vec<usize>> = candidates
@@ -273,6 +383,58 @@ mod tests {
             let floor_vertex = walled.positions[..9].iter().position(|&q| q == p).unwrap();
             assert_eq!(split.normals[v], walled.normals[floor_vertex]);
         }
+    }
+
+    #[test]
+    fn edges_a_wall_crosses_are_refined_and_no_others() {
+        // The wall stands at x = 0.5, between the floor's lines of vertices, and past the
+        // floor's ends (so every edge across x = 0.5 is crossed).
+        let mut walled = floor(Some(0.5));
+        for p in &mut walled.positions[9..] {
+            p.x += 0.5;
+            p.z *= 1.5;
+        }
+        let (refined, added) = refine_at_walls(&walled, 0.2);
+        assert!(added > 0);
+        let area = |m: &Mesh| -> f32 {
+            (m.triangles.iter())
+                .map(|t| {
+                    let [a, b, c] = t.map(|v| m.positions[v as usize]);
+                    (b - a).cross(c - a).length() * 0.5
+                })
+                .sum()
+        };
+        assert!(
+            (area(&refined) - area(&walled)).abs() < 1e-4,
+            "the same surface"
+        );
+        for t in &refined.triangles {
+            let c = t.map(|v| refined.positions[v as usize]);
+            if c.iter().all(|p| p.y == 0.0) {
+                let (lo, hi) = (
+                    c[0].x.min(c[1].x).min(c[2].x),
+                    c[0].x.max(c[1].x).max(c[2].x),
+                );
+                let longest = (0..3)
+                    .map(|e| c[e].distance(c[(e + 1) % 3]))
+                    .fold(0.0, f32::max);
+                if lo < 0.5 && hi > 0.5 {
+                    assert!(
+                        longest <= 0.2 + 1e-6,
+                        "a floor triangle across the wall: {c:?}"
+                    );
+                }
+                if hi <= 0.0 {
+                    assert!(
+                        longest > 1.0,
+                        "the floor's far half is left as it was: {c:?}"
+                    );
+                }
+            }
+        }
+        // Refining again finds nothing left to do; without the wall nothing is refined.
+        assert_eq!(refine_at_walls(&refined, 0.2).1, 0);
+        assert_eq!(refine_at_walls(&floor(None), 0.2).1, 0);
     }
 
     #[test]

@@ -29,37 +29,52 @@ impl Mesh {
         let limit2 = max_edge * max_edge;
         let start = m.positions.len();
         loop {
-            // The longest edge of every triangle that has one too long, in the order found (so
-            // the new vertices' order, and the geometry's hash, is the same on every run).
-            let mut split: HashMap<(u32, u32), u32> = HashMap::new();
-            let mut order: Vec<(u32, u32)> = Vec::new();
-            for t in &m.triangles {
-                let (len2, (a, b)) = longest_edge(&m.positions, *t);
-                if len2 > limit2 && split.insert(key(a, b), u32::MAX).is_none() {
-                    order.push(key(a, b));
-                }
-            }
-            if split.is_empty() || m.positions.len() + split.len() > MAX_REFINED_VERTICES {
+            let long: Vec<bool> = m
+                .triangles
+                .iter()
+                .map(|&t| longest_edge(&m.positions, t).0 > limit2)
+                .collect();
+            if m.split_longest_edges(&long) == 0 {
                 break;
             }
-            for (a, b) in order {
-                let mid = m.midpoint(a, b);
-                split.insert((a, b), mid);
-            }
-            let mut triangles = Vec::with_capacity(m.triangles.len() * 2);
-            let mut materials = Vec::with_capacity(m.triangles.len() * 2);
-            for (t, &tri) in m.triangles.iter().enumerate() {
-                let material = m.triangle_materials[t];
-                for piece in split_triangle(tri, &split) {
-                    triangles.push(piece);
-                    materials.push(material);
-                }
-            }
-            m.triangles = triangles;
-            m.triangle_materials = materials;
         }
         let added = m.positions.len() - start;
         (m, added)
+    }
+
+    /// One pass of refinement: splits the longest edge of every triangle `selected` says, in
+    /// every triangle that shares it. Returns how many vertices were added (0 when none is
+    /// selected, or when splitting would pass [`MAX_REFINED_VERTICES`]).
+    pub fn split_longest_edges(&mut self, selected: &[bool]) -> usize {
+        // In the order found (so the new vertices' order, and the geometry's hash, is the same
+        // on every run).
+        let mut split: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut order: Vec<(u32, u32)> = Vec::new();
+        for (t, _) in self.triangles.iter().zip(selected).filter(|(_, &s)| s) {
+            let (_, (a, b)) = longest_edge(&self.positions, *t);
+            if split.insert(key(a, b), u32::MAX).is_none() {
+                order.push(key(a, b));
+            }
+        }
+        if split.is_empty() || self.positions.len() + split.len() > MAX_REFINED_VERTICES {
+            return 0;
+        }
+        for (a, b) in order {
+            let mid = self.midpoint(a, b);
+            split.insert((a, b), mid);
+        }
+        let mut triangles = Vec::with_capacity(self.triangles.len() * 2);
+        let mut materials = Vec::with_capacity(self.triangles.len() * 2);
+        for (t, &tri) in self.triangles.iter().enumerate() {
+            let material = self.triangle_materials[t];
+            for piece in split_triangle(tri, &split) {
+                triangles.push(piece);
+                materials.push(material);
+            }
+        }
+        self.triangles = triangles;
+        self.triangle_materials = materials;
+        split.len()
     }
 
     /// Appends the midpoint of edge `(a, b)` with interpolated attributes; its index.
