@@ -395,9 +395,15 @@ fn cs_main(
             var shared_part = vec3f(0.0);
             for (var a = 0u; a < count; a++) {
                 for (var b = a + 1u; b < count; b++) {
-                    let both = cap_solid_angle(caps[a].w) + cap_solid_angle(caps[b].w);
-                    if both > 0.0 {
-                        shared_part += (shadows[a] + shadows[b]) * (cap_intersection(caps[a], caps[b]) / both);
+                    // shading::occlusion::shared_irradiance: the denser cap's estimate.
+                    let oa = cap_solid_angle(caps[a].w);
+                    let ob = cap_solid_angle(caps[b].w);
+                    if oa > 0.0 && ob > 0.0 {
+                        let both = cap_intersection(caps[a], caps[b]);
+                        shared_part += min(
+                            max(shadows[a] * (both / oa), shadows[b] * (both / ob)),
+                            min(shadows[a], shadows[b]),
+                        );
                     }
                 }
             }

@@ -217,6 +217,23 @@ pub fn cap_intersection(a: &Cap, b: &Cap) -> f32 {
     omega.clamp(0.0, TAU * (1.0 - ca.max(cb)))
 }
 
+/// The occluded irradiance two occluders share (§1.9's `I_overlapped`), from their caps'
+/// intersection. Each occluder's blocked light spread evenly over its own cap estimates the
+/// light in the intersection; the denser estimate is taken, and never more than either's whole.
+/// The reconstruction's `(I_a + I_b) Ω∩ / (Ω_a + Ω_b)` averages the two densities by solid
+/// angle, so a wide cap of little blocked light dilutes a small dense one inside it: the ground
+/// under one of two spheres, seen past the other, lost the shared light twice and clamped to
+/// black (the accuracy matrix's pair, docs/accuracy.md fix 11). Both are exact for identical
+/// caps, for a cap inside another of the same density, and for disjoint caps.
+pub fn shared_irradiance(ia: Vec3, ca: &Cap, ib: Vec3, cb: &Cap) -> Vec3 {
+    let (oa, ob) = (ca.solid_angle(), cb.solid_angle());
+    if oa <= 0.0 || ob <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let both = cap_intersection(ca, cb);
+    (ia * (both / oa)).max(ib * (both / ob)).min(ia.min(ib))
+}
+
 /// Combines the occluded irradiance of several occluders (§1.9), per channel, clamped to
 /// `[max_j I_j, I_tot]`.
 pub fn combine(occluders: &[(Vec3, Cap)], total: Vec3, mode: OverlapMode) -> Vec3 {
@@ -238,10 +255,7 @@ pub fn combine(occluders: &[(Vec3, Cap)], total: Vec3, mode: OverlapMode) -> Vec
             let mut shared = Vec3::ZERO;
             for (a, (ia, ca)) in occluders.iter().enumerate() {
                 for (ib, cb) in &occluders[a + 1..] {
-                    let both = ca.solid_angle() + cb.solid_angle();
-                    if both > 0.0 {
-                        shared += (*ia + *ib) * (cap_intersection(ca, cb) / both);
-                    }
+                    shared += shared_irradiance(*ia, ca, *ib, cb);
                 }
             }
             sum - shared
@@ -386,5 +400,38 @@ mod tests {
         assert!((both - i).abs().max_element() < 1e-5, "{both}");
         let none = combine(&[(i, cap), (i, cap)], Vec3::splat(3.0), OverlapMode::None);
         assert_eq!(none, Vec3::ONE);
+    }
+
+    #[test]
+    fn a_dense_cap_inside_a_wide_one_adds_nothing() {
+        // The wide cap blocks little light a steradian, the small one inside it much (a lamp
+        // it hides): the light the small one blocks is blocked by the wide one too.
+        let wide = Cap {
+            axis: Vec3::Y,
+            s2: 0.9,
+        };
+        let small = Cap {
+            axis: Vec3::new(0.1, 1.0, 0.0).normalize(),
+            s2: 0.05,
+        };
+        let total = Vec3::splat(3.0);
+        let (iw, is) = (Vec3::splat(1.0), Vec3::splat(0.3));
+        let both = combine(&[(iw, wide), (is, small)], total, OverlapMode::CapOverlap);
+        assert!((both - iw).abs().max_element() < 1e-5, "{both}");
+        // Of equal density, the small cap's share is its whole, whichever is denser.
+        let density = 0.2;
+        let (iw, is) = (
+            Vec3::splat(density * wide.solid_angle()),
+            Vec3::splat(density * small.solid_angle()),
+        );
+        let both = combine(&[(iw, wide), (is, small)], total, OverlapMode::CapOverlap);
+        assert!((both - iw).abs().max_element() < 1e-5, "{both}");
+        // Caps apart share nothing.
+        let apart = Cap {
+            axis: -Vec3::Y,
+            ..small
+        };
+        let both = combine(&[(iw, wide), (is, apart)], total, OverlapMode::CapOverlap);
+        assert!((both - (iw + is)).abs().max_element() < 1e-5, "{both}");
     }
 }
