@@ -44,8 +44,8 @@ fn grid_value(g: Grid, i: u32) -> f32 {
     return bitcast<f32>(grid_data[i]);
 }
 
-// shading::occlusion::lookup, with corners inside the mesh carried as zero data and a zero
-// validity bit, so the renormalised trilinear weights are the CPU's. Returns the FIV's three
+// shading::occlusion::lookup, with invalid corners (inside the mesh, past the surface layer)
+// carried as zero data and a zero validity bit, so the renormalised trilinear weights are the CPU's. Returns the FIV's three
 // channel vectors in the occluder frame in rows 0..2, the total weight in row 3's x (0 when out
 // of range or when no corner is valid) and the blocked radiance, where the grid has it, in row
 // 3's yzw. Faded to zero over the last radial interval.

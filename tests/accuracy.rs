@@ -73,9 +73,10 @@ fn matrix_cells_hold_their_bounds() {
     // 0.0055 (0.0134 before).
     let teapot = cell("teapot-usd", "overcast");
     assert!(teapot.geometry_nrmse <= 0.0075, "{}", teapot.geometry_nrmse);
-    // The bunny under the Kerner map, its sun split off as a disc light: 0.0048.
+    // The bunny under the Kerner map, its sun split off as a disc light: 0.0039 (0.0048 before
+    // the grid's samples just inside the surface took the FIV where they leave it).
     let bunny = cell("bunny", "kerner");
-    assert!(bunny.geometry_nrmse <= 0.0065, "{}", bunny.geometry_nrmse);
+    assert!(bunny.geometry_nrmse <= 0.005, "{}", bunny.geometry_nrmse);
     assert_eq!(bunny.zero_clamped, 0.0);
     // Where the error sits adds up.
     for a in [&table, &assembly, &bunny] {

@@ -91,7 +91,7 @@ fn sphere_grid_matches_the_cap_vector() {
 }
 
 #[test]
-fn pole_rows_are_equal_and_inside_samples_are_marked() {
+fn pole_rows_are_equal_and_inside_samples_are_marked_or_filled() {
     let env = uniform_env(16);
     let occ = Occluder::new(sphere(), Vec3::ONE);
     let spec = GridSpec::new(SMALL, RadialSpacing::Geometric);
@@ -107,9 +107,23 @@ fn pole_rows_are_equal_and_inside_samples_are_marked() {
             .flat_map(|j| (0..16).map(move |i| (i, j)))
             .filter(|&(i, j)| grid.valid[spec.index(i, j, k)])
             .count();
-        // The icosphere's faces lie slightly inside the unit sphere.
-        if rho < 0.99 {
-            assert_eq!(valid, 0, "shell {k} (ρ = {rho}) is inside the sphere");
+        // The icosphere's faces lie slightly inside the unit sphere. The inside shell next to
+        // the first outside one takes the FIV where its rays out leave the sphere: a
+        // hemisphere blocked, |FIV| = π, towards the centre.
+        if rho < 0.99 && spec.rho(k + 1, 1.0) > 1.0 {
+            assert_eq!(
+                valid,
+                16 * 9,
+                "shell {k} (ρ = {rho}) is filled from the surface"
+            );
+            for (i, j) in [(0, 0), (3, 2), (9, 5), (15, 7)] {
+                let f = grid.at(i, j, k).0[1];
+                let x = grid.sample_position(i, j, k);
+                assert!((f.length() - PI).abs() < 0.03 * PI, "{}", f.length());
+                assert!(f.normalize().dot(-x.normalize()) > 0.999);
+            }
+        } else if rho < 0.99 {
+            assert_eq!(valid, 0, "shell {k} (ρ = {rho}) is deep inside the sphere");
         } else if rho > 1.0 {
             assert_eq!(valid, 16 * 9, "shell {k} (ρ = {rho}) is outside");
         }
@@ -120,6 +134,33 @@ fn pole_rows_are_equal_and_inside_samples_are_marked() {
         inner_shells * (16 * 7 + 2),
         "pole rows count once"
     );
+}
+
+#[test]
+fn just_outside_the_surface_the_grid_interpolates_towards_the_surface_value() {
+    // A point 5 % of the radius off the sphere lies in the cells between the filled inside
+    // shell and the first outside one (ρ 0.97 and 1.65 with these 8 shells): interpolated
+    // from the outside shell alone (the inside corners left out, as before) |FIV| was
+    // π/1.65² = 1.16 where the cap gives π/1.05² = 2.85.
+    let env = uniform_env(32);
+    let occ = Occluder::new(sphere(), Vec3::ONE);
+    let spec = GridSpec::new(SMALL, RadialSpacing::Geometric);
+    let (grid, _) = bake_occluder_grid(&occ, &env, spec, &|_| {});
+    let expected = PI / (1.05f32 * 1.05);
+    for dir in [
+        Vec3::X,
+        Vec3::new(0.3, -0.8, 0.5),
+        Vec3::new(-0.6, 0.2, -0.7),
+    ] {
+        let q = dir.normalize() * 1.05;
+        let value = fiv::shading::occlusion::lookup(&grid, q).expect("inside the grid");
+        let f = value.fiv.0[1];
+        assert!(
+            (f.length() - expected).abs() < 0.08 * expected,
+            "at {q}: |FIV| {} against {expected}",
+            f.length()
+        );
+    }
 }
 
 #[test]
@@ -158,10 +199,14 @@ fn translating_the_mesh_translates_the_grid() {
         .iter()
         .map(|f| f.lengths().max_element())
         .fold(0.0, f32::max);
-    for (fa, fb) in a.data.iter().zip(&b.data) {
+    for (s, (fa, fb)) in a.data.iter().zip(&b.data).enumerate() {
+        // Only float rounding of the shifted vertices differs. The inside samples filled from
+        // where they leave the surface sit on it, where that rounding flips whole texels of
+        // this 6×16² cube between blocked and free at the horizon (measured: 0.3 % of the peak).
+        let k = s / (16 * 9);
+        let bound = if spec.rho(k, 1.0) < 1.0 { 2e-2 } else { 2e-3 };
         for (ca, cb) in fa.0.iter().zip(fb.0.iter()) {
-            // Only float rounding of the shifted vertices differs.
-            assert!((*ca - *cb).length() <= 2e-3 * peak, "{ca} vs {cb}");
+            assert!((*ca - *cb).length() <= bound * peak, "{ca} vs {cb}");
         }
     }
 }

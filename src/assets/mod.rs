@@ -122,7 +122,8 @@ pub struct AssetJob {
     /// for: it is baked under the sky in their frame.
     pub frame: Option<Quat>,
     /// Self-shadow FIVs for both sides of every vertex (a two-sided instance shows the back):
-    /// the front's from `x + εN`, then the back's from `x − εN`.
+    /// the front's from `x + εN`, then the back's from `x − εN`. For a grid: the mesh is a
+    /// two-sided surface, not a solid ([`crate::bake::Occluder::solid`]).
     pub both_sides: bool,
 }
 
@@ -395,7 +396,8 @@ impl AssetCache {
                     Ok(grid)
                 },
                 || {
-                    let occluder = Occluder::new(mesh.clone(), shape);
+                    let mut occluder = Occluder::new(mesh.clone(), shape);
+                    occluder.solid = !job.both_sides;
                     let (grid, stats) = bake_occluder_grid(&occluder, env, spec, progress);
                     let payload = codec::encode_grid(&grid, storage);
                     // Hand back what the cache now holds, so a fresh bake and a reuse agree exactly.
@@ -409,7 +411,11 @@ impl AssetCache {
                 auto,
                 job,
                 &fixed,
-                || Occluder::new(mesh.clone(), shape),
+                || {
+                    let mut occluder = Occluder::new(mesh.clone(), shape);
+                    occluder.solid = !job.both_sides;
+                    occluder
+                },
                 env,
             ),
             None => fixed(job),

@@ -146,6 +146,13 @@ impl AssetCache {
                     });
                     continue;
                 }
+                // A mesh shown two-sided anywhere is a surface, not a solid: its grid's inside
+                // samples are not filled from where they leave it (bake::Occluder::solid).
+                let surface = scene
+                    .objects
+                    .iter()
+                    .any(|x| x.mesh == o.mesh && x.casts_shadows && x.two_sided);
+                let surface_text = if surface { " surface" } else { "" };
                 let grid_job = |size: GridSize| {
                     let spec = spec_for(size);
                     AssetJob {
@@ -164,7 +171,7 @@ impl AssetCache {
                             baker: kind.baker(),
                             version: kind.version(),
                             settings: format!(
-                                "{} storage={:?} shape={:?}{frame_text} env: {env_settings}",
+                                "{} storage={:?} shape={:?}{frame_text}{surface_text} env: {env_settings}",
                                 spec.canonical(),
                                 fiv.storage,
                                 shape.to_array()
@@ -175,7 +182,7 @@ impl AssetCache {
                         spec: Some(spec),
                         auto: None,
                         frame,
-                        both_sides: false,
+                        both_sides: surface,
                     }
                 };
                 let note_shells = |skipped: &mut Vec<Skipped>, size: GridSize| {
@@ -243,7 +250,7 @@ impl AssetCache {
                                 probes: receivers.probes.clone(),
                                 partial: fiv.partial,
                             })),
-                            both_sides: false,
+                            both_sides: surface,
                         });
                     }
                 }

@@ -87,6 +87,11 @@ pub struct Occluder {
     tracer: BundleTracer,
     pub center: Vec3,
     pub radius: f32,
+    /// A solid (every instance one-sided): grid samples just inside it take the FIV where
+    /// they leave it ([`bake_occluder_grid`]). A two-sided mesh is a surface with no inside to
+    /// leave (an open housing's interior votes "inside" but is open space): its inside
+    /// samples are left out.
+    pub solid: bool,
 }
 
 impl Occluder {
@@ -133,6 +138,7 @@ impl Occluder {
             tracer,
             center,
             radius,
+            solid: true,
         }
     }
 
@@ -151,6 +157,29 @@ impl Occluder {
             })
             .count();
         back * 2 > directions.len()
+    }
+
+    /// Where a ray from `x` (inside the mesh) away from the centre leaves the mesh, just
+    /// outside: past the first back face beyond which the point is no longer inside (a ray
+    /// through a part inside another passes several). `None` where it never leaves.
+    pub fn exit_point(&self, x: Vec3, eps: f32) -> Option<Vec3> {
+        let radial = (x - self.center).try_normalize().unwrap_or(Vec3::Y);
+        // A ray through an edge or a vertex can slip between two triangles (a sample on a
+        // pole row of an icosphere): then a slightly turned one.
+        let (a, b) = radial.any_orthonormal_pair();
+        [Vec3::ZERO, a, b, -a, -b].into_iter().find_map(|turn| {
+            let d = (radial + 1e-3 * turn).normalize();
+            let mut from = x;
+            for _ in 0..16 {
+                let h = self.scene.closest_hit(from, d)?;
+                let past = h.position + d * (4.0 * eps);
+                if h.geometric_normal.dot(d) > 0.0 && !self.is_inside(past) {
+                    return Some(past);
+                }
+                from = past;
+            }
+            None
+        })
     }
 
     /// Whether a surface point `x` (just off its face, whose normal is `n`) lies buried inside
@@ -305,6 +334,60 @@ pub fn bake_occluder_grid(
         for c in columns {
             data[spec.index(c, j, k)] = fiv;
             valid[spec.index(c, j, k)] = ok;
+            if spec.with_mass {
+                mass[spec.index(c, j, k)] = blocked;
+            }
+        }
+    }
+    // Samples inside the mesh next to one outside take the FIV where the ray out from the
+    // centre through them leaves the mesh: left out, a cell across the surface interpolated
+    // only its outside corners, farther from the surface and less occluded, so the ground
+    // where an object touches it came out too bright in a thin line and too dark beside it
+    // (docs/accuracy.md, fix 12). Deeper samples are never reached from outside.
+    let wrap = |i: isize| i.rem_euclid(nt as isize) as usize;
+    let next_to_outside = |i: usize, j: usize, k: usize| {
+        (-1isize..=1).any(|dk| {
+            (-1isize..=1).any(|dj| {
+                (-1isize..=1).any(|di| {
+                    let (kk, jj) = (k as isize + dk, j as isize + dj);
+                    (0..nr as isize).contains(&kk)
+                        && (0..np as isize).contains(&jj)
+                        && valid[spec.index(wrap(i as isize + di), jj as usize, kk as usize)]
+                })
+            })
+        })
+    };
+    let surface_layer: Vec<(usize, usize, usize)> = jobs
+        .iter()
+        .copied()
+        .filter(|_| occluder.solid)
+        .filter(|&(i, j, k)| !valid[spec.index(i, j, k)] && next_to_outside(i, j, k))
+        .collect();
+    let filled = super::par_map_with_progress(
+        &surface_layer,
+        |_| 0,
+        |&(i, j, k)| {
+            let x = occluder.center + spec.offset(i, j, k, occluder.radius);
+            occluder.exit_point(x, eps).map(|out| {
+                let (fiv, mass, n) = occluder.blocked_at(out, &lit, eps);
+                rays.fetch_add(n, Ordering::Relaxed);
+                (fiv, mass)
+            })
+        },
+        &|_| {},
+    );
+    for (&(i, j, k), value) in surface_layer.iter().zip(filled) {
+        let Some((fiv, blocked)) = value else {
+            continue;
+        };
+        let columns = if j == 0 || j == np - 1 {
+            0..nt
+        } else {
+            i..i + 1
+        };
+        for c in columns {
+            data[spec.index(c, j, k)] = fiv;
+            valid[spec.index(c, j, k)] = true;
             if spec.with_mass {
                 mass[spec.index(c, j, k)] = blocked;
             }

@@ -16,8 +16,9 @@ pub struct GridValue {
 }
 
 /// Trilinear interpolation of the grid at offset `q` from its centre (occluder frame), in index
-/// space with θ wrapped. Corners inside the mesh are left out and the weights renormalised
-/// (§1.4 (a)); `None` beyond `ρ_max` or when no corner is valid. The blocked radiance, where
+/// space with θ wrapped. Corners the bake left invalid (inside the mesh, past the layer next
+/// to its surface that it fills from the surface, `bake::bake_occluder_grid`) are left out and
+/// the weights renormalised (§1.4 (a)); `None` beyond `ρ_max` or when no corner is valid. The blocked radiance, where
 /// stored, is interpolated with the same weights.
 ///
 /// Over the last radial interval the value fades linearly to zero at `ρ_max` (§1.15's "fade over
