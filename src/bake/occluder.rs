@@ -163,6 +163,12 @@ impl Occluder {
     /// outside: past the first back face beyond which the point is no longer inside (a ray
     /// through a part inside another passes several). `None` where it never leaves.
     pub fn exit_point(&self, x: Vec3, eps: f32) -> Option<Vec3> {
+        self.exit(x, eps).map(|(p, _)| p)
+    }
+
+    /// [`Occluder::exit_point`] and the triangle it leaves through (likely to block half the
+    /// rays from there: tried before the BVH).
+    fn exit(&self, x: Vec3, eps: f32) -> Option<(Vec3, Triangle)> {
         let radial = (x - self.center).try_normalize().unwrap_or(Vec3::Y);
         // A ray through an edge or a vertex can slip between two triangles (a sample on a
         // pole row of an icosphere): then a slightly turned one.
@@ -174,7 +180,18 @@ impl Occluder {
                 let h = self.scene.closest_hit(from, d)?;
                 let past = h.position + d * (4.0 * eps);
                 if h.geometric_normal.dot(d) > 0.0 && !self.is_inside(past) {
-                    return Some(past);
+                    let inst = &self.scene.instances[0];
+                    let corner = |v: u32| {
+                        inst.transform
+                            .transform_point3a(inst.mesh.positions[v as usize].into())
+                    };
+                    let [a, b, c] = inst.mesh.triangles[h.triangle];
+                    let exit = Triangle {
+                        v0: corner(a),
+                        v1: corner(b),
+                        v2: corner(c),
+                    };
+                    return Some((past, exit));
                 }
                 from = past;
             }
@@ -368,8 +385,8 @@ pub fn bake_occluder_grid(
         |_| 0,
         |&(i, j, k)| {
             let x = occluder.center + spec.offset(i, j, k, occluder.radius);
-            occluder.exit_point(x, eps).map(|out| {
-                let (fiv, mass, n) = occluder.blocked_at(out, &lit, eps);
+            occluder.exit(x, eps).map(|(out, exit)| {
+                let (fiv, mass, n) = occluder.blocked_with(out, &[], &lit, eps, &[exit]);
                 rays.fetch_add(n, Ordering::Relaxed);
                 (fiv, mass)
             })
