@@ -149,13 +149,38 @@ pub struct FivGrid {
     pub radius: f32,
     /// `FIV_occ` per sample, index [`GridSpec::index`].
     pub data: Vec<Fiv>,
-    /// `false` for samples inside the mesh (§1.4): their value must not be interpolated.
+    /// `false` for samples inside the mesh (§1.4) but for the layer next to its surface that
+    /// the bake fills: their value must not be interpolated.
     pub valid: Vec<bool>,
     /// The blocked radiance `Σ L Δω` per sample (RGB), when `spec.with_mass`; empty otherwise.
     pub mass: Vec<Vec3>,
 }
 
 impl FivGrid {
+    /// Sets sample `(i, j, k)`, at every column of its row where it is a pole's one point.
+    pub(crate) fn set(
+        &mut self,
+        (i, j, k): (usize, usize, usize),
+        fiv: Fiv,
+        mass: Vec3,
+        valid: bool,
+    ) {
+        let (nt, np) = (self.spec.size.theta as usize, self.spec.size.phi as usize);
+        let columns = if j == 0 || j == np - 1 {
+            0..nt
+        } else {
+            i..i + 1
+        };
+        for c in columns {
+            let s = self.spec.index(c, j, k);
+            self.data[s] = fiv;
+            self.valid[s] = valid;
+            if self.spec.with_mass {
+                self.mass[s] = mass;
+            }
+        }
+    }
+
     pub fn at(&self, i: usize, j: usize, k: usize) -> Fiv {
         self.data[self.spec.index(i, j, k)]
     }

@@ -339,22 +339,16 @@ pub fn bake_occluder_grid(
         },
         progress,
     );
-    let mut data = vec![Fiv::default(); spec.samples()];
-    let mut valid = vec![false; spec.samples()];
-    let mut mass = vec![Vec3::ZERO; if spec.with_mass { spec.samples() } else { 0 }];
-    for (&(i, j, k), &(fiv, blocked, ok)) in jobs.iter().zip(&results) {
-        let columns = if j == 0 || j == np - 1 {
-            0..nt
-        } else {
-            i..i + 1
-        };
-        for c in columns {
-            data[spec.index(c, j, k)] = fiv;
-            valid[spec.index(c, j, k)] = ok;
-            if spec.with_mass {
-                mass[spec.index(c, j, k)] = blocked;
-            }
-        }
+    let mut grid = FivGrid {
+        spec,
+        center: occluder.center,
+        radius: occluder.radius,
+        data: vec![Fiv::default(); spec.samples()],
+        valid: vec![false; spec.samples()],
+        mass: vec![Vec3::ZERO; if spec.with_mass { spec.samples() } else { 0 }],
+    };
+    for (&sample, &(fiv, blocked, ok)) in jobs.iter().zip(&results) {
+        grid.set(sample, fiv, blocked, ok);
     }
     // Samples inside the mesh next to one outside take the FIV where the ray out from the
     // centre through them leaves the mesh: left out, a cell across the surface interpolated
@@ -369,7 +363,7 @@ pub fn bake_occluder_grid(
                     let (kk, jj) = (k as isize + dk, j as isize + dj);
                     (0..nr as isize).contains(&kk)
                         && (0..np as isize).contains(&jj)
-                        && valid[spec.index(wrap(i as isize + di), jj as usize, kk as usize)]
+                        && grid.valid[spec.index(wrap(i as isize + di), jj as usize, kk as usize)]
                 })
             })
         })
@@ -378,7 +372,7 @@ pub fn bake_occluder_grid(
         .iter()
         .copied()
         .filter(|_| occluder.solid)
-        .filter(|&(i, j, k)| !valid[spec.index(i, j, k)] && next_to_outside(i, j, k))
+        .filter(|&(i, j, k)| !grid.valid[spec.index(i, j, k)] && next_to_outside(i, j, k))
         .collect();
     let filled = super::par_map_with_progress(
         &surface_layer,
@@ -393,21 +387,9 @@ pub fn bake_occluder_grid(
         },
         &|_| {},
     );
-    for (&(i, j, k), value) in surface_layer.iter().zip(filled) {
-        let Some((fiv, blocked)) = value else {
-            continue;
-        };
-        let columns = if j == 0 || j == np - 1 {
-            0..nt
-        } else {
-            i..i + 1
-        };
-        for c in columns {
-            data[spec.index(c, j, k)] = fiv;
-            valid[spec.index(c, j, k)] = true;
-            if spec.with_mass {
-                mass[spec.index(c, j, k)] = blocked;
-            }
+    for (&sample, value) in surface_layer.iter().zip(filled) {
+        if let Some((fiv, blocked)) = value {
+            grid.set(sample, fiv, blocked, true);
         }
     }
     let stats = BakeStats {
@@ -415,15 +397,5 @@ pub fn bake_occluder_grid(
         rays: rays.into_inner(),
         inside_samples: inside.into_inner(),
     };
-    (
-        FivGrid {
-            spec,
-            center: occluder.center,
-            radius: occluder.radius,
-            data,
-            valid,
-            mass,
-        },
-        stats,
-    )
+    (grid, stats)
 }
