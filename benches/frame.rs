@@ -101,6 +101,10 @@ fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let assets = AssetCache::open(&root.join("target/bench-cache")).expect("cache");
     let dir = tempfile::tempdir().expect("temp dir");
+    if args.iter().any(|a| a == "--cpu") {
+        cpu_twin(&counts, size, frames, &overlap, &assets, dir.path());
+        return;
+    }
     let ctx = GpuContext::new().expect("a GPU adapter (install mesa-vulkan-drivers)");
     println!("device: {}", ctx.describe());
     println!();
@@ -180,6 +184,49 @@ fn main() {
             verdict(r),
             s * 100.0,
             verdict(s)
+        );
+    }
+}
+
+/// The CPU twin alone (`--cpu`): the best of `--frames` frames per crowd (the first frame also
+/// pays for page faults and the lights' shadow maps), its frame rate against the first count's,
+/// and what the frame costs without each term in turn (the lights' shadows, then also the
+/// occluders' grids, then also the self-shadow FIVs), which splits the time by term.
+fn cpu_twin(
+    counts: &[usize],
+    size: u32,
+    frames: u32,
+    overlap: &str,
+    assets: &AssetCache,
+    dir: &Path,
+) {
+    println!(
+        "CPU twin on {} threads, {size}x{size}, best of {frames} frames:",
+        rayon::current_num_threads()
+    );
+    println!();
+    println!("| objects | CPU twin (ms) | fps vs first | without lights (ms) | also without grids (ms) | also without self-shadows (ms) |");
+    println!("|---|---|---|---|---|---|");
+    let mut first = None;
+    for &count in counts {
+        let (prepared, camera, fiv) = load(&crowd_scene(dir, count, 0, size, overlap), assets);
+        let mut cpu = prepared.fiv_renderer(&fiv);
+        let best = |cpu: &fiv::render::cpu::FivRenderer| {
+            1e3 * (0..frames)
+                .map(|_| cpu.render(&camera, &|_| {}).1.seconds)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let all = best(&cpu);
+        cpu.terms = fiv::render::LightTerms::Residual;
+        let residual = best(&cpu);
+        cpu.grids.clear();
+        let no_grids = best(&cpu);
+        cpu.self_fivs.iter_mut().for_each(|s| *s = None);
+        let base = best(&cpu);
+        let ms0 = *first.get_or_insert(all);
+        println!(
+            "| {count} | {all:.1} | {:.0} % | {residual:.1} | {no_grids:.1} | {base:.1} |",
+            100.0 * ms0 / all
         );
     }
 }

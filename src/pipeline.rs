@@ -477,6 +477,12 @@ impl PreparedScene {
             lights: fiv.lights.clone(),
             light_maps: fiv.light_maps.clone(),
             terms: Default::default(),
+            rotations: self
+                .geometry
+                .instances
+                .iter()
+                .map(|i| i.transform.to_scale_rotation_translation().1)
+                .collect(),
         }
     }
 

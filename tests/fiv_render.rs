@@ -186,3 +186,68 @@ fn partial_occluder_cap_clip_beats_raw_dot() {
         point_errors[2]
     );
 }
+
+#[test]
+fn rasterized_visibility_sees_what_camera_rays_see() {
+    use fiv::render::cpu::visibility::{primary_visibility, NO_PRIMITIVE};
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    sphere_scene(dir.path(), "uniform", "", "");
+    copy_mesh(dir.path(), "bunny.obj");
+    // A ground that runs far behind the camera (its triangles are clipped at the eye) and a
+    // bunny close enough that its triangles cover several pixels each.
+    let path = write(
+        dir.path(),
+        "raster.ron",
+        r#"(version: 1,
+            camera: (origin: (0.3, 0.5, 1.4), target: (0, 0.3, 0), fov: 55, width: 160, height: 120),
+            environment: (path: "envmaps/sky.exr"),
+            objects: [(mesh: "meshes/bunny.obj", scale: 4.0, translation: (0, -0.132, 0)),
+                      (mesh: "meshes/plane.obj", scale: 40, casts_shadows: false, self_shadows: false)])"#,
+    );
+    let (p, _) = prepared(&path, cache.path());
+    let cam = p.camera(SizeOverride::default()).unwrap();
+    let seen = primary_visibility(&p.geometry, &cam);
+    let (mut agree, mut ground, mut bunny) = (0, 0, 0);
+    for y in 0..cam.height {
+        for x in 0..cam.width {
+            let d = cam.ray_direction(x as f32 + 0.5, y as f32 + 0.5);
+            let ray = p.geometry.closest_hit(cam.origin, d);
+            let raster = match seen[y * cam.width + x] {
+                NO_PRIMITIVE => None,
+                id => p.geometry.primitive_hit(id as usize, cam.origin, d),
+            };
+            match (ray, raster) {
+                (None, None) => agree += 1,
+                (Some(a), Some(b)) if a.instance == b.instance => {
+                    assert!(
+                        (a.t - b.t).abs() <= 1e-4 * a.t,
+                        "pixel ({x}, {y}): t {} vs {}",
+                        a.t,
+                        b.t
+                    );
+                    agree += 1;
+                    if a.instance == 0 {
+                        bunny += 1
+                    } else {
+                        ground += 1
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    let n = cam.width * cam.height;
+    // Both sides of the frame are in view: the ground (through the clipped triangles) and a
+    // bunny that covers a good part of it.
+    assert!(
+        ground > n / 5 && bunny > n / 10,
+        "ground {ground}, bunny {bunny} of {n}"
+    );
+    // Where they differ a centre lies on an edge to float precision (measured: none of 19,200).
+    assert!(
+        agree as f64 >= 0.999 * n as f64,
+        "{} of {n} pixels differ",
+        n - agree
+    );
+}

@@ -166,11 +166,27 @@ impl RayScene {
         if !bvh.ray_traverse(ray, &mut hit, |r, id| self.triangles[id].intersect(r)) {
             return None;
         }
-        let id = hit.primitive_id as usize;
+        Some(self.surface_hit(hit.primitive_id as usize, origin, dir, hit.t))
+    }
+
+    /// Every triangle in world space, indexed by primitive id (what [`RayScene::primitive_hit`]
+    /// takes): for a rasterizer that finds which one a pixel sees.
+    pub fn primitives(&self) -> &[Triangle] {
+        &self.triangles
+    }
+
+    /// Where `origin + t·dir`, `t > 0`, meets primitive `id`, as [`RayScene::closest_hit`]
+    /// describes it; `None` if the ray misses that triangle.
+    pub fn primitive_hit(&self, id: usize, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
+        let t = self.triangles.get(id)?.intersect(&ray(origin, dir));
+        t.is_finite().then(|| self.surface_hit(id, origin, dir, t))
+    }
+
+    fn surface_hit(&self, id: usize, origin: Vec3, dir: Vec3, t: f32) -> SurfaceHit {
         let tri = &self.triangles[id];
         let (k, t_index) = self.owners[id];
         let inst = &self.instances[k as usize];
-        let position = origin + dir * hit.t;
+        let position = origin + dir * t;
         let [a, b, c] = inst.mesh.triangles[t_index as usize];
         let barycentric = barycentric(position, tri);
         let [w0, w1, w2] = barycentric;
@@ -180,15 +196,15 @@ impl RayScene {
         let shading_normal = (self.normal_matrices[k as usize] * Vec3A::from(local))
             .try_normalize()
             .map_or(geometric_normal, Vec3::from);
-        Some(SurfaceHit {
-            t: hit.t,
+        SurfaceHit {
+            t,
             position,
             shading_normal,
             geometric_normal,
             instance: k as usize,
             triangle: t_index as usize,
             barycentric,
-        })
+        }
     }
 
     /// Whether any triangle at all blocks `origin + t·dir`, `t > 0` (no per-object flags: the

@@ -9,6 +9,8 @@
 //! (receiver-plane depth), so a tilted ground compares against the right depth across a wide
 //! kernel and the only bias left covers facets and float rounding.
 
+use std::sync::LazyLock;
+
 use glam::{Vec2, Vec3};
 
 use crate::env::DiscLight;
@@ -197,6 +199,16 @@ pub fn vogel_tap(k: u32, count: u32, rotation: f32) -> Vec2 {
     Vec2::new(c, s) * r
 }
 
+/// The unturned spirals of the blocker search and the filter: a pixel turns them by one angle,
+/// so it pays one `sin_cos` instead of one a tap.
+static SPIRALS: LazyLock<([Vec2; BLOCKER_TAPS as usize], [Vec2; FILTER_TAPS as usize])> =
+    LazyLock::new(|| {
+        (
+            std::array::from_fn(|k| vogel_tap(k as u32, BLOCKER_TAPS, 0.0)),
+            std::array::from_fn(|k| vogel_tap(k as u32, FILTER_TAPS, 0.0)),
+        )
+    });
+
 /// The fraction of the light's disc that `p` sees past the casters: PCSS over the map, taps
 /// turned by `rotation`. `n` is the surface's own (geometric) normal, facing the viewer: the
 /// receiver plane and the offset off it follow the triangle, not its shading normal (on a
@@ -237,9 +249,11 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
             return 0.0;
         }
     }
+    let turn = Vec2::from_angle(rotation);
+    let (blocker_spiral, filter_spiral) = &*SPIRALS;
     let (mut blockers, mut sum) = (0u32, 0.0f32);
-    for k in 0..BLOCKER_TAPS {
-        let (receiver, stored) = tap(vogel_tap(k, BLOCKER_TAPS, rotation) * search);
+    for &k in blocker_spiral {
+        let (receiver, stored) = tap(turn.rotate(k) * search);
         if stored < receiver - f.bias {
             blockers += 1;
             sum += receiver - stored;
@@ -252,8 +266,8 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
     let distance = sum / blockers as f32;
     let radius = (distance * f.tan_radius / f.texel).clamp(0.5, MAX_KERNEL_TEXELS);
     let mut lit = 0u32;
-    for k in 0..FILTER_TAPS {
-        let (receiver, stored) = tap(vogel_tap(k, FILTER_TAPS, rotation) * radius);
+    for &k in filter_spiral {
+        let (receiver, stored) = tap(turn.rotate(k) * radius);
         if stored >= receiver - f.bias {
             lit += 1;
         }

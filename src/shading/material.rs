@@ -51,6 +51,11 @@ pub fn surface_albedo(
     albedo.clamp(Vec3::ZERO, Vec3::ONE)
 }
 
+/// Whether [`surface_albedo`] on `inst` samples a texture (and so uses the footprint).
+pub fn samples_texture(inst: &Instance) -> bool {
+    inst.albedo.is_none() && !inst.mesh.textures.is_empty() && !inst.mesh.uvs.is_empty()
+}
+
 /// Barycentric weights (not clamped: the point may lie outside) of where `origin + t·dir` meets
 /// the plane of the world-space triangle `[a, b, c]`.
 fn plane_barycentric(&[a, b, c]: &[Vec3; 3], origin: Vec3, dir: Vec3) -> Option<[f32; 3]> {

@@ -12,11 +12,12 @@ use crate::bake::FivGrid;
 use crate::env::{EnvLighting, Fiv};
 use crate::hdr::HdrImage;
 use crate::raycast::{RayScene, SurfaceHit};
+use crate::render::cpu::visibility::{primary_visibility, NO_PRIMITIVE};
 use crate::render::{Camera, LightTerms, RenderStats};
 use crate::scene::FivDesc;
 use crate::shading::diffuse_radiance;
 use crate::shading::light_shadow::{light_irradiance, pixel_rotation, ShadowMap, ShadowedLight};
-use crate::shading::material::surface_albedo;
+use crate::shading::material::{samples_texture, surface_albedo};
 use crate::shading::occlusion::{combine, lookup, occluded_irradiance, Cap, GridValue, Partial};
 
 /// One shadow-casting instance and the grid it shares with the other instances of its mesh.
@@ -67,11 +68,19 @@ pub struct FivRenderer<'a> {
     pub light_maps: Arc<OnceLock<Vec<Option<ShadowMap>>>>,
     /// What the frame shows: everything, or one side of the split.
     pub terms: LightTerms,
+    /// Per instance, the rotation of its transform: the frame its self-shadow FIVs turn with.
+    pub rotations: Vec<Quat>,
 }
 
 impl FivRenderer<'_> {
     /// Irradiance at a surface point with unit normal `n` (facing the viewer).
     pub fn irradiance(&self, hit: &SurfaceHit, n: Vec3) -> Vec3 {
+        self.irradiance_with(hit, n, &mut Vec::new())
+    }
+
+    /// [`FivRenderer::irradiance`], gathering the occluders that reach the point in `occluders`
+    /// (cleared first): a frame reuses one list per row instead of allocating one per pixel.
+    fn irradiance_with(&self, hit: &SurfaceHit, n: Vec3, occluders: &mut Vec<(Vec3, Cap)>) -> Vec3 {
         let p = hit.position;
         let inst = &self.geometry.instances[hit.instance];
         let base = match &self.self_fivs[hit.instance] {
@@ -88,13 +97,12 @@ impl FivRenderer<'_> {
                         *l += x * wv;
                     }
                 }
-                let (_, rotation, _) = inst.transform.to_scale_rotation_translation();
-                let own = Fiv(local.map(|x| rotation * x));
+                let own = Fiv(local.map(|x| self.rotations[hit.instance] * x));
                 (self.env.fiv_total - own).dot(n).max(Vec3::ZERO)
             }
             None => self.env.irradiance.sample(n),
         };
-        let mut occluders: Vec<(Vec3, Cap)> = Vec::new();
+        occluders.clear();
         for g in &self.grids {
             if g.instance == hit.instance {
                 continue; // an object's shadow on itself is its self-shadow FIV
@@ -110,7 +118,7 @@ impl FivRenderer<'_> {
                 occluders.push((i, cap));
             }
         }
-        let occluded = combine(&occluders, base, self.settings.overlap);
+        let occluded = combine(occluders, base, self.settings.overlap);
         (base - occluded).max(Vec3::ZERO)
     }
 
@@ -141,16 +149,19 @@ impl FivRenderer<'_> {
             .sum()
     }
 
-    /// Radiance along a camera ray through pixel `pixel`; `neighbours` are the directions
-    /// through the next pixel to the right and below (the texture footprint).
-    pub fn radiance(
+    /// Radiance along a camera ray through pixel `pixel`, which sees `hit` (`None`: the
+    /// background); `neighbours` are the directions through the next pixel to the right and
+    /// below (the texture footprint).
+    fn radiance(
         &self,
+        hit: Option<SurfaceHit>,
         origin: Vec3,
         dir: Vec3,
         neighbours: Option<[Vec3; 2]>,
         pixel: [u32; 2],
+        occluders: &mut Vec<(Vec3, Cap)>,
     ) -> Vec3 {
-        let Some(hit) = self.geometry.closest_hit(origin, dir) else {
+        let Some(hit) = hit else {
             return self.env.background(dir);
         };
         let inst = &self.geometry.instances[hit.instance];
@@ -165,14 +176,16 @@ impl FivRenderer<'_> {
         };
         let lights = || self.light_irradiance(hit.position, n, g, pixel);
         let irradiance = match self.terms {
-            LightTerms::All => self.irradiance(&hit, n) + lights(),
-            LightTerms::Residual => self.irradiance(&hit, n),
+            LightTerms::All => self.irradiance_with(&hit, n, occluders) + lights(),
+            LightTerms::Residual => self.irradiance_with(&hit, n, occluders),
             LightTerms::Lights => lights(),
         };
         diffuse_radiance(surface_albedo(inst, &hit, origin, neighbours), irradiance)
     }
 
-    /// Renders the frame, one sample at each pixel centre.
+    /// Renders the frame, one sample at each pixel centre. Which surface a pixel sees comes from
+    /// rasterizing the scene (as the GPU's G-buffer pass does), its hit point from the ray
+    /// through the pixel centre and that triangle.
     pub fn render(
         &self,
         camera: &Camera,
@@ -181,19 +194,35 @@ impl FivRenderer<'_> {
         // Built with the scene (once), not part of a frame's time.
         self.shadow_maps();
         let start = Instant::now();
+        let seen = primary_visibility(self.geometry, camera);
         let mut image = HdrImage::new(camera.width, camera.height);
         image
             .pixels
             .par_chunks_mut(camera.width)
             .enumerate()
             .for_each(|(y, row)| {
+                let mut occluders = Vec::new();
                 for (x, px) in row.iter_mut().enumerate() {
-                    let (d, neighbours) = camera.ray_with_neighbours(
-                        x as f32 + 0.5,
-                        y as f32 + 0.5,
-                        Camera::quad_neighbour_steps(x, y),
-                    );
-                    *px = self.radiance(camera.origin, d, Some(neighbours), [x as u32, y as u32]);
+                    let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+                    let d = camera.ray_direction(fx, fy);
+                    let hit = match seen[y * camera.width + x] {
+                        NO_PRIMITIVE => None,
+                        // A centre the rasterizer put on a triangle's edge that the ray test
+                        // puts just outside: the ray caster decides.
+                        id => self
+                            .geometry
+                            .primitive_hit(id as usize, camera.origin, d)
+                            .or_else(|| self.geometry.closest_hit(camera.origin, d)),
+                    };
+                    // Only a texture needs the footprint; untextured surfaces skip its rays.
+                    let neighbours = hit
+                        .filter(|h| samples_texture(&self.geometry.instances[h.instance]))
+                        .map(|_| {
+                            let step = Camera::quad_neighbour_steps(x, y);
+                            camera.ray_with_neighbours(fx, fy, step).1
+                        });
+                    let pixel = [x as u32, y as u32];
+                    *px = self.radiance(hit, camera.origin, d, neighbours, pixel, &mut occluders);
                 }
                 progress(1);
             });

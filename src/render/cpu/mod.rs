@@ -3,6 +3,7 @@
 pub mod fiv;
 pub mod ground_truth;
 pub mod lights;
+pub mod visibility;
 
 pub use fiv::{FivRenderer, PlacedGrid};
 pub use ground_truth::{GroundTruth, GroundTruthOptions, ShadowTracing};

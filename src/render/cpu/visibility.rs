@@ -1,0 +1,214 @@
+//! Primary visibility by rasterization: which triangle each pixel centre sees, found the way the
+//! GPU's G-buffer pass finds it (a depth test per pixel over every triangle) instead of one BVH
+//! query per pixel, which was the largest single cost of a CPU-twin frame. The hit itself is
+//! then the exact ray-triangle intersection ([`RayScene::primitive_hit`]), so a pixel shades the
+//! same point as a ray cast to the same triangle would.
+//!
+//! Written by hand: the crates that rasterize on the CPU (`euc`, `tiny-skia`, ...) shade colour
+//! buffers through their own pipelines; what is needed here is only a triangle id per pixel
+//! over the ray caster's own world triangles, which is these few dozen lines.
+
+use glam::{DVec2, DVec3, Vec3};
+use rayon::prelude::*;
+
+use crate::raycast::RayScene;
+use crate::render::Camera;
+
+/// What a pixel sees: no triangle.
+pub const NO_PRIMITIVE: u32 = u32::MAX;
+
+/// Rows rasterized together by one task: bands are the unit of parallel work.
+const BAND_ROWS: usize = 16;
+
+/// A triangle projected to the film, with what its pixels interpolate.
+struct FilmTriangle {
+    /// Film positions, in pixels.
+    v: [DVec2; 3],
+    /// `1/z` (view depth) at each vertex: affine across the film for a planar triangle, so
+    /// interpolating it orders surfaces exactly by depth along each pixel's ray.
+    inv_z: [f64; 3],
+    /// Twice the signed film area.
+    area: f64,
+    primitive: u32,
+    /// The pixel rows and columns whose centres the triangle's bounds contain.
+    rows: (usize, usize),
+    cols: (usize, usize),
+}
+
+/// Per pixel (row-major), the primitive id of [`RayScene::primitives`] its centre sees, or
+/// [`NO_PRIMITIVE`].
+pub fn primary_visibility(scene: &RayScene, camera: &Camera) -> Vec<u32> {
+    let (w, h) = (camera.width, camera.height);
+    let mut ids = vec![NO_PRIMITIVE; w * h];
+    if w == 0 || h == 0 {
+        return ids;
+    }
+    // Anything nearer than this to the eye is clipped away: far below a pixel's footprint for any
+    // geometry a camera frames.
+    let near = f64::from(scene.extent) * 1e-6;
+    let film: Vec<FilmTriangle> = scene
+        .primitives()
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(id, t)| {
+            let view = [t.v0, t.v1, t.v2].map(|p| view_point(camera, Vec3::from(p)));
+            clip_near(view, near)
+                .into_iter()
+                .flatten()
+                .filter_map(move |tri| project(camera, tri, id as u32))
+        })
+        .collect();
+    let bands = h.div_ceil(BAND_ROWS);
+    let mut binned: Vec<Vec<u32>> = vec![Vec::new(); bands];
+    for (k, t) in film.iter().enumerate() {
+        for band in binned
+            .iter_mut()
+            .take(t.rows.1 / BAND_ROWS + 1)
+            .skip(t.rows.0 / BAND_ROWS)
+        {
+            band.push(k as u32);
+        }
+    }
+    ids.par_chunks_mut(BAND_ROWS * w)
+        .zip(binned.par_iter())
+        .enumerate()
+        .for_each(|(band, (ids, tris))| {
+            let first_row = band * BAND_ROWS;
+            let rows = ids.len() / w;
+            let mut depth = vec![0.0f64; ids.len()];
+            for &k in tris {
+                let t = &film[k as usize];
+                let (r0, r1) = (t.rows.0.max(first_row), t.rows.1.min(first_row + rows - 1));
+                for y in r0..=r1 {
+                    for x in t.cols.0..=t.cols.1 {
+                        let p = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+                        // Inclusive on every edge: a centre on a shared edge is drawn twice
+                        // (the depth test keeps one), never missed.
+                        let b = [
+                            edge(t.v[1], t.v[2], p) / t.area,
+                            edge(t.v[2], t.v[0], p) / t.area,
+                            edge(t.v[0], t.v[1], p) / t.area,
+                        ];
+                        if b.iter().any(|&b| b < 0.0) {
+                            continue;
+                        }
+                        let inv_z = b[0] * t.inv_z[0] + b[1] * t.inv_z[1] + b[2] * t.inv_z[2];
+                        let at = (y - first_row) * w + x;
+                        if inv_z > depth[at] {
+                            depth[at] = inv_z;
+                            ids[at] = t.primitive;
+                        }
+                    }
+                }
+            }
+        });
+    ids
+}
+
+/// Camera-frame coordinates (right, up, forward) of world point `p`.
+fn view_point(camera: &Camera, p: Vec3) -> DVec3 {
+    let v = (p - camera.origin).as_dvec3();
+    DVec3::new(
+        v.dot(camera.right.as_dvec3()),
+        v.dot(camera.up.as_dvec3()),
+        v.dot(camera.forward.as_dvec3()),
+    )
+}
+
+/// The part of a view-space triangle in front of `z = near`: none, itself, or (one corner cut
+/// off) two triangles.
+fn clip_near(tri: [DVec3; 3], near: f64) -> [Option<[DVec3; 3]>; 2] {
+    let inside = tri.map(|p| p.z >= near);
+    match inside.iter().filter(|&&i| i).count() {
+        3 => [Some(tri), None],
+        0 => [None, None],
+        _ => {
+            // Walk the edges, keeping inside corners and the crossings (Sutherland–Hodgman
+            // against one plane): a triangle or a quad.
+            let mut poly = Vec::with_capacity(4);
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                if inside[k] {
+                    poly.push(a);
+                }
+                if inside[k] != inside[(k + 1) % 3] {
+                    poly.push(a + (b - a) * ((near - a.z) / (b.z - a.z)));
+                }
+            }
+            [
+                Some([poly[0], poly[1], poly[2]]),
+                (poly.len() == 4).then(|| [poly[0], poly[2], poly[3]]),
+            ]
+        }
+    }
+}
+
+/// The film triangle of a view-space triangle in front of the eye, if any pixel centre lies
+/// within its bounds and it is not edge-on.
+fn project(camera: &Camera, tri: [DVec3; 3], primitive: u32) -> Option<FilmTriangle> {
+    let (w, h) = (camera.width as f64, camera.height as f64);
+    let (tx, ty) = (f64::from(camera.tan_half_x), f64::from(camera.tan_half_y));
+    // The inverse of `Camera::ray_direction`'s film mapping.
+    let v = tri.map(|p| {
+        DVec2::new(
+            (p.x / p.z / tx + 1.0) * 0.5 * w,
+            (1.0 - p.y / p.z / ty) * 0.5 * h,
+        )
+    });
+    let area = edge(v[0], v[1], v[2]);
+    if area == 0.0 || !area.is_finite() {
+        return None;
+    }
+    let lo = v[0].min(v[1]).min(v[2]);
+    let hi = v[0].max(v[1]).max(v[2]);
+    // Centres `i + ½` within [lo, hi].
+    let first = |lo: f64| (lo - 0.5).ceil().max(0.0);
+    let last = |hi: f64, n: f64| (hi - 0.5).floor().min(n - 1.0);
+    let (x0, x1, y0, y1) = (first(lo.x), last(hi.x, w), first(lo.y), last(hi.y, h));
+    if x0 > x1 || y0 > y1 {
+        return None;
+    }
+    Some(FilmTriangle {
+        v,
+        inv_z: tri.map(|p| 1.0 / p.z),
+        area,
+        primitive,
+        rows: (y0 as usize, y1 as usize),
+        cols: (x0 as usize, x1 as usize),
+    })
+}
+
+/// Twice the signed area of `(a, b, p)`: which side of edge `a → b` point `p` lies on.
+fn edge(a: DVec2, b: DVec2, p: DVec2) -> f64 {
+    (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_corner_behind_the_eye_is_cut_into_two_triangles_in_front() {
+        let tri = [
+            DVec3::new(0.0, 0.0, -1.0),
+            DVec3::new(1.0, 0.0, 1.0),
+            DVec3::new(-1.0, 0.0, 1.0),
+        ];
+        let [a, b] = clip_near(tri, 0.5);
+        let (a, b) = (a.unwrap(), b.unwrap());
+        for p in a.iter().chain(&b) {
+            assert!(p.z >= 0.5 - 1e-12, "{p}");
+        }
+        // The kept quad spans z ∈ [0.5, 1]: the triangle less the corner cut off, a similar
+        // triangle of 3/4 its height, so 1 − (3/4)² of its area.
+        let xz = |t: [DVec3; 3]| {
+            let (u, v) = (t[1] - t[0], t[2] - t[0]);
+            0.5 * (u.x * v.z - u.z * v.x).abs()
+        };
+        assert!((xz(a) + xz(b) - 0.4375 * xz(tri)).abs() < 1e-12);
+        assert!(matches!(
+            clip_near(tri.map(|p| p - DVec3::Z * 5.0), 0.5),
+            [None, None]
+        ));
+    }
+}
