@@ -19,10 +19,12 @@ use std::time::Instant;
 
 use fiv::assets::AssetCache;
 use fiv::gpu::GpuContext;
+use fiv::metrics::nrmse;
 use fiv::pipeline::{prepare, FivAssets, PreparedScene, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
 use fiv::render::gpu::GpuFivRenderer;
 use fiv::render::Camera;
+use fiv::shading::occlusion::Reach;
 
 /// Cells of the 10 × 6 layout, nearest the centre first, so every count is a centred crowd.
 fn cells() -> Vec<(f32, f32)> {
@@ -37,6 +39,8 @@ fn cells() -> Vec<(f32, f32)> {
 /// `far` more occluders are put far outside the view, beyond every visible pixel's ρ_max, where
 /// tile culling must make them free.
 fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &str) -> PathBuf {
+    let tolerance = std::env::var("FIV_BENCH_REACH_TOLERANCE")
+        .unwrap_or_else(|_| fiv::scene::FivDesc::DEFAULT_REACH_TOLERANCE.to_string());
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let mut objects = String::new();
     for k in 0..far {
@@ -71,7 +75,7 @@ fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &str) -
             environment: (path: "{root}/envmaps/KernerEnvLatLong.exr", rotation_y: 20),
             objects: [{objects}
               (mesh: "{root}/meshes/plane.obj", scale: 5, albedo: (0.5, 0.5, 0.5), casts_shadows: false, self_shadows: false)],
-            fiv: (grid: "64x33x30", overlap: {overlap}, rotation: Approximate))"#,
+            fiv: (grid: "64x33x30", overlap: {overlap}, rotation: Approximate, reach_tolerance: {tolerance}))"#,
         root = root.display()
     );
     let path = dir.join(format!("crowd-{count}-{far}.ron"));
@@ -205,27 +209,45 @@ fn cpu_twin(
         rayon::current_num_threads()
     );
     println!();
-    println!("| objects | CPU twin (ms) | fps vs first | without lights (ms) | also without grids (ms) | also without self-shadows (ms) |");
-    println!("|---|---|---|---|---|---|");
+    println!("| objects | CPU twin (ms) | fps vs first | at full reach (ms) | NRMSE vs full reach | reach (R) | without lights (ms) | also without grids (ms) | also without self-shadows (ms) |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let mut first = None;
     for &count in counts {
         let (prepared, camera, fiv) = load(&crowd_scene(dir, count, 0, size, overlap), assets);
         let mut cpu = prepared.fiv_renderer(&fiv);
         let best = |cpu: &fiv::render::cpu::FivRenderer| {
-            1e3 * (0..frames)
-                .map(|_| cpu.render(&camera, &|_| {}).1.seconds)
-                .fold(f64::INFINITY, f64::min)
+            let mut image = None;
+            let ms = 1e3
+                * (0..frames)
+                    .map(|_| {
+                        let (img, stats) = cpu.render(&camera, &|_| {});
+                        image = Some(img);
+                        stats.seconds
+                    })
+                    .fold(f64::INFINITY, f64::min);
+            (ms, image.expect("a frame"))
         };
-        let all = best(&cpu);
+        let (all, image) = best(&cpu);
+        let mut full = prepared.fiv_renderer(&fiv);
+        for g in &mut full.grids {
+            g.reach = Reach::full(&g.grid);
+        }
+        let (full_ms, full_image) = best(&full);
+        let change = nrmse(&full_image, &image).expect("same size");
+        let reach = cpu
+            .grids
+            .iter()
+            .map(|g| g.reach.factor)
+            .fold(0.0f32, f32::max);
         cpu.terms = fiv::render::LightTerms::Residual;
-        let residual = best(&cpu);
+        let residual = best(&cpu).0;
         cpu.grids.clear();
-        let no_grids = best(&cpu);
+        let no_grids = best(&cpu).0;
         cpu.self_fivs.iter_mut().for_each(|s| *s = None);
-        let base = best(&cpu);
+        let base = best(&cpu).0;
         let ms0 = *first.get_or_insert(all);
         println!(
-            "| {count} | {all:.1} | {:.0} % | {residual:.1} | {no_grids:.1} | {base:.1} |",
+            "| {count} | {all:.1} | {:.0} % | {full_ms:.1} | {change:.1e} | {reach:.2} | {residual:.1} | {no_grids:.1} | {base:.1} |",
             100.0 * ms0 / all
         );
     }

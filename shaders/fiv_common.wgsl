@@ -85,8 +85,10 @@ struct Occluder {
     world_radius: f32,
     grid: u32,
     instance: u32,
-    _pad0: u32,
-    _pad1: u32,
+    // PlacedGrid::reach: the grid shells a lookup uses, and the world radius past which the
+    // occluder casts nothing.
+    reach_shells: u32,
+    reach: f32,
 }
 
 // A baked grid (FivGrid + GridSpec on the CPU). Data: 9 floats a sample from data_offset

@@ -48,11 +48,12 @@ fn grid_value(g: Grid, i: u32) -> f32 {
 // carried as zero data and a zero validity bit, so the renormalised trilinear weights are the CPU's. Returns the FIV's three
 // channel vectors in the occluder frame in rows 0..2, the total weight in row 3's x (0 when out
 // of range or when no corner is valid) and the blocked radiance, where the grid has it, in row
-// 3's yzw. Faded to zero over the last radial interval.
-fn grid_lookup(g: Grid, q: vec3f) -> array<vec4f, 4> {
+// 3's yzw. shading::occlusion::lookup_within: only the first `shells` radial shells, the
+// value faded to zero over the last interval of those, `reach` their radius over the grid's.
+fn grid_lookup(g: Grid, q: vec3f, shells: u32, reach: f32) -> array<vec4f, 4> {
     var out: array<vec4f, 4>;
     let rho = length(q);
-    if rho > g.rho_max_factor * g.radius {
+    if rho > reach * g.radius {
         return out;
     }
     let nt = f32(g.n_theta);
@@ -117,7 +118,7 @@ fn grid_lookup(g: Grid, q: vec3f) -> array<vec4f, 4> {
     }
     if total > 1e-6 {
         // The fade to zero over the last radial interval (see shading::occlusion::lookup).
-        let fade = clamp(nr - 1.0 - fk, 0.0, 1.0);
+        let fade = clamp(f32(shells) - 1.0 - fk, 0.0, 1.0);
         out[0] *= fade / total;
         out[1] *= fade / total;
         out[2] *= fade / total;
@@ -147,8 +148,12 @@ fn fitted_cap(fiv: vec3f, mass: f32, n: vec3f) -> f32 {
 // One occluder's occluded irradiance at (p, n), or vec4(-1) when it cannot shadow the point;
 // its cap (axis, sin²α) in `cap`.
 fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -> vec3f {
-    // Cap::new and Cap::below_horizon.
+    // Out of its reach: no lookup (FivRenderer::irradiance_with).
     let v = o.world_center - p;
+    if dot(v, v) > o.reach * o.reach {
+        return vec3f(-1.0);
+    }
+    // Cap::new and Cap::below_horizon.
     let d = max(length(v), 1e-12);
     let axis = v / d;
     let s2 = min((o.world_radius / d) * (o.world_radius / d), 1.0);
@@ -159,7 +164,7 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -
     // PlacedGrid::fiv: into the grid's frame, look up, back to the world.
     let g = grids[o.grid];
     let q = rotate_rows(o.inverse_rotation, p - o.translation) / o.scale - g.center;
-    let f = grid_lookup(g, q);
+    let f = grid_lookup(g, q, o.reach_shells, o.reach / (o.scale * g.radius));
     if f[3].x <= 0.0 {
         return vec3f(-1.0);
     }
@@ -311,12 +316,11 @@ fn cs_main(
     }
     let lo = tile_lo[0];
     let hi = tile_hi[0];
-    // Keep the occluders whose ρ_max sphere reaches the box.
+    // Keep the occluders whose reach (ρ_max at most) touches the box.
     if lo.x <= hi.x {
         for (var o = li; o < frame.occluder_count; o += TILE_PIXELS) {
             let occ = occluders[o];
-            let g = grids[occ.grid];
-            let reach = g.rho_max_factor * g.radius * occ.scale;
+            let reach = occ.reach;
             let c = occ.world_center;
             let gap = max(lo - c, vec3f(0.0)) + max(c - hi, vec3f(0.0));
             if dot(gap, gap) <= reach * reach {

@@ -18,6 +18,7 @@ use crate::render::gpu::GpuFivRenderer;
 use crate::render::{Camera, FivDevice, RenderStats};
 use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc};
 use crate::shading::light_shadow::ShadowedLight;
+use crate::shading::occlusion::Reach;
 use crate::tonemap::{tonemap, TonemapParams};
 
 /// Any failure of the pipeline; each variant names the file it concerns.
@@ -421,6 +422,19 @@ impl PreparedScene {
             }
             reports.push(report);
         }
+        // Each grid's reach once, for all its instances: the least irradiance an unshadowed
+        // receiver can have is the map's smallest E(N).
+        let dimmest = self
+            .env
+            .irradiance
+            .texels
+            .iter()
+            .fold(glam::Vec3::splat(f32::INFINITY), |m, &e| m.min(e));
+        let tolerance = self.scene.desc.fiv.reach_tolerance;
+        let reaches: std::collections::HashMap<_, _> = grids
+            .iter()
+            .map(|(tag, g)| (*tag, Reach::from_data(g, dimmest, tolerance)))
+            .collect();
         let mut placed = Vec::new();
         let mut self_fivs = Vec::new();
         for (k, o) in self.scene.objects.iter().enumerate() {
@@ -437,6 +451,7 @@ impl PreparedScene {
                     rotation,
                     translation,
                     scale: o.scale.abs().max_element(),
+                    reach: reaches[&tag],
                 });
             }
             self_fivs.push(if o.self_shadows {

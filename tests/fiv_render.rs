@@ -251,3 +251,61 @@ fn rasterized_visibility_sees_what_camera_rays_see() {
         n - agree
     );
 }
+
+#[test]
+fn a_shadow_cut_at_its_data_reach_loses_at_most_the_tolerance() {
+    use fiv::shading::occlusion::Reach;
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    // Under a uniform sky E(N) = π for every normal and a sphere's |FIV| is π sin²α, so a
+    // tolerance of 5 % cuts it near ρ = R/√0.05 ≈ 4.5 R, well inside ρ_max = 8 R.
+    let tolerance = 0.05;
+    let fiv = format!(r#"grid: "64x33x30", reach_tolerance: {tolerance}"#);
+    let path = sphere_scene(dir.path(), "uniform", SPHERE, &fiv);
+    let (p, assets) = prepared(&path, cache.path());
+    let cam = p.camera(SizeOverride::default()).unwrap();
+    let fa = p.fiv_assets(&assets, &()).unwrap();
+    let cut = p.fiv_renderer(&fa);
+    let reach = cut.grids[0].reach;
+    assert!(
+        reach.factor > 4.0 && reach.factor < 6.5,
+        "reach {reach:?}, expected 4.5 R or a shell or two beyond (measured 6.2 R: the mesh's
+         silhouette blocks a little more than the sphere's)"
+    );
+    let mut full = p.fiv_renderer(&fa);
+    full.grids[0].reach = Reach::full(&full.grids[0].grid);
+    let (a, _) = cut.render(&cam, &|_| {});
+    let (b, _) = full.render(&cam, &|_| {});
+    // Radiance is albedo/π × irradiance (the plane's default albedo 0.8); what the cut drops
+    // is at most tolerance × π. Measured: 108 pixels move, by at most 0.0054 (bound 0.04).
+    let bound = 0.8 / std::f32::consts::PI * tolerance * std::f32::consts::PI * 1.001;
+    let mut changed = 0;
+    for (x, y) in a.pixels.iter().zip(&b.pixels) {
+        let d = (*x - *y).abs().max_element();
+        assert!(d <= bound, "a pixel moved by {d}, more than {bound}");
+        changed += usize::from(d > 1e-6);
+    }
+    // The ground beyond the reach did lose its faint shadow.
+    assert!(changed > 0, "the cut changed nothing");
+}
+
+#[test]
+fn a_reach_tolerance_out_of_range_is_a_located_error() {
+    let dir = tempfile::tempdir().unwrap();
+    for bad in ["0.5", "-0.1"] {
+        let path = sphere_scene(
+            dir.path(),
+            "uniform",
+            SPHERE,
+            &format!("reach_tolerance: {bad}"),
+        );
+        let e = match fiv::scene::load_scene(&path) {
+            Ok(_) => panic!("reach_tolerance {bad} was accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            e.contains("scene.ron:4:") && e.contains("0 <= reach_tolerance < 0.5"),
+            "{bad}: {e}"
+        );
+    }
+}

@@ -417,3 +417,38 @@ fn missing_adapter_is_an_error_under_gpu_and_a_fallback_under_auto() {
     );
     assert!(String::from_utf8_lossy(&auto.stdout).contains("fiv (cpu)"));
 }
+
+#[test]
+fn an_occluder_cut_at_its_data_reach_matches_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    // The CPU test cuts this sphere at 6.2 R (tests/fiv_render.rs): the GPU's lookups and tile
+    // lists must stop at the same shell.
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let fiv = r#"grid: "64x33x30", reach_tolerance: 0.05"#;
+    let path = sphere_scene(dir.path(), "uniform", SPHERE, fiv);
+    let (p, assets) = prepared(&path, cache.path());
+    let f = frames(&ctx, &p, &assets, SizeOverride::default());
+    // Measured 0.0024 against the ground truth.
+    check("cut_reach", &f, 0.004);
+    // And it is the cut the GPU matches, not the full reach: the two CPU frames differ by more
+    // than the GPU differs from the cut one (measured 1.6e-4 against 9.0e-4).
+    let fa = p.fiv_assets(&assets, &()).unwrap();
+    let mut full = p.fiv_renderer(&fa);
+    full.grids[0].reach = fiv::shading::occlusion::Reach::full(&full.grids[0].grid);
+    let (full, _) = full.render(&p.camera(SizeOverride::default()).unwrap(), &|_| {});
+    // Where the two see different surfaces (silhouettes), the GPU pixel is the reference's.
+    let against = |reference: &HdrImage| {
+        let mut gpu = f.gpu.clone();
+        for i in (0..gpu.pixels.len()).filter(|&i| f.cpu_seen[i] != f.gpu_seen[i]) {
+            gpu.pixels[i] = reference.pixels[i];
+        }
+        nrmse(reference, &gpu).unwrap()
+    };
+    let (to_cut, to_full) = (against(&f.cpu), against(&full));
+    eprintln!("cut_reach: GPU vs CPU cut {to_cut:.2e}, vs CPU full reach {to_full:.2e}");
+    assert!(
+        to_cut * 2.0 < to_full,
+        "GPU vs cut {to_cut}, vs full reach {to_full}"
+    );
+}

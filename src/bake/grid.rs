@@ -181,6 +181,32 @@ impl FivGrid {
         }
     }
 
+    /// Per radial shell `k`, the most irradiance any sample from shell `k` outwards blocks for
+    /// any receiver normal (per channel, the largest `|FIV|`: `N·FIV` and both partial-occluder
+    /// corrections are at most that): what the shadow loses if it stops before shell `k`.
+    pub fn shell_bounds(&self) -> Vec<Vec3> {
+        let (nt, np, nr) = (
+            self.spec.size.theta as usize,
+            self.spec.size.phi as usize,
+            self.spec.size.rho as usize,
+        );
+        let mut bounds = vec![Vec3::ZERO; nr];
+        for (k, bound) in bounds.iter_mut().enumerate() {
+            for j in 0..np {
+                for i in 0..nt {
+                    let s = self.spec.index(i, j, k);
+                    if self.valid[s] {
+                        *bound = bound.max(self.data[s].lengths());
+                    }
+                }
+            }
+        }
+        for k in (0..nr.saturating_sub(1)).rev() {
+            bounds[k] = bounds[k].max(bounds[k + 1]);
+        }
+        bounds
+    }
+
     pub fn at(&self, i: usize, j: usize, k: usize) -> Fiv {
         self.data[self.spec.index(i, j, k)]
     }

@@ -217,6 +217,12 @@ pub struct FivDesc {
     /// a rotated instance sees the sky rotated with it — on the accuracy matrix that alone made
     /// a teapot turned 60° under the Kerner map 5× worse (0.118 against 0.023, docs/accuracy.md).
     pub rotation: RotationMode,
+    /// How much light an occluder's shadow may lose where it is cut off, as a share of the
+    /// dimmest unshadowed irradiance a receiver can have under the map: each occluder reaches
+    /// only as far as its grid stores more blocked irradiance than that (its data reach, at most
+    /// `ρ_max`), and costs nothing beyond. 0 keeps the whole grid (the full `ρ_max` reach).
+    #[serde(deserialize_with = "reach_tolerance")]
+    pub reach_tolerance: f32,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
@@ -235,8 +241,15 @@ impl Default for FivDesc {
             spacing: RadialSpacing::Geometric,
             storage: Storage::F32,
             rotation: RotationMode::Exact,
+            reach_tolerance: FivDesc::DEFAULT_REACH_TOLERANCE,
         }
     }
+}
+
+impl FivDesc {
+    /// docs/measurements.md ("Reach from the data"): the image moves by far less than the
+    /// frame bench's bound of NRMSE 5e-4 against the full reach.
+    pub const DEFAULT_REACH_TOLERANCE: f32 = 1e-3;
 }
 
 /// Samples of an occluder grid in azimuth θ, polar angle φ and radius ρ.
@@ -631,6 +644,13 @@ fn share<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
         d,
         |v: &f32| v.is_finite() && *v > 0.0 && *v <= 1.0,
         "a share of the irradiance facing a source, 0 < min_share <= 1",
+    )
+}
+fn reach_tolerance<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    checked(
+        d,
+        |v: &f32| v.is_finite() && (0.0..0.5).contains(v),
+        "a share of the dimmest unshadowed irradiance, 0 <= reach_tolerance < 0.5",
     )
 }
 fn light_radius<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {

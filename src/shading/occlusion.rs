@@ -15,18 +15,76 @@ pub struct GridValue {
     pub mass: Option<Vec3>,
 }
 
+/// How far an occluder's shadow reaches: the radial shells of its grid a lookup uses. The
+/// thesis stops every grid at `ρ_max` (8 R); far from an occluder its blocked irradiance is a
+/// tiny share of what a receiver gets, and the grid says how tiny ([`Reach::from_data`]), so
+/// the shading passes can leave it out there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reach {
+    /// Shells in reach (2 ..= the grid's); the shadow fades out over the last interval.
+    pub shells: usize,
+    /// The last shell's radius over the grid's bounding radius (`ρ_max`'s factor at full reach).
+    pub factor: f32,
+}
+
+impl Reach {
+    /// The whole grid, out to `ρ_max`.
+    pub fn full(grid: &FivGrid) -> Reach {
+        Reach::shells(grid, grid.spec.size.rho as usize)
+    }
+
+    fn shells(grid: &FivGrid, shells: usize) -> Reach {
+        let shells = shells.clamp(
+            2.min(grid.spec.size.rho as usize),
+            grid.spec.size.rho as usize,
+        );
+        Reach {
+            shells,
+            factor: grid.spec.rho(shells - 1, 1.0),
+        }
+    }
+
+    /// The nearest reach at which the shadow the grid loses beyond it is at most `tolerance`
+    /// times `dimmest`, the least unshadowed irradiance a receiver can have (per channel; the
+    /// map's smallest `E(N)`). The lookup fades over the last interval, so what it drops is at
+    /// most the blocked irradiance stored from the second-last shell outwards
+    /// ([`FivGrid::shell_bounds`]). A `tolerance` of 0 keeps the full reach.
+    pub fn from_data(grid: &FivGrid, dimmest: Vec3, tolerance: f32) -> Reach {
+        let n = grid.spec.size.rho as usize;
+        if tolerance <= 0.0 {
+            return Reach::full(grid);
+        }
+        let allowed = dimmest.max(Vec3::ZERO) * tolerance;
+        let bounds = grid.shell_bounds();
+        let first_below = (0..n)
+            .find(|&k| bounds[k].cmple(allowed).all())
+            .unwrap_or(n);
+        Reach::shells(grid, first_below + 2)
+    }
+
+    /// The reach's radius for an instance of the grid at `scale`.
+    pub fn radius(&self, grid: &FivGrid, scale: f32) -> f32 {
+        self.factor * grid.radius * scale
+    }
+}
+
 /// Trilinear interpolation of the grid at offset `q` from its centre (occluder frame), in index
 /// space with θ wrapped. Corners the bake left invalid (inside the mesh, past the layer next
 /// to its surface that it fills from the surface, `bake::bake_occluder_grid`) are left out and
-/// the weights renormalised (§1.4 (a)); `None` beyond `ρ_max` or when no corner is valid. The blocked radiance, where
-/// stored, is interpolated with the same weights.
+/// the weights renormalised (§1.4 (a)); `None` beyond `ρ_max` or when no corner is valid. The
+/// blocked radiance, where stored, is interpolated with the same weights.
 ///
 /// Over the last radial interval the value fades linearly to zero at `ρ_max` (§1.15's "fade over
 /// the last interval"): the grid stops there, and without the fade its shadow would end in a step
 /// — a visible ring on the receiver — instead of meeting the unshadowed value.
 pub fn lookup(grid: &FivGrid, q: Vec3) -> Option<GridValue> {
+    lookup_within(grid, q, Reach::full(grid))
+}
+
+/// [`lookup`] within `reach`: `None` past its last shell, the fade over its last interval.
+pub fn lookup_within(grid: &FivGrid, q: Vec3, reach: Reach) -> Option<GridValue> {
     let spec = &grid.spec;
-    if q.length() > spec.rho_max_factor * grid.radius {
+    if q.length() > reach.factor * grid.radius {
         return None;
     }
     let [fi, fj, fk] = spec.continuous_index(q, grid.radius);
@@ -64,7 +122,7 @@ pub fn lookup(grid: &FivGrid, q: Vec3) -> Option<GridValue> {
             }
         }
     }
-    let fade = ((nr - 1) as f32 - fk).clamp(0.0, 1.0);
+    let fade = ((reach.shells - 1) as f32 - fk).clamp(0.0, 1.0);
     (total > 1e-6).then(|| GridValue {
         fiv: Fiv(acc.map(|a| a / total * fade)),
         mass: with_mass.then(|| mass / total * fade),

@@ -18,7 +18,9 @@ use crate::scene::FivDesc;
 use crate::shading::diffuse_radiance;
 use crate::shading::light_shadow::{light_irradiance, pixel_rotation, ShadowMap, ShadowedLight};
 use crate::shading::material::{samples_texture, surface_albedo};
-use crate::shading::occlusion::{combine, lookup, occluded_irradiance, Cap, GridValue, Partial};
+use crate::shading::occlusion::{
+    combine, lookup_within, occluded_irradiance, Cap, GridValue, Partial, Reach,
+};
 
 /// One shadow-casting instance and the grid it shares with the other instances of its mesh.
 #[derive(Debug, Clone)]
@@ -30,6 +32,8 @@ pub struct PlacedGrid {
     pub rotation: Quat,
     pub translation: Vec3,
     pub scale: f32,
+    /// How far its shadow is kept (`fiv.reach_tolerance`).
+    pub reach: Reach,
 }
 
 impl PlacedGrid {
@@ -41,11 +45,16 @@ impl PlacedGrid {
         self.grid.radius * self.scale
     }
 
+    /// The radius around [`PlacedGrid::world_center`] beyond which it casts no shadow.
+    pub fn world_reach(&self) -> f32 {
+        self.reach.radius(&self.grid, self.scale)
+    }
+
     /// `FIV_occ` (and the blocked radiance, where the grid has it) at world point `p`, in the
-    /// world frame; `None` beyond `ρ_max`.
+    /// world frame; `None` beyond its reach.
     pub fn fiv(&self, p: Vec3) -> Option<GridValue> {
         let q = self.rotation.inverse() * (p - self.translation) / self.scale - self.grid.center;
-        lookup(&self.grid, q).map(|v| GridValue {
+        lookup_within(&self.grid, q, self.reach).map(|v| GridValue {
             fiv: Fiv(v.fiv.0.map(|c| self.rotation * c)),
             // Radiance is a scalar per channel: the rotation leaves it alone; the scale is
             // factored out of the FIV's length and the mass alike.
@@ -107,7 +116,11 @@ impl FivRenderer<'_> {
             if g.instance == hit.instance {
                 continue; // an object's shadow on itself is its self-shadow FIV
             }
-            let cap = Cap::new(p, g.world_center(), g.world_radius());
+            let center = g.world_center();
+            if p.distance_squared(center) > g.world_reach().powi(2) {
+                continue; // out of its reach: no lookup at all
+            }
+            let cap = Cap::new(p, center, g.world_radius());
             if cap.below_horizon(n) {
                 continue;
             }

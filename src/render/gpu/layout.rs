@@ -84,7 +84,10 @@ pub struct OccluderRecord {
     pub world_radius: f32,
     pub grid: u32,
     pub instance: u32,
-    pub _pad: [u32; 2],
+    /// Its reach (`PlacedGrid::reach`): the grid shells a lookup uses, and the world radius
+    /// beyond which it casts nothing.
+    pub reach_shells: u32,
+    pub reach: f32,
 }
 
 #[repr(C)]
@@ -418,7 +421,8 @@ impl PackedScene {
                 world_radius: g.world_radius(),
                 grid: index as u32,
                 instance: g.instance as u32,
-                _pad: [0; 2],
+                reach_shells: g.reach.shells as u32,
+                reach: g.world_reach(),
             });
         }
         let irr = &r.env.irradiance;
@@ -574,7 +578,7 @@ mod tests {
         let instance = crate::host_fields!(InstanceRecord: model, normal_matrix, rotation, albedo,
             flags, self_offset, base_vertex, self_back_offset);
         let occluder = crate::host_fields!(OccluderRecord: inverse_rotation, rotation, translation,
-            scale, world_center, world_radius, grid, instance);
+            scale, world_center, world_radius, grid, instance, reach_shells, reach);
         let grid = crate::host_fields!(GridRecord: center, radius, n_theta, n_phi, n_rho, spacing,
             rho_min_factor, rho_max_factor, data_offset, valid_offset, mass_offset, half);
         for (name, host, size) in [
