@@ -90,68 +90,79 @@ fn window_presents_the_rendered_frame_and_exits_after_n_frames() {
         return;
     }
     let Some(x) = xvfb() else { return };
-    let tmp = tempfile::tempdir().unwrap();
-    let cache = tmp.path().join("cache");
-    let cache = cache.to_str().unwrap();
-    let win = tmp.path().join("window");
-    let out = viewer(
-        &x,
-        Some(tmp.path()),
-        &[
-            "scenes/tiny.ron",
-            "--frames",
-            "3",
-            "--cache-dir",
-            cache,
-            "-o",
-            win.to_str().unwrap(),
-        ],
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stdout}\n{stderr}");
-    assert!(
-        stdout.contains("presented 3 frames at 64x48: mean "),
-        "{stdout}"
-    );
-    // The window's first view is the scene's camera: the frame `fiv render` writes (the window
-    // tone maps on the GPU, the PNG writer on the CPU: equal to within one 8-bit step).
-    let headless = tmp.path().join("headless");
-    let rendered = Command::new(env!("CARGO_BIN_EXE_fiv"))
-        .args([
-            "render",
-            "-q",
-            "--backend",
-            "gpu",
-            "--cache-dir",
-            cache,
-            "scenes/tiny.ron",
-            "-o",
-        ])
-        .arg(&headless)
-        .output()
-        .unwrap();
-    assert!(
-        rendered.status.success(),
-        "{}",
-        String::from_utf8_lossy(&rendered.stderr)
-    );
-    let (a, b) = (
-        rgba(&win.with_extension("png")),
-        rgba(&headless.with_extension("png")),
-    );
-    assert_eq!(a.dimensions(), b.dimensions());
-    let worst = a
-        .as_raw()
-        .iter()
-        .zip(b.as_raw())
-        .map(|(p, q)| p.abs_diff(*q))
-        .max()
-        .unwrap();
-    assert!(worst <= 1, "window and render differ by {worst} levels");
-    // Not a blank window: the lit sphere and plane span many levels.
-    let levels: std::collections::BTreeSet<u8> = a.pixels().map(|p| p[1]).collect();
-    assert!(levels.len() > 20, "{} distinct levels", levels.len());
+    // By default a software adapter (lavapipe here) leaves FIV frames to the CPU twin; asked
+    // for, the GPU path renders them. Either way the window shows what `fiv render` writes with
+    // the same renderer.
+    for backend in ["auto", "gpu"] {
+        let tmp = tempfile::tempdir().unwrap();
+        let cache = tmp.path().join("cache");
+        let cache = cache.to_str().unwrap();
+        let win = tmp.path().join("window");
+        let out = viewer(
+            &x,
+            Some(tmp.path()),
+            &[
+                "scenes/tiny.ron",
+                "--backend",
+                backend,
+                "--frames",
+                "3",
+                "--cache-dir",
+                cache,
+                "-o",
+                win.to_str().unwrap(),
+            ],
+        );
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{stdout}\n{stderr}");
+        assert!(
+            stdout.contains("presented 3 frames at 64x48: mean "),
+            "{stdout}"
+        );
+        let twin = stdout.contains("FIV frames on the CPU twin");
+        let software = gpu().is_some_and(|ctx| ctx.is_software());
+        assert_eq!(twin, backend == "auto" && software, "{backend}: {stdout}");
+        // The window's first view is the scene's camera: the frame `fiv render` writes (the
+        // window tone maps on the GPU, the PNG writer on the CPU: equal to within one 8-bit
+        // step).
+        let headless = tmp.path().join("headless");
+        let rendered = Command::new(env!("CARGO_BIN_EXE_fiv"))
+            .args([
+                "render",
+                "-q",
+                "--backend",
+                if twin { "cpu" } else { "gpu" },
+            ])
+            .args(["--cache-dir", cache, "scenes/tiny.ron", "-o"])
+            .arg(&headless)
+            .output()
+            .unwrap();
+        assert!(
+            rendered.status.success(),
+            "{}",
+            String::from_utf8_lossy(&rendered.stderr)
+        );
+        let (a, b) = (
+            rgba(&win.with_extension("png")),
+            rgba(&headless.with_extension("png")),
+        );
+        assert_eq!(a.dimensions(), b.dimensions());
+        let worst = a
+            .as_raw()
+            .iter()
+            .zip(b.as_raw())
+            .map(|(p, q)| p.abs_diff(*q))
+            .max()
+            .unwrap();
+        assert!(
+            worst <= 1,
+            "{backend}: window and render differ by {worst} levels"
+        );
+        // Not a blank window: the lit sphere and plane span many levels.
+        let levels: std::collections::BTreeSet<u8> = a.pixels().map(|p| p[1]).collect();
+        assert!(levels.len() > 20, "{} distinct levels", levels.len());
+    }
 }
 
 #[test]

@@ -20,11 +20,8 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
     let assets = AssetCache::open(cache_dir)?;
     let shaders = ShaderSource::new(args.shaders);
     if !args.headless {
-        if backend == Backend::Cpu {
-            bail!("the window draws with the GPU; use --headless for CPU rendering");
-        }
         // The orbit camera may look at what the scene's camera misses: bake for any view.
-        return viewer::run(args, assets.for_any_view(), shaders);
+        return viewer::run(args, assets.for_any_view(), shaders, backend);
     }
     let Some(output) = args.output else {
         bail!("--headless needs -o OUT (the image rewritten after every reload)");
@@ -48,15 +45,15 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
                 Err(e) => eprintln!("error: {e:#} (keeping the last good shaders)"),
             }
         }
-        let outcome = render(args.scene, output, &assets, &device, &good_shaders);
-        if let Ok(files) = &outcome {
+        let outcome = render(args.scene, output, &assets, &device, backend, &good_shaders);
+        if let Ok((files, _)) = &outcome {
             watched = files.clone();
         }
         // Watch before saying so: whoever reacts to the message may save at once.
         watch.set_files(watch_list(args.scene, &watched, &shaders), Some(&seen))?;
         match outcome {
-            Ok(_) => println!(
-                "rendered {} in {:.2} s -> {}",
+            Ok((_, on)) => println!(
+                "rendered {} in {:.2} s ({on}) -> {}",
                 args.scene.display(),
                 start.elapsed().as_secs_f64(),
                 output.display()
@@ -74,26 +71,37 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
     }
 }
 
-/// One frame of the scene to `output`; returns the files it was made from.
+/// One frame of the scene to `output`; returns the files it was made from and what rendered
+/// it. Under `Auto` a software adapter leaves the frame to the CPU twin, which is faster there.
 fn render(
     scene: &Path,
     output: &Path,
     assets: &AssetCache,
     device: &LazyDevice,
+    backend: Backend,
     shaders: &ShaderSet,
-) -> Result<Vec<PathBuf>> {
+) -> Result<(Vec<PathBuf>, String)> {
     let loaded = load(scene, assets)?;
     let prepared = &loaded.prepared;
     let camera = prepared.camera(SizeOverride::default())?;
-    let image = match &device.get()?.gpu {
+    let gpu = match backend {
+        Backend::Cpu => None,
+        _ => device.get()?.gpu.as_ref(),
+    };
+    let (image, on) = match gpu.filter(|ctx| backend == Backend::Gpu || !ctx.is_software()) {
         Some(ctx) => {
             let cpu = prepared.fiv_renderer(&loaded.fiv);
-            GpuFivRenderer::with_shaders(ctx, &cpu, shaders)?
-                .render(&camera)?
-                .0
+            let mut renderer = GpuFivRenderer::with_shaders(ctx, &cpu, shaders)?;
+            (
+                renderer.render(&camera)?.0,
+                format!("GPU: {}", ctx.info.name),
+            )
         }
-        None => prepared.render_fiv(&camera, &loaded.fiv, &|_| {}).0,
+        None => (
+            prepared.render_fiv(&camera, &loaded.fiv, &|_| {}).0,
+            "CPU twin".to_string(),
+        ),
     };
     write_frame(output, &image, &prepared.scene.desc.tonemap)?;
-    Ok(loaded.files)
+    Ok((loaded.files, on))
 }

@@ -90,6 +90,12 @@ impl GpuContext {
         })
     }
 
+    /// Whether the adapter is a software one (lavapipe, WARP, SwiftShader): it rasterizes on the
+    /// CPU, where the CPU twin renders a FIV frame faster (docs/measurements.md).
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
+    }
+
     /// `"<name> (<backend>, <device type>)"`, for logs.
     pub fn describe(&self) -> String {
         format!(

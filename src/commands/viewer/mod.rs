@@ -28,7 +28,7 @@ use fiv::gpu::GpuContext;
 use fiv::hdr::HdrImage;
 use fiv::metrics::difference_image;
 use fiv::render::gpu::GpuFivRenderer;
-use fiv::render::Camera;
+use fiv::render::{Backend, Camera};
 use fiv::tonemap::gpu::GpuTonemapper;
 use fiv::tonemap::temporal::{Adaptation, AdaptiveExposure};
 use fiv::tonemap::{Operator, TonemapParams};
@@ -68,14 +68,44 @@ struct FrameTimes {
     total: f64,
 }
 
-pub(crate) fn run(args: &WatchArgs, assets: AssetCache, shaders: ShaderSource) -> Result<()> {
+/// What renders the window's FIV frames.
+enum FrameRenderer<'c> {
+    Gpu(Box<GpuFivRenderer<'c>>),
+    /// The CPU twin, over the loaded scene: on a software adapter it is the faster of the two
+    /// (docs/measurements.md), and the window only presents and tone-maps on the adapter.
+    CpuTwin,
+}
+
+pub(crate) fn run(
+    args: &WatchArgs,
+    assets: AssetCache,
+    shaders: ShaderSource,
+    backend: Backend,
+) -> Result<()> {
     let event_loop = EventLoop::<ViewerEvent>::with_user_event()
         .build()
         .map_err(|e| {
             anyhow!("cannot open a window ({e}); set DISPLAY or WAYLAND_DISPLAY, or use --headless -o OUT")
         })?;
     let ctx = GpuContext::with_display(event_loop.owned_display_handle())?;
-    println!("viewer on {}", ctx.describe());
+    let cpu_twin = match backend {
+        Backend::Cpu => true,
+        Backend::Gpu => false,
+        Backend::Auto => ctx.is_software(),
+    };
+    if cpu_twin {
+        println!(
+            "viewer on {}; FIV frames on the CPU twin{}",
+            ctx.describe(),
+            if backend == Backend::Auto {
+                " (a software adapter: the twin is faster; --backend gpu to use it)"
+            } else {
+                ""
+            }
+        );
+    } else {
+        println!("viewer on {}", ctx.describe());
+    }
     let tonemapper = GpuTonemapper::new(&ctx)?;
     let good_shaders = shaders.load_initial()?;
     let proxy = event_loop.create_proxy();
@@ -103,6 +133,7 @@ pub(crate) fn run(args: &WatchArgs, assets: AssetCache, shaders: ShaderSource) -
         presenter: None,
         scene: None,
         renderer: None,
+        cpu_twin,
         orbit: None,
         mode: args.show,
         operator: Operator::Global,
@@ -187,7 +218,9 @@ struct Viewer<'c> {
     presenter: Option<Presenter<'static>>,
     /// The last scene that loaded, and its renderer.
     scene: Option<Arc<LoadedScene>>,
-    renderer: Option<GpuFivRenderer<'c>>,
+    renderer: Option<FrameRenderer<'c>>,
+    /// FIV frames on the CPU twin instead of the adapter (said in the title).
+    cpu_twin: bool,
     orbit: Option<OrbitCamera>,
     mode: ViewMode,
     operator: Operator,
@@ -291,8 +324,16 @@ impl Viewer<'_> {
     /// Builds the loaded scene's renderer; swaps both in only when it succeeds.
     fn install(&mut self, loaded: LoadedScene) -> Result<Arc<LoadedScene>> {
         let loaded = Arc::new(loaded);
-        let cpu = loaded.prepared.fiv_renderer(&loaded.fiv);
-        let renderer = GpuFivRenderer::with_shaders(self.ctx, &cpu, &self.good_shaders)?;
+        let renderer = if self.cpu_twin {
+            FrameRenderer::CpuTwin
+        } else {
+            let cpu = loaded.prepared.fiv_renderer(&loaded.fiv);
+            FrameRenderer::Gpu(Box::new(GpuFivRenderer::with_shaders(
+                self.ctx,
+                &cpu,
+                &self.good_shaders,
+            )?))
+        };
         let desc = &loaded.prepared.scene.desc;
         // A user's orbit survives edits that leave the scene's camera alone.
         let camera_changed = self
@@ -369,11 +410,21 @@ impl Viewer<'_> {
         let mut shows_what_was_asked = true;
         let mut rendered = false;
         if self.dirty {
-            if let (Some(camera), Some(_)) = (self.camera(), &self.renderer) {
+            if let (Some(camera), Some(_), Some(scene)) =
+                (self.camera(), &self.renderer, self.scene.clone())
+            {
                 let start = Instant::now();
-                let renderer = self.renderer.as_mut().expect("checked above");
-                renderer.set_terms(self.mode.terms());
-                let (fiv, _) = renderer.render(&camera)?;
+                let fiv = match self.renderer.as_mut().expect("checked above") {
+                    FrameRenderer::Gpu(renderer) => {
+                        renderer.set_terms(self.mode.terms());
+                        renderer.render(&camera)?.0
+                    }
+                    FrameRenderer::CpuTwin => {
+                        let mut twin = scene.prepared.fiv_renderer(&scene.fiv);
+                        twin.terms = self.mode.terms();
+                        twin.render(&camera, &|_| {}).0
+                    }
+                };
                 let fiv_done = Instant::now();
                 let key = self.frame_key(&camera);
                 let have_gt = self.ground_truth.as_ref().is_some_and(|(k, _)| *k == key);
@@ -479,11 +530,12 @@ impl Viewer<'_> {
             .file_name()
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
         let mut title = format!(
-            "fiv watch — {name} — {} · {} — {:.1} ms (FIV {:.1} + tone map {:.1})",
+            "fiv watch — {name} — {} · {} — {:.1} ms (FIV {:.1} on the {} + tone map {:.1})",
             self.mode.label(),
             operator_label(self.operator),
             self.last.total * 1e3,
             self.last.fiv * 1e3,
+            if self.cpu_twin { "CPU twin" } else { "GPU" },
             self.last.tonemap * 1e3,
         );
         if self.gt_in_flight.is_some() && self.mode.needs_ground_truth() {

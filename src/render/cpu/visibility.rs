@@ -73,30 +73,42 @@ pub fn primary_visibility(scene: &RayScene, camera: &Camera) -> Vec<u32> {
         .zip(binned.par_iter())
         .enumerate()
         .for_each(|(band, (ids, tris))| {
+            let w_px = w;
             let first_row = band * BAND_ROWS;
             let rows = ids.len() / w;
             let mut depth = vec![0.0f64; ids.len()];
             for &k in tris {
                 let t = &film[k as usize];
                 let (r0, r1) = (t.rows.0.max(first_row), t.rows.1.min(first_row + rows - 1));
+                // Each edge function is affine in the pixel position: step it along a row
+                // instead of evaluating it afresh, and scale by 1/area once (so a triangle of
+                // either winding covers where all three are ≥ 0).
+                let inv_area = 1.0 / t.area;
+                let edges = [(1, 2), (2, 0), (0, 1)].map(|(a, b)| {
+                    let (a, b) = (t.v[a], t.v[b]);
+                    // edge(a, b, p) = (b.x − a.x)(p.y − a.y) − (b.y − a.y)(p.x − a.x)
+                    let dx = -(b.y - a.y) * inv_area;
+                    let dy = (b.x - a.x) * inv_area;
+                    (dx, dy, -(dx * a.x + dy * a.y))
+                });
+                let x0 = t.cols.0 as f64 + 0.5;
                 for y in r0..=r1 {
+                    let py = y as f64 + 0.5;
+                    let mut w = edges.map(|(dx, dy, c)| dx * x0 + dy * py + c);
+                    let row = (y - first_row) * w_px;
                     for x in t.cols.0..=t.cols.1 {
-                        let p = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
                         // Inclusive on every edge: a centre on a shared edge is drawn twice
                         // (the depth test keeps one), never missed.
-                        let b = [
-                            edge(t.v[1], t.v[2], p) / t.area,
-                            edge(t.v[2], t.v[0], p) / t.area,
-                            edge(t.v[0], t.v[1], p) / t.area,
-                        ];
-                        if b.iter().any(|&b| b < 0.0) {
-                            continue;
+                        if w[0] >= 0.0 && w[1] >= 0.0 && w[2] >= 0.0 {
+                            let inv_z = w[0] * t.inv_z[0] + w[1] * t.inv_z[1] + w[2] * t.inv_z[2];
+                            let at = row + x;
+                            if inv_z > depth[at] {
+                                depth[at] = inv_z;
+                                ids[at] = t.primitive;
+                            }
                         }
-                        let inv_z = b[0] * t.inv_z[0] + b[1] * t.inv_z[1] + b[2] * t.inv_z[2];
-                        let at = (y - first_row) * w + x;
-                        if inv_z > depth[at] {
-                            depth[at] = inv_z;
-                            ids[at] = t.primitive;
+                        for (w, e) in w.iter_mut().zip(&edges) {
+                            *w += e.0;
                         }
                     }
                 }
