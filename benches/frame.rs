@@ -130,9 +130,10 @@ fn main() {
         let (gbuffer, shade) = timing.passes.map_or((f64::NAN, f64::NAN), |p| {
             (p.gbuffer.as_secs_f64(), p.shade.as_secs_f64())
         });
-        let t = Instant::now();
-        let _ = cpu.render(&camera, &|_| {});
-        let cpu_s = t.elapsed().as_secs_f64();
+        // Best of 3: the first frame also pays for page faults and the lights' shadow maps.
+        let cpu_s = (0..3)
+            .map(|_| cpu.render(&camera, &|_| {}).1.seconds)
+            .fold(f64::INFINITY, f64::min);
         let gt_s = (with_gt && count == counts[0]).then(|| {
             prepared
                 .render_ground_truth(&camera, GroundTruthOptions::default(), &|_| {})
@@ -195,7 +196,8 @@ fn main() {
 /// The CPU twin alone (`--cpu`): the best of `--frames` frames per crowd (the first frame also
 /// pays for page faults and the lights' shadow maps), its frame rate against the first count's,
 /// and what the frame costs without each term in turn (the lights' shadows, then also the
-/// occluders' grids, then also the self-shadow FIVs), which splits the time by term.
+/// occluders' grids, then also the self-shadow FIVs), which splits the time by term
+/// (`--no-breakdown`: the frame alone).
 fn cpu_twin(
     counts: &[usize],
     size: u32,
@@ -228,6 +230,10 @@ fn cpu_twin(
             (ms, image.expect("a frame"))
         };
         let (all, image) = best(&cpu);
+        if std::env::args().any(|a| a == "--no-breakdown") {
+            println!("| {count} | {all:.1} | | | | | | | |");
+            continue;
+        }
         let mut full = prepared.fiv_renderer(&fiv);
         for g in &mut full.grids {
             g.reach = Reach::full(&g.grid);
