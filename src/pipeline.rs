@@ -152,12 +152,14 @@ pub const SELF_SHADOW_MAX_EDGE: f32 = 0.1;
 /// The longest edge a wall of another part may cross, in bounding radii
 /// ([`crate::bake::walls::refine_at_walls`]): the band over which one triangle blends the FIVs
 /// of the wall's two sides.
-/// Half the general limit: the assembly × overcast cell 0.0163 → 0.0126, and a quarter gains
-/// nothing more (0.0127; docs/accuracy.md, fix 10).
+///
+/// Half the general limit: the assembly × overcast cell 0.0163 → 0.0134 with fixes 11 and 12,
+/// and a quarter gains nothing more (docs/accuracy.md, fix 10).
 pub const SELF_SHADOW_WALL_EDGE: f32 = 0.05;
 
 /// Then refined finer where another part's wall crosses a triangle, split where one stands on a
-/// vertex ([`crate::bake::walls`]) and at creases ([`crate::import::CREASE_ANGLE_DEG`]), so each vertex's FIV is baked for one side.
+/// vertex ([`crate::bake::walls`]) and at creases ([`crate::import::CREASE_ANGLE_DEG`]), so
+/// each vertex's FIV is baked for one side.
 fn refined_for_self_shadows(mesh: Mesh) -> Mesh {
     let (lo, hi) = mesh.bounds();
     let radius = (hi - lo).length() * 0.5;

@@ -161,13 +161,9 @@ impl Occluder {
 
     /// Where a ray from `x` (inside the mesh) away from the centre leaves the mesh, just
     /// outside: past the first back face beyond which the point is no longer inside (a ray
-    /// through a part inside another passes several). `None` where it never leaves.
-    pub fn exit_point(&self, x: Vec3, eps: f32) -> Option<Vec3> {
-        self.exit(x, eps).map(|(p, _)| p)
-    }
-
-    /// [`Occluder::exit_point`] and the triangle it leaves through (likely to block half the
-    /// rays from there: tried before the BVH).
+    /// through a part inside another passes several); `None` where it never leaves. With the
+    /// triangle it leaves through (likely to block half the rays from there: tried before the
+    /// BVH).
     fn exit(&self, x: Vec3, eps: f32) -> Option<(Vec3, Triangle)> {
         let radial = (x - self.center).try_normalize().unwrap_or(Vec3::Y);
         // A ray through an edge or a vertex can slip between two triangles (a sample on a
