@@ -51,7 +51,8 @@ pub fn surface_albedo(
     albedo.clamp(Vec3::ZERO, Vec3::ONE)
 }
 
-/// Whether [`surface_albedo`] on `inst` samples a texture (and so uses the footprint).
+/// Whether [`surface_albedo`] may sample a texture on `inst` (and so use the footprint): the
+/// mesh has textures and UVs and no albedo override replaces them.
 pub fn samples_texture(inst: &Instance) -> bool {
     inst.albedo.is_none() && !inst.mesh.textures.is_empty() && !inst.mesh.uvs.is_empty()
 }
