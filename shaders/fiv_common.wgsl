@@ -192,35 +192,44 @@ fn clamped_cap_integral(c: f32, s2: f32) -> f32 {
 
 // Cap::solid_angle for sin²α = s2.
 fn cap_solid_angle(s2: f32) -> f32 {
-    return TAU * (1.0 - sqrt(max(1.0 - s2, 0.0)));
+    return TAU * s2 / (1.0 + sqrt(max(1.0 - s2, 0.0)));
 }
 
-// shading::occlusion::cap_intersection; caps as (axis, sin²α).
+// shading::occlusion::cap_intersection; caps as (axis, sin²α), each acos as a half-angle atan2.
+fn half_acos(one_minus: f32, one_plus: f32) -> f32 {
+    return 2.0 * atan2(sqrt(max(one_minus, 0.0)), sqrt(max(one_plus, 0.0)));
+}
+
 fn cap_intersection(a: vec4f, b: vec4f) -> f32 {
     let ca = sqrt(max(1.0 - a.w, 0.0));
     let cb = sqrt(max(1.0 - b.w, 0.0));
-    let cg = clamp(dot(a.xyz, b.xyz), -1.0, 1.0);
+    let sa = sqrt(a.w);
+    let sb = sqrt(b.w);
     // Disjoint caps without inverse trigonometry: cos γ ≤ cos(α_a + α_b).
-    if cg <= ca * cb - sqrt(a.w) * sqrt(b.w) {
+    if dot(a.xyz, b.xyz) <= ca * cb - sa * sb {
         return 0.0;
     }
-    let alpha_a = acos(clamp(ca, -1.0, 1.0));
-    let alpha_b = acos(clamp(cb, -1.0, 1.0));
-    let gamma = acos(cg);
+    let alpha_a = asin(min(sa, 1.0));
+    let alpha_b = asin(min(sb, 1.0));
+    let gamma = 2.0 * asin(min(0.5 * length(a.xyz - b.xyz), 1.0));
     if gamma >= alpha_a + alpha_b {
         return 0.0;
     }
+    let smaller_cap = min(cap_solid_angle(a.w), cap_solid_angle(b.w));
     if gamma <= abs(alpha_a - alpha_b) {
-        return TAU * (1.0 - max(ca, cb));
+        return smaller_cap;
     }
-    let sa = sin(alpha_a);
-    let sb = sin(alpha_b);
-    let sg = sin(gamma);
+    let diff = alpha_a - alpha_b;
+    let sum = alpha_a + alpha_b;
+    let p = max(sin(0.5 * (gamma + diff)), 0.0);
+    let q = max(sin(0.5 * (gamma - diff)), 0.0);
+    let r = max(sin(0.5 * (sum + gamma)), 0.0);
+    let t = max(sin(0.5 * (sum - gamma)), 0.0);
     let omega = 2.0 * (PI
-        - acos(clamp((cg - ca * cb) / (sa * sb), -1.0, 1.0))
-        - ca * acos(clamp((cb - cg * ca) / (sg * sa), -1.0, 1.0))
-        - cb * acos(clamp((ca - cg * cb) / (sg * sb), -1.0, 1.0)));
-    return clamp(omega, 0.0, TAU * (1.0 - max(ca, cb)));
+        - half_acos(p * q, r * t)
+        - ca * half_acos(q * t, r * p)
+        - cb * half_acos(p * t, r * q));
+    return clamp(omega, 0.0, smaller_cap);
 }
 
 // A unit vector as two numbers in [-1, 1] (octahedral mapping), and back.

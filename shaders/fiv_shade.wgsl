@@ -183,6 +183,34 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -
         let corr = clamped_cap_integral(cbc, s2) / (PI * s2) - cbc;
         corrected = raw + vec3f(length(fr), length(fg), length(fb)) * max(corr, 0.0);
     }
+    // Cap::of_blocked_light: the overlap follows where the blocked light sits, a fitted cap
+    // kept inside the bounding one.
+    if g.mass_offset != NO_MASS {
+        let fsum = fr + fg + fb;
+        let len = length(fsum);
+        let total_mass = f[3].y + f[3].z + f[3].w;
+        let cb = sqrt(max(1.0 - s2, 0.0));
+        if len > 0.0 && total_mass > 0.0 {
+            let cf = clamp(2.0 * len / total_mass - 1.0, 0.0, 1.0);
+            if cf > cb {
+                let sf = sqrt(max(1.0 - cf * cf, 0.0));
+                let sb = sqrt(s2);
+                let cos_t = cb * cf + sb * sf;
+                let sin_t = sb * cf - cb * sf;
+                var light_axis = fsum / len;
+                let cos_d = dot(light_axis, axis);
+                if cos_d < cos_t {
+                    let across = light_axis - cos_d * axis;
+                    let l = length(across);
+                    light_axis = axis;
+                    if l > 1e-6 {
+                        light_axis = cos_t * axis + sin_t * (across / l);
+                    }
+                }
+                *cap = vec4f(light_axis, sf * sf);
+            }
+        }
+    }
     return max(corrected, vec3f(0.0));
 }
 

@@ -78,8 +78,16 @@ fn matrix_cells_hold_their_bounds() {
     let bunny = cell("bunny", "kerner");
     assert!(bunny.geometry_nrmse <= 0.005, "{}", bunny.geometry_nrmse);
     assert_eq!(bunny.zero_clamped, 0.0);
+    // Two spheres in front of the studio's softbox: under one, both hide the same bright
+    // patch, and the overlap taken over their bounding caps shared too little of it, so the
+    // ground clamped to black (0.33 % of the pixels at 160×120) before the overlap followed
+    // where each one's blocked light sits (Cap::of_blocked_light).
+    // 0.0043 at 64×48.
+    let pair = cell("pair", "studio");
+    assert_eq!(pair.zero_clamped, 0.0);
+    assert!(pair.geometry_nrmse <= 0.0055, "{}", pair.geometry_nrmse);
     // Where the error sits adds up.
-    for a in [&table, &assembly, &bunny] {
+    for a in [&table, &assembly, &bunny, &pair] {
         let total = a.occluder.share + a.contact.share + a.ground.share;
         assert!((total - 1.0).abs() < 1e-9, "{total}");
     }

@@ -173,14 +173,59 @@ impl Cap {
         (1.0 - self.s2).max(0.0).sqrt()
     }
 
-    /// Solid angle `2π(1 − cos α)`.
+    /// Solid angle `2π(1 − cos α)`, as `2π sin²α / (1 + cos α)` (no cancellation for small caps).
     pub fn solid_angle(&self) -> f32 {
-        std::f32::consts::TAU * (1.0 - self.cos_alpha())
+        std::f32::consts::TAU * self.s2 / (1.0 + self.cos_alpha())
     }
 
     /// Entirely below the horizon of `n`: it cannot shadow.
     pub fn below_horizon(&self, n: Vec3) -> bool {
         self.axis.dot(n) <= -self.s2.sqrt()
+    }
+
+    /// Where an occluder's blocked light sits, for [`combine`]'s overlap: the cap CapFit fits to
+    /// it (along the FIV, its half-angle from `|FIV|` and the blocked radiance `Σ L Δω`, see
+    /// [`fitted_cap_irradiance`]; the channels summed), moved towards the bounding cap's axis
+    /// until it lies inside it, since all of the blocked light comes from inside the bounding
+    /// cap; the bounding cap itself where the fitted one is as wide or the grid stores no
+    /// blocked radiance. An occluder blocks light only where the map is bright: under a lamp
+    /// its blocked light fills a small part of its bounding cap, and two occluders in front of
+    /// the same lamp share most of it even where their bounding caps barely intersect (the
+    /// pair × studio cell's ground, docs/accuracy.md fix 13). A map that merely grows brighter
+    /// towards the zenith tilts the FIV without narrowing the fitted cap much; moved inside the
+    /// bounding cap, that cap is nearly the bounding cap, and the tilt does not slide it into a
+    /// neighbour's. For a sphere under a uniform sky it is the bounding cap.
+    pub fn of_blocked_light(fiv: &Fiv, mass: Option<Vec3>, bounding: Cap) -> Cap {
+        let Some(mass) = mass else { return bounding };
+        let [r, g, b] = fiv.0;
+        let sum = r + g + b;
+        let (len, total) = (sum.length(), mass.element_sum());
+        if len <= 0.0 || total <= 0.0 {
+            return bounding;
+        }
+        let cf = (2.0 * len / total - 1.0).clamp(0.0, 1.0);
+        let cb = bounding.cos_alpha();
+        if cf <= cb {
+            return bounding; // as wide as the bounding cap, or wider
+        }
+        let (sf, sb) = ((1.0 - cf * cf).max(0.0).sqrt(), bounding.s2.sqrt());
+        let axis = sum / len;
+        // Inside the bounding cap ⇔ the axes are at most α_b − α_f apart; in cosines, so that
+        // no inverse trigonometry runs per pixel.
+        let (cos_t, sin_t) = (cb * cf + sb * sf, sb * cf - cb * sf);
+        let cos_d = axis.dot(bounding.axis);
+        let axis = if cos_d >= cos_t {
+            axis
+        } else {
+            let across = axis - cos_d * bounding.axis;
+            let l = across.length();
+            if l <= 1e-6 {
+                bounding.axis
+            } else {
+                cos_t * bounding.axis + sin_t * (across / l)
+            }
+        };
+        Cap { axis, s2: sf * sf }
     }
 }
 
@@ -249,31 +294,46 @@ pub fn fitted_cap_irradiance(fiv: Vec3, mass: f32, n: Vec3) -> f32 {
 }
 
 /// Solid angle of the intersection of two caps (Oat & Sander 2007, exact).
+///
+/// Their formula `2(π − acos x₁ − cos α_a acos x₂ − cos α_b acos x₃)` is evaluated with each
+/// `acos x` as `2 atan2(√(1 − x), √(1 + x))` and `1 ± x` as products of half-angle sines, and the
+/// angles from `asin` of sines and chords: in `f32`, `acos` of cosines near 1 lost most of the
+/// lens of two small caps nearly on one axis (a lamp two occluders both hide,
+/// [`Cap::of_blocked_light`]: identical caps of 0.05 rad came out with 25 % of their area).
 pub fn cap_intersection(a: &Cap, b: &Cap) -> f32 {
-    use std::f32::consts::{PI, TAU};
+    use std::f32::consts::PI;
     let (ca, cb) = (a.cos_alpha(), b.cos_alpha());
-    let cg = a.axis.dot(b.axis).clamp(-1.0, 1.0);
+    let (sa, sb) = (a.s2.sqrt(), b.s2.sqrt());
     // Disjoint caps, without inverse trigonometry: γ ≥ α_a + α_b ⇔ cos γ ≤ cos(α_a + α_b)
     // (both caps are at most hemispheres). Most pairs of distant occluders end here.
-    if cg <= ca * cb - a.s2.sqrt() * b.s2.sqrt() {
+    if a.axis.dot(b.axis) <= ca * cb - sa * sb {
         return 0.0;
     }
-    let (alpha_a, alpha_b) = (ca.clamp(-1.0, 1.0).acos(), cb.clamp(-1.0, 1.0).acos());
-    let gamma = cg.acos();
+    let (alpha_a, alpha_b) = (sa.min(1.0).asin(), sb.min(1.0).asin());
+    let gamma = 2.0 * (0.5 * (a.axis - b.axis).length()).min(1.0).asin();
     if gamma >= alpha_a + alpha_b {
         return 0.0;
     }
+    let smaller_cap = a.solid_angle().min(b.solid_angle());
     if gamma <= (alpha_a - alpha_b).abs() {
-        return TAU * (1.0 - ca.max(cb));
+        return smaller_cap;
     }
-    let (sa, sb, sg) = (alpha_a.sin(), alpha_b.sin(), gamma.sin());
-    let acos = |x: f32| x.clamp(-1.0, 1.0).acos();
+    let (diff, sum) = (alpha_a - alpha_b, alpha_a + alpha_b);
+    let (p, q) = (
+        (0.5 * (gamma + diff)).sin().max(0.0),
+        (0.5 * (gamma - diff)).sin().max(0.0),
+    );
+    let (r, t) = (
+        (0.5 * (sum + gamma)).sin().max(0.0),
+        (0.5 * (sum - gamma)).sin().max(0.0),
+    );
+    let half_acos = |one_minus: f32, one_plus: f32| 2.0 * one_minus.sqrt().atan2(one_plus.sqrt());
     let omega = 2.0
         * (PI
-            - acos((cg - ca * cb) / (sa * sb))
-            - ca * acos((cb - cg * ca) / (sg * sa))
-            - cb * acos((ca - cg * cb) / (sg * sb)));
-    omega.clamp(0.0, TAU * (1.0 - ca.max(cb)))
+            - half_acos(p * q, r * t)
+            - ca * half_acos(q * t, r * p)
+            - cb * half_acos(p * t, r * q));
+    omega.clamp(0.0, smaller_cap)
 }
 
 /// The occluded irradiance two occluders share (§1.9's `I_overlapped`), from their caps'
@@ -353,6 +413,16 @@ mod tests {
         assert!((cap_intersection(&cap(1.0, z), &cap(1.0, at(1.2))) - 0.9289).abs() < 2e-3);
         assert!((cap_intersection(&cap(1.5, z), &cap(0.4, at(1.3))) - 0.3966).abs() < 2e-3);
         assert_eq!(cap_intersection(&cap(0.2, z), &cap(0.2, at(1.0))), 0.0);
+        // Two small caps nearly on one axis: nearly the whole cap (f32 `acos` of the cosines
+        // gave a quarter of it).
+        let whole = cap(0.05, z).solid_angle();
+        let near = cap_intersection(&cap(0.05, z), &cap(0.05, at(1e-4)));
+        assert!((near / whole - 0.9987).abs() < 2e-3, "{near} of {whole}");
+        let shifted = cap_intersection(&cap(0.05, z), &cap(0.03, at(0.01)));
+        assert!(
+            (shifted / cap(0.03, z).solid_angle() - 1.0).abs() < 1e-3,
+            "{shifted}"
+        );
     }
 
     #[test]
@@ -492,5 +562,82 @@ mod tests {
         };
         let both = combine(&[(iw, wide), (is, apart)], total, OverlapMode::CapOverlap);
         assert!((both - (iw + is)).abs().max_element() < 1e-5, "{both}");
+    }
+
+    #[test]
+    fn the_light_cap_of_a_uniform_sphere_is_its_bounding_cap() {
+        let axis = Vec3::new(0.3, 0.9, -0.2).normalize();
+        for alpha in [0.1f32, 0.6, 1.2] {
+            let bounding = Cap {
+                axis,
+                s2: alpha.sin().powi(2),
+            };
+            let (f, mass) = uniform_cap(alpha, axis);
+            let light = Cap::of_blocked_light(&f, Some(mass), bounding);
+            assert!((light.axis - axis).length() < 1e-5, "α {alpha}: {light:?}");
+            assert!(
+                (light.s2 - bounding.s2).abs() < 1e-3,
+                "α {alpha}: {light:?}"
+            );
+            // Without the blocked radiance: the bounding cap.
+            assert_eq!(Cap::of_blocked_light(&f, None, bounding), bounding);
+        }
+    }
+
+    #[test]
+    fn the_light_cap_stays_inside_the_bounding_cap() {
+        let bounding = Cap {
+            axis: Vec3::Y,
+            s2: 0.5f32.sin().powi(2),
+        };
+        // A lamp of 0.1 rad well inside: kept where it is.
+        let inside = Vec3::new(0.2f32.sin(), 0.2f32.cos(), 0.0);
+        let (f, mass) = uniform_cap(0.1, inside);
+        let light = Cap::of_blocked_light(&f, Some(mass), bounding);
+        assert!((light.axis - inside).length() < 1e-5, "{light:?}");
+        assert!((light.s2 - 0.1f32.sin().powi(2)).abs() < 1e-4, "{light:?}");
+        // A fitted cap whose axis lies 0.45 rad off (a tilt, not a lamp at the rim): moved in
+        // until its rim touches the bounding cap's, 0.5 − 0.1 rad off the axis.
+        let off = Vec3::new(0.45f32.sin(), 0.45f32.cos(), 0.0);
+        let (f, mass) = uniform_cap(0.1, off);
+        let light = Cap::of_blocked_light(&f, Some(mass), bounding);
+        let angle = light.axis.dot(Vec3::Y).clamp(-1.0, 1.0).acos();
+        assert!((angle - 0.4).abs() < 1e-3, "{angle}");
+        assert!(light.axis.z.abs() < 1e-6 && light.axis.x > 0.0, "{light:?}");
+    }
+
+    #[test]
+    fn two_occluders_before_one_lamp_share_its_light() {
+        // Both hide the same small lamp (a cap of 0.05 rad, radiance 40) and nothing else,
+        // their bounding caps apart in direction: the blocked light is shared whole, so
+        // together they block what one does (the pair × studio ground, fix 13). Spread over
+        // the bounding caps, the shared part is too small and the sum passes the total.
+        let lamp = Vec3::new(0.3, 1.0, 0.0).normalize();
+        let (f, mass) = uniform_cap(0.05, lamp);
+        let (f, mass) = (Fiv(f.0.map(|c| c * 40.0)), mass * 40.0);
+        let wide = Cap {
+            axis: Vec3::Y,
+            s2: 0.5f32.sin().powi(2),
+        };
+        let side = Cap {
+            axis: Vec3::new(0.6f32.sin(), 0.6f32.cos(), 0.0),
+            s2: 0.45f32.sin().powi(2),
+        };
+        let i = occluded_irradiance(&f, Vec3::Y, Partial::CapFit(mass));
+        let total = 1.5 * i;
+        let light = |c: Cap| Cap::of_blocked_light(&f, Some(mass), c);
+        let both = combine(
+            &[(i, light(wide)), (i, light(side))],
+            total,
+            OverlapMode::CapOverlap,
+        );
+        assert!(
+            (both - i).abs().max_element() < 1e-3 * i.x,
+            "{both} vs {i}: {:?} {:?} {mass} {f:?}",
+            light(wide),
+            light(side)
+        );
+        let bounded = combine(&[(i, wide), (i, side)], total, OverlapMode::CapOverlap);
+        assert!(bounded.x > 1.4 * i.x, "{bounded} vs {i}");
     }
 }

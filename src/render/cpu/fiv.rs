@@ -128,7 +128,7 @@ impl FivRenderer<'_> {
             let partial = Partial::choose(self.settings.partial, &v, &cap);
             let i = occluded_irradiance(&v.fiv, n, partial);
             if i.max_element() > 0.0 {
-                occluders.push((i, cap));
+                occluders.push((i, Cap::of_blocked_light(&v.fiv, v.mass, cap)));
             }
         }
         let occluded = combine(occluders, base, self.settings.overlap);
