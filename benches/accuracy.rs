@@ -57,8 +57,8 @@ fn main() {
         println!();
         println!("### {} — {}", map.name, map.character);
         println!();
-        println!("| mesh | NRMSE | geometry NRMSE | clamped to 0 | FLIP > 0.1 (GT exposure) | occluders | contact band | rest of ground | Auto({auto_target}) geometry NRMSE (grids) |");
-        println!("|---|---|---|---|---|---|---|---|---|");
+        println!("| mesh | NRMSE | geometry NRMSE | clamped to 0 | FLIP > 0.1 (GT exposure) | occluders | contact band | rest of ground | FLIP mean (GT exposure) | Auto({auto_target}) geometry NRMSE (grids) |");
+        println!("|---|---|---|---|---|---|---|---|---|---|");
         let mut geometry = Vec::new();
         for mesh in MATRIX_MESHES.iter().filter(|m| {
             meshes
@@ -112,7 +112,7 @@ fn main() {
                 format!("{:.4} ({:.0} %)", r.nrmse, 100.0 * r.share)
             };
             println!(
-                "| {} | {:.4} | {:.4} | {:.2} % | {:.1} % | {} | {} | {} | {} |",
+                "| {} | {:.4} | {:.4} | {:.2} % | {:.1} % | {} | {} | {} | {:.4} | {} |",
                 mesh.name,
                 a.nrmse,
                 a.geometry_nrmse,
@@ -121,6 +121,7 @@ fn main() {
                 region(a.occluder),
                 region(a.contact),
                 region(a.ground),
+                a.flip_mean,
                 auto.as_ref().map_or("–".into(), |(b, g)| format!(
                     "{:.4} ({g})",
                     b.geometry_nrmse

@@ -146,27 +146,20 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
 
 /// The longest edge a self-shadowed mesh keeps, in bounding radii: self-shadow FIVs are baked
 /// per vertex and interpolated across triangles, so a coarse mesh's long triangles would smear
-/// one vertex's occlusion over a whole face (docs/accuracy.md measures it).
-pub const SELF_SHADOW_MAX_EDGE: f32 = 0.1;
-
-/// The longest edge a wall of another part may cross, in bounding radii
-/// ([`crate::bake::walls::refine_at_walls`]): the band over which one triangle blends the FIVs
-/// of the wall's two sides.
+/// one vertex's occlusion over a whole face, and a wall of another part crossing a triangle
+/// blends its two sides over the triangle's width (docs/accuracy.md, fixes 1, 10 and 14).
 ///
-/// Half the general limit: the assembly × overcast cell 0.0163 → 0.0134 with fixes 11 and 12,
-/// and a quarter gains nothing more (docs/accuracy.md, fix 10).
-pub const SELF_SHADOW_WALL_EDGE: f32 = 0.05;
+/// 0.05: against 0.1 (with crossed edges refined to 0.05 at walls), every cell of the matrix
+/// is as good or better (the assembly × studio's FLIP 0.0246 → 0.0179) for 2.4–3.5× the
+/// vertices of the coarse meshes; 0.025 at walls on top of it made the assembly worse.
+pub const SELF_SHADOW_MAX_EDGE: f32 = 0.05;
 
-/// Then refined finer where another part's wall crosses a triangle, split where one stands on a
-/// vertex ([`crate::bake::walls`]) and at creases ([`crate::import::CREASE_ANGLE_DEG`]), so
-/// each vertex's FIV is baked for one side.
+/// Then split where a wall of another part stands on a vertex ([`crate::bake::walls`]) and at
+/// creases ([`crate::import::CREASE_ANGLE_DEG`]), so each vertex's FIV is baked for one side.
 fn refined_for_self_shadows(mesh: Mesh) -> Mesh {
     let (lo, hi) = mesh.bounds();
     let radius = (hi - lo).length() * 0.5;
     let (refined, added) = mesh.refined(SELF_SHADOW_MAX_EDGE * radius);
-    let mesh = if added == 0 { mesh } else { refined };
-    let (refined, added) =
-        crate::bake::walls::refine_at_walls(&mesh, SELF_SHADOW_WALL_EDGE * radius);
     let mesh = if added == 0 { mesh } else { refined };
     let (split, added) = crate::bake::walls::split_at_walls(&mesh);
     let mesh = if added == 0 { mesh } else { split };

@@ -60,7 +60,7 @@ fn matrix_cells_hold_their_bounds() {
     // got their own self-shadow FIVs, 4 % before the light escaping below a fin's or a rim's
     // edge stopped counting as a negative term; now none. 0.0206 before the vertices a wall
     // of another part stands on were split (bake::walls), 0.0148 before the edges such a wall
-    // crosses were refined, 0.0128 now.
+    // crosses were refined, 0.0128 before the refinement went to 0.05 R, 0.0106 now.
     let assembly = cell("assembly", "overcast");
     assert!(assembly.zero_clamped <= 0.001, "{}", assembly.zero_clamped);
     assert!(
@@ -70,7 +70,7 @@ fn matrix_cells_hold_their_bounds() {
     );
     // The Utah teapot's handle enters its body: the handle's vertices inside darkened its
     // visible part before buried vertices took their neighbours' FIVs (bake::self_shadow).
-    // 0.0055 (0.0134 before).
+    // 0.0036 (0.0134 before; 0.0055 before the refinement went to 0.05 R).
     let teapot = cell("teapot-usd", "overcast");
     assert!(teapot.geometry_nrmse <= 0.0075, "{}", teapot.geometry_nrmse);
     // The bunny under the Kerner map, its sun split off as a disc light: 0.0039 (0.0048 before
@@ -207,9 +207,15 @@ fn self_shadow_fivs_match_the_ground_truth_at_their_vertices() {
     // the housing's top and the block on the base plate: a
     // vertex on such a foot line lies in the other part's plane, where its rays slip past it
     // while the faces on either side are half shaded (the ground truth's offset picks a side).
+    // Since the refinement went to 0.05 R (docs/accuracy.md fix 14), a few vertices land on
+    // such foot lines of the table and the plate too: one of the table's 12,091 vertex sides
+    // on a leg's side wall under its top (8.5 % of E(up) off), four of the plate's 12,315 on its
+    // rim's foot line, whose bake point moves in by less than the bake's ray offset (up to
+    // 14 %; fix 10 saw the same); none else is off by more than 5 % (the worst were 0.07 %
+    // and 0.18 % before, with 3× fewer vertices).
     let bounds = [
-        ("table", 0.005, 2e-4, 0.0, 0.03),
-        ("plate", 0.005, 2e-4, 0.0, 0.0),
+        ("table", 0.1, 2e-4, 1e-4, 0.03),
+        ("plate", 0.15, 2e-4, 4e-4, 0.0),
         ("assembly", 0.5, 0.0025, 0.001, 0.45),
     ];
     for (name, worst_bound, mean_bound, off_bound, enclosed_bound) in bounds {

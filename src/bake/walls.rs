@@ -1,12 +1,11 @@
-//! Edges refined where a wall of another part of the mesh crosses them, and vertices split
-//! where one stands on them, before self-shadow FIVs are baked at the vertices. A housing's
-//! wall standing on a base plate runs along a line of the plate's (refined) vertices, or
-//! between two lines of them; a vertex on the line has faces inside the housing and outside it,
-//! a vertex beside it triangles that reach across it, but each has one FIV, baked on whichever
-//! side its point falls: interpolated over the faces on the
-//! other side, it lights them as if the wall were not there, or darkens them (the accuracy
-//! matrix's assembly, docs/accuracy.md). Split, each copy is baked on its own side; refined,
-//! the blend across a wall is a narrow band.
+//! Vertices split where a wall of another part of the mesh stands on them, before self-shadow
+//! FIVs are baked at the vertices. A housing's wall standing on a base plate runs along a line
+//! of the plate's (refined) vertices; a vertex on the line has faces inside the housing and
+//! outside it, but one FIV, baked on whichever side its point falls: interpolated over the
+//! faces on the other side, it lights them as if the wall were not there, or darkens them (the
+//! accuracy matrix's assembly, docs/accuracy.md fix 9). Split, each copy is baked on its own
+//! side. (A wall crossing triangles between vertices blends the two sides over one triangle's
+//! width; the uniform refinement, `pipeline::SELF_SHADOW_MAX_EDGE`, keeps that band narrow.)
 //!
 //! Two faces of a vertex's fan that share an edge are on the same side when the chord between
 //! their centroids, lifted off their faces by a quarter of its length, is free: a wall on the
@@ -145,65 +144,6 @@ fn overlaps(boxes: &[(Vec3, Vec3)], lo: Vec3, hi: Vec3) -> bool {
 fn triangle_bounds(mesh: &Mesh, t: usize) -> (Vec3, Vec3) {
     let c = mesh.triangles[t].map(|v| mesh.positions[v as usize]);
     (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]))
-}
-
-/// A copy of `mesh` whose edges that a wall of another part crosses are split until none of
-/// them is longer than `max_edge`, and how many vertices were added (0: unchanged). A wall
-/// that crosses a triangle between its vertices blends the vertices' FIVs of both sides over
-/// it (the housing's side walls across the base plate); split finer there, the blend is a
-/// narrow band, and vertices that land on the wall are split by [`split_at_walls`]. An edge
-/// is crossed when the chord between its ends, lifted off its face by a quarter of its length
-/// (as in [`split_at_walls`]), passes another part whose face there has the ends on either
-/// side of its plane.
-pub fn refine_at_walls(mesh: &Mesh, max_edge: f32) -> (Mesh, usize) {
-    // Each pass's new triangles are tested again (a split edge's halves may still be crossed);
-    // each pass splits each crossed triangle's longest edge, so two or three halve the band.
-    const PASSES: usize = 12;
-    let mut m = mesh.clone();
-    let start = m.positions.len();
-    for _ in 0..PASSES {
-        let Some(walls) = Walls::new(&m) else {
-            break;
-        };
-        let limit2 = max_edge * max_edge;
-        let crossed: Vec<bool> = (0..m.triangles.len())
-            .into_par_iter()
-            .map(|t| {
-                let (lo, hi) = triangle_bounds(&m, t);
-                if !overlaps(&walls.boxes, lo, hi) {
-                    return false;
-                }
-                let tri = m.triangles[t];
-                let c = tri.map(|v| m.positions[v as usize]);
-                let n = crate::import::face_normal(&m.positions, tri);
-                let own = walls.part[tri[0] as usize];
-                (0..3).any(|e| {
-                    let (a, b) = (c[e], c[(e + 1) % 3]);
-                    let d = a.distance_squared(b);
-                    let lift = 0.25 * d.sqrt() * n;
-                    // Crossed, not stood on or grazed: the wall's plane has the edge's ends
-                    // on either side (a rim standing on a plate's outline, or the plate's
-                    // plane under the rim's foot, hold the edge in their plane).
-                    d > limit2
-                        && walls
-                            .wall_between(&m, a + lift, b + lift, own)
-                            .is_some_and(|(p, wn)| {
-                                let margin = 1e-3 * d.sqrt();
-                                let (sa, sb) = ((a - p).dot(wn), (b - p).dot(wn));
-                                (sa > margin && sb < -margin) || (sa < -margin && sb > margin)
-                            })
-                })
-            })
-            .collect();
-        if !crossed.contains(&true) {
-            break;
-        }
-        if m.split_longest_edges(&crossed) == 0 {
-            break;
-        }
-    }
-    let added = m.positions.len() - start;
-    (m, added)
 }
 
 /// A copy of `mesh` with every vertex that a wall of another part divides split into one per
@@ -383,58 +323,6 @@ mod tests {
             let floor_vertex = walled.positions[..9].iter().position(|&q| q == p).unwrap();
             assert_eq!(split.normals[v], walled.normals[floor_vertex]);
         }
-    }
-
-    #[test]
-    fn edges_a_wall_crosses_are_refined_and_no_others() {
-        // The wall stands at x = 0.5, between the floor's lines of vertices, and past the
-        // floor's ends (so every edge across x = 0.5 is crossed).
-        let mut walled = floor(Some(0.5));
-        for p in &mut walled.positions[9..] {
-            p.x += 0.5;
-            p.z *= 1.5;
-        }
-        let (refined, added) = refine_at_walls(&walled, 0.2);
-        assert!(added > 0);
-        let area = |m: &Mesh| -> f32 {
-            (m.triangles.iter())
-                .map(|t| {
-                    let [a, b, c] = t.map(|v| m.positions[v as usize]);
-                    (b - a).cross(c - a).length() * 0.5
-                })
-                .sum()
-        };
-        assert!(
-            (area(&refined) - area(&walled)).abs() < 1e-4,
-            "the same surface"
-        );
-        for t in &refined.triangles {
-            let c = t.map(|v| refined.positions[v as usize]);
-            if c.iter().all(|p| p.y == 0.0) {
-                let (lo, hi) = (
-                    c[0].x.min(c[1].x).min(c[2].x),
-                    c[0].x.max(c[1].x).max(c[2].x),
-                );
-                let longest = (0..3)
-                    .map(|e| c[e].distance(c[(e + 1) % 3]))
-                    .fold(0.0, f32::max);
-                if lo < 0.5 && hi > 0.5 {
-                    assert!(
-                        longest <= 0.2 + 1e-6,
-                        "a floor triangle across the wall: {c:?}"
-                    );
-                }
-                if hi <= 0.0 {
-                    assert!(
-                        longest > 1.0,
-                        "the floor's far half is left as it was: {c:?}"
-                    );
-                }
-            }
-        }
-        // Refining again finds nothing left to do; without the wall nothing is refined.
-        assert_eq!(refine_at_walls(&refined, 0.2).1, 0);
-        assert_eq!(refine_at_walls(&floor(None), 0.2).1, 0);
     }
 
     #[test]
