@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 /// What a bake's output depends on besides its recorded inputs and settings: the bakers, the
 /// environment products, import (a mesh's triangles), the lookups `Auto` grids are chosen with,
 /// ray casting, and every dependency's version (`Cargo.lock`). Paths relative to the package.
-pub const BAKER_SOURCES: [&str; 9] = [
+pub const BAKER_SOURCES: [&str; 10] = [
+    "src/approx.rs",
     "src/bake",
     "src/env",
     "src/assets",

@@ -184,8 +184,8 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -
         corrected = raw + vec3f(length(fr), length(fg), length(fb)) * max(corr, 0.0);
     }
     // Cap::of_blocked_light: the overlap follows where the blocked light sits, a fitted cap
-    // kept inside the bounding one.
-    if g.mass_offset != NO_MASS {
+    // kept inside the bounding one. Only CapOverlap reads it.
+    if frame.overlap_mode == 1u && g.mass_offset != NO_MASS {
         let fsum = fr + fg + fb;
         let len = length(fsum);
         let total_mass = f[3].y + f[3].z + f[3].w;

@@ -12,6 +12,7 @@
 //! [`study`] sweeps speed against accuracy; [`watch`] and [`viewer`] are what `fiv watch` adds
 //! around them (file watching, the window).
 
+pub mod approx;
 pub mod assets;
 pub mod bake;
 pub mod cache;

@@ -17,6 +17,7 @@ use crate::render::cpu::{FivRenderer, GroundTruth, GroundTruthOptions, PlacedGri
 use crate::render::gpu::GpuFivRenderer;
 use crate::render::{Camera, FivDevice, RenderStats};
 use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc};
+use crate::shading::grid_lookup::GridLookup;
 use crate::shading::light_shadow::ShadowedLight;
 use crate::shading::occlusion::Reach;
 use crate::tonemap::{tonemap, TonemapParams};
@@ -430,6 +431,10 @@ impl PreparedScene {
             .iter()
             .map(|(tag, g)| (*tag, Reach::from_data(g, dimmest, tolerance)))
             .collect();
+        let lookups: std::collections::HashMap<_, _> = grids
+            .iter()
+            .map(|(tag, g)| (*tag, Arc::new(GridLookup::new(g))))
+            .collect();
         let mut placed = Vec::new();
         let mut self_fivs = Vec::new();
         for (k, o) in self.scene.objects.iter().enumerate() {
@@ -443,6 +448,7 @@ impl PreparedScene {
                 placed.push(PlacedGrid {
                     instance: k,
                     grid: grid.clone(),
+                    lookup: lookups[&tag].clone(),
                     rotation,
                     translation,
                     scale: o.scale.abs().max_element(),

@@ -147,13 +147,15 @@ fn just_outside_the_surface_the_grid_interpolates_towards_the_surface_value() {
     let spec = GridSpec::new(SMALL, RadialSpacing::Geometric);
     let (grid, _) = bake_occluder_grid(&occ, &env, spec, &|_| {});
     let expected = PI / (1.05f32 * 1.05);
+    let values = fiv::shading::grid_lookup::GridLookup::new(&grid);
+    let reach = fiv::shading::occlusion::Reach::full(&grid);
     for dir in [
         Vec3::X,
         Vec3::new(0.3, -0.8, 0.5),
         Vec3::new(-0.6, 0.2, -0.7),
     ] {
         let q = dir.normalize() * 1.05;
-        let value = fiv::shading::occlusion::lookup(&grid, q).expect("inside the grid");
+        let value = values.value(q, reach).expect("inside the grid");
         let f = value.fiv.0[1];
         assert!(
             (f.length() - expected).abs() < 0.08 * expected,

@@ -17,7 +17,8 @@ use crate::bake::{lit_texels, FivGrid, Occluder};
 use crate::cache::{CacheError, Recipe};
 use crate::env::EnvLighting;
 use crate::scene::{GridSize, PartialMode};
-use crate::shading::occlusion::{lookup, occluded_irradiance, Cap, Partial};
+use crate::shading::grid_lookup::GridLookup;
+use crate::shading::occlusion::{occluded_irradiance, Cap, Partial, Reach};
 
 /// Bumped when the estimate or the choice rule changes.
 pub const GRID_CHOICE_VERSION: u32 = 2;
@@ -111,14 +112,17 @@ pub fn estimate(
         return 0.0;
     }
     let (mut sum, mut top) = (0.0f64, 0.0f64);
+    let (values, reach) = (GridLookup::new(grid), Reach::full(grid));
     for (p, t) in truth {
         let cap = Cap::new(p.point, grid.center, grid.radius);
         let est = if cap.below_horizon(p.normal) {
             Vec3::ZERO
         } else {
-            lookup(grid, p.point - grid.center).map_or(Vec3::ZERO, |v| {
-                occluded_irradiance(&v.fiv, p.normal, Partial::choose(partial, &v, &cap))
-            })
+            values
+                .value(p.point - grid.center, reach)
+                .map_or(Vec3::ZERO, |v| {
+                    occluded_irradiance(&v.fiv, p.normal, Partial::choose(partial, &v, &cap))
+                })
         };
         sum += (est - *t).as_dvec3().length_squared() / 3.0;
         top = top.max(env.irradiance.sample(p.normal).max_element() as f64);

@@ -7,6 +7,7 @@
 
 use glam::Vec3;
 
+use crate::approx::atan2;
 use crate::env::Fiv;
 use crate::scene::{GridSize, RadialSpacing, Storage};
 
@@ -91,30 +92,7 @@ impl GridSpec {
     /// Continuous `(θ, φ, ρ)` indices of an offset from the centre: θ in `[0, Nθ)` (wrapping),
     /// φ and ρ clamped to the grid (inside `ρ_min` clamps to the first shell).
     pub fn continuous_index(&self, q: Vec3, r: f32) -> [f32; 3] {
-        let rho = q.length();
-        let (nt, np, nr) = (
-            self.size.theta as f32,
-            self.size.phi as f32,
-            self.size.rho as f32,
-        );
-        let theta = q.y.atan2(q.x).rem_euclid(std::f32::consts::TAU);
-        let phi = if rho > 0.0 {
-            (q.z / rho).clamp(-1.0, 1.0).acos()
-        } else {
-            0.0
-        };
-        let (lo, hi) = (self.rho_min_factor * r, self.rho_max_factor * r);
-        let rho = rho.clamp(lo, hi);
-        let t = match self.spacing {
-            RadialSpacing::Linear => (rho - lo) / (hi - lo),
-            RadialSpacing::Geometric => (rho / lo).ln() / (hi / lo).ln(),
-            RadialSpacing::InverseDistance => (1.0 / rho - 1.0 / lo) / (1.0 / hi - 1.0 / lo),
-        };
-        [
-            (theta / std::f32::consts::TAU * nt).rem_euclid(nt),
-            (phi / std::f32::consts::PI * (np - 1.0)).clamp(0.0, np - 1.0),
-            (t * (nr - 1.0)).clamp(0.0, nr - 1.0),
-        ]
+        IndexMap::new(self, r).index(q)
     }
 
     /// Bytes of sample data (9 values a sample, 12 with the blocked radiance) at the given
@@ -130,6 +108,74 @@ impl GridSpec {
             "grid={} spacing={:?} rho={}..{}{mass}",
             self.size, self.spacing, self.rho_min_factor, self.rho_max_factor
         )
+    }
+}
+
+/// [`GridSpec::continuous_index`] for one bounding radius, its constants worked out once: a
+/// frame runs it once per occluder and pixel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IndexMap {
+    theta_scale: f32,
+    theta_count: f32,
+    phi_scale: f32,
+    phi_last: f32,
+    rho_range: (f32, f32),
+    spacing: RadialSpacing,
+    /// The radial index is `scale · f(ρ) + offset`, with `f` the spacing's (`ρ`, `ln ρ`, `1/ρ`).
+    rho_scale: f32,
+    rho_offset: f32,
+    rho_last: f32,
+}
+
+impl IndexMap {
+    pub fn new(spec: &GridSpec, r: f32) -> IndexMap {
+        let (nt, np, nr) = (
+            spec.size.theta as f32,
+            spec.size.phi as f32,
+            spec.size.rho as f32,
+        );
+        let (lo, hi) = (spec.rho_min_factor * r, spec.rho_max_factor * r);
+        let f = |rho: f32| match spec.spacing {
+            RadialSpacing::Linear => rho,
+            RadialSpacing::Geometric => rho.ln(),
+            RadialSpacing::InverseDistance => 1.0 / rho,
+        };
+        let rho_scale = (nr - 1.0) / (f(hi) - f(lo));
+        IndexMap {
+            theta_scale: nt / std::f32::consts::TAU,
+            theta_count: nt,
+            phi_scale: (np - 1.0) / std::f32::consts::PI,
+            phi_last: np - 1.0,
+            rho_range: (lo, hi),
+            spacing: spec.spacing,
+            rho_scale,
+            rho_offset: -f(lo) * rho_scale,
+            rho_last: nr - 1.0,
+        }
+    }
+
+    /// The continuous indices of offset `q` ([`GridSpec::continuous_index`]).
+    pub fn index(&self, q: Vec3) -> [f32; 3] {
+        let mut theta = atan2(q.y, q.x);
+        if theta < 0.0 {
+            theta += std::f32::consts::TAU;
+        }
+        let mut fi = theta * self.theta_scale;
+        if fi >= self.theta_count {
+            fi -= self.theta_count; // −0 rounded up to 2π
+        }
+        let phi = atan2((q.x * q.x + q.y * q.y).sqrt(), q.z);
+        let rho = q.length().clamp(self.rho_range.0, self.rho_range.1);
+        let f = match self.spacing {
+            RadialSpacing::Linear => rho,
+            RadialSpacing::Geometric => rho.ln(),
+            RadialSpacing::InverseDistance => 1.0 / rho,
+        };
+        [
+            fi,
+            (phi * self.phi_scale).clamp(0.0, self.phi_last),
+            (f * self.rho_scale + self.rho_offset).clamp(0.0, self.rho_last),
+        ]
     }
 }
 

@@ -118,20 +118,17 @@ impl Walls {
             .any(|&(lo, hi)| p.cmpge(lo).all() && p.cmple(hi).all())
     }
 
-    /// Whether the segment `from`–`to` (of part `own`) passes a triangle of another part.
+    /// Whether the segment `from`–`to` (of part `own`) passes a triangle of another part
+    /// (the first triangle it hits belongs to another part).
     fn blocked(&self, mesh: &Mesh, from: Vec3, to: Vec3, own: usize) -> bool {
-        self.wall_between(mesh, from, to, own).is_some()
-    }
-
-    /// The first hit of the segment `from`–`to` on another part than `own`: its point and
-    /// face normal.
-    fn wall_between(&self, mesh: &Mesh, from: Vec3, to: Vec3, own: usize) -> Option<(Vec3, Vec3)> {
-        let dir = (to - from).try_normalize()?;
+        let Some(dir) = (to - from).try_normalize() else {
+            return false;
+        };
         let length = from.distance(to);
-        let h = self.scene.closest_hit(from, dir)?;
-        (h.t < length * (1.0 - 1e-4)
-            && self.part[mesh.triangles[self.near[h.triangle]][0] as usize] != own)
-            .then_some((h.position, h.geometric_normal))
+        self.scene.closest_hit(from, dir).is_some_and(|h| {
+            h.t < length * (1.0 - 1e-4)
+                && self.part[mesh.triangles[self.near[h.triangle]][0] as usize] != own
+        })
     }
 }
 

@@ -115,7 +115,7 @@ impl CubeMap {
         let (face, u, v) = direction_to_face(d);
         let to_texel = |c: f32| ((c + 1.0) * 0.5 * n as f32 - 0.5).clamp(0.0, (n - 1) as f32);
         let (x, y) = (to_texel(u), to_texel(v));
-        let (i0, j0) = (x.floor() as usize, y.floor() as usize);
+        let (i0, j0) = (x as usize, y as usize); // x, y ≥ 0: truncation is the floor
         let (i1, j1) = ((i0 + 1).min(n - 1), (j0 + 1).min(n - 1));
         let (fx, fy) = (x - i0 as f32, y - j0 as f32);
         let at = |i: usize, j: usize| self.texels[(face * n + j) * n + i];

@@ -100,7 +100,7 @@ impl LatLongMap {
         let (u, v) = direction_to_latlong(d);
         let x = u * self.width as f32 - 0.5;
         let y = (v * self.height as f32 - 0.5).clamp(0.0, (self.height - 1) as f32);
-        let (x0, y0) = (x.floor(), y.floor());
+        let (x0, y0) = (crate::approx::floor(x), crate::approx::floor(y));
         let (fx, fy) = (x - x0, y - y0);
         let w = self.width as i64;
         let i0 = (x0 as i64).rem_euclid(w) as usize;

@@ -13,6 +13,7 @@ use std::sync::LazyLock;
 
 use glam::{Vec2, Vec3};
 
+use crate::approx;
 use crate::env::DiscLight;
 
 /// Stored where no caster covers a texel.
@@ -224,7 +225,7 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
     let slope = slope.clamp_length_max(MAX_SLOPE);
     // Receiver depth at the centre of the texel a tap lands in, and that texel's stored depth.
     let tap = |offset: Vec2| -> (f32, f32) {
-        let t = (centre + offset).floor();
+        let t = (centre + offset).map(approx::floor);
         let receiver = depth + slope.dot((t + Vec2::splat(0.5) - centre) * f.texel);
         (receiver, map.at(t.x as i32, t.y as i32))
     };
@@ -239,8 +240,8 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
         let reach = search + 1.0;
         let rise = (slope.x.abs() + slope.y.abs()) * reach * f.texel;
         let (near, far) = map.range(
-            (centre - Vec2::splat(reach)).floor(),
-            (centre + Vec2::splat(reach)).floor(),
+            (centre - Vec2::splat(reach)).map(approx::floor),
+            (centre + Vec2::splat(reach)).map(approx::floor),
         );
         if near >= depth + rise - f.bias {
             return 1.0;

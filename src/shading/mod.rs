@@ -1,6 +1,7 @@
 //! Shading math shared by every renderer (CPU and, later, GPU). The Lambertian `1/π` lives here
 //! and nowhere else.
 
+pub mod grid_lookup;
 pub mod light_shadow;
 pub mod material;
 pub mod occlusion;

@@ -4,6 +4,7 @@
 
 use glam::Vec3;
 
+use crate::approx;
 use crate::bake::FivGrid;
 use crate::env::Fiv;
 use crate::scene::{OverlapMode, PartialMode};
@@ -68,67 +69,6 @@ impl Reach {
     }
 }
 
-/// Trilinear interpolation of the grid at offset `q` from its centre (occluder frame), in index
-/// space with θ wrapped. Corners the bake left invalid (inside the mesh, past the layer next
-/// to its surface that it fills from the surface, `bake::bake_occluder_grid`) are left out and
-/// the weights renormalised (§1.4 (a)); `None` beyond `ρ_max` or when no corner is valid. The
-/// blocked radiance, where stored, is interpolated with the same weights.
-///
-/// Over the last radial interval the value fades linearly to zero at `ρ_max` (§1.15's "fade over
-/// the last interval"): the grid stops there, and without the fade its shadow would end in a step
-/// — a visible ring on the receiver — instead of meeting the unshadowed value.
-pub fn lookup(grid: &FivGrid, q: Vec3) -> Option<GridValue> {
-    lookup_within(grid, q, Reach::full(grid))
-}
-
-/// [`lookup`] within `reach`: `None` past its last shell, the fade over its last interval.
-pub fn lookup_within(grid: &FivGrid, q: Vec3, reach: Reach) -> Option<GridValue> {
-    let spec = &grid.spec;
-    if q.length() > reach.factor * grid.radius {
-        return None;
-    }
-    let [fi, fj, fk] = spec.continuous_index(q, grid.radius);
-    let (nt, np, nr) = (
-        spec.size.theta as usize,
-        spec.size.phi as usize,
-        spec.size.rho as usize,
-    );
-    let (i0, j0, k0) = (
-        fi.floor() as usize % nt,
-        fj.floor() as usize,
-        fk.floor() as usize,
-    );
-    let (ti, tj, tk) = (fi - fi.floor(), fj - fj.floor(), fk - fk.floor());
-    let i1 = (i0 + 1) % nt;
-    let (j1, k1) = ((j0 + 1).min(np - 1), (k0 + 1).min(nr - 1));
-    let mut acc = [Vec3::ZERO; 3];
-    let mut mass = Vec3::ZERO;
-    let with_mass = spec.with_mass;
-    let mut total = 0.0;
-    for (k, wk) in [(k0, 1.0 - tk), (k1, tk)] {
-        for (j, wj) in [(j0, 1.0 - tj), (j1, tj)] {
-            for (i, wi) in [(i0, 1.0 - ti), (i1, ti)] {
-                let w = wi * wj * wk;
-                let idx = spec.index(i, j, k);
-                if w > 0.0 && grid.valid[idx] {
-                    for (a, c) in acc.iter_mut().zip(grid.data[idx].0) {
-                        *a += c * w;
-                    }
-                    if with_mass {
-                        mass += grid.mass[idx] * w;
-                    }
-                    total += w;
-                }
-            }
-        }
-    }
-    let fade = ((reach.shells - 1) as f32 - fk).clamp(0.0, 1.0);
-    (total > 1e-6).then(|| GridValue {
-        fiv: Fiv(acc.map(|a| a / total * fade)),
-        mass: with_mass.then(|| mass / total * fade),
-    })
-}
-
 /// `∫_cap max(0, N·ω) dω` for a cap of `sin²α = s2` whose axis makes `cos β = c` with `N`
 /// (Snyder 1996; Lagarde & de Rousiers 2014), exact for every horizon crossing.
 pub fn clamped_cap_integral(c: f32, s2: f32) -> f32 {
@@ -147,7 +87,7 @@ pub fn clamped_cap_integral(c: f32, s2: f32) -> f32 {
         0.0
     };
     let e = st * (1.0 - y * y).max(0.0).sqrt();
-    ((c * y.acos() - x * e) * s2 + e.atan2(x)).max(0.0)
+    ((c * approx::acos(y) - x * e) * s2 + approx::atan2(e, x)).max(0.0)
 }
 
 /// An occluder's bounding sphere as seen from a receiver point.
@@ -199,11 +139,10 @@ impl Cap {
         let Some(mass) = mass else { return bounding };
         let [r, g, b] = fiv.0;
         let sum = r + g + b;
-        let (len, total) = (sum.length(), mass.element_sum());
-        if len <= 0.0 || total <= 0.0 {
+        let len = sum.length();
+        let Some(cf) = fitted_cos_alpha(len, mass.element_sum()) else {
             return bounding;
-        }
-        let cf = (2.0 * len / total - 1.0).clamp(0.0, 1.0);
+        };
         let cb = bounding.cos_alpha();
         if cf <= cb {
             return bounding; // as wide as the bounding cap, or wider
@@ -280,10 +219,9 @@ pub fn occluded_irradiance(f: &Fiv, n: Vec3, partial: Partial) -> Vec3 {
 /// above the horizon this is `N·FIV` exactly. Caps wider than a hemisphere are taken as one.
 pub fn fitted_cap_irradiance(fiv: Vec3, mass: f32, n: Vec3) -> f32 {
     let len = fiv.length();
-    if len <= 0.0 || mass <= 0.0 {
+    let Some(cos_alpha) = fitted_cos_alpha(len, mass) else {
         return 0.0;
-    }
-    let cos_alpha = (2.0 * len / mass - 1.0).clamp(0.0, 1.0);
+    };
     let s2 = 1.0 - cos_alpha * cos_alpha;
     let cbc = fiv.dot(n) / len;
     if s2 < 1e-6 {
@@ -293,47 +231,93 @@ pub fn fitted_cap_irradiance(fiv: Vec3, mass: f32, n: Vec3) -> f32 {
     len * clamped_cap_integral(cbc, s2) / (std::f32::consts::PI * s2)
 }
 
-/// Solid angle of the intersection of two caps (Oat & Sander 2007, exact).
-///
-/// Their formula `2(π − acos x₁ − cos α_a acos x₂ − cos α_b acos x₃)` is evaluated with each
-/// `acos x` as `2 atan2(√(1 − x), √(1 + x))` and `1 ± x` as products of half-angle sines, and the
-/// angles from `asin` of sines and chords: in `f32`, `acos` of cosines near 1 lost most of the
-/// lens of two small caps nearly on one axis (a lamp two occluders both hide,
-/// [`Cap::of_blocked_light`]: identical caps of 0.05 rad came out with 25 % of their area).
+/// The half-angle's cosine of the uniform cap with `|FIV| = len` and `Σ L Δω = mass`
+/// ([`fitted_cap_irradiance`]): `2|FIV| / Σ L Δω − 1`, a cap wider than a hemisphere taken as
+/// one; `None` where either is zero (nothing blocked).
+fn fitted_cos_alpha(len: f32, mass: f32) -> Option<f32> {
+    (len > 0.0 && mass > 0.0).then(|| (2.0 * len / mass - 1.0).clamp(0.0, 1.0))
+}
+
+/// A cap with what [`combine`]'s pair loop needs of it worked out once per occluder instead of
+/// once per pair: the sine and cosine of its half-angle `α` and of `α/2`, and its solid angle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OverlapCap {
+    pub axis: Vec3,
+    cos: f32,
+    sin: f32,
+    half_cos: f32,
+    half_sin: f32,
+    solid_angle: f32,
+}
+
+impl From<Cap> for OverlapCap {
+    fn from(cap: Cap) -> OverlapCap {
+        let (cos, s2) = (cap.cos_alpha(), cap.s2.clamp(0.0, 1.0));
+        // sin²(α/2) = (1 − cos α)/2 = sin²α / (2(1 + cos α)): no cancellation for small caps.
+        let half_sin2 = s2 / (2.0 * (1.0 + cos));
+        OverlapCap {
+            axis: cap.axis,
+            cos,
+            sin: s2.sqrt(),
+            half_cos: (1.0 - half_sin2).max(0.0).sqrt(),
+            half_sin: half_sin2.sqrt(),
+            solid_angle: cap.solid_angle(),
+        }
+    }
+}
+
+impl OverlapCap {
+    /// Solid angle of the intersection with `other` (Oat & Sander 2007, exact).
+    ///
+    /// Their formula `2(π − acos x₁ − cos α_a acos x₂ − cos α_b acos x₃)` is evaluated with
+    /// each `acos x` as `2 atan2(√(1 − x), √(1 + x))` and `1 ± x` as products of the sines
+    /// `sin((γ ± (α_a ∓ α_b))/2)`, which are sums of products of the half-angles' sines and
+    /// cosines (`sin(γ/2)` is half the chord between the axes): no inverse trigonometry but
+    /// the three `atan2`, and no `acos` of cosines near 1, which in `f32` lost most of the lens
+    /// of two small caps nearly on one axis (a lamp two occluders both hide,
+    /// [`Cap::of_blocked_light`]: identical caps of 0.05 rad came out with 25 % of their area).
+    pub fn intersection(&self, other: &OverlapCap) -> f32 {
+        use std::f32::consts::PI;
+        let (a, b) = (self, other);
+        // Disjoint caps: γ ≥ α_a + α_b ⇔ cos γ ≤ cos(α_a + α_b) (both caps are at most
+        // hemispheres). Most pairs of distant occluders end here.
+        if a.axis.dot(b.axis) <= a.cos * b.cos - a.sin * b.sin {
+            return 0.0;
+        }
+        // γ/2, (α_a − α_b)/2 and (α_a + α_b)/2 all lie in [−π/2, π/2].
+        let sg = (0.5 * (a.axis - b.axis).length()).min(1.0);
+        let cg = (1.0 - sg * sg).max(0.0).sqrt();
+        let (sd, cd) = (
+            a.half_sin * b.half_cos - a.half_cos * b.half_sin,
+            a.half_cos * b.half_cos + a.half_sin * b.half_sin,
+        );
+        let (ss, cs) = (
+            a.half_sin * b.half_cos + a.half_cos * b.half_sin,
+            a.half_cos * b.half_cos - a.half_sin * b.half_sin,
+        );
+        if sg >= ss {
+            return 0.0; // γ ≥ α_a + α_b
+        }
+        let smaller_cap = a.solid_angle.min(b.solid_angle);
+        if sg <= sd.abs() {
+            return smaller_cap; // γ ≤ |α_a − α_b|: one inside the other
+        }
+        let (p, q) = ((sg * cd + cg * sd).max(0.0), (sg * cd - cg * sd).max(0.0));
+        let (r, t) = ((ss * cg + cs * sg).max(0.0), (ss * cg - cs * sg).max(0.0));
+        let half_acos =
+            |one_minus: f32, one_plus: f32| 2.0 * approx::atan2(one_minus.sqrt(), one_plus.sqrt());
+        let omega = 2.0
+            * (PI
+                - half_acos(p * q, r * t)
+                - a.cos * half_acos(q * t, r * p)
+                - b.cos * half_acos(p * t, r * q));
+        omega.clamp(0.0, smaller_cap)
+    }
+}
+
+/// Solid angle of the intersection of two caps ([`OverlapCap::intersection`]).
 pub fn cap_intersection(a: &Cap, b: &Cap) -> f32 {
-    use std::f32::consts::PI;
-    let (ca, cb) = (a.cos_alpha(), b.cos_alpha());
-    let (sa, sb) = (a.s2.sqrt(), b.s2.sqrt());
-    // Disjoint caps, without inverse trigonometry: γ ≥ α_a + α_b ⇔ cos γ ≤ cos(α_a + α_b)
-    // (both caps are at most hemispheres). Most pairs of distant occluders end here.
-    if a.axis.dot(b.axis) <= ca * cb - sa * sb {
-        return 0.0;
-    }
-    let (alpha_a, alpha_b) = (sa.min(1.0).asin(), sb.min(1.0).asin());
-    let gamma = 2.0 * (0.5 * (a.axis - b.axis).length()).min(1.0).asin();
-    if gamma >= alpha_a + alpha_b {
-        return 0.0;
-    }
-    let smaller_cap = a.solid_angle().min(b.solid_angle());
-    if gamma <= (alpha_a - alpha_b).abs() {
-        return smaller_cap;
-    }
-    let (diff, sum) = (alpha_a - alpha_b, alpha_a + alpha_b);
-    let (p, q) = (
-        (0.5 * (gamma + diff)).sin().max(0.0),
-        (0.5 * (gamma - diff)).sin().max(0.0),
-    );
-    let (r, t) = (
-        (0.5 * (sum + gamma)).sin().max(0.0),
-        (0.5 * (sum - gamma)).sin().max(0.0),
-    );
-    let half_acos = |one_minus: f32, one_plus: f32| 2.0 * one_minus.sqrt().atan2(one_plus.sqrt());
-    let omega = 2.0
-        * (PI
-            - half_acos(p * q, r * t)
-            - ca * half_acos(q * t, r * p)
-            - cb * half_acos(p * t, r * q));
-    omega.clamp(0.0, smaller_cap)
+    OverlapCap::from(*a).intersection(&OverlapCap::from(*b))
 }
 
 /// The occluded irradiance two occluders share (§1.9's `I_overlapped`), from their caps'
@@ -344,18 +328,22 @@ pub fn cap_intersection(a: &Cap, b: &Cap) -> f32 {
 /// under one of two spheres, seen past the other, lost the shared light twice and clamped to
 /// black (the accuracy matrix's pair, docs/accuracy.md fix 11). Both are exact for identical
 /// caps, for a cap inside another of the same density, and for disjoint caps.
-pub fn shared_irradiance(ia: Vec3, ca: &Cap, ib: Vec3, cb: &Cap) -> Vec3 {
-    let (oa, ob) = (ca.solid_angle(), cb.solid_angle());
+pub fn shared_irradiance(ia: Vec3, ca: &OverlapCap, ib: Vec3, cb: &OverlapCap) -> Vec3 {
+    let (oa, ob) = (ca.solid_angle, cb.solid_angle);
     if oa <= 0.0 || ob <= 0.0 {
         return Vec3::ZERO;
     }
-    let both = cap_intersection(ca, cb);
+    let both = ca.intersection(cb);
+    if both <= 0.0 {
+        return Vec3::ZERO;
+    }
     (ia * (both / oa)).max(ib * (both / ob)).min(ia.min(ib))
 }
 
 /// Combines the occluded irradiance of several occluders (§1.9), per channel, clamped to
-/// `[max_j I_j, I_tot]`.
-pub fn combine(occluders: &[(Vec3, Cap)], total: Vec3, mode: OverlapMode) -> Vec3 {
+/// `[max_j I_j, I_tot]`. Each occluder comes with the cap its blocked light fills
+/// ([`Cap::of_blocked_light`]), which only `CapOverlap` reads.
+pub fn combine(occluders: &[(Vec3, OverlapCap)], total: Vec3, mode: OverlapMode) -> Vec3 {
     if occluders.is_empty() {
         return Vec3::ZERO;
     }
@@ -522,12 +510,16 @@ mod tests {
         };
         let i = Vec3::splat(0.5);
         let both = combine(
-            &[(i, cap), (i, cap)],
+            &[(i, cap.into()), (i, cap.into())],
             Vec3::splat(3.0),
             OverlapMode::CapOverlap,
         );
         assert!((both - i).abs().max_element() < 1e-5, "{both}");
-        let none = combine(&[(i, cap), (i, cap)], Vec3::splat(3.0), OverlapMode::None);
+        let none = combine(
+            &[(i, cap.into()), (i, cap.into())],
+            Vec3::splat(3.0),
+            OverlapMode::None,
+        );
         assert_eq!(none, Vec3::ONE);
     }
 
@@ -545,7 +537,11 @@ mod tests {
         };
         let total = Vec3::splat(3.0);
         let (iw, is) = (Vec3::splat(1.0), Vec3::splat(0.3));
-        let both = combine(&[(iw, wide), (is, small)], total, OverlapMode::CapOverlap);
+        let both = combine(
+            &[(iw, wide.into()), (is, small.into())],
+            total,
+            OverlapMode::CapOverlap,
+        );
         assert!((both - iw).abs().max_element() < 1e-5, "{both}");
         // Of equal density, the small cap's share is its whole, whichever is denser.
         let density = 0.2;
@@ -553,14 +549,22 @@ mod tests {
             Vec3::splat(density * wide.solid_angle()),
             Vec3::splat(density * small.solid_angle()),
         );
-        let both = combine(&[(iw, wide), (is, small)], total, OverlapMode::CapOverlap);
+        let both = combine(
+            &[(iw, wide.into()), (is, small.into())],
+            total,
+            OverlapMode::CapOverlap,
+        );
         assert!((both - iw).abs().max_element() < 1e-5, "{both}");
         // Caps apart share nothing.
         let apart = Cap {
             axis: -Vec3::Y,
             ..small
         };
-        let both = combine(&[(iw, wide), (is, apart)], total, OverlapMode::CapOverlap);
+        let both = combine(
+            &[(iw, wide.into()), (is, apart.into())],
+            total,
+            OverlapMode::CapOverlap,
+        );
         assert!((both - (iw + is)).abs().max_element() < 1e-5, "{both}");
     }
 
@@ -627,7 +631,7 @@ mod tests {
         let total = 1.5 * i;
         let light = |c: Cap| Cap::of_blocked_light(&f, Some(mass), c);
         let both = combine(
-            &[(i, light(wide)), (i, light(side))],
+            &[(i, light(wide).into()), (i, light(side).into())],
             total,
             OverlapMode::CapOverlap,
         );
@@ -637,7 +641,11 @@ mod tests {
             light(wide),
             light(side)
         );
-        let bounded = combine(&[(i, wide), (i, side)], total, OverlapMode::CapOverlap);
+        let bounded = combine(
+            &[(i, wide.into()), (i, side.into())],
+            total,
+            OverlapMode::CapOverlap,
+        );
         assert!(bounded.x > 1.4 * i.x, "{bounded} vs {i}");
     }
 }

@@ -22,6 +22,7 @@ use crate::render::cpu::GroundTruthOptions;
 use crate::render::gpu::GpuFivRenderer;
 use crate::render::Camera;
 use crate::scene::{load_scene, GridChoice, Storage};
+use crate::shading::grid_lookup::GridLookup;
 use crate::tonemap::{tonemap, TonemapParams};
 
 /// GPU frames averaged per point (after one warm-up).
@@ -315,20 +316,23 @@ fn scene_inputs(prepared: &PreparedScene) -> Result<Vec<(String, [u8; 32])>, Stu
 /// `assets` with every grid and self-shadow FIV rounded to half precision, as an f16 cache
 /// entry would hold them (the bake is the same; only the stored precision differs).
 fn rounded_to_f16(assets: &FivAssets) -> FivAssets {
-    let mut grids: HashMap<*const FivGrid, Arc<FivGrid>> = HashMap::new();
+    let mut grids: HashMap<*const FivGrid, (Arc<FivGrid>, Arc<GridLookup>)> = HashMap::new();
     let placed = assets
         .grids
         .iter()
         .map(|g| {
-            let rounded = grids
+            let (rounded, lookup) = grids
                 .entry(Arc::as_ptr(&g.grid))
                 .or_insert_with(|| {
                     let bytes = codec::encode_grid(&g.grid, Storage::F16);
-                    Arc::new(codec::decode_grid(&bytes).expect("own encoding").0)
+                    let rounded = codec::decode_grid(&bytes).expect("own encoding").0;
+                    let lookup = Arc::new(GridLookup::new(&rounded));
+                    (Arc::new(rounded), lookup)
                 })
                 .clone();
             crate::render::cpu::PlacedGrid {
                 grid: rounded,
+                lookup,
                 ..g.clone()
             }
         })

@@ -5,7 +5,7 @@
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use glam::{Quat, Vec3};
+use glam::{Mat3, Quat, Vec3};
 use rayon::prelude::*;
 
 use crate::bake::FivGrid;
@@ -14,19 +14,20 @@ use crate::hdr::HdrImage;
 use crate::raycast::{RayScene, SurfaceHit};
 use crate::render::cpu::visibility::{primary_visibility, NO_PRIMITIVE};
 use crate::render::{Camera, LightTerms, RenderStats};
-use crate::scene::FivDesc;
+use crate::scene::{FivDesc, OverlapMode};
 use crate::shading::diffuse_radiance;
+use crate::shading::grid_lookup::GridLookup;
 use crate::shading::light_shadow::{light_irradiance, pixel_rotation, ShadowMap, ShadowedLight};
 use crate::shading::material::{samples_texture, surface_albedo};
-use crate::shading::occlusion::{
-    combine, lookup_within, occluded_irradiance, Cap, GridValue, Partial, Reach,
-};
+use crate::shading::occlusion::{combine, occluded_irradiance, Cap, OverlapCap, Partial, Reach};
 
 /// One shadow-casting instance and the grid it shares with the other instances of its mesh.
 #[derive(Debug, Clone)]
 pub struct PlacedGrid {
     pub instance: usize,
     pub grid: Arc<FivGrid>,
+    /// The same grid packed for the CPU lookups (shared as the grid is).
+    pub lookup: Arc<GridLookup>,
     /// The instance's rotation and translation, and the uniform part of its scale (the rest is
     /// baked into the grid).
     pub rotation: Quat,
@@ -50,16 +51,58 @@ impl PlacedGrid {
         self.reach.radius(&self.grid, self.scale)
     }
 
-    /// `FIV_occ` (and the blocked radiance, where the grid has it) at world point `p`, in the
-    /// world frame; `None` beyond its reach.
-    pub fn fiv(&self, p: Vec3) -> Option<GridValue> {
-        let q = self.rotation.inverse() * (p - self.translation) / self.scale - self.grid.center;
-        lookup_within(&self.grid, q, self.reach).map(|v| GridValue {
-            fiv: Fiv(v.fiv.0.map(|c| self.rotation * c)),
-            // Radiance is a scalar per channel: the rotation leaves it alone; the scale is
-            // factored out of the FIV's length and the mass alike.
-            mass: v.mass,
-        })
+    /// What a frame needs of it, worked out once a frame instead of at every pixel.
+    fn view(&self) -> OccluderView<'_> {
+        let to_world = Mat3::from_quat(self.rotation);
+        let limit = self.reach.factor * self.grid.radius;
+        OccluderView {
+            instance: self.instance,
+            lookup: &self.lookup,
+            reach: self.reach,
+            from_world: to_world.transpose(),
+            inv_scale: 1.0 / self.scale,
+            to_world,
+            origin: self.world_center(),
+            limit2: limit * limit,
+            radius: self.grid.radius,
+        }
+    }
+}
+
+/// A [`PlacedGrid`] as a frame's pixels use it. A pixel works in the occluder's frame: its
+/// offset from the grid's centre, its normal and the bounding cap are turned in, one rotation
+/// each, and the grid's values stay as stored (their dot products and lengths do not change),
+/// instead of turning the three FIVs out at every lookup.
+struct OccluderView<'a> {
+    instance: usize,
+    lookup: &'a GridLookup,
+    reach: Reach,
+    /// The rotation from the world to the occluder frame and back, and the uniform scale's
+    /// inverse: `q = from_world (p − origin) / scale`.
+    from_world: Mat3,
+    to_world: Mat3,
+    inv_scale: f32,
+    /// The grid's centre in the world.
+    origin: Vec3,
+    /// The reach's radius, squared, in the occluder frame.
+    limit2: f32,
+    /// The bounding radius in the occluder frame.
+    radius: f32,
+}
+
+/// What the pixels of a row share: the frame's occluder views, and one list for the occluders
+/// that reach a pixel (no allocation a pixel).
+struct PixelWork<'f, 'v> {
+    views: &'f [OccluderView<'v>],
+    occluders: Vec<(Vec3, OverlapCap)>,
+}
+
+impl<'f, 'v> PixelWork<'f, 'v> {
+    fn new(views: &'f [OccluderView<'v>]) -> Self {
+        PixelWork {
+            views,
+            occluders: Vec::new(),
+        }
     }
 }
 
@@ -82,14 +125,23 @@ pub struct FivRenderer<'a> {
 }
 
 impl FivRenderer<'_> {
-    /// Irradiance at a surface point with unit normal `n` (facing the viewer).
+    /// Irradiance at a surface point with unit normal `n` (facing the viewer). A frame works
+    /// out the occluders' views once and reuses one list ([`FivRenderer::render`]); this one
+    /// point pays for both.
     pub fn irradiance(&self, hit: &SurfaceHit, n: Vec3) -> Vec3 {
-        self.irradiance_with(hit, n, &mut Vec::new())
+        let views = self.occluder_views();
+        self.irradiance_with(hit, n, &mut PixelWork::new(&views))
     }
 
-    /// [`FivRenderer::irradiance`], gathering the occluders that reach the point in `occluders`
-    /// (cleared first): a frame reuses one list per row instead of allocating one per pixel.
-    fn irradiance_with(&self, hit: &SurfaceHit, n: Vec3, occluders: &mut Vec<(Vec3, Cap)>) -> Vec3 {
+    /// The occluders as this frame uses them.
+    fn occluder_views(&self) -> Vec<OccluderView<'_>> {
+        self.grids.iter().map(PlacedGrid::view).collect()
+    }
+
+    /// Irradiance at a surface point with unit normal `n` (facing the viewer), gathering the
+    /// occluders that reach the point in `work`'s list (cleared first): a frame reuses one list
+    /// per row instead of allocating one per pixel.
+    fn irradiance_with(&self, hit: &SurfaceHit, n: Vec3, work: &mut PixelWork) -> Vec3 {
         let p = hit.position;
         let inst = &self.geometry.instances[hit.instance];
         let base = match &self.self_fivs[hit.instance] {
@@ -111,24 +163,45 @@ impl FivRenderer<'_> {
             }
             None => self.env.irradiance.sample(n),
         };
+        let occluders = &mut work.occluders;
         occluders.clear();
-        for g in &self.grids {
+        // Only the pair loop of CapOverlap reads where each occluder's blocked light sits.
+        let light_caps = self.settings.overlap == OverlapMode::CapOverlap;
+        for g in work.views {
             if g.instance == hit.instance {
                 continue; // an object's shadow on itself is its self-shadow FIV
             }
-            let center = g.world_center();
-            if p.distance_squared(center) > g.world_reach().powi(2) {
+            let q = g.from_world * (p - g.origin) * g.inv_scale;
+            let d2 = q.length_squared();
+            if d2 > g.limit2 {
                 continue; // out of its reach: no lookup at all
             }
-            let cap = Cap::new(p, center, g.world_radius());
-            if cap.below_horizon(n) {
+            // The bounding cap, in the occluder frame as everything below.
+            let d = d2.sqrt().max(1e-12);
+            let cap = Cap {
+                axis: -q / d,
+                s2: (g.radius / d).powi(2).min(1.0),
+            };
+            let n_local = g.from_world * n;
+            if cap.below_horizon(n_local) {
                 continue;
             }
-            let Some(v) = g.fiv(p) else { continue };
+            let Some(v) = g.lookup.value(q, g.reach) else {
+                continue;
+            };
             let partial = Partial::choose(self.settings.partial, &v, &cap);
-            let i = occluded_irradiance(&v.fiv, n, partial);
+            let i = occluded_irradiance(&v.fiv, n_local, partial);
             if i.max_element() > 0.0 {
-                occluders.push((i, Cap::of_blocked_light(&v.fiv, v.mass, cap)));
+                let light = if light_caps {
+                    let local = Cap::of_blocked_light(&v.fiv, v.mass, cap);
+                    OverlapCap::from(Cap {
+                        axis: g.to_world * local.axis,
+                        ..local
+                    })
+                } else {
+                    OverlapCap::from(cap) // not read: only CapOverlap compares caps
+                };
+                occluders.push((i, light));
             }
         }
         let occluded = combine(occluders, base, self.settings.overlap);
@@ -172,7 +245,7 @@ impl FivRenderer<'_> {
         dir: Vec3,
         neighbours: Option<[Vec3; 2]>,
         pixel: [u32; 2],
-        occluders: &mut Vec<(Vec3, Cap)>,
+        work: &mut PixelWork,
     ) -> Vec3 {
         let Some(hit) = hit else {
             return self.env.background(dir);
@@ -189,8 +262,8 @@ impl FivRenderer<'_> {
         };
         let lights = || self.light_irradiance(hit.position, n, g, pixel);
         let irradiance = match self.terms {
-            LightTerms::All => self.irradiance_with(&hit, n, occluders) + lights(),
-            LightTerms::Residual => self.irradiance_with(&hit, n, occluders),
+            LightTerms::All => self.irradiance_with(&hit, n, work) + lights(),
+            LightTerms::Residual => self.irradiance_with(&hit, n, work),
             LightTerms::Lights => lights(),
         };
         diffuse_radiance(surface_albedo(inst, &hit, origin, neighbours), irradiance)
@@ -208,13 +281,14 @@ impl FivRenderer<'_> {
         self.shadow_maps();
         let start = Instant::now();
         let seen = primary_visibility(self.geometry, camera);
+        let views = self.occluder_views();
         let mut image = HdrImage::new(camera.width, camera.height);
         image
             .pixels
             .par_chunks_mut(camera.width)
             .enumerate()
             .for_each(|(y, row)| {
-                let mut occluders = Vec::new();
+                let mut work = PixelWork::new(&views);
                 for (x, px) in row.iter_mut().enumerate() {
                     let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
                     let d = camera.ray_direction(fx, fy);
@@ -235,7 +309,7 @@ impl FivRenderer<'_> {
                             camera.ray_with_neighbours(fx, fy, step).1
                         });
                     let pixel = [x as u32, y as u32];
-                    *px = self.radiance(hit, camera.origin, d, neighbours, pixel, &mut occluders);
+                    *px = self.radiance(hit, camera.origin, d, neighbours, pixel, &mut work);
                 }
                 progress(1);
             });

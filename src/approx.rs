@@ -1,0 +1,121 @@
+//! Approximations of library functions that the per-pixel loops call once per occluder, with
+//! their error bounds (tested). Written by hand: what they replace is a libm call each, and the
+//! crates that offer fast versions trade far more accuracy than a grid index or a clipped cap
+//! can spare.
+
+/// `atan2(y, x)` in `[−π, π]`, `0` at the origin: Cephes' `atanf` (range reduction at
+/// `tan(π/8)`, a polynomial of degree 9), 2e-8 relative to the angle before `f32` rounding, so
+/// within a few ulp of the library's `atan2f`. Every grid lookup needs two and every clipped
+/// cap and every intersection of two caps more, per occluder (or pair) and pixel, and the
+/// library's is a scalar call several times the cost of these few multiply-adds.
+pub fn atan2(y: f32, x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let (big, small) = (ax.max(ay), ax.min(ay));
+    if big == 0.0 {
+        return 0.0;
+    }
+    let t = small / big;
+    let (base, t) = if t > std::f32::consts::SQRT_2 - 1.0 {
+        (FRAC_PI_4, (small - big) / (small + big))
+    } else {
+        (0.0, t)
+    };
+    let z = t * t;
+    // Not `mul_add`: without FMA in the target that is a library call.
+    let poly = (((0.080_537_446 * z - 0.138_776_86) * z + 0.199_777_1) * z - 0.333_329_5) * z;
+    let mut a = base + (poly * t + t);
+    if ay > ax {
+        a = FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = PI - a;
+    }
+    if y < 0.0 {
+        -a
+    } else {
+        a
+    }
+}
+
+/// `acos x` for `x` in `[−1, 1]` (clamped), from [`atan2`]: within 4e-7 rad.
+pub fn acos(x: f32) -> f32 {
+    let x = x.clamp(-1.0, 1.0);
+    atan2(((1.0 - x) * (1.0 + x)).sqrt(), x)
+}
+
+/// `x.floor()`, exactly, for `|x| < 2³¹` (texel coordinates; larger or non-finite values
+/// must be clamped first). The baseline x86-64 target has no rounding instruction (SSE4.1), so
+/// `f32::floor` is a library call; the shadow filter takes two a tap.
+pub fn floor(x: f32) -> f32 {
+    let t = x as i32 as f32;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atan2_is_within_its_bound_everywhere() {
+        let (mut worst, mut worst_relative) = (0.0f64, 0.0f64);
+        for k in 0..200_000 {
+            let a = -std::f64::consts::PI + std::f64::consts::TAU * k as f64 / 200_000.0;
+            for r in [1e-3, 1.0, 7.5e3] {
+                let (y, x) = ((r * a.sin()) as f32, (r * a.cos()) as f32);
+                let exact = (y as f64).atan2(x as f64);
+                let mut d = (atan2(y, x) as f64 - exact).abs();
+                d = d.min(std::f64::consts::TAU - d); // ±π are the same angle
+                worst = worst.max(d);
+                // Near 0, relative to the angle (what a small cap needs; near ±π and ±π/2 the
+                // result is a multiple of π in f32, as the library's is).
+                if exact.abs() < 0.5 && exact != 0.0 {
+                    worst_relative = worst_relative.max(d / exact.abs());
+                }
+            }
+        }
+        assert!(worst < 5e-7, "worst {worst:e} rad");
+        assert!(worst_relative < 3e-7, "worst relative {worst_relative:e}");
+        assert_eq!(atan2(0.0, 0.0), 0.0);
+        assert_eq!(atan2(0.0, -1.0), std::f32::consts::PI);
+        assert_eq!(atan2(1.0, 0.0), std::f32::consts::FRAC_PI_2);
+    }
+
+    #[test]
+    fn acos_is_within_its_bound_everywhere() {
+        let worst = (0..=200_000)
+            .map(|k| {
+                let x = -1.0 + 2.0 * k as f32 / 200_000.0;
+                (acos(x) as f64 - (x as f64).acos()).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(worst < 4e-7, "worst {worst:e} rad");
+        assert_eq!(acos(2.0), 0.0);
+    }
+
+    #[test]
+    fn floor_is_exact() {
+        for x in [
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999_999_8,
+            -2.999_999_8,
+            8_388_607.5,
+            -8_388_607.5,
+            1.0e9,
+            -1.0e9,
+            1.0e-30,
+            -1.0e-30,
+        ] {
+            assert_eq!(floor(x), x.floor(), "{x}");
+        }
+    }
+}
