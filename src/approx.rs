@@ -3,45 +3,47 @@
 //! crates that offer fast versions trade far more accuracy than a grid index or a clipped cap
 //! can spare.
 
-/// `atan2(y, x)` in `[−π, π]`, `0` at the origin: Cephes' `atanf` (range reduction at
-/// `tan(π/8)`, a polynomial of degree 9), 2e-8 relative to the angle before `f32` rounding, so
-/// within a few ulp of the library's `atan2f`. Every grid lookup needs two and every clipped
-/// cap and every intersection of two caps more, per occluder (or pair) and pixel, and the
-/// library's is a scalar call several times the cost of these few multiply-adds.
-pub fn atan2(y: f32, x: f32) -> f32 {
-    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use glam::Vec3A;
+
+/// `atan2(y, x)` in `[−π, π]` in each of three lanes, `0` at the origin: Cephes' `atanf` (range
+/// reduction at `tan(π/8)`, a polynomial of degree 9), 2e-8 relative to the angle before `f32`
+/// rounding, so within a few ulp of the library's `atan2f`. A grid lookup needs two, a clipped
+/// cap two more and an intersection of two caps three, per occluder (or pair) and pixel: the
+/// library's is one scalar call each, several times the cost of these multiply-adds, which run
+/// on three lanes at once.
+pub fn atan2v(y: Vec3A, x: Vec3A) -> Vec3A {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI, SQRT_2};
     let (ax, ay) = (x.abs(), y.abs());
     let (big, small) = (ax.max(ay), ax.min(ay));
-    if big == 0.0 {
-        return 0.0;
-    }
-    let t = small / big;
-    let (base, t) = if t > std::f32::consts::SQRT_2 - 1.0 {
-        (FRAC_PI_4, (small - big) / (small + big))
-    } else {
-        (0.0, t)
-    };
+    let origin = big.cmpeq(Vec3A::ZERO);
+    let t = small / Vec3A::select(origin, Vec3A::ONE, big);
+    let reduced = t.cmpgt(Vec3A::splat(SQRT_2 - 1.0));
+    let t = Vec3A::select(reduced, (small - big) / (small + big), t);
+    let base = Vec3A::select(reduced, Vec3A::splat(FRAC_PI_4), Vec3A::ZERO);
     let z = t * t;
     // Not `mul_add`: without FMA in the target that is a library call.
     let poly = (((0.080_537_446 * z - 0.138_776_86) * z + 0.199_777_1) * z - 0.333_329_5) * z;
-    let mut a = base + (poly * t + t);
-    if ay > ax {
-        a = FRAC_PI_2 - a;
-    }
-    if x < 0.0 {
-        a = PI - a;
-    }
-    if y < 0.0 {
-        -a
-    } else {
-        a
-    }
+    let a = base + (poly * t + t);
+    let a = Vec3A::select(ay.cmpgt(ax), FRAC_PI_2 - a, a);
+    let a = Vec3A::select(x.cmplt(Vec3A::ZERO), PI - a, a);
+    let a = Vec3A::select(y.cmplt(Vec3A::ZERO), -a, a);
+    Vec3A::select(origin, Vec3A::ZERO, a)
 }
 
-/// `acos x` for `x` in `[−1, 1]` (clamped), from [`atan2`]: within 4e-7 rad.
+/// [`atan2v`] of one pair.
+pub fn atan2(y: f32, x: f32) -> f32 {
+    atan2v(Vec3A::splat(y), Vec3A::splat(x)).x
+}
+
+/// `acos x` in each lane, `x` clamped to `[−1, 1]`, from [`atan2v`]: within 4e-7 rad.
+pub fn acosv(x: Vec3A) -> Vec3A {
+    let x = x.clamp(Vec3A::NEG_ONE, Vec3A::ONE);
+    atan2v(((1.0 - x) * (1.0 + x)).sqrt(), x)
+}
+
+/// [`acosv`] of one value.
 pub fn acos(x: f32) -> f32 {
-    let x = x.clamp(-1.0, 1.0);
-    atan2(((1.0 - x) * (1.0 + x)).sqrt(), x)
+    acosv(Vec3A::splat(x)).x
 }
 
 /// `x.floor()`, exactly, for `|x| < 2³¹` (texel coordinates; larger or non-finite values
@@ -49,6 +51,16 @@ pub fn acos(x: f32) -> f32 {
 /// `f32::floor` is a library call; the shadow filter takes two a tap.
 pub fn floor(x: f32) -> f32 {
     let t = x as i32 as f32;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// [`floor`] for `f64`, exactly, for `|x| < 2⁶³`.
+pub fn floor_f64(x: f64) -> f64 {
+    let t = x as i64 as f64;
     if t > x {
         t - 1.0
     } else {
@@ -81,6 +93,7 @@ mod tests {
         assert!(worst < 5e-7, "worst {worst:e} rad");
         assert!(worst_relative < 3e-7, "worst relative {worst_relative:e}");
         assert_eq!(atan2(0.0, 0.0), 0.0);
+        assert_eq!(atan2(-0.0, -0.0), 0.0);
         assert_eq!(atan2(0.0, -1.0), std::f32::consts::PI);
         assert_eq!(atan2(1.0, 0.0), std::f32::consts::FRAC_PI_2);
     }
@@ -116,6 +129,21 @@ mod tests {
             -1.0e-30,
         ] {
             assert_eq!(floor(x), x.floor(), "{x}");
+            assert_eq!(floor_f64(x as f64 + 0.25), (x as f64 + 0.25).floor(), "{x}");
+        }
+    }
+
+    #[test]
+    fn lanes_are_independent() {
+        let (y, x) = (Vec3A::new(0.0, -2.0, 1e-3), Vec3A::new(-1.0, 0.5, 3.0));
+        let v = atan2v(y, x);
+        for k in 0..3 {
+            assert_eq!(v[k], atan2(y[k], x[k]), "lane {k}");
+        }
+        let c = Vec3A::new(-1.0, 0.3, 0.999_999);
+        let v = acosv(c);
+        for k in 0..3 {
+            assert_eq!(v[k], acos(c[k]), "lane {k}");
         }
     }
 }

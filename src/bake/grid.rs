@@ -5,9 +5,9 @@
 //! stored at `i + Nθ·(j + Nφ·k)` (θ fastest); every θ sample of a pole row holds the same value.
 //! The polar axis is the occluder's local +Z.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
-use crate::approx::atan2;
+use crate::approx::atan2v;
 use crate::env::Fiv;
 use crate::scene::{GridSize, RadialSpacing, Storage};
 
@@ -156,7 +156,12 @@ impl IndexMap {
 
     /// The continuous indices of offset `q` ([`GridSpec::continuous_index`]).
     pub fn index(&self, q: Vec3) -> [f32; 3] {
-        let mut theta = atan2(q.y, q.x);
+        // Azimuth and polar angle in one call.
+        let angles = atan2v(
+            Vec3A::new(q.y, (q.x * q.x + q.y * q.y).sqrt(), 0.0),
+            Vec3A::new(q.x, q.z, 1.0),
+        );
+        let (mut theta, phi) = (angles.x, angles.y);
         if theta < 0.0 {
             theta += std::f32::consts::TAU;
         }
@@ -164,7 +169,6 @@ impl IndexMap {
         if fi >= self.theta_count {
             fi -= self.theta_count; // −0 rounded up to 2π
         }
-        let phi = atan2((q.x * q.x + q.y * q.y).sqrt(), q.z);
         let rho = q.length().clamp(self.rho_range.0, self.rho_range.1);
         let f = match self.spacing {
             RadialSpacing::Linear => rho,

@@ -77,9 +77,10 @@ impl GridLookup {
             spec.size.phi as usize,
             spec.size.rho as usize,
         );
-        let (i0, j0, k0) = (fi as usize % nt, fj as usize, fk as usize);
+        // `fi` lies in [0, Nθ) (`IndexMap::index`): the wrap is a comparison, not a division.
+        let (i0, j0, k0) = ((fi as usize).min(nt - 1), fj as usize, fk as usize);
         let (ti, tj, tk) = (fi.fract(), fj.fract(), fk.fract());
-        let i1 = (i0 + 1) % nt;
+        let i1 = if i0 + 1 == nt { 0 } else { i0 + 1 };
         let (j1, k1) = ((j0 + 1).min(np - 1), (k0 + 1).min(nr - 1));
         let mut acc = [0.0f32; 16];
         for (k, wk) in [(k0, 1.0 - tk), (k1, tk)] {

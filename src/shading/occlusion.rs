@@ -2,7 +2,7 @@
 //! grid lookup, the partial-occluder corrections (CapClip, CapFit), cap overlap and the
 //! combination of several occluders.
 
-use glam::Vec3;
+use glam::{BVec3A, Vec3, Vec3A};
 
 use crate::approx;
 use crate::bake::FivGrid;
@@ -72,22 +72,31 @@ impl Reach {
 /// `∫_cap max(0, N·ω) dω` for a cap of `sin²α = s2` whose axis makes `cos β = c` with `N`
 /// (Snyder 1996; Lagarde & de Rousiers 2014), exact for every horizon crossing.
 pub fn clamped_cap_integral(c: f32, s2: f32) -> f32 {
+    clamped_cap_integrals(Vec3A::splat(c), Vec3A::splat(s2)).x
+}
+
+/// [`clamped_cap_integral`] in each of three lanes (CapFit's three channels at once).
+pub fn clamped_cap_integrals(c: Vec3A, s2: Vec3A) -> Vec3A {
     use std::f32::consts::PI;
-    if s2 >= 1.0 {
-        return 0.5 * PI * (1.0 + c);
+    let whole = s2.cmpge(Vec3A::ONE);
+    let easy = whole | (c * c).cmpgt(s2);
+    // A hemisphere or more, or wholly on one side of the horizon.
+    let simple = Vec3A::select(whole, 0.5 * PI * (1.0 + c), PI * s2 * c.max(Vec3A::ZERO));
+    if easy.all() {
+        return simple;
     }
-    if c * c > s2 {
-        return PI * s2 * c.max(0.0);
-    }
-    let st = (1.0 - c * c).max(0.0).sqrt();
+    // Across the horizon (the easy lanes get a harmless `sin²α` and are replaced below).
+    let s2 = Vec3A::select(easy, Vec3A::splat(0.5), s2);
+    let st = (1.0 - c * c).max(Vec3A::ZERO).sqrt();
     let x = (1.0 / s2 - 1.0).sqrt();
-    let y = if st > 0.0 {
-        (-x * c / st).clamp(-1.0, 1.0)
-    } else {
-        0.0
-    };
-    let e = st * (1.0 - y * y).max(0.0).sqrt();
-    ((c * approx::acos(y) - x * e) * s2 + approx::atan2(e, x)).max(0.0)
+    let y = Vec3A::select(
+        st.cmpgt(Vec3A::ZERO),
+        (-x * c / st).clamp(Vec3A::NEG_ONE, Vec3A::ONE),
+        Vec3A::ZERO,
+    );
+    let e = st * (1.0 - y * y).max(Vec3A::ZERO).sqrt();
+    let across = ((c * approx::acosv(y) - x * e) * s2 + approx::atan2v(e, x)).max(Vec3A::ZERO);
+    Vec3A::select(easy, simple, across)
 }
 
 /// An occluder's bounding sphere as seen from a receiver point.
@@ -206,36 +215,48 @@ pub fn occluded_irradiance(f: &Fiv, n: Vec3, partial: Partial) -> Vec3 {
             let corr = clamped_cap_integral(cbc, cap.s2) / (std::f32::consts::PI * cap.s2) - cbc;
             raw + f.lengths() * corr.max(0.0)
         }
-        Partial::CapFit(mass) => Vec3::from_array(std::array::from_fn(|c| {
-            fitted_cap_irradiance(f.0[c], mass[c], n)
-        })),
+        Partial::CapFit(mass) => fitted_cap_irradiance(f, mass, n),
     };
     corrected.max(Vec3::ZERO)
 }
 
-/// One channel of CapFit. A uniform cap of radiance `ℓ` and half-angle `α` has
+/// CapFit, the three channels at once. A uniform cap of radiance `ℓ` and half-angle `α` has
 /// `|FIV| = ℓ π sin²α` and `Σ L Δω = ℓ 2π (1 − cos α)`, so `cos α = 2|FIV| / Σ L Δω − 1`; its
 /// clamped irradiance is `ℓ C₊(cos β, sin²α) = |FIV| C₊ / (π sin²α)`. Where the fitted cap is
 /// above the horizon this is `N·FIV` exactly. Caps wider than a hemisphere are taken as one.
-pub fn fitted_cap_irradiance(fiv: Vec3, mass: f32, n: Vec3) -> f32 {
-    let len = fiv.length();
-    let Some(cos_alpha) = fitted_cos_alpha(len, mass) else {
-        return 0.0;
-    };
+pub fn fitted_cap_irradiance(f: &Fiv, mass: Vec3, n: Vec3) -> Vec3 {
+    let [r, g, b] = f.0;
+    let (fx, fy, fz) = (
+        Vec3A::new(r.x, g.x, b.x),
+        Vec3A::new(r.y, g.y, b.y),
+        Vec3A::new(r.z, g.z, b.z),
+    );
+    let len = (fx * fx + fy * fy + fz * fz).sqrt();
+    let (cos_alpha, blocks) = fitted_cos_alphas(len, mass.into());
     let s2 = 1.0 - cos_alpha * cos_alpha;
-    let cbc = fiv.dot(n) / len;
-    if s2 < 1e-6 {
-        // A point-like cap: nothing to clip but the sign.
-        return len * cbc.max(0.0);
-    }
-    len * clamped_cap_integral(cbc, s2) / (std::f32::consts::PI * s2)
+    let cbc = (fx * n.x + fy * n.y + fz * n.z) / Vec3A::select(blocks, len, Vec3A::ONE);
+    // A point-like cap: nothing to clip but the sign (given a whole hemisphere here, which
+    // costs nothing, and replaced).
+    let point = s2.cmplt(Vec3A::splat(1e-6));
+    let s2 = Vec3A::select(point, Vec3A::ONE, s2);
+    let clipped = len * clamped_cap_integrals(cbc, s2) / (std::f32::consts::PI * s2);
+    let e = Vec3A::select(point, len * cbc.max(Vec3A::ZERO), clipped);
+    Vec3::from(Vec3A::select(blocks, e, Vec3A::ZERO))
 }
 
 /// The half-angle's cosine of the uniform cap with `|FIV| = len` and `Σ L Δω = mass`
-/// ([`fitted_cap_irradiance`]): `2|FIV| / Σ L Δω − 1`, a cap wider than a hemisphere taken as
-/// one; `None` where either is zero (nothing blocked).
+/// ([`fitted_cap_irradiance`]), per lane: `2|FIV| / Σ L Δω − 1`, a cap wider than a hemisphere
+/// taken as one; and whether anything is blocked at all (both non-zero).
+fn fitted_cos_alphas(len: Vec3A, mass: Vec3A) -> (Vec3A, BVec3A) {
+    let blocks = len.cmpgt(Vec3A::ZERO) & mass.cmpgt(Vec3A::ZERO);
+    let ratio = len / Vec3A::select(blocks, mass, Vec3A::ONE);
+    ((2.0 * ratio - 1.0).clamp(Vec3A::ZERO, Vec3A::ONE), blocks)
+}
+
+/// [`fitted_cos_alphas`] of one value; `None` where nothing is blocked.
 fn fitted_cos_alpha(len: f32, mass: f32) -> Option<f32> {
-    (len > 0.0 && mass > 0.0).then(|| (2.0 * len / mass - 1.0).clamp(0.0, 1.0))
+    let (c, blocks) = fitted_cos_alphas(Vec3A::splat(len), Vec3A::splat(mass));
+    blocks.test(0).then_some(c.x)
 }
 
 /// A cap with what [`combine`]'s pair loop needs of it worked out once per occluder instead of
@@ -253,7 +274,8 @@ pub struct OverlapCap {
 impl From<Cap> for OverlapCap {
     fn from(cap: Cap) -> OverlapCap {
         let (cos, s2) = (cap.cos_alpha(), cap.s2.clamp(0.0, 1.0));
-        // sin²(α/2) = (1 − cos α)/2 = sin²α / (2(1 + cos α)): no cancellation for small caps.
+        // sin²(α/2) = (1 − cos α)/2 = sin²α / (2(1 + cos α)): no cancellation for small caps;
+        // the solid angle 2π(1 − cos α) is 4π of it.
         let half_sin2 = s2 / (2.0 * (1.0 + cos));
         OverlapCap {
             axis: cap.axis,
@@ -261,7 +283,7 @@ impl From<Cap> for OverlapCap {
             sin: s2.sqrt(),
             half_cos: (1.0 - half_sin2).max(0.0).sqrt(),
             half_sin: half_sin2.sqrt(),
-            solid_angle: cap.solid_angle(),
+            solid_angle: 2.0 * std::f32::consts::TAU * half_sin2,
         }
     }
 }
@@ -304,13 +326,13 @@ impl OverlapCap {
         }
         let (p, q) = ((sg * cd + cg * sd).max(0.0), (sg * cd - cg * sd).max(0.0));
         let (r, t) = ((ss * cg + cs * sg).max(0.0), (ss * cg - cs * sg).max(0.0));
-        let half_acos =
-            |one_minus: f32, one_plus: f32| 2.0 * approx::atan2(one_minus.sqrt(), one_plus.sqrt());
-        let omega = 2.0
-            * (PI
-                - half_acos(p * q, r * t)
-                - a.cos * half_acos(q * t, r * p)
-                - b.cos * half_acos(p * t, r * q));
+        // The three `acos x = 2 atan2(√(1 − x), √(1 + x))` in one call.
+        let acos = 2.0
+            * approx::atan2v(
+                Vec3A::new(p * q, q * t, p * t).sqrt(),
+                Vec3A::new(r * t, r * p, r * q).sqrt(),
+            );
+        let omega = 2.0 * (PI - acos.x - a.cos * acos.y - b.cos * acos.z);
         omega.clamp(0.0, smaller_cap)
     }
 }

@@ -63,7 +63,7 @@ impl PlacedGrid {
             inv_scale: 1.0 / self.scale,
             to_world,
             origin: self.world_center(),
-            limit2: limit * limit,
+            world_limit2: (limit * self.scale).powi(2),
             radius: self.grid.radius,
         }
     }
@@ -84,8 +84,8 @@ struct OccluderView<'a> {
     inv_scale: f32,
     /// The grid's centre in the world.
     origin: Vec3,
-    /// The reach's radius, squared, in the occluder frame.
-    limit2: f32,
+    /// The reach's radius, squared, in the world.
+    world_limit2: f32,
     /// The bounding radius in the occluder frame.
     radius: f32,
 }
@@ -171,13 +171,13 @@ impl FivRenderer<'_> {
             if g.instance == hit.instance {
                 continue; // an object's shadow on itself is its self-shadow FIV
             }
-            let q = g.from_world * (p - g.origin) * g.inv_scale;
-            let d2 = q.length_squared();
-            if d2 > g.limit2 {
+            let to_centre = p - g.origin;
+            if to_centre.length_squared() > g.world_limit2 {
                 continue; // out of its reach: no lookup at all
             }
+            let q = g.from_world * to_centre * g.inv_scale;
             // The bounding cap, in the occluder frame as everything below.
-            let d = d2.sqrt().max(1e-12);
+            let d = q.length().max(1e-12);
             let cap = Cap {
                 axis: -q / d,
                 s2: (g.radius / d).powi(2).min(1.0),

@@ -11,6 +11,7 @@
 use glam::{DVec2, DVec3, Vec3};
 use rayon::prelude::*;
 
+use crate::approx;
 use crate::raycast::RayScene;
 use crate::render::Camera;
 
@@ -159,13 +160,16 @@ fn clip_near(tri: [DVec3; 3], near: f64) -> [Option<[DVec3; 3]>; 2] {
 /// within its bounds and it is not edge-on.
 fn project(camera: &Camera, tri: [DVec3; 3], primitive: u32) -> Option<FilmTriangle> {
     let (w, h) = (camera.width as f64, camera.height as f64);
-    let (tx, ty) = (f64::from(camera.tan_half_x), f64::from(camera.tan_half_y));
-    // The inverse of `Camera::ray_direction`'s film mapping.
-    let v = tri.map(|p| {
-        DVec2::new(
-            (p.x / p.z / tx + 1.0) * 0.5 * w,
-            (1.0 - p.y / p.z / ty) * 0.5 * h,
-        )
+    // The inverse of `Camera::ray_direction`'s film mapping, one division a vertex (for `1/z`,
+    // which the depth test interpolates anyway): two million triangles a frame for the crowd.
+    let (sx, sy) = (
+        0.5 * w / f64::from(camera.tan_half_x),
+        0.5 * h / f64::from(camera.tan_half_y),
+    );
+    let inv_z = tri.map(|p| 1.0 / p.z);
+    let v: [DVec2; 3] = std::array::from_fn(|k| {
+        let (p, iz) = (tri[k], inv_z[k]);
+        DVec2::new(0.5 * w + p.x * iz * sx, 0.5 * h - p.y * iz * sy)
     });
     let area = edge(v[0], v[1], v[2]);
     if area == 0.0 || !area.is_finite() {
@@ -173,16 +177,17 @@ fn project(camera: &Camera, tri: [DVec3; 3], primitive: u32) -> Option<FilmTrian
     }
     let lo = v[0].min(v[1]).min(v[2]);
     let hi = v[0].max(v[1]).max(v[2]);
-    // Centres `i + ½` within [lo, hi].
-    let first = |lo: f64| (lo - 0.5).ceil().max(0.0);
-    let last = |hi: f64, n: f64| (hi - 0.5).floor().min(n - 1.0);
-    let (x0, x1, y0, y1) = (first(lo.x), last(hi.x, w), first(lo.y), last(hi.y, h));
+    // Centres `i + ½` within [lo, hi], clamped to the film first (so the integer parts stay
+    // small; a triangle off the film still ends up with first > last).
+    let first = |lo: f64, n: f64| -approx::floor_f64(-(lo - 0.5).clamp(0.0, n));
+    let last = |hi: f64, n: f64| approx::floor_f64((hi - 0.5).clamp(-1.0, n - 1.0));
+    let (x0, x1, y0, y1) = (first(lo.x, w), last(hi.x, w), first(lo.y, h), last(hi.y, h));
     if x0 > x1 || y0 > y1 {
         return None;
     }
     Some(FilmTriangle {
         v,
-        inv_z: tri.map(|p| 1.0 / p.z),
+        inv_z,
         area,
         primitive,
         rows: (y0 as usize, y1 as usize),
