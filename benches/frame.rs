@@ -9,7 +9,8 @@
 //!
 //! `cargo bench --bench frame` (about 4 minutes on 2 cores with lavapipe, the ground truth
 //! included), or `-- --counts 1,60 --size 256 --frames 3 --no-gt --overlap None`. Bakes go through the asset
-//! cache in `target/bench-cache`, so a second run measures frames only.
+//! cache in `target/bench-cache`, so a second run measures frames only. `-- --keep-scenes DIR`
+//! keeps the crowd scenes (`DIR/crowd-<count>-0.ron`) for `fiv render` and `fiv compare`.
 
 mod common;
 use common::arg;
@@ -104,9 +105,20 @@ fn main() {
     let overlap: String = arg(&args, "--overlap", "CapOverlap".to_string());
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let assets = AssetCache::open(&root.join("target/bench-cache")).expect("cache");
-    let dir = tempfile::tempdir().expect("temp dir");
+    let temp = tempfile::tempdir().expect("temp dir");
+    // `--keep-scenes DIR`: the crowd scenes are written there and kept (to render or compare
+    // them with `fiv`), instead of in a temporary folder.
+    let kept: Option<PathBuf> = args
+        .iter()
+        .position(|a| a == "--keep-scenes")
+        .and_then(|k| args.get(k + 1))
+        .map(PathBuf::from);
+    if let Some(dir) = &kept {
+        std::fs::create_dir_all(dir).expect("scene folder");
+    }
+    let dir = kept.as_deref().unwrap_or(temp.path());
     if args.iter().any(|a| a == "--cpu") {
-        cpu_twin(&counts, size, frames, &overlap, &assets, dir.path());
+        cpu_twin(&counts, size, frames, &overlap, &assets, dir);
         return;
     }
     let ctx = GpuContext::new().expect("a GPU adapter (install mesa-vulkan-drivers)");
@@ -121,8 +133,7 @@ fn main() {
     let mut first = None;
     let mut last = None;
     for &count in &counts {
-        let (prepared, camera, fiv) =
-            load(&crowd_scene(dir.path(), count, 0, size, &overlap), &assets);
+        let (prepared, camera, fiv) = load(&crowd_scene(dir, count, 0, size, &overlap), &assets);
         let cpu = prepared.fiv_renderer(&fiv);
         let mut gpu = GpuFivRenderer::new(&ctx, &cpu).expect("GPU renderer");
         let timing = gpu.frame_time(&camera, frames).expect("frame");
@@ -159,10 +170,7 @@ fn main() {
         );
     }
     // Tile culling: the first scene plus 59 occluders far outside everything visible.
-    let (prepared, camera, fiv) = load(
-        &crowd_scene(dir.path(), counts[0], 59, size, &overlap),
-        &assets,
-    );
+    let (prepared, camera, fiv) = load(&crowd_scene(dir, counts[0], 59, size, &overlap), &assets);
     let cpu = prepared.fiv_renderer(&fiv);
     let mut gpu = GpuFivRenderer::new(&ctx, &cpu).expect("GPU renderer");
     let timing = gpu.frame_time(&camera, frames).expect("frame");
