@@ -68,6 +68,15 @@ pub fn floor_f64(x: f64) -> f64 {
     }
 }
 
+/// `⌈log₂ x⌉` for `x ≥ 1`, exactly, from the bits of `x` (no `log2f` call; the shadow filter
+/// needs one a pixel). Non-finite or smaller values give what their bits say, at least 0.
+pub fn ceil_log2(x: f32) -> u32 {
+    let bits = x.to_bits();
+    let exponent = ((bits >> 23) & 0xff) as i32 - 127;
+    let power_of_two = bits & 0x7f_ffff == 0;
+    (exponent + i32::from(!power_of_two)).max(0) as u32
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -144,6 +153,25 @@ mod tests {
         let v = acosv(c);
         for k in 0..3 {
             assert_eq!(v[k], acos(c[k]), "lane {k}");
+        }
+    }
+
+    #[test]
+    fn ceil_log2_is_exact() {
+        for x in [
+            1.0f32,
+            1.000_000_1,
+            1.5,
+            2.0,
+            2.000_000_2,
+            3.0,
+            4.0,
+            1023.9,
+            1024.0,
+            1024.1,
+            3.0e7,
+        ] {
+            assert_eq!(ceil_log2(x), x.log2().ceil() as u32, "{x}");
         }
     }
 }

@@ -117,10 +117,16 @@ impl LatLongMap {
 /// quarter toward +X), `v` from the zenith angle.
 /// `(u, v)` lat-long coordinates of a unit direction.
 pub fn direction_to_latlong(d: Vec3) -> (f32, f32) {
-    let u = d.x.atan2(-d.z) / std::f32::consts::TAU;
+    // Azimuth and polar angle in one call (every background pixel takes one).
+    let y = d.y.clamp(-1.0, 1.0);
+    let angles = crate::approx::atan2v(
+        glam::Vec3A::new(d.x, ((1.0 - y) * (1.0 + y)).sqrt(), 0.0),
+        glam::Vec3A::new(-d.z, y, 1.0),
+    );
+    let u = angles.x / std::f32::consts::TAU;
     let u = if u < 0.0 { u + 1.0 } else { u };
     let u = if u >= 1.0 { 0.0 } else { u };
-    (u, d.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI)
+    (u, angles.y / std::f32::consts::PI)
 }
 
 /// The unit direction of lat-long coordinates `(u, v)`.

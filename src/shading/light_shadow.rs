@@ -165,7 +165,7 @@ impl ShadowMap {
         let outside = lo.x < 0.0 || lo.y < 0.0 || hi.x >= n || hi.y >= n;
         let span = (hi - lo).max_element().max(1.0);
         // The level whose blocks are at least the span: the region touches 2×2 of them.
-        let k = (span.log2().ceil() as usize)
+        let k = (approx::ceil_log2(span) as usize)
             .saturating_sub(1)
             .min(self.levels.len() - 1);
         let (size, mins, maxs) = &self.levels[k];
