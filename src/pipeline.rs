@@ -396,7 +396,7 @@ impl PreparedScene {
         let mut grids = std::collections::HashMap::new();
         let mut selves = std::collections::HashMap::new();
         let mut reports = Vec::new();
-        let plan = assets.plan(&self.scene, &self.meshes)?;
+        let plan = assets.plan_with(&self.scene, &self.meshes, Some(&self.geometry))?;
         for job in &plan.mesh_jobs {
             let Some((m, shape)) = job.mesh else { continue };
             let tag = crate::assets::tag_of(m, shape, job.frame);

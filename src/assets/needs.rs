@@ -48,10 +48,23 @@ pub fn is_convex(mesh: &Mesh) -> bool {
 }
 
 /// Which objects the scene's camera sees (a ray through each pixel centre, as the renderers
-/// sample): an object it never sees needs no self-shadow data for that view.
-pub fn seen_by_camera(scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Vec<bool> {
+/// sample): an object it never sees needs no self-shadow data for that view. `geometry` is the
+/// scene's ray caster where the caller has built it already (a prepared scene has): building
+/// one is most of the cost (2 s for the frame bench's 60 objects).
+pub fn seen_by_camera(
+    scene: &ResolvedScene,
+    meshes: &[Arc<Mesh>],
+    geometry: Option<&crate::raycast::RayScene>,
+) -> Vec<bool> {
     use rayon::prelude::*;
-    let geometry = crate::raycast::RayScene::new(crate::raycast::scene_instances(scene, meshes));
+    let built;
+    let geometry = match geometry {
+        Some(g) => g,
+        None => {
+            built = crate::raycast::RayScene::new(crate::raycast::scene_instances(scene, meshes));
+            &built
+        }
+    };
     let c = &scene.desc.camera;
     let camera = crate::render::Camera::from_desc(c, c.width as usize, c.height as usize);
     let rows: Vec<Vec<usize>> = (0..camera.height)

@@ -12,6 +12,7 @@ use super::{
 use crate::bake::{storage_bytes, GridSpec};
 use crate::cache::{CacheError, Recipe};
 use crate::import::Mesh;
+use crate::raycast::RayScene;
 use crate::scene::{GridChoice, GridSize, ResolvedScene};
 
 impl AssetCache {
@@ -19,6 +20,17 @@ impl AssetCache {
     /// then grids and self-shadow FIVs, and what was left out because no receiver needs it (see
     /// [`needs`]). `meshes` are its imported meshes (their geometry is an input of the grids).
     pub fn plan(&self, scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Result<Plan, CacheError> {
+        self.plan_with(scene, meshes, None)
+    }
+
+    /// [`AssetCache::plan`], with the scene's ray caster where the caller has one (a prepared
+    /// scene): which objects the camera sees is then found without building another.
+    pub fn plan_with(
+        &self,
+        scene: &ResolvedScene,
+        meshes: &[Arc<Mesh>],
+        geometry: Option<&RayScene>,
+    ) -> Result<Plan, CacheError> {
         let env_hash = self.hash(&scene.environment)?;
         let env_settings = Self::env_settings(scene);
         let env_name = file_name(&scene.environment);
@@ -31,7 +43,7 @@ impl AssetCache {
         // Which objects the scene's camera sees, worked out only if a self-shadow job asks.
         let seen = std::cell::OnceCell::new();
         let seen_by_camera = || {
-            seen.get_or_init(|| needs::seen_by_camera(scene, meshes))
+            seen.get_or_init(|| needs::seen_by_camera(scene, meshes, geometry))
                 .clone()
         };
         let mut seen: Vec<(JobKind, AssetTag)> = Vec::new();

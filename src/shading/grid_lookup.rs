@@ -108,3 +108,71 @@ impl GridLookup {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bake::GridSpec;
+    use crate::scene::{GridSize, RadialSpacing};
+
+    /// An 8×5×4 grid (linear shells from 0.2 to 8) whose every sample holds its shell index `k`
+    /// in each FIV value and `2k` as blocked radiance.
+    fn shells_grid() -> FivGrid {
+        let size = GridSize {
+            theta: 8,
+            phi: 5,
+            rho: 4,
+        };
+        let spec = GridSpec::new(size, RadialSpacing::Linear).with_mass(true);
+        let n = spec.samples();
+        let k_of = |s: usize| (s / (8 * 5)) as f32;
+        FivGrid {
+            spec,
+            center: Vec3::ZERO,
+            radius: 1.0,
+            data: (0..n).map(|s| Fiv([Vec3::splat(k_of(s)); 3])).collect(),
+            valid: vec![true; n],
+            mass: (0..n).map(|s| Vec3::splat(2.0 * k_of(s))).collect(),
+        }
+    }
+
+    /// The point at continuous shell index `k` on the ray through sample (2, 2, ·).
+    fn at_shell(grid: &FivGrid, k: f32) -> Vec3 {
+        let (lo, hi) = (grid.spec.rho(0, 1.0), grid.spec.rho(3, 1.0));
+        let dir = grid.spec.offset(2, 2, 0, 1.0).normalize();
+        dir * (lo + (hi - lo) * k / 3.0)
+    }
+
+    #[test]
+    fn interpolates_renormalises_and_fades() {
+        let mut grid = shells_grid();
+        let value = |grid: &FivGrid, k: f32| {
+            GridLookup::new(grid).value(at_shell(grid, k), Reach::full(grid))
+        };
+        let v = value(&grid, 1.25).expect("inside");
+        assert!((v.fiv.0[1].x - 1.25).abs() < 1e-4, "{v:?}");
+        assert!((v.mass.unwrap().z - 2.5).abs() < 1e-4, "{v:?}");
+        // Over the last interval the value fades to zero at ρ_max: at 2.5, half of 2.5.
+        let v = value(&grid, 2.5).expect("inside");
+        assert!((v.fiv.0[0].y - 1.25).abs() < 1e-4, "{v:?}");
+        // Shell 2 left invalid: the corners on shell 1 alone, renormalised.
+        for s in 2 * 40..3 * 40 {
+            grid.valid[s] = false;
+        }
+        let v = value(&grid, 1.25).expect("shell 1 is valid");
+        assert!((v.fiv.0[2].z - 1.0).abs() < 1e-5, "{v:?}");
+        assert!((v.mass.unwrap().x - 2.0).abs() < 1e-5, "{v:?}");
+        // No valid corner: nothing.
+        for s in 40..2 * 40 {
+            grid.valid[s] = false;
+        }
+        assert_eq!(value(&grid, 1.25), None);
+        // Past the reach: nothing, without a lookup.
+        let short = Reach::from_data(&grid, Vec3::splat(1e9), 1.0);
+        assert!(short.shells < 4);
+        assert_eq!(
+            GridLookup::new(&grid).value(at_shell(&grid, 3.0), short),
+            None
+        );
+    }
+}
