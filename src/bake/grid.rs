@@ -135,11 +135,7 @@ impl IndexMap {
             spec.size.rho as f32,
         );
         let (lo, hi) = (spec.rho_min_factor * r, spec.rho_max_factor * r);
-        let f = |rho: f32| match spec.spacing {
-            RadialSpacing::Linear => rho,
-            RadialSpacing::Geometric => rho.ln(),
-            RadialSpacing::InverseDistance => 1.0 / rho,
-        };
+        let f = |rho| radial_coordinate(spec.spacing, rho);
         let rho_scale = (nr - 1.0) / (f(hi) - f(lo));
         IndexMap {
             theta_scale: nt / std::f32::consts::TAU,
@@ -170,16 +166,21 @@ impl IndexMap {
             fi -= self.theta_count; // −0 rounded up to 2π
         }
         let rho = q.length().clamp(self.rho_range.0, self.rho_range.1);
-        let f = match self.spacing {
-            RadialSpacing::Linear => rho,
-            RadialSpacing::Geometric => rho.ln(),
-            RadialSpacing::InverseDistance => 1.0 / rho,
-        };
+        let f = radial_coordinate(self.spacing, rho);
         [
             fi,
             (phi * self.phi_scale).clamp(0.0, self.phi_last),
             (f * self.rho_scale + self.rho_offset).clamp(0.0, self.rho_last),
         ]
+    }
+}
+
+/// The coordinate in which a spacing's shells are evenly spaced: `ρ`, `ln ρ` or `1/ρ`.
+fn radial_coordinate(spacing: RadialSpacing, rho: f32) -> f32 {
+    match spacing {
+        RadialSpacing::Linear => rho,
+        RadialSpacing::Geometric => rho.ln(),
+        RadialSpacing::InverseDistance => 1.0 / rho,
     }
 }
 
