@@ -10,7 +10,9 @@
 //! `cargo bench --bench frame` (about 4 minutes on 2 cores with lavapipe, the ground truth
 //! included), or `-- --counts 1,60 --size 256 --frames 3 --no-gt --overlap None`. Bakes go through the asset
 //! cache in `target/bench-cache`, so a second run measures frames only. `-- --keep-scenes DIR`
-//! keeps the crowd scenes (`DIR/crowd-<count>-0.ron`) for `fiv render` and `fiv compare`.
+//! keeps the crowd scenes (`DIR/crowd-<count>-0.ron`) for `fiv render` and `fiv compare`;
+//! `-- --shaders DIR` times the GPU path with the WGSL files of `DIR` instead of the built-in
+//! ones (a shader edit timed without a rebuild).
 
 mod common;
 use common::arg;
@@ -23,7 +25,7 @@ use fiv::gpu::GpuContext;
 use fiv::metrics::nrmse;
 use fiv::pipeline::{prepare, FivAssets, PreparedScene, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
-use fiv::render::gpu::GpuFivRenderer;
+use fiv::render::gpu::{FivShaders, GpuFivRenderer};
 use fiv::render::Camera;
 use fiv::shading::occlusion::Reach;
 
@@ -121,6 +123,11 @@ fn main() {
         cpu_twin(&counts, size, frames, &overlap, &assets, dir);
         return;
     }
+    let shaders = match args.iter().position(|a| a == "--shaders") {
+        Some(k) => FivShaders::from_dir(Path::new(args.get(k + 1).expect("--shaders DIR")))
+            .unwrap_or_else(|e| panic!("{e}")),
+        None => FivShaders::builtin().expect("built-in shaders"),
+    };
     let ctx = GpuContext::new().expect("a GPU adapter (install mesa-vulkan-drivers)");
     println!("device: {}", ctx.describe());
     println!();
@@ -135,7 +142,7 @@ fn main() {
     for &count in &counts {
         let (prepared, camera, fiv) = load(&crowd_scene(dir, count, 0, size, &overlap), &assets);
         let cpu = prepared.fiv_renderer(&fiv);
-        let mut gpu = GpuFivRenderer::new(&ctx, &cpu).expect("GPU renderer");
+        let mut gpu = GpuFivRenderer::with_shaders(&ctx, &cpu, &shaders).expect("GPU renderer");
         let timing = gpu.frame_time(&camera, frames).expect("frame");
         let frame = timing.wall.as_secs_f64();
         let (gbuffer, shade) = timing.passes.map_or((f64::NAN, f64::NAN), |p| {
@@ -172,7 +179,7 @@ fn main() {
     // Tile culling: the first scene plus 59 occluders far outside everything visible.
     let (prepared, camera, fiv) = load(&crowd_scene(dir, counts[0], 59, size, &overlap), &assets);
     let cpu = prepared.fiv_renderer(&fiv);
-    let mut gpu = GpuFivRenderer::new(&ctx, &cpu).expect("GPU renderer");
+    let mut gpu = GpuFivRenderer::with_shaders(&ctx, &cpu, &shaders).expect("GPU renderer");
     let timing = gpu.frame_time(&camera, frames).expect("frame");
     let shade_far = timing.passes.map_or(f64::NAN, |p| p.shade.as_secs_f64());
     let shade0 = first.map_or(f64::NAN, |f| f.1);

@@ -91,8 +91,10 @@ struct Occluder {
     reach: f32,
 }
 
-// A baked grid (FivGrid + GridSpec on the CPU). Data: 9 floats a sample from data_offset
-// (zero where invalid); validity: one bit a sample from valid_offset (in u32 words).
+// A baked grid (FivGrid + GridSpec on the CPU). Data: one line of 12 values a sample from
+// data_offset (in vec4 units; layout::pack_grid): the FIV's 9, then the blocked radiance's 3
+// where the grid has it (with_mass), else the sample's weight and two zeros. Invalid samples
+// are zeros; with the blocked radiance, their last value is -0.0 (its sign bit is the flag).
 struct Grid {
     center: vec3f,
     radius: f32,
@@ -104,14 +106,15 @@ struct Grid {
     rho_min_factor: f32,
     rho_max_factor: f32,
     data_offset: u32,
-    valid_offset: u32,
-    // Start of the blocked radiance (3 floats a sample) in grid_data; NO_MASS when not baked.
-    mass_offset: u32,
-    // 1: the data are f16 pairs (offsets count halves), 0: f32.
+    // 1: the lines carry the blocked radiance.
+    with_mass: u32,
+    // 1: the values are f16 pairs (a line is 6 words, two lines three vec4s), 0: f32 (3 vec4s).
     half: u32,
+    // The radial index is rho_scale · f(ρ) + rho_offset, f the spacing's (ρ, ln ρ, 1/ρ).
+    rho_scale: f32,
+    rho_offset: f32,
+    _pad: u32,
 }
-
-const NO_MASS: u32 = 0xffffffffu;
 
 fn rotate_rows(m: array<vec4f, 3>, v: vec3f) -> vec3f {
     return vec3f(dot(m[0].xyz, v), dot(m[1].xyz, v), dot(m[2].xyz, v));
@@ -190,45 +193,51 @@ fn clamped_cap_integral(c: f32, s2: f32) -> f32 {
     return max((c * acos(y) - x * e) * s2 + atan2(e, x), 0.0);
 }
 
-// Cap::solid_angle for sin²α = s2.
-fn cap_solid_angle(s2: f32) -> f32 {
-    return TAU * s2 / (1.0 + sqrt(max(1.0 - s2, 0.0)));
+// shading::occlusion::OverlapCap: a cap (axis, sin²α) with what the pair loop needs of it,
+// worked out once per occluder instead of once per pair: row 0 is (axis, solid angle), row 1
+// (cos α, sin α, cos α/2, sin α/2). sin²(α/2) = sin²α / (2(1 + cos α)): no cancellation for
+// small caps.
+fn overlap_cap(cap: vec4f) -> array<vec4f, 2> {
+    let s2 = clamp(cap.w, 0.0, 1.0);
+    let c = sqrt(max(1.0 - cap.w, 0.0));
+    let half_sin2 = s2 / (2.0 * (1.0 + c));
+    return array<vec4f, 2>(
+        vec4f(cap.xyz, 2.0 * TAU * half_sin2),
+        vec4f(c, sqrt(s2), sqrt(max(1.0 - half_sin2, 0.0)), sqrt(half_sin2)),
+    );
 }
 
-// shading::occlusion::cap_intersection; caps as (axis, sin²α), each acos as a half-angle atan2.
-fn half_acos(one_minus: f32, one_plus: f32) -> f32 {
-    return 2.0 * atan2(sqrt(max(one_minus, 0.0)), sqrt(max(one_plus, 0.0)));
-}
-
-fn cap_intersection(a: vec4f, b: vec4f) -> f32 {
-    let ca = sqrt(max(1.0 - a.w, 0.0));
-    let cb = sqrt(max(1.0 - b.w, 0.0));
-    let sa = sqrt(a.w);
-    let sb = sqrt(b.w);
-    // Disjoint caps without inverse trigonometry: cos γ ≤ cos(α_a + α_b).
-    if dot(a.xyz, b.xyz) <= ca * cb - sa * sb {
+// OverlapCap::intersection (Oat & Sander 2007): each acos x as 2 atan2(√(1 − x), √(1 + x)),
+// and 1 ± x as products of sin((γ ± (α_a ∓ α_b))/2), sums of products of the half-angles'
+// sines and cosines: no asin or sin a pair, and no acos of cosines near 1 (which lost most of
+// the lens of two small caps nearly on one axis).
+fn overlap_intersection(a: array<vec4f, 2>, b: array<vec4f, 2>) -> f32 {
+    let ta = a[1];
+    let tb = b[1];
+    // Disjoint caps: cos γ ≤ cos(α_a + α_b). Most pairs of distant occluders end here.
+    if dot(a[0].xyz, b[0].xyz) <= ta.x * tb.x - ta.y * tb.y {
         return 0.0;
     }
-    let alpha_a = asin(min(sa, 1.0));
-    let alpha_b = asin(min(sb, 1.0));
-    let gamma = 2.0 * asin(min(0.5 * length(a.xyz - b.xyz), 1.0));
-    if gamma >= alpha_a + alpha_b {
-        return 0.0;
+    // γ/2, (α_a − α_b)/2 and (α_a + α_b)/2 all lie in [−π/2, π/2].
+    let sg = min(0.5 * length(a[0].xyz - b[0].xyz), 1.0);
+    let cg = sqrt(max(1.0 - sg * sg, 0.0));
+    let sd = ta.w * tb.z - ta.z * tb.w;
+    let cd = ta.z * tb.z + ta.w * tb.w;
+    let ss = ta.w * tb.z + ta.z * tb.w;
+    let cs = ta.z * tb.z - ta.w * tb.w;
+    if sg >= ss {
+        return 0.0; // γ ≥ α_a + α_b
     }
-    let smaller_cap = min(cap_solid_angle(a.w), cap_solid_angle(b.w));
-    if gamma <= abs(alpha_a - alpha_b) {
-        return smaller_cap;
+    let smaller_cap = min(a[0].w, b[0].w);
+    if sg <= abs(sd) {
+        return smaller_cap; // one inside the other
     }
-    let diff = alpha_a - alpha_b;
-    let sum = alpha_a + alpha_b;
-    let p = max(sin(0.5 * (gamma + diff)), 0.0);
-    let q = max(sin(0.5 * (gamma - diff)), 0.0);
-    let r = max(sin(0.5 * (sum + gamma)), 0.0);
-    let t = max(sin(0.5 * (sum - gamma)), 0.0);
-    let omega = 2.0 * (PI
-        - half_acos(p * q, r * t)
-        - ca * half_acos(q * t, r * p)
-        - cb * half_acos(p * t, r * q));
+    let p = max(sg * cd + cg * sd, 0.0);
+    let q = max(sg * cd - cg * sd, 0.0);
+    let r = max(ss * cg + cs * sg, 0.0);
+    let t = max(ss * cg - cs * sg, 0.0);
+    let acos3 = 2.0 * atan2(sqrt(vec3f(p * q, q * t, p * t)), sqrt(vec3f(r * t, r * p, r * q)));
+    let omega = 2.0 * (PI - acos3.x - ta.x * acos3.y - tb.x * acos3.z);
     return clamp(omega, 0.0, smaller_cap);
 }
 

@@ -8,19 +8,18 @@
 @group(0) @binding(1) var<storage, read> instances: array<Instance>;
 @group(0) @binding(2) var<storage, read> occluders: array<Occluder>;
 @group(0) @binding(3) var<storage, read> grids: array<Grid>;
-// f32 values, or for a grid with `half` set f16 values two to a word (Storage::F16 grids go to
-// the device as they are stored in the cache: half the bytes).
-@group(0) @binding(4) var<storage, read> grid_data: array<u32>;
-@group(0) @binding(5) var<storage, read> grid_valid: array<u32>;
-@group(0) @binding(6) var background: texture_2d<f32>;
-@group(0) @binding(7) var gbuffer_position: texture_2d<f32>;
-@group(0) @binding(8) var gbuffer_normal: texture_2d<f32>;
-@group(0) @binding(9) var gbuffer_base: texture_2d<f32>;
-@group(0) @binding(10) var image: texture_storage_2d<rgba32float, write>;
-@group(0) @binding(11) var gbuffer_albedo: texture_2d<f32>;
+// The grids' sample lines: f32 values, or for a grid with `half` set f16 values two to a word
+// (Storage::F16 grids go to the device as they are stored in the cache: half the bytes).
+@group(0) @binding(4) var<storage, read> grid_data: array<vec4u>;
+@group(0) @binding(5) var background: texture_2d<f32>;
+@group(0) @binding(6) var gbuffer_position: texture_2d<f32>;
+@group(0) @binding(7) var gbuffer_normal: texture_2d<f32>;
+@group(0) @binding(8) var gbuffer_base: texture_2d<f32>;
+@group(0) @binding(9) var image: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(10) var gbuffer_albedo: texture_2d<f32>;
 // The extracted disc lights and their shadow maps, one layer each (light_shadow.rs).
-@group(0) @binding(12) var<storage, read> lights: array<Light>;
-@group(0) @binding(13) var shadow_maps: texture_2d_array<f32>;
+@group(0) @binding(11) var<storage, read> lights: array<Light>;
+@group(0) @binding(12) var shadow_maps: texture_2d_array<f32>;
 
 const TILE: u32 = 8u;
 const TILE_PIXELS: u32 = 64u;
@@ -35,17 +34,35 @@ var<workgroup> tile_hi: array<vec3f, TILE_PIXELS>;
 var<workgroup> tile_list: array<u32, MAX_TILE_OCCLUDERS>;
 var<workgroup> tile_count: atomic<u32>;
 
-// Value `i` of grid `g`'s data (offsets count values, in the grid's own precision).
-fn grid_value(g: Grid, i: u32) -> f32 {
+// Sample `s`'s line (Grid): three 16-byte loads in f32, where one scalar load a value and a
+// validity bit took thirteen; in f16 a line is 6 words, so it starts at a vec4's x (even s)
+// or z (odd s) and two loads hold it.
+fn grid_line(g: Grid, s: u32) -> array<vec4f, 3> {
     if g.half != 0u {
-        let pair = unpack2x16float(grid_data[i >> 1u]);
-        return select(pair.x, pair.y, (i & 1u) != 0u);
+        let k = g.data_offset + ((3u * s) >> 1u);
+        let a = grid_data[k];
+        let b = grid_data[k + 1u];
+        let odd = (s & 1u) != 0u;
+        let w0 = select(a.xy, a.zw, odd);
+        let w1 = select(a.zw, b.xy, odd);
+        let w2 = select(b.xy, b.zw, odd);
+        return array<vec4f, 3>(
+            vec4f(unpack2x16float(w0.x), unpack2x16float(w0.y)),
+            vec4f(unpack2x16float(w1.x), unpack2x16float(w1.y)),
+            vec4f(unpack2x16float(w2.x), unpack2x16float(w2.y)),
+        );
     }
-    return bitcast<f32>(grid_data[i]);
+    let k = g.data_offset + 3u * s;
+    return array<vec4f, 3>(
+        bitcast<vec4f>(grid_data[k]),
+        bitcast<vec4f>(grid_data[k + 1u]),
+        bitcast<vec4f>(grid_data[k + 2u]),
+    );
 }
 
-// shading::occlusion::lookup, with invalid corners (inside the mesh, past the surface layer)
-// carried as zero data and a zero validity bit, so the renormalised trilinear weights are the CPU's. Returns the FIV's three
+// shading::grid_lookup::GridLookup::value, with invalid corners (inside the mesh, past the
+// surface layer) carried as zero data of weight 0, so the renormalised trilinear weights are
+// the CPU's. Returns the FIV's three
 // channel vectors in the occluder frame in rows 0..2, the total weight in row 3's x (0 when out
 // of range or when no corner is valid) and the blocked radiance, where the grid has it, in row
 // 3's yzw. shading::occlusion::lookup_within: only the first `shells` radial shells, the
@@ -67,33 +84,31 @@ fn grid_lookup(g: Grid, q: vec3f, shells: u32, reach: f32) -> array<vec4f, 4> {
     if rho > 0.0 {
         phi = acos(clamp(q.z / rho, -1.0, 1.0));
     }
-    let lo = g.rho_min_factor * g.radius;
-    let hi = g.rho_max_factor * g.radius;
-    let r = clamp(rho, lo, hi);
-    var t: f32;
-    if g.spacing == 0u {
-        t = (r - lo) / (hi - lo);
-    } else if g.spacing == 1u {
-        t = log(r / lo) / log(hi / lo);
-    } else {
-        t = (1.0 / r - 1.0 / lo) / (1.0 / hi - 1.0 / lo);
+    let r = clamp(rho, g.rho_min_factor * g.radius, g.rho_max_factor * g.radius);
+    var f = r;
+    if g.spacing == 1u {
+        f = log(r);
+    } else if g.spacing == 2u {
+        f = 1.0 / r;
     }
     var fi = theta / TAU * nt;
-    fi = fi - nt * floor(fi / nt);
+    if fi >= nt {
+        fi -= nt; // −0 rounded up to 2π
+    }
     let fj = clamp(phi / PI * (np - 1.0), 0.0, np - 1.0);
-    let fk = clamp(t * (nr - 1.0), 0.0, nr - 1.0);
-    let i0 = u32(floor(fi)) % g.n_theta;
+    let fk = clamp(f * g.rho_scale + g.rho_offset, 0.0, nr - 1.0);
+    // Integer % and / per lane are scalar on a CPU driver's SIMD: comparisons and shifts.
+    let i0 = min(u32(fi), g.n_theta - 1u);
     let j0 = u32(floor(fj));
     let k0 = u32(floor(fk));
     let ti = fi - floor(fi);
     let tj = fj - floor(fj);
     let tk = fk - floor(fk);
-    let i1 = (i0 + 1u) % g.n_theta;
+    let i1 = select(i0 + 1u, 0u, i0 + 1u == g.n_theta);
     let j1 = min(j0 + 1u, g.n_phi - 1u);
     let k1 = min(k0 + 1u, g.n_rho - 1u);
     var total = 0.0;
-    var mass = vec3f(0.0);
-    let with_mass = g.mass_offset != NO_MASS;
+    var sum: array<vec4f, 3>;
     for (var c = 0u; c < 8u; c++) {
         let i = select(i0, i1, (c & 1u) != 0u);
         let j = select(j0, j1, (c & 2u) != 0u);
@@ -101,20 +116,24 @@ fn grid_lookup(g: Grid, q: vec3f, shells: u32, reach: f32) -> array<vec4f, 4> {
         let wi = select(1.0 - ti, ti, (c & 1u) != 0u);
         let wj = select(1.0 - tj, tj, (c & 2u) != 0u);
         let wk = select(1.0 - tk, tk, (c & 4u) != 0u);
-        let w = wi * wj * wk;
-        let s = i + g.n_theta * (j + g.n_phi * k);
-        let valid = (grid_valid[g.valid_offset + s / 32u] >> (s % 32u)) & 1u;
-        if w > 0.0 && valid != 0u {
-            let b = g.data_offset + 9u * s;
-            out[0] += w * vec4f(grid_value(g, b), grid_value(g, b + 1u), grid_value(g, b + 2u), 0.0);
-            out[1] += w * vec4f(grid_value(g, b + 3u), grid_value(g, b + 4u), grid_value(g, b + 5u), 0.0);
-            out[2] += w * vec4f(grid_value(g, b + 6u), grid_value(g, b + 7u), grid_value(g, b + 8u), 0.0);
-            if with_mass {
-                let m = g.mass_offset + 3u * s;
-                mass += w * vec3f(grid_value(g, m), grid_value(g, m + 1u), grid_value(g, m + 2u));
-            }
-            total += w;
+        let line = grid_line(g, i + g.n_theta * (j + g.n_phi * k));
+        // The sample's weight: 1 or 0, stored, or the sign bit of its last value.
+        var valid = line[2].y;
+        if g.with_mass != 0u {
+            valid = select(1.0, 0.0, (bitcast<u32>(line[2].w) >> 31u) != 0u);
         }
+        let w = wi * wj * wk * valid;
+        sum[0] += w * line[0];
+        sum[1] += w * line[1];
+        sum[2] += w * line[2];
+        total += w;
+    }
+    out[0] = vec4f(sum[0].xyz, 0.0);
+    out[1] = vec4f(sum[0].w, sum[1].xy, 0.0);
+    out[2] = vec4f(sum[1].zw, sum[2].x, 0.0);
+    var mass = vec3f(0.0);
+    if g.with_mass != 0u {
+        mass = sum[2].yzw;
     }
     if total > 1e-6 {
         // The fade to zero over the last radial interval (see shading::occlusion::lookup).
@@ -146,7 +165,10 @@ fn fitted_cap(fiv: vec3f, mass: f32, n: vec3f) -> f32 {
 }
 
 // One occluder's occluded irradiance at (p, n), or vec4(-1) when it cannot shadow the point;
-// its cap (axis, sin²α) in `cap`.
+// its cap (axis, sin²α) in `cap`. The pixel works in the occluder's frame
+// (FivRenderer::irradiance_with): its offset and normal are turned in, and the grid's values
+// stay as stored (their dot products and lengths do not change), instead of turning the three
+// FIVs out.
 fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -> vec3f {
     // Out of its reach: no lookup (FivRenderer::irradiance_with).
     let v = o.world_center - p;
@@ -161,32 +183,34 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -
     if dot(axis, n) <= -sqrt(s2) {
         return vec3f(-1.0);
     }
-    // PlacedGrid::fiv: into the grid's frame, look up, back to the world.
+    // Into the grid's frame and look up.
     let g = grids[o.grid];
     let q = rotate_rows(o.inverse_rotation, p - o.translation) / o.scale - g.center;
     let f = grid_lookup(g, q, o.reach_shells, o.reach / (o.scale * g.radius));
     if f[3].x <= 0.0 {
         return vec3f(-1.0);
     }
-    let fr = rotate_rows(o.rotation, f[0].xyz);
-    let fg = rotate_rows(o.rotation, f[1].xyz);
-    let fb = rotate_rows(o.rotation, f[2].xyz);
+    let fr = f[0].xyz;
+    let fg = f[1].xyz;
+    let fb = f[2].xyz;
+    let nl = rotate_rows(o.inverse_rotation, n);
     // occluded_irradiance.
-    let raw = vec3f(dot(fr, n), dot(fg, n), dot(fb, n));
+    let raw = vec3f(dot(fr, nl), dot(fg, nl), dot(fb, nl));
     var corrected = raw;
-    if frame.partial_mode == 2u && g.mass_offset != NO_MASS {
+    if frame.partial_mode == 2u && g.with_mass != 0u {
         // CapFit (shading::occlusion::fitted_cap_irradiance), per channel.
         let m = f[3].yzw;
-        corrected = vec3f(fitted_cap(fr, m.x, n), fitted_cap(fg, m.y, n), fitted_cap(fb, m.z, n));
+        corrected = vec3f(fitted_cap(fr, m.x, nl), fitted_cap(fg, m.y, nl), fitted_cap(fb, m.z, nl));
     } else if frame.partial_mode != 0u {
         let cbc = dot(axis, n);
         let corr = clamped_cap_integral(cbc, s2) / (PI * s2) - cbc;
         corrected = raw + vec3f(length(fr), length(fg), length(fb)) * max(corr, 0.0);
     }
     // Cap::of_blocked_light: the overlap follows where the blocked light sits, a fitted cap
-    // kept inside the bounding one. Only CapOverlap reads it.
-    if frame.overlap_mode == 1u && g.mass_offset != NO_MASS {
-        let fsum = fr + fg + fb;
+    // kept inside the bounding one. Only CapOverlap reads it; the FIVs' sum is the one vector
+    // turned back out to the world.
+    if frame.overlap_mode == 1u && g.with_mass != 0u {
+        let fsum = rotate_rows(o.rotation, fr + fg + fb);
         let len = length(fsum);
         let total_mass = f[3].y + f[3].z + f[3].w;
         let cb = sqrt(max(1.0 - s2, 0.0));
@@ -382,7 +406,8 @@ fn cs_main(
     let base = textureLoad(gbuffer_base, pix, 0).xyz;
 
     var shadows: array<vec3f, MAX_PIXEL_OCCLUDERS>;
-    var caps: array<vec4f, MAX_PIXEL_OCCLUDERS>;
+    // Each occluder's OverlapCap (only CapOverlap fills and reads them).
+    var caps: array<array<vec4f, 2>, MAX_PIXEL_OCCLUDERS>;
     var count = 0u;
     var extra = vec3f(0.0);
     var sum = vec3f(0.0);
@@ -405,7 +430,9 @@ fn cs_main(
         largest = max(largest, i);
         if count < MAX_PIXEL_OCCLUDERS {
             shadows[count] = i;
-            caps[count] = cap;
+            if frame.overlap_mode == 1u {
+                caps[count] = overlap_cap(cap);
+            }
             count += 1u;
         } else {
             extra += i;
@@ -428,14 +455,16 @@ fn cs_main(
             for (var a = 0u; a < count; a++) {
                 for (var b = a + 1u; b < count; b++) {
                     // shading::occlusion::shared_irradiance: the denser cap's estimate.
-                    let oa = cap_solid_angle(caps[a].w);
-                    let ob = cap_solid_angle(caps[b].w);
+                    let oa = caps[a][0].w;
+                    let ob = caps[b][0].w;
                     if oa > 0.0 && ob > 0.0 {
-                        let both = cap_intersection(caps[a], caps[b]);
-                        shared_part += min(
-                            max(shadows[a] * (both / oa), shadows[b] * (both / ob)),
-                            min(shadows[a], shadows[b]),
-                        );
+                        let both = overlap_intersection(caps[a], caps[b]);
+                        if both > 0.0 {
+                            shared_part += min(
+                                max(shadows[a] * (both / oa), shadows[b] * (both / ob)),
+                                min(shadows[a], shadows[b]),
+                            );
+                        }
                     }
                 }
             }

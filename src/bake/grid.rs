@@ -150,6 +150,12 @@ impl IndexMap {
         }
     }
 
+    /// The radial index as `(scale, offset)`: it is `scale · f(ρ) + offset`, with `f` the
+    /// spacing's (`ρ`, `ln ρ`, `1/ρ`) and `ρ` clamped to the grid's range.
+    pub fn radial_map(&self) -> (f32, f32) {
+        (self.rho_scale, self.rho_offset)
+    }
+
     /// The continuous indices of offset `q` ([`GridSpec::continuous_index`]).
     pub fn index(&self, q: Vec3) -> [f32; 3] {
         // Azimuth and polar angle in one call.

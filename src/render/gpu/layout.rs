@@ -5,6 +5,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Affine3A, Mat3, Vec3};
 
+use crate::bake::grid::IndexMap;
 use crate::bake::FivGrid;
 use crate::render::cpu::FivRenderer;
 use crate::render::Camera;
@@ -101,18 +102,18 @@ pub struct GridRecord {
     pub spacing: u32,
     pub rho_min_factor: f32,
     pub rho_max_factor: f32,
+    /// Where the grid's sample lines start in the grid data, in 16-byte units ([`pack_grid`]).
     pub data_offset: u32,
-    pub valid_offset: u32,
-    /// Where the blocked radiance (3 floats a sample) starts in the grid data; `NO_MASS` when
-    /// the grid has none.
-    pub mass_offset: u32,
-    /// 1 when the grid's data are f16 pairs (its offsets then count halves), 0 for f32.
+    /// 1 when the lines carry the blocked radiance.
+    pub with_mass: u32,
+    /// 1 when the grid's values are f16 pairs (a line is then 6 words), 0 for f32 (12 words).
     pub half: u32,
-    pub _pad: [u32; 2],
+    /// The radial index is `rho_scale · f(ρ) + rho_offset`, `f` the spacing's (`ρ`, `ln ρ`,
+    /// `1/ρ`): worked out once per grid ([`IndexMap`]), not per lookup.
+    pub rho_scale: f32,
+    pub rho_offset: f32,
+    pub _pad: u32,
 }
-
-/// [`GridRecord::mass_offset`] of a grid baked without the blocked radiance.
-pub const NO_MASS: u32 = u32::MAX;
 
 /// A vertex as the G-buffer pass reads it.
 #[repr(C)]
@@ -221,12 +222,10 @@ pub struct PackedScene {
     pub self_fivs: Vec<[f32; 4]>,
     pub occluders: Vec<OccluderRecord>,
     pub grids: Vec<GridRecord>,
-    /// Per grid: 9 values a sample, zero where the sample is invalid; then, for grids with the
-    /// blocked radiance, 3 values a sample. As 32-bit words: an f32 value each, or for
-    /// `Storage::F16` grids two f16 values each (the cache's precision: half the bytes).
+    /// Per grid, one line of 12 values a sample ([`pack_grid`]). As 32-bit words: an f32 value
+    /// each, or for `Storage::F16` grids two f16 values each (the cache's precision: half the
+    /// bytes).
     pub grid_data: Vec<u32>,
-    /// One bit a sample.
-    pub grid_valid: Vec<u32>,
     /// The irradiance cube map, `6 × n × n`, in [`crate::env::CubeMap`] order.
     pub irradiance: Vec<[f32; 4]>,
     pub irradiance_n: u32,
@@ -248,15 +247,12 @@ fn spacing_code(s: RadialSpacing) -> u32 {
     }
 }
 
-/// Appends `values` to `data` as f32 words, or as f16 pairs; the index (in those units) of the
-/// first value.
-fn append_values(data: &mut Vec<u32>, values: &[f32], half: bool) -> u32 {
+/// Appends `values` to `data` as f32 words, or as f16 pairs.
+fn append_values(data: &mut Vec<u32>, values: &[f32], half: bool) {
     if !half {
-        let first = data.len() as u32;
         data.extend(values.iter().map(|v| v.to_bits()));
-        return first;
+        return;
     }
-    let first = 2 * data.len() as u32;
     data.extend(values.chunks(2).map(|pair| {
         let lo = half::f16::from_f32(pair[0]).to_bits() as u32;
         let hi = pair
@@ -264,12 +260,42 @@ fn append_values(data: &mut Vec<u32>, values: &[f32], half: bool) -> u32 {
             .map_or(0, |&v| half::f16::from_f32(v).to_bits() as u32);
         lo | (hi << 16)
     }));
-    first
 }
 
-fn pack_grid(grid: &FivGrid, half: bool, data: &mut Vec<u32>, valid: &mut Vec<u32>) -> GridRecord {
+/// Appends `grid`'s samples to `data` as the shader reads them, one line of 12 values a sample:
+/// the FIV's 9, then the blocked radiance's 3 where the grid has it, else the sample's weight
+/// (1, or 0 where invalid) and two zeros. A corner of a lookup is then three 16-byte loads
+/// (f32; two in f16, where two lines share three) instead of a scalar load a value and a
+/// validity bit, the loads a CPU driver's SIMD lanes pay most for. Invalid samples are zeros;
+/// with the blocked radiance their last value is −0.0, whose sign bit is the flag (the blocked
+/// radiance is never negative, and a valid sample's zero is stored as +0.0). The grid starts
+/// and ends on a 16-byte boundary.
+fn pack_grid(grid: &FivGrid, half: bool, data: &mut Vec<u32>) -> GridRecord {
     let spec = &grid.spec;
-    let record = GridRecord {
+    let (rho_scale, rho_offset) = IndexMap::new(spec, grid.radius).radial_map();
+    let line = |s: usize| -> [f32; 12] {
+        let mut line = [0.0; 12];
+        if !grid.valid[s] {
+            if spec.with_mass {
+                line[11] = -0.0;
+            }
+            return line;
+        }
+        line[..9].copy_from_slice(&grid.data[s].to_array());
+        if spec.with_mass {
+            for (l, m) in line[9..].iter_mut().zip(grid.mass[s].to_array()) {
+                *l = if m > 0.0 { m } else { 0.0 };
+            }
+        } else {
+            line[9] = 1.0;
+        }
+        line
+    };
+    let values: Vec<f32> = (0..grid.valid.len()).flat_map(line).collect();
+    let first = data.len() as u32 / 4;
+    append_values(data, &values, half);
+    data.resize(data.len().next_multiple_of(4), 0);
+    GridRecord {
         center: grid.center.to_array(),
         radius: grid.radius,
         n_theta: spec.size.theta,
@@ -278,42 +304,13 @@ fn pack_grid(grid: &FivGrid, half: bool, data: &mut Vec<u32>, valid: &mut Vec<u3
         spacing: spacing_code(spec.spacing),
         rho_min_factor: spec.rho_min_factor,
         rho_max_factor: spec.rho_max_factor,
-        data_offset: 0,
-        valid_offset: valid.len() as u32,
-        mass_offset: NO_MASS,
+        data_offset: first,
+        with_mass: u32::from(spec.with_mass),
         half: u32::from(half),
-        _pad: [0; 2],
-    };
-    let values: Vec<f32> = grid
-        .data
-        .iter()
-        .zip(&grid.valid)
-        .flat_map(|(f, &ok)| if ok { f.to_array() } else { [0.0; 9] })
-        .collect();
-    let record = GridRecord {
-        data_offset: append_values(data, &values, half),
-        ..record
-    };
-    let record = if spec.with_mass {
-        let mass: Vec<f32> = grid
-            .mass
-            .iter()
-            .zip(&grid.valid)
-            .flat_map(|(m, &ok)| if ok { m.to_array() } else { [0.0; 3] })
-            .collect();
-        GridRecord {
-            mass_offset: append_values(data, &mass, half),
-            ..record
-        }
-    } else {
-        record
-    };
-    valid.extend(grid.valid.chunks(32).map(|bits| {
-        bits.iter()
-            .enumerate()
-            .fold(0u32, |w, (b, &ok)| w | (u32::from(ok) << b))
-    }));
-    record
+        rho_scale,
+        rho_offset,
+        _pad: 0,
+    }
 }
 
 impl PackedScene {
@@ -402,12 +399,7 @@ impl PackedScene {
             let index = match grids.iter().position(|&k| k == key) {
                 Some(i) => i,
                 None => {
-                    p.grids.push(pack_grid(
-                        &g.grid,
-                        half,
-                        &mut p.grid_data,
-                        &mut p.grid_valid,
-                    ));
+                    p.grids.push(pack_grid(&g.grid, half, &mut p.grid_data));
                     grids.push(key);
                     grids.len() - 1
                 }
@@ -491,7 +483,6 @@ impl PackedScene {
             + bytes(&self.occluders)
             + bytes(&self.grids)
             + bytes(&self.grid_data)
-            + bytes(&self.grid_valid)
             + bytes(&self.irradiance)
             + bytes(&self.background)
             + bytes(&self.lights)
@@ -580,7 +571,7 @@ mod tests {
         let occluder = crate::host_fields!(OccluderRecord: inverse_rotation, rotation, translation,
             scale, world_center, world_radius, grid, instance, reach_shells, reach);
         let grid = crate::host_fields!(GridRecord: center, radius, n_theta, n_phi, n_rho, spacing,
-            rho_min_factor, rho_max_factor, data_offset, valid_offset, mass_offset, half);
+            rho_min_factor, rho_max_factor, data_offset, with_mass, half, rho_scale, rho_offset);
         for (name, host, size) in [
             ("Frame", &frame[..], size_of::<FrameUniforms>()),
             ("Instance", &instance[..], size_of::<InstanceRecord>()),

@@ -48,7 +48,6 @@ pub struct SceneResources {
     pub occluders: wgpu::Buffer,
     pub grids: wgpu::Buffer,
     pub grid_data: wgpu::Buffer,
-    pub grid_valid: wgpu::Buffer,
     pub irradiance: wgpu::Buffer,
     pub background: wgpu::TextureView,
     pub occluder_count: u32,
@@ -354,8 +353,12 @@ impl SceneResources {
                 self_fivs: storage(ctx, "self-shadow FIVs", &scene.self_fivs)?,
                 occluders: storage(ctx, "occluders", &scene.occluders)?,
                 grids: storage(ctx, "grids", &scene.grids)?,
-                grid_data: storage(ctx, "grid data", &scene.grid_data)?,
-                grid_valid: storage(ctx, "grid validity", &scene.grid_valid)?,
+                // Read as vec4s; each grid's lines end on a 16-byte boundary.
+                grid_data: storage(
+                    ctx,
+                    "grid data",
+                    bytemuck::cast_slice::<u32, [u32; 4]>(&scene.grid_data),
+                )?,
                 irradiance: storage(ctx, "irradiance cube", &scene.irradiance)?,
                 background: texture.create_view(&Default::default()),
                 occluder_count: scene.occluders.len() as u32,

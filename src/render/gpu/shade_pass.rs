@@ -44,15 +44,14 @@ impl ShadePass {
                     storage_entry(2, cs),
                     storage_entry(3, cs),
                     storage_entry(4, cs),
-                    storage_entry(5, cs),
+                    texture_entry(5),
                     texture_entry(6),
                     texture_entry(7),
                     texture_entry(8),
-                    texture_entry(9),
-                    texture_entry(11),
-                    storage_entry(12, cs),
+                    texture_entry(10),
+                    storage_entry(11, cs),
                     wgpu::BindGroupLayoutEntry {
-                        binding: 13,
+                        binding: 12,
                         visibility: cs,
                         ty: wgpu::BindingType::Texture {
                             sample_type: wgpu::TextureSampleType::Float { filterable: false },
@@ -62,7 +61,7 @@ impl ShadePass {
                         count: None,
                     },
                     wgpu::BindGroupLayoutEntry {
-                        binding: 10,
+                        binding: 9,
                         visibility: cs,
                         ty: wgpu::BindingType::StorageTexture {
                             access: wgpu::StorageTextureAccess::WriteOnly,
@@ -102,7 +101,6 @@ impl ShadePass {
             &scene.occluders,
             &scene.grids,
             &scene.grid_data,
-            &scene.grid_valid,
         ];
         let views = [
             &scene.background,
@@ -125,11 +123,11 @@ impl ShadePass {
             resource: wgpu::BindingResource::TextureView(v),
         }));
         entries.push(wgpu::BindGroupEntry {
-            binding: 12,
+            binding: 11,
             resource: scene.lights.as_entire_binding(),
         });
         entries.push(wgpu::BindGroupEntry {
-            binding: 13,
+            binding: 12,
             resource: wgpu::BindingResource::TextureView(&scene.shadow_maps),
         });
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
