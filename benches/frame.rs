@@ -78,8 +78,15 @@ fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &str) -
             environment: (path: "{root}/envmaps/KernerEnvLatLong.exr", rotation_y: 20),
             objects: [{objects}
               (mesh: "{root}/meshes/plane.obj", scale: 5, albedo: (0.5, 0.5, 0.5), casts_shadows: false, self_shadows: false)],
-            fiv: (grid: "64x33x30", overlap: {overlap}, rotation: Approximate, reach_tolerance: {tolerance}))"#,
-        root = root.display()
+            fiv: (grid: "64x33x30", overlap: {overlap}, rotation: Approximate, reach_tolerance: {tolerance}{only_needed}))"#,
+        root = root.display(),
+        // The far spheres shadow nothing the camera sees, so the asset plan would not bake or
+        // place them at all; the culling line is about the shading pass dropping them.
+        only_needed = if far > 0 {
+            ", bake_only_needed: false"
+        } else {
+            ""
+        },
     );
     let path = dir.join(format!("crowd-{count}-{far}.ron"));
     std::fs::write(&path, text).expect("write scene");
@@ -186,7 +193,7 @@ fn main() {
     println!();
     println!(
         "culling: {} objects + 59 beyond every visible pixel's ρ_max: FIV shading pass {:.1} ms \
-         ({:.0} % of the {}-object pass; {} occluders in the scene)",
+         ({:.0} % of the {}-object pass; {} occluders placed in the scene)",
         counts[0],
         shade_far * 1e3,
         100.0 * shade_far / shade0,

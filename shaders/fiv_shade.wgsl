@@ -62,11 +62,11 @@ fn grid_line(g: Grid, s: u32) -> array<vec4f, 3> {
 
 // shading::grid_lookup::GridLookup::value, with invalid corners (inside the mesh, past the
 // surface layer) carried as zero data of weight 0, so the renormalised trilinear weights are
-// the CPU's. Returns the FIV's three
-// channel vectors in the occluder frame in rows 0..2, the total weight in row 3's x (0 when out
-// of range or when no corner is valid) and the blocked radiance, where the grid has it, in row
-// 3's yzw. shading::occlusion::lookup_within: only the first `shells` radial shells, the
-// value faded to zero over the last interval of those, `reach` their radius over the grid's.
+// the CPU's. Returns the FIV's three channel vectors in the occluder frame in rows 0..2, the
+// total weight in row 3's x (0 when out of range or when no corner is valid) and the blocked
+// radiance, where the grid has it, in row 3's yzw. Only the first `shells` radial shells are
+// used, the value faded to zero over the last interval of those, `reach` their radius over
+// the grid's (the reach, as on the CPU).
 fn grid_lookup(g: Grid, q: vec3f, shells: u32, reach: f32) -> array<vec4f, 4> {
     var out: array<vec4f, 4>;
     let rho = length(q);

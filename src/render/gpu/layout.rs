@@ -292,6 +292,7 @@ fn pack_grid(grid: &FivGrid, half: bool, data: &mut Vec<u32>) -> GridRecord {
         line
     };
     let values: Vec<f32> = (0..grid.valid.len()).flat_map(line).collect();
+    data.resize(data.len().next_multiple_of(4), 0);
     let first = data.len() as u32 / 4;
     append_values(data, &values, half);
     data.resize(data.len().next_multiple_of(4), 0);
@@ -556,6 +557,68 @@ mod tests {
     use super::*;
     use crate::gpu::shaders;
     use glam::Quat;
+
+    /// The sample lines the shader reads (`grid_line`): 12 values a sample, the weight where
+    /// the grid has no blocked radiance and the sign of the last value where it has, the f16
+    /// lines half the words, and each grid on a 16-byte boundary.
+    #[test]
+    fn grid_lines_carry_values_and_validity() {
+        use crate::bake::GridSpec;
+        use crate::env::Fiv;
+        use crate::scene::GridSize;
+        let size = GridSize {
+            theta: 3,
+            phi: 3,
+            rho: 1,
+        };
+        let grid = |with_mass: bool| {
+            let spec = GridSpec::new(size, RadialSpacing::Linear).with_mass(with_mass);
+            let n = spec.samples();
+            FivGrid {
+                spec,
+                center: Vec3::ZERO,
+                radius: 1.0,
+                data: (0..n)
+                    .map(|s| Fiv([Vec3::splat(s as f32 + 1.0), Vec3::ONE, Vec3::ONE]))
+                    .collect(),
+                // Sample 1 is invalid; sample 2's blocked radiance has a −0.0 in it.
+                valid: (0..n).map(|s| s != 1).collect(),
+                mass: if with_mass {
+                    (0..n)
+                        .map(|s| Vec3::new(0.5, 0.25, if s == 2 { -0.0 } else { 2.0 }))
+                        .collect()
+                } else {
+                    Vec::new()
+                },
+            }
+        };
+        let word = |data: &[u32], k: usize| f32::from_bits(data[k]);
+        for with_mass in [true, false] {
+            let mut data = vec![7u32]; // a word before: the grid starts on the next vec4
+            let record = pack_grid(&grid(with_mass), false, &mut data);
+            assert_eq!(record.data_offset, 1);
+            assert_eq!(data.len(), 4 + 9 * 12, "9 samples of 12 words");
+            let line = |s: usize| &data[4 + 12 * s..4 + 12 * (s + 1)];
+            assert_eq!(word(line(0), 0), 1.0);
+            assert_eq!(word(line(3), 2), 4.0);
+            assert!(line(1)[..11].iter().all(|&w| w == 0), "invalid: zeros");
+            if with_mass {
+                assert_eq!(word(line(0), 9), 0.5);
+                assert_eq!(line(1)[11], 0x8000_0000, "invalid: −0.0 last");
+                assert_eq!(line(2)[11], 0, "a valid zero is +0.0");
+            } else {
+                assert_eq!(word(line(0), 9), 1.0, "weight");
+                assert_eq!(word(line(1), 9), 0.0);
+            }
+            let mut halves = Vec::new();
+            pack_grid(&grid(with_mass), true, &mut halves);
+            assert_eq!(halves.len(), (9 * 6usize).next_multiple_of(4));
+            // Sample 1 starts at word 6: its last half (−0.0 where the grid has the blocked
+            // radiance) is the top of word 11.
+            let sign = halves[11] >> 31;
+            assert_eq!(sign, u32::from(with_mass));
+        }
+    }
 
     #[test]
     fn host_structs_match_the_shader_layout() {
