@@ -136,7 +136,7 @@ fn grid_lookup(g: Grid, q: vec3f, shells: u32, reach: f32) -> array<vec4f, 4> {
         mass = sum[2].yzw;
     }
     if total > 1e-6 {
-        // The fade to zero over the last radial interval (see shading::occlusion::lookup).
+        // The fade to zero over the last radial interval (see shading::grid_lookup).
         let fade = clamp(f32(shells) - 1.0 - fk, 0.0, 1.0);
         out[0] *= fade / total;
         out[1] *= fade / total;

@@ -271,7 +271,7 @@ fn spread_probes(
 }
 
 /// `spec` without the radial shells past `reach` (in bounding radii), keeping one beyond the
-/// farthest receiver so the fade over the last interval (see `shading::occlusion::lookup`) never
+/// farthest receiver so the fade over the last interval (see `shading::grid_lookup`) never
 /// touches one. Sample positions are those of `spec`; only the outer shells go.
 pub fn truncated(spec: GridSpec, reach: f32) -> GridSpec {
     let n = spec.size.rho as usize;
