@@ -201,16 +201,21 @@ fn main() {
         fiv.grids.len()
     );
     if let (Some((r, s)), true) = (last, counts.len() > 1) {
-        let verdict = |x: f64| if x >= 0.5 { "met" } else { "MISSED" };
+        let verdict = |x: f64, at: f64| if x >= at { "met" } else { "MISSED" };
         let (n, n0) = (counts[counts.len() - 1], counts[0]);
         println!();
         println!(
-            "target: {n} objects at ≥ 50 % of the {n0}-object frame rate: whole frame {:.0} % ({}), \
+            "target (#4): {n} objects at ≥ 50 % of the {n0}-object frame rate: whole frame {:.0} % ({}), \
              FIV shading pass {:.0} % ({})",
             r * 100.0,
-            verdict(r),
+            verdict(r, 0.5),
             s * 100.0,
-            verdict(s)
+            verdict(s, 0.5)
+        );
+        println!(
+            "target (#17): the FIV shading pass at ≥ 30 % of the {n0}-object rate: {:.0} % ({})",
+            s * 100.0,
+            verdict(s, 0.3)
         );
     }
 }
@@ -236,6 +241,7 @@ fn cpu_twin(
     println!("| objects | CPU twin (ms) | fps vs first | at full reach (ms) | NRMSE vs full reach | reach (R) | without lights (ms) | also without grids (ms) | also without self-shadows (ms) |");
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut first = None;
+    let mut last = None;
     for &count in counts {
         let (prepared, camera, fiv) = load(&crowd_scene(dir, count, 0, size, overlap), assets);
         let mut cpu = prepared.fiv_renderer(&fiv);
@@ -252,8 +258,13 @@ fn cpu_twin(
             (ms, image.expect("a frame"))
         };
         let (all, image) = best(&cpu);
+        let ms0 = *first.get_or_insert(all);
+        last = Some((count, ms0 / all));
         if std::env::args().any(|a| a == "--no-breakdown") {
-            println!("| {count} | {all:.1} | | | | | | | |");
+            println!(
+                "| {count} | {all:.1} | {:.0} % | | | | | | |",
+                100.0 * ms0 / all
+            );
             continue;
         }
         let mut full = prepared.fiv_renderer(&fiv);
@@ -273,10 +284,19 @@ fn cpu_twin(
         let no_grids = best(&cpu).0;
         cpu.self_fivs.iter_mut().for_each(|s| *s = None);
         let base = best(&cpu).0;
-        let ms0 = *first.get_or_insert(all);
         println!(
             "| {count} | {all:.1} | {:.0} % | {full_ms:.1} | {change:.1e} | {reach:.2} | {residual:.1} | {no_grids:.1} | {base:.1} |",
             100.0 * ms0 / all
+        );
+    }
+    if let (Some((n, rate)), true) = (last, counts.len() > 1) {
+        println!();
+        println!(
+            "target (#17): {n} objects at ≥ 25 % of the {}-object frame rate on the CPU twin: \
+             {:.1} % ({})",
+            counts[0],
+            rate * 100.0,
+            if rate >= 0.25 { "met" } else { "MISSED" }
         );
     }
 }
