@@ -216,6 +216,15 @@ fn f16_grids_are_uploaded_as_halves() {
         nrmse(&f32_frames.cpu, &f16_frames.cpu).unwrap()
     );
     assert!(change <= 1e-4, "F16 against F32: NRMSE {change}");
+    // Without the blocked radiance (RawDot) a sample's line carries its weight instead of the
+    // radiance's sign bit: that path in f16 too.
+    let raw = scene_frames(
+        &ctx,
+        "kerner",
+        SPHERE,
+        r#"grid: "64x33x30", storage: F16, partial: RawDot"#,
+    );
+    check("f16_grids_RawDot", &raw, 0.03);
 }
 
 #[test]
