@@ -359,15 +359,25 @@ fn cs_main(
     tile_lo[li] = select(vec3f(BIG), pos.xyz, has_surface);
     tile_hi[li] = select(vec3f(-BIG), pos.xyz, has_surface);
     workgroupBarrier();
-    for (var stride = TILE_PIXELS / 2u; stride > 0u; stride /= 2u) {
-        if li < stride {
-            tile_lo[li] = min(tile_lo[li], tile_lo[li + stride]);
-            tile_hi[li] = max(tile_hi[li], tile_hi[li + stride]);
+    // Two levels (a row's 8 pixels, then the 8 rows), so two barriers instead of a tree's six:
+    // on a CPU driver each barrier switches every lane group of the workgroup.
+    if li < TILE {
+        var row_lo = tile_lo[li * TILE];
+        var row_hi = tile_hi[li * TILE];
+        for (var k = 1u; k < TILE; k++) {
+            row_lo = min(row_lo, tile_lo[li * TILE + k]);
+            row_hi = max(row_hi, tile_hi[li * TILE + k]);
         }
-        workgroupBarrier();
+        tile_lo[li * TILE] = row_lo;
+        tile_hi[li * TILE] = row_hi;
     }
-    let lo = tile_lo[0];
-    let hi = tile_hi[0];
+    workgroupBarrier();
+    var lo = tile_lo[0];
+    var hi = tile_hi[0];
+    for (var r = 1u; r < TILE; r++) {
+        lo = min(lo, tile_lo[r * TILE]);
+        hi = max(hi, tile_hi[r * TILE]);
+    }
     // Keep the occluders whose reach (ρ_max at most) touches the box.
     if lo.x <= hi.x {
         for (var o = li; o < frame.occluder_count; o += TILE_PIXELS) {
