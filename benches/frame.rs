@@ -245,17 +245,18 @@ fn cpu_twin(
     for &count in counts {
         let (prepared, camera, fiv) = load(&crowd_scene(dir, count, 0, size, overlap), assets);
         let mut cpu = prepared.fiv_renderer(&fiv);
+        // Frame after frame in one image and scratch, as the live view renders.
         let best = |cpu: &fiv::render::cpu::FivRenderer| {
-            let mut image = None;
+            let mut image = fiv::hdr::HdrImage::new(0, 0);
+            let mut scratch = fiv::render::cpu::FrameScratch::default();
             let ms = 1e3
-                * (0..frames)
+                * (0..frames.max(1))
                     .map(|_| {
-                        let (img, stats) = cpu.render(&camera, &|_| {});
-                        image = Some(img);
-                        stats.seconds
+                        cpu.render_into(&camera, &mut image, &mut scratch, &|_| {})
+                            .seconds
                     })
                     .fold(f64::INFINITY, f64::min);
-            (ms, image.expect("a frame"))
+            (ms, image)
         };
         let (all, image) = best(&cpu);
         let ms0 = *first.get_or_insert(all);

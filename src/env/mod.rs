@@ -115,6 +115,9 @@ pub struct EnvLighting {
     /// irradiance, shadowed by their own technique (render::*::lights).
     pub lights: Vec<DiscLight>,
     pub placement: EnvPlacement,
+    /// `placement`'s rotation from the world back to the map, worked out once: every
+    /// background pixel turns its ray by it.
+    map_from_world: Quat,
 }
 
 /// How a map is split: the map the FIV path sees and the lights taken out of it (map space).
@@ -207,6 +210,7 @@ impl EnvLighting {
             source,
             lights,
             placement,
+            map_from_world: placement.to_world().inverse(),
         }
     }
 
@@ -231,6 +235,7 @@ impl EnvLighting {
             source: split.residual.clone(),
             lights: split.placed_lights(placement),
             placement,
+            map_from_world: placement.to_world().inverse(),
         }
     }
 
@@ -272,7 +277,7 @@ impl EnvLighting {
 
     /// Radiance of the sky seen along world direction `d` (full-resolution map, bilinear).
     pub fn background(&self, d: Vec3) -> Vec3 {
-        let map_dir = self.placement.to_world().inverse() * d;
+        let map_dir = self.map_from_world * d;
         self.background.sample(map_dir) * self.placement.intensity
     }
 

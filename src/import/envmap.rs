@@ -102,9 +102,15 @@ impl LatLongMap {
         let y = (v * self.height as f32 - 0.5).clamp(0.0, (self.height - 1) as f32);
         let (x0, y0) = (crate::approx::floor(x), crate::approx::floor(y));
         let (fx, fy) = (x - x0, y - y0);
+        // A unit direction's `u` is in [0, 1), so the columns are within one width of the
+        // map: a comparison wraps them, not an integer division.
         let w = self.width as i64;
-        let i0 = (x0 as i64).rem_euclid(w) as usize;
-        let i1 = (x0 as i64 + 1).rem_euclid(w) as usize;
+        let wrap = |i: i64| match i {
+            i if i < 0 => (i + w).max(0),
+            i if i >= w => (i - w).min(w - 1),
+            i => i,
+        } as usize;
+        let (i0, i1) = (wrap(x0 as i64), wrap(x0 as i64 + 1));
         let j0 = y0 as usize;
         let j1 = (j0 + 1).min(self.height - 1);
         let top = self.texel(i0, j0).lerp(self.texel(i1, j0), fx);

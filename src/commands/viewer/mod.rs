@@ -27,6 +27,7 @@ use fiv::assets::AssetCache;
 use fiv::gpu::GpuContext;
 use fiv::hdr::HdrImage;
 use fiv::metrics::difference_image;
+use fiv::render::cpu::FrameScratch;
 use fiv::render::gpu::GpuFivRenderer;
 use fiv::render::{Backend, Camera};
 use fiv::tonemap::gpu::GpuTonemapper;
@@ -144,6 +145,7 @@ pub(crate) fn run(
         shader_error: None,
         dirty: true,
         fiv_frame: None,
+        twin_scratch: FrameScratch::default(),
         ground_truth: None,
         gt_in_flight: None,
         drag: None,
@@ -236,6 +238,8 @@ struct Viewer<'c> {
     /// The frame must be rendered again (camera, scene, mode, size or tone mapper changed).
     dirty: bool,
     fiv_frame: Option<HdrImage>,
+    /// What the CPU twin works in, kept between frames.
+    twin_scratch: FrameScratch,
     ground_truth: Option<(FrameKey, HdrImage)>,
     gt_in_flight: Option<FrameKey>,
     drag: Option<PhysicalPosition<f64>>,
@@ -422,7 +426,11 @@ impl Viewer<'_> {
                     FrameRenderer::CpuTwin => {
                         let mut twin = scene.prepared.fiv_renderer(&scene.fiv);
                         twin.terms = self.mode.terms();
-                        twin.render(&camera, &|_| {}).0
+                        // Into the last frame's image and buffers: nothing to allocate.
+                        let mut image =
+                            self.fiv_frame.take().unwrap_or_else(|| HdrImage::new(0, 0));
+                        twin.render_into(&camera, &mut image, &mut self.twin_scratch, &|_| {});
+                        image
                     }
                 };
                 let fiv_done = Instant::now();

@@ -12,7 +12,7 @@ use crate::bake::FivGrid;
 use crate::env::{EnvLighting, Fiv};
 use crate::hdr::HdrImage;
 use crate::raycast::{RayScene, SurfaceHit};
-use crate::render::cpu::visibility::{primary_visibility, NO_PRIMITIVE};
+use crate::render::cpu::visibility::{primary_visibility_into, VisibilityBuffers, NO_PRIMITIVE};
 use crate::render::{Camera, LightTerms, RenderStats};
 use crate::scene::{FivDesc, OverlapMode};
 use crate::shading::diffuse_radiance;
@@ -94,16 +94,16 @@ struct OccluderView<'a> {
 /// that reach a pixel (no allocation a pixel).
 struct PixelWork<'f, 'v> {
     views: &'f [OccluderView<'v>],
-    occluders: Vec<(Vec3, OverlapCap)>,
+    occluders: &'f mut Vec<(Vec3, OverlapCap)>,
 }
 
-impl<'f, 'v> PixelWork<'f, 'v> {
-    fn new(views: &'f [OccluderView<'v>]) -> Self {
-        PixelWork {
-            views,
-            occluders: Vec::new(),
-        }
-    }
+/// What a CPU-twin frame works in besides its image: the rasterizer's buffers and one occluder
+/// list per row. Whoever renders frame after frame (the viewer, the benchmark) keeps one, so
+/// that a steady view allocates nothing that grows with the image or the scene's triangles.
+#[derive(Default)]
+pub struct FrameScratch {
+    visibility: VisibilityBuffers,
+    rows: Vec<Vec<(Vec3, OverlapCap)>>,
 }
 
 pub struct FivRenderer<'a> {
@@ -130,7 +130,12 @@ impl FivRenderer<'_> {
     /// point pays for both.
     pub fn irradiance(&self, hit: &SurfaceHit, n: Vec3) -> Vec3 {
         let views = self.occluder_views();
-        self.irradiance_with(hit, n, &mut PixelWork::new(&views))
+        let mut occluders = Vec::new();
+        let mut work = PixelWork {
+            views: &views,
+            occluders: &mut occluders,
+        };
+        self.irradiance_with(hit, n, &mut work)
     }
 
     /// The occluders as this frame uses them.
@@ -163,7 +168,7 @@ impl FivRenderer<'_> {
             }
             None => self.env.irradiance.sample(n),
         };
-        let occluders = &mut work.occluders;
+        let occluders = &mut *work.occluders;
         occluders.clear();
         // Only the pair loop of CapOverlap reads where each occluder's blocked light sits.
         let light_caps = self.settings.overlap == OverlapMode::CapOverlap;
@@ -277,18 +282,40 @@ impl FivRenderer<'_> {
         camera: &Camera,
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
+        let mut image = HdrImage::new(camera.width, camera.height);
+        let stats = self.render_into(camera, &mut image, &mut FrameScratch::default(), progress);
+        (image, stats)
+    }
+
+    /// [`FivRenderer::render`] into `image` (resized to the camera's film if it is not),
+    /// working in `scratch`: a frame the size of the last allocates nothing per pixel, row or
+    /// triangle.
+    pub fn render_into(
+        &self,
+        camera: &Camera,
+        image: &mut HdrImage,
+        scratch: &mut FrameScratch,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> RenderStats {
         // Built with the scene (once), not part of a frame's time.
         self.shadow_maps();
         let start = Instant::now();
-        let seen = primary_visibility(self.geometry, camera);
+        if (image.width, image.height) != (camera.width, camera.height) {
+            *image = HdrImage::new(camera.width, camera.height);
+        }
+        let seen = primary_visibility_into(self.geometry, camera, &mut scratch.visibility);
         let views = self.occluder_views();
-        let mut image = HdrImage::new(camera.width, camera.height);
+        scratch.rows.resize_with(camera.height, Vec::new);
         image
             .pixels
-            .par_chunks_mut(camera.width)
+            .par_chunks_mut(camera.width.max(1))
+            .zip(scratch.rows.par_iter_mut())
             .enumerate()
-            .for_each(|(y, row)| {
-                let mut work = PixelWork::new(&views);
+            .for_each(|(y, (row, occluders))| {
+                let mut work = PixelWork {
+                    views: &views,
+                    occluders,
+                };
                 for (x, px) in row.iter_mut().enumerate() {
                     let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
                     let d = camera.ray_direction(fx, fy);
@@ -313,11 +340,10 @@ impl FivRenderer<'_> {
                 }
                 progress(1);
             });
-        let stats = RenderStats {
+        RenderStats {
             seconds: start.elapsed().as_secs_f64(),
             primary_rays: (camera.width * camera.height) as u64,
             shadow_rays: 0,
-        };
-        (image, stats)
+        }
     }
 }

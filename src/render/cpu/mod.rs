@@ -5,5 +5,5 @@ pub mod ground_truth;
 pub mod lights;
 pub mod visibility;
 
-pub use fiv::{FivRenderer, PlacedGrid};
+pub use fiv::{FivRenderer, FrameScratch, PlacedGrid};
 pub use ground_truth::{GroundTruth, GroundTruthOptions, ShadowTracing};

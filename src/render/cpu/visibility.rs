@@ -36,50 +36,100 @@ struct FilmTriangle {
     cols: (usize, usize),
 }
 
+/// Triangles projected by one task: the primitives are split into this many runs, each
+/// projected into its own list, so the lists can be kept between frames and the order (which
+/// decides a tie in depth) does not depend on the threads.
+const FILM_RUNS: usize = 64;
+
+/// What the rasterizer works in, kept between frames by whoever renders frame after frame, so
+/// that a steady view allocates nothing here ([`primary_visibility_into`]).
+#[derive(Default)]
+pub struct VisibilityBuffers {
+    /// Per pixel, the primitive id seen.
+    ids: Vec<u32>,
+    /// Per pixel, the `1/z` of what it sees (larger is nearer).
+    depth: Vec<f64>,
+    /// The projected triangles, one list per run of primitives.
+    film: Vec<Vec<FilmTriangle>>,
+    /// Per band of rows, the (run, index) of every film triangle whose rows it holds.
+    binned: Vec<Vec<(u32, u32)>>,
+}
+
 /// Per pixel (row-major), the primitive id of [`RayScene::primitives`] its centre sees, or
 /// [`NO_PRIMITIVE`].
 pub fn primary_visibility(scene: &RayScene, camera: &Camera) -> Vec<u32> {
+    let mut buffers = VisibilityBuffers::default();
+    primary_visibility_into(scene, camera, &mut buffers);
+    buffers.ids
+}
+
+/// [`primary_visibility`] in `buffers`, which keep their memory from the last frame.
+pub fn primary_visibility_into<'b>(
+    scene: &RayScene,
+    camera: &Camera,
+    buffers: &'b mut VisibilityBuffers,
+) -> &'b [u32] {
     let (w, h) = (camera.width, camera.height);
-    let mut ids = vec![NO_PRIMITIVE; w * h];
+    let VisibilityBuffers {
+        ids,
+        depth,
+        film,
+        binned,
+    } = buffers;
+    ids.clear();
+    ids.resize(w * h, NO_PRIMITIVE);
     if w == 0 || h == 0 {
         return ids;
     }
+    depth.clear();
+    depth.resize(w * h, 0.0);
     // Anything nearer than this to the eye is clipped away: far below a pixel's footprint for any
     // geometry a camera frames.
     let near = f64::from(scene.extent) * 1e-6;
-    let film: Vec<FilmTriangle> = scene
-        .primitives()
-        .par_iter()
-        .enumerate()
-        .flat_map_iter(|(id, t)| {
+    let primitives = scene.primitives();
+    let run = primitives.len().div_ceil(FILM_RUNS).max(1);
+    film.resize_with(FILM_RUNS, Vec::new);
+    film.par_iter_mut().enumerate().for_each(|(r, list)| {
+        list.clear();
+        let first = (r * run).min(primitives.len());
+        let last = (first + run).min(primitives.len());
+        for (id, t) in primitives[first..last].iter().enumerate() {
+            let id = (first + id) as u32;
             let view = [t.v0, t.v1, t.v2].map(|p| view_point(camera, Vec3::from(p)));
-            clip_near(view, near)
-                .into_iter()
-                .flatten()
-                .filter_map(move |tri| project(camera, tri, id as u32))
-        })
-        .collect();
+            list.extend(
+                clip_near(view, near)
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|tri| project(camera, tri, id)),
+            );
+        }
+    });
     let bands = h.div_ceil(BAND_ROWS);
-    let mut binned: Vec<Vec<u32>> = vec![Vec::new(); bands];
-    for (k, t) in film.iter().enumerate() {
-        for band in binned
-            .iter_mut()
-            .take(t.rows.1 / BAND_ROWS + 1)
-            .skip(t.rows.0 / BAND_ROWS)
-        {
-            band.push(k as u32);
+    binned.resize_with(bands, Vec::new);
+    binned.truncate(bands);
+    binned.iter_mut().for_each(Vec::clear);
+    for (r, list) in film.iter().enumerate() {
+        for (k, t) in list.iter().enumerate() {
+            for band in binned
+                .iter_mut()
+                .take(t.rows.1 / BAND_ROWS + 1)
+                .skip(t.rows.0 / BAND_ROWS)
+            {
+                band.push((r as u32, k as u32));
+            }
         }
     }
+    let film = &*film;
     ids.par_chunks_mut(BAND_ROWS * w)
+        .zip(depth.par_chunks_mut(BAND_ROWS * w))
         .zip(binned.par_iter())
         .enumerate()
-        .for_each(|(band, (ids, tris))| {
+        .for_each(|(band, ((ids, depth), tris))| {
             let w_px = w;
             let first_row = band * BAND_ROWS;
             let rows = ids.len() / w;
-            let mut depth = vec![0.0f64; ids.len()];
-            for &k in tris {
-                let t = &film[k as usize];
+            for &(r, k) in tris {
+                let t = &film[r as usize][k as usize];
                 let (r0, r1) = (t.rows.0.max(first_row), t.rows.1.min(first_row + rows - 1));
                 // Each edge function is affine in the pixel position: step it along a row
                 // instead of evaluating it afresh, and scale by 1/area once (so a triangle of
@@ -138,19 +188,21 @@ fn clip_near(tri: [DVec3; 3], near: f64) -> [Option<[DVec3; 3]>; 2] {
         _ => {
             // Walk the edges, keeping inside corners and the crossings (Sutherland–Hodgman
             // against one plane): a triangle or a quad.
-            let mut poly = Vec::with_capacity(4);
+            let (mut poly, mut len) = ([DVec3::ZERO; 4], 0);
             for k in 0..3 {
                 let (a, b) = (tri[k], tri[(k + 1) % 3]);
                 if inside[k] {
-                    poly.push(a);
+                    poly[len] = a;
+                    len += 1;
                 }
                 if inside[k] != inside[(k + 1) % 3] {
-                    poly.push(a + (b - a) * ((near - a.z) / (b.z - a.z)));
+                    poly[len] = a + (b - a) * ((near - a.z) / (b.z - a.z));
+                    len += 1;
                 }
             }
             [
                 Some([poly[0], poly[1], poly[2]]),
-                (poly.len() == 4).then(|| [poly[0], poly[2], poly[3]]),
+                (len == 4).then(|| [poly[0], poly[2], poly[3]]),
             ]
         }
     }
