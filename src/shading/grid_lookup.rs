@@ -78,8 +78,12 @@ impl GridLookup {
             spec.size.rho as usize,
         );
         // `fi` lies in [0, Nθ) (`IndexMap::index`): the wrap is a comparison, not a division.
-        let (i0, j0, k0) = ((fi as usize).min(nt - 1), fj as usize, fk as usize);
-        let (ti, tj, tk) = (fi.fract(), fj.fract(), fk.fract());
+        // The indices are ≥ 0, so their integer parts are the conversions and the fractions
+        // what is left: `fract` would call the library's `truncf` three times a lookup (the
+        // baseline x86-64 target has no rounding instruction), the same values.
+        let (ui, uj, uk) = (fi as usize, fj as usize, fk as usize);
+        let (ti, tj, tk) = (fi - ui as f32, fj - uj as f32, fk - uk as f32);
+        let (i0, j0, k0) = (ui.min(nt - 1), uj, uk);
         let i1 = if i0 + 1 == nt { 0 } else { i0 + 1 };
         let (j1, k1) = ((j0 + 1).min(np - 1), (k0 + 1).min(nr - 1));
         let mut acc = [0.0f32; 16];
