@@ -8,7 +8,8 @@ use common::*;
 use fiv::metrics::nrmse;
 use fiv::pipeline::SizeOverride;
 use fiv::render::cpu::GroundTruthOptions;
-use fiv::shading::occlusion::{cap_intersection, Cap};
+use fiv::shading::occlusion::Cap;
+use fiv::shading::overlap::cap_intersection;
 use glam::Vec3;
 
 /// Sun radius (degrees) and radiance of the test map, over a dim uniform sky.

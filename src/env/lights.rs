@@ -62,7 +62,13 @@ impl DiscLight {
     /// `L ∫_disc max(0, N·ω) dω`: the light's unshadowed irradiance at unit normal `n`, exact
     /// where the disc crosses the horizon.
     pub fn irradiance(&self, n: Vec3) -> Vec3 {
-        self.radiance * clamped_cap_integral(n.dot(self.direction), self.sin2_radius())
+        self.irradiance_given_sine(n, self.radius.sin())
+    }
+
+    /// [`DiscLight::irradiance`] given `sin α`, for a caller that needs the sine anyway (a
+    /// shadowed light's pixel takes one `sin` instead of two).
+    pub fn irradiance_given_sine(&self, n: Vec3, sin_radius: f32) -> Vec3 {
+        self.radiance * clamped_cap_integral(n.dot(self.direction), sin_radius * sin_radius)
     }
 
     /// The same light seen through a rotation (map space → world, or world → an object frame),

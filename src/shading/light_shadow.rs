@@ -15,7 +15,6 @@ use glam::{Vec2, Vec3};
 
 use crate::approx;
 use crate::env::DiscLight;
-use crate::shading::occlusion::clamped_cap_integral;
 
 /// Stored where no caster covers a texel.
 pub const EMPTY_DEPTH: f32 = 3.0e38;
@@ -305,10 +304,8 @@ pub fn light_irradiance(
     g: Vec3,
     rotation: f32,
 ) -> Vec3 {
-    // `light.irradiance(n)` with the disc's sine taken once (a pixel's one `sin` a light).
     let sin_radius = light.radius.sin();
-    let e = light.radiance
-        * clamped_cap_integral(n.dot(light.direction), sin_radius * sin_radius)
+    let e = light.irradiance_given_sine(n, sin_radius)
         * above_plane(g.dot(light.direction), sin_radius);
     if e.max_element() <= 0.0 {
         return Vec3::ZERO;

@@ -5,6 +5,7 @@ pub mod grid_lookup;
 pub mod light_shadow;
 pub mod material;
 pub mod occlusion;
+pub mod overlap;
 
 use glam::Vec3;
 

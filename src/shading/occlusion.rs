@@ -1,13 +1,13 @@
-//! FIV shading math (algorithms.md §1.6–1.11), the reference the GPU shader follows: trilinear
-//! grid lookup, the partial-occluder corrections (CapClip, CapFit), cap overlap and the
-//! combination of several occluders.
+//! FIV shading math (algorithms.md §1.6–1.11), the reference the GPU shader follows: an
+//! occluder's bounding cap, the partial-occluder corrections (CapClip, CapFit) and the cap its
+//! blocked light fills; how several occluders combine is [`crate::shading::overlap`].
 
 use glam::{BVec3A, Vec3, Vec3A};
 
 use crate::approx;
 use crate::bake::FivGrid;
 use crate::env::Fiv;
-use crate::scene::{OverlapMode, PartialMode};
+use crate::scene::PartialMode;
 
 /// A grid's value at a point: the FIV and, where the grid stores it, the blocked radiance.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -132,7 +132,7 @@ impl Cap {
         self.axis.dot(n) <= -self.s2.sqrt()
     }
 
-    /// Where an occluder's blocked light sits, for [`combine`]'s overlap: the cap CapFit fits to
+    /// Where an occluder's blocked light sits, for [`combine`](crate::shading::overlap::combine)'s overlap: the cap CapFit fits to
     /// it (along the FIV, its half-angle from `|FIV|` and the blocked radiance `Σ L Δω`, see
     /// [`fitted_cap_irradiance`]; the channels summed), moved towards the bounding cap's axis
     /// until it lies inside it, since all of the blocked light comes from inside the bounding
@@ -259,143 +259,11 @@ fn fitted_cos_alpha(len: f32, mass: f32) -> Option<f32> {
     blocks.test(0).then_some(c.x)
 }
 
-/// A cap with what [`combine`]'s pair loop needs of it worked out once per occluder instead of
-/// once per pair: the sine and cosine of its half-angle `α` and of `α/2`, and its solid angle.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct OverlapCap {
-    pub axis: Vec3,
-    cos: f32,
-    sin: f32,
-    half_cos: f32,
-    half_sin: f32,
-    solid_angle: f32,
-}
-
-impl From<Cap> for OverlapCap {
-    fn from(cap: Cap) -> OverlapCap {
-        let (cos, s2) = (cap.cos_alpha(), cap.s2.clamp(0.0, 1.0));
-        // sin²(α/2) = (1 − cos α)/2 = sin²α / (2(1 + cos α)): no cancellation for small caps;
-        // the solid angle 2π(1 − cos α) is 4π of it.
-        let half_sin2 = s2 / (2.0 * (1.0 + cos));
-        OverlapCap {
-            axis: cap.axis,
-            cos,
-            sin: s2.sqrt(),
-            half_cos: (1.0 - half_sin2).max(0.0).sqrt(),
-            half_sin: half_sin2.sqrt(),
-            solid_angle: 2.0 * std::f32::consts::TAU * half_sin2,
-        }
-    }
-}
-
-impl OverlapCap {
-    /// Solid angle of the intersection with `other` (Oat & Sander 2007, exact).
-    ///
-    /// Their formula `2(π − acos x₁ − cos α_a acos x₂ − cos α_b acos x₃)` is evaluated with
-    /// each `acos x` as `2 atan2(√(1 − x), √(1 + x))` and `1 ± x` as products of the sines
-    /// `sin((γ ± (α_a ∓ α_b))/2)`, which are sums of products of the half-angles' sines and
-    /// cosines (`sin(γ/2)` is half the chord between the axes): no inverse trigonometry but
-    /// the three `atan2`, and no `acos` of cosines near 1, which in `f32` lost most of the lens
-    /// of two small caps nearly on one axis (a lamp two occluders both hide,
-    /// [`Cap::of_blocked_light`]: identical caps of 0.05 rad came out with 25 % of their area).
-    pub fn intersection(&self, other: &OverlapCap) -> f32 {
-        use std::f32::consts::PI;
-        let (a, b) = (self, other);
-        // Disjoint caps: γ ≥ α_a + α_b ⇔ cos γ ≤ cos(α_a + α_b) (both caps are at most
-        // hemispheres). Most pairs of distant occluders end here.
-        if a.axis.dot(b.axis) <= a.cos * b.cos - a.sin * b.sin {
-            return 0.0;
-        }
-        // γ/2, (α_a − α_b)/2 and (α_a + α_b)/2 all lie in [−π/2, π/2].
-        let sg = (0.5 * (a.axis - b.axis).length()).min(1.0);
-        let cg = (1.0 - sg * sg).max(0.0).sqrt();
-        let (sd, cd) = (
-            a.half_sin * b.half_cos - a.half_cos * b.half_sin,
-            a.half_cos * b.half_cos + a.half_sin * b.half_sin,
-        );
-        let (ss, cs) = (
-            a.half_sin * b.half_cos + a.half_cos * b.half_sin,
-            a.half_cos * b.half_cos - a.half_sin * b.half_sin,
-        );
-        if sg >= ss {
-            return 0.0; // γ ≥ α_a + α_b
-        }
-        let smaller_cap = a.solid_angle.min(b.solid_angle);
-        if sg <= sd.abs() {
-            return smaller_cap; // γ ≤ |α_a − α_b|: one inside the other
-        }
-        let (p, q) = ((sg * cd + cg * sd).max(0.0), (sg * cd - cg * sd).max(0.0));
-        let (r, t) = ((ss * cg + cs * sg).max(0.0), (ss * cg - cs * sg).max(0.0));
-        // The three `acos x = 2 atan2(√(1 − x), √(1 + x))` in one call.
-        let acos = 2.0
-            * approx::atan2v(
-                Vec3A::new(p * q, q * t, p * t).sqrt(),
-                Vec3A::new(r * t, r * p, r * q).sqrt(),
-            );
-        let omega = 2.0 * (PI - acos.x - a.cos * acos.y - b.cos * acos.z);
-        omega.clamp(0.0, smaller_cap)
-    }
-}
-
-/// Solid angle of the intersection of two caps ([`OverlapCap::intersection`]).
-pub fn cap_intersection(a: &Cap, b: &Cap) -> f32 {
-    OverlapCap::from(*a).intersection(&OverlapCap::from(*b))
-}
-
-/// The occluded irradiance two occluders share (§1.9's `I_overlapped`), from their caps'
-/// intersection. Each occluder's blocked light spread evenly over its own cap estimates the
-/// light in the intersection; the denser estimate is taken, and never more than either's whole.
-/// The reconstruction's `(I_a + I_b) Ω∩ / (Ω_a + Ω_b)` averages the two densities by solid
-/// angle, so a wide cap of little blocked light dilutes a small dense one inside it: the ground
-/// under one of two spheres, seen past the other, lost the shared light twice and clamped to
-/// black (the accuracy matrix's pair, docs/accuracy.md fix 11). Both are exact for identical
-/// caps, for a cap inside another of the same density, and for disjoint caps.
-pub fn shared_irradiance(ia: Vec3, ca: &OverlapCap, ib: Vec3, cb: &OverlapCap) -> Vec3 {
-    let (oa, ob) = (ca.solid_angle, cb.solid_angle);
-    if oa <= 0.0 || ob <= 0.0 {
-        return Vec3::ZERO;
-    }
-    let both = ca.intersection(cb);
-    if both <= 0.0 {
-        return Vec3::ZERO;
-    }
-    (ia * (both / oa)).max(ib * (both / ob)).min(ia.min(ib))
-}
-
-/// Combines the occluded irradiance of several occluders (§1.9), per channel, clamped to
-/// `[max_j I_j, I_tot]`. Each occluder comes with the cap its blocked light fills
-/// ([`Cap::of_blocked_light`]), which only `CapOverlap` reads.
-pub fn combine(occluders: &[(Vec3, OverlapCap)], total: Vec3, mode: OverlapMode) -> Vec3 {
-    if occluders.is_empty() {
-        return Vec3::ZERO;
-    }
-    let sum: Vec3 = occluders.iter().map(|(i, _)| *i).sum();
-    let largest = occluders.iter().fold(Vec3::ZERO, |m, (i, _)| m.max(*i));
-    let combined = match mode {
-        OverlapMode::None => sum,
-        OverlapMode::Multiplicative => {
-            let safe = total.max(Vec3::splat(1e-20));
-            let free = occluders.iter().fold(Vec3::ONE, |acc, (i, _)| {
-                acc * (Vec3::ONE - (*i / safe).min(Vec3::ONE))
-            });
-            total * (Vec3::ONE - free)
-        }
-        OverlapMode::CapOverlap => {
-            let mut shared = Vec3::ZERO;
-            for (a, (ia, ca)) in occluders.iter().enumerate() {
-                for (ib, cb) in &occluders[a + 1..] {
-                    shared += shared_irradiance(*ia, ca, *ib, cb);
-                }
-            }
-            sum - shared
-        }
-    };
-    combined.max(largest).min(total.max(largest))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::OverlapMode;
+    use crate::shading::overlap::combine;
 
     #[test]
     fn clamped_cap_integral_matches_the_note() {
@@ -408,30 +276,6 @@ mod tests {
         assert!(
             (case(0.3, 0.2) - std::f32::consts::PI * 0.3f32.sin().powi(2) * 0.2f32.cos()).abs()
                 < 1e-5
-        );
-    }
-
-    #[test]
-    fn cap_intersection_matches_the_note() {
-        let cap = |alpha: f32, axis: Vec3| Cap {
-            axis: axis.normalize(),
-            s2: alpha.sin().powi(2),
-        };
-        let z = Vec3::Z;
-        let at = |g: f32| Vec3::new(g.sin(), 0.0, g.cos());
-        assert!((cap_intersection(&cap(0.5, z), &cap(0.7, at(0.6))) - 0.4285).abs() < 2e-3);
-        assert!((cap_intersection(&cap(1.0, z), &cap(1.0, at(1.2))) - 0.9289).abs() < 2e-3);
-        assert!((cap_intersection(&cap(1.5, z), &cap(0.4, at(1.3))) - 0.3966).abs() < 2e-3);
-        assert_eq!(cap_intersection(&cap(0.2, z), &cap(0.2, at(1.0))), 0.0);
-        // Two small caps nearly on one axis: nearly the whole cap (f32 `acos` of the cosines
-        // gave a quarter of it).
-        let whole = cap(0.05, z).solid_angle();
-        let near = cap_intersection(&cap(0.05, z), &cap(0.05, at(1e-4)));
-        assert!((near / whole - 0.9987).abs() < 2e-3, "{near} of {whole}");
-        let shifted = cap_intersection(&cap(0.05, z), &cap(0.03, at(0.01)));
-        assert!(
-            (shifted / cap(0.03, z).solid_angle() - 1.0).abs() < 1e-3,
-            "{shifted}"
         );
     }
 
@@ -525,72 +369,6 @@ mod tests {
     }
 
     #[test]
-    fn identical_caps_overlap_to_one_occluder() {
-        let cap = Cap {
-            axis: Vec3::Y,
-            s2: 0.2,
-        };
-        let i = Vec3::splat(0.5);
-        let both = combine(
-            &[(i, cap.into()), (i, cap.into())],
-            Vec3::splat(3.0),
-            OverlapMode::CapOverlap,
-        );
-        assert!((both - i).abs().max_element() < 1e-5, "{both}");
-        let none = combine(
-            &[(i, cap.into()), (i, cap.into())],
-            Vec3::splat(3.0),
-            OverlapMode::None,
-        );
-        assert_eq!(none, Vec3::ONE);
-    }
-
-    #[test]
-    fn a_dense_cap_inside_a_wide_one_adds_nothing() {
-        // The wide cap blocks little light a steradian, the small one inside it much (a lamp
-        // it hides): the light the small one blocks is blocked by the wide one too.
-        let wide = Cap {
-            axis: Vec3::Y,
-            s2: 0.9,
-        };
-        let small = Cap {
-            axis: Vec3::new(0.1, 1.0, 0.0).normalize(),
-            s2: 0.05,
-        };
-        let total = Vec3::splat(3.0);
-        let (iw, is) = (Vec3::splat(1.0), Vec3::splat(0.3));
-        let both = combine(
-            &[(iw, wide.into()), (is, small.into())],
-            total,
-            OverlapMode::CapOverlap,
-        );
-        assert!((both - iw).abs().max_element() < 1e-5, "{both}");
-        // Of equal density, the small cap's share is its whole, whichever is denser.
-        let density = 0.2;
-        let (iw, is) = (
-            Vec3::splat(density * wide.solid_angle()),
-            Vec3::splat(density * small.solid_angle()),
-        );
-        let both = combine(
-            &[(iw, wide.into()), (is, small.into())],
-            total,
-            OverlapMode::CapOverlap,
-        );
-        assert!((both - iw).abs().max_element() < 1e-5, "{both}");
-        // Caps apart share nothing.
-        let apart = Cap {
-            axis: -Vec3::Y,
-            ..small
-        };
-        let both = combine(
-            &[(iw, wide.into()), (is, apart.into())],
-            total,
-            OverlapMode::CapOverlap,
-        );
-        assert!((both - (iw + is)).abs().max_element() < 1e-5, "{both}");
-    }
-
-    #[test]
     fn the_light_cap_of_a_uniform_sphere_is_its_bounding_cap() {
         let axis = Vec3::new(0.3, 0.9, -0.2).normalize();
         for alpha in [0.1f32, 0.6, 1.2] {
@@ -653,7 +431,9 @@ mod tests {
         let total = 1.5 * i;
         let light = |c: Cap| Cap::of_blocked_light(&f, Some(mass), c);
         let both = combine(
-            &[(i, light(wide).into()), (i, light(side).into())],
+            &[(i, light(wide).into()), (i, light(side).into())]
+                .into_iter()
+                .collect(),
             total,
             OverlapMode::CapOverlap,
         );
@@ -664,7 +444,7 @@ mod tests {
             light(side)
         );
         let bounded = combine(
-            &[(i, wide.into()), (i, side.into())],
+            &[(i, wide.into()), (i, side.into())].into_iter().collect(),
             total,
             OverlapMode::CapOverlap,
         );

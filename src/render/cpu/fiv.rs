@@ -19,7 +19,8 @@ use crate::shading::diffuse_radiance;
 use crate::shading::grid_lookup::GridLookup;
 use crate::shading::light_shadow::{light_irradiance, pixel_rotation, ShadowMap, ShadowedLight};
 use crate::shading::material::{samples_texture, surface_albedo};
-use crate::shading::occlusion::{combine, occluded_irradiance, Cap, OverlapCap, Partial, Reach};
+use crate::shading::occlusion::{occluded_irradiance, Cap, Partial, Reach};
+use crate::shading::overlap::{combine, OccluderList, OverlapCap};
 
 /// One shadow-casting instance and the grid it shares with the other instances of its mesh.
 #[derive(Debug, Clone)]
@@ -94,7 +95,7 @@ struct OccluderView<'a> {
 /// that reach a pixel (no allocation a pixel).
 struct PixelWork<'f, 'v> {
     views: &'f [OccluderView<'v>],
-    occluders: &'f mut Vec<(Vec3, OverlapCap)>,
+    occluders: &'f mut OccluderList,
 }
 
 /// What a CPU-twin frame works in besides its image: the rasterizer's buffers and one occluder
@@ -103,7 +104,7 @@ struct PixelWork<'f, 'v> {
 #[derive(Default)]
 pub struct FrameScratch {
     visibility: VisibilityBuffers,
-    rows: Vec<Vec<(Vec3, OverlapCap)>>,
+    rows: Vec<OccluderList>,
 }
 
 pub struct FivRenderer<'a> {
@@ -130,7 +131,7 @@ impl FivRenderer<'_> {
     /// point pays for both.
     pub fn irradiance(&self, hit: &SurfaceHit, n: Vec3) -> Vec3 {
         let views = self.occluder_views();
-        let mut occluders = Vec::new();
+        let mut occluders = OccluderList::default();
         let mut work = PixelWork {
             views: &views,
             occluders: &mut occluders,
@@ -206,7 +207,7 @@ impl FivRenderer<'_> {
                 } else {
                     OverlapCap::from(cap) // not read: only CapOverlap compares caps
                 };
-                occluders.push((i, light));
+                occluders.push(i, light);
             }
         }
         let occluded = combine(occluders, base, self.settings.overlap);
@@ -305,7 +306,9 @@ impl FivRenderer<'_> {
         }
         let seen = primary_visibility_into(self.geometry, camera, &mut scratch.visibility);
         let views = self.occluder_views();
-        scratch.rows.resize_with(camera.height, Vec::new);
+        scratch
+            .rows
+            .resize_with(camera.height, OccluderList::default);
         image
             .pixels
             .par_chunks_mut(camera.width.max(1))

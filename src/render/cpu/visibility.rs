@@ -106,7 +106,6 @@ pub fn primary_visibility_into<'b>(
     });
     let bands = h.div_ceil(BAND_ROWS);
     binned.resize_with(bands, Vec::new);
-    binned.truncate(bands);
     binned.iter_mut().for_each(Vec::clear);
     for (r, list) in film.iter().enumerate() {
         for (k, t) in list.iter().enumerate() {
