@@ -68,6 +68,14 @@ pub fn floor_f64(x: f64) -> f64 {
     }
 }
 
+/// The integer part of `x ≥ 0` as an index (`x as u32`: saturating, NaN to 0). On the baseline
+/// x86-64 target a conversion between `f32` and `u64`/`usize` takes several instructions and a
+/// branch each way, one between `f32` and `u32` one or two: a grid lookup, a cube-map read and
+/// the shadow pyramid's blocks convert at every pixel, and their indices are far below 2³².
+pub fn index_part(x: f32) -> u32 {
+    x as u32
+}
+
 /// `⌈log₂ x⌉` for `x ≥ 1`, exactly, from the bits of `x` (no `log2f` call; the shadow filter
 /// needs one a pixel). Non-finite or smaller values give what their bits say, at least 0.
 pub fn ceil_log2(x: f32) -> u32 {
@@ -117,6 +125,18 @@ mod tests {
             .fold(0.0, f64::max);
         assert!(worst < 4e-7, "worst {worst:e} rad");
         assert_eq!(acos(2.0), 0.0);
+    }
+
+    #[test]
+    fn index_part_is_the_integer_part() {
+        for x in [0.0f32, 0.25, 1.0, 1.999_999_9, 63.5, 8_388_607.5, 4.0e9] {
+            assert_eq!(index_part(x) as f32, x.trunc(), "{x}");
+            assert_eq!(index_part(x) as usize, x as usize, "{x}");
+        }
+        // Saturating as `as` is: what a clamp after it expects.
+        assert_eq!(index_part(1.0e20), u32::MAX);
+        assert_eq!(index_part(f32::NAN), 0);
+        assert_eq!(index_part(-3.5), 0);
     }
 
     #[test]

@@ -7,6 +7,7 @@ use glam::{Quat, Vec3};
 use rayon::prelude::*;
 
 use super::latlong_to_direction;
+use crate::approx;
 use crate::import::LatLongMap;
 
 /// Texel geometry of a `6 × n × n` cube map: centre directions and exact solid angles.
@@ -115,9 +116,11 @@ impl CubeMap {
         let (face, u, v) = direction_to_face(d);
         let to_texel = |c: f32| ((c + 1.0) * 0.5 * n as f32 - 0.5).clamp(0.0, (n - 1) as f32);
         let (x, y) = (to_texel(u), to_texel(v));
-        let (i0, j0) = (x as usize, y as usize); // x, y ≥ 0: truncation is the floor
-        let (i1, j1) = ((i0 + 1).min(n - 1), (j0 + 1).min(n - 1));
+        // x, y ≥ 0: truncation is the floor.
+        let (i0, j0) = (approx::index_part(x), approx::index_part(y));
         let (fx, fy) = (x - i0 as f32, y - j0 as f32);
+        let (i0, j0) = (i0 as usize, j0 as usize);
+        let (i1, j1) = ((i0 + 1).min(n - 1), (j0 + 1).min(n - 1));
         let at = |i: usize, j: usize| self.texels[(face * n + j) * n + i];
         let top = at(i0, j0).lerp(at(i1, j0), fx);
         let bottom = at(i0, j1).lerp(at(i1, j1), fx);

@@ -111,7 +111,7 @@ impl LatLongMap {
             i => i,
         } as usize;
         let (i0, i1) = (wrap(x0 as i64), wrap(x0 as i64 + 1));
-        let j0 = y0 as usize;
+        let j0 = crate::approx::index_part(y0) as usize;
         let j1 = (j0 + 1).min(self.height - 1);
         let top = self.texel(i0, j0).lerp(self.texel(i1, j0), fx);
         let bottom = self.texel(i0, j1).lerp(self.texel(i1, j1), fx);

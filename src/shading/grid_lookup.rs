@@ -10,6 +10,7 @@
 
 use glam::Vec3;
 
+use crate::approx::index_part;
 use crate::bake::grid::IndexMap;
 use crate::bake::FivGrid;
 use crate::env::Fiv;
@@ -80,9 +81,11 @@ impl GridLookup {
         // `fi` lies in [0, Nθ) (`IndexMap::index`): the wrap is a comparison, not a division.
         // The indices are ≥ 0, so their integer parts are the conversions and the fractions
         // what is left: `fract` would call the library's `truncf` three times a lookup (the
-        // baseline x86-64 target has no rounding instruction), the same values.
-        let (ui, uj, uk) = (fi as usize, fj as usize, fk as usize);
+        // baseline x86-64 target has no rounding instruction), the same values. Through `u32`
+        // (`approx::index_part`): far below 2³², and cheaper both ways than `usize`.
+        let (ui, uj, uk) = (index_part(fi), index_part(fj), index_part(fk));
         let (ti, tj, tk) = (fi - ui as f32, fj - uj as f32, fk - uk as f32);
+        let (ui, uj, uk) = (ui as usize, uj as usize, uk as usize);
         let (i0, j0, k0) = (ui.min(nt - 1), uj, uk);
         let i1 = if i0 + 1 == nt { 0 } else { i0 + 1 };
         let (j1, k1) = ((j0 + 1).min(np - 1), (k0 + 1).min(nr - 1));

@@ -169,8 +169,8 @@ impl ShadowMap {
             .saturating_sub(1)
             .min(self.levels.len() - 1);
         let (size, mins, maxs) = &self.levels[k];
-        let block = (1u64 << (k + 1)) as f32;
-        let clamp = |v: f32| ((v.max(0.0) / block) as usize).min(size - 1);
+        let block = (1u32 << (k + 1)) as f32;
+        let clamp = |v: f32| (approx::index_part(v.max(0.0) / block) as usize).min(size - 1);
         let (mut near, mut far) = (EMPTY_DEPTH, if outside { EMPTY_DEPTH } else { 0.0 });
         for j in clamp(lo.y)..=clamp(hi.y) {
             for i in clamp(lo.x)..=clamp(hi.x) {

@@ -114,8 +114,8 @@ pub fn shared_irradiance(ia: Vec3, ca: &OverlapCap, ib: Vec3, cb: &OverlapCap) -
 /// irradiance and the cap its blocked light fills, in the order they were pushed. The caps'
 /// axes and angles are kept a second time as columns of four ([`CapQuad`]), so that
 /// `CapOverlap`'s pair loop tests four pairs for disjoint caps at once: most pairs of a crowd's
-/// occluders are disjoint, and the test was most of the loop. A frame keeps one list per row
-/// and clears it per pixel, so pushing allocates only while a list grows.
+/// occluders are disjoint, and only the others go on to the intersection. A frame keeps one
+/// list per row and clears it per pixel, so pushing allocates only while a list grows.
 #[derive(Debug, Clone, Default)]
 pub struct OccluderList {
     occluders: Vec<(Vec3, OverlapCap)>,
@@ -171,7 +171,9 @@ impl OccluderList {
     fn shared(&self) -> Vec3 {
         let n = self.occluders.len();
         let mut shared = Vec3::ZERO;
-        for (a, (ia, ca)) in self.occluders.iter().enumerate() {
+        // The last occluder has no pair of its own: with one (most pixels of a lone object),
+        // nothing at all.
+        for (a, (ia, ca)) in self.occluders.iter().enumerate().take(n.saturating_sub(1)) {
             let (ax, ay, az) = (
                 Vec4::splat(ca.axis.x),
                 Vec4::splat(ca.axis.y),

@@ -320,7 +320,8 @@ impl FivRenderer<'_> {
                     occluders,
                 };
                 for (x, px) in row.iter_mut().enumerate() {
-                    let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+                    // Through `u32`, as `approx::index_part` explains.
+                    let (fx, fy) = (x as u32 as f32 + 0.5, y as u32 as f32 + 0.5);
                     let d = camera.ray_direction(fx, fy);
                     let hit = match seen[y * camera.width + x] {
                         NO_PRIMITIVE => None,
