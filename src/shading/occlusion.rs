@@ -431,9 +431,7 @@ mod tests {
         let total = 1.5 * i;
         let light = |c: Cap| Cap::of_blocked_light(&f, Some(mass), c);
         let both = combine(
-            &[(i, light(wide).into()), (i, light(side).into())]
-                .into_iter()
-                .collect(),
+            &[(i, light(wide).into()), (i, light(side).into())].into(),
             total,
             OverlapMode::CapOverlap,
         );
@@ -444,7 +442,7 @@ mod tests {
             light(side)
         );
         let bounded = combine(
-            &[(i, wide.into()), (i, side.into())].into_iter().collect(),
+            &[(i, wide.into()), (i, side.into())].into(),
             total,
             OverlapMode::CapOverlap,
         );

@@ -203,6 +203,12 @@ impl OccluderList {
     }
 }
 
+impl<const N: usize> From<[(Vec3, OverlapCap); N]> for OccluderList {
+    fn from(occluders: [(Vec3, OverlapCap); N]) -> OccluderList {
+        occluders.into_iter().collect()
+    }
+}
+
 impl FromIterator<(Vec3, OverlapCap)> for OccluderList {
     fn from_iter<I: IntoIterator<Item = (Vec3, OverlapCap)>>(occluders: I) -> OccluderList {
         let mut list = OccluderList::default();
@@ -273,13 +279,13 @@ mod tests {
         };
         let i = Vec3::splat(0.5);
         let both = combine(
-            &[(i, cap.into()), (i, cap.into())].into_iter().collect(),
+            &[(i, cap.into()), (i, cap.into())].into(),
             Vec3::splat(3.0),
             OverlapMode::CapOverlap,
         );
         assert!((both - i).abs().max_element() < 1e-5, "{both}");
         let none = combine(
-            &[(i, cap.into()), (i, cap.into())].into_iter().collect(),
+            &[(i, cap.into()), (i, cap.into())].into(),
             Vec3::splat(3.0),
             OverlapMode::None,
         );
@@ -301,9 +307,7 @@ mod tests {
         let total = Vec3::splat(3.0);
         let (iw, is) = (Vec3::splat(1.0), Vec3::splat(0.3));
         let both = combine(
-            &[(iw, wide.into()), (is, small.into())]
-                .into_iter()
-                .collect(),
+            &[(iw, wide.into()), (is, small.into())].into(),
             total,
             OverlapMode::CapOverlap,
         );
@@ -315,9 +319,7 @@ mod tests {
             Vec3::splat(density * small.solid_angle()),
         );
         let both = combine(
-            &[(iw, wide.into()), (is, small.into())]
-                .into_iter()
-                .collect(),
+            &[(iw, wide.into()), (is, small.into())].into(),
             total,
             OverlapMode::CapOverlap,
         );
@@ -328,9 +330,7 @@ mod tests {
             ..small
         };
         let both = combine(
-            &[(iw, wide.into()), (is, apart.into())]
-                .into_iter()
-                .collect(),
+            &[(iw, wide.into()), (is, apart.into())].into(),
             total,
             OverlapMode::CapOverlap,
         );
