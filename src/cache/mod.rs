@@ -1,7 +1,8 @@
 //! The content-addressed asset cache. No GPU types, no knowledge of what a payload means.
 //!
 //! - A key is blake3 over the baker's name and version, the fingerprint of the baking code
-//!   ([`BAKER_CODE`], computed from the sources at build time), its canonical settings text, and
+//!   ([`BAKER_CODE`], computed from the sources at build time), the build's floating-point
+//!   target ([`float_build`]), its canonical settings text, and
 //!   the content hash of every input file, with each input's role. Never a path or an mtime: renaming
 //!   or touching a file changes nothing, changing a byte of it changes the key.
 //! - An entry (`<dir>/<key>.fiv`, format in [`entry`]) is written to `<dir>/tmp/` and renamed
@@ -22,6 +23,21 @@ pub use entry::{EntryProblem, FORMAT_VERSION};
 /// The fingerprint of the code that bakes (build/baker_code.rs): part of every key, so assets
 /// baked by other baking code are misses, never silently reused.
 pub const BAKER_CODE: &str = env!("FIV_BAKER_CODE");
+
+/// What besides the sources decides how a bake's floating point rounds: the target (its
+/// maths library) and whether the build fuses multiply-adds. With FMA enabled
+/// (`-C target-cpu=x86-64-v3` or `native`) glam computes `mul_add` fused, so the same sources
+/// bake a bunny's grid with about 3,300 of its 3 million bytes different. Part of every key, so
+/// two builds sharing a cache folder never read each other's entries as their own.
+pub fn float_build() -> String {
+    let fma = if cfg!(target_feature = "fma") {
+        "fma"
+    } else {
+        "no-fma"
+    };
+    let (arch, os) = (std::env::consts::ARCH, std::env::consts::OS);
+    format!("{arch}-{os} {fma}")
+}
 
 /// The environment variable that overrides the default cache folder.
 pub const CACHE_DIR_ENV: &str = "FIV_CACHE_DIR";
@@ -108,6 +124,7 @@ impl Recipe {
             self.baker.as_bytes(),
             &self.version.to_le_bytes(),
             code.as_bytes(),
+            float_build().as_bytes(),
             self.settings.as_bytes(),
         ] {
             h.update(&(part.len() as u64).to_le_bytes());
@@ -124,10 +141,11 @@ impl Recipe {
     /// The index record: one `name value` line per component.
     fn record(&self, identity: &str) -> String {
         let mut s = format!(
-            "identity {identity}\nkey {}\nbaker {} v{}\ncode {BAKER_CODE}\nsettings {}\n",
+            "identity {identity}\nkey {}\nbaker {} v{}\ncode {BAKER_CODE}\nfloat {}\nsettings {}\n",
             self.key(),
             self.baker,
             self.version,
+            float_build(),
             self.settings
         );
         for (role, hash) in &self.inputs {
@@ -140,6 +158,7 @@ impl Recipe {
     fn explain_change(&self, previous: &str) -> String {
         let mut old_baker = None;
         let mut old_code = None;
+        let mut old_float = None;
         let mut old_settings = None;
         let mut old_inputs = Vec::new();
         for line in previous.lines() {
@@ -147,6 +166,8 @@ impl Recipe {
                 old_baker = Some(v.to_string());
             } else if let Some(v) = line.strip_prefix("code ") {
                 old_code = Some(v.to_string());
+            } else if let Some(v) = line.strip_prefix("float ") {
+                old_float = Some(v.to_string());
             } else if let Some(v) = line.strip_prefix("settings ") {
                 old_settings = Some(v.to_string());
             } else if let Some(v) = line.strip_prefix("input ") {
@@ -166,6 +187,13 @@ impl Recipe {
             return format!(
                 "the baking code changed (fiv was built from other sources: {} -> {BAKER_CODE})",
                 old_code.as_deref().unwrap_or("none recorded")
+            );
+        }
+        let float = float_build();
+        if old_float.as_deref() != Some(float.as_str()) {
+            return format!(
+                "fiv was built for another floating-point target ({} -> {float})",
+                old_float.as_deref().unwrap_or("none recorded")
             );
         }
         let changed: Vec<&str> = self
@@ -500,5 +528,32 @@ mod tests {
         assert_eq!(CacheKey::from_hex(&text), Some(key));
         assert_eq!(CacheKey::from_hex(&text[..63]), None);
         assert_eq!(CacheKey::from_hex(&"g".repeat(64)), None);
+    }
+
+    #[test]
+    fn a_recipe_recorded_by_another_floating_point_build_is_explained() {
+        let recipe = Recipe {
+            baker: "occluder-grid",
+            version: 1,
+            settings: "s".into(),
+            inputs: vec![],
+        };
+        let record = recipe.record("grid of a.obj");
+        assert!(record.contains(&format!("\nfloat {}\n", float_build())));
+        assert_eq!(
+            recipe.explain_change(&record),
+            "missing (the entry was removed)"
+        );
+        let other = record.replace(&float_build(), "aarch64-macos fma");
+        assert_eq!(
+            recipe.explain_change(&other),
+            format!(
+                "fiv was built for another floating-point target (aarch64-macos fma -> {})",
+                float_build()
+            )
+        );
+        // Written before the key named it: said so, not taken for the same build.
+        let older = record.replace(&format!("float {}\n", float_build()), "");
+        assert!(recipe.explain_change(&older).contains("(none recorded -> "));
     }
 }
