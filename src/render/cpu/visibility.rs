@@ -172,22 +172,29 @@ pub fn primary_visibility_into<'b>(
     ids
 }
 
-/// Film coordinates a single-precision projection is trusted at: within this many pixels of
-/// the film's corner its rounding (a few thousandths of a pixel at most) stays well inside
-/// [`CENTRE_MARGIN`].
+/// Film coordinates a single-precision projection is trusted at (pixels from the film's
+/// corner): the floors below stay exact, and the film's own rounding small.
 const TRUSTED_FILM: f32 = 4096.0;
-/// How much wider than its single-precision bounds a triangle is taken to be before it is
-/// said to miss every pixel centre (pixels).
+/// How much wider than its single-precision bounds, besides their rounding bound, a triangle
+/// is taken to be before it is said to miss every pixel centre (pixels).
 const CENTRE_MARGIN: f32 = 1.0 / 64.0;
+/// Rounding of the view transform, in units of `f32::EPSILON` times the L1 length of a corner's
+/// offset from the eye: three products and two sums, bounded with room to spare.
+const VIEW_ROUNDING: f32 = 8.0;
+/// Rounding of the film mapping (a division and two products), in units of `f32::EPSILON` of
+/// the film coordinates.
+const FILM_ROUNDING: f32 = 8.0;
 
 /// A first look at a triangle in single precision, four lanes at once: whether it certainly
 /// covers no pixel centre. Most triangles of a mesh seen from afar are smaller than a pixel
 /// and fall between centres (nine in ten of the frame bench crowd's 2.2 million); this spares
 /// them the exact double-precision setup ([`view_point`], [`clip_near`], [`project`]), which
 /// still decides every triangle let through. It says "misses" only for a triangle wholly in
-/// front of twice the near plane (no clipping), whose film bounds lie within
-/// [`TRUSTED_FILM`] and, widened by [`CENTRE_MARGIN`], hold no centre: so it drops only
-/// triangles [`project`] would drop, and the ids are the same.
+/// front of twice the near plane (no clipping), whose film bounds lie within [`TRUSTED_FILM`]
+/// and, widened by their rounding bound and [`CENTRE_MARGIN`], hold no centre: so it drops only
+/// triangles [`project`] would drop, and the ids are the same. The bound matters for a
+/// telephoto camera, whose film scale magnifies the view transform's rounding: at a 1° field of
+/// view and 1000 pixels it is already about a hundredth of a pixel.
 struct CentreCull {
     origin: Vec3,
     right: Vec3,
@@ -228,21 +235,34 @@ impl CentreCull {
             return false;
         }
         let inv = Vec4::ONE / depth;
-        let fx = Vec4::splat(self.half.0) + along(self.right) * inv * self.scale.0;
-        let fy = Vec4::splat(self.half.1) - along(self.up) * inv * self.scale.1;
+        let (sx, sy) = (along(self.right) * inv, along(self.up) * inv);
+        let fx = Vec4::splat(self.half.0) + sx * self.scale.0;
+        let fy = Vec4::splat(self.half.1) - sy * self.scale.1;
         let trusted = Vec4::splat(TRUSTED_FILM);
         if !(fx.abs().cmplt(trusted).all() && fy.abs().cmplt(trusted).all()) {
             return false;
         }
-        // Centres `i + ½`, `0 ≤ i < n`, within `[lo − m, hi + m]`: none when the first index
+        // How far the exact film position can lie from this one. The view coordinates are each
+        // off by at most `VIEW_ROUNDING·ε·|d|₁`, and the film position `half ± scale·v/z` moves
+        // by `scale/z` per unit of `v` and by `|v/z|·scale/z` per unit of `z`; the mapping's
+        // own rounding is relative to the film coordinates.
+        let view = VIEW_ROUNDING * f32::EPSILON * (xs.abs() + ys.abs() + zs.abs()) * inv;
+        let film = |s: Vec4, scale: f32, half: f32, f: Vec4| {
+            (view * scale * (Vec4::ONE + s.abs())
+                + FILM_ROUNDING * f32::EPSILON * (f.abs() + Vec4::splat(half)))
+            .max_element()
+        };
+        let ex = film(sx, self.scale.0, self.half.0, fx) + CENTRE_MARGIN;
+        let ey = film(sy, self.scale.1, self.half.1, fy) + CENTRE_MARGIN;
+        // Centres `i + ½`, `0 ≤ i < n`, within `[lo − e, hi + e]`: none when the first index
         // past the low end is beyond the last before the high end.
-        let none = |lo: f32, hi: f32, n: f32| {
-            let first = (-approx::floor(-(lo - CENTRE_MARGIN - 0.5))).max(0.0);
-            let last = approx::floor(hi + CENTRE_MARGIN - 0.5).min(n - 1.0);
+        let none = |lo: f32, hi: f32, e: f32, n: f32| {
+            let first = (-approx::floor(-(lo - e - 0.5))).max(0.0);
+            let last = approx::floor(hi + e - 0.5).min(n - 1.0);
             first > last
         };
-        none(fx.min_element(), fx.max_element(), self.size.0)
-            || none(fy.min_element(), fy.max_element(), self.size.1)
+        none(fx.min_element(), fx.max_element(), ex, self.size.0)
+            || none(fy.min_element(), fy.max_element(), ey, self.size.1)
     }
 }
 
@@ -393,7 +413,14 @@ mod tests {
             let origin = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * 20.0;
             let dir = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5);
             let (w, h) = (16 + (u() * 1000.0) as usize, 16 + (u() * 1000.0) as usize);
-            let camera = Camera::look_at(origin, origin + dir, Vec3::Y, 10.0 + 150.0 * u(), w, h);
+            // Fields of view from a telephoto 0.05° (where the projection magnifies rounding
+            // in the view transform most) to a fisheye 170°.
+            let fov = if u() < 0.5 {
+                0.05 * 200f32.powf(u())
+            } else {
+                10.0 + 160.0 * u()
+            };
+            let camera = Camera::look_at(origin, origin + dir, Vec3::Y, fov, w, h);
             let near = 1e-6 * (0.1 + 100.0 * f64::from(u()));
             let cull = CentreCull::new(&camera, near);
             for _ in 0..500 {
