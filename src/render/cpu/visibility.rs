@@ -404,7 +404,7 @@ mod tests {
     #[test]
     fn the_single_precision_cull_drops_only_triangles_the_exact_path_drops() {
         // Triangles whose corners sit a hair (up to a thousandth of a pixel) either side of a
-        // pixel centre's row or column, at depths from a millimetre to a kilometre, under
+        // pixel centre's row or column, from a millimetre to a kilometre away, under
         // cameras of every width and field of view, some near the film's edge or off it: the
         // cases where a rounding error would drop a triangle that covers a centre.
         let mut u = uniforms(17);
@@ -434,11 +434,7 @@ mod tests {
                 let mut h6 = [0.0f32; 6];
                 h6.iter_mut().for_each(|x| *x = (u() - 0.5) * 2e-3);
                 let (s1, s2) = (u(), u());
-                let corner = |fx: f32, fy: f32| {
-                    let sx = (2.0 * fx / w as f32 - 1.0) * camera.tan_half_x;
-                    let sy = (1.0 - 2.0 * fy / h as f32) * camera.tan_half_y;
-                    camera.origin + (camera.forward + sx * camera.right + sy * camera.up) * z
-                };
+                let corner = |fx: f32, fy: f32| camera.origin + camera.ray_direction(fx, fy) * z;
                 let (a, b) = (u() < 0.5, u() < 0.5);
                 let film = [
                     (cx + h6[0] + if a { size } else { 0.0 }, cy + h6[1]),
@@ -466,7 +462,7 @@ mod tests {
     }
 
     #[test]
-    fn the_cull_leaves_clipped_and_edge_on_triangles_to_the_exact_path() {
+    fn the_cull_leaves_clipped_and_nan_triangles_to_the_exact_path() {
         let camera = Camera::look_at(Vec3::ZERO, -Vec3::Z, Vec3::Y, 60.0, 64, 64);
         let cull = CentreCull::new(&camera, 1e-3);
         // A corner behind the eye: clipped, so never judged here.
@@ -485,11 +481,7 @@ mod tests {
         assert!(!cull.misses_every_centre(&nan));
         // A speck between four centres is dropped; one over a centre is not.
         let speck = |fx: f32, fy: f32| {
-            let p = |dx: f32, dy: f32| {
-                let sx = (2.0 * (fx + dx) / 64.0 - 1.0) * camera.tan_half_x;
-                let sy = (1.0 - 2.0 * (fy + dy) / 64.0) * camera.tan_half_y;
-                Vec3A::from((camera.forward + sx * camera.right + sy * camera.up) * 5.0)
-            };
+            let p = |dx: f32, dy: f32| Vec3A::from(camera.ray_direction(fx + dx, fy + dy) * 5.0);
             Triangle {
                 v0: p(-0.1, -0.1),
                 v1: p(0.1, -0.1),
