@@ -245,19 +245,7 @@ fn cpu_twin(
     for &count in counts {
         let (prepared, camera, fiv) = load(&crowd_scene(dir, count, 0, size, overlap), assets);
         let mut cpu = prepared.fiv_renderer(&fiv);
-        // Frame after frame in one image and scratch, as the live view renders.
-        let best = |cpu: &fiv::render::cpu::FivRenderer| {
-            let mut image = fiv::hdr::HdrImage::new(0, 0);
-            let mut scratch = fiv::render::cpu::FrameScratch::default();
-            let ms = 1e3
-                * (0..frames.max(1))
-                    .map(|_| {
-                        cpu.render_into(&camera, &mut image, &mut scratch, &|_| {})
-                            .seconds
-                    })
-                    .fold(f64::INFINITY, f64::min);
-            (ms, image)
-        };
+        let best = |cpu: &fiv::render::cpu::FivRenderer| best_cpu_frame(cpu, &camera, frames);
         let (all, image) = best(&cpu);
         let ms0 = *first.get_or_insert(all);
         last = Some((count, ms0 / all));
@@ -290,6 +278,32 @@ fn cpu_twin(
             100.0 * ms0 / all
         );
     }
+    // Culling, as on the GPU: the first scene plus 59 occluders beyond every visible pixel's
+    // reach, which a span's box drops before any pixel tests them. Also without the lights:
+    // their shadow maps are fitted to every caster, so the far ones coarsen them.
+    let times = |far: usize| {
+        let (prepared, camera, fiv) =
+            load(&crowd_scene(dir, counts[0], far, size, overlap), assets);
+        let mut cpu = prepared.fiv_renderer(&fiv);
+        let (all, image) = best_cpu_frame(&cpu, &camera, frames);
+        cpu.terms = fiv::render::LightTerms::Residual;
+        let (residual, residual_image) = best_cpu_frame(&cpu, &camera, frames);
+        (all, residual, image, residual_image, fiv.grids.len())
+    };
+    let (near, near_residual, near_image, near_residual_image, _) = times(0);
+    let (far, far_residual, far_image, far_residual_image, placed) = times(59);
+    println!();
+    println!(
+        "culling: {} objects + 59 beyond every visible pixel's reach ({placed} occluders placed \
+         in the scene): CPU twin {far:.1} ms against {near:.1} ms ({:.0} %), NRMSE {:.1e}; \
+         without the lights {far_residual:.1} ms against {near_residual:.1} ms ({:.0} %), \
+         NRMSE {:.1e}",
+        counts[0],
+        100.0 * far / near,
+        nrmse(&far_image, &near_image).expect("same size"),
+        100.0 * far_residual / near_residual,
+        nrmse(&far_residual_image, &near_residual_image).expect("same size"),
+    );
     if let (Some((n, rate)), true) = (last, counts.len() > 1) {
         println!();
         println!(
@@ -300,6 +314,25 @@ fn cpu_twin(
             if rate >= 0.25 { "met" } else { "MISSED" }
         );
     }
+}
+
+/// The best of `frames` CPU-twin frames (ms) and the last image, frame after frame in one image
+/// and scratch, as the live view renders.
+fn best_cpu_frame(
+    cpu: &fiv::render::cpu::FivRenderer,
+    camera: &Camera,
+    frames: u32,
+) -> (f64, fiv::hdr::HdrImage) {
+    let mut image = fiv::hdr::HdrImage::new(0, 0);
+    let mut scratch = fiv::render::cpu::FrameScratch::default();
+    let ms = 1e3
+        * (0..frames.max(1))
+            .map(|_| {
+                cpu.render_into(camera, &mut image, &mut scratch, &|_| {})
+                    .seconds
+            })
+            .fold(f64::INFINITY, f64::min);
+    (ms, image)
 }
 
 /// Frame times of the textured shipped scenes, with the files' materials and with one flat

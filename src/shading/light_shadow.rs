@@ -282,6 +282,8 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
 pub struct ShadowedLight {
     pub light: DiscLight,
     pub frame: Option<ShadowFrame>,
+    /// `sin` of the disc's angular radius: once per light, not at every lit pixel.
+    pub sin_radius: f32,
 }
 
 impl ShadowedLight {
@@ -290,6 +292,7 @@ impl ShadowedLight {
         ShadowedLight {
             light,
             frame: ShadowFrame::fit(&light, caster_bounds, size),
+            sin_radius: light.radius.sin(),
         }
     }
 }
@@ -297,14 +300,14 @@ impl ShadowedLight {
 /// The light's irradiance at `p` with shading normal `n`: `L ∫_disc max(0, N·ω) dω` times the
 /// disc's visible fraction through `map`, found on the plane of geometric normal `g`.
 pub fn light_irradiance(
-    light: &DiscLight,
+    shadowed: &ShadowedLight,
     map: Option<&ShadowMap>,
     p: Vec3,
     n: Vec3,
     g: Vec3,
     rotation: f32,
 ) -> Vec3 {
-    let sin_radius = light.radius.sin();
+    let (light, sin_radius) = (&shadowed.light, shadowed.sin_radius);
     let e = light.irradiance_given_sine(n, sin_radius)
         * above_plane(g.dot(light.direction), sin_radius);
     if e.max_element() <= 0.0 {

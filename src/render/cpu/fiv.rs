@@ -91,20 +91,70 @@ struct OccluderView<'a> {
     radius: f32,
 }
 
-/// What the pixels of a row share: the frame's occluder views, and one list for the occluders
-/// that reach a pixel (no allocation a pixel).
+/// Pixels of a row that share one list of the occluders near them: the CPU twin's tile (the
+/// GPU's is 8×8). A pixel then tests only the occluders whose reach touches the box of its
+/// span's surface points, so its cost follows the occluders near it and not the scene's count
+/// (a field of objects spread far apart); a span this long costs one box test per occluder for
+/// 32 pixels, and its box is still thin.
+const SPAN: usize = 32;
+
+/// What the pixels of a span share: the frame's occluder views, the indices of those near the
+/// span ([`views_near`]), and one list for the occluders that reach a pixel (no allocation a
+/// pixel).
 struct PixelWork<'f, 'v> {
     views: &'f [OccluderView<'v>],
+    nearby: &'f [u32],
     occluders: &'f mut OccluderList,
 }
 
-/// What a CPU-twin frame works in besides its image: the rasterizer's buffers and one occluder
-/// list per row. Whoever renders frame after frame (the viewer, the benchmark) keeps one, so
-/// that a steady view allocates nothing that grows with the image or the scene's triangles.
+/// What one row of a frame works in: a span's nearby occluders and a pixel's list.
+#[derive(Default)]
+struct RowScratch {
+    nearby: Vec<u32>,
+    occluders: OccluderList,
+}
+
+/// What a CPU-twin frame works in besides its image: the rasterizer's buffers and one
+/// [`RowScratch`] per row. Whoever renders frame after frame (the viewer, the benchmark) keeps
+/// one, so that a steady view allocates nothing that grows with the image or the scene's
+/// triangles.
 #[derive(Default)]
 pub struct FrameScratch {
     visibility: VisibilityBuffers,
-    rows: Vec<OccluderList>,
+    rows: Vec<RowScratch>,
+}
+
+/// The indices of the `views` whose reach touches the box `lo ..= hi` (`None`: every view), in
+/// the views' order, so that a pixel's occluders, and so its sums, are the same as over every
+/// view; into `out` (cleared first). It drops no view that a point in the box keeps: per axis
+/// the gap to the box is at most the point's offset, and rounding keeps that order through the
+/// subtraction, the squares and the sum (the same `length_squared` as the pixel's test), so the
+/// image is bit for bit the one of testing every view at every pixel. An empty box
+/// (`lo > hi`, a span of background) keeps none.
+fn views_near(views: &[OccluderView], bounds: Option<(Vec3, Vec3)>, out: &mut Vec<u32>) {
+    out.clear();
+    for (k, g) in views.iter().enumerate() {
+        let near = match bounds {
+            Some((lo, hi)) => box_within_reach(g.origin, g.world_limit2, lo, hi),
+            None => true,
+        };
+        if near {
+            out.push(k as u32);
+        }
+    }
+}
+
+/// Whether a point `to_centre` away from an occluder's centre lies within its reach (`limit2`,
+/// the radius squared): the pixel's test.
+fn within_reach(to_centre: Vec3, limit2: f32) -> bool {
+    to_centre.length_squared() <= limit2
+}
+
+/// Whether any point of the box `lo ..= hi` may lie within the reach of an occluder centred at
+/// `origin` ([`within_reach`] of its nearest point, which keeps every point the pixel's test
+/// keeps: see [`views_near`]).
+fn box_within_reach(origin: Vec3, limit2: f32, lo: Vec3, hi: Vec3) -> bool {
+    within_reach((lo - origin).max(Vec3::ZERO).max(origin - hi), limit2)
 }
 
 pub struct FivRenderer<'a> {
@@ -131,9 +181,11 @@ impl FivRenderer<'_> {
     /// point pays for both.
     pub fn irradiance(&self, hit: &SurfaceHit, n: Vec3) -> Vec3 {
         let views = self.occluder_views();
+        let nearby: Vec<u32> = (0..views.len() as u32).collect();
         let mut occluders = OccluderList::default();
         let mut work = PixelWork {
             views: &views,
+            nearby: &nearby,
             occluders: &mut occluders,
         };
         self.irradiance_with(hit, n, &mut work)
@@ -173,12 +225,12 @@ impl FivRenderer<'_> {
         occluders.clear();
         // Only the pair loop of CapOverlap reads where each occluder's blocked light sits.
         let light_caps = self.settings.overlap == OverlapMode::CapOverlap;
-        for g in work.views {
+        for g in work.nearby.iter().map(|&k| &work.views[k as usize]) {
             if g.instance == hit.instance {
                 continue; // an object's shadow on itself is its self-shadow FIV
             }
             let to_centre = p - g.origin;
-            if to_centre.length_squared() > g.world_limit2 {
+            if !within_reach(to_centre, g.world_limit2) {
                 continue; // out of its reach: no lookup at all
             }
             let q = g.from_world * to_centre * g.inv_scale;
@@ -237,7 +289,7 @@ impl FivRenderer<'_> {
         self.lights
             .iter()
             .zip(self.shadow_maps())
-            .map(|(l, map)| light_irradiance(&l.light, map.as_ref(), p, n, g, rotation))
+            .map(|(l, map)| light_irradiance(l, map.as_ref(), p, n, g, rotation))
             .sum()
     }
 
@@ -306,41 +358,60 @@ impl FivRenderer<'_> {
         }
         let seen = primary_visibility_into(self.geometry, camera, &mut scratch.visibility);
         let views = self.occluder_views();
-        scratch
-            .rows
-            .resize_with(camera.height, OccluderList::default);
+        scratch.rows.resize_with(camera.height, RowScratch::default);
         image
             .pixels
             .par_chunks_mut(camera.width.max(1))
             .zip(scratch.rows.par_iter_mut())
             .enumerate()
-            .for_each(|(y, (row, occluders))| {
-                let mut work = PixelWork {
-                    views: &views,
-                    occluders,
-                };
-                for (x, px) in row.iter_mut().enumerate() {
-                    // Through `u32`, as `approx::index_part` explains.
-                    let (fx, fy) = (x as u32 as f32 + 0.5, y as u32 as f32 + 0.5);
-                    let d = camera.ray_direction(fx, fy);
-                    let hit = match seen[y * camera.width + x] {
-                        NO_PRIMITIVE => None,
-                        // A centre the rasterizer put on a triangle's edge that the ray test
-                        // puts just outside: the ray caster decides.
-                        id => self
-                            .geometry
-                            .primitive_hit(id as usize, camera.origin, d)
-                            .or_else(|| self.geometry.closest_hit(camera.origin, d)),
+            .for_each(|(y, (row, work_row))| {
+                for (s, span) in row.chunks_mut(SPAN).enumerate() {
+                    // First every pixel's hit, and the box of the span's surface points.
+                    let mut hits = [(Vec3::ZERO, None); SPAN];
+                    let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+                    // A position that is not finite has no box: the span keeps every view.
+                    let mut bounded = true;
+                    for (k, slot) in hits.iter_mut().take(span.len()).enumerate() {
+                        let x = s * SPAN + k;
+                        // Through `u32`, as `approx::index_part` explains.
+                        let (fx, fy) = (x as u32 as f32 + 0.5, y as u32 as f32 + 0.5);
+                        let d = camera.ray_direction(fx, fy);
+                        let hit = match seen[y * camera.width + x] {
+                            NO_PRIMITIVE => None,
+                            // A centre the rasterizer put on a triangle's edge that the ray
+                            // test puts just outside: the ray caster decides.
+                            id => self
+                                .geometry
+                                .primitive_hit(id as usize, camera.origin, d)
+                                .or_else(|| self.geometry.closest_hit(camera.origin, d)),
+                        };
+                        if let Some(h) = &hit {
+                            bounded &= h.position.is_finite();
+                            (lo, hi) = (lo.min(h.position), hi.max(h.position));
+                        }
+                        *slot = (d, hit);
+                    }
+                    let bounds = bounded.then_some((lo, hi));
+                    views_near(&views, bounds, &mut work_row.nearby);
+                    let mut work = PixelWork {
+                        views: &views,
+                        nearby: &work_row.nearby,
+                        occluders: &mut work_row.occluders,
                     };
-                    // Only a texture needs the footprint; untextured surfaces skip its rays.
-                    let neighbours = hit
-                        .filter(|h| samples_texture(&self.geometry.instances[h.instance]))
-                        .map(|_| {
-                            let step = Camera::quad_neighbour_steps(x, y);
-                            camera.ray_with_neighbours(fx, fy, step).1
-                        });
-                    let pixel = [x as u32, y as u32];
-                    *px = self.radiance(hit, camera.origin, d, neighbours, pixel, &mut work);
+                    for (k, (px, &(d, hit))) in span.iter_mut().zip(&hits).enumerate() {
+                        let x = s * SPAN + k;
+                        let (fx, fy) = (x as u32 as f32 + 0.5, y as u32 as f32 + 0.5);
+                        // Only a texture needs the footprint; untextured surfaces skip its
+                        // rays.
+                        let neighbours = hit
+                            .filter(|h| samples_texture(&self.geometry.instances[h.instance]))
+                            .map(|_| {
+                                let step = Camera::quad_neighbour_steps(x, y);
+                                camera.ray_with_neighbours(fx, fy, step).1
+                            });
+                        let pixel = [x as u32, y as u32];
+                        *px = self.radiance(hit, camera.origin, d, neighbours, pixel, &mut work);
+                    }
                 }
                 progress(1);
             });
@@ -349,5 +420,53 @@ impl FivRenderer<'_> {
             primary_rays: (camera.width * camera.height) as u64,
             shadow_rays: 0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A span's box keeps every occluder any of its points keeps, down to the last bit: points
+    /// exactly on the reach's sphere (the limit is their own squared offset), in boxes from a
+    /// point wide to kilometres, at scales from a millimetre to a kilometre.
+    #[test]
+    fn a_spans_box_keeps_every_occluder_its_points_keep() {
+        let mut state = 0x2545_f491_u32;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32
+        };
+        let mut dropped_far = 0;
+        for case in 0..200_000 {
+            let scale = 10f32.powf(-3.0 + 6.0 * next());
+            let mut point = || Vec3::new(next(), next(), next()) * 2.0 - 1.0;
+            let (c, p) = (point() * scale, point() * scale);
+            // Some boxes are the point itself, some touch it on a face, most surround it.
+            let (below, above) = match case % 3 {
+                0 => (Vec3::ZERO, Vec3::ZERO),
+                1 => (Vec3::ZERO, point().abs() * scale),
+                _ => (point().abs() * scale, point().abs() * scale),
+            };
+            let (lo, hi) = (p - below, p + above);
+            assert!(lo.cmple(p).all() && p.cmple(hi).all());
+            let limit2 = (p - c).length_squared();
+            assert!(within_reach(p - c, limit2));
+            assert!(
+                box_within_reach(c, limit2, lo, hi),
+                "the box {lo}..{hi} drops an occluder at {c} that its point {p} keeps"
+            );
+            // And a box wholly beyond the reach is dropped.
+            let far = c + Vec3::X * (2.0 * limit2.sqrt() + scale);
+            if !box_within_reach(c, limit2, far, far + Vec3::splat(scale)) {
+                dropped_far += 1;
+            }
+        }
+        assert_eq!(dropped_far, 200_000);
+        // A span of background is an empty box: no occluder.
+        let empty = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+        assert!(!box_within_reach(Vec3::ZERO, 1e30, empty.0, empty.1));
     }
 }
