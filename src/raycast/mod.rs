@@ -59,10 +59,16 @@ impl SurfaceHit {
     }
 }
 
+/// Primitives one box of [`RayScene::primitive_chunks`] bounds: consecutive in BVH order, so
+/// near one another.
+pub const PRIMITIVE_CHUNK: usize = 64;
+
 pub struct RayScene {
     pub instances: Vec<Instance>,
     /// Triangles in BVH primitive order (so traversal indexes them directly).
     triangles: Vec<Triangle>,
+    /// The world box of each run of [`PRIMITIVE_CHUNK`] triangles (NaN corners left out).
+    chunks: Vec<(Vec3, Vec3)>,
     /// For each entry of `triangles`: (instance, triangle index within its mesh).
     owners: Vec<(u32, u32)>,
     normal_matrices: Vec<Mat3A>,
@@ -139,9 +145,20 @@ impl RayScene {
                 .unzip(),
             None => (Vec::new(), Vec::new()),
         };
+        let chunks = triangles
+            .chunks(PRIMITIVE_CHUNK)
+            .map(|run: &[Triangle]| {
+                run.iter()
+                    .flat_map(|t| [t.v0, t.v1, t.v2])
+                    .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
+                        (lo.min(p.into()), hi.max(p.into()))
+                    })
+            })
+            .collect();
         RayScene {
             instances,
             triangles,
+            chunks,
             owners,
             normal_matrices,
             bvh,
@@ -173,6 +190,13 @@ impl RayScene {
     /// takes): for a rasterizer that finds which one a pixel sees.
     pub fn primitives(&self) -> &[Triangle] {
         &self.triangles
+    }
+
+    /// The world box `(lo, hi)` of primitives `k·PRIMITIVE_CHUNK ..` of
+    /// [`RayScene::primitives`], for each `k`: a rasterizer drops a whole chunk off the view
+    /// at once. A NaN corner is left out of its box.
+    pub fn primitive_chunks(&self) -> &[(Vec3, Vec3)] {
+        &self.chunks
     }
 
     /// Where `origin + t·dir`, `t > 0`, meets primitive `id`, as [`RayScene::closest_hit`]

@@ -8,13 +8,15 @@
 //! buffers through their own pipelines; what is needed here is only a triangle id per pixel
 //! over the ray caster's own world triangles, which is these few dozen lines.
 
-use glam::{DVec2, DVec3, Vec3, Vec4};
-use obvhs::triangle::Triangle;
+use glam::{DVec2, DVec3, Vec3};
 use rayon::prelude::*;
 
 use crate::approx;
-use crate::raycast::RayScene;
+use crate::raycast::{RayScene, PRIMITIVE_CHUNK};
 use crate::render::Camera;
+
+mod cull;
+use cull::{CentreCull, ChunkCull};
 
 /// What a pixel sees: no triangle.
 pub const NO_PRIMITIVE: u32 = u32::MAX;
@@ -88,25 +90,36 @@ pub fn primary_visibility_into<'b>(
     // geometry a camera frames.
     let near = f64::from(scene.extent) * 1e-6;
     let primitives = scene.primitives();
-    let cull = CentreCull::new(camera, near);
+    let chunks = scene.primitive_chunks();
+    let (chunk_cull, cull) = (ChunkCull::new(camera, near), CentreCull::new(camera, near));
     let run = primitives.len().div_ceil(FILM_RUNS).max(1);
     film.resize_with(FILM_RUNS, Vec::new);
     film.par_iter_mut().enumerate().for_each(|(r, list)| {
         list.clear();
         let first = (r * run).min(primitives.len());
         let last = (first + run).min(primitives.len());
-        for (id, t) in primitives[first..last].iter().enumerate() {
-            if cull.misses_every_centre(t) {
+        let mut start = first;
+        while start < last {
+            // The rest of this chunk, or of this run, whichever ends first.
+            let chunk = start / PRIMITIVE_CHUNK;
+            let end = ((chunk + 1) * PRIMITIVE_CHUNK).min(last);
+            if chunk_cull.misses_film(chunks[chunk]) {
+                start = end;
                 continue;
             }
-            let id = (first + id) as u32;
-            let view = [t.v0, t.v1, t.v2].map(|p| view_point(camera, Vec3::from(p)));
-            list.extend(
-                clip_near(view, near)
-                    .into_iter()
-                    .flatten()
-                    .filter_map(|tri| project(camera, tri, id)),
-            );
+            for (id, t) in (start..end).zip(&primitives[start..end]) {
+                if cull.misses_every_centre(t) {
+                    continue;
+                }
+                let view = [t.v0, t.v1, t.v2].map(|p| view_point(camera, Vec3::from(p)));
+                list.extend(
+                    clip_near(view, near)
+                        .into_iter()
+                        .flatten()
+                        .filter_map(|tri| project(camera, tri, id as u32)),
+                );
+            }
+            start = end;
         }
     });
     let bands = h.div_ceil(BAND_ROWS);
@@ -170,100 +183,6 @@ pub fn primary_visibility_into<'b>(
             }
         });
     ids
-}
-
-/// Film coordinates a single-precision projection is trusted at (pixels from the film's
-/// corner): the floors below stay exact, and the film's own rounding small.
-const TRUSTED_FILM: f32 = 4096.0;
-/// How much wider than its single-precision bounds, besides their rounding bound, a triangle
-/// is taken to be before it is said to miss every pixel centre (pixels).
-const CENTRE_MARGIN: f32 = 1.0 / 64.0;
-/// Rounding of the view transform, in units of `f32::EPSILON` times the L1 length of a corner's
-/// offset from the eye: three products and two sums, bounded with room to spare.
-const VIEW_ROUNDING: f32 = 8.0;
-/// Rounding of the film mapping (a division and two products), in units of `f32::EPSILON` of
-/// the film coordinates.
-const FILM_ROUNDING: f32 = 8.0;
-
-/// A first look at a triangle in single precision, four lanes at once: whether it certainly
-/// covers no pixel centre. Most triangles of a mesh seen from afar are smaller than a pixel
-/// and fall between centres (nine in ten of the frame bench crowd's 2.2 million); this spares
-/// them the exact double-precision setup ([`view_point`], [`clip_near`], [`project`]), which
-/// still decides every triangle let through. It says "misses" only for a triangle wholly in
-/// front of twice the near plane (no clipping), whose film bounds lie within [`TRUSTED_FILM`]
-/// and, widened by their rounding bound and [`CENTRE_MARGIN`], hold no centre: so it drops only
-/// triangles [`project`] would drop, and the ids are the same. The bound matters for a
-/// telephoto camera, whose film scale magnifies the view transform's rounding: at a 1° field of
-/// view and 1000 pixels it is already about a hundredth of a pixel.
-struct CentreCull {
-    origin: Vec3,
-    right: Vec3,
-    up: Vec3,
-    forward: Vec3,
-    /// Film centre and scale of `Camera::ray_direction`'s mapping, as in [`project`].
-    half: (f32, f32),
-    scale: (f32, f32),
-    size: (f32, f32),
-    near: f32,
-}
-
-impl CentreCull {
-    fn new(camera: &Camera, near: f64) -> CentreCull {
-        let (w, h) = (camera.width as f32, camera.height as f32);
-        CentreCull {
-            origin: camera.origin,
-            right: camera.right,
-            up: camera.up,
-            forward: camera.forward,
-            half: (0.5 * w, 0.5 * h),
-            scale: (0.5 * w / camera.tan_half_x, 0.5 * h / camera.tan_half_y),
-            size: (w, h),
-            near: 2.0 * near as f32,
-        }
-    }
-
-    fn misses_every_centre(&self, t: &Triangle) -> bool {
-        // The three corners on lanes (the fourth repeats the third), relative to the eye.
-        let o = self.origin;
-        let xs = Vec4::new(t.v0.x, t.v1.x, t.v2.x, t.v2.x) - Vec4::splat(o.x);
-        let ys = Vec4::new(t.v0.y, t.v1.y, t.v2.y, t.v2.y) - Vec4::splat(o.y);
-        let zs = Vec4::new(t.v0.z, t.v1.z, t.v2.z, t.v2.z) - Vec4::splat(o.z);
-        let along = |a: Vec3| xs * a.x + ys * a.y + zs * a.z;
-        let depth = along(self.forward);
-        // Written so that a NaN anywhere leaves the triangle to the exact path.
-        if !depth.cmpgt(Vec4::splat(self.near)).all() {
-            return false;
-        }
-        let inv = Vec4::ONE / depth;
-        let (sx, sy) = (along(self.right) * inv, along(self.up) * inv);
-        let fx = Vec4::splat(self.half.0) + sx * self.scale.0;
-        let fy = Vec4::splat(self.half.1) - sy * self.scale.1;
-        let trusted = Vec4::splat(TRUSTED_FILM);
-        if !(fx.abs().cmplt(trusted).all() && fy.abs().cmplt(trusted).all()) {
-            return false;
-        }
-        // How far the exact film position can lie from this one. The view coordinates are each
-        // off by at most `VIEW_ROUNDING·ε·|d|₁`, and the film position `half ± scale·v/z` moves
-        // by `scale/z` per unit of `v` and by `|v/z|·scale/z` per unit of `z`; the mapping's
-        // own rounding is relative to the film coordinates.
-        let view = VIEW_ROUNDING * f32::EPSILON * (xs.abs() + ys.abs() + zs.abs()) * inv;
-        let film = |s: Vec4, scale: f32, half: f32, f: Vec4| {
-            (view * scale * (Vec4::ONE + s.abs())
-                + FILM_ROUNDING * f32::EPSILON * (f.abs() + Vec4::splat(half)))
-            .max_element()
-        };
-        let ex = film(sx, self.scale.0, self.half.0, fx) + CENTRE_MARGIN;
-        let ey = film(sy, self.scale.1, self.half.1, fy) + CENTRE_MARGIN;
-        // Centres `i + ½`, `0 ≤ i < n`, within `[lo − e, hi + e]`: none when the first index
-        // past the low end is beyond the last before the high end.
-        let none = |lo: f32, hi: f32, e: f32, n: f32| {
-            let first = (-approx::floor(-(lo - e - 0.5))).max(0.0);
-            let last = approx::floor(hi + e - 0.5).min(n - 1.0);
-            first > last
-        };
-        none(fx.min_element(), fx.max_element(), ex, self.size.0)
-            || none(fy.min_element(), fy.max_element(), ey, self.size.1)
-    }
 }
 
 /// Camera-frame coordinates (right, up, forward) of world point `p`.
@@ -353,7 +272,6 @@ fn edge(a: DVec2, b: DVec2, p: DVec2) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Vec3A;
 
     #[test]
     fn a_corner_behind_the_eye_is_cut_into_two_triangles_in_front() {
@@ -378,118 +296,5 @@ mod tests {
             clip_near(tri.map(|p| p - DVec3::Z * 5.0), 0.5),
             [None, None]
         ));
-    }
-
-    /// A splitmix64 stream of uniforms in `[0, 1)`: reproducible cases without a dependency.
-    fn uniforms(seed: u64) -> impl FnMut() -> f32 {
-        let mut state = seed;
-        move || {
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-        }
-    }
-
-    /// Whether the exact path keeps any part of `t`.
-    fn kept_exactly(camera: &Camera, t: &Triangle, near: f64) -> bool {
-        let view = [t.v0, t.v1, t.v2].map(|p| view_point(camera, Vec3::from(p)));
-        clip_near(view, near)
-            .into_iter()
-            .flatten()
-            .any(|tri| project(camera, tri, 0).is_some())
-    }
-
-    #[test]
-    fn the_single_precision_cull_drops_only_triangles_the_exact_path_drops() {
-        // Triangles whose corners sit a hair (up to a thousandth of a pixel) either side of a
-        // pixel centre's row or column, from a millimetre to a kilometre away, under
-        // cameras of every width and field of view, some near the film's edge or off it: the
-        // cases where a rounding error would drop a triangle that covers a centre.
-        let mut u = uniforms(17);
-        let (mut dropped, mut covering, mut cases) = (0, 0, 0);
-        for _ in 0..200 {
-            let origin = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * 20.0;
-            let dir = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5);
-            let (w, h) = (16 + (u() * 1000.0) as usize, 16 + (u() * 1000.0) as usize);
-            // Fields of view from a telephoto 0.05° (where the projection magnifies rounding
-            // in the view transform most) to a fisheye 170°.
-            let fov = if u() < 0.5 {
-                0.05 * 200f32.powf(u())
-            } else {
-                10.0 + 160.0 * u()
-            };
-            let camera = Camera::look_at(origin, origin + dir, Vec3::Y, fov, w, h);
-            let near = 1e-6 * (0.1 + 100.0 * f64::from(u()));
-            let cull = CentreCull::new(&camera, near);
-            for _ in 0..500 {
-                let z = 10f32.powf(6.0 * u() - 3.0);
-                // A centre on (or a little off) the film, and corners around it.
-                let (cx, cy) = (
-                    (u() * (w as f32 + 4.0)) as i32 as f32 - 1.5,
-                    (u() * (h as f32 + 4.0)) as i32 as f32 - 1.5,
-                );
-                let size = 10f32.powf(2.0 * u() - 3.0);
-                let mut h6 = [0.0f32; 6];
-                h6.iter_mut().for_each(|x| *x = (u() - 0.5) * 2e-3);
-                let (s1, s2) = (u(), u());
-                let corner = |fx: f32, fy: f32| camera.origin + camera.ray_direction(fx, fy) * z;
-                let (a, b) = (u() < 0.5, u() < 0.5);
-                let film = [
-                    (cx + h6[0] + if a { size } else { 0.0 }, cy + h6[1]),
-                    (cx + h6[2] - size, cy + h6[3] + if b { size } else { -size }),
-                    (cx + h6[4] + size * s1, cy + h6[5] - size * s2),
-                ];
-                let [p0, p1, p2] = film.map(|(fx, fy)| corner(fx, fy).into());
-                let t = Triangle {
-                    v0: p0,
-                    v1: p1,
-                    v2: p2,
-                };
-                let exact = kept_exactly(&camera, &t, near);
-                if cull.misses_every_centre(&t) {
-                    assert!(!exact, "dropped a triangle the exact path keeps: {t:?}");
-                    dropped += 1;
-                }
-                covering += usize::from(exact);
-                cases += 1;
-            }
-        }
-        // Both kinds occur often, so the test says something either way.
-        assert!(dropped > cases / 20, "{dropped} of {cases} dropped");
-        assert!(covering > cases / 10, "{covering} of {cases} kept");
-    }
-
-    #[test]
-    fn the_cull_leaves_clipped_and_nan_triangles_to_the_exact_path() {
-        let camera = Camera::look_at(Vec3::ZERO, -Vec3::Z, Vec3::Y, 60.0, 64, 64);
-        let cull = CentreCull::new(&camera, 1e-3);
-        // A corner behind the eye: clipped, so never judged here.
-        let behind = Triangle {
-            v0: Vec3A::new(0.0, 0.0, 1.0),
-            v1: Vec3A::new(0.01, 0.0, -1.0),
-            v2: Vec3A::new(0.0, 0.01, -1.0),
-        };
-        assert!(!cull.misses_every_centre(&behind));
-        // NaN corners go the exact way too (which rejects them).
-        let nan = Triangle {
-            v0: Vec3A::splat(f32::NAN),
-            v1: Vec3A::new(0.01, 0.0, -1.0),
-            v2: Vec3A::new(0.0, 0.01, -1.0),
-        };
-        assert!(!cull.misses_every_centre(&nan));
-        // A speck between four centres is dropped; one over a centre is not.
-        let speck = |fx: f32, fy: f32| {
-            let p = |dx: f32, dy: f32| Vec3A::from(camera.ray_direction(fx + dx, fy + dy) * 5.0);
-            Triangle {
-                v0: p(-0.1, -0.1),
-                v1: p(0.1, -0.1),
-                v2: p(0.0, 0.1),
-            }
-        };
-        assert!(cull.misses_every_centre(&speck(20.0, 30.0)));
-        assert!(!cull.misses_every_centre(&speck(20.5, 30.5)));
-        assert!(kept_exactly(&camera, &speck(20.5, 30.5), 1e-3));
     }
 }
