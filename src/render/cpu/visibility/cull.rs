@@ -179,6 +179,26 @@ mod tests {
         }
     }
 
+    /// A camera somewhere within 10 units of the origin, looking anywhere, `min_size` to
+    /// `min_size + 999` pixels a side, with a field of view from a telephoto 0.05° (where the
+    /// projection magnifies rounding in the view transform most) to a fisheye 170°; and a near
+    /// distance of 1e-7 to 1e-4.
+    fn random_camera(u: &mut impl FnMut() -> f32, min_size: usize) -> (Camera, f64) {
+        let origin = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * 20.0;
+        let dir = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5);
+        let (w, h) = (
+            min_size + (u() * 1000.0) as usize,
+            min_size + (u() * 1000.0) as usize,
+        );
+        let fov = if u() < 0.5 {
+            0.05 * 200f32.powf(u())
+        } else {
+            10.0 + 160.0 * u()
+        };
+        let camera = Camera::look_at(origin, origin + dir, Vec3::Y, fov, w, h);
+        (camera, 1e-6 * (0.1 + 100.0 * f64::from(u())))
+    }
+
     /// Whether the exact path keeps any part of `t`.
     fn kept_exactly(camera: &Camera, t: &Triangle, near: f64) -> bool {
         let view = [t.v0, t.v1, t.v2].map(|p| view_point(camera, Vec3::from(p)));
@@ -197,18 +217,8 @@ mod tests {
         let mut u = uniforms(17);
         let (mut dropped, mut covering, mut cases) = (0, 0, 0);
         for _ in 0..200 {
-            let origin = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * 20.0;
-            let dir = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5);
-            let (w, h) = (16 + (u() * 1000.0) as usize, 16 + (u() * 1000.0) as usize);
-            // Fields of view from a telephoto 0.05° (where the projection magnifies rounding
-            // in the view transform most) to a fisheye 170°.
-            let fov = if u() < 0.5 {
-                0.05 * 200f32.powf(u())
-            } else {
-                10.0 + 160.0 * u()
-            };
-            let camera = Camera::look_at(origin, origin + dir, Vec3::Y, fov, w, h);
-            let near = 1e-6 * (0.1 + 100.0 * f64::from(u()));
+            let (camera, near) = random_camera(&mut u, 16);
+            let (w, h) = (camera.width, camera.height);
             let cull = CentreCull::new(&camera, near);
             for _ in 0..500 {
                 let z = 10f32.powf(6.0 * u() - 3.0);
@@ -298,16 +308,8 @@ mod tests {
         let mut u = uniforms(29);
         let (mut dropped, mut covering, mut cases) = (0, 0, 0);
         for _ in 0..300 {
-            let origin = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * 20.0;
-            let dir = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5);
-            let (w, h) = (1 + (u() * 1000.0) as usize, 1 + (u() * 1000.0) as usize);
-            let fov = if u() < 0.5 {
-                0.05 * 200f32.powf(u())
-            } else {
-                10.0 + 160.0 * u()
-            };
-            let camera = Camera::look_at(origin, origin + dir, Vec3::Y, fov, w, h);
-            let near = 1e-6 * (0.1 + 100.0 * f64::from(u()));
+            let (camera, near) = random_camera(&mut u, 1);
+            let (w, h) = (camera.width, camera.height);
             let cull = ChunkCull::new(&camera, near);
             for _ in 0..200 {
                 // Where the chunk lies: a film position −3 .. 3 pixels from an edge of the
