@@ -20,6 +20,7 @@ use crate::scene::{load_scene, ResolvedScene, SceneError, TonemapDesc};
 use crate::shading::grid_lookup::GridLookup;
 use crate::shading::light_shadow::ShadowedLight;
 use crate::shading::occlusion::Reach;
+use crate::shading::shadow_fit::{light_axes, LightFootprint};
 use crate::tonemap::{tonemap, TonemapParams};
 
 /// Any failure of the pipeline; each variant names the file it concerns.
@@ -471,14 +472,30 @@ impl PreparedScene {
         })
     }
 
-    /// The scene's extracted lights with shadow maps fitted to its casters.
+    /// The scene's extracted lights with shadow maps fitted where its casters can shadow
+    /// something (`shading::shadow_fit`).
     pub fn shadowed_lights(&self) -> Vec<ShadowedLight> {
-        let bounds = self.geometry.caster_bounds();
         let size = self.scene.desc.environment.lights.shadow_map;
+        let instances = &self.geometry.instances;
         self.env
             .lights
             .iter()
-            .map(|&l| ShadowedLight::fit(l, &bounds, size))
+            .map(|&l| {
+                let axes = light_axes(&l);
+                let footprints: Vec<LightFootprint> = (self.geometry.boxes_along(axes).iter())
+                    .zip(instances)
+                    .filter_map(|(b, i)| {
+                        b.map(|(lo, hi)| LightFootprint {
+                            lo,
+                            hi,
+                            casts_shadows: i.casts_shadows,
+                            self_shadows: i.self_shadows,
+                        })
+                    })
+                    .collect();
+                let depths = |lo, hi| self.geometry.caster_depths_over(axes, lo, hi);
+                ShadowedLight::fit(l, &footprints, depths, size)
+            })
             .collect()
     }
 

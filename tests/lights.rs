@@ -20,6 +20,15 @@ const SKY: f32 = 0.05;
 /// A scene folder: a sphere of radius 0.5 centred 1.0 over the plane, lit by a sky with a sun
 /// at the zenith, with `lights` as the environment's `lights` field.
 fn sun_scene(dir: &std::path::Path, lights: &str) -> std::path::PathBuf {
+    sun_scene_over(
+        dir,
+        lights,
+        "scale: 3, casts_shadows: false, self_shadows: false",
+    )
+}
+
+/// [`sun_scene`] with `ground` as the plane's fields.
+fn sun_scene_over(dir: &std::path::Path, lights: &str, ground: &str) -> std::path::PathBuf {
     copy_mesh(dir, "sphere.obj");
     copy_mesh(dir, "plane.obj");
     std::fs::create_dir_all(dir.join("envmaps")).unwrap();
@@ -42,7 +51,7 @@ fn sun_scene(dir: &std::path::Path, lights: &str) -> std::path::PathBuf {
                 fiv: (grid: "64x33x30"),
                 objects: [
                   (mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 1.0, 0)),
-                  (mesh: "meshes/plane.obj", scale: 3, casts_shadows: false, self_shadows: false)])"#
+                  (mesh: "meshes/plane.obj", {ground})])"#
         ),
     )
 }
@@ -80,8 +89,24 @@ fn analytic_visibility(x: f32, sun_radius: f32) -> f32 {
 #[test]
 fn a_spheres_sun_shadow_lands_where_geometry_says_with_its_penumbra() {
     let dir = tempfile::tempdir().unwrap();
+    assert_sun_shadow_as_geometry_says(&sun_scene(dir.path(), ""));
+}
+
+/// The same shadow on a ground 200 times wider (1,200 units) that casts shadows too (and is
+/// flat, so shadows nothing of itself): the light's map stays over the sphere, the only caster
+/// that can shadow something. Over the whole ground its texels would be 1.2 units wide, wider
+/// than the sphere, and the shadow would be lost.
+#[test]
+fn a_wide_shadow_casting_ground_leaves_a_small_shadow_as_sharp() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_sun_shadow_as_geometry_says(&sun_scene_over(dir.path(), "", "scale: 600"));
+}
+
+/// The sun shadow of the sphere of `scene` ([`sun_scene`]) on the plane: its edge, its
+/// penumbra's width and its visibility against the geometry of two spherical caps.
+fn assert_sun_shadow_as_geometry_says(scene: &std::path::Path) {
     let cache = tempfile::tempdir().unwrap();
-    let (p, assets) = prepared(&sun_scene(dir.path(), ""), cache.path());
+    let (p, assets) = prepared(scene, cache.path());
     let fa = p.fiv_assets(&assets, &()).unwrap();
     let r = p.fiv_renderer(&fa);
     let light = p.env.lights[0];
@@ -105,7 +130,9 @@ fn a_spheres_sun_shadow_lands_where_geometry_says_with_its_penumbra() {
         sum += (t - g).abs();
     }
     let crossing = |v: &[f32], level: f32| -> f32 {
-        let k = v.iter().position(|&y| y >= level).unwrap();
+        let k = (v.iter().position(|&y| y >= level))
+            .filter(|&k| k > 0)
+            .unwrap_or_else(|| panic!("visibility does not rise through {level}: {v:?}"));
         let (a, b) = (v[k - 1], v[k]);
         xs[k - 1] + (level - a) / (b - a) * (xs[k] - xs[k - 1])
     };

@@ -27,7 +27,7 @@ fn error_of(dir: &Path, text: &str) -> (String, std::path::PathBuf) {
 
 #[test]
 fn shipped_scenes_load() {
-    for name in ["bunny.ron", "tiny.ron"] {
+    for name in ["bunny.ron", "tiny.ron", "wide_ground.ron"] {
         let s = load_scene(&scenes().join(name)).unwrap();
         assert_eq!(s.desc.version, SCENE_VERSION);
         assert!(s.environment.is_file());

@@ -8,12 +8,13 @@ pub mod bundle;
 use std::sync::Arc;
 use std::time::Duration;
 
-use glam::{Affine3A, Mat3A, Vec3, Vec3A};
+use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
+use rayon::prelude::*;
 
 use crate::import::Mesh;
 
@@ -255,28 +256,56 @@ impl RayScene {
         .then_some(hit.t)
     }
 
-    /// World bounding boxes of the shadow-casting instances.
-    pub fn caster_bounds(&self) -> Vec<(Vec3, Vec3)> {
-        self.instances
-            .iter()
-            .filter(|i| i.casts_shadows && !i.mesh.positions.is_empty())
-            .map(|i| {
-                let (lo, hi) = i.mesh.bounds();
-                let mut a = Vec3::splat(f32::INFINITY);
-                let mut b = Vec3::splat(f32::NEG_INFINITY);
-                for c in 0..8 {
-                    let corner = Vec3::new(
-                        if c & 1 == 0 { lo.x } else { hi.x },
-                        if c & 2 == 0 { lo.y } else { hi.y },
-                        if c & 4 == 0 { lo.z } else { hi.z },
-                    );
-                    let p = i.transform.transform_point3(corner);
-                    a = a.min(p);
-                    b = b.max(p);
-                }
-                (a, b)
-            })
-            .collect()
+    /// Each instance's box along `axes` (the range of `axes[k]·p` over its world vertices, `k`
+    /// = x, y, z), and `None` for one without triangles: how a light sees it.
+    pub fn boxes_along(&self, axes: [Vec3; 3]) -> Vec<Option<(Vec3, Vec3)>> {
+        let n = self.instances.len();
+        // Long runs: each of rayon's pieces starts a box list of its own.
+        self.triangles
+            .par_iter()
+            .zip(&self.owners)
+            .with_min_len(1 << 14)
+            .fold(
+                || vec![None::<(Vec3, Vec3)>; n],
+                |mut boxes, (tri, &(k, _))| {
+                    let (lo, hi) = triangle_along(tri, axes);
+                    let b = &mut boxes[k as usize];
+                    *b = Some(b.map_or((lo, hi), |(a, c)| (a.min(lo), c.max(hi))));
+                    boxes
+                },
+            )
+            .reduce(
+                || vec![None; n],
+                |a, b| {
+                    a.into_iter()
+                        .zip(b)
+                        .map(|(a, b)| match (a, b) {
+                            (Some((l, h)), Some((m, i))) => Some((l.min(m), h.max(i))),
+                            (a, b) => a.or(b),
+                        })
+                        .collect()
+                },
+            )
+    }
+
+    /// The nearest and farthest `axes[2]·p` over the shadow casters' triangles whose box across
+    /// `axes[0]`, `axes[1]` touches the rectangle `[lo, hi]`; `None` if none does. A triangle
+    /// counts whole, so every caster point over the rectangle lies within the range.
+    pub fn caster_depths_over(&self, axes: [Vec3; 3], lo: Vec2, hi: Vec2) -> Option<(f32, f32)> {
+        let casts: Vec<bool> = self.instances.iter().map(|i| i.casts_shadows).collect();
+        let (lo_z, hi_z) = self
+            .triangles
+            .par_iter()
+            .zip(&self.owners)
+            .filter(|(_, &(k, _))| casts[k as usize])
+            .map(|(tri, _)| triangle_along(tri, axes))
+            .filter(|(a, b)| a.truncate().cmple(hi).all() && b.truncate().cmpge(lo).all())
+            .map(|(a, b)| (a.z, b.z))
+            .reduce(
+                || (f32::INFINITY, f32::NEG_INFINITY),
+                |(a, b), (c, d)| (a.min(c), b.max(d)),
+            );
+        (lo_z <= hi_z).then_some((lo_z, hi_z))
     }
 
     /// Whether any shadow-casting geometry blocks `origin + t·dir`, `t > 0`, seen from a point
@@ -299,6 +328,16 @@ impl RayScene {
 /// The ray `origin + t·dir`, `t > 0`, for `obvhs`. A direction component of −0 becomes +0:
 /// `obvhs` 0.4 takes the ray's octant from `x < 0` but its inverse from the sign bit, and the
 /// two disagree on −0, so such a ray (a camera ray straight down −Z, say) misses everything.
+/// The box of `tri` along `axes`: the range of `axes[k]·p` over its corners.
+fn triangle_along(tri: &Triangle, axes: [Vec3; 3]) -> (Vec3, Vec3) {
+    let along = |p: Vec3A| {
+        let p = Vec3::from(p);
+        Vec3::new(axes[0].dot(p), axes[1].dot(p), axes[2].dot(p))
+    };
+    let (a, b, c) = (along(tri.v0), along(tri.v1), along(tri.v2));
+    (a.min(b).min(c), a.max(b).max(c))
+}
+
 fn ray(origin: Vec3, dir: Vec3) -> Ray {
     // −0 + +0 = +0; every other value is unchanged.
     let dir = dir + Vec3::ZERO;
@@ -318,4 +357,98 @@ fn barycentric(p: Vec3, tri: &Triangle) -> [f32; 3] {
     let v = ((d11 * d20 - d01 * d21) / denom).clamp(0.0, 1.0);
     let w = ((d00 * d21 - d01 * d20) / denom).clamp(0.0, 1.0 - v);
     [1.0 - v - w, v, w]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::import::RawMesh;
+
+    /// Two tetrahedra, one casting shadows and one not, turned and moved; the light's views of
+    /// them against their vertices by hand. (No instance is without triangles: the importer
+    /// refuses such a mesh.)
+    #[test]
+    fn boxes_and_caster_depths_along_a_light_are_those_of_the_vertices() {
+        let raw = |positions: Vec<Vec3>, indices: Vec<u32>| {
+            Arc::new(
+                Mesh::new(
+                    std::path::Path::new("test"),
+                    RawMesh {
+                        positions,
+                        indices,
+                        ..Default::default()
+                    },
+                )
+                .unwrap(),
+            )
+        };
+        let corners = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
+        let tetra = raw(corners.clone(), vec![0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3]);
+        let instance = |mesh: &Arc<Mesh>, casts: bool, at: Vec3| Instance {
+            name: String::new(),
+            mesh: mesh.clone(),
+            transform: Affine3A::from_scale_rotation_translation(
+                Vec3::new(1.0, 2.0, 0.5),
+                glam::Quat::from_euler(glam::EulerRot::XYZ, 0.3, 1.1, -0.4),
+                at,
+            ),
+            albedo: None,
+            two_sided: false,
+            casts_shadows: casts,
+            self_shadows: true,
+        };
+        let scene = RayScene::new(vec![
+            instance(&tetra, true, Vec3::new(1.0, 0.0, 0.0)),
+            instance(&tetra, false, Vec3::new(-3.0, 1.0, 2.0)),
+        ]);
+        let l = Vec3::new(0.3, 0.9, -0.2).normalize();
+        let u = Vec3::Y.cross(l).normalize();
+        let axes = [u, l.cross(u), l];
+        let along = |p: Vec3| Vec3::new(axes[0].dot(p), axes[1].dot(p), axes[2].dot(p));
+        let world = |k: usize| -> Vec<Vec3> {
+            let t = scene.instances[k].transform;
+            corners
+                .iter()
+                .map(|&p| along(t.transform_point3(p)))
+                .collect()
+        };
+        let boxes = scene.boxes_along(axes);
+        assert_eq!(boxes.len(), 2);
+        for k in [0, 1] {
+            let (lo, hi) = boxes[k].unwrap();
+            let points = world(k);
+            let want_lo = points.iter().fold(Vec3::INFINITY, |a, &p| a.min(p));
+            let want_hi = points.iter().fold(Vec3::NEG_INFINITY, |a, &p| a.max(p));
+            assert!(
+                (lo - want_lo).abs().max_element() < 1e-5,
+                "{lo} vs {want_lo}"
+            );
+            assert!(
+                (hi - want_hi).abs().max_element() < 1e-5,
+                "{hi} vs {want_hi}"
+            );
+        }
+        // Over the caster's whole footprint: its depths; over the other one's: none (it casts
+        // no shadow); far from both: none.
+        let (lo, hi) = boxes[0].unwrap();
+        let (z_lo, z_hi) = scene
+            .caster_depths_over(axes, lo.truncate(), hi.truncate())
+            .unwrap();
+        assert!((z_lo - lo.z).abs() < 1e-5 && (z_hi - hi.z).abs() < 1e-5);
+        let (other_lo, other_hi) = boxes[1].unwrap();
+        let apart = other_lo.truncate().cmpgt(hi.truncate()).any()
+            || lo.truncate().cmpgt(other_hi.truncate()).any();
+        assert!(apart, "the test's instances overlap along the light");
+        let over_other = scene.caster_depths_over(axes, other_lo.truncate(), other_hi.truncate());
+        assert_eq!(over_other, None);
+        let far_off = Vec2::splat(1e3);
+        assert_eq!(scene.caster_depths_over(axes, far_off, far_off * 2.0), None);
+        // A square touching only a corner of the caster's footprint still counts the triangles
+        // that reach it, whole.
+        let corner = Vec2::new(hi.x, hi.y);
+        let (z_lo, z_hi) = scene
+            .caster_depths_over(axes, corner - 1e-3, corner + 1.0)
+            .unwrap();
+        assert!(z_lo >= lo.z - 1e-5 && z_hi <= hi.z + 1e-5 && z_lo <= z_hi);
+    }
 }

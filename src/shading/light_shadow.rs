@@ -1,10 +1,11 @@
 //! Shadows of the extracted disc lights (env::lights): one orthographic shadow map per light,
-//! fitted to the shadow casters, filtered PCSS-style (Fernando 2005) so the penumbra follows the
-//! disc's angular size. The math both renderers share: the GPU rasterizes the map and the CPU
+//! fitted where casters can shadow receivers (`shadow_fit`), filtered PCSS-style (Fernando
+//! 2005) so the penumbra follows the disc's angular size. The math both renderers share: the GPU rasterizes the map and the CPU
 //! twin ray-casts it at the same texel centres; both filter it here (WGSL twin:
 //! `shaders/fiv_shade.wgsl`, `light_visibility`).
 //!
-//! Depth is measured in scene units from a plane in front of every caster, away from the light.
+//! Depth is measured in scene units from a plane in front of every caster over the map, away
+//! from the light.
 //! A receiver's depth at a filter tap is taken on its tangent plane at that tap's texel centre
 //! (receiver-plane depth), so a tilted ground compares against the right depth across a wide
 //! kernel and the only bias left covers facets and float rounding.
@@ -13,6 +14,7 @@ use std::sync::LazyLock;
 
 use glam::{Vec2, Vec3};
 
+use super::shadow_fit::{fit_frame, LightFootprint};
 use crate::approx;
 use crate::env::DiscLight;
 
@@ -52,50 +54,6 @@ pub struct ShadowFrame {
 }
 
 impl ShadowFrame {
-    /// The frame for `light` over casters bounded by the world boxes `bounds`, `size` texels a
-    /// side; `None` without casters.
-    pub fn fit(light: &DiscLight, bounds: &[(Vec3, Vec3)], size: u32) -> Option<ShadowFrame> {
-        let l = light.direction.normalize();
-        let helper = if l.y.abs() < 0.9 { Vec3::Y } else { Vec3::X };
-        let u = helper.cross(l).normalize();
-        let v = l.cross(u);
-        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-        for &(a, b) in bounds {
-            for c in 0..8 {
-                let p = Vec3::new(
-                    if c & 1 == 0 { a.x } else { b.x },
-                    if c & 2 == 0 { a.y } else { b.y },
-                    if c & 4 == 0 { a.z } else { b.z },
-                );
-                let q = Vec3::new(u.dot(p), v.dot(p), l.dot(p));
-                lo = lo.min(q);
-                hi = hi.max(q);
-            }
-        }
-        if !lo.is_finite() || !hi.is_finite() {
-            return None;
-        }
-        // Square texels over the larger span, with room for the filter at the edges.
-        let span = (hi.x - lo.x).max(hi.y - lo.y).max(1e-6);
-        let texel = span / (size as f32 - 4.0).max(1.0);
-        let extent = texel * size as f32;
-        let centre = Vec2::new(hi.x + lo.x, hi.y + lo.y) * 0.5;
-        let depth_span = (hi.z - lo.z).max(1e-6);
-        let margin = 0.01 * depth_span + texel;
-        Some(ShadowFrame {
-            to_light: l,
-            u,
-            v,
-            origin: centre - Vec2::splat(extent * 0.5),
-            near: hi.z + margin,
-            range: depth_span + 2.0 * margin,
-            texel,
-            size,
-            tan_radius: light.radius.tan(),
-            bias: texel + 1e-5 * span,
-        })
-    }
-
     /// Continuous texel coordinates (texel `(i, j)` spans `[i, i+1) × [j, j+1)`) and depth of `p`.
     pub fn project(&self, p: Vec3) -> (Vec2, f32) {
         let t = (Vec2::new(self.u.dot(p), self.v.dot(p)) - self.origin) / self.texel;
@@ -287,11 +245,18 @@ pub struct ShadowedLight {
 }
 
 impl ShadowedLight {
-    /// `light` with its map fitted to the casters' world boxes.
-    pub fn fit(light: DiscLight, caster_bounds: &[(Vec3, Vec3)], size: u32) -> ShadowedLight {
+    /// `light` with its map fitted where casters can shadow receivers
+    /// ([`super::shadow_fit::fit_frame`]; `objects` are the footprints along
+    /// [`super::shadow_fit::light_axes`], `depths` the casters' depths over a square).
+    pub fn fit(
+        light: DiscLight,
+        objects: &[LightFootprint],
+        depths: impl FnOnce(Vec2, Vec2) -> Option<(f32, f32)>,
+        size: u32,
+    ) -> ShadowedLight {
         ShadowedLight {
             light,
-            frame: ShadowFrame::fit(&light, caster_bounds, size),
+            frame: fit_frame(&light, objects, depths, size),
             sin_radius: light.radius.sin(),
         }
     }
@@ -343,8 +308,15 @@ mod tests {
             radius: 2f32.to_radians(),
             radiance: Vec3::ONE,
         };
-        let frame =
-            ShadowFrame::fit(&light, &[(Vec3::splat(-1.0), Vec3::splat(1.0))], 256).unwrap();
+        // One self-shadowing caster filling the cube [-1, 1]³ (its box along any axes is within
+        // [-√3, √3]³).
+        let cube = LightFootprint {
+            lo: Vec3::splat(-3f32.sqrt()),
+            hi: Vec3::splat(3f32.sqrt()),
+            casts_shadows: true,
+            self_shadows: true,
+        };
+        let frame = fit_frame(&light, &[cube], |_, _| Some((-1.0, 1.0)), 256).unwrap();
         let mut state = 12345u32;
         let mut next = || {
             state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);

@@ -6,6 +6,7 @@ pub mod light_shadow;
 pub mod material;
 pub mod occlusion;
 pub mod overlap;
+pub mod shadow_fit;
 
 use glam::Vec3;
 
