@@ -256,36 +256,32 @@ impl RayScene {
         .then_some(hit.t)
     }
 
-    /// Each instance's box along `axes` (the range of `axes[k]·p` over its world vertices, `k`
-    /// = x, y, z), and `None` for one without triangles: how a light sees it.
+    /// Each instance's box along `axes` (the range of `axes[k]·p` over its mesh's vertices
+    /// placed in the world, `k` = x, y, z), and `None` for one without vertices: how a light
+    /// sees it.
     pub fn boxes_along(&self, axes: [Vec3; 3]) -> Vec<Option<(Vec3, Vec3)>> {
-        let n = self.instances.len();
-        // Long runs: each of rayon's pieces starts a box list of its own.
-        self.triangles
-            .par_iter()
-            .zip(&self.owners)
-            .with_min_len(1 << 14)
-            .fold(
-                || vec![None::<(Vec3, Vec3)>; n],
-                |mut boxes, (tri, &(k, _))| {
-                    let (lo, hi) = triangle_along(tri, axes);
-                    let b = &mut boxes[k as usize];
-                    *b = Some(b.map_or((lo, hi), |(a, c)| (a.min(lo), c.max(hi))));
-                    boxes
-                },
-            )
-            .reduce(
-                || vec![None; n],
-                |a, b| {
-                    a.into_iter()
-                        .zip(b)
-                        .map(|(a, b)| match (a, b) {
-                            (Some((l, h)), Some((m, i))) => Some((l.min(m), h.max(i))),
-                            (a, b) => a.or(b),
+        let empty = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+        let grow = |(a, b): (Vec3, Vec3), (c, d): (Vec3, Vec3)| (a.min(c), b.max(d));
+        self.instances
+            .iter()
+            .map(|inst| {
+                // `a·(M p + t) = (Mᵀ a)·p + a·t`: three dot products a vertex, and a mesh's
+                // vertices rather than its triangles' corners (each is in about six).
+                let m = inst.transform.matrix3.transpose();
+                let local = axes.map(|a| Vec3::from(m * Vec3A::from(a)));
+                let t = Vec3::from(inst.transform.translation);
+                let offset = Vec3::new(axes[0].dot(t), axes[1].dot(t), axes[2].dot(t));
+                let (lo, hi) = (inst.mesh.positions.par_chunks(1 << 14))
+                    .map(|run| {
+                        run.iter().fold(empty, |b, &p| {
+                            let q = Vec3::new(local[0].dot(p), local[1].dot(p), local[2].dot(p));
+                            grow(b, (q, q))
                         })
-                        .collect()
-                },
-            )
+                    })
+                    .reduce(|| empty, grow);
+                lo.cmple(hi).all().then_some((lo + offset, hi + offset))
+            })
+            .collect()
     }
 
     /// The nearest and farthest `axes[2]·p` over the shadow casters' triangles whose box across
