@@ -321,9 +321,6 @@ impl RayScene {
     }
 }
 
-/// The ray `origin + t·dir`, `t > 0`, for `obvhs`. A direction component of −0 becomes +0:
-/// `obvhs` 0.4 takes the ray's octant from `x < 0` but its inverse from the sign bit, and the
-/// two disagree on −0, so such a ray (a camera ray straight down −Z, say) misses everything.
 /// The box of `tri` along `axes`: the range of `axes[k]·p` over its corners.
 fn triangle_along(tri: &Triangle, axes: [Vec3; 3]) -> (Vec3, Vec3) {
     let along = |p: Vec3A| {
@@ -334,6 +331,9 @@ fn triangle_along(tri: &Triangle, axes: [Vec3; 3]) -> (Vec3, Vec3) {
     (a.min(b).min(c), a.max(b).max(c))
 }
 
+/// The ray `origin + t·dir`, `t > 0`, for `obvhs`. A direction component of −0 becomes +0:
+/// `obvhs` 0.4 takes the ray's octant from `x < 0` but its inverse from the sign bit, and the
+/// two disagree on −0, so such a ray (a camera ray straight down −Z, say) misses everything.
 fn ray(origin: Vec3, dir: Vec3) -> Ray {
     // −0 + +0 = +0; every other value is unchanged.
     let dir = dir + Vec3::ZERO;

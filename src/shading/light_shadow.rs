@@ -1,14 +1,13 @@
 //! Shadows of the extracted disc lights (env::lights): one orthographic shadow map per light,
 //! fitted where casters can shadow receivers (`shadow_fit`), filtered PCSS-style (Fernando
-//! 2005) so the penumbra follows the disc's angular size. The math both renderers share: the GPU rasterizes the map and the CPU
-//! twin ray-casts it at the same texel centres; both filter it here (WGSL twin:
-//! `shaders/fiv_shade.wgsl`, `light_visibility`).
+//! 2005) so the penumbra follows the disc's angular size. The math both renderers share: the
+//! GPU rasterizes the map and the CPU twin ray-casts it at the same texel centres; both filter
+//! it here (WGSL twin: `shaders/fiv_shade.wgsl`, `light_visibility`).
 //!
 //! Depth is measured in scene units from a plane in front of every caster over the map, away
-//! from the light.
-//! A receiver's depth at a filter tap is taken on its tangent plane at that tap's texel centre
-//! (receiver-plane depth), so a tilted ground compares against the right depth across a wide
-//! kernel and the only bias left covers facets and float rounding.
+//! from the light. A receiver's depth at a filter tap is taken on its tangent plane at that
+//! tap's texel centre (receiver-plane depth), so a tilted ground compares against the right
+//! depth across a wide kernel and the only bias left covers facets and float rounding.
 
 use std::sync::LazyLock;
 

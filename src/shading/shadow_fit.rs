@@ -95,18 +95,19 @@ pub fn fit_frame(
     let texel = span / (size as f32 - 4.0).max(1.0);
     let extent = texel * size as f32;
     let origin = (hi + lo) * 0.5 - Vec2::splat(extent * 0.5);
-    let (near, far) = depths(origin, origin + Vec2::splat(extent))?;
-    if !(near.is_finite() && far.is_finite() && near <= far) {
+    // `l·p` grows toward the light: the near plane goes in front of the largest.
+    let (z_lo, z_hi) = depths(origin, origin + Vec2::splat(extent))?;
+    if !(z_lo.is_finite() && z_hi.is_finite() && z_lo <= z_hi) {
         return None;
     }
-    let depth_span = (far - near).max(1e-6);
+    let depth_span = (z_hi - z_lo).max(1e-6);
     let margin = 0.01 * depth_span + texel;
     Some(ShadowFrame {
         to_light: l,
         u,
         v,
         origin,
-        near: far + margin,
+        near: z_hi + margin,
         range: depth_span + 2.0 * margin,
         texel,
         size,
