@@ -9,6 +9,8 @@ const FLAG_TWO_SIDED: u32 = 1u;
 const FLAG_SELF_SHADOWED: u32 = 2u;
 const FLAG_ALBEDO_OVERRIDE: u32 = 4u;
 const FLAG_SELF_BACK: u32 = 8u;
+// layout.rs FLAG_PAST_OWN_SHADOW: the instance does not shadow itself.
+const FLAG_PAST_OWN_SHADOW: u32 = 16u;
 
 struct Frame {
     origin: vec3f,

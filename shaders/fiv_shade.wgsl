@@ -17,9 +17,12 @@
 @group(0) @binding(8) var gbuffer_base: texture_2d<f32>;
 @group(0) @binding(9) var image: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(10) var gbuffer_albedo: texture_2d<f32>;
-// The extracted disc lights and their shadow maps, one layer each (light_shadow.rs).
+// The extracted disc lights and their shadow maps, one layer each (light_shadow.rs): the
+// nearest caster's depth and instance, and the nearest caster's past that instance where it
+// does not shadow itself (1×1, never read, when no caster is such).
 @group(0) @binding(11) var<storage, read> lights: array<Light>;
 @group(0) @binding(12) var shadow_maps: texture_2d_array<f32>;
+@group(0) @binding(13) var shadow_past_owner: texture_2d_array<f32>;
 
 const TILE: u32 = 8u;
 const TILE_PIXELS: u32 = 64u;
@@ -240,6 +243,8 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -
 
 // shading::light_shadow: constants, the per-pixel rotation, the Vogel taps and PCSS.
 const EMPTY_DEPTH: f32 = 3.0e38;
+// light_shadow::NO_OWNER: no instance (a receiver that shadows itself reads the first layer only).
+const NO_OWNER: u32 = 0xffffffffu;
 const BLOCKER_TAPS: u32 = 16u;
 const FILTER_TAPS: u32 = 32u;
 const MAX_KERNEL_TEXELS: f32 = 64.0;
@@ -260,24 +265,29 @@ fn vogel_tap(k: u32, count: u32, rotation: f32) -> vec2f {
     return vec2f(cos(a), sin(a)) * r;
 }
 
-fn shadow_depth(layer: u32, size: u32, t: vec2f) -> f32 {
+// ShadowMap::at: `own` is the receiver's instance when it does not shadow itself, else NO_OWNER.
+fn shadow_depth(layer: u32, size: u32, t: vec2f, own: u32) -> f32 {
     let n = i32(size);
     let i = i32(t.x);
     let j = i32(t.y);
     if i < 0 || j < 0 || i >= n || j >= n {
         return EMPTY_DEPTH;
     }
-    return textureLoad(shadow_maps, vec2i(i, j), i32(layer), 0).x;
+    let texel = textureLoad(shadow_maps, vec2i(i, j), i32(layer), 0);
+    if own != NO_OWNER && texel.y == f32(own) {
+        return textureLoad(shadow_past_owner, vec2i(i, j), i32(layer), 0).x;
+    }
+    return texel.x;
 }
 
 // (receiver depth at the tap's texel centre, stored depth there).
-fn shadow_tap(l: Light, layer: u32, centre: vec2f, depth: f32, slope: vec2f, offset: vec2f) -> vec2f {
+fn shadow_tap(l: Light, layer: u32, centre: vec2f, depth: f32, slope: vec2f, offset: vec2f, own: u32) -> vec2f {
     let t = floor(centre + offset);
     let receiver = depth + dot(slope, (t + vec2f(0.5) - centre) * l.texel);
-    return vec2f(receiver, shadow_depth(layer, l.size, t));
+    return vec2f(receiver, shadow_depth(layer, l.size, t, own));
 }
 
-fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32) -> f32 {
+fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32, own: u32) -> f32 {
     // `n` is the surface's own (geometric) normal: its plane is what the map is compared with.
     let q = p + n * l.texel;
     let centre = (vec2f(dot(l.u, q), dot(l.v, q)) - l.origin) / l.texel;
@@ -292,7 +302,7 @@ fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32) -> 
     var blockers = 0u;
     var sum = 0.0;
     for (var k = 0u; k < BLOCKER_TAPS; k++) {
-        let s = shadow_tap(l, layer, centre, depth, slope, vogel_tap(k, BLOCKER_TAPS, rotation) * search);
+        let s = shadow_tap(l, layer, centre, depth, slope, vogel_tap(k, BLOCKER_TAPS, rotation) * search, own);
         if s.y < s.x - l.bias {
             blockers += 1u;
             sum += s.x - s.y;
@@ -305,7 +315,7 @@ fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32) -> 
     let radius = clamp(distance * l.tan_radius / l.texel, 0.5, MAX_KERNEL_TEXELS);
     var lit = 0u;
     for (var k = 0u; k < FILTER_TAPS; k++) {
-        let s = shadow_tap(l, layer, centre, depth, slope, vogel_tap(k, FILTER_TAPS, rotation) * radius);
+        let s = shadow_tap(l, layer, centre, depth, slope, vogel_tap(k, FILTER_TAPS, rotation) * radius, own);
         if s.y >= s.x - l.bias {
             lit += 1u;
         }
@@ -313,13 +323,15 @@ fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32) -> 
     return f32(lit) / f32(FILTER_TAPS);
 }
 
-// FivRenderer::light_irradiance: every light's L ∫_disc max(0, N·ω) dω times its visibility.
-fn lights_irradiance(p: vec3f, n: vec3f, geometric: vec3f, pixel: vec2u) -> vec3f {
+// FivRenderer::light_irradiance: every light's L ∫_disc max(0, N·ω) dω times its visibility,
+// on instance `instance`.
+fn lights_irradiance(p: vec3f, n: vec3f, geometric: vec3f, pixel: vec2u, instance: u32) -> vec3f {
     var sum = vec3f(0.0);
     if frame.light_count == 0u {
         return sum;
     }
     let rotation = pixel_rotation(pixel.x, pixel.y);
+    let own = select(NO_OWNER, instance, (instances[instance].flags & FLAG_PAST_OWN_SHADOW) != 0u);
     for (var k = 0u; k < frame.light_count; k++) {
         let l = lights[k];
         // shading::light_shadow::above_plane: the part of the disc above the triangle's plane.
@@ -334,7 +346,7 @@ fn lights_irradiance(p: vec3f, n: vec3f, geometric: vec3f, pixel: vec2u) -> vec3
         }
         var v = 1.0;
         if l.has_map != 0u {
-            v = light_visibility(l, k, p, geometric, rotation);
+            v = light_visibility(l, k, p, geometric, rotation, own);
         }
         sum += e * v;
     }
@@ -488,7 +500,7 @@ fn cs_main(
     }
     if frame.terms != 1u {
         let oct = vec2f(textureLoad(gbuffer_base, pix, 0).w, textureLoad(gbuffer_albedo, pix, 0).w);
-        irradiance += lights_irradiance(p, n, octahedron_decode(oct), gid.xy);
+        irradiance += lights_irradiance(p, n, octahedron_decode(oct), gid.xy, instance);
     }
     let albedo = textureLoad(gbuffer_albedo, pix, 0).xyz;
     textureStore(image, pix, vec4f(albedo * irradiance / PI, 1.0));

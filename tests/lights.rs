@@ -31,6 +31,19 @@ fn sun_scene(dir: &std::path::Path, lights: &str) -> std::path::PathBuf {
 fn sun_scene_over(dir: &std::path::Path, lights: &str, ground: &str) -> std::path::PathBuf {
     copy_mesh(dir, "sphere.obj");
     copy_mesh(dir, "plane.obj");
+    sun_scene_of(
+        dir,
+        lights,
+        &format!(
+            r#"(mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 1.0, 0)),
+               (mesh: "meshes/plane.obj", {ground})"#
+        ),
+    )
+}
+
+/// A scene of `objects` (meshes already in `dir`) under the sun map, `lights` as for
+/// [`sun_scene`].
+fn sun_scene_of(dir: &std::path::Path, lights: &str, objects: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(dir.join("envmaps")).unwrap();
     let (w, h) = (1024, 512);
     let cos_sun = SUN_DEG.to_radians().cos();
@@ -49,9 +62,7 @@ fn sun_scene_over(dir: &std::path::Path, lights: &str, ground: &str) -> std::pat
                 camera: (origin: (0, 2.6, 2.6), target: (0, 0.4, 0), fov: 50, width: 64, height: 48),
                 environment: (path: "envmaps/sun.exr", cube_size: 32{lights}),
                 fiv: (grid: "64x33x30"),
-                objects: [
-                  (mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 1.0, 0)),
-                  (mesh: "meshes/plane.obj", {ground})])"#
+                objects: [{objects}])"#
         ),
     )
 }
@@ -114,7 +125,10 @@ fn assert_sun_shadow_as_geometry_says(scene: &std::path::Path) {
     let measured = |x: f32| -> f32 {
         let at = Vec3::new(x, 0.0, 0.0);
         let sum: f32 = (0..64u32)
-            .map(|k| r.light_irradiance(at, Vec3::Y, Vec3::Y, [k % 8, k / 8]).x)
+            .map(|k| {
+                r.light_irradiance((at, Vec3::Y, Vec3::Y), 1, [k % 8, k / 8])
+                    .x
+            })
             .sum();
         sum / 64.0 / light.irradiance(Vec3::Y).x
     };
@@ -200,6 +214,82 @@ fn the_gpu_shadows_lights_as_the_cpu_twin_does() {
     eprintln!("lights: GPU vs CPU NRMSE {e:.2e}");
     // The same taps on the same depths: only a tap on a texel boundary can differ.
     assert!(e < 2e-3, "GPU vs CPU {e}");
+}
+
+/// One object of two horizontal quads, a 0.3-wide strip at y = 1 over a 3 × 3 plate at
+/// y = 0.2, with `self_shadows` as given, and a sphere of radius 0.15 between them, under the
+/// strip at x = 0.8: the sun at the zenith.
+fn strip_over_plate(dir: &std::path::Path, self_shadows: bool) -> std::path::PathBuf {
+    copy_mesh(dir, "sphere.obj");
+    // Counter-clockwise from above, so both quads face +Y.
+    let quad = |y: f32, (x0, x1): (f32, f32), (z0, z1): (f32, f32)| {
+        format!("v {x0} {y} {z0}\nv {x0} {y} {z1}\nv {x1} {y} {z1}\nv {x1} {y} {z0}\n")
+    };
+    let obj = quad(1.0, (-1.5, 1.5), (-0.15, 0.15))
+        + &quad(0.2, (-1.5, 1.5), (-1.5, 1.5))
+        + "f 1 2 3\nf 1 3 4\nf 5 6 7\nf 5 7 8\n";
+    write(dir, "meshes/strip_over_plate.obj", &obj);
+    sun_scene_of(
+        dir,
+        "",
+        &format!(
+            r#"(mesh: "meshes/strip_over_plate.obj", self_shadows: {self_shadows}),
+               (mesh: "meshes/sphere.obj", scale: 0.15, translation: (0.8, 0.6, 0))"#
+        ),
+    )
+}
+
+/// An object that does not shadow itself (`self_shadows: false`) gets no sun shadow of its
+/// own, as the ground truth's rays get none, but still every other caster's, even one that
+/// lies between two of its parts: the map keeps the nearest caster past the owner where the
+/// owner does not shadow itself. The GPU's second pass keeps the same as the CPU twin's rays.
+#[test]
+fn an_object_that_does_not_shadow_itself_is_still_shadowed_by_others() {
+    let cache = tempfile::tempdir().unwrap();
+    let ctx = gpu();
+    for self_shadows in [false, true] {
+        let dir = tempfile::tempdir().unwrap();
+        let (p, assets) = prepared(&strip_over_plate(dir.path(), self_shadows), cache.path());
+        let fa = p.fiv_assets(&assets, &()).unwrap();
+        let r = p.fiv_renderer(&fa);
+        let light = p.env.lights[0];
+        // The plate's visibility (instance 0) over 16 pixels' tap rotations.
+        let visibility = |x: f32, z: f32| -> f32 {
+            let at = Vec3::new(x, 0.2, z);
+            let sum: f32 = (0..16u32)
+                .map(|k| {
+                    r.light_irradiance((at, Vec3::Y, Vec3::Y), 0, [k % 4, k / 4])
+                        .x
+                })
+                .sum();
+            sum / 16.0 / light.irradiance(Vec3::Y).x
+        };
+        let (under_strip, under_sphere, open) = (
+            visibility(-0.8, 0.0),
+            visibility(0.8, 0.0),
+            visibility(0.0, 0.8),
+        );
+        eprintln!(
+            "self_shadows {self_shadows}: visibility under the strip {under_strip:.3}, under \
+             the sphere {under_sphere:.3}, in the open {open:.3}"
+        );
+        // The strip and the sphere subtend 21° and 22° over the 3.2° sun: umbras.
+        let strip_expected = if self_shadows { 0.0 } else { 1.0 };
+        assert!((under_strip - strip_expected).abs() < 0.01, "{under_strip}");
+        assert!(under_sphere < 0.01, "{under_sphere}");
+        assert!(open > 0.99, "{open}");
+        if let Some(ctx) = &ctx {
+            let cam = p.camera(SizeOverride::default()).unwrap();
+            let (cpu_img, _) = r.render(&cam, &|_| {});
+            let (gpu_img, _) = fiv::render::gpu::GpuFivRenderer::new(ctx, &r)
+                .unwrap()
+                .render(&cam)
+                .unwrap();
+            let e = nrmse(&cpu_img, &gpu_img).unwrap();
+            eprintln!("self_shadows {self_shadows}: GPU vs CPU NRMSE {e:.2e}");
+            assert!(e < 2e-3, "GPU vs CPU {e}");
+        }
+    }
 }
 
 #[test]

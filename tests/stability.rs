@@ -126,6 +126,17 @@ fn sun_like_map() {
 }
 
 #[test]
+fn concave_occluder_that_does_not_shadow_itself_under_a_sun() {
+    // The bunny with `self_shadows: false` under the 1.5° sun: its map keeps the nearest caster
+    // past the bunny where the bunny is nearest, so the bunny is not shadowed by itself (the
+    // ground truth's rays skip it). Measured 0.0048; with one depth a texel, where the bunny
+    // shadowed itself, 0.049.
+    let l = load("sun_concave");
+    let e = error(&l, "sun_concave", |_| {});
+    assert!(e < 0.01, "NRMSE {e}");
+}
+
+#[test]
 fn partial_occluder_every_mode() {
     let l = load("straddle");
     let raw = error(&l, "straddle", |s| s.partial = PartialMode::RawDot);

@@ -240,20 +240,28 @@ impl RayScene {
         !bvh.ray_traverse_miss(ray, |r, id| self.triangles[id].intersect(r))
     }
 
-    /// Distance to the nearest shadow-casting surface along `origin + t·dir`, `t > 0` (a light's
-    /// shadow map, texel by texel).
-    pub fn caster_distance(&self, origin: Vec3, dir: Vec3) -> Option<f32> {
+    /// Distance to the nearest shadow-casting surface along `origin + t·dir`, `t > 0`, and the
+    /// instance it belongs to, passing over instance `except` (a light's shadow map, texel by
+    /// texel: the nearest caster, then where that one does not shadow itself the nearest
+    /// other).
+    pub fn caster_hit(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        except: Option<usize>,
+    ) -> Option<(f32, usize)> {
         let bvh = self.bvh.as_ref()?;
         let ray = ray(origin, dir);
         let mut hit = RayHit::none();
         bvh.ray_traverse(ray, &mut hit, |r, id| {
-            if self.instances[self.owners[id].0 as usize].casts_shadows {
+            let k = self.owners[id].0 as usize;
+            if self.instances[k].casts_shadows && Some(k) != except {
                 self.triangles[id].intersect(r)
             } else {
                 f32::INFINITY
             }
         })
-        .then_some(hit.t)
+        .then(|| (hit.t, self.owners[hit.primitive_id as usize].0 as usize))
     }
 
     /// Each instance's box along `axes` (the range of `axes[k]·p` over its mesh's vertices

@@ -68,56 +68,145 @@ impl ShadowFrame {
     }
 }
 
-/// A light's shadow map: depths of the nearest caster, row-major, `EMPTY_DEPTH` where none.
+/// Stored as the owner of a texel no caster covers.
+pub const NO_OWNER: u32 = u32::MAX;
+/// A pyramid block whose texels have more than one owner.
+const MIXED_OWNERS: u32 = u32::MAX - 1;
+
+/// A light's shadow map: at each texel (row-major) the depth of the nearest caster
+/// (`EMPTY_DEPTH` where none) and the instance it belongs to, and, where that instance does
+/// not shadow itself (`self_shadows: false`), the depth of the nearest caster of any other
+/// instance. A receiver that does not shadow itself reads the second depth at its own texels,
+/// so it is shadowed by every other caster and never by itself, as the ground truth's rays
+/// are: one layer alone would lose a caster that lies between two parts of such an object.
 #[derive(Debug, Clone)]
 pub struct ShadowMap {
     pub frame: ShadowFrame,
     pub depth: Vec<f32>,
-    /// Nearest and farthest depth over blocks of `2^(k+1)` texels a side, `k = 0, 1, ...`: a
-    /// filter region wholly lit (or wholly blocked) is found from four of them instead of its
-    /// taps — the same answer, sooner (the CPU twin's fast path; the GPU takes every tap).
-    levels: Vec<(usize, Vec<f32>, Vec<f32>)>,
+    /// The instance of the nearest caster, `NO_OWNER` where none.
+    pub owner: Vec<u32>,
+    /// The nearest caster past `owner` where `owner` does not shadow itself, elsewhere `depth`
+    /// again; empty when no texel's owner is such.
+    pub past_owner: Vec<f32>,
+    /// Blocks of `2^(k+1)` texels a side, `k = 0, 1, ...`: a filter region wholly lit (or
+    /// wholly blocked) is found from four of them instead of its taps — the same answer,
+    /// sooner (the CPU twin's fast path; the GPU takes every tap).
+    levels: Vec<Level>,
+}
+
+/// One level of a [`ShadowMap`]'s pyramid: over each block, the nearest and farthest depth
+/// of both layers and the one owner of all its covered texels (`NO_OWNER` if none is
+/// covered, `MIXED_OWNERS` if several own them).
+#[derive(Debug, Clone)]
+struct Level {
+    size: usize,
+    near: Vec<f32>,
+    far: Vec<f32>,
+    owner: Vec<u32>,
+    past_near: Vec<f32>,
+    past_far: Vec<f32>,
+}
+
+impl Level {
+    /// The level below `fine` (of `size²` texels or blocks): blocks of 2×2 of its own.
+    fn coarser(fine: &Level) -> Level {
+        let (size, half) = (fine.size, fine.size.div_ceil(2));
+        let with_past = !fine.past_near.is_empty();
+        let past_len = if with_past { half * half } else { 0 };
+        let mut next = Level {
+            size: half,
+            near: vec![EMPTY_DEPTH; half * half],
+            far: vec![0.0; half * half],
+            owner: vec![NO_OWNER; half * half],
+            past_near: vec![EMPTY_DEPTH; past_len],
+            past_far: vec![0.0; past_len],
+        };
+        for j in 0..size {
+            for i in 0..size {
+                let (k, f) = ((j / 2) * half + i / 2, j * size + i);
+                next.near[k] = next.near[k].min(fine.near[f]);
+                next.far[k] = next.far[k].max(fine.far[f]);
+                next.owner[k] = match (next.owner[k], fine.owner[f]) {
+                    (a, NO_OWNER) => a,
+                    (NO_OWNER, b) => b,
+                    (a, b) if a == b => a,
+                    _ => MIXED_OWNERS,
+                };
+                if with_past {
+                    next.past_near[k] = next.past_near[k].min(fine.past_near[f]);
+                    next.past_far[k] = next.past_far[k].max(fine.past_far[f]);
+                }
+            }
+        }
+        next
+    }
+
+    /// Nearest and farthest depth that a receiver reads over block `k`: `own` is the receiver
+    /// when it does not shadow itself. Exact where one instance owns the block; over several,
+    /// the first layer's nearest and the second's farthest bound it (the second layer is never
+    /// nearer than the first).
+    fn bounds(&self, k: usize, own: Option<u32>) -> (f32, f32) {
+        match own {
+            Some(o) if !self.past_near.is_empty() && self.owner[k] == o => {
+                (self.past_near[k], self.past_far[k])
+            }
+            Some(_) if !self.past_near.is_empty() && self.owner[k] == MIXED_OWNERS => {
+                (self.near[k], self.past_far[k])
+            }
+            _ => (self.near[k], self.far[k]),
+        }
+    }
 }
 
 impl ShadowMap {
-    /// A map of `frame.size²` depths, row-major, with its min/max pyramid.
-    pub fn new(frame: ShadowFrame, depth: Vec<f32>) -> ShadowMap {
-        let mut levels: Vec<(usize, Vec<f32>, Vec<f32>)> = Vec::new();
-        let mut size = frame.size as usize;
-        let (mut lo, mut hi) = (depth.clone(), depth.clone());
-        while size > 1 {
-            let half = size.div_ceil(2);
-            let mut nlo = vec![EMPTY_DEPTH; half * half];
-            let mut nhi = vec![0.0f32; half * half];
-            for j in 0..size {
-                for i in 0..size {
-                    let k = (j / 2) * half + i / 2;
-                    nlo[k] = nlo[k].min(lo[j * size + i]);
-                    nhi[k] = nhi[k].max(hi[j * size + i]);
-                }
-            }
-            levels.push((half, nlo.clone(), nhi.clone()));
-            (lo, hi, size) = (nlo, nhi, half);
+    /// A map of `frame.size²` texels, row-major, with its pyramid; `past_owner` as the field
+    /// says (`None` when no texel needs it).
+    pub fn new(
+        frame: ShadowFrame,
+        depth: Vec<f32>,
+        owner: Vec<u32>,
+        past_owner: Option<Vec<f32>>,
+    ) -> ShadowMap {
+        let past_owner = past_owner.unwrap_or_default();
+        let texels = Level {
+            size: frame.size as usize,
+            near: depth.clone(),
+            far: depth.clone(),
+            owner: owner.clone(),
+            past_near: past_owner.clone(),
+            past_far: past_owner.clone(),
+        };
+        let mut levels: Vec<Level> = Vec::new();
+        while levels.last().unwrap_or(&texels).size > 1 {
+            let next = Level::coarser(levels.last().unwrap_or(&texels));
+            levels.push(next);
         }
         ShadowMap {
             frame,
             depth,
+            owner,
+            past_owner,
             levels,
         }
     }
 
-    fn at(&self, i: i32, j: i32) -> f32 {
+    /// The depth a receiver compares with at texel `(i, j)`; `own` is the receiver when it does
+    /// not shadow itself.
+    fn at(&self, i: i32, j: i32, own: Option<u32>) -> f32 {
         let n = self.frame.size as i32;
         if i < 0 || j < 0 || i >= n || j >= n {
-            EMPTY_DEPTH
-        } else {
-            self.depth[(j * n + i) as usize]
+            return EMPTY_DEPTH;
+        }
+        let k = (j * n + i) as usize;
+        match own {
+            Some(o) if self.owner[k] == o && !self.past_owner.is_empty() => self.past_owner[k],
+            _ => self.depth[k],
         }
     }
 
-    /// Nearest and farthest stored depth over the texels `[lo, hi]` (inclusive, texel
-    /// indices), texels outside the map counting as empty.
-    fn range(&self, lo: Vec2, hi: Vec2) -> (f32, f32) {
+    /// Nearest and farthest depth a receiver reads over the texels `[lo, hi]` (inclusive, texel
+    /// indices), texels outside the map counting as empty; `own` as for [`Self::at`].
+    fn range(&self, lo: Vec2, hi: Vec2, own: Option<u32>) -> (f32, f32) {
         let n = self.frame.size as f32;
         let outside = lo.x < 0.0 || lo.y < 0.0 || hi.x >= n || hi.y >= n;
         let span = (hi - lo).max_element().max(1.0);
@@ -125,14 +214,16 @@ impl ShadowMap {
         let k = (approx::ceil_log2(span) as usize)
             .saturating_sub(1)
             .min(self.levels.len() - 1);
-        let (size, mins, maxs) = &self.levels[k];
+        let level = &self.levels[k];
+        let size = level.size;
         let block = (1u32 << (k + 1)) as f32;
         let clamp = |v: f32| (approx::index_part(v.max(0.0) / block) as usize).min(size - 1);
         let (mut near, mut far) = (EMPTY_DEPTH, if outside { EMPTY_DEPTH } else { 0.0 });
         for j in clamp(lo.y)..=clamp(hi.y) {
             for i in clamp(lo.x)..=clamp(hi.x) {
-                near = near.min(mins[j * size + i]);
-                far = far.max(maxs[j * size + i]);
+                let (a, b) = level.bounds(j * size + i, own);
+                near = near.min(a);
+                far = far.max(b);
             }
         }
         (near, far)
@@ -170,8 +261,9 @@ static SPIRALS: LazyLock<([Vec2; BLOCKER_TAPS as usize], [Vec2; FILTER_TAPS as u
 /// The fraction of the light's disc that `p` sees past the casters: PCSS over the map, taps
 /// turned by `rotation`. `n` is the surface's own (geometric) normal, facing the viewer: the
 /// receiver plane and the offset off it follow the triangle, not its shading normal (on a
-/// coarse mesh the two differ by tens of degrees at an edge).
-pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
+/// coarse mesh the two differ by tens of degrees at an edge). `own` is the receiver's
+/// instance when it does not shadow itself.
+pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32, own: Option<u32>) -> f32 {
     let f = &map.frame;
     // Off the surface by a texel, so its own facets do not shadow it.
     let (centre, depth) = f.project(p + n * f.texel);
@@ -184,7 +276,7 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
     let tap = |offset: Vec2| -> (f32, f32) {
         let t = (centre + offset).map(approx::floor);
         let receiver = depth + slope.dot((t + Vec2::splat(0.5) - centre) * f.texel);
-        (receiver, map.at(t.x as i32, t.y as i32))
+        (receiver, map.at(t.x as i32, t.y as i32, own))
     };
     // Blockers: anything nearer the light within the cone the disc subtends, out to the near
     // plane.
@@ -199,6 +291,7 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32) -> f32 {
         let (near, far) = map.range(
             (centre - Vec2::splat(reach)).map(approx::floor),
             (centre + Vec2::splat(reach)).map(approx::floor),
+            own,
         );
         if near >= depth + rise - f.bias {
             return 1.0;
@@ -262,14 +355,14 @@ impl ShadowedLight {
 }
 
 /// The light's irradiance at `p` with shading normal `n`: `L ∫_disc max(0, N·ω) dω` times the
-/// disc's visible fraction through `map`, found on the plane of geometric normal `g`.
+/// disc's visible fraction through `map`, found on the plane of geometric normal `g` (`own`
+/// as for [`visibility`]).
 pub fn light_irradiance(
     shadowed: &ShadowedLight,
     map: Option<&ShadowMap>,
-    p: Vec3,
-    n: Vec3,
-    g: Vec3,
+    (p, n, g): (Vec3, Vec3, Vec3),
     rotation: f32,
+    own: Option<u32>,
 ) -> Vec3 {
     let (light, sin_radius) = (&shadowed.light, shadowed.sin_radius);
     let e = light.irradiance_given_sine(n, sin_radius)
@@ -278,7 +371,7 @@ pub fn light_irradiance(
         return Vec3::ZERO;
     }
     match map {
-        Some(map) => e * visibility(map, p, g, rotation),
+        Some(map) => e * visibility(map, p, g, rotation, own),
         None => e,
     }
 }
@@ -321,33 +414,51 @@ mod tests {
             state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
             (state >> 8) as f32 / (1u32 << 24) as f32
         };
-        // Blobs of casters at a few depths, empty elsewhere.
-        let depth: Vec<f32> = (0..256 * 256)
-            .map(|k| {
-                let (i, j) = ((k % 256) as f32, (k / 256) as f32);
-                let blob = ((i / 40.0).sin() * (j / 30.0).cos()) > 0.4;
-                if blob {
-                    0.3 + 0.2 * (i / 90.0).cos()
-                } else {
-                    EMPTY_DEPTH
-                }
-            })
-            .collect();
-        let fast = ShadowMap::new(frame, depth.clone());
+        // Blobs of casters at a few depths, empty elsewhere: instance 0 (self-shadowing) owns
+        // the left half, instance 1 (not) the right, and behind 1 lies a second layer in
+        // bands, empty between them.
+        let (mut depth, mut owner, mut past) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..256 * 256 {
+            let (i, j) = ((k % 256) as f32, (k / 256) as f32);
+            let blob = ((i / 40.0).sin() * (j / 30.0).cos()) > 0.4;
+            let d = if blob {
+                0.3 + 0.2 * (i / 90.0).cos()
+            } else {
+                EMPTY_DEPTH
+            };
+            let o = match (blob, i < 128.0) {
+                (false, _) => NO_OWNER,
+                (true, true) => 0,
+                (true, false) => 1,
+            };
+            let behind = if (j / 20.0).sin() > 0.0 {
+                d + 0.4
+            } else {
+                EMPTY_DEPTH
+            };
+            depth.push(d);
+            owner.push(o);
+            past.push(if o == 1 { behind } else { d });
+        }
+        let fast = ShadowMap::new(frame, depth.clone(), owner.clone(), Some(past.clone()));
         let slow = ShadowMap {
             frame,
             depth,
+            owner,
+            past_owner: past,
             levels: Vec::new(),
         };
         let mut differ = 0;
         let mut decided = 0;
-        for _ in 0..4000 {
+        for k in 0..6000 {
             let p = Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0);
             let n = Vec3::new(next() - 0.5, 1.0, next() - 0.5).normalize();
             let rotation = next() * std::f32::consts::TAU;
+            // A self-shadowing receiver, instance 1, and one that owns no texel.
+            let own = [None, Some(1), Some(7)][k % 3];
             let (a, b) = (
-                visibility(&fast, p, n, rotation),
-                visibility(&slow, p, n, rotation),
+                visibility(&fast, p, n, rotation, own),
+                visibility(&slow, p, n, rotation, own),
             );
             if a != b {
                 differ += 1;
@@ -358,8 +469,8 @@ mod tests {
         }
         assert_eq!(
             differ, 0,
-            "fast and full paths differ on {differ} of 4000 points"
+            "fast and full paths differ on {differ} of 6000 points"
         );
-        assert!(decided > 1000, "only {decided} points lit or in umbra");
+        assert!(decided > 1500, "only {decided} points lit or in umbra");
     }
 }

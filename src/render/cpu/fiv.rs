@@ -280,16 +280,23 @@ impl FivRenderer<'_> {
     }
 
     /// The extracted lights' shadowed irradiance at `p` (shading normal `n`, geometric normal
-    /// `g`, both facing the viewer), for pixel `pixel` (which turns the filter's taps).
-    pub fn light_irradiance(&self, p: Vec3, n: Vec3, g: Vec3, pixel: [u32; 2]) -> Vec3 {
+    /// `g`, both facing the viewer) on instance `instance`, for pixel `pixel` (which turns the
+    /// filter's taps).
+    pub fn light_irradiance(
+        &self,
+        (p, n, g): (Vec3, Vec3, Vec3),
+        instance: usize,
+        pixel: [u32; 2],
+    ) -> Vec3 {
         if self.lights.is_empty() {
             return Vec3::ZERO;
         }
         let rotation = pixel_rotation(pixel[0], pixel[1]);
+        let own = (!self.geometry.instances[instance].self_shadows).then_some(instance as u32);
         self.lights
             .iter()
             .zip(self.shadow_maps())
-            .map(|(l, map)| light_irradiance(l, map.as_ref(), p, n, g, rotation))
+            .map(|(l, map)| light_irradiance(l, map.as_ref(), (p, n, g), rotation, own))
             .sum()
     }
 
@@ -318,7 +325,7 @@ impl FivRenderer<'_> {
         } else {
             hit.geometric_normal
         };
-        let lights = || self.light_irradiance(hit.position, n, g, pixel);
+        let lights = || self.light_irradiance((hit.position, n, g), hit.instance, pixel);
         let irradiance = match self.terms {
             LightTerms::All => self.irradiance_with(&hit, n, work) + lights(),
             LightTerms::Residual => self.irradiance_with(&hit, n, work),

@@ -17,6 +17,9 @@ pub const FLAG_SELF_SHADOWED: u32 = 2;
 pub const FLAG_ALBEDO_OVERRIDE: u32 = 4;
 /// The instance's self-shadow FIVs include its back's (a two-sided surface).
 pub const FLAG_SELF_BACK: u32 = 8;
+/// The instance does not shadow itself (`self_shadows: false`): where it is the nearest caster
+/// of a light's map, it reads the map's second layer (`light_shadow::ShadowMap`).
+pub const FLAG_PAST_OWN_SHADOW: u32 = 16;
 
 type Rows = [[f32; 4]; 3];
 
@@ -237,6 +240,8 @@ pub struct PackedScene {
     pub shadow_size: u32,
     /// The draws of shadow-casting instances (what the shadow maps rasterize).
     pub shadow_draws: Vec<Draw>,
+    /// Whether some caster does not shadow itself, so the maps need their second layer.
+    pub shadow_past_owner: bool,
 }
 
 fn spacing_code(s: RadialSpacing) -> u32 {
@@ -363,7 +368,8 @@ impl PackedScene {
             let flags = u32::from(inst.two_sided) * FLAG_TWO_SIDED
                 + u32::from(r.self_fivs[k].is_some()) * FLAG_SELF_SHADOWED
                 + u32::from(inst.albedo.is_some()) * FLAG_ALBEDO_OVERRIDE
-                + u32::from(with_back) * FLAG_SELF_BACK;
+                + u32::from(with_back) * FLAG_SELF_BACK
+                + u32::from(!inst.self_shadows) * FLAG_PAST_OWN_SHADOW;
             p.instances.push(InstanceRecord {
                 model: affine_rows(&inst.transform),
                 normal_matrix: rows(Mat3::from(inst.transform.matrix3).inverse().transpose()),
@@ -437,6 +443,8 @@ impl PackedScene {
             .filter(|d| r.geometry.instances[d.instance as usize].casts_shadows)
             .copied()
             .collect();
+        p.shadow_past_owner =
+            (r.geometry.instances.iter()).any(|i| i.casts_shadows && !i.self_shadows);
         p
     }
 
@@ -487,8 +495,10 @@ impl PackedScene {
             + bytes(&self.irradiance)
             + bytes(&self.background)
             + bytes(&self.lights)
-            // Each light's R32Float map, and one shared depth buffer to rasterize them.
-            + (self.lights.len() as u64 + 1) * 4 * (self.shadow_size as u64).pow(2)
+            // Each light's Rg32Float map (depth, owner), its R32Float second layer where some
+            // caster does not shadow itself, and one shared depth buffer to rasterize them.
+            + (self.lights.len() as u64 * (8 + 4 * u64::from(self.shadow_past_owner)) + 4)
+                * (self.shadow_size as u64).pow(2)
             // Uploaded as half floats: 8 bytes a texel.
             + (0..self.textures.len())
                 .map(|i| 2 * self.texture(i).memory_bytes() as u64)

@@ -9,7 +9,7 @@ use super::gbuffer_pass::{GBufferBindings, GBufferPass};
 use super::layout::{scene_uniforms, Draw, FrameUniforms, PackedScene};
 use super::resources::{FrameTargets, SceneResources};
 use super::shade_pass::ShadePass;
-use super::shadow_pass::ShadowPass;
+use super::shadow_pass::{ShadowBindings, ShadowPass};
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::timing::{PassTimer, PassTimes};
 use crate::gpu::{GpuContext, GpuError};
@@ -57,7 +57,7 @@ pub struct GpuFivRenderer<'c> {
     shadow: ShadowPass,
     scene: SceneResources,
     material_bindings: Vec<wgpu::BindGroup>,
-    shadow_bindings: Vec<wgpu::BindGroup>,
+    shadow_bindings: ShadowBindings,
     draws: Vec<Draw>,
     shadow_draws: Vec<Draw>,
     uniforms: FrameUniforms,

@@ -33,8 +33,11 @@ fn linear_half_texels(texels: &[[u8; 4]]) -> impl Iterator<Item = u8> + '_ {
     })
 }
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// A light's shadow map: caster depth in scene units, full float as on the CPU twin.
-pub const SHADOW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+/// A light's shadow map: the nearest caster's depth in scene units, full float as on the CPU
+/// twin, and its instance (exact as a float below 2²⁴ instances; -1 where none).
+pub const SHADOW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
+/// A shadow map's second layer: the nearest caster's depth past the first one's instance.
+pub const SHADOW_PAST_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// The HDR frame: full float, so the CPU twin can be matched to 1e-3 NRMSE without a
 /// half-float rounding floor.
 pub const IMAGE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
@@ -57,11 +60,22 @@ pub struct SceneResources {
     pub lights: wgpu::Buffer,
     /// Each light's record alone, as its shadow pass's uniform.
     pub light_uniforms: Vec<wgpu::Buffer>,
-    /// The shadow maps, one layer a light (one unused layer without lights), as the shading
-    /// pass binds them, and one view per layer to render into.
-    pub shadow_maps: wgpu::TextureView,
-    pub shadow_layers: Vec<wgpu::TextureView>,
-    pub shadow_depth: wgpu::TextureView,
+    pub shadow: ShadowTextures,
+}
+
+/// The lights' shadow maps (`light_shadow::ShadowMap`): each as an array of one layer a light
+/// (one unused layer without lights) that the shading pass binds, and one view per layer to
+/// render into (and, for the first, for the second pass to read).
+pub struct ShadowTextures {
+    pub nearest: wgpu::TextureView,
+    pub nearest_layers: Vec<wgpu::TextureView>,
+    /// Whether some caster does not shadow itself (`PackedScene::shadow_past_owner`): without
+    /// one the second layer is 1×1, not rendered and not read.
+    pub with_past_owner: bool,
+    pub past_owner: wgpu::TextureView,
+    pub past_owner_layers: Vec<wgpu::TextureView>,
+    /// The depth buffer that rasterizes them.
+    pub depth: wgpu::TextureView,
 }
 
 /// A 2D texture (or array of `layers`) of one mip level, one sample: what the passes render
@@ -89,45 +103,51 @@ fn target_texture(
     })
 }
 
-/// The shadow-map array and its per-layer views, and the depth buffer that rasterizes them.
-fn shadow_textures(
-    ctx: &GpuContext,
-    scene: &PackedScene,
-) -> (wgpu::TextureView, Vec<wgpu::TextureView>, wgpu::TextureView) {
+/// The shadow maps' textures, their views and the depth buffer that rasterizes them.
+fn shadow_textures(ctx: &GpuContext, scene: &PackedScene) -> ShadowTextures {
     let device = &ctx.device;
     let size = scene.shadow_size.max(1);
     let layers = scene.lights.len().max(1) as u32;
-    let texture = |label, format, layers, usage| {
-        target_texture(device, label, (size, size, layers), format, usage)
-    };
-    let maps = texture(
-        "shadow maps",
-        SHADOW_FORMAT,
-        layers,
-        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-    );
-    let array = maps.create_view(&wgpu::TextureViewDescriptor {
-        dimension: Some(wgpu::TextureViewDimension::D2Array),
-        ..Default::default()
-    });
-    let layer_views = (0..scene.lights.len() as u32)
-        .map(|l| {
-            maps.create_view(&wgpu::TextureViewDescriptor {
-                dimension: Some(wgpu::TextureViewDimension::D2),
-                base_array_layer: l,
-                array_layer_count: Some(1),
-                ..Default::default()
+    let sampled = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+    // The array the shading pass binds, and a view of each light's layer.
+    let views = |label, format, size| {
+        let maps = target_texture(device, label, (size, size, layers), format, sampled);
+        let array = maps.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        let layer_views = (0..scene.lights.len() as u32)
+            .map(|l| {
+                maps.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2),
+                    base_array_layer: l,
+                    array_layer_count: Some(1),
+                    ..Default::default()
+                })
             })
-        })
-        .collect();
-    let depth = texture(
+            .collect();
+        (array, layer_views)
+    };
+    let (nearest, nearest_layers) = views("shadow maps", SHADOW_FORMAT, size);
+    let past_size = if scene.shadow_past_owner { size } else { 1 };
+    let (past_owner, past_owner_layers) =
+        views("shadow maps past the owner", SHADOW_PAST_FORMAT, past_size);
+    let depth = target_texture(
+        device,
         "shadow-map depth",
+        (size, size, 1),
         DEPTH_FORMAT,
-        1,
         wgpu::TextureUsages::RENDER_ATTACHMENT,
     )
     .create_view(&Default::default());
-    (array, layer_views, depth)
+    ShadowTextures {
+        nearest,
+        nearest_layers,
+        with_past_owner: scene.shadow_past_owner,
+        past_owner,
+        past_owner_layers,
+        depth,
+    }
 }
 
 /// What one material's draws bind: its record, its texture (a 1×1 white one when untextured)
@@ -299,7 +319,7 @@ impl SceneResources {
             });
         }
         ctx.checked("scene upload", || {
-            let (shadow_maps, shadow_layers, shadow_depth) = shadow_textures(ctx, scene);
+            let shadow = shadow_textures(ctx, scene);
             let frame = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("frame uniforms"),
                 size: std::mem::size_of::<FrameUniforms>() as u64,
@@ -375,9 +395,7 @@ impl SceneResources {
                         })
                     })
                     .collect(),
-                shadow_maps,
-                shadow_layers,
-                shadow_depth,
+                shadow,
             })
         })?
     }

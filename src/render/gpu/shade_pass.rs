@@ -14,13 +14,17 @@ pub struct ShadePass {
     layout: wgpu::BindGroupLayout,
 }
 
-fn texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+/// A texture the pass reads with `textureLoad`.
+fn texture_entry(
+    binding: u32,
+    view_dimension: wgpu::TextureViewDimension,
+) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
         ty: wgpu::BindingType::Texture {
             sample_type: wgpu::TextureSampleType::Float { filterable: false },
-            view_dimension: wgpu::TextureViewDimension::D2,
+            view_dimension,
             multisampled: false,
         },
         count: None,
@@ -36,6 +40,7 @@ impl ShadePass {
                 source: wgpu::ShaderSource::Wgsl(shader.source.as_str().into()),
             });
             let cs = wgpu::ShaderStages::COMPUTE;
+            use wgpu::TextureViewDimension::{D2Array, D2};
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("shading bindings"),
                 entries: &[
@@ -44,22 +49,14 @@ impl ShadePass {
                     storage_entry(2, cs),
                     storage_entry(3, cs),
                     storage_entry(4, cs),
-                    texture_entry(5),
-                    texture_entry(6),
-                    texture_entry(7),
-                    texture_entry(8),
-                    texture_entry(10),
+                    texture_entry(5, D2),
+                    texture_entry(6, D2),
+                    texture_entry(7, D2),
+                    texture_entry(8, D2),
+                    texture_entry(10, D2),
                     storage_entry(11, cs),
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 12,
-                        visibility: cs,
-                        ty: wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                            view_dimension: wgpu::TextureViewDimension::D2Array,
-                            multisampled: false,
-                        },
-                        count: None,
-                    },
+                    texture_entry(12, D2Array),
+                    texture_entry(13, D2Array),
                     wgpu::BindGroupLayoutEntry {
                         binding: 9,
                         visibility: cs,
@@ -128,7 +125,11 @@ impl ShadePass {
         });
         entries.push(wgpu::BindGroupEntry {
             binding: 12,
-            resource: wgpu::BindingResource::TextureView(&scene.shadow_maps),
+            resource: wgpu::BindingResource::TextureView(&scene.shadow.nearest),
+        });
+        entries.push(wgpu::BindGroupEntry {
+            binding: 13,
+            resource: wgpu::BindingResource::TextureView(&scene.shadow.past_owner),
         });
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shading"),

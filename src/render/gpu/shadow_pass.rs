@@ -1,15 +1,24 @@
 //! Pass 0: each extracted light's shadow map (`shaders/fiv_shadow.wgsl`), the casters
-//! rasterized along the light into one layer of an R32Float array.
+//! rasterized along the light into one layer of an Rg32Float array (depth, instance); where
+//! some caster does not shadow itself, a second pass rasterizes them again into an R32Float
+//! array, each fragment of the first layer's own instance discarded: the nearest caster past
+//! it (`light_shadow::ShadowMap`).
 
 use super::gbuffer_pass::{storage_entry, uniform_entry};
 use super::layout::{Draw, Vertex};
-use super::resources::{SceneResources, DEPTH_FORMAT, SHADOW_FORMAT};
+use super::resources::{SceneResources, DEPTH_FORMAT, SHADOW_FORMAT, SHADOW_PAST_FORMAT};
 use crate::gpu::ShaderModule;
 use crate::gpu::{GpuContext, GpuError};
 
 pub struct ShadowPass {
-    pipeline: wgpu::RenderPipeline,
-    layout: wgpu::BindGroupLayout,
+    nearest: (wgpu::RenderPipeline, wgpu::BindGroupLayout),
+    past_owner: (wgpu::RenderPipeline, wgpu::BindGroupLayout),
+}
+
+/// Each light's bindings for the first pass and, where the scene needs it, the second.
+pub struct ShadowBindings {
+    nearest: Vec<wgpu::BindGroup>,
+    past_owner: Option<Vec<wgpu::BindGroup>>,
 }
 
 impl ShadowPass {
@@ -20,78 +29,114 @@ impl ShadowPass {
                 label: Some("fiv_shadow.wgsl"),
                 source: wgpu::ShaderSource::Wgsl(shader.source.as_str().into()),
             });
-            let vs = wgpu::ShaderStages::VERTEX;
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("shadow-map bindings"),
-                entries: &[uniform_entry(0, vs), storage_entry(1, vs)],
-            });
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("shadow map"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("shadow map"),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<Vertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-                    })],
+            let stages = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+            let first = wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
                 },
-                // Both faces: the CPU twin's rays stop at either.
-                primitive: wgpu::PrimitiveState::default(),
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: SHADOW_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
-            ShadowPass { pipeline, layout }
+                count: None,
+            };
+            let pipeline = |entries: &[wgpu::BindGroupLayoutEntry], fragment, format| {
+                let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("shadow-map bindings"),
+                    entries,
+                });
+                let pipeline_layout =
+                    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                        label: Some("shadow map"),
+                        bind_group_layouts: &[Some(&layout)],
+                        immediate_size: 0,
+                    });
+                let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some("shadow map"),
+                    layout: Some(&pipeline_layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some("vs_main"),
+                        compilation_options: Default::default(),
+                        buffers: &[Some(wgpu::VertexBufferLayout {
+                            array_stride: std::mem::size_of::<Vertex>() as u64,
+                            step_mode: wgpu::VertexStepMode::Vertex,
+                            attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+                        })],
+                    },
+                    // Both faces: the CPU twin's rays stop at either.
+                    primitive: wgpu::PrimitiveState::default(),
+                    depth_stencil: Some(wgpu::DepthStencilState {
+                        format: DEPTH_FORMAT,
+                        depth_write_enabled: Some(true),
+                        depth_compare: Some(wgpu::CompareFunction::Less),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some(fragment),
+                        compilation_options: Default::default(),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                });
+                (pipeline, layout)
+            };
+            let common = [uniform_entry(0, stages), storage_entry(1, stages)];
+            ShadowPass {
+                nearest: pipeline(&common, "fs_nearest", SHADOW_FORMAT),
+                past_owner: pipeline(
+                    &[common[0], common[1], first],
+                    "fs_past_owner",
+                    SHADOW_PAST_FORMAT,
+                ),
+            }
         })
     }
 
-    /// One bind group per light.
-    pub fn bind(&self, ctx: &GpuContext, scene: &SceneResources) -> Vec<wgpu::BindGroup> {
-        scene
-            .light_uniforms
-            .iter()
-            .map(|u| {
-                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("shadow map"),
-                    layout: &self.layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: u.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: scene.instances.as_entire_binding(),
-                        },
-                    ],
-                })
+    /// One bind group per light and pass.
+    pub fn bind(&self, ctx: &GpuContext, scene: &SceneResources) -> ShadowBindings {
+        // The second pass also reads the first's layer of its light.
+        let group = |layout: &wgpu::BindGroupLayout, light: usize, reads_first: bool| {
+            let mut entries = vec![
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: scene.light_uniforms[light].as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: scene.instances.as_entire_binding(),
+                },
+            ];
+            if reads_first {
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(
+                        &scene.shadow.nearest_layers[light],
+                    ),
+                });
+            }
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("shadow map"),
+                layout,
+                entries: &entries,
             })
-            .collect()
+        };
+        let lights = 0..scene.light_uniforms.len();
+        ShadowBindings {
+            nearest: (lights.clone())
+                .map(|l| group(&self.nearest.1, l, false))
+                .collect(),
+            past_owner: (scene.shadow.with_past_owner)
+                .then(|| lights.map(|l| group(&self.past_owner.1, l, true)).collect()),
+        }
     }
 
     /// Renders every light's map (the casters' `draws`).
@@ -99,49 +144,74 @@ impl ShadowPass {
         &self,
         encoder: &mut wgpu::CommandEncoder,
         scene: &SceneResources,
-        bindings: &[wgpu::BindGroup],
+        bindings: &ShadowBindings,
         draws: &[Draw],
     ) {
-        for (layer, group) in scene.shadow_layers.iter().zip(bindings) {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("shadow map"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: layer,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: crate::shading::light_shadow::EMPTY_DEPTH as f64,
-                            g: 0.0,
-                            b: 0.0,
-                            a: 0.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &scene.shadow_depth,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, group, &[]);
-            pass.set_vertex_buffer(0, scene.vertices.slice(..));
-            pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-            for d in draws {
-                pass.draw_indexed(
-                    d.first_index..d.first_index + d.index_count,
-                    d.base_vertex,
-                    d.instance..d.instance + 1,
+        let shadow = &scene.shadow;
+        for (l, group) in bindings.nearest.iter().enumerate() {
+            // Empty texels: no caster, owner -1.
+            let empty = [crate::shading::light_shadow::EMPTY_DEPTH as f64, -1.0];
+            let target = (&shadow.nearest_layers[l], empty);
+            encode_layer(encoder, scene, (&self.nearest.0, group), target, draws);
+            if let Some(past) = &bindings.past_owner {
+                let target = (&shadow.past_owner_layers[l], empty);
+                encode_layer(
+                    encoder,
+                    scene,
+                    (&self.past_owner.0, &past[l]),
+                    target,
+                    draws,
                 );
             }
         }
+    }
+}
+
+/// One render pass of `pipeline` over the casters into `target`, cleared to `clear` (r, g).
+fn encode_layer(
+    encoder: &mut wgpu::CommandEncoder,
+    scene: &SceneResources,
+    (pipeline, group): (&wgpu::RenderPipeline, &wgpu::BindGroup),
+    (target, clear): (&wgpu::TextureView, [f64; 2]),
+    draws: &[Draw],
+) {
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("shadow map"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: target,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color {
+                    r: clear[0],
+                    g: clear[1],
+                    b: 0.0,
+                    a: 0.0,
+                }),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: &scene.shadow.depth,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Discard,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, group, &[]);
+    pass.set_vertex_buffer(0, scene.vertices.slice(..));
+    pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
+    for d in draws {
+        pass.draw_indexed(
+            d.first_index..d.first_index + d.index_count,
+            d.base_vertex,
+            d.instance..d.instance + 1,
+        );
     }
 }
