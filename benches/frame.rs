@@ -142,8 +142,8 @@ fn main() {
         texturing_cost(&ctx, &assets, size, frames);
         return;
     }
-    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | G-buffer pass (ms) | FIV shading pass (ms) | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | shadow maps (ms) | G-buffer pass (ms) | FIV shading pass (ms) | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut first = None;
     let mut last = None;
     for &count in &counts {
@@ -152,8 +152,12 @@ fn main() {
         let mut gpu = GpuFivRenderer::with_shaders(&ctx, &cpu, &shaders).expect("GPU renderer");
         let timing = gpu.frame_time(&camera, frames).expect("frame");
         let frame = timing.wall.as_secs_f64();
-        let (gbuffer, shade) = timing.passes.map_or((f64::NAN, f64::NAN), |p| {
-            (p.gbuffer.as_secs_f64(), p.shade.as_secs_f64())
+        let (shadow, gbuffer, shade) = timing.passes.map_or((f64::NAN, f64::NAN, f64::NAN), |p| {
+            (
+                p.shadow.as_secs_f64(),
+                p.gbuffer.as_secs_f64(),
+                p.shade.as_secs_f64(),
+            )
         });
         // Best of 3: the first frame also pays for page faults and the lights' shadow maps.
         let cpu_s = (0..3)
@@ -170,10 +174,11 @@ fn main() {
         let (ratio, shade_ratio) = (fps / fps0, shade0 / shade);
         last = Some((ratio, shade_ratio));
         println!(
-            "| {count} | {} | {:.1} | {fps:.2} | {:.0} % | {:.1} | {:.1} | {:.0} % | {:.0} | {} | {} | {:.2} |",
+            "| {count} | {} | {:.1} | {fps:.2} | {:.0} % | {:.1} | {:.1} | {:.1} | {:.0} % | {:.0} | {} | {} | {:.2} |",
             prepared.geometry.triangle_count(),
             frame * 1e3,
             ratio * 100.0,
+            shadow * 1e3,
             gbuffer * 1e3,
             shade * 1e3,
             shade_ratio * 100.0,

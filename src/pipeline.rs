@@ -482,15 +482,18 @@ impl PreparedScene {
             .iter()
             .map(|&l| {
                 let axes = light_axes(&l);
+                // One an instance, in order; an instance without vertices gets a non-finite
+                // box, which the fit passes over.
                 let footprints: Vec<LightFootprint> = (self.geometry.boxes_along(axes).iter())
                     .zip(instances)
-                    .filter_map(|(b, i)| {
-                        b.map(|(lo, hi)| LightFootprint {
+                    .map(|(b, i)| {
+                        let (lo, hi) = b.unwrap_or((glam::Vec3::NAN, glam::Vec3::NAN));
+                        LightFootprint {
                             lo,
                             hi,
                             casts_shadows: i.casts_shadows,
                             self_shadows: i.self_shadows,
-                        })
+                        }
                     })
                     .collect();
                 let depths = |lo, hi| self.geometry.caster_depths_over(axes, lo, hi);

@@ -1,6 +1,7 @@
-//! GPU timestamps around the two passes of a frame, when the adapter has `TIMESTAMP_QUERY`:
-//! the G-buffer (rasterization, whose cost follows the triangle count) and the FIV shading
-//! (whose cost follows the occluders reaching each tile) are timed apart.
+//! GPU timestamps around the passes of a frame, when the adapter has `TIMESTAMP_QUERY`: the
+//! lights' shadow maps (rasterization along each light), the G-buffer (rasterization, whose
+//! cost follows the triangle count) and the FIV shading (whose cost follows the occluders
+//! reaching each tile) are timed apart.
 
 use std::time::Duration;
 
@@ -15,9 +16,15 @@ pub struct PassTimer {
 /// Device time of each pass of one frame.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PassTimes {
+    /// Every light's shadow-map passes, from the first's start to the last's end (zero
+    /// without lights).
+    pub shadow: Duration,
     pub gbuffer: Duration,
     pub shade: Duration,
 }
+
+/// Timestamps 0–3 bracket the G-buffer and shading passes, 4–5 the shadow-map passes.
+const QUERIES: u32 = 6;
 
 impl PassTimer {
     /// `None` when the device cannot write timestamps.
@@ -29,12 +36,12 @@ impl PassTimer {
         {
             return None;
         }
-        let size = 4 * std::mem::size_of::<u64>() as u64;
+        let size = u64::from(QUERIES) * std::mem::size_of::<u64>() as u64;
         Some(PassTimer {
             queries: ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("pass timestamps"),
                 ty: wgpu::QueryType::Timestamp,
-                count: 4,
+                count: QUERIES,
             }),
             resolved: ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("resolved timestamps"),
@@ -59,6 +66,15 @@ impl PassTimer {
         }
     }
 
+    /// For one of the shadow-map passes: the first writes the start, the last the end.
+    pub fn shadow_writes(&self, first: bool, last: bool) -> wgpu::RenderPassTimestampWrites<'_> {
+        wgpu::RenderPassTimestampWrites {
+            query_set: &self.queries,
+            beginning_of_pass_write_index: first.then_some(4),
+            end_of_pass_write_index: last.then_some(5),
+        }
+    }
+
     pub fn compute_writes(&self) -> wgpu::ComputePassTimestampWrites<'_> {
         wgpu::ComputePassTimestampWrites {
             query_set: &self.queries,
@@ -67,19 +83,28 @@ impl PassTimer {
         }
     }
 
-    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.resolve_query_set(&self.queries, 0..4, &self.resolved, 0);
+    /// Resolves the frame's timestamps; `shadows`: whether it had shadow-map passes (the
+    /// queries of passes that never ran are not resolved).
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder, shadows: bool) {
+        let count = if shadows { QUERIES } else { 4 };
+        encoder.resolve_query_set(&self.queries, 0..count, &self.resolved, 0);
         encoder.copy_buffer_to_buffer(&self.resolved, 0, &self.readback, 0, None);
     }
 
-    /// The last resolved frame's pass times (after the queue has finished it).
-    pub fn read(&self, ctx: &GpuContext) -> Result<PassTimes, GpuError> {
+    /// The last resolved frame's pass times (after the queue has finished it); `shadows` as
+    /// for [`Self::resolve`].
+    pub fn read(&self, ctx: &GpuContext, shadows: bool) -> Result<PassTimes, GpuError> {
         let bytes = ctx.read_buffer(&self.readback)?;
-        let ticks: [u64; 4] = bytemuck::pod_read_unaligned(&bytes[..32]);
+        let ticks: [u64; QUERIES as usize] = bytemuck::pod_read_unaligned(&bytes[..48]);
         let period = ctx.queue.get_timestamp_period() as f64;
         let span =
             |a: u64, b: u64| Duration::from_nanos((b.saturating_sub(a) as f64 * period) as u64);
         Ok(PassTimes {
+            shadow: if shadows {
+                span(ticks[4], ticks[5])
+            } else {
+                Duration::ZERO
+            },
             gbuffer: span(ticks[0], ticks[1]),
             shade: span(ticks[2], ticks[3]),
         })

@@ -13,7 +13,7 @@ use std::sync::LazyLock;
 
 use glam::{Vec2, Vec3};
 
-use super::shadow_fit::{fit_frame, LightFootprint};
+use super::shadow_fit::{casters_past_skipped_owners, fit_frame, LightFootprint};
 use crate::approx;
 use crate::env::DiscLight;
 
@@ -328,10 +328,14 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32, own: Option<
 
 /// A light and where its shadow map lies (`None` when nothing casts shadows): plain data both
 /// renderers build their maps from.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ShadowedLight {
     pub light: DiscLight,
     pub frame: Option<ShadowFrame>,
+    /// The casters (indices of the footprints it was fitted to: the scene's instances) that
+    /// can shadow a caster that does not shadow itself: all the map's second layer needs
+    /// (`shadow_fit::casters_past_skipped_owners`; the GPU draws only these into it).
+    pub past_owner_casters: Vec<usize>,
     /// `sin` of the disc's angular radius: once per light, not at every lit pixel.
     pub sin_radius: f32,
 }
@@ -346,9 +350,11 @@ impl ShadowedLight {
         depths: impl FnOnce(Vec2, Vec2) -> Option<(f32, f32)>,
         size: u32,
     ) -> ShadowedLight {
+        let tan_radius = light.radius.tan();
         ShadowedLight {
             light,
             frame: fit_frame(&light, objects, depths, size),
+            past_owner_casters: casters_past_skipped_owners(tan_radius, objects, size),
             sin_radius: light.radius.sin(),
         }
     }

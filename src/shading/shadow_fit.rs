@@ -44,37 +44,75 @@ pub fn shadowed_region(
     objects: &[LightFootprint],
     size: u32,
 ) -> Option<(Vec2, Vec2)> {
-    let finite = |o: &&LightFootprint| o.lo.is_finite() && o.hi.is_finite();
     let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
     for (c, caster) in objects.iter().enumerate() {
-        if !caster.casts_shadows || !finite(&caster) {
-            continue;
-        }
         for (r, receiver) in objects.iter().enumerate() {
-            if (c == r && !caster.self_shadows) || !finite(&receiver) {
-                continue;
+            if let Some((c_lo, c_hi)) = texels_read(tan_radius, size, (c, caster), (r, receiver)) {
+                lo = lo.min(c_lo);
+                hi = hi.max(c_hi);
             }
-            let depth = caster.hi.z - receiver.lo.z;
-            // Itself, an object no deeper along the light than a texel of a map over it alone
-            // is flat to the map: the depth bias (a texel) hides any shadow it casts on itself.
-            let flat = (caster.hi - caster.lo).truncate().max_element() / size.max(1) as f32;
-            if depth <= 0.0 || (c == r && depth <= flat) {
-                continue;
-            }
-            let reach = Vec2::splat(depth * tan_radius.max(0.0));
-            let (c_lo, c_hi) = (caster.lo.truncate() - reach, caster.hi.truncate() + reach);
-            let (r_lo, r_hi) = (receiver.lo.truncate(), receiver.hi.truncate());
-            if c_lo.cmpgt(r_hi).any() || r_lo.cmpgt(c_hi).any() {
-                continue;
-            }
-            // The caster's texels within reach of the receiver: what its filter reads. The
-            // receiver's points need no texels of their own (off the map a tap reads empty,
-            // as it would over texels no caster covers).
-            lo = lo.min(caster.lo.truncate().max(r_lo - reach));
-            hi = hi.max(caster.hi.truncate().min(r_hi + reach));
         }
     }
     lo.cmple(hi).all().then_some((lo, hi))
+}
+
+/// The casters (indices into `objects`) that can shadow an object that does not shadow itself
+/// and is a caster too: what the map's second layer, the nearest caster past such an owner
+/// (`light_shadow::ShadowMap`), needs. Any other caster is missing from it only where it
+/// could not shadow the owner anyway.
+pub fn casters_past_skipped_owners(
+    tan_radius: f32,
+    objects: &[LightFootprint],
+    size: u32,
+) -> Vec<usize> {
+    let skipped = |r: &LightFootprint| r.casts_shadows && !r.self_shadows;
+    (0..objects.len())
+        .filter(|&c| {
+            objects.iter().enumerate().any(|(r, receiver)| {
+                r != c
+                    && skipped(receiver)
+                    && texels_read(tan_radius, size, (c, &objects[c]), (r, receiver)).is_some()
+            })
+        })
+        .collect()
+}
+
+/// Where `caster` can shadow `receiver` (indices `c`, `r` in the scene's objects; itself only
+/// when it self-shadows): the caster's texels, across the light, that the receiver's filter
+/// reads. `None` where it cannot.
+fn texels_read(
+    tan_radius: f32,
+    size: u32,
+    (c, caster): (usize, &LightFootprint),
+    (r, receiver): (usize, &LightFootprint),
+) -> Option<(Vec2, Vec2)> {
+    let finite = |o: &LightFootprint| o.lo.is_finite() && o.hi.is_finite();
+    if !caster.casts_shadows || !finite(caster) || !finite(receiver) {
+        return None;
+    }
+    if c == r && !caster.self_shadows {
+        return None;
+    }
+    let depth = caster.hi.z - receiver.lo.z;
+    // Itself, an object no deeper along the light than a texel of a map over it alone is
+    // flat to the map: the depth bias (a texel) hides any shadow it casts on itself.
+    let flat = (caster.hi - caster.lo).truncate().max_element() / size.max(1) as f32;
+    if depth <= 0.0 || (c == r && depth <= flat) {
+        return None;
+    }
+    let reach = Vec2::splat(depth * tan_radius.max(0.0));
+    let (c_lo, c_hi) = (caster.lo.truncate() - reach, caster.hi.truncate() + reach);
+    let (r_lo, r_hi) = (receiver.lo.truncate(), receiver.hi.truncate());
+    if c_lo.cmpgt(r_hi).any() || r_lo.cmpgt(c_hi).any() {
+        return None;
+    }
+    // The caster's texels within reach of the receiver: what its filter reads. The receiver's
+    // points need no texels of their own (off the map a tap reads empty, as it would over
+    // texels no caster covers).
+    Some((
+        caster.lo.truncate().max(r_lo - reach),
+        caster.hi.truncate().min(r_hi + reach),
+    ))
 }
 
 /// `light`'s map of `size` texels a side: over [`shadowed_region`] of `objects` (footprints
@@ -137,6 +175,37 @@ mod tests {
         let (lo, hi) = shadowed_region(0.01, &[ground, caster], 1024).unwrap();
         // The caster's footprint: the ground's own points need no texels.
         assert_eq!((lo, hi), (Vec2::splat(-1.0), Vec2::splat(1.0)));
+    }
+
+    /// The second layer's casters: those that can shadow a caster that does not shadow
+    /// itself. Not one wholly behind it, beside it beyond the penumbra, nor the owner itself,
+    /// nor what can shadow only self-shadowing objects or non-casters.
+    #[test]
+    fn the_second_layer_draws_what_can_shadow_a_skipped_owner() {
+        let owner = object([-1.0, -1.0, 0.0], [1.0, 1.0, 1.0], true, false);
+        let above = object([0.5, 0.5, 2.0], [1.5, 1.5, 3.0], true, true);
+        let behind = object([-1.0, -1.0, -3.0], [1.0, 1.0, -2.0], true, true);
+        // 0.5 beside it, and its top 2 nearer the light than the owner's bottom: the
+        // penumbra reaches 2 tan α across.
+        let beside = object([1.5, -1.0, 1.5], [2.5, 1.0, 2.0], true, true);
+        let ground = object([-9.0, -9.0, -5.0], [9.0, 9.0, -4.0], false, false);
+        // Over the ground alone, which casts nothing.
+        let over_others = object([6.0, 6.0, 4.0], [7.0, 7.0, 5.0], true, true);
+        let high = object([1.0, 1.0, 3.5], [5.0, 5.0, 3.6], true, false);
+        let objects = [owner, above, behind, beside, ground, over_others, high];
+        // `high` is itself skipped and over `above`, which it cannot shadow past itself, but
+        // it is over the owner too.
+        assert_eq!(casters_past_skipped_owners(0.1, &objects, 1024), vec![1, 6]);
+        // A wider light's penumbra reaches the owner from beside it.
+        assert_eq!(
+            casters_past_skipped_owners(0.6, &objects, 1024),
+            vec![1, 3, 6]
+        );
+        // With the owner shadowing itself there is no second layer to draw.
+        let mut selfish = objects;
+        selfish[0].self_shadows = true;
+        selfish[6].self_shadows = true;
+        assert!(casters_past_skipped_owners(0.6, &selfish, 1024).is_empty());
     }
 
     /// Casters that meet nothing, or lie wholly behind what they meet, shadow nothing; one

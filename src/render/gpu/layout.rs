@@ -242,6 +242,9 @@ pub struct PackedScene {
     pub shadow_draws: Vec<Draw>,
     /// Whether some caster does not shadow itself, so the maps need their second layer.
     pub shadow_past_owner: bool,
+    /// Each light's draws for that layer, where it exists: the casters that can shadow such
+    /// a caster (`ShadowedLight::past_owner_casters`).
+    pub shadow_past_draws: Vec<Vec<Draw>>,
 }
 
 fn spacing_code(s: RadialSpacing) -> u32 {
@@ -445,6 +448,17 @@ impl PackedScene {
             .collect();
         p.shadow_past_owner =
             (r.geometry.instances.iter()).any(|i| i.casts_shadows && !i.self_shadows);
+        if p.shadow_past_owner {
+            p.shadow_past_draws = (r.lights.iter())
+                .map(|l| {
+                    let casters = &l.past_owner_casters;
+                    (p.shadow_draws.iter())
+                        .filter(|d| casters.binary_search(&(d.instance as usize)).is_ok())
+                        .copied()
+                        .collect()
+                })
+                .collect();
+        }
         p
     }
 

@@ -60,6 +60,7 @@ pub struct GpuFivRenderer<'c> {
     shadow_bindings: ShadowBindings,
     draws: Vec<Draw>,
     shadow_draws: Vec<Draw>,
+    shadow_past_draws: Vec<Vec<Draw>>,
     uniforms: FrameUniforms,
     sized: Option<SizedTargets>,
     timer: Option<PassTimer>,
@@ -89,6 +90,7 @@ impl<'c> GpuFivRenderer<'c> {
             shadow_bindings: shadow.bind(ctx, &scene),
             shadow,
             shadow_draws: packed.shadow_draws.clone(),
+            shadow_past_draws: packed.shadow_past_draws.clone(),
             gbuffer,
             shade: ShadePass::new(ctx, &shaders.shade)?,
             uniforms: scene_uniforms(cpu, scene.occluder_count),
@@ -138,7 +140,8 @@ impl<'c> GpuFivRenderer<'c> {
                 &mut encoder,
                 &this.scene,
                 &this.shadow_bindings,
-                &this.shadow_draws,
+                (&this.shadow_draws, &this.shadow_past_draws),
+                this.timer.as_ref(),
             );
             this.gbuffer.encode(
                 &mut encoder,
@@ -158,7 +161,7 @@ impl<'c> GpuFivRenderer<'c> {
                 this.timer.as_ref().map(PassTimer::compute_writes),
             );
             if let Some(timer) = &this.timer {
-                timer.resolve(&mut encoder);
+                timer.resolve(&mut encoder, this.shadow_bindings.passes() > 0);
             }
             ctx.queue.submit([encoder.finish()]);
         })
@@ -266,7 +269,8 @@ impl<'c> GpuFivRenderer<'c> {
             self.wait()?;
             wall += start.elapsed();
             if let (Some(timer), Some(sum)) = (&self.timer, passes.as_mut()) {
-                let t = timer.read(self.ctx)?;
+                let t = timer.read(self.ctx, self.shadow_bindings.passes() > 0)?;
+                sum.shadow += t.shadow / frames;
                 sum.gbuffer += t.gbuffer / frames;
                 sum.shade += t.shade / frames;
             }

@@ -1,12 +1,14 @@
 //! Pass 0: each extracted light's shadow map (`shaders/fiv_shadow.wgsl`), the casters
 //! rasterized along the light into one layer of an Rg32Float array (depth, instance); where
-//! some caster does not shadow itself, a second pass rasterizes them again into an R32Float
-//! array, each fragment of the first layer's own instance discarded: the nearest caster past
-//! it (`light_shadow::ShadowMap`).
+//! some caster does not shadow itself, a second pass rasterizes again, into an R32Float array,
+//! the casters that can shadow such a caster (`ShadowedLight::past_owner_casters`; any other
+//! would be missing only where it cannot shadow it), each fragment of the first layer's own
+//! instance discarded: the nearest caster past it (`light_shadow::ShadowMap`).
 
 use super::gbuffer_pass::{storage_entry, uniform_entry};
 use super::layout::{Draw, Vertex};
 use super::resources::{SceneResources, DEPTH_FORMAT, SHADOW_FORMAT, SHADOW_PAST_FORMAT};
+use crate::gpu::timing::PassTimer;
 use crate::gpu::ShaderModule;
 use crate::gpu::{GpuContext, GpuError};
 
@@ -139,31 +141,40 @@ impl ShadowPass {
         }
     }
 
-    /// Renders every light's map (the casters' `draws`).
+    /// Renders every light's map: the casters' `draws`, and into the second layer, where there
+    /// is one, each light's `past_draws`; timed by `timer` where given.
     pub fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         scene: &SceneResources,
         bindings: &ShadowBindings,
-        draws: &[Draw],
+        (draws, past_draws): (&[Draw], &[Vec<Draw>]),
+        timer: Option<&PassTimer>,
     ) {
         let shadow = &scene.shadow;
+        // Empty texels: no caster, owner -1.
+        let empty = [crate::shading::light_shadow::EMPTY_DEPTH as f64, -1.0];
+        let mut passes = Vec::new();
         for (l, group) in bindings.nearest.iter().enumerate() {
-            // Empty texels: no caster, owner -1.
-            let empty = [crate::shading::light_shadow::EMPTY_DEPTH as f64, -1.0];
-            let target = (&shadow.nearest_layers[l], empty);
-            encode_layer(encoder, scene, (&self.nearest.0, group), target, draws);
+            passes.push((&self.nearest.0, group, &shadow.nearest_layers[l], draws));
             if let Some(past) = &bindings.past_owner {
-                let target = (&shadow.past_owner_layers[l], empty);
-                encode_layer(
-                    encoder,
-                    scene,
-                    (&self.past_owner.0, &past[l]),
-                    target,
-                    draws,
-                );
+                let layer = &shadow.past_owner_layers[l];
+                passes.push((&self.past_owner.0, &past[l], layer, &past_draws[l]));
             }
         }
+        let last = passes.len().saturating_sub(1);
+        for (k, (pipeline, group, target, draws)) in passes.into_iter().enumerate() {
+            let timestamps = timer.map(|t| t.shadow_writes(k == 0, k == last));
+            let pass = (pipeline, group);
+            encode_layer(encoder, scene, pass, (target, empty), draws, timestamps);
+        }
+    }
+}
+
+impl ShadowBindings {
+    /// How many render passes a frame's shadow maps take (none without lights).
+    pub fn passes(&self) -> usize {
+        self.nearest.len() * (1 + usize::from(self.past_owner.is_some()))
     }
 }
 
@@ -174,6 +185,7 @@ fn encode_layer(
     (pipeline, group): (&wgpu::RenderPipeline, &wgpu::BindGroup),
     (target, clear): (&wgpu::TextureView, [f64; 2]),
     draws: &[Draw],
+    timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
 ) {
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some("shadow map"),
@@ -199,7 +211,7 @@ fn encode_layer(
             }),
             stencil_ops: None,
         }),
-        timestamp_writes: None,
+        timestamp_writes,
         occlusion_query_set: None,
         multiview_mask: None,
     });
