@@ -88,6 +88,34 @@ fn a_zenith_sun_is_extracted_with_its_size_and_energy() {
     assert!((got / sun_e - 1.0).abs() < 0.02, "{got} vs {sun_e}");
 }
 
+/// The first light's visible fraction at `at` on instance `instance` (a surface facing +Y),
+/// averaged over the tap rotations of `side²` pixels.
+fn mean_visibility(r: &fiv::render::cpu::FivRenderer, at: Vec3, instance: usize, side: u32) -> f32 {
+    let sum: f32 = (0..side * side)
+        .map(|k| {
+            let pixel = [k % side, k / side];
+            r.light_irradiance((at, Vec3::Y, Vec3::Y), instance, pixel)
+                .x
+        })
+        .sum();
+    sum / (side * side) as f32 / r.lights[0].light.irradiance(Vec3::Y).x
+}
+
+/// NRMSE of the GPU's frame of `p` against the CPU twin `r`'s.
+fn gpu_against_cpu(
+    ctx: &fiv::gpu::GpuContext,
+    p: &fiv::pipeline::PreparedScene,
+    r: &fiv::render::cpu::FivRenderer,
+) -> f64 {
+    let cam = p.camera(SizeOverride::default()).unwrap();
+    let (cpu_img, _) = r.render(&cam, &|_| {});
+    let (gpu_img, _) = fiv::render::gpu::GpuFivRenderer::new(ctx, r)
+        .unwrap()
+        .render(&cam)
+        .unwrap();
+    nrmse(&cpu_img, &gpu_img).unwrap()
+}
+
 /// The disc's visible fraction from a plane point, by the geometry of two caps: the sun's and
 /// the sphere's as seen from there.
 fn analytic_visibility(x: f32, sun_radius: f32) -> f32 {
@@ -122,16 +150,7 @@ fn assert_sun_shadow_as_geometry_says(scene: &std::path::Path) {
     let r = p.fiv_renderer(&fa);
     let light = p.env.lights[0];
     // The PCSS visibility at a plane point, averaged over the tap rotations of 64 pixels.
-    let measured = |x: f32| -> f32 {
-        let at = Vec3::new(x, 0.0, 0.0);
-        let sum: f32 = (0..64u32)
-            .map(|k| {
-                r.light_irradiance((at, Vec3::Y, Vec3::Y), 1, [k % 8, k / 8])
-                    .x
-            })
-            .sum();
-        sum / 64.0 / light.irradiance(Vec3::Y).x
-    };
+    let measured = |x: f32| mean_visibility(&r, Vec3::new(x, 0.0, 0.0), 1, 8);
     let xs: Vec<f32> = (0..=60).map(|k| k as f32 * 0.015).collect();
     let truth: Vec<f32> = xs
         .iter()
@@ -202,15 +221,8 @@ fn the_gpu_shadows_lights_as_the_cpu_twin_does() {
     let dir = tempfile::tempdir().unwrap();
     let cache = tempfile::tempdir().unwrap();
     let (p, assets) = prepared(&sun_scene(dir.path(), ""), cache.path());
-    let cam = p.camera(SizeOverride::default()).unwrap();
     let fa = p.fiv_assets(&assets, &()).unwrap();
-    let cpu = p.fiv_renderer(&fa);
-    let (cpu_img, _) = cpu.render(&cam, &|_| {});
-    let (gpu_img, _) = fiv::render::gpu::GpuFivRenderer::new(&ctx, &cpu)
-        .unwrap()
-        .render(&cam)
-        .unwrap();
-    let e = nrmse(&cpu_img, &gpu_img).unwrap();
+    let e = gpu_against_cpu(&ctx, &p, &p.fiv_renderer(&fa));
     eprintln!("lights: GPU vs CPU NRMSE {e:.2e}");
     // The same taps on the same depths: only a tap on a texel boundary can differ.
     assert!(e < 2e-3, "GPU vs CPU {e}");
@@ -252,18 +264,8 @@ fn an_object_that_does_not_shadow_itself_is_still_shadowed_by_others() {
         let (p, assets) = prepared(&strip_over_plate(dir.path(), self_shadows), cache.path());
         let fa = p.fiv_assets(&assets, &()).unwrap();
         let r = p.fiv_renderer(&fa);
-        let light = p.env.lights[0];
         // The plate's visibility (instance 0) over 16 pixels' tap rotations.
-        let visibility = |x: f32, z: f32| -> f32 {
-            let at = Vec3::new(x, 0.2, z);
-            let sum: f32 = (0..16u32)
-                .map(|k| {
-                    r.light_irradiance((at, Vec3::Y, Vec3::Y), 0, [k % 4, k / 4])
-                        .x
-                })
-                .sum();
-            sum / 16.0 / light.irradiance(Vec3::Y).x
-        };
+        let visibility = |x: f32, z: f32| mean_visibility(&r, Vec3::new(x, 0.2, z), 0, 4);
         let (under_strip, under_sphere, open) = (
             visibility(-0.8, 0.0),
             visibility(0.8, 0.0),
@@ -279,13 +281,7 @@ fn an_object_that_does_not_shadow_itself_is_still_shadowed_by_others() {
         assert!(under_sphere < 0.01, "{under_sphere}");
         assert!(open > 0.99, "{open}");
         if let Some(ctx) = &ctx {
-            let cam = p.camera(SizeOverride::default()).unwrap();
-            let (cpu_img, _) = r.render(&cam, &|_| {});
-            let (gpu_img, _) = fiv::render::gpu::GpuFivRenderer::new(ctx, &r)
-                .unwrap()
-                .render(&cam)
-                .unwrap();
-            let e = nrmse(&cpu_img, &gpu_img).unwrap();
+            let e = gpu_against_cpu(ctx, &p, &r);
             eprintln!("self_shadows {self_shadows}: GPU vs CPU NRMSE {e:.2e}");
             assert!(e < 2e-3, "GPU vs CPU {e}");
         }

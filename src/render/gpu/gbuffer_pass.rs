@@ -21,6 +21,24 @@ pub struct GBufferPass {
     material_layout: wgpu::BindGroupLayout,
 }
 
+/// A float texture the stages `visibility` read with `textureLoad`.
+pub(super) fn texture_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    view_dimension: wgpu::TextureViewDimension,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
 pub(super) fn storage_entry(
     binding: u32,
     visibility: wgpu::ShaderStages,

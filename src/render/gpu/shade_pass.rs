@@ -19,16 +19,7 @@ fn texture_entry(
     binding: u32,
     view_dimension: wgpu::TextureViewDimension,
 ) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: false },
-            view_dimension,
-            multisampled: false,
-        },
-        count: None,
-    }
+    super::gbuffer_pass::texture_entry(binding, wgpu::ShaderStages::COMPUTE, view_dimension)
 }
 
 impl ShadePass {

@@ -5,7 +5,7 @@
 //! would be missing only where it cannot shadow it), each fragment of the first layer's own
 //! instance discarded: the nearest caster past it (`light_shadow::ShadowMap`).
 
-use super::gbuffer_pass::{storage_entry, uniform_entry};
+use super::gbuffer_pass::{storage_entry, texture_entry, uniform_entry};
 use super::layout::{Draw, Vertex};
 use super::resources::{SceneResources, DEPTH_FORMAT, SHADOW_FORMAT, SHADOW_PAST_FORMAT};
 use crate::gpu::timing::PassTimer;
@@ -32,16 +32,11 @@ impl ShadowPass {
                 source: wgpu::ShaderSource::Wgsl(shader.source.as_str().into()),
             });
             let stages = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
-            let first = wgpu::BindGroupLayoutEntry {
-                binding: 2,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            };
+            let first = texture_entry(
+                2,
+                wgpu::ShaderStages::FRAGMENT,
+                wgpu::TextureViewDimension::D2,
+            );
             let pipeline = |entries: &[wgpu::BindGroupLayoutEntry], fragment, format| {
                 let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                     label: Some("shadow-map bindings"),
