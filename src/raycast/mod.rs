@@ -58,6 +58,17 @@ impl SurfaceHit {
             (true, false) => None,
         }
     }
+
+    /// The triangle's own normal on the side of a viewer looking along `dir` (the G-buffer's,
+    /// on the GPU).
+    pub fn facing_geometric_normal(&self, dir: Vec3) -> Vec3 {
+        let g = self.geometric_normal;
+        if g.dot(dir) > 0.0 {
+            -g
+        } else {
+            g
+        }
+    }
 }
 
 /// Primitives one box of [`RayScene::primitive_chunks`] bounds: consecutive in BVH order, so
@@ -216,9 +227,18 @@ impl RayScene {
         let barycentric = barycentric(position, tri);
         let [w0, w1, w2] = barycentric;
         let n = &inst.mesh.normals;
-        let local = n[a as usize] * w0 + n[b as usize] * w1 + n[c as usize] * w2;
+        let (na, nb, nc) = (n[a as usize], n[b as usize], n[c as usize]);
+        // A flat triangle's normal is its vertices' one, to the bit: the weighted sum would
+        // round differently from pixel to pixel, and the frame reuses a pixel's `E(N)` for the
+        // next with the same normal (a ground plane's every pixel).
+        let (na, nb, nc) = (Vec3A::from(na), Vec3A::from(nb), Vec3A::from(nc));
+        let local = if (na.cmpeq(nb) & nb.cmpeq(nc)).all() {
+            na
+        } else {
+            na * w0 + nb * w1 + nc * w2
+        };
         let geometric_normal: Vec3 = tri.compute_normal().into();
-        let shading_normal = (self.normal_matrices[k as usize] * Vec3A::from(local))
+        let shading_normal = (self.normal_matrices[k as usize] * local)
             .try_normalize()
             .map_or(geometric_normal, Vec3::from);
         SurfaceHit {
@@ -454,5 +474,71 @@ mod tests {
             .caster_depths_over(axes, corner - 1e-3, corner + 1.0)
             .unwrap();
         assert!(z_lo >= lo.z - 1e-5 && z_hi <= hi.z + 1e-5 && z_lo <= z_hi);
+    }
+    /// Every point of a flat triangle gets its vertices' normal to the bit (the frame reuses
+    /// one `E(N)` lookup across such pixels, `render::cpu::fiv`), on a turned, unevenly scaled
+    /// quad; a curved triangle's normal still varies across it.
+    #[test]
+    fn a_flat_triangle_has_one_shading_normal_to_the_bit() {
+        let quad = |normals: Vec<Vec3>| {
+            Arc::new(
+                Mesh::new(
+                    std::path::Path::new("test"),
+                    RawMesh {
+                        positions: vec![
+                            Vec3::new(-1.0, 0.0, -1.0),
+                            Vec3::new(1.0, 0.0, -1.0),
+                            Vec3::new(1.0, 0.0, 1.0),
+                            Vec3::new(-1.0, 0.0, 1.0),
+                        ],
+                        normals,
+                        indices: vec![0, 2, 1, 0, 3, 2],
+                        ..Default::default()
+                    },
+                )
+                .unwrap(),
+            )
+        };
+        let placed = |mesh: Arc<Mesh>| Instance {
+            name: String::new(),
+            mesh,
+            transform: Affine3A::from_scale_rotation_translation(
+                Vec3::new(3.0, 1.0, 0.7),
+                glam::Quat::from_euler(glam::EulerRot::XYZ, 0.2, 0.9, -0.1),
+                Vec3::new(0.5, -1.0, 0.25),
+            ),
+            albedo: None,
+            two_sided: false,
+            casts_shadows: true,
+            self_shadows: true,
+        };
+        let bent = vec![
+            Vec3::new(-0.3, 1.0, 0.0).normalize(),
+            Vec3::new(0.3, 1.0, 0.0).normalize(),
+            Vec3::Y,
+            Vec3::Y,
+        ];
+        let normals_seen = |scene: &RayScene| {
+            let target = scene.instances[0].transform.translation;
+            let origin = Vec3::from(target) + Vec3::new(0.3, 6.0, 0.2);
+            let mut seen = std::collections::HashSet::new();
+            for k in 0..400 {
+                let (a, b) = ((k % 20) as f32 / 20.0 - 0.5, (k / 20) as f32 / 20.0 - 0.5);
+                let dir = (Vec3::from(target) + Vec3::new(a, 0.0, b) - origin).normalize();
+                let hit = scene.closest_hit(origin, dir).expect("the quad is below");
+                seen.insert((
+                    hit.triangle,
+                    hit.shading_normal.to_array().map(f32::to_bits),
+                ));
+            }
+            seen
+        };
+        let flat = RayScene::new(vec![placed(quad(Vec::new()))]);
+        let seen = normals_seen(&flat);
+        assert_eq!(seen.len(), 2, "{seen:?}"); // one normal, on both triangles
+        let normal = seen.iter().next().unwrap().1;
+        assert!(seen.iter().all(|&(_, n)| n == normal), "{seen:?}");
+        let curved = RayScene::new(vec![placed(quad(bent))]);
+        assert!(normals_seen(&curved).len() > 100);
     }
 }

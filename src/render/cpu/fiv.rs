@@ -105,6 +105,25 @@ struct PixelWork<'f, 'v> {
     views: &'f [OccluderView<'v>],
     nearby: &'f [u32],
     occluders: &'f mut OccluderList,
+    /// The last unshadowed `E(N)` looked up, by the normal's bits: every pixel of a flat
+    /// triangle has the same normal (`RayScene::surface_hit`), so a ground plane looks its
+    /// irradiance up once a span instead of at each pixel.
+    last_irradiance: Option<([u32; 3], Vec3)>,
+}
+
+impl PixelWork<'_, '_> {
+    /// `E(n)` from `env`'s irradiance map, remembered for the next pixel with the same normal.
+    fn unshadowed_irradiance(&mut self, env: &EnvLighting, n: Vec3) -> Vec3 {
+        let key = n.to_array().map(f32::to_bits);
+        match self.last_irradiance {
+            Some((k, e)) if k == key => e,
+            _ => {
+                let e = env.irradiance.sample(n);
+                self.last_irradiance = Some((key, e));
+                e
+            }
+        }
+    }
 }
 
 /// What one row of a frame works in: a span's nearby occluders and a pixel's list.
@@ -187,6 +206,7 @@ impl FivRenderer<'_> {
             views: &views,
             nearby: &nearby,
             occluders: &mut occluders,
+            last_irradiance: None,
         };
         self.irradiance_with(hit, n, &mut work)
     }
@@ -219,7 +239,7 @@ impl FivRenderer<'_> {
                 let own = Fiv(local.map(|x| self.rotations[hit.instance] * x));
                 (self.env.fiv_total - own).dot(n).max(Vec3::ZERO)
             }
-            None => self.env.irradiance.sample(n),
+            None => work.unshadowed_irradiance(self.env, n),
         };
         let occluders = &mut *work.occluders;
         occluders.clear();
@@ -319,12 +339,7 @@ impl FivRenderer<'_> {
         let Some(n) = hit.facing_normal(dir, inst.two_sided) else {
             return Vec3::ZERO;
         };
-        // The triangle's own normal on the viewer's side (the G-buffer's, on the GPU).
-        let g = if hit.geometric_normal.dot(dir) > 0.0 {
-            -hit.geometric_normal
-        } else {
-            hit.geometric_normal
-        };
+        let g = hit.facing_geometric_normal(dir);
         let lights = || self.light_irradiance((hit.position, n, g), hit.instance, pixel);
         let irradiance = match self.terms {
             LightTerms::All => self.irradiance_with(&hit, n, work) + lights(),
@@ -404,6 +419,7 @@ impl FivRenderer<'_> {
                         views: &views,
                         nearby: &work_row.nearby,
                         occluders: &mut work_row.occluders,
+                        last_irradiance: None,
                     };
                     for (k, (px, &(d, hit))) in span.iter_mut().zip(&hits).enumerate() {
                         let x = s * SPAN + k;

@@ -418,11 +418,7 @@ impl<'a> GroundTruth<'a> {
             return (Vec3::ZERO, 0);
         };
         // Offset toward the side being shaded, along the true face normal.
-        let ng = if hit.geometric_normal.dot(dir) > 0.0 {
-            -hit.geometric_normal
-        } else {
-            hit.geometric_normal
-        };
+        let ng = hit.facing_geometric_normal(dir);
         let p = hit.position + ng * self.geometry.ray_offset();
         let (e, rays) = self.irradiance_with(p, n, hit.instance, set, tracing);
         let albedo = surface_albedo(inst, &hit, origin, neighbours);
