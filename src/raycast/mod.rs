@@ -227,11 +227,10 @@ impl RayScene {
         let barycentric = barycentric(position, tri);
         let [w0, w1, w2] = barycentric;
         let n = &inst.mesh.normals;
-        let (na, nb, nc) = (n[a as usize], n[b as usize], n[c as usize]);
+        let [na, nb, nc] = [a, b, c].map(|v| Vec3A::from(n[v as usize]));
         // A flat triangle's normal is its vertices' one, to the bit: the weighted sum would
         // round differently from pixel to pixel, and the frame reuses a pixel's `E(N)` for the
         // next with the same normal (a ground plane's every pixel).
-        let (na, nb, nc) = (Vec3A::from(na), Vec3A::from(nb), Vec3A::from(nc));
         let local = if (na.cmpeq(nb) & nb.cmpeq(nc)).all() {
             na
         } else {
@@ -475,6 +474,7 @@ mod tests {
             .unwrap();
         assert!(z_lo >= lo.z - 1e-5 && z_hi <= hi.z + 1e-5 && z_lo <= z_hi);
     }
+
     /// Every point of a flat triangle gets its vertices' normal to the bit (the frame reuses
     /// one `E(N)` lookup across such pixels, `render::cpu::fiv`), on a turned, unevenly scaled
     /// quad; a curved triangle's normal still varies across it.
