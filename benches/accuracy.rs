@@ -9,6 +9,10 @@
 //! with `Auto`'s bakes; cached in `target/bench-cache`), or `-- --size 96x72 --meshes
 //! bunny,plate --maps kerner --no-auto --auto-target 0.005`; `--fiv "partial: CapFit"` adds
 //! settings to every cell's `fiv` section. Writes `target/accuracy.csv` too.
+//!
+//! `--map-files A.hdr,B.exr` runs the matrix's meshes under maps of your own instead (each named
+//! by its file stem, unrotated): the check on maps the method was not tuned on
+//! (docs/accuracy.md, "Maps outside the matrix").
 
 mod common;
 use common::arg;
@@ -20,7 +24,7 @@ use fiv::assets::AssetCache;
 use fiv::pipeline::{prepare, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
 use fiv::study::accuracy::{
-    classify, matrix_scene, measure, FrameAccuracy, MATRIX_MAPS, MATRIX_MESHES,
+    classify, matrix_scene, measure, FrameAccuracy, MatrixMap, MATRIX_MAPS, MATRIX_MESHES,
 };
 
 fn main() {
@@ -44,13 +48,35 @@ fn main() {
         more => format!("{grid}, {more}"),
     };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // The matrix's cells take `'static` names; a bench run's few maps are leaked for its life.
+    let own_maps: Vec<MatrixMap> = pick("--map-files")
+        .unwrap_or_default()
+        .into_iter()
+        .map(|file| {
+            let path = std::fs::canonicalize(&file).unwrap_or_else(|e| panic!("{file}: {e}"));
+            let stem = path
+                .file_stem()
+                .map_or(file.clone(), |s| s.to_string_lossy().into());
+            MatrixMap {
+                name: Box::leak(stem.into_boxed_str()),
+                character: "a map outside the matrix (--map-files)",
+                file: Box::leak(path.display().to_string().into_boxed_str()),
+                rotation_y: 0.0,
+            }
+        })
+        .collect();
+    let all_maps: &[MatrixMap] = if own_maps.is_empty() {
+        &MATRIX_MAPS
+    } else {
+        &own_maps
+    };
     let assets = AssetCache::open(&root.join("target/bench-cache")).expect("cache");
     let dir = tempfile::tempdir().expect("temp dir");
     let mut csv = String::from(
         "map,mesh,nrmse,geometry_nrmse,zero_clamped,flip_mean,flip_above_0_1,occluder_nrmse,occluder_share,contact_nrmse,contact_share,ground_nrmse,ground_share,auto_geometry_nrmse,auto_grids\n",
     );
     println!("accuracy matrix at {w}x{h}: FIV (CPU twin) against the ground truth (1 sample a pixel, cube 32, lights at the map's resolution)");
-    for map in MATRIX_MAPS
+    for map in all_maps
         .iter()
         .filter(|m| maps.as_ref().is_none_or(|l| l.iter().any(|x| x == m.name)))
     {

@@ -142,7 +142,7 @@ fn main() {
         texturing_cost(&ctx, &assets, size, frames);
         return;
     }
-    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | shadow maps (ms) | G-buffer pass (ms) | FIV shading pass (ms) | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
+    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | shadow maps, drawn once (ms) | G-buffer pass (ms) | FIV shading pass (ms) | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut first = None;
     let mut last = None;

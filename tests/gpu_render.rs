@@ -461,3 +461,63 @@ fn an_occluder_cut_at_its_data_reach_matches_the_cpu() {
         "GPU vs cut {to_cut}, vs full reach {to_full}"
     );
 }
+
+/// The lights' shadow maps are drawn with a renderer's first frame and kept: a later frame from
+/// another camera, which draws no maps, is to the bit the frame a fresh renderer draws (maps
+/// and all) for that camera.
+#[test]
+fn shadow_maps_drawn_once_serve_every_later_camera() {
+    let Some(ctx) = gpu() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let path = sphere_scene(dir.path(), "kerner", SPHERE, r#"grid: "32x17x15""#);
+    let (p, assets) = prepared(&path, cache.path());
+    let fa = p.fiv_assets(&assets, &()).unwrap();
+    let cpu = p.fiv_renderer(&fa);
+    assert!(
+        cpu.lights.iter().any(|l| l.frame.is_some()),
+        "the Kerner sun is split off and casts into a shadow map"
+    );
+    let first = p.camera(SizeOverride::default()).unwrap();
+    let moved = fiv::render::Camera::look_at(
+        glam::Vec3::new(1.6, 1.4, 2.4),
+        glam::Vec3::new(0.0, 0.2, 0.0),
+        glam::Vec3::Y,
+        55.0,
+        first.width,
+        first.height,
+    );
+    let mut kept = GpuFivRenderer::new(&ctx, &cpu).unwrap();
+    let (a, _) = kept.render(&first).unwrap();
+    let (later, _) = kept.render(&moved).unwrap();
+    let (fresh, _) = GpuFivRenderer::new(&ctx, &cpu)
+        .unwrap()
+        .render(&moved)
+        .unwrap();
+    assert_ne!(
+        a.pixels, later.pixels,
+        "the second camera sees another frame"
+    );
+    let differ = later
+        .pixels
+        .iter()
+        .zip(&fresh.pixels)
+        .filter(|(x, y)| x != y)
+        .count();
+    assert_eq!(differ, 0, "{differ} pixels differ from a fresh renderer's");
+    // And that frame has the sun's shadow: its light term is the CPU twin's, whose maps are
+    // ray-cast.
+    kept.set_terms(fiv::render::LightTerms::Lights);
+    let (gpu_lights, _) = kept.render(&moved).unwrap();
+    let mut cpu = cpu;
+    cpu.terms = fiv::render::LightTerms::Lights;
+    let (cpu_lights, _) = cpu.render(&moved, &|_| {});
+    // Measured 1.6e-4 (silhouettes included); 1.7e-2 had the maps been lost after the first
+    // frame.
+    let change = nrmse(&cpu_lights, &gpu_lights).unwrap();
+    eprintln!("light term GPU vs CPU {change:.2e}");
+    assert!(
+        change <= GPU_CPU_BOUND,
+        "light term GPU vs CPU NRMSE {change}"
+    );
+}

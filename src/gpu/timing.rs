@@ -17,7 +17,7 @@ pub struct PassTimer {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PassTimes {
     /// Every light's shadow-map passes, from the first's start to the last's end (zero
-    /// without lights).
+    /// without lights, and in every frame after a renderer's first, which keeps its maps).
     pub shadow: Duration,
     pub gbuffer: Duration,
     pub shade: Duration,

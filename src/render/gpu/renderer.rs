@@ -61,6 +61,10 @@ pub struct GpuFivRenderer<'c> {
     draws: Vec<Draw>,
     shadow_draws: Vec<Draw>,
     shadow_past_draws: Vec<Vec<Draw>>,
+    /// Whether the lights' shadow maps have been drawn. They depend on the scene and its
+    /// lights, never on the camera, so they are drawn with the first frame and kept (as the
+    /// CPU twin keeps its ray-cast ones); a changed scene gets a new renderer.
+    shadow_maps_drawn: bool,
     uniforms: FrameUniforms,
     sized: Option<SizedTargets>,
     timer: Option<PassTimer>,
@@ -91,6 +95,7 @@ impl<'c> GpuFivRenderer<'c> {
             shadow,
             shadow_draws: packed.shadow_draws.clone(),
             shadow_past_draws: packed.shadow_past_draws.clone(),
+            shadow_maps_drawn: false,
             gbuffer,
             shade: ShadePass::new(ctx, &shaders.shade)?,
             uniforms: scene_uniforms(cpu, scene.occluder_count),
@@ -121,7 +126,12 @@ impl<'c> GpuFivRenderer<'c> {
         Ok(())
     }
 
-    /// Encodes and submits one frame.
+    /// Whether the next frame draws the shadow maps (the first one does, if there are any).
+    fn draws_shadow_maps(&self) -> bool {
+        !self.shadow_maps_drawn && self.shadow_bindings.passes() > 0
+    }
+
+    /// Encodes and submits one frame, the first with the lights' shadow maps.
     fn submit(&mut self, camera: &Camera) -> Result<(), GpuError> {
         let uniforms = self.uniforms.with_camera(camera);
         self.ctx
@@ -130,19 +140,22 @@ impl<'c> GpuFivRenderer<'c> {
         self.ensure_targets(camera)?;
         let (ctx, this) = (self.ctx, &*self);
         let sized = this.sized.as_ref().expect("ensure_targets made them");
+        let shadow_maps = this.draws_shadow_maps();
         ctx.checked("frame", || {
             let mut encoder = ctx
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("frame"),
                 });
-            this.shadow.encode(
-                &mut encoder,
-                &this.scene,
-                &this.shadow_bindings,
-                (&this.shadow_draws, &this.shadow_past_draws),
-                this.timer.as_ref(),
-            );
+            if shadow_maps {
+                this.shadow.encode(
+                    &mut encoder,
+                    &this.scene,
+                    &this.shadow_bindings,
+                    (&this.shadow_draws, &this.shadow_past_draws),
+                    this.timer.as_ref(),
+                );
+            }
             this.gbuffer.encode(
                 &mut encoder,
                 &sized.targets,
@@ -161,10 +174,12 @@ impl<'c> GpuFivRenderer<'c> {
                 this.timer.as_ref().map(PassTimer::compute_writes),
             );
             if let Some(timer) = &this.timer {
-                timer.resolve(&mut encoder, this.shadow_bindings.passes() > 0);
+                timer.resolve(&mut encoder, shadow_maps);
             }
             ctx.queue.submit([encoder.finish()]);
-        })
+        })?;
+        self.shadow_maps_drawn = true;
+        Ok(())
     }
 
     fn wait(&self) -> Result<(), GpuError> {
@@ -256,12 +271,21 @@ impl<'c> GpuFivRenderer<'c> {
     }
 
     /// Mean wall-clock time of `frames` frames, each submitted and waited for (no readback),
-    /// after one warm-up frame; with timestamps, the mean device time of each pass too.
+    /// after one warm-up frame; with timestamps, the mean device time of each pass too, and of
+    /// the shadow maps the time they took once (with the first frame this renderer drew).
     pub fn frame_time(&mut self, camera: &Camera, frames: u32) -> Result<FrameTime, GpuError> {
+        let first_draws_maps = self.draws_shadow_maps();
         self.submit(camera)?;
         self.wait()?;
+        let shadow_maps = match &self.timer {
+            Some(timer) if first_draws_maps => timer.read(self.ctx, true)?.shadow,
+            _ => Duration::ZERO,
+        };
         let frames = frames.max(1);
-        let mut passes = self.timer.as_ref().map(|_| PassTimes::default());
+        let mut passes = self.timer.as_ref().map(|_| PassTimes {
+            shadow: shadow_maps,
+            ..PassTimes::default()
+        });
         let mut wall = Duration::ZERO;
         for _ in 0..frames {
             let start = Instant::now();
@@ -269,8 +293,7 @@ impl<'c> GpuFivRenderer<'c> {
             self.wait()?;
             wall += start.elapsed();
             if let (Some(timer), Some(sum)) = (&self.timer, passes.as_mut()) {
-                let t = timer.read(self.ctx, self.shadow_bindings.passes() > 0)?;
-                sum.shadow += t.shadow / frames;
+                let t = timer.read(self.ctx, false)?;
                 sum.gbuffer += t.gbuffer / frames;
                 sum.shade += t.shade / frames;
             }
