@@ -142,8 +142,8 @@ fn main() {
         texturing_cost(&ctx, &assets, size, frames);
         return;
     }
-    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | shadow maps, drawn once (ms) | G-buffer pass (ms) | FIV shading pass (ms) | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | shadow maps, drawn once (ms) | G-buffer pass (ms) | FIV shading pass (ms) | the pass without the lights (ms) | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut first = None;
     let mut last = None;
     for &count in &counts {
@@ -159,6 +159,13 @@ fn main() {
                 p.shade.as_secs_f64(),
             )
         });
+        // The same pass with the lights' term (their shadow filter) left out.
+        gpu.set_terms(fiv::render::LightTerms::Residual);
+        let residual = gpu
+            .frame_time(&camera, frames)
+            .expect("frame")
+            .passes
+            .map_or(f64::NAN, |p| p.shade.as_secs_f64());
         // Best of 3: the first frame also pays for page faults and the lights' shadow maps.
         let cpu_s = (0..3)
             .map(|_| cpu.render(&camera, &|_| {}).1.seconds)
@@ -174,13 +181,14 @@ fn main() {
         let (ratio, shade_ratio) = (fps / fps0, shade0 / shade);
         last = Some((ratio, shade_ratio));
         println!(
-            "| {count} | {} | {:.1} | {fps:.2} | {:.0} % | {:.1} | {:.1} | {:.1} | {:.0} % | {:.0} | {} | {} | {:.2} |",
+            "| {count} | {} | {:.1} | {fps:.2} | {:.0} % | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} % | {:.0} | {} | {} | {:.2} |",
             prepared.geometry.triangle_count(),
             frame * 1e3,
             ratio * 100.0,
             shadow * 1e3,
             gbuffer * 1e3,
             shade * 1e3,
+            residual * 1e3,
             shade_ratio * 100.0,
             cpu_s * 1e3,
             gt_s.map_or("–".into(), |s| format!("{s:.1}")),

@@ -3,6 +3,8 @@
 // so the CPU renderer can check this one. Host mirrors of the structs: src/render/gpu/layout.rs
 // (a unit test checks their sizes against naga's layout).
 
+// light_shadow::EMPTY_DEPTH: where no caster covers a shadow-map texel.
+const EMPTY_DEPTH: f32 = 3.0e38;
 const PI: f32 = 3.14159265358979;
 const TAU: f32 = 6.28318530717959;
 const FLAG_TWO_SIDED: u32 = 1u;
@@ -36,6 +38,11 @@ struct Frame {
     light_count: u32,
     // 0 = the frame, 1 = the FIV path alone, 2 = the lights alone (render::LightTerms).
     terms: u32,
+    // 1 once the shadow maps' pyramids are built (render::gpu::shadow_pyramid).
+    shadow_pyramid: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // An extracted disc light and its shadow map's frame (layout::LightRecord,

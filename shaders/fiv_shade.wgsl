@@ -23,6 +23,9 @@
 @group(0) @binding(11) var<storage, read> lights: array<Light>;
 @group(0) @binding(12) var shadow_maps: texture_2d_array<f32>;
 @group(0) @binding(13) var shadow_past_owner: texture_2d_array<f32>;
+// Their min/max pyramids (render::gpu::layout::PyramidLevels), built once after the maps;
+// read only once `frame.shadow_pyramid` says they are.
+@group(0) @binding(14) var<storage, read> shadow_pyramid: array<vec2f>;
 
 const TILE: u32 = 8u;
 const TILE_PIXELS: u32 = 64u;
@@ -242,7 +245,6 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -
 }
 
 // shading::light_shadow: constants, the per-pixel rotation, the Vogel taps and PCSS.
-const EMPTY_DEPTH: f32 = 3.0e38;
 // light_shadow::NO_OWNER: no instance (a receiver that shadows itself reads the first layer only).
 const NO_OWNER: u32 = 0xffffffffu;
 const BLOCKER_TAPS: u32 = 16u;
@@ -280,6 +282,59 @@ fn shadow_depth(layer: u32, size: u32, t: vec2f, own: u32) -> f32 {
     return texel.x;
 }
 
+// PyramidLevels: level `k`'s blocks a side and its first block in a layer; the levels halve
+// (rounding up) from the map's size down to one block.
+fn pyramid_level(size: u32, k: u32) -> vec2u {
+    var side = size;
+    var offset = 0u;
+    for (var i = 0u; i <= k; i++) {
+        offset += select(0u, side * side, i > 0u);
+        side = (side + 1u) / 2u;
+    }
+    return vec2u(side, offset);
+}
+
+// PyramidLevels: how many levels a map of `size` texels has, and a layer's length in blocks.
+fn pyramid_extent(size: u32) -> vec2u {
+    var side = size;
+    var count = 0u;
+    var len = 0u;
+    while side > 1u {
+        side = (side + 1u) / 2u;
+        count += 1u;
+        len += side * side;
+    }
+    return vec2u(count, len);
+}
+
+// ShadowMap::range: the nearest and farthest depth any receiver reads over the texels
+// [lo, hi] (texels outside the map count as empty), from the pyramid level whose blocks are at
+// least the region's span. Unlike the CPU twin's, its bounds do not depend on the receiver:
+// the first layer's nearest and either layer's farthest (looser where a receiver that does not
+// shadow itself reads past its own caster, never wrong).
+fn shadow_range(l: Light, layer: u32, lo: vec2f, hi: vec2f, extent: vec2u) -> vec2f {
+    let n = f32(l.size);
+    let outside = lo.x < 0.0 || lo.y < 0.0 || hi.x >= n || hi.y >= n;
+    let span = max(max(hi.x - lo.x, hi.y - lo.y), 1.0);
+    let k = min(u32(max(ceil(log2(span)), 1.0)) - 1u, extent.x - 1u);
+    let level = pyramid_level(l.size, k);
+    let base = layer * extent.y + level.y;
+    let block = f32(1u << (k + 1u));
+    let last = f32(level.x - 1u);
+    let first_block = vec2u(min(max(lo, vec2f(0.0)) / block, vec2f(last)));
+    let last_block = vec2u(min(max(hi, vec2f(0.0)) / block, vec2f(last)));
+    var near = EMPTY_DEPTH;
+    var far = select(0.0, EMPTY_DEPTH, outside);
+    for (var j = first_block.y; j <= last_block.y; j++) {
+        for (var i = first_block.x; i <= last_block.x; i++) {
+            let b = shadow_pyramid[base + j * level.x + i];
+            near = min(near, b.x);
+            far = max(far, b.y);
+        }
+    }
+    return vec2f(near, far);
+}
+
 // (receiver depth at the tap's texel centre, stored depth there).
 fn shadow_tap(l: Light, layer: u32, centre: vec2f, depth: f32, slope: vec2f, offset: vec2f, own: u32) -> vec2f {
     let t = floor(centre + offset);
@@ -299,6 +354,22 @@ fn light_visibility(l: Light, layer: u32, p: vec3f, n: vec3f, rotation: f32, own
         slope *= MAX_SLOPE / slope_len;
     }
     let search = clamp(depth * l.tan_radius / l.texel, 1.0, MAX_KERNEL_TEXELS);
+    // light_shadow::visibility's early answers: every tap's texel lies within `search + 1`
+    // texels of the centre, its receiver depth within the plane's rise over that; when even the
+    // nearest stored depth there is behind the farthest receiver, no tap finds a blocker (lit),
+    // when even the farthest is in front of the nearest, every tap does (umbra).
+    let extent = pyramid_extent(l.size);
+    if frame.shadow_pyramid != 0u && extent.x > 1u {
+        let reach = search + 1.0;
+        let rise = (abs(slope.x) + abs(slope.y)) * reach * l.texel;
+        let r = shadow_range(l, layer, floor(centre - vec2f(reach)), floor(centre + vec2f(reach)), extent);
+        if r.x >= depth + rise - l.bias {
+            return 1.0;
+        }
+        if r.y < depth - rise - l.bias {
+            return 0.0;
+        }
+    }
     var blockers = 0u;
     var sum = 0.0;
     for (var k = 0u; k < BLOCKER_TAPS; k++) {

@@ -462,9 +462,10 @@ fn an_occluder_cut_at_its_data_reach_matches_the_cpu() {
     );
 }
 
-/// The lights' shadow maps are drawn with a renderer's first frame and kept: a later frame from
-/// another camera, which draws no maps, is to the bit the frame a fresh renderer draws (maps
-/// and all) for that camera.
+/// The lights' shadow maps are drawn with a renderer's first frame and kept, and their min/max
+/// pyramids built with its second: the second frame, from another camera, draws no maps and
+/// answers most lit pixels from the pyramid, and it is to the bit the frame a fresh renderer
+/// draws for that camera (maps and all, every filter tap taken).
 #[test]
 fn shadow_maps_drawn_once_serve_every_later_camera() {
     let Some(ctx) = gpu() else { return };
@@ -504,7 +505,10 @@ fn shadow_maps_drawn_once_serve_every_later_camera() {
         .zip(&fresh.pixels)
         .filter(|(x, y)| x != y)
         .count();
-    assert_eq!(differ, 0, "{differ} pixels differ from a fresh renderer's");
+    assert_eq!(
+        differ, 0,
+        "{differ} pixels of the frame that used the pyramid differ from the taps' frame"
+    );
     // And that frame has the sun's shadow: its light term is the CPU twin's, whose maps are
     // ray-cast.
     kept.set_terms(fiv::render::LightTerms::Lights);

@@ -90,7 +90,8 @@ pub struct ShadowMap {
     pub past_owner: Vec<f32>,
     /// Blocks of `2^(k+1)` texels a side, `k = 0, 1, ...`: a filter region wholly lit (or
     /// wholly blocked) is found from four of them instead of its taps — the same answer,
-    /// sooner (the CPU twin's fast path; the GPU takes every tap).
+    /// sooner (both renderers' fast path; the GPU builds its own pyramid, receiver-blind:
+    /// `render::gpu::layout::PyramidLevels`).
     levels: Vec<Level>,
 }
 

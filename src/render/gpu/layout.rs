@@ -60,6 +60,10 @@ pub struct FrameUniforms {
     pub light_count: u32,
     /// [`crate::render::LightTerms::code`].
     pub terms: u32,
+    /// 1 once the lights' shadow-map pyramids are built (`shadow_pyramid`): the shading pass
+    /// may answer from them.
+    pub shadow_pyramid: u32,
+    pub _pad: [u32; 3],
 }
 
 #[repr(C)]
@@ -513,10 +517,41 @@ impl PackedScene {
             // caster does not shadow itself, and one shared depth buffer to rasterize them.
             + (self.lights.len() as u64 * (8 + 4 * u64::from(self.shadow_past_owner)) + 4)
                 * (self.shadow_size as u64).pow(2)
+            // Their min/max pyramids, 8 bytes a block.
+            + self.lights.len() as u64
+                * 8
+                * u64::from(PyramidLevels::new(self.shadow_size).layer_len)
             // Uploaded as half floats: 8 bytes a texel.
             + (0..self.textures.len())
                 .map(|i| 2 * self.texture(i).memory_bytes() as u64)
                 .sum::<u64>()
+    }
+}
+
+/// Where a shadow map's pyramid levels lie in its layer of
+/// [`ShadowTextures::pyramid`](super::resources::ShadowTextures::pyramid): as
+/// `light_shadow::ShadowMap` builds its own, level `k` has blocks of `2^(k+1)` texels a side,
+/// `⌈size / 2^(k+1)⌉` of them, down to one. The shader (`fiv_shade.wgsl`, `pyramid_level`)
+/// works out the same offsets from the map's size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PyramidLevels {
+    /// Per level: blocks a side and the first block's index in the layer.
+    pub levels: Vec<(u32, u32)>,
+    pub layer_len: u32,
+}
+
+impl PyramidLevels {
+    pub fn new(size: u32) -> PyramidLevels {
+        let (mut levels, mut side, mut offset) = (Vec::new(), size, 0);
+        while side > 1 {
+            side = side.div_ceil(2);
+            levels.push((side, offset));
+            offset += side * side;
+        }
+        PyramidLevels {
+            levels,
+            layer_len: offset,
+        }
     }
 }
 
@@ -650,7 +685,7 @@ mod tests {
         use std::mem::size_of;
         let frame = crate::host_fields!(FrameUniforms: origin, width, forward, height, right,
             tan_half_x, up, tan_half_y, world_to_map, fiv_total, irradiance_n, occluder_count,
-            partial_mode, overlap_mode, env_intensity, near, light_count, terms);
+            partial_mode, overlap_mode, env_intensity, near, light_count, terms, shadow_pyramid);
         let light = crate::host_fields!(LightRecord: direction, sin2, radiance, has_map, to_light,
             texel, u, near, v, range, origin, tan_radius, bias, size);
         let instance = crate::host_fields!(InstanceRecord: model, normal_matrix, rotation, albedo,

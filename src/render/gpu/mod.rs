@@ -8,5 +8,6 @@ mod renderer;
 mod resources;
 mod shade_pass;
 mod shadow_pass;
+mod shadow_pyramid;
 
 pub use renderer::{FivShaders, FrameTime, GpuFivRenderer};

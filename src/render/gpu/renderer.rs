@@ -10,6 +10,7 @@ use super::layout::{scene_uniforms, Draw, FrameUniforms, PackedScene};
 use super::resources::{FrameTargets, SceneResources};
 use super::shade_pass::ShadePass;
 use super::shadow_pass::{ShadowBindings, ShadowPass};
+use super::shadow_pyramid::{PyramidBindings, ShadowPyramidPass};
 use crate::gpu::shaders::{self, ShaderModule};
 use crate::gpu::timing::{PassTimer, PassTimes};
 use crate::gpu::{GpuContext, GpuError};
@@ -65,6 +66,12 @@ pub struct GpuFivRenderer<'c> {
     /// lights, never on the camera, so they are drawn with the first frame and kept (as the
     /// CPU twin keeps its ray-cast ones); a changed scene gets a new renderer.
     shadow_maps_drawn: bool,
+    /// The maps' min/max pyramids, built with the second frame: a renderer that draws one
+    /// frame (`fiv render`, `fiv watch`, a batch) does not pay for their pipeline, and every
+    /// frame after the second answers most lit pixels from them.
+    pyramid: Option<(ShadowPyramidPass, PyramidBindings)>,
+    /// The shadow shader's source, for the pyramid's pipeline.
+    shadow_source: String,
     uniforms: FrameUniforms,
     sized: Option<SizedTargets>,
     timer: Option<PassTimer>,
@@ -96,6 +103,8 @@ impl<'c> GpuFivRenderer<'c> {
             shadow_draws: packed.shadow_draws.clone(),
             shadow_past_draws: packed.shadow_past_draws.clone(),
             shadow_maps_drawn: false,
+            pyramid: None,
+            shadow_source: shaders.shadow.source.clone(),
             gbuffer,
             shade: ShadePass::new(ctx, &shaders.shade)?,
             uniforms: scene_uniforms(cpu, scene.occluder_count),
@@ -131,9 +140,19 @@ impl<'c> GpuFivRenderer<'c> {
         !self.shadow_maps_drawn && self.shadow_bindings.passes() > 0
     }
 
-    /// Encodes and submits one frame, the first with the lights' shadow maps.
+    /// Encodes and submits one frame: the first with the lights' shadow maps, the second with
+    /// their pyramids.
     fn submit(&mut self, camera: &Camera) -> Result<(), GpuError> {
-        let uniforms = self.uniforms.with_camera(camera);
+        let builds_pyramid = self.shadow_maps_drawn && self.pyramid.is_none();
+        if builds_pyramid && self.shadow_bindings.passes() > 0 {
+            let pass = ShadowPyramidPass::new(self.ctx, &self.shadow_source)?;
+            let bindings = pass.bind(self.ctx, &self.scene);
+            self.pyramid = Some((pass, bindings));
+        }
+        let uniforms = FrameUniforms {
+            shadow_pyramid: u32::from(self.pyramid.is_some()),
+            ..self.uniforms.with_camera(camera)
+        };
         self.ctx
             .queue
             .write_buffer(&self.scene.frame, 0, bytemuck::bytes_of(&uniforms));
@@ -147,6 +166,9 @@ impl<'c> GpuFivRenderer<'c> {
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("frame"),
                 });
+            if let (true, Some((pass, bindings))) = (builds_pyramid, &this.pyramid) {
+                pass.encode(&mut encoder, bindings);
+            }
             if shadow_maps {
                 this.shadow.encode(
                     &mut encoder,
@@ -271,8 +293,9 @@ impl<'c> GpuFivRenderer<'c> {
     }
 
     /// Mean wall-clock time of `frames` frames, each submitted and waited for (no readback),
-    /// after one warm-up frame; with timestamps, the mean device time of each pass too, and of
-    /// the shadow maps the time they took once (with the first frame this renderer drew).
+    /// after two warm-up frames (a new renderer's first draws the shadow maps, its second their
+    /// pyramids); with timestamps, the mean device time of each pass too, and of the shadow
+    /// maps the time they took once (with the first frame this renderer drew).
     pub fn frame_time(&mut self, camera: &Camera, frames: u32) -> Result<FrameTime, GpuError> {
         let first_draws_maps = self.draws_shadow_maps();
         self.submit(camera)?;
@@ -281,6 +304,9 @@ impl<'c> GpuFivRenderer<'c> {
             Some(timer) if first_draws_maps => timer.read(self.ctx, true)?.shadow,
             _ => Duration::ZERO,
         };
+        // And the one that builds their pyramids.
+        self.submit(camera)?;
+        self.wait()?;
         let frames = frames.max(1);
         let mut passes = self.timer.as_ref().map(|_| PassTimes {
             shadow: shadow_maps,

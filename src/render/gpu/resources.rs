@@ -76,6 +76,12 @@ pub struct ShadowTextures {
     pub past_owner_layers: Vec<wgpu::TextureView>,
     /// The depth buffer that rasterizes them.
     pub depth: wgpu::TextureView,
+    /// Their min/max pyramids (`vec2f` a block: nearest, farthest), one layer a light of
+    /// [`PyramidLevels::layer_len`](super::layout::PyramidLevels) blocks, built after the maps (`shadow_pyramid`, with a renderer's second frame).
+    pub pyramid: wgpu::Buffer,
+    pub pyramid_levels: super::layout::PyramidLevels,
+    /// The maps' size, texels a side.
+    pub map_size: u32,
 }
 
 /// A 2D texture (or array of `layers`) of one mip level, one sample: what the passes render
@@ -140,6 +146,15 @@ fn shadow_textures(ctx: &GpuContext, scene: &PackedScene) -> ShadowTextures {
         wgpu::TextureUsages::RENDER_ATTACHMENT,
     )
     .create_view(&Default::default());
+    let pyramid_levels =
+        super::layout::PyramidLevels::new(if scene.lights.is_empty() { 1 } else { size });
+    let blocks = u64::from(pyramid_levels.layer_len) * u64::from(layers);
+    let pyramid = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("shadow-map pyramids"),
+        size: 8 * blocks.max(1),
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
     ShadowTextures {
         nearest,
         nearest_layers,
@@ -147,6 +162,9 @@ fn shadow_textures(ctx: &GpuContext, scene: &PackedScene) -> ShadowTextures {
         past_owner,
         past_owner_layers,
         depth,
+        pyramid,
+        pyramid_levels,
+        map_size: size,
     }
 }
 

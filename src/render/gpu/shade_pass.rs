@@ -48,6 +48,7 @@ impl ShadePass {
                     storage_entry(11, cs),
                     texture_entry(12, D2Array),
                     texture_entry(13, D2Array),
+                    storage_entry(14, cs),
                     wgpu::BindGroupLayoutEntry {
                         binding: 9,
                         visibility: cs,
@@ -121,6 +122,10 @@ impl ShadePass {
         entries.push(wgpu::BindGroupEntry {
             binding: 13,
             resource: wgpu::BindingResource::TextureView(&scene.shadow.past_owner),
+        });
+        entries.push(wgpu::BindGroupEntry {
+            binding: 14,
+            resource: scene.shadow.pyramid.as_entire_binding(),
         });
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shading"),
