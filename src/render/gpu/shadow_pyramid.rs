@@ -159,6 +159,18 @@ impl ShadowPyramidPass {
 #[cfg(test)]
 mod tests {
     use super::super::layout::PyramidLevels;
+    use super::LevelUniforms;
+    use crate::gpu::shaders;
+
+    /// The host's `LevelUniforms` is the shader's `PyramidLevel`, field for field.
+    #[test]
+    fn level_uniforms_match_the_shader_layout() {
+        let m = shaders::compile_builtin(shaders::SHADOW).unwrap().module;
+        let host = crate::host_fields!(LevelUniforms: layer, source_size, source_offset, size,
+            offset, from_maps, with_past_owner);
+        let size = std::mem::size_of::<LevelUniforms>();
+        shaders::check_mirror(&m, "PyramidLevel", &host, size).unwrap();
+    }
 
     /// The levels halve, rounding up, down to one block, as `light_shadow::ShadowMap`'s do and
     /// as the shader's `pyramid_level` and `pyramid_extent` walk them.
