@@ -138,7 +138,7 @@ impl ShadowPyramidPass {
         PyramidBindings { dispatches }
     }
 
-    /// Builds the pyramids; after the maps, in the same encoder.
+    /// Builds the pyramids from the maps (drawn by an earlier frame), before the shading pass.
     pub fn encode(&self, encoder: &mut wgpu::CommandEncoder, bindings: &PyramidBindings) {
         if bindings.dispatches.is_empty() {
             return;
