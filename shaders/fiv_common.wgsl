@@ -122,7 +122,8 @@ struct Grid {
     // The radial index is rho_scale · f(ρ) + rho_offset, f the spacing's (ρ, ln ρ, 1/ρ).
     rho_scale: f32,
     rho_offset: f32,
-    _pad: u32,
+    // Where the occluder's support table starts in the grid data (vec4 units, f32 values).
+    support_offset: u32,
 }
 
 fn rotate_rows(m: array<vec4f, 3>, v: vec3f) -> vec3f {

@@ -170,6 +170,73 @@ fn fitted_cap(fiv: vec3f, mass: f32, n: vec3f) -> f32 {
     return len * clamped_cap_integral(cbc, s2) / (PI * s2);
 }
 
+// shading::support: the support table's face steps (SUPPORT_FACE_STEPS) and side, and the
+// contact slack (CONTACT_SLACK).
+const SUPPORT_STEPS: u32 = 8u;
+const SUPPORT_SIDE: u32 = 9u;
+const CONTACT_SLACK: f32 = 1e-4;
+
+fn support_value(g: Grid, k: u32) -> f32 {
+    return bitcast<f32>(grid_data[g.support_offset + (k >> 2u)][k & 3u]);
+}
+
+// SupportTable::reach_along: how far the occluder reaches along the unit direction u from
+// the grid's centre, read bilinearly on u's cube face (never less than the truth).
+fn support_reach(g: Grid, u: vec3f) -> f32 {
+    let a = abs(u);
+    // The major axis and the next two in turn (no integer % per lane).
+    var m = a.z;
+    var c = u.z;
+    var st = u.xy;
+    var face = 4u;
+    if a.x >= a.y && a.x >= a.z {
+        m = a.x;
+        c = u.x;
+        st = u.yz;
+        face = 0u;
+    } else if a.y >= a.z {
+        m = a.y;
+        c = u.y;
+        st = u.zx;
+        face = 2u;
+    }
+    if c < 0.0 {
+        face += 1u;
+    }
+    let n = f32(SUPPORT_STEPS);
+    let f = clamp((st / m + 1.0) * 0.5 * n, vec2f(0.0), vec2f(n));
+    let i0 = min(u32(f.x), SUPPORT_STEPS - 1u);
+    let j0 = min(u32(f.y), SUPPORT_STEPS - 1u);
+    let t = f - vec2f(f32(i0), f32(j0));
+    let base = face * SUPPORT_SIDE * SUPPORT_SIDE + i0 * SUPPORT_SIDE + j0;
+    let v00 = support_value(g, base);
+    let v01 = support_value(g, base + 1u);
+    let v10 = support_value(g, base + SUPPORT_SIDE);
+    let v11 = support_value(g, base + SUPPORT_SIDE + 1u);
+    let top = v00 + (v01 - v00) * t.y;
+    let bottom = v10 + (v11 - v10) * t.y;
+    return (top + (bottom - top) * t.x) * m;
+}
+
+// occlusion::Behind::share: the most of the blocked radiance that can come from below the
+// horizon of a receiver at q (grid frame) with normal n, as a share of it.
+fn below_share(g: Grid, q: vec3f, n: vec3f) -> f32 {
+    // Both short by the contact slack of the radius (SupportTable::behind).
+    let slack = CONTACT_SLACK * g.radius;
+    let depth = support_reach(g, -n) + dot(q, n) - slack;
+    if depth <= 0.0 {
+        return 0.0;
+    }
+    // The nearer of the bounding sphere and the vertices' box (SupportTable::behind), the box
+    // stored after the table.
+    let b = 6u * SUPPORT_SIDE * SUPPORT_SIDE;
+    let lo = vec3f(support_value(g, b), support_value(g, b + 1u), support_value(g, b + 2u));
+    let hi = vec3f(support_value(g, b + 3u), support_value(g, b + 4u), support_value(g, b + 5u));
+    let to_box = length(max(max(lo - q, q - hi), vec3f(0.0)));
+    let gap = max(max(length(q) - g.radius, to_box), slack);
+    return min(depth / gap, 1.0);
+}
+
 // One occluder's occluded irradiance at (p, n), or vec4(-1) when it cannot shadow the point;
 // its cap (axis, sin²α) in `cap`. The pixel works in the occluder's frame
 // (FivRenderer::irradiance_with): its offset and normal are turned in, and the grid's values
@@ -205,8 +272,14 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -
     var corrected = raw;
     if frame.partial_mode == 2u && g.with_mass != 0u {
         // CapFit (shading::occlusion::fitted_cap_irradiance), per channel.
-        let m = f[3].yzw;
-        corrected = vec3f(fitted_cap(fr, m.x, nl), fitted_cap(fg, m.y, nl), fitted_cap(fb, m.z, nl));
+        // What the fit adds kept to what can come from below the horizon; where nothing can,
+        // the raw dot product, and no fit (occlusion::occluded_irradiance).
+        let share = below_share(g, q, nl);
+        if share > 0.0 {
+            let m = f[3].yzw;
+            let fitted = vec3f(fitted_cap(fr, m.x, nl), fitted_cap(fg, m.y, nl), fitted_cap(fb, m.z, nl));
+            corrected = min(fitted, raw + max(m, vec3f(0.0)) * share);
+        }
     } else if frame.partial_mode != 0u {
         let cbc = dot(axis, n);
         let corr = clamped_cap_integral(cbc, s2) / (PI * s2) - cbc;

@@ -21,6 +21,7 @@ use crate::shading::grid_lookup::GridLookup;
 use crate::shading::light_shadow::ShadowedLight;
 use crate::shading::occlusion::Reach;
 use crate::shading::shadow_fit::{light_axes, LightFootprint};
+use crate::shading::support::SupportTable;
 use crate::tonemap::{tonemap, TonemapParams};
 
 /// Any failure of the pipeline; each variant names the file it concerns.
@@ -396,6 +397,7 @@ impl PreparedScene {
     ) -> Result<FivAssets, Error> {
         let mut grids = std::collections::HashMap::new();
         let mut selves = std::collections::HashMap::new();
+        let mut supports = std::collections::HashMap::new();
         let mut reports = Vec::new();
         let plan = assets.plan_with(&self.scene, &self.meshes, Some(&self.geometry))?;
         for job in &plan.mesh_jobs {
@@ -411,6 +413,10 @@ impl PreparedScene {
             )?;
             match asset {
                 MeshAsset::Grid(grid) => {
+                    supports.insert(
+                        tag,
+                        Arc::new(SupportTable::of_mesh(&self.meshes[m], shape, grid.center)),
+                    );
                     grids.insert(tag, Arc::new(grid));
                 }
                 MeshAsset::SelfShadow(fivs) => {
@@ -450,6 +456,7 @@ impl PreparedScene {
                     instance: k,
                     grid: grid.clone(),
                     lookup: lookups[&tag].clone(),
+                    support: supports[&tag].clone(),
                     rotation,
                     translation,
                     scale: o.scale.abs().max_element(),

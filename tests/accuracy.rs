@@ -53,14 +53,15 @@ fn matrix_cells_hold_their_bounds() {
     // Bounds: about 1.3× what these cells measure at 64×48 (docs/accuracy.md has the matrix).
     // The coarse table under an overcast sky was 0.091 before self-shadowed meshes were refined,
     // 0.034 before self-shadow FIVs counted the light below their faces' horizon as blocked and
-    // OBJ normals kept their creases; it measures 0.0083.
+    // OBJ normals kept their creases; it measures 0.0082.
     let table = cell("table", "overcast");
     assert!(table.geometry_nrmse <= 0.011, "{}", table.geometry_nrmse);
     // The assembly's open, two-sided parts: 15 % of its pixels clamped to black before backs
     // got their own self-shadow FIVs, 4 % before the light escaping below a fin's or a rim's
     // edge stopped counting as a negative term; now none. 0.0206 before the vertices a wall
     // of another part stands on were split (bake::walls), 0.0148 before the edges such a wall
-    // crosses were refined, 0.0128 before the refinement went to 0.05 R, 0.0106 now.
+    // crosses were refined, 0.0128 before the refinement went to 0.05 R, 0.0106 before CapFit
+    // was bounded by its extent (docs/accuracy.md fix 15), 0.0096 now.
     let assembly = cell("assembly", "overcast");
     assert!(assembly.zero_clamped <= 0.001, "{}", assembly.zero_clamped);
     assert!(
@@ -74,7 +75,8 @@ fn matrix_cells_hold_their_bounds() {
     let teapot = cell("teapot-usd", "overcast");
     assert!(teapot.geometry_nrmse <= 0.0075, "{}", teapot.geometry_nrmse);
     // The bunny under the Kerner map, its sun split off as a disc light: 0.0039 (0.0048 before
-    // the grid's samples just inside the surface took the FIV where they leave it).
+    // the grid's samples just inside the surface took the FIV where they leave it); 0.0038 since
+    // fix 15.
     let bunny = cell("bunny", "kerner");
     assert!(bunny.geometry_nrmse <= 0.005, "{}", bunny.geometry_nrmse);
     assert_eq!(bunny.zero_clamped, 0.0);
@@ -82,7 +84,7 @@ fn matrix_cells_hold_their_bounds() {
     // patch, and the overlap taken over their bounding caps shared too little of it, so the
     // ground clamped to black (0.33 % of the pixels at 160×120) before the overlap followed
     // where each one's blocked light sits (Cap::of_blocked_light).
-    // 0.0043 at 64×48.
+    // 0.0043 at 64×48, 0.0040 since fix 15.
     let pair = cell("pair", "studio");
     assert_eq!(pair.zero_clamped, 0.0);
     assert!(pair.geometry_nrmse <= 0.0055, "{}", pair.geometry_nrmse);
@@ -90,6 +92,60 @@ fn matrix_cells_hold_their_bounds() {
     for a in [&table, &assembly, &bunny, &pair] {
         let total = a.occluder.share + a.contact.share + a.ground.share;
         assert!((total - 1.0).abs() < 1e-9, "{total}");
+    }
+}
+
+/// Objects resting on the ground, under the Kerner map: the thin plate, whose contact shadow
+/// is blocked light at the ground's horizon, and the teapot, whose spout and handle overhang
+/// ground that lies inside its box. Neither reaches behind the ground's plane, so none of the
+/// light they block comes from below its horizon and CapFit, whose fitted cap spilled below it,
+/// may add nothing to the raw dot product there (`shading::support`, docs/accuracy.md fix 15).
+/// With the occluders' extent unknown (a support table that reaches everywhere) the cells are
+/// the CapFit of before.
+#[test]
+fn capfit_adds_nothing_where_an_object_rests_on_its_receiver() {
+    use fiv::shading::support::{SupportTable, SUPPORT_VALUES};
+    use std::sync::Arc;
+    // (mesh, bound on the geometry NRMSE, least gain over the unbounded CapFit). Measured at
+    // 64×48: the plate 0.0055 against 0.0066 (contact band 0.0095 against 0.0116), the teapot
+    // 0.0027 against 0.0036 (0.0031 against 0.0059).
+    for (mesh, bound, gain) in [("plate", 0.0065, 7e-4), ("teapot-obj", 0.0035, 6e-4)] {
+        let (p, assets, _dirs) = prepared_cell(mesh, "kerner", 64, 48);
+        let camera = p.camera(SizeOverride::default()).unwrap();
+        let (gt, _) = p.render_ground_truth(&camera, GroundTruthOptions::default(), &|_| {});
+        let fa = p.fiv_assets(&assets, &()).unwrap();
+        let regions = classify(&p.geometry, &camera);
+        let measured = |r: &fiv::render::cpu::FivRenderer| {
+            let (img, _) = r.render(&camera, &|_| {});
+            measure(&gt, &img, &regions, &p.scene.desc.tonemap).unwrap()
+        };
+        let bounded = measured(&p.fiv_renderer(&fa));
+        let mut unknown = p.fiv_renderer(&fa);
+        let everywhere = Arc::new(SupportTable {
+            values: vec![f32::INFINITY; SUPPORT_VALUES],
+            lo: Vec3::NEG_INFINITY,
+            hi: Vec3::INFINITY,
+        });
+        for g in &mut unknown.grids {
+            g.support = everywhere.clone();
+        }
+        let unbounded = measured(&unknown);
+        eprintln!(
+            "{mesh} × kerner: geometry NRMSE {:.4} (contact band {:.4}), unbounded CapFit {:.4} \
+             ({:.4})",
+            bounded.geometry_nrmse,
+            bounded.contact.nrmse,
+            unbounded.geometry_nrmse,
+            unbounded.contact.nrmse
+        );
+        assert!(bounded.geometry_nrmse <= bound, "{mesh}: {bounded:?}");
+        assert!(
+            unbounded.geometry_nrmse - bounded.geometry_nrmse >= gain,
+            "{mesh}: {:?} against {:?}",
+            bounded,
+            unbounded
+        );
+        assert_eq!(bounded.zero_clamped, 0.0);
     }
 }
 

@@ -195,9 +195,10 @@ fn f16_grids_are_uploaded_as_halves() {
         let path = sphere_scene(dir.path(), "kerner", SPHERE, &settings(storage));
         let (p, assets) = prepared(&path, cache.path());
         let fa = p.fiv_assets(&assets, &()).unwrap();
-        fiv::render::gpu::layout::PackedScene::from_renderer(&p.fiv_renderer(&fa))
-            .grid_data
-            .len()
+        let packed = fiv::render::gpu::layout::PackedScene::from_renderer(&p.fiv_renderer(&fa));
+        // Each grid's support table stays f32 (2 KiB, shading::support).
+        let support = fiv::shading::support::SUPPORT_WORDS.next_multiple_of(4);
+        packed.grid_data.len() - packed.grids.len() * support
     };
     // 12 values a sample with the blocked radiance (CapFit): 12 words in f32, 6 in f16.
     let (words32, words16) = (words("F32"), words("F16"));
@@ -354,7 +355,8 @@ fn shipped_scenes_match_the_cpu() {
     let cache = tempfile::tempdir().unwrap();
     for (name, size, gt_bound) in [
         // tiny.ron at its own 64×48; the bunny at 96×72 to keep the ground truth short.
-        // Measured against ground truth: tiny 0.0012, bunny 0.0030.
+        // Measured against ground truth: tiny 0.0012, bunny 0.0018 (0.0019 before CapFit was
+        // bounded by what can come from below the horizon, docs/accuracy.md fix 15).
         ("tiny", SizeOverride::default(), 0.003),
         (
             "bunny",
@@ -362,18 +364,19 @@ fn shipped_scenes_match_the_cpu() {
                 width: Some(96),
                 height: None,
             },
-            0.005,
+            0.003,
         ),
         // Textured (glTF base-colour textures, mip-mapped): the albedo lookups must agree too.
-        // Measured GPU vs CPU 3.0e-4 and 3.7e-4; against ground truth 0.031 and 0.026, the FIV
-        // model's own error on these assets (the box's contact band, the sunset's sun).
+        // Measured GPU vs CPU 3.0e-4 and 3.8e-4; against ground truth 0.0028 and 0.0017 (the
+        // box 0.0036 with its CapFit unbounded: the GPU's bound is what keeps it with the CPU's,
+        // 3.4e-3 apart without it).
         (
             "materials/box_textured",
             SizeOverride {
                 width: Some(128),
                 height: None,
             },
-            0.045,
+            0.0045,
         ),
         (
             "materials/duck",
@@ -381,7 +384,7 @@ fn shipped_scenes_match_the_cpu() {
                 width: Some(128),
                 height: None,
             },
-            0.04,
+            0.003,
         ),
     ] {
         let (p, assets) = prepared(&scenes().join(format!("{name}.ron")), cache.path());

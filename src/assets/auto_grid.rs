@@ -19,6 +19,7 @@ use crate::env::EnvLighting;
 use crate::scene::{GridSize, PartialMode};
 use crate::shading::grid_lookup::GridLookup;
 use crate::shading::occlusion::{occluded_irradiance, Cap, Partial, Reach};
+use crate::shading::support::SupportTable;
 
 /// Bumped when the estimate or the choice rule changes.
 pub const GRID_CHOICE_VERSION: u32 = 2;
@@ -107,6 +108,7 @@ pub fn estimate(
     env: &EnvLighting,
     truth: &[(Probe, Vec3)],
     partial: PartialMode,
+    support: &SupportTable,
 ) -> f64 {
     if truth.is_empty() {
         return 0.0;
@@ -121,7 +123,10 @@ pub fn estimate(
             values
                 .value(p.point - grid.center, reach)
                 .map_or(Vec3::ZERO, |v| {
-                    occluded_irradiance(&v.fiv, p.normal, Partial::choose(partial, &v, &cap))
+                    let partial = Partial::choose(partial, &v, &cap);
+                    let q = p.point - grid.center;
+                    let behind = || support.behind(q, p.normal, grid.radius);
+                    occluded_irradiance(&v.fiv, p.normal, partial, behind)
                 })
         };
         sum += (est - *t).as_dvec3().length_squared() / 3.0;
@@ -160,6 +165,12 @@ impl AssetCache {
         }
         let occluder = occluder();
         let truth = truth(&occluder, env, &auto.probes);
+        // How far the occluder reaches about its grid's centre, as the frame reads it.
+        let inst = &occluder.scene.instances[0];
+        let points: Vec<Vec3> = (inst.mesh.positions.iter())
+            .map(|&p| inst.transform.transform_point3(p) - occluder.center)
+            .collect();
+        let support = SupportTable::new(&points);
         let mut tried = Vec::new();
         let mut seconds = 0.0;
         // The candidate to keep: the first that meets the target, else the lowest estimate
@@ -169,7 +180,7 @@ impl AssetCache {
         for candidate in &auto.candidates {
             let (grid, report) = bake(candidate)?;
             seconds += report.bake_seconds.unwrap_or(0.0);
-            let e = estimate(&grid, env, &truth, auto.partial);
+            let e = estimate(&grid, env, &truth, auto.partial, &support);
             let size = candidate.grid_size().expect("candidates are fixed");
             tried.push((size, e));
             met = e <= auto.max_nrmse as f64;

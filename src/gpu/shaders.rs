@@ -137,6 +137,19 @@ pub fn struct_layout(module: &naga::Module, name: &str) -> Option<(Vec<(String, 
     Some((fields, layouter[handle].size))
 }
 
+/// The value of the WGSL constant `name` (a module-scope `const` of a concrete type), so a test
+/// can hold it to the host constant it mirrors.
+pub fn constant(module: &naga::Module, name: &str) -> Option<naga::Literal> {
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))?;
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(l) => Some(l),
+        _ => None,
+    }
+}
+
 /// Checks that a host `#[repr(C)]` mirror matches the WGSL struct `name` member by member: the
 /// same fields (padding aside) at the same offsets, and the same size. `host` lists the host
 /// fields as [`std::mem::offset_of!`] gives them.

@@ -7,6 +7,7 @@ pub mod material;
 pub mod occlusion;
 pub mod overlap;
 pub mod shadow_fit;
+pub mod support;
 
 use glam::Vec3;
 

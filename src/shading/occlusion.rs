@@ -187,8 +187,47 @@ pub enum Partial<'a> {
     /// horizon.
     CapClip(&'a Cap),
     /// The blocked light taken as uniform over a cap fitted to it: along the FIV, with the
-    /// half-angle that the blocked radiance `Σ L Δω` (this RGB value) implies.
+    /// half-angle that the blocked radiance `Σ L Δω` (this RGB value) implies; what the fit
+    /// adds to the raw dot product kept within what the occluder's reach behind the
+    /// receiver's plane lets come from below the horizon ([`occluded_irradiance`]).
     CapFit(Vec3),
+}
+
+/// How far an occluder reaches behind a receiver's tangent plane (`depth`, ≤ 0 when it lies
+/// wholly in front: [`crate::shading::support::SupportTable::behind`]) and how near to the
+/// receiver any of it can be (`gap`, the distance to its bounding sphere or box).
+///
+/// Blocked light from below the horizon arrives along a direction `ω` from an occluder point
+/// `v` behind the plane, at a distance of at least `gap`, so `|N·ω| ≤ depth / gap`: its share
+/// of `N·FIV` that the raw dot product loses is at most `Σ L Δω · min(1, depth / gap)`. A
+/// receiver beside an object that stands on it (the ground at an object's foot, a wall it
+/// does not cross) loses nothing, and the raw dot product is exact for it; a fitted cap that
+/// spills below the horizon there would darken the contact shadow (the thin plate under a map
+/// bright at the horizon, docs/accuracy.md fix 15).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Behind {
+    pub depth: f32,
+    pub gap: f32,
+}
+
+impl Behind {
+    /// Nothing known about the occluder's extent: any share of its light may be below.
+    pub const UNKNOWN: Behind = Behind {
+        depth: f32::INFINITY,
+        gap: 0.0,
+    };
+
+    /// The bound's factor `min(1, depth / gap)` in `[0, 1]`: 0 wholly in front, 1 with a gap
+    /// of 0 and anything behind.
+    pub fn share(&self) -> f32 {
+        if self.depth <= 0.0 {
+            0.0
+        } else if self.gap <= 0.0 {
+            1.0
+        } else {
+            (self.depth / self.gap).min(1.0)
+        }
+    }
 }
 
 impl<'a> Partial<'a> {
@@ -204,9 +243,17 @@ impl<'a> Partial<'a> {
     }
 }
 
-/// Occluded irradiance of one occluder from its FIV `f` (world frame) at normal `n`, with the
-/// given partial-occluder correction, clamped to ≥ 0 per channel.
-pub fn occluded_irradiance(f: &Fiv, n: Vec3, partial: Partial) -> Vec3 {
+/// Occluded irradiance of one occluder from its FIV `f` at normal `n` (both in one frame),
+/// with the given partial-occluder correction, clamped to ≥ 0 per channel. `behind` says how
+/// far the occluder reaches behind the receiver's plane (`SupportTable::behind`, or
+/// [`Behind::UNKNOWN`]); only CapFit asks for it, and keeps what its fit adds to the raw dot
+/// product within `Σ L Δω · share` ([`Behind::share`]).
+pub fn occluded_irradiance(
+    f: &Fiv,
+    n: Vec3,
+    partial: Partial,
+    behind: impl FnOnce() -> Behind,
+) -> Vec3 {
     let raw = f.dot(n);
     let corrected = match partial {
         Partial::RawDot => raw,
@@ -215,7 +262,12 @@ pub fn occluded_irradiance(f: &Fiv, n: Vec3, partial: Partial) -> Vec3 {
             let corr = clamped_cap_integral(cbc, cap.s2) / (std::f32::consts::PI * cap.s2) - cbc;
             raw + f.lengths() * corr.max(0.0)
         }
-        Partial::CapFit(mass) => fitted_cap_irradiance(f, mass, n),
+        Partial::CapFit(mass) => match behind().share() {
+            // Nothing can come from below the horizon: the raw dot product is the answer, and
+            // the fit (three clipped caps) is not worked out at all.
+            0.0 => raw,
+            share => fitted_cap_irradiance(f, mass, n).min(raw + mass.max(Vec3::ZERO) * share),
+        },
     };
     corrected.max(Vec3::ZERO)
 }
@@ -265,6 +317,11 @@ mod tests {
     use crate::scene::OverlapMode;
     use crate::shading::overlap::combine;
 
+    /// [`occluded_irradiance`] with nothing known of the occluder's extent.
+    fn unbounded(f: &Fiv, n: Vec3, partial: Partial) -> Vec3 {
+        occluded_irradiance(f, n, partial, || Behind::UNKNOWN)
+    }
+
     #[test]
     fn clamped_cap_integral_matches_the_note() {
         // Monte Carlo values from algorithms.md §1.13.
@@ -287,13 +344,10 @@ mod tests {
             s2: 0.1,
         };
         let clip = Partial::CapClip(&cap);
-        assert_eq!(occluded_irradiance(&f, Vec3::Z, clip), f.dot(Vec3::Z));
+        assert_eq!(unbounded(&f, Vec3::Z, clip), f.dot(Vec3::Z));
         // Straddling: the correction adds back what the raw dot product loses.
         let side = Vec3::X;
-        assert!(
-            occluded_irradiance(&f, side, clip).x
-                > occluded_irradiance(&f, side, Partial::RawDot).x
-        );
+        assert!(unbounded(&f, side, clip).x > unbounded(&f, side, Partial::RawDot).x);
     }
 
     /// A uniform cap of radiance 1 and half-angle `alpha` along `axis`: its FIV and blocked
@@ -317,8 +371,8 @@ mod tests {
             };
             for beta in [0.0f32, 0.8, 1.4, 1.7, 2.2] {
                 let n = Vec3::new(beta.sin(), 0.0, beta.cos());
-                let fit = occluded_irradiance(&f, n, Partial::CapFit(mass));
-                let clip = occluded_irradiance(&f, n, Partial::CapClip(&cap));
+                let fit = unbounded(&f, n, Partial::CapFit(mass));
+                let clip = unbounded(&f, n, Partial::CapClip(&cap));
                 assert!(
                     (fit - clip).abs().max_element() < 2e-4,
                     "α {alpha} β {beta}: {fit} vs {clip}"
@@ -359,13 +413,33 @@ mod tests {
         }
         let f = Fiv([fiv; 3]);
         let truth = fiv.dot(n);
-        let fit = occluded_irradiance(&f, n, Partial::CapFit(Vec3::splat(mass))).x;
-        let clip = occluded_irradiance(&f, n, Partial::CapClip(&cap)).x;
+        let fit = unbounded(&f, n, Partial::CapFit(Vec3::splat(mass))).x;
+        let clip = unbounded(&f, n, Partial::CapClip(&cap)).x;
         assert!(clip > truth * 1.2, "CapClip {clip} vs truth {truth}");
         assert!(
             (fit - truth).abs() < 0.3 * (clip - truth),
             "CapFit {fit}, CapClip {clip}, truth {truth}"
         );
+        // Told that the occluder lies wholly in front of the receiver's plane (all of its
+        // blocked light above the horizon), CapFit keeps the raw dot product: the truth. Told
+        // that it reaches a little behind, it may add only a little.
+        let mass = Vec3::splat(mass);
+        let bounded =
+            |behind: Behind| occluded_irradiance(&f, n, Partial::CapFit(mass), || behind).x;
+        let front = bounded(Behind {
+            depth: 0.0,
+            gap: 0.5,
+        });
+        assert_eq!(front, truth);
+        let slightly = bounded(Behind {
+            depth: 1e-3,
+            gap: 0.5,
+        });
+        assert!(
+            slightly > truth && slightly - truth <= 2e-3 * mass.x,
+            "{slightly}"
+        );
+        assert_eq!(bounded(Behind::UNKNOWN), fit);
     }
 
     #[test]
@@ -427,7 +501,7 @@ mod tests {
             axis: Vec3::new(0.6f32.sin(), 0.6f32.cos(), 0.0),
             s2: 0.45f32.sin().powi(2),
         };
-        let i = occluded_irradiance(&f, Vec3::Y, Partial::CapFit(mass));
+        let i = unbounded(&f, Vec3::Y, Partial::CapFit(mass));
         let total = 1.5 * i;
         let light = |c: Cap| Cap::of_blocked_light(&f, Some(mass), c);
         let both = combine(

@@ -21,6 +21,7 @@ use crate::shading::light_shadow::{light_irradiance, pixel_rotation, ShadowMap, 
 use crate::shading::material::{samples_texture, surface_albedo};
 use crate::shading::occlusion::{occluded_irradiance, Cap, Partial, Reach};
 use crate::shading::overlap::{combine, OccluderList, OverlapCap};
+use crate::shading::support::SupportTable;
 
 /// One shadow-casting instance and the grid it shares with the other instances of its mesh.
 #[derive(Debug, Clone)]
@@ -29,6 +30,9 @@ pub struct PlacedGrid {
     pub grid: Arc<FivGrid>,
     /// The same grid packed for the CPU lookups (shared as the grid is).
     pub lookup: Arc<GridLookup>,
+    /// How far the occluder reaches in each direction from the grid's centre (shared as the
+    /// grid is): where it lies in front of a receiver's plane, CapFit adds nothing.
+    pub support: Arc<SupportTable>,
     /// The instance's rotation and translation, and the uniform part of its scale (the rest is
     /// baked into the grid).
     pub rotation: Quat,
@@ -59,6 +63,7 @@ impl PlacedGrid {
         OccluderView {
             instance: self.instance,
             lookup: &self.lookup,
+            support: &self.support,
             reach: self.reach,
             from_world: to_world.transpose(),
             inv_scale: 1.0 / self.scale,
@@ -77,6 +82,7 @@ impl PlacedGrid {
 struct OccluderView<'a> {
     instance: usize,
     lookup: &'a GridLookup,
+    support: &'a SupportTable,
     reach: Reach,
     /// The rotation from the world to the occluder frame and back, and the uniform scale's
     /// inverse: `q = from_world (p − origin) / scale`.
@@ -105,6 +111,8 @@ struct PixelWork<'f, 'v> {
     views: &'f [OccluderView<'v>],
     nearby: &'f [u32],
     occluders: &'f mut OccluderList,
+    /// Per view, the last support lookup ([`ReachBehind`]).
+    reach_behind: &'f mut [ReachBehind],
     /// The last unshadowed `E(N)` looked up, by the normal's bits: every pixel of a flat
     /// triangle has the same normal (`RayScene::surface_hit`), so a ground plane looks its
     /// irradiance up once a span instead of at each pixel.
@@ -131,6 +139,23 @@ impl PixelWork<'_, '_> {
 struct RowScratch {
     nearby: Vec<u32>,
     occluders: OccluderList,
+    reach_behind: Vec<ReachBehind>,
+}
+
+/// Per occluder view, the last normal a pixel of the row asked its support table about (by
+/// its bits) and the answer: a flat receiver's pixels share one lookup, as they share `E(N)`.
+#[derive(Clone, Copy)]
+struct ReachBehind {
+    normal: [u32; 3],
+    reach: f32,
+}
+
+impl ReachBehind {
+    /// No normal yet: NaN bits, which no unit normal has.
+    const NONE: ReachBehind = ReachBehind {
+        normal: [u32::MAX; 3],
+        reach: 0.0,
+    };
 }
 
 /// What a CPU-twin frame works in besides its image: the rasterizer's buffers and one
@@ -202,10 +227,12 @@ impl FivRenderer<'_> {
         let views = self.occluder_views();
         let nearby: Vec<u32> = (0..views.len() as u32).collect();
         let mut occluders = OccluderList::default();
+        let mut reach_behind = vec![ReachBehind::NONE; views.len()];
         let mut work = PixelWork {
             views: &views,
             nearby: &nearby,
             occluders: &mut occluders,
+            reach_behind: &mut reach_behind,
             last_irradiance: None,
         };
         self.irradiance_with(hit, n, &mut work)
@@ -245,7 +272,8 @@ impl FivRenderer<'_> {
         occluders.clear();
         // Only the pair loop of CapOverlap reads where each occluder's blocked light sits.
         let light_caps = self.settings.overlap == OverlapMode::CapOverlap;
-        for g in work.nearby.iter().map(|&k| &work.views[k as usize]) {
+        for &k in work.nearby {
+            let g = &work.views[k as usize];
             if g.instance == hit.instance {
                 continue; // an object's shadow on itself is its self-shadow FIV
             }
@@ -268,7 +296,19 @@ impl FivRenderer<'_> {
                 continue;
             };
             let partial = Partial::choose(self.settings.partial, &v, &cap);
-            let i = occluded_irradiance(&v.fiv, n_local, partial);
+            let memo = &mut work.reach_behind[k as usize];
+            let behind = || {
+                // `n_local` follows from `n` alone for this view.
+                let normal_bits = n.to_array().map(f32::to_bits);
+                if memo.normal != normal_bits {
+                    *memo = ReachBehind {
+                        normal: normal_bits,
+                        reach: g.support.reach_along(-n_local),
+                    };
+                }
+                g.support.behind_with(memo.reach, q, n_local, g.radius)
+            };
+            let i = occluded_irradiance(&v.fiv, n_local, partial, behind);
             if i.max_element() > 0.0 {
                 let light = if light_caps {
                     let local = Cap::of_blocked_light(&v.fiv, v.mass, cap);
@@ -387,6 +427,9 @@ impl FivRenderer<'_> {
             .zip(scratch.rows.par_iter_mut())
             .enumerate()
             .for_each(|(y, (row, work_row))| {
+                // This frame's views: what the last frame's lookups were for may differ.
+                work_row.reach_behind.clear();
+                work_row.reach_behind.resize(views.len(), ReachBehind::NONE);
                 for (s, span) in row.chunks_mut(SPAN).enumerate() {
                     // First every pixel's hit, and the box of the span's surface points.
                     let mut hits = [(Vec3::ZERO, None); SPAN];
@@ -419,6 +462,7 @@ impl FivRenderer<'_> {
                         views: &views,
                         nearby: &work_row.nearby,
                         occluders: &mut work_row.occluders,
+                        reach_behind: &mut work_row.reach_behind,
                         last_irradiance: None,
                     };
                     for (k, (px, &(d, hit))) in span.iter_mut().zip(&hits).enumerate() {

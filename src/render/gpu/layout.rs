@@ -10,6 +10,7 @@ use crate::bake::FivGrid;
 use crate::render::cpu::FivRenderer;
 use crate::render::Camera;
 use crate::scene::{OverlapMode, PartialMode, RadialSpacing};
+use crate::shading::support::SupportTable;
 
 pub const FLAG_TWO_SIDED: u32 = 1;
 pub const FLAG_SELF_SHADOWED: u32 = 2;
@@ -119,7 +120,9 @@ pub struct GridRecord {
     /// `1/ρ`): worked out once per grid ([`IndexMap`]), not per lookup.
     pub rho_scale: f32,
     pub rho_offset: f32,
-    pub _pad: u32,
+    /// Where the occluder's support table starts in the grid data, in 16-byte units: the
+    /// `SUPPORT_WORDS` f32s of `shading::support::SupportTable::packed`, after the sample lines.
+    pub support_offset: u32,
 }
 
 /// A vertex as the G-buffer pass reads it.
@@ -282,7 +285,12 @@ fn append_values(data: &mut Vec<u32>, values: &[f32], half: bool) {
 /// with the blocked radiance their last value is −0.0, whose sign bit is the flag (the blocked
 /// radiance is never negative, and a valid sample's zero is stored as +0.0). The grid starts
 /// and ends on a 16-byte boundary.
-fn pack_grid(grid: &FivGrid, half: bool, data: &mut Vec<u32>) -> GridRecord {
+fn pack_grid(
+    grid: &FivGrid,
+    support: &SupportTable,
+    half: bool,
+    data: &mut Vec<u32>,
+) -> GridRecord {
     let spec = &grid.spec;
     let (rho_scale, rho_offset) = IndexMap::new(spec, grid.radius).radial_map();
     let line = |s: usize| -> [f32; 12] {
@@ -308,6 +316,11 @@ fn pack_grid(grid: &FivGrid, half: bool, data: &mut Vec<u32>) -> GridRecord {
     let first = data.len() as u32 / 4;
     append_values(data, &values, half);
     data.resize(data.len().next_multiple_of(4), 0);
+    // In f32 whatever the grid's storage: 2 KiB a grid, and the ground's normal (an axis, a
+    // sample) reads the exact reach, as on the CPU.
+    let support_offset = data.len() as u32 / 4;
+    append_values(data, &support.packed(), false);
+    data.resize(data.len().next_multiple_of(4), 0);
     GridRecord {
         center: grid.center.to_array(),
         radius: grid.radius,
@@ -322,7 +335,7 @@ fn pack_grid(grid: &FivGrid, half: bool, data: &mut Vec<u32>) -> GridRecord {
         half: u32::from(half),
         rho_scale,
         rho_offset,
-        _pad: 0,
+        support_offset,
     }
 }
 
@@ -413,7 +426,8 @@ impl PackedScene {
             let index = match grids.iter().position(|&k| k == key) {
                 Some(i) => i,
                 None => {
-                    p.grids.push(pack_grid(&g.grid, half, &mut p.grid_data));
+                    p.grids
+                        .push(pack_grid(&g.grid, &g.support, half, &mut p.grid_data));
                     grids.push(key);
                     grids.len() - 1
                 }
@@ -615,6 +629,7 @@ pub fn apply_rows(m: &Rows, v: Vec3) -> Vec3 {
 mod tests {
     use super::*;
     use crate::gpu::shaders;
+    use crate::shading::support::SUPPORT_WORDS;
     use glam::Quat;
 
     /// The sample lines the shader reads (`grid_line`): 12 values a sample, the weight where
@@ -652,11 +667,20 @@ mod tests {
             }
         };
         let word = |data: &[u32], k: usize| f32::from_bits(data[k]);
+        let support = SupportTable::new(&[Vec3::new(0.5, -0.25, 2.0)]);
         for with_mass in [true, false] {
             let mut data = vec![7u32]; // a word before: the grid starts on the next vec4
-            let record = pack_grid(&grid(with_mass), false, &mut data);
+            let record = pack_grid(&grid(with_mass), &support, false, &mut data);
             assert_eq!(record.data_offset, 1);
-            assert_eq!(data.len(), 4 + 9 * 12, "9 samples of 12 words");
+            // The support table after the lines, from the next vec4, in f32.
+            let first = 4 + 9 * 12;
+            assert_eq!(record.support_offset as usize, first / 4);
+            let table = &data[first..];
+            assert_eq!(table.len(), SUPPORT_WORDS.next_multiple_of(4));
+            for (w, v) in table.iter().zip(&support.packed()) {
+                assert_eq!(f32::from_bits(*w), *v);
+            }
+            let data = &data[..first];
             let line = |s: usize| &data[4 + 12 * s..4 + 12 * (s + 1)];
             assert_eq!(word(line(0), 0), 1.0);
             assert_eq!(word(line(3), 2), 4.0);
@@ -670,8 +694,10 @@ mod tests {
                 assert_eq!(word(line(1), 9), 0.0);
             }
             let mut halves = Vec::new();
-            pack_grid(&grid(with_mass), true, &mut halves);
-            assert_eq!(halves.len(), (9 * 6usize).next_multiple_of(4));
+            let record = pack_grid(&grid(with_mass), &support, true, &mut halves);
+            let lines = (9 * 6usize).next_multiple_of(4);
+            assert_eq!(record.support_offset as usize * 4, lines);
+            assert_eq!(halves.len(), lines + SUPPORT_WORDS.next_multiple_of(4));
             // Sample 1 starts at word 6: its last half (−0.0 where the grid has the blocked
             // radiance) is the top of word 11.
             let sign = halves[11] >> 31;
@@ -693,7 +719,8 @@ mod tests {
         let occluder = crate::host_fields!(OccluderRecord: inverse_rotation, rotation, translation,
             scale, world_center, world_radius, grid, instance, reach_shells, reach);
         let grid = crate::host_fields!(GridRecord: center, radius, n_theta, n_phi, n_rho, spacing,
-            rho_min_factor, rho_max_factor, data_offset, with_mass, half, rho_scale, rho_offset);
+            rho_min_factor, rho_max_factor, data_offset, with_mass, half, rho_scale, rho_offset,
+            support_offset);
         for (name, host, size) in [
             ("Frame", &frame[..], size_of::<FrameUniforms>()),
             ("Instance", &instance[..], size_of::<InstanceRecord>()),
@@ -703,6 +730,27 @@ mod tests {
         ] {
             shaders::check_mirror(&m, name, host, size).unwrap();
         }
+    }
+
+    /// The shader reads the support table as `shading::support` lays it out.
+    #[test]
+    fn the_shaders_support_constants_are_the_hosts() {
+        use crate::shading::support::{CONTACT_SLACK, SUPPORT_FACE_STEPS};
+        use naga::Literal;
+        let m = shaders::compile_builtin(shaders::SHADE).unwrap().module;
+        let steps = SUPPORT_FACE_STEPS as u32;
+        assert_eq!(
+            shaders::constant(&m, "SUPPORT_STEPS"),
+            Some(Literal::U32(steps))
+        );
+        assert_eq!(
+            shaders::constant(&m, "SUPPORT_SIDE"),
+            Some(Literal::U32(steps + 1))
+        );
+        assert_eq!(
+            shaders::constant(&m, "CONTACT_SLACK"),
+            Some(Literal::F32(CONTACT_SLACK))
+        );
     }
 
     #[test]
