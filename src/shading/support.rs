@@ -250,10 +250,14 @@ mod tests {
         // A wall at x = 1.5 facing −x: the whole disc lies in front of it.
         let wall = table.behind(Vec3::new(1.5, 0.0, 0.0), -Vec3::X, r + half);
         assert!(wall.depth <= -0.5 && wall.share() == 0.0, "{wall:?}");
-        // Inside the bounding sphere but off the disc's box: a gap all the same, so a depth of
+        // Inside the bounding sphere but off the disc's box (raised to its mid-plane, so that
+        // half of it lies behind and the gap is worked out): a gap all the same, so a depth of
         // rounding noise bounds next to nothing.
-        let near = table.behind(Vec3::new(0.8, -half, 0.8), Vec3::Y, r + half);
-        assert!(near.gap > 0.1 && near.gap < 0.2, "{near:?}");
+        let near = table.behind(Vec3::new(0.8, 0.0, 0.8), Vec3::Y, r + half);
+        assert!(
+            near.depth > 0.0 && near.gap > 0.1 && near.gap < 0.2,
+            "{near:?}"
+        );
         let noise = Behind {
             depth: 1e-7,
             ..near
