@@ -21,8 +21,9 @@ use crate::shading::grid_lookup::GridLookup;
 use crate::shading::occlusion::{occluded_irradiance, Cap, Partial, Reach};
 use crate::shading::support::SupportTable;
 
-/// Bumped when the estimate or the choice rule changes.
-pub const GRID_CHOICE_VERSION: u32 = 2;
+/// Bumped when the estimate or the choice rule changes (3: CapFit bounded by the occluder's
+/// extent, docs/accuracy.md fix 15).
+pub const GRID_CHOICE_VERSION: u32 = 3;
 
 /// An occluder grid still to be chosen.
 #[derive(Debug, Clone)]
