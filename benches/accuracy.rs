@@ -21,6 +21,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use fiv::assets::AssetCache;
+use fiv::metrics::nrmse;
 use fiv::pipeline::{prepare, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
 use fiv::study::accuracy::{
@@ -73,7 +74,7 @@ fn main() {
     let assets = AssetCache::open(&root.join("target/bench-cache")).expect("cache");
     let dir = tempfile::tempdir().expect("temp dir");
     let mut csv = String::from(
-        "map,mesh,nrmse,geometry_nrmse,zero_clamped,flip_mean,flip_above_0_1,occluder_nrmse,occluder_share,contact_nrmse,contact_share,ground_nrmse,ground_share,auto_geometry_nrmse,auto_grids\n",
+        "map,mesh,nrmse,geometry_nrmse,zero_clamped,flip_mean,flip_above_0_1,occluder_nrmse,occluder_share,contact_nrmse,contact_share,ground_nrmse,ground_share,auto_geometry_nrmse,auto_grids,blend_nrmse\n",
     );
     println!("accuracy matrix at {w}x{h}: FIV (CPU twin) against the ground truth (1 sample a pixel, cube 32, lights at the map's resolution)");
     for map in all_maps
@@ -83,8 +84,8 @@ fn main() {
         println!();
         println!("### {} — {}", map.name, map.character);
         println!();
-        println!("| mesh | NRMSE | geometry NRMSE | clamped to 0 | FLIP > 0.1 (GT exposure) | occluders | contact band | rest of ground | FLIP mean (GT exposure) | Auto({auto_target}) geometry NRMSE (grids) |");
-        println!("|---|---|---|---|---|---|---|---|---|---|");
+        println!("| mesh | NRMSE | geometry NRMSE | clamped to 0 | FLIP > 0.1 (GT exposure) | occluders | contact band | rest of ground | FLIP mean (GT exposure) | blended vs every pixel's shadow | Auto({auto_target}) geometry NRMSE (grids) |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|");
         let mut geometry = Vec::new();
         for mesh in MATRIX_MESHES.iter().filter(|m| {
             meshes
@@ -105,7 +106,12 @@ fn main() {
             let regions = classify(&prepared.geometry, &camera);
             let tonemap = &prepared.scene.desc.tonemap;
             let fixed = prepared.fiv_assets(&assets, &()).expect("bake");
-            let (img, _) = prepared.fiv_renderer(&fixed).render(&camera, &|_| {});
+            let mut cpu = prepared.fiv_renderer(&fixed);
+            let (img, _) = cpu.render(&camera, &|_| {});
+            // What blending the shadows between pixels (`fiv.shadow_step`) moves the image by.
+            cpu.settings.shadow_step = 1;
+            let (dense, _) = cpu.render(&camera, &|_| {});
+            let blend = nrmse(&dense, &img).expect("same size");
             let a: FrameAccuracy = measure(&gt, &img, &regions, tonemap).expect("measure");
             let auto = with_auto.then(|| {
                 std::fs::write(
@@ -138,7 +144,7 @@ fn main() {
                 format!("{:.4} ({:.0} %)", r.nrmse, 100.0 * r.share)
             };
             println!(
-                "| {} | {:.4} | {:.4} | {:.2} % | {:.1} % | {} | {} | {} | {:.4} | {} |",
+                "| {} | {:.4} | {:.4} | {:.2} % | {:.1} % | {} | {} | {} | {:.4} | {blend:.1e} | {} |",
                 mesh.name,
                 a.nrmse,
                 a.geometry_nrmse,
@@ -155,7 +161,7 @@ fn main() {
             );
             writeln!(
                 csv,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{blend}",
                 map.name,
                 mesh.name,
                 a.nrmse,

@@ -40,7 +40,9 @@ fn cells() -> Vec<(f32, f32)> {
 
 /// A scene of `count` occluders in its own folder beside the shipped meshes and map.
 /// `far` more occluders are put far outside the view, beyond every visible pixel's ρ_max, where
-/// tile culling must make them free.
+/// tile culling must make them free. `FIV_BENCH_REACH_TOLERANCE` sets `fiv.reach_tolerance`, and
+/// `FIV_BENCH_SHADOW` adds `fiv` settings (`FIV_BENCH_SHADOW="shadow_step: 8,
+/// shadow_tolerance: 0.005"`).
 fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &str) -> PathBuf {
     let tolerance = std::env::var("FIV_BENCH_REACH_TOLERANCE")
         .unwrap_or_else(|_| fiv::scene::FivDesc::DEFAULT_REACH_TOLERANCE.to_string());
@@ -78,7 +80,10 @@ fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &str) -
             environment: (path: "{root}/envmaps/KernerEnvLatLong.exr", rotation_y: 20),
             objects: [{objects}
               (mesh: "{root}/meshes/plane.obj", scale: 5, albedo: (0.5, 0.5, 0.5), casts_shadows: false, self_shadows: false)],
-            fiv: (grid: "64x33x30", overlap: {overlap}, rotation: Approximate, reach_tolerance: {tolerance}{only_needed}))"#,
+            fiv: (grid: "64x33x30", overlap: {overlap}, rotation: Approximate, reach_tolerance: {tolerance}{only_needed}{shadow}))"#,
+        shadow = std::env::var("FIV_BENCH_SHADOW")
+            .map(|s| format!(", {s}"))
+            .unwrap_or_default(),
         root = root.display(),
         // The far spheres shadow nothing the camera sees, so the asset plan would not bake or
         // place them at all; the culling line is about the shading pass dropping them.
@@ -251,24 +256,33 @@ fn cpu_twin(
         rayon::current_num_threads()
     );
     println!();
-    println!("| objects | CPU twin (ms) | fps vs first | at full reach (ms) | NRMSE vs full reach | reach (R) | without lights (ms) | also without grids (ms) | also without self-shadows (ms) |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| objects | CPU twin (ms) | fps vs first | every pixel's shadow (ms) | NRMSE vs every pixel | shadows shaded | at full reach (ms) | NRMSE vs full reach | reach (R) | without lights (ms) | also without grids (ms) | also without self-shadows (ms) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut first = None;
     let mut last = None;
     for &count in counts {
         let (prepared, camera, fiv) = load(&crowd_scene(dir, count, 0, size, overlap), assets);
         let mut cpu = prepared.fiv_renderer(&fiv);
         let best = |cpu: &fiv::render::cpu::FivRenderer| best_cpu_frame(cpu, &camera, frames);
-        let (all, image) = best(&cpu);
+        // The frame and the one that shades every pixel's shadow, frame about, so that this
+        // machine's drift falls on both alike.
+        let mut dense = prepared.fiv_renderer(&fiv);
+        dense.settings.shadow_step = 1;
+        let [(all, image, stats), (dense_ms, dense_image, _)] =
+            best_cpu_frames([&cpu, &dense], &camera, frames);
+        let shaded = stats.shaded_shadows as f64 / (camera.width * camera.height) as f64;
         let ms0 = *first.get_or_insert(all);
         last = Some((count, ms0 / all));
         if std::env::args().any(|a| a == "--no-breakdown") {
             println!(
-                "| {count} | {all:.1} | {:.0} % | | | | | | |",
-                100.0 * ms0 / all
+                "| {count} | {all:.1} | {:.0} % | {dense_ms:.1} | {:.1e} | {:.0} % | | | | | | |",
+                100.0 * ms0 / all,
+                nrmse(&dense_image, &image).expect("same size"),
+                100.0 * shaded,
             );
             continue;
         }
+        let interpolation = nrmse(&dense_image, &image).expect("same size");
         let mut full = prepared.fiv_renderer(&fiv);
         for g in &mut full.grids {
             g.reach = Reach::full(&g.grid);
@@ -287,8 +301,9 @@ fn cpu_twin(
         cpu.self_fivs.iter_mut().for_each(|s| *s = None);
         let base = best(&cpu).0;
         println!(
-            "| {count} | {all:.1} | {:.0} % | {full_ms:.1} | {change:.1e} | {reach:.2} | {residual:.1} | {no_grids:.1} | {base:.1} |",
-            100.0 * ms0 / all
+            "| {count} | {all:.1} | {:.0} % | {dense_ms:.1} | {interpolation:.1e} | {:.0} % | {full_ms:.1} | {change:.1e} | {reach:.2} | {residual:.1} | {no_grids:.1} | {base:.1} |",
+            100.0 * ms0 / all,
+            100.0 * shaded,
         );
     }
     // Culling, as on the GPU: the first scene plus 59 occluders beyond every visible pixel's
@@ -346,6 +361,31 @@ fn best_cpu_frame(
             })
             .fold(f64::INFINITY, f64::min);
     (ms, image)
+}
+
+/// The best of `frames` frames of each renderer (ms), the frames taken in turn, with each one's
+/// last image and stats.
+fn best_cpu_frames<const N: usize>(
+    renderers: [&fiv::render::cpu::FivRenderer; N],
+    camera: &Camera,
+    frames: u32,
+) -> [(f64, fiv::hdr::HdrImage, fiv::render::RenderStats); N] {
+    let mut out = renderers.map(|_| {
+        (
+            f64::INFINITY,
+            fiv::hdr::HdrImage::new(0, 0),
+            fiv::render::RenderStats::default(),
+        )
+    });
+    let mut scratch: [_; N] = std::array::from_fn(|_| fiv::render::cpu::FrameScratch::default());
+    for _ in 0..frames.max(1) {
+        for ((cpu, (ms, image, stats)), scratch) in renderers.iter().zip(&mut out).zip(&mut scratch)
+        {
+            *stats = cpu.render_into(camera, image, scratch, &|_| {});
+            *ms = ms.min(1e3 * stats.seconds);
+        }
+    }
+    out
 }
 
 /// Frame times of the textured shipped scenes, with the files' materials and with one flat

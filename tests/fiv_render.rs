@@ -309,3 +309,83 @@ fn a_reach_tolerance_out_of_range_is_a_located_error() {
         );
     }
 }
+
+/// The CPU twin's shadows blended between pixels (`fiv.shadow_step` at its default) against
+/// the same frame shading every pixel's: a sphere over the plane at 256×192, under a uniform
+/// sky and under the Kerner map. The image moves by little, and most pixels were not shaded
+/// for themselves.
+#[test]
+fn blended_shadows_stay_near_every_pixels_own() {
+    for env in ["uniform", "kerner"] {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = tempfile::tempdir().unwrap();
+        let path = sphere_scene(dir.path(), env, SPHERE, r#"grid: "64x33x30""#);
+        let (p, assets) = prepared(&path, cache.path());
+        let size = SizeOverride {
+            width: Some(256),
+            height: None,
+        };
+        let cam = p.camera(size).unwrap();
+        let fa = p.fiv_assets(&assets, &()).unwrap();
+        let blended = p.fiv_renderer(&fa);
+        assert_eq!(
+            blended.settings.shadow_step,
+            fiv::scene::FivDesc::DEFAULT_SHADOW_STEP
+        );
+        let mut dense = p.fiv_renderer(&fa);
+        dense.settings.shadow_step = 1;
+        let (a, stats) = blended.render(&cam, &|_| {});
+        let (b, dense_stats) = dense.render(&cam, &|_| {});
+        let pixels = (cam.width * cam.height) as u64;
+        let change = nrmse(&b, &a).unwrap();
+        let largest = a
+            .pixels
+            .iter()
+            .zip(&b.pixels)
+            .map(|(x, y)| ((*x - *y).abs() / y.max(Vec3::splat(1e-3))).max_element())
+            .fold(0.0f32, f32::max);
+        eprintln!(
+            "{env}: NRMSE {change:.2e}, largest relative change {largest:.4}, shaded {} of {pixels} (every pixel: {})",
+            stats.shaded_shadows, dense_stats.shaded_shadows
+        );
+        // Every surface pixel shades its own shadow at step 1; the background none.
+        assert!(dense_stats.shaded_shadows <= pixels);
+        assert!(
+            change <= 5e-4,
+            "{env}: NRMSE {change} against every pixel's"
+        );
+        assert!(
+            stats.shaded_shadows * 2 < dense_stats.shaded_shadows,
+            "{env}: {} shaded against {}",
+            stats.shaded_shadows,
+            dense_stats.shaded_shadows
+        );
+    }
+}
+
+#[test]
+fn shadow_blending_settings_out_of_range_are_located_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    for (bad, expected) in [
+        (
+            "shadow_step: 0",
+            "a lattice step in pixels from 1 (every pixel) to 16",
+        ),
+        (
+            "shadow_step: 17",
+            "a lattice step in pixels from 1 (every pixel) to 16",
+        ),
+        ("shadow_tolerance: 0.5", "0 <= shadow_tolerance < 0.5"),
+        ("shadow_tolerance: -0.01", "0 <= shadow_tolerance < 0.5"),
+    ] {
+        let path = sphere_scene(dir.path(), "uniform", SPHERE, bad);
+        let e = match fiv::scene::load_scene(&path) {
+            Ok(_) => panic!("{bad} was accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            e.contains("scene.ron:4:") && e.contains(expected),
+            "{bad}: {e}"
+        );
+    }
+}

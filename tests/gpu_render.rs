@@ -67,7 +67,10 @@ fn frames(
     let cam = p.camera(size).unwrap();
     let (gt, _) = p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
     let fa = p.fiv_assets(assets, &()).unwrap();
-    let cpu_renderer = p.fiv_renderer(&fa);
+    // The GPU shades every pixel's shadow, and so does its twin (`fiv.shadow_step` is the CPU
+    // twin's own saving).
+    let mut cpu_renderer = p.fiv_renderer(&fa);
+    cpu_renderer.settings.shadow_step = 1;
     let (cpu, _) = cpu_renderer.render(&cam, &|_| {});
     let mut renderer = GpuFivRenderer::new(ctx, &cpu_renderer).unwrap();
     let (gpu, _) = renderer.render(&cam).unwrap();
@@ -447,6 +450,7 @@ fn an_occluder_cut_at_its_data_reach_matches_the_cpu() {
     // than the GPU differs from the cut one (measured 1.6e-4 against 9.0e-4).
     let fa = p.fiv_assets(&assets, &()).unwrap();
     let mut full = p.fiv_renderer(&fa);
+    full.settings.shadow_step = 1;
     full.grids[0].reach = fiv::shading::occlusion::Reach::full(&full.grids[0].grid);
     let (full, _) = full.render(&p.camera(SizeOverride::default()).unwrap(), &|_| {});
     // Where the two see different surfaces (silhouettes), the GPU pixel is the reference's.

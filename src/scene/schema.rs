@@ -223,6 +223,16 @@ pub struct FivDesc {
     /// `ρ_max`), and costs nothing beyond. 0 keeps the whole grid (the full `ρ_max` reach).
     #[serde(deserialize_with = "reach_tolerance")]
     pub reach_tolerance: f32,
+    /// The CPU twin shades the occluders' shadows at the corners and middle of blocks
+    /// `shadow_step` pixels on a side and blends them between where the blend is good to
+    /// `shadow_tolerance`, cutting blocks in four where it is not (`render::cpu::shadow_tiles`);
+    /// 1 shades every pixel. The GPU path shades every pixel whatever this says.
+    #[serde(deserialize_with = "shadow_step")]
+    pub shadow_step: u32,
+    /// How far a block's blend may miss the shadow at its middle, as a share of the unshadowed
+    /// irradiance there, for the pixels between its corners to take the blend.
+    #[serde(deserialize_with = "shadow_tolerance")]
+    pub shadow_tolerance: f32,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
@@ -242,6 +252,8 @@ impl Default for FivDesc {
             storage: Storage::F32,
             rotation: RotationMode::Exact,
             reach_tolerance: FivDesc::DEFAULT_REACH_TOLERANCE,
+            shadow_step: FivDesc::DEFAULT_SHADOW_STEP,
+            shadow_tolerance: FivDesc::DEFAULT_SHADOW_TOLERANCE,
         }
     }
 }
@@ -250,6 +262,8 @@ impl FivDesc {
     /// docs/measurements.md ("Reach from the data"): the image moves by far less than the
     /// frame bench's bound of NRMSE 5e-4 against the full reach.
     pub const DEFAULT_REACH_TOLERANCE: f32 = 1e-3;
+    pub const DEFAULT_SHADOW_STEP: u32 = 4;
+    pub const DEFAULT_SHADOW_TOLERANCE: f32 = 0.002;
 }
 
 /// Samples of an occluder grid in azimuth θ, polar angle φ and radius ρ.
@@ -651,6 +665,20 @@ fn reach_tolerance<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
         d,
         |v: &f32| v.is_finite() && (0.0..0.5).contains(v),
         "a share of the dimmest unshadowed irradiance, 0 <= reach_tolerance < 0.5",
+    )
+}
+fn shadow_step<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    checked(
+        d,
+        |v: &u32| (1..=16).contains(v),
+        "a lattice step in pixels from 1 (every pixel) to 16",
+    )
+}
+fn shadow_tolerance<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    checked(
+        d,
+        |v: &f32| v.is_finite() && (0.0..0.5).contains(v),
+        "a share of the unshadowed irradiance, 0 <= shadow_tolerance < 0.5",
     )
 }
 fn light_radius<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {

@@ -483,6 +483,7 @@ impl<'a> GroundTruth<'a> {
             seconds: start.elapsed().as_secs_f64(),
             primary_rays: (camera.width * camera.height * k * k) as u64,
             shadow_rays: shadow_rays.into_inner(),
+            ..RenderStats::default()
         };
         (image, stats)
     }

@@ -3,6 +3,7 @@
 pub mod fiv;
 pub mod ground_truth;
 pub mod lights;
+pub mod shadow_tiles;
 pub mod visibility;
 
 pub use fiv::{FivRenderer, FrameScratch, PlacedGrid};

@@ -276,6 +276,8 @@ impl<'c> GpuFivRenderer<'c> {
             seconds: start.elapsed().as_secs_f64(),
             primary_rays: 0,
             shadow_rays: 0,
+            // The GPU shades every pixel's shadow.
+            shaded_shadows: (camera.width * camera.height) as u64,
         };
         Ok((image, stats))
     }

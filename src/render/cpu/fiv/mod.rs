@@ -1,27 +1,26 @@
 //! The FIV renderer on the CPU (algorithms.md §1.11): per pixel, unoccluded (or self-shadowed)
-//! irradiance minus the occluders' FIV-based shadows. The reference the GPU path is checked
-//! against, and the fallback without an adapter.
+//! irradiance minus the occluders' FIV-based shadows. Shading every pixel's shadow
+//! (`fiv.shadow_step: 1`) it is the reference the GPU path is checked against; by default it
+//! blends them between pixels where they are smooth ([`frame`]). The fallback without an
+//! adapter.
 
 use std::sync::{Arc, OnceLock};
-use std::time::Instant;
 
 use glam::{Mat3, Quat, Vec3};
-use rayon::prelude::*;
 
 use crate::bake::FivGrid;
 use crate::env::{EnvLighting, Fiv};
-use crate::hdr::HdrImage;
 use crate::raycast::{RayScene, SurfaceHit};
-use crate::render::cpu::visibility::{primary_visibility_into, VisibilityBuffers, NO_PRIMITIVE};
-use crate::render::{Camera, LightTerms, RenderStats};
+use crate::render::LightTerms;
 use crate::scene::{FivDesc, OverlapMode};
-use crate::shading::diffuse_radiance;
 use crate::shading::grid_lookup::GridLookup;
 use crate::shading::light_shadow::{light_irradiance, pixel_rotation, ShadowMap, ShadowedLight};
-use crate::shading::material::{samples_texture, surface_albedo};
 use crate::shading::occlusion::{occluded_irradiance, Cap, Partial, Reach};
 use crate::shading::overlap::{combine, OccluderList, OverlapCap};
 use crate::shading::support::SupportTable;
+
+mod frame;
+pub use frame::FrameScratch;
 
 /// One shadow-casting instance and the grid it shares with the other instances of its mesh.
 #[derive(Debug, Clone)]
@@ -97,26 +96,63 @@ struct OccluderView<'a> {
     radius: f32,
 }
 
-/// Pixels of a row that share one list of the occluders near them: the CPU twin's tile (the
-/// GPU's is 8×8). A pixel then tests only the occluders whose reach touches the box of its
-/// span's surface points, so its cost follows the occluders near it and not the scene's count
-/// (a field of objects spread far apart); a span this long costs one box test per occluder for
-/// 32 pixels, and its box is still thin.
-const SPAN: usize = 32;
+impl OccluderView<'_> {
+    /// How near any of the occluder can be to `q` (its frame): the farther of its bounding
+    /// sphere and its box, 0 inside both. (The gap of `SupportTable::behind_with` less its
+    /// contact slack; worked out here so that the renderer's change leaves the bakers' code,
+    /// and so every cache key, as it was.)
+    fn gap(&self, q: Vec3) -> f32 {
+        let s = self.support;
+        let to_box = (s.lo - q).max(q - s.hi).max(Vec3::ZERO).length();
+        (q.length() - self.radius).max(to_box)
+    }
+}
 
-/// What the pixels of a span share: the frame's occluder views, the indices of those near the
-/// span ([`views_near`]), and one list for the occluders that reach a pixel (no allocation a
-/// pixel).
+/// What the pixels of a tile share: the frame's occluder views, the indices of those near the
+/// tile ([`views_near`], found when a pixel first needs them: a tile whose shadows are all
+/// blended needs none), and one list for the occluders that reach a pixel (no
+/// allocation a pixel).
 struct PixelWork<'f, 'v> {
     views: &'f [OccluderView<'v>],
-    nearby: &'f [u32],
+    /// The box of the tile's surface points (`None`: keep every view).
+    bounds: Option<(Vec3, Vec3)>,
+    nearby: &'f mut Vec<u32>,
+    nearby_found: bool,
     occluders: &'f mut OccluderList,
     /// Per view, the last support lookup ([`ReachBehind`]).
     reach_behind: &'f mut [ReachBehind],
     /// The last unshadowed `E(N)` looked up, by the normal's bits: every pixel of a flat
     /// triangle has the same normal (`RayScene::surface_hit`), so a ground plane looks its
-    /// irradiance up once a span instead of at each pixel.
+    /// irradiance up once a tile instead of at each pixel.
     last_irradiance: Option<([u32; 3], Vec3)>,
+}
+
+impl<'f, 'v> PixelWork<'f, 'v> {
+    /// A tile's work in `row`'s lists, for the points in `bounds`.
+    fn new(
+        views: &'f [OccluderView<'v>],
+        bounds: Option<(Vec3, Vec3)>,
+        row: &'f mut RowScratch,
+    ) -> Self {
+        PixelWork {
+            views,
+            bounds,
+            nearby: &mut row.nearby,
+            nearby_found: false,
+            occluders: &mut row.occluders,
+            reach_behind: &mut row.reach_behind,
+            last_irradiance: None,
+        }
+    }
+
+    /// The indices of the views near the tile, found once.
+    fn nearby(&mut self) -> &[u32] {
+        if !self.nearby_found {
+            views_near(self.views, self.bounds, self.nearby);
+            self.nearby_found = true;
+        }
+        self.nearby
+    }
 }
 
 impl PixelWork<'_, '_> {
@@ -134,7 +170,7 @@ impl PixelWork<'_, '_> {
     }
 }
 
-/// What one row of a frame works in: a span's nearby occluders and a pixel's list.
+/// What a tile's pixels work in: its nearby occluders and a pixel's list.
 #[derive(Default)]
 struct RowScratch {
     nearby: Vec<u32>,
@@ -156,16 +192,6 @@ impl ReachBehind {
         normal: [u32::MAX; 3],
         reach: 0.0,
     };
-}
-
-/// What a CPU-twin frame works in besides its image: the rasterizer's buffers and one
-/// [`RowScratch`] per row. Whoever renders frame after frame (the viewer, the benchmark) keeps
-/// one, so that a steady view allocates nothing that grows with the image or the scene's
-/// triangles.
-#[derive(Default)]
-pub struct FrameScratch {
-    visibility: VisibilityBuffers,
-    rows: Vec<RowScratch>,
 }
 
 /// The indices of the `views` whose reach touches the box `lo ..= hi` (`None`: every view), in
@@ -225,17 +251,13 @@ impl FivRenderer<'_> {
     /// point pays for both.
     pub fn irradiance(&self, hit: &SurfaceHit, n: Vec3) -> Vec3 {
         let views = self.occluder_views();
-        let nearby: Vec<u32> = (0..views.len() as u32).collect();
-        let mut occluders = OccluderList::default();
-        let mut reach_behind = vec![ReachBehind::NONE; views.len()];
-        let mut work = PixelWork {
-            views: &views,
-            nearby: &nearby,
-            occluders: &mut occluders,
-            reach_behind: &mut reach_behind,
-            last_irradiance: None,
+        let mut row = RowScratch {
+            reach_behind: vec![ReachBehind::NONE; views.len()],
+            ..RowScratch::default()
         };
-        self.irradiance_with(hit, n, &mut work)
+        let mut work = PixelWork::new(&views, None, &mut row);
+        let base = self.base_irradiance(hit, n, &mut work);
+        (base - self.blocked_irradiance(hit, n, base, &mut work).0).max(Vec3::ZERO)
     }
 
     /// The occluders as this frame uses them.
@@ -243,13 +265,11 @@ impl FivRenderer<'_> {
         self.grids.iter().map(PlacedGrid::view).collect()
     }
 
-    /// Irradiance at a surface point with unit normal `n` (facing the viewer), gathering the
-    /// occluders that reach the point in `work`'s list (cleared first): a frame reuses one list
-    /// per row instead of allocating one per pixel.
-    fn irradiance_with(&self, hit: &SurfaceHit, n: Vec3, work: &mut PixelWork) -> Vec3 {
-        let p = hit.position;
+    /// The irradiance at a surface point before the other occluders' shadows: its self-shadow
+    /// FIVs' where it has them, the map's `E(n)` otherwise.
+    fn base_irradiance(&self, hit: &SurfaceHit, n: Vec3, work: &mut PixelWork) -> Vec3 {
         let inst = &self.geometry.instances[hit.instance];
-        let base = match &self.self_fivs[hit.instance] {
+        match &self.self_fivs[hit.instance] {
             Some(fivs) => {
                 let [a, b, c] = inst.mesh.triangles[hit.triangle];
                 let w = hit.barycentric;
@@ -267,12 +287,30 @@ impl FivRenderer<'_> {
                 (self.env.fiv_total - own).dot(n).max(Vec3::ZERO)
             }
             None => work.unshadowed_irradiance(self.env, n),
-        };
+        }
+    }
+
+    /// What the occluders that reach a surface point block of its irradiance `base`, gathering
+    /// them in `work`'s list (cleared first): a frame reuses one list per band instead of
+    /// allocating one per pixel.
+    ///
+    /// Also how near the nearest of them comes to the point, in the world (`∞`: none reaches
+    /// it): the scale on which their shadow can change there.
+    fn blocked_irradiance(
+        &self,
+        hit: &SurfaceHit,
+        n: Vec3,
+        base: Vec3,
+        work: &mut PixelWork,
+    ) -> (Vec3, f32) {
+        let p = hit.position;
+        let mut clearance = f32::INFINITY;
+        work.nearby();
         let occluders = &mut *work.occluders;
         occluders.clear();
         // Only the pair loop of CapOverlap reads where each occluder's blocked light sits.
         let light_caps = self.settings.overlap == OverlapMode::CapOverlap;
-        for &k in work.nearby {
+        for &k in work.nearby.iter() {
             let g = &work.views[k as usize];
             if g.instance == hit.instance {
                 continue; // an object's shadow on itself is its self-shadow FIV
@@ -282,6 +320,7 @@ impl FivRenderer<'_> {
                 continue; // out of its reach: no lookup at all
             }
             let q = g.from_world * to_centre * g.inv_scale;
+            clearance = clearance.min(g.gap(q) / g.inv_scale);
             // The bounding cap, in the occluder frame as everything below.
             let d = q.length().max(1e-12);
             let cap = Cap {
@@ -322,8 +361,7 @@ impl FivRenderer<'_> {
                 occluders.push(i, light);
             }
         }
-        let occluded = combine(occluders, base, self.settings.overlap);
-        (base - occluded).max(Vec3::ZERO)
+        (combine(occluders, base, self.settings.overlap), clearance)
     }
 
     /// The lights' shadow maps (built once).
@@ -358,135 +396,6 @@ impl FivRenderer<'_> {
             .zip(self.shadow_maps())
             .map(|(l, map)| light_irradiance(l, map.as_ref(), (p, n, g), rotation, own))
             .sum()
-    }
-
-    /// Radiance along a camera ray through pixel `pixel`, which sees `hit` (`None`: the
-    /// background); `neighbours` are the directions through the next pixel to the right and
-    /// below (the texture footprint).
-    fn radiance(
-        &self,
-        hit: Option<SurfaceHit>,
-        origin: Vec3,
-        dir: Vec3,
-        neighbours: Option<[Vec3; 2]>,
-        pixel: [u32; 2],
-        work: &mut PixelWork,
-    ) -> Vec3 {
-        let Some(hit) = hit else {
-            return self.env.background(dir);
-        };
-        let inst = &self.geometry.instances[hit.instance];
-        let Some(n) = hit.facing_normal(dir, inst.two_sided) else {
-            return Vec3::ZERO;
-        };
-        let g = hit.facing_geometric_normal(dir);
-        let lights = || self.light_irradiance((hit.position, n, g), hit.instance, pixel);
-        let irradiance = match self.terms {
-            LightTerms::All => self.irradiance_with(&hit, n, work) + lights(),
-            LightTerms::Residual => self.irradiance_with(&hit, n, work),
-            LightTerms::Lights => lights(),
-        };
-        diffuse_radiance(surface_albedo(inst, &hit, origin, neighbours), irradiance)
-    }
-
-    /// Renders the frame, one sample at each pixel centre. Which surface a pixel sees comes from
-    /// rasterizing the scene (as the GPU's G-buffer pass does), its hit point from the ray
-    /// through the pixel centre and that triangle.
-    pub fn render(
-        &self,
-        camera: &Camera,
-        progress: &(dyn Fn(u64) + Sync),
-    ) -> (HdrImage, RenderStats) {
-        let mut image = HdrImage::new(camera.width, camera.height);
-        let stats = self.render_into(camera, &mut image, &mut FrameScratch::default(), progress);
-        (image, stats)
-    }
-
-    /// [`FivRenderer::render`] into `image` (resized to the camera's film if it is not),
-    /// working in `scratch`: a frame the size of the last allocates nothing per pixel, row or
-    /// triangle.
-    pub fn render_into(
-        &self,
-        camera: &Camera,
-        image: &mut HdrImage,
-        scratch: &mut FrameScratch,
-        progress: &(dyn Fn(u64) + Sync),
-    ) -> RenderStats {
-        // Built with the scene (once), not part of a frame's time.
-        self.shadow_maps();
-        let start = Instant::now();
-        if (image.width, image.height) != (camera.width, camera.height) {
-            *image = HdrImage::new(camera.width, camera.height);
-        }
-        let seen = primary_visibility_into(self.geometry, camera, &mut scratch.visibility);
-        let views = self.occluder_views();
-        scratch.rows.resize_with(camera.height, RowScratch::default);
-        image
-            .pixels
-            .par_chunks_mut(camera.width.max(1))
-            .zip(scratch.rows.par_iter_mut())
-            .enumerate()
-            .for_each(|(y, (row, work_row))| {
-                // This frame's views: what the last frame's lookups were for may differ.
-                work_row.reach_behind.clear();
-                work_row.reach_behind.resize(views.len(), ReachBehind::NONE);
-                for (s, span) in row.chunks_mut(SPAN).enumerate() {
-                    // First every pixel's hit, and the box of the span's surface points.
-                    let mut hits = [(Vec3::ZERO, None); SPAN];
-                    let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
-                    // A position that is not finite has no box: the span keeps every view.
-                    let mut bounded = true;
-                    for (k, slot) in hits.iter_mut().take(span.len()).enumerate() {
-                        let x = s * SPAN + k;
-                        // Through `u32`, as `approx::index_part` explains.
-                        let (fx, fy) = (x as u32 as f32 + 0.5, y as u32 as f32 + 0.5);
-                        let d = camera.ray_direction(fx, fy);
-                        let hit = match seen[y * camera.width + x] {
-                            NO_PRIMITIVE => None,
-                            // A centre the rasterizer put on a triangle's edge that the ray
-                            // test puts just outside: the ray caster decides.
-                            id => self
-                                .geometry
-                                .primitive_hit(id as usize, camera.origin, d)
-                                .or_else(|| self.geometry.closest_hit(camera.origin, d)),
-                        };
-                        if let Some(h) = &hit {
-                            bounded &= h.position.is_finite();
-                            (lo, hi) = (lo.min(h.position), hi.max(h.position));
-                        }
-                        *slot = (d, hit);
-                    }
-                    let bounds = bounded.then_some((lo, hi));
-                    views_near(&views, bounds, &mut work_row.nearby);
-                    let mut work = PixelWork {
-                        views: &views,
-                        nearby: &work_row.nearby,
-                        occluders: &mut work_row.occluders,
-                        reach_behind: &mut work_row.reach_behind,
-                        last_irradiance: None,
-                    };
-                    for (k, (px, &(d, hit))) in span.iter_mut().zip(&hits).enumerate() {
-                        let x = s * SPAN + k;
-                        let (fx, fy) = (x as u32 as f32 + 0.5, y as u32 as f32 + 0.5);
-                        // Only a texture needs the footprint; untextured surfaces skip its
-                        // rays.
-                        let neighbours = hit
-                            .filter(|h| samples_texture(&self.geometry.instances[h.instance]))
-                            .map(|_| {
-                                let step = Camera::quad_neighbour_steps(x, y);
-                                camera.ray_with_neighbours(fx, fy, step).1
-                            });
-                        let pixel = [x as u32, y as u32];
-                        *px = self.radiance(hit, camera.origin, d, neighbours, pixel, &mut work);
-                    }
-                }
-                progress(1);
-            });
-        RenderStats {
-            seconds: start.elapsed().as_secs_f64(),
-            primary_rays: (camera.width * camera.height) as u64,
-            shadow_rays: 0,
-        }
     }
 }
 
