@@ -16,12 +16,12 @@ use crate::render::{Camera, LightTerms, RenderStats};
 use crate::shading::diffuse_radiance;
 use crate::shading::material::{samples_texture, surface_albedo};
 
-/// The width of the pixels that share one list of the occluders near them: the CPU twin's
-/// tile is this wide (whole blocks of `fiv.shadow_step`) and a band of `shadow_step` rows
-/// tall (the GPU's is 8×8). A pixel then tests only the occluders whose reach touches the box of its
-/// span's surface points, so its cost follows the occluders near it and not the scene's count
-/// (a field of objects spread far apart); a span this long costs one box test per occluder for
-/// 32 pixels, and its box is still thin.
+/// How wide the CPU twin's tile is at least (whole blocks of `fiv.shadow_step`; it is a band of
+/// `shadow_step` rows tall, the GPU's 8×8). Its pixels share one list of the occluders near
+/// them: a pixel tests only the occluders whose reach touches the box of the tile's surface
+/// points, so its cost follows the occluders near it and not the scene's count (a field of
+/// objects spread far apart); a tile this wide costs one box test per occluder for 32 pixels
+/// or more, and its box is still thin.
 const SPAN: usize = 32;
 
 /// A point of a tile: the direction through it, the surface it sees and that surface's normal
@@ -47,6 +47,12 @@ pub struct FrameScratch {
 }
 
 impl FivRenderer<'_> {
+    /// Whether the frame has an occluders' shadow to shade: some occluder, and not the lights
+    /// alone.
+    fn shows_shadows(&self, views: &[OccluderView]) -> bool {
+        !views.is_empty() && self.terms != LightTerms::Lights
+    }
+
     /// Radiance from surface point `hit` (unit normal `n`, facing the viewer along `dir`) seen
     /// through pixel `pixel`, whose irradiance besides the lights is `residual`; `neighbours` are
     /// the directions through the next pixel to the right and below (the texture footprint).
@@ -154,7 +160,7 @@ impl FivRenderer<'_> {
         let bounds = Self::bounds_of(hits.iter().map(|h| &h.1));
         let mut work = PixelWork::new(views, bounds, work);
         // Without occluders (or where only the lights are shown) nothing is blocked.
-        let shadows = !views.is_empty() && self.terms != LightTerms::Lights;
+        let shadows = self.shows_shadows(views);
         if shadows {
             let tolerance = self.settings.shadow_tolerance;
             tile.resolve([owned_cols, owned_rows], step, tolerance, |i| {
@@ -245,7 +251,12 @@ impl FivRenderer<'_> {
         let views = self.occluder_views();
         let width = camera.width.max(1);
         // A band is one block of rows; a tile at least a span wide, whole blocks.
-        let step = self.settings.shadow_step.max(1) as usize;
+        // Nothing to blend: every pixel alone, without the blocks' far corners.
+        let step = if self.shows_shadows(&views) {
+            self.settings.shadow_step.max(1) as usize
+        } else {
+            1
+        };
         let tile_width = SPAN.div_ceil(step) * step;
         bands.resize_with(camera.height.div_ceil(step), BandScratch::default);
         let shaded: u64 = image
