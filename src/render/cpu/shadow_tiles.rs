@@ -94,8 +94,11 @@ pub struct Surface {
 }
 
 /// One tile's points, row by row: its pixels and, where the film has them, the column right of
-/// them and the row below (the far corners of its last blocks). A renderer keeps one per worker
-/// and fills it tile after tile, so a steady view allocates nothing.
+/// them and the row below (the far corners of its last blocks). The CPU twin's tile is a band's
+/// block-row, the film's width, which it resolves span by span
+/// ([`ShadowTile::resolve_columns`]) and then moves down by a block ([`ShadowTile::next_rows`]).
+/// A renderer keeps one per worker and fills it again and again, so a steady view allocates
+/// nothing.
 #[derive(Debug, Default)]
 pub struct ShadowTile {
     cols: usize,
@@ -113,11 +116,31 @@ impl ShadowTile {
         self.points.resize(cols * rows, Point::EMPTY);
     }
 
+    /// Room for `points` points, so that the tiles that follow, up to that size, allocate
+    /// nothing.
+    pub fn reserve(&mut self, points: usize) {
+        self.points
+            .reserve(points.saturating_sub(self.points.len()));
+    }
+
     /// Point `i` (row-major) sees `surface`.
     pub fn set_surface(&mut self, i: usize, surface: Surface) {
         let p = &mut self.points[i];
         p.instance = surface.instance as u32;
         (p.normal, p.position) = (surface.normal, surface.position);
+    }
+
+    /// Starts the next block-row of a band: `rows` rows whose first is this tile's last (the
+    /// far corners of the last block-row's blocks, with what was shaded there kept), the rest
+    /// without a surface until [`ShadowTile::set_surface`]. So a band shades each row of
+    /// corners once, not once from each side.
+    pub fn next_rows(&mut self, rows: usize) {
+        let cols = self.cols;
+        let last = (self.rows.max(1) - 1) * cols;
+        self.points.copy_within(last..last + cols, 0);
+        self.points.truncate(cols);
+        self.points.resize(cols * rows, Point::EMPTY);
+        (self.rows, self.shaded) = (rows, 0);
     }
 
     /// Resolves the shadow of every point in the first `owned_cols × owned_rows` (the tile's
@@ -130,6 +153,26 @@ impl ShadowTile {
         [owned_cols, owned_rows]: [usize; 2],
         step: usize,
         tolerance: f32,
+        shade: impl FnMut(usize) -> (Vec3, Vec3, f32),
+    ) {
+        self.resolve_columns(
+            0..owned_cols,
+            [owned_cols, owned_rows],
+            step,
+            tolerance,
+            shade,
+        );
+    }
+
+    /// [`ShadowTile::resolve`] of the blocks whose first column lies in `columns` (a multiple
+    /// of `step` from its start): a band resolves its spans one by one, each with the
+    /// occluders near it, and a point the spans share (a block's far column) is shaded once.
+    pub fn resolve_columns(
+        &mut self,
+        columns: std::ops::Range<usize>,
+        [owned_cols, owned_rows]: [usize; 2],
+        step: usize,
+        tolerance: f32,
         mut shade: impl FnMut(usize) -> (Vec3, Vec3, f32),
     ) {
         let mut run = Resolve {
@@ -138,9 +181,10 @@ impl ShadowTile {
             shade: &mut shade,
             owned: [owned_cols, owned_rows],
         };
+        let columns = columns.start..columns.end.min(owned_cols);
         if step <= 1 {
             for y in 0..owned_rows {
-                for x in 0..owned_cols {
+                for x in columns.clone() {
                     run.shade_point(x, y);
                 }
             }
@@ -148,7 +192,7 @@ impl ShadowTile {
         }
         let (last_x, last_y) = (run.tile.cols - 1, run.tile.rows - 1);
         for y0 in (0..owned_rows).step_by(step) {
-            for x0 in (0..owned_cols).step_by(step) {
+            for x0 in columns.clone().step_by(step) {
                 let (x1, y1) = ((x0 + step).min(last_x), (y0 + step).min(last_y));
                 run.block([x0, y0], [x1, y1]);
             }
@@ -407,6 +451,49 @@ mod tests {
         for (i, v) in out.iter().enumerate() {
             let want = field(i % 32, i / 32);
             assert!((v - want).abs() < 1e-6, "pixel {i}: {v} against {want}");
+        }
+    }
+
+    /// A band resolves its block-rows span by span and carries each block-row's last row to
+    /// the next: every point is shaded at most once, and the band ends as one tile of all its
+    /// rows does (a linear field, so the blends are exact either way).
+    #[test]
+    fn a_band_shades_its_shared_rows_and_columns_once() {
+        let field = |x: usize, y: usize| 0.1 + 0.01 * x as f32 + 0.02 * y as f32;
+        let (whole, _, tile) = resolve([33, 9], [32, 8], 4, plane, field);
+        // 9 × 3 corners and 16 middles.
+        assert_eq!(tile.shaded(), 43);
+        let mut band = ShadowTile::default();
+        let mut shaded = vec![false; 33 * 9];
+        let (mut out, mut calls) = (Vec::new(), 0);
+        for r0 in [0, 4] {
+            if r0 == 0 {
+                band.reset(33, 5);
+            } else {
+                band.next_rows(5);
+            }
+            for i in 33 * usize::from(r0 > 0)..33 * 5 {
+                band.set_surface(i, plane(i % 33, r0 + i / 33));
+            }
+            // Two spans, the first one block wide.
+            for columns in [0..4, 4..32] {
+                band.resolve_columns(columns, [33, 4], 4, 0.01, |i| {
+                    let (x, y) = (i % 33, r0 + i / 33);
+                    assert!(!shaded[y * 33 + x], "({x}, {y}) shaded twice");
+                    shaded[y * 33 + x] = true;
+                    (Vec3::ONE, Vec3::splat(field(x, y)), f32::INFINITY)
+                });
+            }
+            calls += band.shaded();
+            for y in 0..4 {
+                out.extend((0..32).map(|x| band.shadow(y * 33 + x).1.x));
+            }
+        }
+        // The shared column of corners is shaded by the first span; the second block-row
+        // starts with the first's last row of corners.
+        assert_eq!(calls, 43);
+        for (i, (a, b)) in out.iter().zip(&whole).enumerate() {
+            assert!((a - b).abs() < 1e-6, "pixel {i}: {a} against {b}");
         }
     }
 

@@ -1,7 +1,9 @@
-//! A CPU-twin frame: visibility, then bands of rows in parallel, each cut into tiles whose
-//! pixels share one list of nearby occluders and whose occluders' shadows are shaded or
-//! blended ([`crate::render::cpu::shadow_tiles`]), then each pixel's radiance.
+//! A CPU-twin frame: visibility, then bands of rows in parallel. A band is shaded a block-row
+//! (`fiv.shadow_step` rows) at a time, each cut into spans whose pixels share one list of
+//! nearby occluders; the occluders' shadows are shaded or blended
+//! ([`crate::render::cpu::shadow_tiles`]), then each pixel's radiance is worked out.
 
+use std::sync::Mutex;
 use std::time::Instant;
 
 use glam::Vec3;
@@ -16,34 +18,43 @@ use crate::render::{Camera, LightTerms, RenderStats};
 use crate::shading::diffuse_radiance;
 use crate::shading::material::{samples_texture, surface_albedo};
 
-/// How wide the CPU twin's tile is at least (whole blocks of `fiv.shadow_step`; it is a band of
-/// `shadow_step` rows tall, the GPU's 8×8). Its pixels share one list of the occluders near
-/// them: a pixel tests only the occluders whose reach touches the box of the tile's surface
-/// points, so its cost follows the occluders near it and not the scene's count (a field of
-/// objects spread far apart); a tile this wide costs one box test per occluder for 32 pixels
+/// How wide the CPU twin's span is at least (whole blocks of `fiv.shadow_step`; it is a
+/// block-row of `shadow_step` rows tall, the GPU's tile 8×8). Its pixels share one list of the
+/// occluders near them: a pixel tests only the occluders whose reach touches the box of the
+/// span's surface points, so its cost follows the occluders near it and not the scene's count (a field of
+/// objects spread far apart); a span this wide costs one box test per occluder for 32 pixels
 /// or more, and its box is still thin.
 const SPAN: usize = 32;
 
-/// A point of a tile: the direction through it, the surface it sees and that surface's normal
+/// How many rows a band of the CPU twin's frame is at least (whole blocks): the unit its
+/// workers take. Its block-rows share their edges (each row of corners is shaded once), so a
+/// band pays its last row twice, once of 16 (and 32 bands keep 2 to 16 workers busy at 512²).
+const BAND_ROWS: usize = 16;
+
+/// A point of a block-row: the direction through it, the surface it sees and that surface's normal
 /// facing the viewer (`None`: a back face it does not shade).
 type TileHit = (Vec3, Option<SurfaceHit>, Option<Vec3>);
 
-/// What one band of rows works in, tile after tile.
+/// The points one worker's block-row holds, a block-row after another (the last one's bottom
+/// row of hits and shaded corners is the next one's top): a block-row the film's width.
 #[derive(Default)]
-struct BandScratch {
-    work: RowScratch,
+struct BlockRowScratch {
     hits: Vec<TileHit>,
     tile: ShadowTile,
 }
 
-/// What a CPU-twin frame works in besides its image: the rasterizer's buffers and one
-/// [`BandScratch`] per band of rows. Whoever renders frame after frame (the viewer, the
-/// benchmark) keeps one, so that a steady view allocates nothing that grows with the image or
-/// the scene's triangles.
+/// What a CPU-twin frame works in besides its image: the rasterizer's buffers, the occluder
+/// lists of each band of rows (they grow with the occluders a band's pixels meet, so a band
+/// keeps its own and a steady view's bands need no more than they had), and one
+/// [`BlockRowScratch`] per worker thread (one per band would grow with the film's area),
+/// reserved for the film's width before the bands start. Whoever renders frame after frame
+/// (the viewer, the benchmark) keeps one, so that a steady view allocates nothing that grows
+/// with the image or the scene's triangles.
 #[derive(Default)]
 pub struct FrameScratch {
     visibility: VisibilityBuffers,
-    bands: Vec<BandScratch>,
+    bands: Vec<RowScratch>,
+    workers: Vec<Mutex<BlockRowScratch>>,
 }
 
 impl FivRenderer<'_> {
@@ -113,36 +124,46 @@ impl FivRenderer<'_> {
         bounded.then_some((lo, hi))
     }
 
-    /// Shades the tile of pixels `x0 .. x0 + cols` of the band's rows, whose pixels are
-    /// `pixels` (the band's rows, `width` apart), in `band`'s scratch.
+    /// Shades the block-row of pixel rows `y0 .. y0 + owned_rows`, whose pixels are `pixels`
+    /// (those rows, `width` apart), with its band's occluder lists `work` and its worker's
+    /// `block_row`. `carried`: the band's last block-row ended on row `y0`, whose hits and
+    /// shaded corners are kept (a band's block-rows share their edges). Its spans of `span`
+    /// pixels each get the occluders near them.
     #[allow(clippy::too_many_arguments)]
-    fn shade_tile(
+    fn shade_block_row(
         &self,
         camera: &Camera,
         seen: &[u32],
         views: &[OccluderView],
-        step: usize,
-        [x0, y0]: [usize; 2],
-        [owned_cols, owned_rows]: [usize; 2],
+        [step, span]: [usize; 2],
+        [y0, owned_rows]: [usize; 2],
+        carried: bool,
         pixels: &mut [Vec3],
-        band: &mut BandScratch,
+        work: &mut RowScratch,
+        block_row: &mut BlockRowScratch,
     ) -> u64 {
         let (width, height) = (camera.width, camera.height);
-        // The column right of the tile and the row below it are its last blocks' far corners.
-        let (cols, rows) = if step > 1 {
-            (
-                (owned_cols + 1).min(width - x0),
-                (owned_rows + 1).min(height - y0),
-            )
+        // The row below is its last blocks' far corners.
+        let rows = if step > 1 {
+            (owned_rows + 1).min(height - y0)
         } else {
-            (owned_cols, owned_rows)
+            owned_rows
         };
-        let BandScratch { work, hits, tile } = band;
-        hits.clear();
-        tile.reset(cols, rows);
-        for y in 0..rows {
-            for x in 0..cols {
-                let (d, hit) = self.pixel_hit(camera, seen, [x0 + x, y0 + y]);
+        let BlockRowScratch { hits, tile } = block_row;
+        let first = if carried {
+            let last = hits.len() - width;
+            hits.copy_within(last.., 0);
+            hits.truncate(width);
+            tile.next_rows(rows);
+            1
+        } else {
+            hits.clear();
+            tile.reset(width, rows);
+            0
+        };
+        for y in first..rows {
+            for x in 0..width {
+                let (d, hit) = self.pixel_hit(camera, seen, [x, y0 + y]);
                 let n = hit.as_ref().and_then(|h| {
                     h.facing_normal(d, self.geometry.instances[h.instance].two_sided)
                 });
@@ -157,57 +178,77 @@ impl FivRenderer<'_> {
                 hits.push((d, hit, n));
             }
         }
-        let bounds = Self::bounds_of(hits.iter().map(|h| &h.1));
-        let mut work = PixelWork::new(views, bounds, work);
         // Without occluders (or where only the lights are shown) nothing is blocked.
         let shadows = self.shows_shadows(views);
-        if shadows {
-            let tolerance = self.settings.shadow_tolerance;
-            tile.resolve([owned_cols, owned_rows], step, tolerance, |i| {
-                let (hit, n) = match &hits[i] {
-                    (_, Some(hit), Some(n)) => (hit, *n),
-                    _ => unreachable!("the tile shades only points with a surface"),
-                };
-                let base = self.base_irradiance(hit, n, &mut work);
-                let (blocked, clearance) = self.blocked_irradiance(hit, n, base, &mut work);
-                (base, blocked, clearance)
-            });
-        }
-        for y in 0..owned_rows {
-            for x in 0..owned_cols {
-                let i = y * cols + x;
-                let px = &mut pixels[y * width + x0 + x];
-                let (d, hit, n) = &hits[i];
-                let (hit, n) = match (hit, n) {
-                    (None, _) => {
-                        *px = self.env.background(*d);
-                        continue;
-                    }
-                    (Some(_), None) => {
-                        *px = Vec3::ZERO;
-                        continue;
-                    }
-                    (Some(hit), Some(n)) => (hit, *n),
-                };
-                let (fx, fy) = (x0 + x, y0 + y);
-                // Only a texture needs the footprint; untextured surfaces skip its rays.
-                let neighbours =
-                    samples_texture(&self.geometry.instances[hit.instance]).then(|| {
-                        let step = Camera::quad_neighbour_steps(fx, fy);
-                        let centre = (fx as u32 as f32 + 0.5, fy as u32 as f32 + 0.5);
-                        camera.ray_with_neighbours(centre.0, centre.1, step).1
-                    });
-                let residual = || {
-                    let (base, blocked) = if shadows {
-                        tile.shadow(i)
-                    } else {
-                        (None, Vec3::ZERO)
+        for x0 in (0..width).step_by(span) {
+            let cols = span.min(width - x0);
+            // The span's points and, past a block, the column right of it (its far corners).
+            let reach = if step > 1 {
+                (cols + 1).min(width - x0)
+            } else {
+                cols
+            };
+            let bounds = Self::bounds_of(
+                (0..rows).flat_map(|y| hits[y * width + x0..][..reach].iter().map(|h| &h.1)),
+            );
+            let mut work = PixelWork::new(views, bounds, work);
+            if shadows {
+                let tolerance = self.settings.shadow_tolerance;
+                let owned = [width, owned_rows];
+                tile.resolve_columns(x0..x0 + cols, owned, step, tolerance, |i| {
+                    let (hit, n) = match &hits[i] {
+                        (_, Some(hit), Some(n)) => (hit, *n),
+                        _ => unreachable!("the tile shades only points with a surface"),
                     };
-                    let base = base.unwrap_or_else(|| self.base_irradiance(hit, n, &mut work));
-                    (base - blocked).max(Vec3::ZERO)
-                };
-                let pixel = [fx as u32, fy as u32];
-                *px = self.surface_radiance(hit, n, camera.origin, *d, neighbours, pixel, residual);
+                    let base = self.base_irradiance(hit, n, &mut work);
+                    let (blocked, clearance) = self.blocked_irradiance(hit, n, base, &mut work);
+                    (base, blocked, clearance)
+                });
+            }
+            for y in 0..owned_rows {
+                for x in x0..x0 + cols {
+                    let i = y * width + x;
+                    let px = &mut pixels[i];
+                    let (d, hit, n) = &hits[i];
+                    let (hit, n) = match (hit, n) {
+                        (None, _) => {
+                            *px = self.env.background(*d);
+                            continue;
+                        }
+                        (Some(_), None) => {
+                            *px = Vec3::ZERO;
+                            continue;
+                        }
+                        (Some(hit), Some(n)) => (hit, *n),
+                    };
+                    let (fx, fy) = (x, y0 + y);
+                    // Only a texture needs the footprint; untextured surfaces skip its rays.
+                    let neighbours =
+                        samples_texture(&self.geometry.instances[hit.instance]).then(|| {
+                            let step = Camera::quad_neighbour_steps(fx, fy);
+                            let centre = (fx as u32 as f32 + 0.5, fy as u32 as f32 + 0.5);
+                            camera.ray_with_neighbours(centre.0, centre.1, step).1
+                        });
+                    let residual = || {
+                        let (base, blocked) = if shadows {
+                            tile.shadow(i)
+                        } else {
+                            (None, Vec3::ZERO)
+                        };
+                        let base = base.unwrap_or_else(|| self.base_irradiance(hit, n, &mut work));
+                        (base - blocked).max(Vec3::ZERO)
+                    };
+                    let pixel = [fx as u32, fy as u32];
+                    *px = self.surface_radiance(
+                        hit,
+                        n,
+                        camera.origin,
+                        *d,
+                        neighbours,
+                        pixel,
+                        residual,
+                    );
+                }
             }
         }
         if shadows {
@@ -246,43 +287,61 @@ impl FivRenderer<'_> {
         if (image.width, image.height) != (camera.width, camera.height) {
             *image = HdrImage::new(camera.width, camera.height);
         }
-        let FrameScratch { visibility, bands } = scratch;
+        let FrameScratch {
+            visibility,
+            bands,
+            workers,
+        } = scratch;
         let seen = primary_visibility_into(self.geometry, camera, visibility);
         let views = self.occluder_views();
         let width = camera.width.max(1);
-        // A band is one block of rows; a tile at least a span wide, whole blocks.
+        // Block-rows of `step` rows, spans at least `SPAN` wide, both whole blocks.
         // Nothing to blend: every pixel alone, without the blocks' far corners.
         let step = if self.shows_shadows(&views) {
             self.settings.shadow_step.max(1) as usize
         } else {
             1
         };
-        let tile_width = SPAN.div_ceil(step) * step;
-        bands.resize_with(camera.height.div_ceil(step), BandScratch::default);
+        let span = SPAN.div_ceil(step) * step;
+        let band_rows = step * (BAND_ROWS / step).max(1);
+        bands.resize_with(camera.height.div_ceil(band_rows), Default::default);
+        workers.resize_with(rayon::current_num_threads().max(1), Default::default);
+        let points = width * (step + 1);
+        for worker in workers.iter_mut() {
+            let worker = worker.get_mut().unwrap_or_else(|e| e.into_inner());
+            worker
+                .hits
+                .reserve(points.saturating_sub(worker.hits.len()));
+            worker.tile.reserve(points);
+        }
+        let workers = &*workers;
         let shaded: u64 = image
             .pixels
-            .par_chunks_mut(width * step)
+            .par_chunks_mut(width * band_rows)
             .zip(bands.par_iter_mut())
             .enumerate()
-            .map(|(b, (pixels, band))| {
+            .map(|(b, (pixels, work))| {
+                // A worker shades one band at a time (nothing inside a band waits on rayon), so
+                // its scratch is never contended; the lock only proves it.
+                let worker = rayon::current_thread_index().unwrap_or(0) % workers.len();
+                let mut block_row = workers[worker].lock().unwrap_or_else(|e| e.into_inner());
                 // This frame's views: what the last frame's lookups were for may differ.
-                band.work.reach_behind.clear();
-                band.work
-                    .reach_behind
-                    .resize(views.len(), ReachBehind::NONE);
+                work.reach_behind.clear();
+                work.reach_behind.resize(views.len(), ReachBehind::NONE);
                 let rows = pixels.len() / width;
                 let mut shaded = 0;
-                for x0 in (0..camera.width).step_by(tile_width) {
-                    let cols = tile_width.min(camera.width - x0);
-                    shaded += self.shade_tile(
+                for r0 in (0..rows).step_by(step) {
+                    let owned_rows = step.min(rows - r0);
+                    shaded += self.shade_block_row(
                         camera,
                         seen,
                         &views,
-                        step,
-                        [x0, b * step],
-                        [cols, rows],
-                        pixels,
-                        band,
+                        [step, span],
+                        [b * band_rows + r0, owned_rows],
+                        step > 1 && r0 > 0,
+                        &mut pixels[r0 * width..][..owned_rows * width],
+                        work,
+                        &mut block_row,
                     );
                 }
                 progress(rows as u64);
