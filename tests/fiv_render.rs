@@ -363,6 +363,44 @@ fn blended_shadows_stay_near_every_pixels_own() {
     }
 }
 
+/// Films whose size is no multiple of the block or of the band (16 rows), at steps that do not
+/// divide the band: the last block-row of a band, and of the film, ends short, and the last
+/// span is narrower than a block. Every pixel is still rendered, near every pixel's own.
+#[test]
+fn blended_shadows_fit_any_film_and_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let path = sphere_scene(dir.path(), "kerner", SPHERE, r#"grid: "64x33x30""#);
+    let (p, assets) = prepared(&path, cache.path());
+    let fa = p.fiv_assets(&assets, &()).unwrap();
+    for width in [75, 130] {
+        let size = SizeOverride {
+            width: Some(width),
+            height: None,
+        };
+        let cam = p.camera(size).unwrap();
+        let mut dense = p.fiv_renderer(&fa);
+        dense.settings.shadow_step = 1;
+        let (b, dense_stats) = dense.render(&cam, &|_| {});
+        for step in [2, 3, 7, 16] {
+            let mut blended = p.fiv_renderer(&fa);
+            blended.settings.shadow_step = step;
+            let (a, stats) = blended.render(&cam, &|_| {});
+            let change = nrmse(&b, &a).unwrap();
+            eprintln!(
+                "{}×{} step {step}: NRMSE {change:.2e}, shaded {} of {}",
+                cam.width, cam.height, stats.shaded_shadows, dense_stats.shaded_shadows
+            );
+            assert!(a.pixels.iter().all(|p| p.is_finite()));
+            assert!(
+                change <= 5e-4,
+                "{width} wide, step {step}: NRMSE {change} against every pixel's"
+            );
+            assert!(stats.shaded_shadows < dense_stats.shaded_shadows);
+        }
+    }
+}
+
 #[test]
 fn shadow_blending_settings_out_of_range_are_located_errors() {
     let dir = tempfile::tempdir().unwrap();
