@@ -231,6 +231,48 @@ impl ShadowMap {
     }
 }
 
+impl ShadowMap {
+    /// A depth no nearer than the nearest that any receiver on the box `lo ..= hi` reads over
+    /// its filter's whole search region: every surface point in the box, with any unit normal,
+    /// is offset, projected and searched around as [`visibility`] does it, so the region of each
+    /// lies inside the one of the box's corners widened by the search's radius at the box's
+    /// farthest depth. A block of pixels takes it once: a pixel whose own depth and slope stay
+    /// behind it is lit without reading the pyramid ([`visibility`]'s `nearest`), the answer
+    /// its taps would give. `own` as for [`Self::at`]; receivers of several instances pass
+    /// `None` (the first layer is never behind the second). `-∞` where nothing is known (no
+    /// pyramid, or a box that is not finite).
+    pub fn nearest_around(&self, (lo, hi): (Vec3, Vec3), own: Option<u32>) -> f32 {
+        let f = &self.frame;
+        if self.levels.len() <= 1 || !(lo.is_finite() && hi.is_finite()) {
+            return f32::NEG_INFINITY;
+        }
+        // The offset off the surface moves a point by up to a texel on each axis.
+        let (lo, hi) = (lo - Vec3::splat(f.texel), hi + Vec3::splat(f.texel));
+        let (mut t_lo, mut t_hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        let mut farthest = f32::NEG_INFINITY;
+        for corner in 0..8 {
+            let pick = glam::BVec3::new(corner & 1 != 0, corner & 2 != 0, corner & 4 != 0);
+            let (t, depth) = f.project(Vec3::select(pick, hi, lo));
+            (t_lo, t_hi) = (t_lo.min(t), t_hi.max(t));
+            farthest = farthest.max(depth);
+        }
+        // Projected as the box's corners are, a point's coordinates and depth may round a
+        // little past them: a margin of a hundredth of a texel (and of the depth's) covers it.
+        let margin = 0.01 + 1e-5 * t_lo.abs().max(t_hi.abs()).max_element();
+        let farthest = farthest + 1e-5 * farthest.abs() + 0.01 * f.texel;
+        let reach =
+            (farthest * f.tan_radius / f.texel).clamp(1.0, MAX_KERNEL_TEXELS) + 1.0 + margin;
+        // Far beyond the map the region is empty either way; the clamp keeps `floor` exact.
+        let limit = Vec2::splat(4.0 * f.size as f32 + 4.0 * MAX_KERNEL_TEXELS);
+        let (a, b) = (
+            (t_lo - Vec2::splat(reach)).clamp(-limit, limit),
+            (t_hi + Vec2::splat(reach)).clamp(-limit, limit),
+        );
+        self.range(a.map(approx::floor), b.map(approx::floor), own)
+            .0
+    }
+}
+
 /// A per-pixel rotation of the tap pattern in `[0, 2π)` (PCG hash of the pixel): without it a
 /// fixed pattern bands; with it neighbouring pixels sample differently, the same on both
 /// renderers.
@@ -263,8 +305,17 @@ static SPIRALS: LazyLock<([Vec2; BLOCKER_TAPS as usize], [Vec2; FILTER_TAPS as u
 /// turned by `rotation`. `n` is the surface's own (geometric) normal, facing the viewer: the
 /// receiver plane and the offset off it follow the triangle, not its shading normal (on a
 /// coarse mesh the two differ by tens of degrees at an edge). `own` is the receiver's
-/// instance when it does not shadow itself.
-pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32, own: Option<u32>) -> f32 {
+/// instance when it does not shadow itself. `nearest`: a depth no nearer than any the search
+/// around `p` can read (a block's [`ShadowMap::nearest_around`], `-∞` if none): where the
+/// receiver stays in front of it the taps would find no blocker.
+pub fn visibility(
+    map: &ShadowMap,
+    p: Vec3,
+    n: Vec3,
+    rotation: f32,
+    own: Option<u32>,
+    nearest: f32,
+) -> f32 {
     let f = &map.frame;
     // Off the surface by a texel, so its own facets do not shadow it.
     let (centre, depth) = f.project(p + n * f.texel);
@@ -286,9 +337,12 @@ pub fn visibility(map: &ShadowMap, p: Vec3, n: Vec3, rotation: f32, own: Option<
     // receiver depth within the plane's rise over that: when even the nearest stored depth
     // there is behind the farthest receiver depth no tap finds a blocker (lit); when even the
     // farthest is in front of the nearest, every tap does (umbra). The taps would say the same.
+    let reach = search + 1.0;
+    let rise = (slope.x.abs() + slope.y.abs()) * reach * f.texel;
+    if nearest >= depth + rise - f.bias {
+        return 1.0;
+    }
     if map.levels.len() > 1 {
-        let reach = search + 1.0;
-        let rise = (slope.x.abs() + slope.y.abs()) * reach * f.texel;
         let (near, far) = map.range(
             (centre - Vec2::splat(reach)).map(approx::floor),
             (centre + Vec2::splat(reach)).map(approx::floor),
@@ -363,13 +417,13 @@ impl ShadowedLight {
 
 /// The light's irradiance at `p` with shading normal `n`: `L ∫_disc max(0, N·ω) dω` times the
 /// disc's visible fraction through `map`, found on the plane of geometric normal `g` (`own`
-/// as for [`visibility`]).
+/// and `nearest` as for [`visibility`]).
 pub fn light_irradiance(
     shadowed: &ShadowedLight,
     map: Option<&ShadowMap>,
     (p, n, g): (Vec3, Vec3, Vec3),
     rotation: f32,
-    own: Option<u32>,
+    (own, nearest): (Option<u32>, f32),
 ) -> Vec3 {
     let (light, sin_radius) = (&shadowed.light, shadowed.sin_radius);
     let e = light.irradiance_given_sine(n, sin_radius)
@@ -378,7 +432,7 @@ pub fn light_irradiance(
         return Vec3::ZERO;
     }
     match map {
-        Some(map) => e * visibility(map, p, g, rotation, own),
+        Some(map) => e * visibility(map, p, g, rotation, own, nearest),
         None => e,
     }
 }
@@ -464,8 +518,8 @@ mod tests {
             // A self-shadowing receiver, instance 1, and one that owns no texel.
             let own = [None, Some(1), Some(7)][k % 3];
             let (a, b) = (
-                visibility(&fast, p, n, rotation, own),
-                visibility(&slow, p, n, rotation, own),
+                visibility(&fast, p, n, rotation, own, f32::NEG_INFINITY),
+                visibility(&slow, p, n, rotation, own, f32::NEG_INFINITY),
             );
             if a != b {
                 differ += 1;
@@ -479,5 +533,44 @@ mod tests {
             "fast and full paths differ on {differ} of 6000 points"
         );
         assert!(decided > 1500, "only {decided} points lit or in umbra");
+
+        // A block's bound: boxes from a hundredth of a texel to half the map wide, each with
+        // points inside it (corners and faces included) of any normal; a point lit through the
+        // bound is lit by every tap, and the bound lets most of the open ground through.
+        let (mut differ, mut by_bound, mut points) = (0, 0, 0);
+        for k in 0..3000 {
+            let centre = Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0);
+            let size = frame.texel * 10f32.powf(-2.0 + 3.5 * next());
+            let half = Vec3::new(next(), next(), next()) * size;
+            let (lo, hi) = (centre - half, centre + half);
+            let own = [None, Some(1), Some(7)][k % 3];
+            let nearest = fast.nearest_around((lo, hi), own);
+            for m in 0..8 {
+                // The box's corners, then points inside it.
+                let t = if m < 4 {
+                    Vec3::new((m & 1) as f32, ((m >> 1) & 1) as f32, (k % 2) as f32)
+                } else {
+                    Vec3::new(next(), next(), next())
+                };
+                let p = lo + (hi - lo) * t;
+                let n = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
+                let rotation = next() * std::f32::consts::TAU;
+                let slow_answer = visibility(&slow, p, n, rotation, own, f32::NEG_INFINITY);
+                if visibility(&fast, p, n, rotation, own, nearest) != slow_answer {
+                    differ += 1;
+                }
+                // Lit by the bound alone: what `visibility` decides before the pyramid.
+                let (_, depth) = frame.project(p + n * frame.texel);
+                if nearest >= depth + 2.0 * MAX_SLOPE * 66.0 * frame.texel {
+                    by_bound += 1;
+                }
+                points += 1;
+            }
+        }
+        assert_eq!(differ, 0, "the bound changes {differ} of {points} answers");
+        assert!(
+            by_bound > points / 3,
+            "the bound lets only {by_bound} of {points} through"
+        );
     }
 }

@@ -66,7 +66,8 @@ impl FivRenderer<'_> {
 
     /// Radiance from surface point `hit` (unit normal `n`, facing the viewer along `dir`) seen
     /// through pixel `pixel`, whose irradiance besides the lights is `residual`; `neighbours` are
-    /// the directions through the next pixel to the right and below (the texture footprint).
+    /// the directions through the next pixel to the right and below (the texture footprint);
+    /// `lights_nearest` the span's bound on what the lights' maps hold around it.
     #[allow(clippy::too_many_arguments)]
     fn surface_radiance(
         &self,
@@ -76,11 +77,15 @@ impl FivRenderer<'_> {
         dir: Vec3,
         neighbours: Option<[Vec3; 2]>,
         pixel: [u32; 2],
+        lights_nearest: &[f32],
         residual: impl FnOnce() -> Vec3,
     ) -> Vec3 {
         let inst = &self.geometry.instances[hit.instance];
         let g = hit.facing_geometric_normal(dir);
-        let lights = || self.light_irradiance((hit.position, n, g), hit.instance, pixel);
+        let lights = || {
+            let at = (hit.position, n, g);
+            self.light_irradiance_near(at, hit.instance, pixel, lights_nearest)
+        };
         let irradiance = match self.terms {
             LightTerms::All => residual() + lights(),
             LightTerms::Residual => residual(),
@@ -113,19 +118,27 @@ impl FivRenderer<'_> {
     }
 
     /// The box of the surface points among `hits` (`None`: one is not finite, so a span keeps
-    /// every view).
-    fn bounds_of<'h>(hits: impl Iterator<Item = &'h Option<SurfaceHit>>) -> Option<(Vec3, Vec3)> {
+    /// every view), and the instance they all belong to (`None`: several, or none).
+    fn bounds_of<'h>(
+        hits: impl Iterator<Item = &'h Option<SurfaceHit>>,
+    ) -> (Option<(Vec3, Vec3)>, Option<usize>) {
         let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
         let mut bounded = true;
+        let mut instance = None;
+        let mut one_instance = true;
         for h in hits.flatten() {
             bounded &= h.position.is_finite();
             (lo, hi) = (lo.min(h.position), hi.max(h.position));
+            one_instance &= *instance.get_or_insert(h.instance) == h.instance;
         }
-        bounded.then_some((lo, hi))
+        (
+            bounded.then_some((lo, hi)),
+            instance.filter(|_| one_instance),
+        )
     }
 
     /// Shades the block-row of pixel rows `y0 .. y0 + owned_rows`, whose pixels are `pixels`
-    /// (those rows, `width` apart), with its band's occluder lists `work` and its worker's
+    /// (those rows, `width` apart), with its band's occluder lists `row` and its worker's
     /// `block_row`. `carried`: the band's last block-row ended on row `y0`, whose hits and
     /// shaded corners are kept (a band's block-rows share their edges). Its spans of `span`
     /// pixels each get the occluders near them.
@@ -139,7 +152,7 @@ impl FivRenderer<'_> {
         [y0, owned_rows]: [usize; 2],
         carried: bool,
         pixels: &mut [Vec3],
-        work: &mut RowScratch,
+        row: &mut RowScratch,
         block_row: &mut BlockRowScratch,
     ) -> u64 {
         let (width, height) = (camera.width, camera.height);
@@ -188,10 +201,13 @@ impl FivRenderer<'_> {
             } else {
                 cols
             };
-            let bounds = Self::bounds_of(
+            let (bounds, instance) = Self::bounds_of(
                 (0..rows).flat_map(|y| hits[y * width + x0..][..reach].iter().map(|h| &h.1)),
             );
-            let mut work = PixelWork::new(views, bounds, work);
+            // Moved out of the band's lists while its pixels read it beside them.
+            let mut lights_nearest = std::mem::take(&mut row.lights_nearest);
+            self.lights_nearest(bounds, instance, &mut lights_nearest);
+            let mut work = PixelWork::new(views, bounds, row);
             if shadows {
                 let tolerance = self.settings.shadow_tolerance;
                 let owned = [width, owned_rows];
@@ -246,10 +262,12 @@ impl FivRenderer<'_> {
                         *d,
                         neighbours,
                         pixel,
+                        &lights_nearest,
                         residual,
                     );
                 }
             }
+            row.lights_nearest = lights_nearest;
         }
         if shadows {
             tile.shaded()

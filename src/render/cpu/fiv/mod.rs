@@ -176,6 +176,8 @@ struct RowScratch {
     nearby: Vec<u32>,
     occluders: OccluderList,
     reach_behind: Vec<ReachBehind>,
+    /// Per light, the span's [`FivRenderer::lights_nearest`].
+    lights_nearest: Vec<f32>,
 }
 
 /// Per occluder view, the last normal a pixel of the row asked its support table about (by
@@ -386,16 +388,55 @@ impl FivRenderer<'_> {
         instance: usize,
         pixel: [u32; 2],
     ) -> Vec3 {
+        self.light_irradiance_near((p, n, g), instance, pixel, &[])
+    }
+
+    /// The receiver that `instance`'s points are to the lights' maps: itself where it does not
+    /// shadow itself (it reads the layer past its own casters).
+    fn map_receiver(&self, instance: usize) -> Option<u32> {
+        (!self.geometry.instances[instance].self_shadows).then_some(instance as u32)
+    }
+
+    /// [`FivRenderer::light_irradiance`] with, per light, a depth no nearer than any its map's
+    /// search reads around `p` (`nearest`, from [`FivRenderer::lights_nearest`]; empty: none).
+    fn light_irradiance_near(
+        &self,
+        (p, n, g): (Vec3, Vec3, Vec3),
+        instance: usize,
+        pixel: [u32; 2],
+        nearest: &[f32],
+    ) -> Vec3 {
         if self.lights.is_empty() {
             return Vec3::ZERO;
         }
         let rotation = pixel_rotation(pixel[0], pixel[1]);
-        let own = (!self.geometry.instances[instance].self_shadows).then_some(instance as u32);
-        self.lights
-            .iter()
-            .zip(self.shadow_maps())
-            .map(|(l, map)| light_irradiance(l, map.as_ref(), (p, n, g), rotation, own))
-            .sum()
+        let own = self.map_receiver(instance);
+        let mut sum = Vec3::ZERO;
+        for (k, (l, map)) in self.lights.iter().zip(self.shadow_maps()).enumerate() {
+            let near = nearest.get(k).copied().unwrap_or(f32::NEG_INFINITY);
+            sum += light_irradiance(l, map.as_ref(), (p, n, g), rotation, (own, near));
+        }
+        sum
+    }
+
+    /// Into `out` (cleared first), per light, [`ShadowMap::nearest_around`] of the box `bounds`
+    /// of a span's surface points (`None`: not finite, nothing known), which all belong to
+    /// `instance` or, where that is `None`, to several: one pyramid lookup a span, after which
+    /// most of its lit pixels need none.
+    fn lights_nearest(
+        &self,
+        bounds: Option<(Vec3, Vec3)>,
+        instance: Option<usize>,
+        out: &mut Vec<f32>,
+    ) {
+        out.clear();
+        let own = instance.and_then(|i| self.map_receiver(i));
+        for map in self.shadow_maps() {
+            out.push(match (map, bounds) {
+                (Some(map), Some(bounds)) => map.nearest_around(bounds, own),
+                _ => f32::NEG_INFINITY,
+            });
+        }
     }
 }
 
