@@ -106,25 +106,36 @@ pub fn blur_with(src: &Plane, sigma: f32, tiles: &Tiles, scratch: &mut Vec<f32>)
     let k = kernel(sigma);
     let r = (k.len() / 2) as i64;
     let needed = tiles.grown_vertically((r as usize).div_ceil(TILE));
+    // A run of tiles at a time, a kernel tap at a time across it: every pixel sums its taps in
+    // the kernel's order, as a loop per pixel would (the same sums, bit for bit), but the taps'
+    // loops run over contiguous pixels without a clamp each, which the compiler vectorizes.
     let pass = |input: &[f32], out: &mut [f32], along_x: bool, region: &Tiles| {
         out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
             let ty = y / TILE;
-            for tx in 0..region.across {
-                if !region.on[ty * region.across + tx] {
+            let on = &region.on[ty * region.across..][..region.across];
+            let mut tx = 0;
+            while tx < region.across {
+                if !on[tx] {
+                    tx += 1;
                     continue;
                 }
-                for x in tx * TILE..((tx + 1) * TILE).min(w) {
-                    let mut acc = 0.0f32;
-                    for (j, &wk) in k.iter().enumerate() {
-                        let o = j as i64 - r;
-                        acc += wk
-                            * if along_x {
-                                input[y * w + (x as i64 + o).clamp(0, w as i64 - 1) as usize]
-                            } else {
-                                input[(y as i64 + o).clamp(0, h as i64 - 1) as usize * w + x]
-                            };
+                let first = tx;
+                while tx < region.across && on[tx] {
+                    tx += 1;
+                }
+                let (x0, x1) = (first * TILE, (tx * TILE).min(w));
+                let acc = &mut row[x0..x1];
+                acc.fill(0.0);
+                for (j, &wk) in k.iter().enumerate() {
+                    let o = j as i64 - r;
+                    if along_x {
+                        tap_along_row(acc, &input[y * w..][..w], x0, o, wk);
+                    } else {
+                        let from = (y as i64 + o).clamp(0, h as i64 - 1) as usize;
+                        for (a, &v) in acc.iter_mut().zip(&input[from * w + x0..from * w + x1]) {
+                            *a += wk * v;
+                        }
                     }
-                    row[x] = acc;
                 }
             }
         });
@@ -137,6 +148,32 @@ pub fn blur_with(src: &Plane, sigma: f32, tiles: &Tiles, scratch: &mut Vec<f32>)
         width: w,
         height: h,
         data,
+    }
+}
+
+/// Adds `wk` times the pixels `o` to the right of `x0, x0 + 1, …` in `line` (clamped to its
+/// ends) to `acc`: the pixels whose tap falls inside the line in one run, those past either end
+/// with the end's value.
+fn tap_along_row(acc: &mut [f32], line: &[f32], x0: usize, o: i64, wk: f32) {
+    let w = line.len() as i64;
+    let n = acc.len() as i64;
+    // Pixels x0 + i with 0 ≤ x0 + i + o < w.
+    let start = (-(x0 as i64) - o).clamp(0, n);
+    let end = (w - x0 as i64 - o).clamp(start, n);
+    let (before, rest) = acc.split_at_mut(start as usize);
+    let (inside, after) = rest.split_at_mut((end - start) as usize);
+    for a in before {
+        *a += wk * line[0];
+    }
+    if !inside.is_empty() {
+        let from = (x0 as i64 + start + o) as usize;
+        let taps = &line[from..from + inside.len()];
+        for (a, &v) in inside.iter_mut().zip(taps) {
+            *a += wk * v;
+        }
+    }
+    for a in after {
+        *a += wk * line[line.len() - 1];
     }
 }
 
@@ -165,6 +202,80 @@ mod tests {
                 (var - (sigma * sigma + 1.0 / 12.0)).abs() < 0.02 * (sigma * sigma + 0.1),
                 "σ={sigma}: {var}"
             );
+        }
+    }
+
+    /// The blur as a loop per pixel over its taps, clamped at the borders: what the tap-major
+    /// passes must equal bit for bit.
+    fn blur_per_pixel(src: &Plane, sigma: f32) -> Plane {
+        let (w, h) = (src.width as i64, src.height as i64);
+        let k = kernel(sigma);
+        let r = (k.len() / 2) as i64;
+        let pass = |input: &[f32], along_x: bool| -> Vec<f32> {
+            let mut out = vec![0.0; input.len()];
+            for y in 0..h {
+                for x in 0..w {
+                    let mut acc = 0.0f32;
+                    for (j, &wk) in k.iter().enumerate() {
+                        let o = j as i64 - r;
+                        let (sx, sy) = if along_x {
+                            ((x + o).clamp(0, w - 1), y)
+                        } else {
+                            (x, (y + o).clamp(0, h - 1))
+                        };
+                        acc += wk * input[(sy * w + sx) as usize];
+                    }
+                    out[(y * w + x) as usize] = acc;
+                }
+            }
+            out
+        };
+        let data = pass(&pass(&src.data, true), false);
+        Plane {
+            width: src.width,
+            height: src.height,
+            data,
+        }
+    }
+
+    /// Films narrower and shorter than the kernel, a tile's width and more, with tiles off
+    /// between runs of tiles on: every pixel of an on tile is the per-pixel loop's, to the bit.
+    #[test]
+    fn the_tap_major_passes_are_the_per_pixel_sums() {
+        for (w, h, sigma) in [
+            (1, 1, 2.0),
+            (3, 40, 6.7),
+            (17, 5, 0.25),
+            (70, 50, 3.0),
+            (33, 47, 9.5),
+        ] {
+            let src = Plane {
+                width: w,
+                height: h,
+                data: (0..w * h)
+                    .map(|i| ((i * 7919) % 1009) as f32 / 97.0)
+                    .collect(),
+            };
+            let reference = blur_per_pixel(&src, sigma);
+            let mut some = Tiles::all(w, h);
+            some.on
+                .iter_mut()
+                .enumerate()
+                .for_each(|(i, b)| *b = i % 4 != 1);
+            for tiles in [Tiles::all(w, h), some] {
+                let blurred = blur(&src, sigma, &tiles);
+                for y in 0..h {
+                    for x in 0..w {
+                        if tiles.covers(x, y) {
+                            assert_eq!(
+                                blurred.at(x, y).to_bits(),
+                                reference.at(x, y).to_bits(),
+                                "{w}×{h}, σ {sigma}: pixel ({x}, {y})"
+                            );
+                        }
+                    }
+                }
+            }
         }
     }
 
