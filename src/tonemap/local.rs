@@ -100,7 +100,15 @@ pub fn adaptation(
             .zip(undecided.par_chunks_mut(w))
             .enumerate()
             .for_each(|(y, (row, open))| {
-                for (x, (o, u)) in row.iter_mut().zip(open.iter_mut()).enumerate() {
+                // Undecided pixels lie on active tiles only: the others' spans are skipped.
+                let band = &active.on[(y / TILE) * active.across..][..active.across];
+                let spans = band
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &on)| on)
+                    .flat_map(|(tx, _)| tx * TILE..((tx + 1) * TILE).min(w));
+                for x in spans {
+                    let (o, u) = (&mut row[x], &mut open[x]);
                     if !*u {
                         continue;
                     }
