@@ -229,14 +229,12 @@ impl ShadowMap {
         }
         (near, far)
     }
-}
 
-impl ShadowMap {
     /// A depth no nearer than the nearest that any receiver on the box `lo ..= hi` reads over
     /// its filter's whole search region: every surface point in the box, with any unit normal,
     /// is offset, projected and searched around as [`visibility`] does it, so the region of each
     /// lies inside the one of the box's corners widened by the search's radius at the box's
-    /// farthest depth. A block of pixels takes it once: a pixel whose own depth and slope stay
+    /// farthest depth. A span of pixels takes it once: a pixel whose own depth and slope stay
     /// behind it is lit without reading the pyramid ([`visibility`]'s `nearest`), the answer
     /// its taps would give. `own` as for [`Self::at`]; receivers of several instances pass
     /// `None` (the first layer is never behind the second). `-∞` where nothing is known (no
@@ -306,7 +304,7 @@ static SPIRALS: LazyLock<([Vec2; BLOCKER_TAPS as usize], [Vec2; FILTER_TAPS as u
 /// receiver plane and the offset off it follow the triangle, not its shading normal (on a
 /// coarse mesh the two differ by tens of degrees at an edge). `own` is the receiver's
 /// instance when it does not shadow itself. `nearest`: a depth no nearer than any the search
-/// around `p` can read (a block's [`ShadowMap::nearest_around`], `-∞` if none): where the
+/// around `p` can read (its span's [`ShadowMap::nearest_around`], `-∞` if none): where the
 /// receiver stays in front of it the taps would find no blocker.
 pub fn visibility(
     map: &ShadowMap,
@@ -534,9 +532,9 @@ mod tests {
         );
         assert!(decided > 1500, "only {decided} points lit or in umbra");
 
-        // A block's bound: boxes from a hundredth of a texel to half the map wide, each with
+        // A span's bound: boxes from a hundredth of a texel to thirty texels wide, each with
         // points inside it (corners and faces included) of any normal; a point lit through the
-        // bound is lit by every tap, and the bound lets most of the open ground through.
+        // bound is lit by every tap, and the bound alone decides a third of the points or more.
         let (mut differ, mut by_bound, mut points) = (0, 0, 0);
         for k in 0..3000 {
             let centre = Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0);
