@@ -40,9 +40,11 @@ struct Frame {
     terms: u32,
     // 1 once the shadow maps' pyramids are built (render::gpu::shadow_pyramid).
     shadow_pyramid: u32,
+    // FivSettings::shadow_step and shadow_tolerance (the occluders' shadows blended between
+    // block corners; 1: every pixel shaded).
+    shadow_step: u32,
+    shadow_tolerance: f32,
     _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 // An extracted disc light and its shadow map's frame (layout::LightRecord,

@@ -229,24 +229,36 @@ fn below_share(g: Grid, q: vec3f, n: vec3f) -> f32 {
     }
     // The nearer of the bounding sphere and the vertices' box (SupportTable::behind), the box
     // stored after the table.
+    return min(depth / max(support_gap(g, q), slack), 1.0);
+}
+
+// How far q (grid frame) lies outside the nearer of the bounding sphere and the vertices' box
+// (the box stored after the support table), 0 inside both (OccluderView::gap on the CPU).
+fn support_gap(g: Grid, q: vec3f) -> f32 {
     let b = 6u * SUPPORT_SIDE * SUPPORT_SIDE;
     let lo = vec3f(support_value(g, b), support_value(g, b + 1u), support_value(g, b + 2u));
     let hi = vec3f(support_value(g, b + 3u), support_value(g, b + 4u), support_value(g, b + 5u));
     let to_box = length(max(max(lo - q, q - hi), vec3f(0.0)));
-    let gap = max(max(length(q) - g.radius, to_box), slack);
-    return min(depth / gap, 1.0);
+    return max(length(q) - g.radius, to_box);
 }
 
 // One occluder's occluded irradiance at (p, n), or vec4(-1) when it cannot shadow the point;
-// its cap (axis, sin²α) in `cap`. The pixel works in the occluder's frame
+// its cap (axis, sin²α) in `cap`, and how near it comes to p in `gap` (world units) where
+// `gap` comes in non-negative (it is left as it was when p is out of reach, or when it comes
+// in negative: a pixel that is not a block's corner has no use for it). The pixel works in the occluder's frame
 // (FivRenderer::irradiance_with): its offset and normal are turned in, and the grid's values
 // stay as stored (their dot products and lengths do not change), instead of turning the three
 // FIVs out.
-fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -> vec3f {
+fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>, gap: ptr<function, f32>) -> vec3f {
     // Out of its reach: no lookup (FivRenderer::irradiance_with).
     let v = o.world_center - p;
     if dot(v, v) > o.reach * o.reach {
         return vec3f(-1.0);
+    }
+    let g = grids[o.grid];
+    let q = rotate_rows(o.inverse_rotation, p - o.translation) / o.scale - g.center;
+    if *gap >= 0.0 {
+        *gap = support_gap(g, q) * o.scale;
     }
     // Cap::new and Cap::below_horizon.
     let d = max(length(v), 1e-12);
@@ -256,9 +268,7 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>) -
     if dot(axis, n) <= -sqrt(s2) {
         return vec3f(-1.0);
     }
-    // Into the grid's frame and look up.
-    let g = grids[o.grid];
-    let q = rotate_rows(o.inverse_rotation, p - o.translation) / o.scale - g.center;
+    // Look up in the grid's frame.
     let f = grid_lookup(g, q, o.reach_shells, o.reach / (o.scale * g.radius));
     if f[3].x <= 0.0 {
         return vec3f(-1.0);
@@ -497,6 +507,232 @@ fn lights_irradiance(p: vec3f, n: vec3f, geometric: vec3f, pixel: vec2u, instanc
     return sum;
 }
 
+// The occluders' shadows at the point occluders_shadow shades, and each one's OverlapCap (only
+// CapOverlap fills and reads them). Private globals, not the function's locals: as locals,
+// lavapipe's pass took twice as long (docs/measurements.md).
+var<private> shadows: array<vec3f, MAX_PIXEL_OCCLUDERS>;
+var<private> caps: array<array<vec4f, 2>, MAX_PIXEL_OCCLUDERS>;
+
+// What the occluders block of the irradiance `base` at (p, n) on `instance`
+// (FivRenderer::blocked_irradiance: every candidate's shadow, combined by
+// shading::occlusion::combine), and, with `with_clearance`, how near the nearest comes (world
+// units; BIG: none reaches p). The candidates are the tile's list (`use_list`) or every
+// occluder.
+fn occluders_shadow(p: vec3f, n: vec3f, instance: u32, base: vec3f, use_list: bool, candidates: u32, with_clearance: bool) -> vec4f {
+    var count = 0u;
+    var extra = vec3f(0.0);
+    var sum = vec3f(0.0);
+    var largest = vec3f(0.0);
+    var clearance = BIG;
+    for (var c = 0u; c < candidates; c++) {
+        var o = c;
+        if use_list {
+            o = tile_list[c];
+        }
+        let occ = occluders[o];
+        if occ.instance == instance {
+            continue; // an object's shadow on itself is its self-shadow FIV
+        }
+        var cap: vec4f;
+        var gap = select(-1.0, BIG, with_clearance);
+        let i = occluder_shadow(occ, p, n, &cap, &gap);
+        clearance = min(clearance, abs(gap));
+        if i.x < 0.0 || max(i.x, max(i.y, i.z)) <= 0.0 {
+            continue;
+        }
+        sum += i;
+        largest = max(largest, i);
+        if count < MAX_PIXEL_OCCLUDERS {
+            shadows[count] = i;
+            if frame.overlap_mode == 1u {
+                caps[count] = overlap_cap(cap);
+            }
+            count += 1u;
+        } else {
+            extra += i;
+        }
+    }
+
+    // shading::occlusion::combine.
+    var occluded = vec3f(0.0);
+    if count > 0u {
+        var combined = sum;
+        if frame.overlap_mode == 2u {
+            let safe = max(base, vec3f(1e-20));
+            var free = vec3f(1.0);
+            for (var a = 0u; a < count; a++) {
+                free *= vec3f(1.0) - min(shadows[a] / safe, vec3f(1.0));
+            }
+            combined = base * (vec3f(1.0) - free) + extra;
+        } else if frame.overlap_mode == 1u {
+            var shared_part = vec3f(0.0);
+            for (var a = 0u; a < count; a++) {
+                for (var b = a + 1u; b < count; b++) {
+                    // shading::occlusion::shared_irradiance: the denser cap's estimate.
+                    let oa = caps[a][0].w;
+                    let ob = caps[b][0].w;
+                    if oa > 0.0 && ob > 0.0 {
+                        let both = overlap_intersection(caps[a], caps[b]);
+                        if both > 0.0 {
+                            shared_part += min(
+                                max(shadows[a] * (both / oa), shadows[b] * (both / ob)),
+                                min(shadows[a], shadows[b]),
+                            );
+                        }
+                    }
+                }
+            }
+            combined = sum - shared_part;
+        }
+        occluded = min(max(combined, largest), max(base, largest));
+    }
+    return vec4f(occluded, clearance);
+}
+
+// The occluders' shadows are shaded where they change and blended where they are smooth
+// (render::cpu::shadow_tiles, whose note says why; `fiv.shadow_step`, `fiv.shadow_tolerance`).
+// The film is cut into blocks `step` pixels on a side from its top-left pixel, the last ones
+// ending at its edge: the CPU twin's first level. cs_lattice shades every block's four corners
+// and its middle into `lattice`; then in cs_main a pixel takes its block's blend where the
+// corners see one surface with one normal, the block is small beside how near the nearest
+// occluder comes, the blend predicts the middle, and the pixel sees the corners' surface with
+// their normal inside their box (shadow_tiles::BlockFit). Other pixels shade for themselves.
+// The CPU twin cuts a failing block in four and tries again; here each level would be another
+// pass over the film, and resolving the levels inside a workgroup between barriers made the
+// pass slower on lavapipe than shading every pixel (docs/measurements.md).
+// Corners first, row-major ((across + 1) × (down + 1)), then the middles (across × down).
+@group(0) @binding(15) var<storage, read_write> lattice: array<vec4f>;
+
+const NO_SURFACE: u32 = 0xffffffffu;
+// shadow_tiles::NORMAL_COS, BOX_SLACK and SIZE_PER_GAP.
+const NORMAL_COS: f32 = 0.999;
+const BOX_SLACK: f32 = 0.25;
+const SIZE_PER_GAP: f32 = 0.5;
+
+// The block step, and the blocks across and down the film.
+fn film_blocks() -> vec3u {
+    let s = max(frame.shadow_step, 1u);
+    return vec3u(s, (frame.width + s - 1u) / s, (frame.height + s - 1u) / s);
+}
+
+// Block b's first and last pixel (x0, y0, x1, y1), the last clamped to the film.
+fn block_span(b: vec2u, s: u32) -> vec4u {
+    let first = b * s;
+    return vec4u(first, min(first + s, vec2u(frame.width, frame.height) - 1u));
+}
+
+fn finite3(v: vec3f) -> bool {
+    // NaN fails every comparison.
+    return all(abs(v) <= vec3f(BIG));
+}
+
+// Shades lattice point k: corners, then middles (see `lattice`). One-dimensional over a 2D
+// dispatch, which a film at step 2 needs past 65,535 workgroups.
+@compute @workgroup_size(64, 1, 1)
+fn cs_lattice(
+    @builtin(global_invocation_id) gid: vec3u,
+    @builtin(num_workgroups) groups: vec3u,
+) {
+    let b = film_blocks();
+    let corners = (b.y + 1u) * (b.z + 1u);
+    let k = gid.y * groups.x * 64u + gid.x;
+    var pixel: vec2u;
+    if k < corners {
+        pixel = min(vec2u(k % (b.y + 1u), k / (b.y + 1u)) * b.x, vec2u(frame.width, frame.height) - 1u);
+    } else if k < corners + b.y * b.z {
+        let m = k - corners;
+        let span = block_span(vec2u(m % b.y, m / b.y), b.x);
+        pixel = (span.xy + span.zw) / 2u;
+    } else {
+        return;
+    }
+    let pix = vec2i(pixel);
+    let pos = textureLoad(gbuffer_position, pix, 0);
+    let nrm = textureLoad(gbuffer_normal, pix, 0);
+    var value = vec4f(0.0, 0.0, 0.0, BIG);
+    if pos.w > 0.5 && nrm.w > 0.5 {
+        let base = textureLoad(gbuffer_base, pix, 0).xyz;
+        value = occluders_shadow(pos.xyz, nrm.xyz, u32(pos.w) - 1u, base, false, frame.occluder_count, true);
+    }
+    lattice[k] = value;
+}
+
+// What the occluders block at the pixel (p, n on `instance`, unshadowed irradiance `base`):
+// its block's blend where the blend holds (see `lattice`), else its own shadow.
+fn blended_or_shaded(pixel: vec2u, p: vec3f, n: vec3f, instance: u32, base: vec3f, use_list: bool, candidates: u32) -> vec3f {
+    if frame.shadow_step > 1u {
+        let b = film_blocks();
+        let block = pixel / b.x;
+        let span = block_span(block, b.x);
+        let across = b.y + 1u;
+        let first = block.y * across + block.x;
+        var index = array<u32, 4>(first, first + 1u, first + across, first + across + 1u);
+        var at = array<vec2u, 4>(span.xy, span.zy, span.xw, span.zw);
+        let mid_index = across * (b.z + 1u) + block.y * b.y + block.x;
+        let mid_at = (span.xy + span.zw) / 2u;
+        // A corner or the middle has its shadow already.
+        for (var j = 0u; j < 4u; j++) {
+            if all(pixel == at[j]) {
+                return lattice[index[j]].xyz;
+            }
+        }
+        if all(pixel == mid_at) {
+            return lattice[mid_index].xyz;
+        }
+        // BlockFit::of: the corners see the pixel's surface with one normal, and the block is
+        // small beside how near the nearest occluder comes.
+        var blocked: array<vec3f, 4>;
+        var fits = true;
+        var n0 = vec3f(0.0);
+        var lo = vec3f(BIG);
+        var hi = vec3f(-BIG);
+        var clearance = BIG;
+        var dimmest = base;
+        for (var j = 0u; j < 4u; j++) {
+            let c = vec2i(at[j]);
+            let cp = textureLoad(gbuffer_position, c, 0);
+            let cn = textureLoad(gbuffer_normal, c, 0);
+            if j == 0u {
+                n0 = cn.xyz;
+            }
+            let v = lattice[index[j]];
+            blocked[j] = v.xyz;
+            let seen = select(NO_SURFACE, u32(cp.w) - 1u, cp.w > 0.5 && cn.w > 0.5);
+            fits = fits && seen == instance && dot(cn.xyz, n0) >= NORMAL_COS
+                && finite3(v.xyz) && finite3(cp.xyz);
+            lo = min(lo, cp.xyz);
+            hi = max(hi, cp.xyz);
+            clearance = min(clearance, v.w);
+            dimmest = min(dimmest, textureLoad(gbuffer_base, c, 0).xyz);
+        }
+        let size = length(hi - lo);
+        fits = fits && size <= SIZE_PER_GAP * clearance;
+        lo -= vec3f(BOX_SLACK * size);
+        hi += vec3f(BOX_SLACK * size);
+        // BlockFit::admits, of the middle and of the pixel.
+        let m = vec2i(mid_at);
+        let mp = textureLoad(gbuffer_position, m, 0);
+        let mn = textureLoad(gbuffer_normal, m, 0);
+        let mv = lattice[mid_index].xyz;
+        fits = fits && mp.w > 0.5 && mn.w > 0.5 && u32(mp.w) - 1u == instance
+            && dot(mn.xyz, n0) >= NORMAL_COS && all(mp.xyz >= lo) && all(mp.xyz <= hi)
+            && finite3(mv) && dot(n, n0) >= NORMAL_COS && all(p >= lo) && all(p <= hi);
+        if fits {
+            // BlockFit::predicts: the blend misses the middle by at most the tolerance times
+            // the dimmest unshadowed irradiance of the five.
+            dimmest = min(dimmest, textureLoad(gbuffer_base, m, 0).xyz);
+            let extent = vec2f(max(span.zw - span.xy, vec2u(1u)));
+            let t_mid = vec2f(mid_at - span.xy) / extent;
+            let blend_mid = mix(mix(blocked[0], blocked[1], t_mid.x), mix(blocked[2], blocked[3], t_mid.x), t_mid.y);
+            if all(abs(blend_mid - mv) <= dimmest * frame.shadow_tolerance) {
+                let t = vec2f(pixel - span.xy) / extent;
+                return mix(mix(blocked[0], blocked[1], t.x), mix(blocked[2], blocked[3], t.x), t.y);
+            }
+        }
+    }
+    return occluders_shadow(p, n, instance, base, use_list, candidates, false).xyz;
+}
+
 @compute @workgroup_size(8, 8, 1)
 fn cs_main(
     @builtin(global_invocation_id) gid: vec3u,
@@ -571,73 +807,10 @@ fn cs_main(
     let instance = u32(pos.w) - 1u;
     let base = textureLoad(gbuffer_base, pix, 0).xyz;
 
-    var shadows: array<vec3f, MAX_PIXEL_OCCLUDERS>;
-    // Each occluder's OverlapCap (only CapOverlap fills and reads them).
-    var caps: array<array<vec4f, 2>, MAX_PIXEL_OCCLUDERS>;
-    var count = 0u;
-    var extra = vec3f(0.0);
-    var sum = vec3f(0.0);
-    var largest = vec3f(0.0);
     // Past MAX_TILE_OCCLUDERS the list is incomplete: test every occluder instead.
     let use_list = listed <= MAX_TILE_OCCLUDERS;
     let candidates = select(frame.occluder_count, listed, use_list);
-    for (var c = 0u; c < candidates; c++) {
-        let o = select(c, tile_list[c], use_list);
-        let occ = occluders[o];
-        if occ.instance == instance {
-            continue; // an object's shadow on itself is its self-shadow FIV
-        }
-        var cap: vec4f;
-        let i = occluder_shadow(occ, p, n, &cap);
-        if i.x < 0.0 || max(i.x, max(i.y, i.z)) <= 0.0 {
-            continue;
-        }
-        sum += i;
-        largest = max(largest, i);
-        if count < MAX_PIXEL_OCCLUDERS {
-            shadows[count] = i;
-            if frame.overlap_mode == 1u {
-                caps[count] = overlap_cap(cap);
-            }
-            count += 1u;
-        } else {
-            extra += i;
-        }
-    }
-
-    // shading::occlusion::combine.
-    var occluded = vec3f(0.0);
-    if count > 0u {
-        var combined = sum;
-        if frame.overlap_mode == 2u {
-            let safe = max(base, vec3f(1e-20));
-            var free = vec3f(1.0);
-            for (var a = 0u; a < count; a++) {
-                free *= vec3f(1.0) - min(shadows[a] / safe, vec3f(1.0));
-            }
-            combined = base * (vec3f(1.0) - free) + extra;
-        } else if frame.overlap_mode == 1u {
-            var shared_part = vec3f(0.0);
-            for (var a = 0u; a < count; a++) {
-                for (var b = a + 1u; b < count; b++) {
-                    // shading::occlusion::shared_irradiance: the denser cap's estimate.
-                    let oa = caps[a][0].w;
-                    let ob = caps[b][0].w;
-                    if oa > 0.0 && ob > 0.0 {
-                        let both = overlap_intersection(caps[a], caps[b]);
-                        if both > 0.0 {
-                            shared_part += min(
-                                max(shadows[a] * (both / oa), shadows[b] * (both / ob)),
-                                min(shadows[a], shadows[b]),
-                            );
-                        }
-                    }
-                }
-            }
-            combined = sum - shared_part;
-        }
-        occluded = min(max(combined, largest), max(base, largest));
-    }
+    let occluded = blended_or_shaded(gid.xy, p, n, instance, base, use_list, candidates);
     var irradiance = vec3f(0.0);
     if frame.terms != 2u {
         irradiance += max(base - occluded, vec3f(0.0));

@@ -64,13 +64,25 @@ fn frames(
     assets: &fiv::assets::AssetCache,
     size: SizeOverride,
 ) -> Frames {
+    // Every pixel's shadow shaded, on both: the blend is checked on its own
+    // (`blended_shadows_match_every_pixels_and_the_twins`).
+    frames_at(ctx, p, assets, size, 1)
+}
+
+/// The ground truth, the CPU twin and the GPU frame, both FIV renderers at `fiv.shadow_step`
+/// `step`.
+fn frames_at(
+    ctx: &GpuContext,
+    p: &PreparedScene,
+    assets: &fiv::assets::AssetCache,
+    size: SizeOverride,
+    step: u32,
+) -> Frames {
     let cam = p.camera(size).unwrap();
     let (gt, _) = p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
     let fa = p.fiv_assets(assets, &()).unwrap();
-    // The GPU shades every pixel's shadow, and so does its twin (`fiv.shadow_step` is the CPU
-    // twin's own saving).
     let mut cpu_renderer = p.fiv_renderer(&fa);
-    cpu_renderer.settings.shadow_step = 1;
+    cpu_renderer.settings.shadow_step = step;
     let (cpu, _) = cpu_renderer.render(&cam, &|_| {});
     let mut renderer = GpuFivRenderer::new(ctx, &cpu_renderer).unwrap();
     let (gpu, _) = renderer.render(&cam).unwrap();
@@ -281,6 +293,41 @@ fn two_overlapping_occluders_in_every_overlap_mode() {
             &format!(r#"grid: "64x33x30", overlap: {mode}"#),
         );
         check(&format!("overlap_{mode}"), &f, bound);
+    }
+}
+
+/// The GPU blends the occluders' shadows between block corners as its CPU twin does
+/// (`fiv.shadow_step`, in powers of two up to its 8×8 tile), on films whose size is no multiple
+/// of the tile, at steps that are no power of two: each frame stays within the CPU blend's
+/// bound of the GPU frame that shades every pixel, within the GPU ≈ CPU bound of the twin's
+/// blended frame, and differs from the dense frame (so the blend ran).
+#[test]
+fn blended_shadows_match_every_pixels_and_the_twins() {
+    let Some(ctx) = gpu() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let two = r#"(mesh: "meshes/sphere.obj", scale: 0.35, translation: (-0.3, 0.6, 0), self_shadows: false),
+                 (mesh: "meshes/sphere.obj", scale: 0.35, translation: (0.3, 0.6, 0.2), self_shadows: false),"#;
+    let path = sphere_scene(dir.path(), "kerner", two, r#"grid: "64x33x30""#);
+    let (p, assets) = prepared(&path, cache.path());
+    for width in [75, 130] {
+        let size = SizeOverride {
+            width: Some(width),
+            height: None,
+        };
+        let dense = frames_at(&ctx, &p, &assets, size, 1);
+        for step in [2, 3, 4, 16] {
+            let f = frames_at(&ctx, &p, &assets, size, step);
+            let name = format!("blend_{width}_step_{step}");
+            let change = nrmse(&dense.gpu, &f.gpu).unwrap();
+            eprintln!("{name}: GPU against the GPU's every pixel: NRMSE {change:.2e}");
+            check(&name, &f, 0.01);
+            assert!(
+                change <= 5e-4,
+                "{name}: NRMSE {change} against every pixel's"
+            );
+            assert!(change > 0.0, "{name}: nothing was blended");
+        }
     }
 }
 

@@ -226,7 +226,8 @@ pub struct FivDesc {
     /// The CPU twin shades the occluders' shadows at the corners and middle of blocks
     /// `shadow_step` pixels on a side and blends them between where the blend is good to
     /// `shadow_tolerance`, cutting blocks in four where it is not (`render::cpu::shadow_tiles`);
-    /// 1 shades every pixel. The GPU path shades every pixel whatever this says.
+    /// 1 shades every pixel. The GPU path blends the same way in blocks of at most 4 pixels,
+    /// and shades a failing block's pixels one by one (`shaders/fiv_shade.wgsl`).
     #[serde(deserialize_with = "shadow_step")]
     pub shadow_step: u32,
     /// How far a block's blend may miss the shadow at its middle, as a share of the unshadowed

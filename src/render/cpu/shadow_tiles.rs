@@ -36,7 +36,7 @@ pub const NORMAL_COS: f32 = 0.999;
 /// How far outside the box of its corners' points a pixel's surface point may lie, as a share
 /// of the box's diagonal: a plane's pixels lie inside it exactly and a curved surface's bulge a
 /// little, while a surface in front of or behind the corners' does not share their shadow.
-const BOX_SLACK: f32 = 0.25;
+pub const BOX_SLACK: f32 = 0.25;
 
 /// How wide a block may be, as a share of how near the nearest occluder comes to its corners.
 /// An occluder's shadow changes on the scale of its distance, so over a block this much smaller
@@ -44,7 +44,7 @@ const BOX_SLACK: f32 = 0.25;
 /// gap can hide a penumbra between its corners and middle. On the accuracy matrix under the
 /// overcast sky (160×120) a share of 1 moved the image twice as far from the one shading
 /// every pixel as 0.5 did (worst cell 4.6e-4 against 2.6e-4).
-const SIZE_PER_GAP: f32 = 0.5;
+pub const SIZE_PER_GAP: f32 = 0.5;
 
 /// No surface at this point (background, a back face, a film pixel outside the tile).
 const NO_SURFACE: u32 = u32::MAX;

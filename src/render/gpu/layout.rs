@@ -64,7 +64,11 @@ pub struct FrameUniforms {
     /// 1 once the lights' shadow-map pyramids are built (`shadow_pyramid`): the shading pass
     /// may answer from them.
     pub shadow_pyramid: u32,
-    pub _pad: [u32; 3],
+    /// `FivSettings::shadow_step`: the occluders' shadows shaded at block corners and blended
+    /// between (1: every pixel shaded).
+    pub shadow_step: u32,
+    pub shadow_tolerance: f32,
+    pub _pad: u32,
 }
 
 #[repr(C)]
@@ -598,6 +602,8 @@ pub fn scene_uniforms(r: &FivRenderer<'_>, occluder_count: u32) -> FrameUniforms
         near: near_plane(r.geometry.extent),
         light_count: r.lights.len() as u32,
         terms: r.terms.code(),
+        shadow_step: super::shade_pass::gpu_shadow_step(r.settings.shadow_step),
+        shadow_tolerance: r.settings.shadow_tolerance,
         ..FrameUniforms::zeroed()
     }
 }
@@ -711,7 +717,8 @@ mod tests {
         use std::mem::size_of;
         let frame = crate::host_fields!(FrameUniforms: origin, width, forward, height, right,
             tan_half_x, up, tan_half_y, world_to_map, fiv_total, irradiance_n, occluder_count,
-            partial_mode, overlap_mode, env_intensity, near, light_count, terms, shadow_pyramid);
+            partial_mode, overlap_mode, env_intensity, near, light_count, terms, shadow_pyramid,
+            shadow_step, shadow_tolerance);
         let light = crate::host_fields!(LightRecord: direction, sin2, radiance, has_map, to_light,
             texel, u, near, v, range, origin, tan_radius, bias, size);
         let instance = crate::host_fields!(InstanceRecord: model, normal_matrix, rotation, albedo,
@@ -751,6 +758,25 @@ mod tests {
             shaders::constant(&m, "CONTACT_SLACK"),
             Some(Literal::F32(CONTACT_SLACK))
         );
+    }
+
+    /// The shader blends the occluders' shadows by the CPU twin's rules.
+    #[test]
+    fn the_shaders_blend_constants_are_the_cpu_twins() {
+        use crate::render::cpu::shadow_tiles::{BOX_SLACK, NORMAL_COS, SIZE_PER_GAP};
+        use naga::Literal;
+        let m = shaders::compile_builtin(shaders::SHADE).unwrap().module;
+        for (name, value) in [
+            ("NORMAL_COS", NORMAL_COS),
+            ("BOX_SLACK", BOX_SLACK),
+            ("SIZE_PER_GAP", SIZE_PER_GAP),
+        ] {
+            assert_eq!(
+                shaders::constant(&m, name),
+                Some(Literal::F32(value)),
+                "{name}"
+            );
+        }
     }
 
     #[test]

@@ -106,7 +106,7 @@ impl<'c> GpuFivRenderer<'c> {
             pyramid: None,
             shadow_source: shaders.shadow.source.clone(),
             gbuffer,
-            shade: ShadePass::new(ctx, &shaders.shade)?,
+            shade: ShadePass::new(ctx, &shaders.shade, cpu.settings.shadow_step)?,
             uniforms: scene_uniforms(cpu, scene.occluder_count),
             scene,
             draws: packed.draws.clone(),
@@ -276,7 +276,8 @@ impl<'c> GpuFivRenderer<'c> {
             seconds: start.elapsed().as_secs_f64(),
             primary_rays: 0,
             shadow_rays: 0,
-            // The GPU shades every pixel's shadow.
+            // At most every pixel: the GPU does not count the pixels that took their block's
+            // blend (`fiv.shadow_step`).
             shaded_shadows: (camera.width * camera.height) as u64,
         };
         Ok((image, stats))

@@ -11,7 +11,38 @@ pub const TILE: u32 = 8;
 
 pub struct ShadePass {
     pipeline: wgpu::ComputePipeline,
+    /// Shades the blocks' corners and middles (`cs_lattice`) before the pixels.
+    lattice_pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    /// `fiv.shadow_step`: 1 shades every pixel and runs no lattice pass.
+    step: u32,
+}
+
+/// The GPU's largest block, in pixels. It does not cut a failing block in four as the CPU twin
+/// does, so a larger block mostly fails: at `shadow_step` 16 the test scene of
+/// `tests/gpu_render.rs` blended no pixel.
+pub const MAX_GPU_STEP: u32 = 4;
+
+/// The GPU's block step for a scene's `fiv.shadow_step`.
+pub fn gpu_shadow_step(step: u32) -> u32 {
+    step.clamp(1, MAX_GPU_STEP)
+}
+
+/// Invocations of a `cs_lattice` workgroup.
+const LATTICE_GROUP: u32 = 64;
+
+/// The lattice points of a `width × height` film at block step `step`: the blocks' corners,
+/// then their middles (the shader's `lattice`).
+pub fn lattice_points(width: u32, height: u32, step: u32) -> u32 {
+    let (across, down) = (width.div_ceil(step), height.div_ceil(step));
+    (across + 1) * (down + 1) + across * down
+}
+
+/// The `cs_lattice` workgroups for `points`, as a 2D grid (one dimension stops at 65,535).
+fn lattice_groups(points: u32) -> (u32, u32) {
+    let groups = points.div_ceil(LATTICE_GROUP).max(1);
+    let x = groups.min(65_535);
+    (x, groups.div_ceil(x))
 }
 
 /// A texture the pass reads with `textureLoad`.
@@ -23,7 +54,8 @@ fn texture_entry(
 }
 
 impl ShadePass {
-    pub fn new(ctx: &GpuContext, shader: &ShaderModule) -> Result<ShadePass, GpuError> {
+    /// The pass for a renderer whose `fiv.shadow_step` is `step`.
+    pub fn new(ctx: &GpuContext, shader: &ShaderModule, step: u32) -> Result<ShadePass, GpuError> {
         let device = &ctx.device;
         ctx.checked("shading pipeline", || {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -50,6 +82,16 @@ impl ShadePass {
                     texture_entry(13, D2Array),
                     storage_entry(14, cs),
                     wgpu::BindGroupLayoutEntry {
+                        binding: 15,
+                        visibility: cs,
+                        ty: wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Storage { read_only: false },
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                        count: None,
+                    },
+                    wgpu::BindGroupLayoutEntry {
                         binding: 9,
                         visibility: cs,
                         ty: wgpu::BindingType::StorageTexture {
@@ -66,15 +108,22 @@ impl ShadePass {
                 bind_group_layouts: &[Some(&layout)],
                 immediate_size: 0,
             });
-            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("shading"),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some("cs_main"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-            ShadePass { pipeline, layout }
+            let entry = |label, entry_point| {
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(label),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(entry_point),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+            };
+            ShadePass {
+                pipeline: entry("shading", "cs_main"),
+                lattice_pipeline: entry("shadow lattice", "cs_lattice"),
+                layout,
+                step: gpu_shadow_step(step),
+            }
         })
     }
 
@@ -127,6 +176,22 @@ impl ShadePass {
             binding: 14,
             resource: scene.shadow.pyramid.as_entire_binding(),
         });
+        // The blocks' corners and middles: written by the lattice pass, read by the pixels.
+        let points = if self.step > 1 {
+            lattice_points(targets.width, targets.height, self.step)
+        } else {
+            1
+        };
+        let lattice = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("shadow lattice"),
+            size: u64::from(points) * 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        entries.push(wgpu::BindGroupEntry {
+            binding: 15,
+            resource: lattice.as_entire_binding(),
+        });
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shading"),
             layout: &self.layout,
@@ -145,8 +210,13 @@ impl ShadePass {
             label: Some("shading"),
             timestamp_writes: timestamps,
         });
-        pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, bindings, &[]);
+        if self.step > 1 {
+            let (x, y) = lattice_groups(lattice_points(targets.width, targets.height, self.step));
+            pass.set_pipeline(&self.lattice_pipeline);
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        pass.set_pipeline(&self.pipeline);
         pass.dispatch_workgroups(
             targets.width.div_ceil(TILE),
             targets.height.div_ceil(TILE),
