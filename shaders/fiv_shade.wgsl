@@ -592,18 +592,22 @@ fn occluders_shadow(p: vec3f, n: vec3f, instance: u32, base: vec3f, use_list: bo
 // The occluders' shadows are shaded where they change and blended where they are smooth
 // (render::cpu::shadow_tiles, whose note says why; `fiv.shadow_step`, `fiv.shadow_tolerance`).
 // The film is cut into blocks `step` pixels on a side from its top-left pixel, the last ones
-// ending at its edge: the CPU twin's first level. cs_lattice shades every block's four corners
-// and its middle into `lattice`; then in cs_main a pixel takes its block's blend where the
-// corners see one surface with one normal, the block is small beside how near the nearest
-// occluder comes, the blend predicts the middle, and the pixel sees the corners' surface with
-// their normal inside their box (shadow_tiles::BlockFit). Other pixels shade for themselves.
-// The CPU twin cuts a failing block in four and tries again; here each level would be another
-// pass over the film, and resolving the levels inside a workgroup between barriers made the
-// pass slower on lavapipe than shading every pixel (docs/measurements.md).
-// Corners first, row-major ((across + 1) × (down + 1)), then the middles (across × down).
+// ending at its edge: the CPU twin's first level. Three dispatches:
+// - cs_lattice shades every block's four corners and its middle;
+// - cs_blocks decides, once a block, whether its blend holds (shadow_tiles::BlockFit): the
+//   corners see one surface with one normal, the block is small beside how near the nearest
+//   occluder comes, and the blend predicts the middle;
+// - in cs_main a pixel of a block whose blend holds takes it if it sees the corners' surface
+//   with their normal inside their box; other pixels shade for themselves.
+// The CPU twin cuts a failing block in four and tries again; here each level would be two
+// more dispatches, and resolving the levels inside a workgroup between barriers made the pass
+// slower on lavapipe than shading every pixel (docs/measurements.md).
+// `lattice` holds the corners first, row-major ((across + 1) × (down + 1)), then the middles
+// (across × down), each (blocked irradiance, clearance); then three words a block: the
+// corners' box grown by the slack (lo, hi), the instance whose pixels take the blend in lo's w
+// (as a float, exact below 2^24; −1: none), and the first corner's normal.
 @group(0) @binding(15) var<storage, read_write> lattice: array<vec4f>;
 
-const NO_SURFACE: u32 = 0xffffffffu;
 // shadow_tiles::NORMAL_COS, BOX_SLACK and SIZE_PER_GAP.
 const NORMAL_COS: f32 = 0.999;
 const BOX_SLACK: f32 = 0.25;
@@ -621,13 +625,38 @@ fn block_span(b: vec2u, s: u32) -> vec4u {
     return vec4u(first, min(first + s, vec2u(frame.width, frame.height) - 1u));
 }
 
+// A block's corners in `lattice` (c0 c1 / c2 c3) and its middle's, from the blocks' layout.
+fn corner_indices(block: vec2u, b: vec3u) -> array<u32, 4> {
+    let across = b.y + 1u;
+    let first = block.y * across + block.x;
+    return array<u32, 4>(first, first + 1u, first + across, first + across + 1u);
+}
+
+fn middle_index(block: vec2u, b: vec3u) -> u32 {
+    return (b.y + 1u) * (b.z + 1u) + block.y * b.y + block.x;
+}
+
+fn block_record(block: vec2u, b: vec3u) -> u32 {
+    return (b.y + 1u) * (b.z + 1u) + b.y * b.z + 3u * (block.y * b.y + block.x);
+}
+
+// The blend of the corners' values at t across the block.
+fn corner_blend(v: array<vec3f, 4>, t: vec2f) -> vec3f {
+    return mix(mix(v[0], v[1], t.x), mix(v[2], v[3], t.x), t.y);
+}
+
 fn finite3(v: vec3f) -> bool {
     // NaN fails every comparison.
     return all(abs(v) <= vec3f(BIG));
 }
 
-// Shades lattice point k: corners, then middles (see `lattice`). One-dimensional over a 2D
-// dispatch, which a film at step 2 needs past 65,535 workgroups.
+// One invocation a point (or a block) over a 2D dispatch of 64-wide workgroups, which a film
+// at step 2 needs past 65,535 workgroups.
+fn flat_index(gid: vec3u, groups: vec3u) -> u32 {
+    return gid.y * groups.x * 64u + gid.x;
+}
+
+// Shades lattice point k: corners, then middles.
 @compute @workgroup_size(64, 1, 1)
 fn cs_lattice(
     @builtin(global_invocation_id) gid: vec3u,
@@ -635,7 +664,7 @@ fn cs_lattice(
 ) {
     let b = film_blocks();
     let corners = (b.y + 1u) * (b.z + 1u);
-    let k = gid.y * groups.x * 64u + gid.x;
+    let k = flat_index(gid, groups);
     var pixel: vec2u;
     if k < corners {
         pixel = min(vec2u(k % (b.y + 1u), k / (b.y + 1u)) * b.x, vec2u(frame.width, frame.height) - 1u);
@@ -657,76 +686,96 @@ fn cs_lattice(
     lattice[k] = value;
 }
 
+// Decides block k's blend (BlockFit::of, admits of the middle, predicts) into its record.
+@compute @workgroup_size(64, 1, 1)
+fn cs_blocks(
+    @builtin(global_invocation_id) gid: vec3u,
+    @builtin(num_workgroups) groups: vec3u,
+) {
+    let b = film_blocks();
+    let k = flat_index(gid, groups);
+    if k >= b.y * b.z {
+        return;
+    }
+    let block = vec2u(k % b.y, k / b.y);
+    let span = block_span(block, b.x);
+    var index = corner_indices(block, b);
+    var at = array<vec2u, 4>(span.xy, span.zy, span.xw, span.zw);
+    let mid_at = (span.xy + span.zw) / 2u;
+    let m = vec2i(mid_at);
+    let mp = textureLoad(gbuffer_position, m, 0);
+    let mn = textureLoad(gbuffer_normal, m, 0);
+    let mv = lattice[middle_index(block, b)].xyz;
+    var blocked: array<vec3f, 4>;
+    var fits = mp.w > 0.5 && mn.w > 0.5 && finite3(mv);
+    let instance = u32(max(mp.w, 1.0)) - 1u;
+    var n0 = vec3f(0.0);
+    var lo = vec3f(BIG);
+    var hi = vec3f(-BIG);
+    var clearance = BIG;
+    var dimmest = textureLoad(gbuffer_base, m, 0).xyz;
+    for (var j = 0u; j < 4u; j++) {
+        let c = vec2i(at[j]);
+        let cp = textureLoad(gbuffer_position, c, 0);
+        let cn = textureLoad(gbuffer_normal, c, 0);
+        if j == 0u {
+            n0 = cn.xyz;
+        }
+        let v = lattice[index[j]];
+        blocked[j] = v.xyz;
+        fits = fits && cp.w > 0.5 && cn.w > 0.5 && u32(cp.w) - 1u == instance
+            && dot(cn.xyz, n0) >= NORMAL_COS && finite3(v.xyz) && finite3(cp.xyz);
+        lo = min(lo, cp.xyz);
+        hi = max(hi, cp.xyz);
+        clearance = min(clearance, v.w);
+        dimmest = min(dimmest, textureLoad(gbuffer_base, c, 0).xyz);
+    }
+    let size = length(hi - lo);
+    lo -= vec3f(BOX_SLACK * size);
+    hi += vec3f(BOX_SLACK * size);
+    fits = fits && size <= SIZE_PER_GAP * clearance && dot(mn.xyz, n0) >= NORMAL_COS
+        && all(mp.xyz >= lo) && all(mp.xyz <= hi);
+    // BlockFit::predicts: the blend misses the middle by at most the tolerance times the
+    // dimmest unshadowed irradiance of the five.
+    let t = vec2f(mid_at - span.xy) / vec2f(max(span.zw - span.xy, vec2u(1u)));
+    fits = fits && all(abs(corner_blend(blocked, t) - mv) <= dimmest * frame.shadow_tolerance);
+    let r = block_record(block, b);
+    lattice[r] = vec4f(lo, select(-1.0, f32(instance), fits));
+    lattice[r + 1u] = vec4f(hi, 0.0);
+    lattice[r + 2u] = vec4f(n0, 0.0);
+}
+
 // What the occluders block at the pixel (p, n on `instance`, unshadowed irradiance `base`):
-// its block's blend where the blend holds (see `lattice`), else its own shadow.
+// its block's blend where the blend holds, else its own shadow.
 fn blended_or_shaded(pixel: vec2u, p: vec3f, n: vec3f, instance: u32, base: vec3f, use_list: bool, candidates: u32) -> vec3f {
     if frame.shadow_step > 1u {
         let b = film_blocks();
         let block = pixel / b.x;
         let span = block_span(block, b.x);
-        let across = b.y + 1u;
-        let first = block.y * across + block.x;
-        var index = array<u32, 4>(first, first + 1u, first + across, first + across + 1u);
+        var index = corner_indices(block, b);
         var at = array<vec2u, 4>(span.xy, span.zy, span.xw, span.zw);
-        let mid_index = across * (b.z + 1u) + block.y * b.y + block.x;
-        let mid_at = (span.xy + span.zw) / 2u;
         // A corner or the middle has its shadow already.
         for (var j = 0u; j < 4u; j++) {
             if all(pixel == at[j]) {
                 return lattice[index[j]].xyz;
             }
         }
-        if all(pixel == mid_at) {
-            return lattice[mid_index].xyz;
+        if all(pixel == (span.xy + span.zw) / 2u) {
+            return lattice[middle_index(block, b)].xyz;
         }
-        // BlockFit::of: the corners see the pixel's surface with one normal, and the block is
-        // small beside how near the nearest occluder comes.
-        var blocked: array<vec3f, 4>;
-        var fits = true;
-        var n0 = vec3f(0.0);
-        var lo = vec3f(BIG);
-        var hi = vec3f(-BIG);
-        var clearance = BIG;
-        var dimmest = base;
-        for (var j = 0u; j < 4u; j++) {
-            let c = vec2i(at[j]);
-            let cp = textureLoad(gbuffer_position, c, 0);
-            let cn = textureLoad(gbuffer_normal, c, 0);
-            if j == 0u {
-                n0 = cn.xyz;
-            }
-            let v = lattice[index[j]];
-            blocked[j] = v.xyz;
-            let seen = select(NO_SURFACE, u32(cp.w) - 1u, cp.w > 0.5 && cn.w > 0.5);
-            fits = fits && seen == instance && dot(cn.xyz, n0) >= NORMAL_COS
-                && finite3(v.xyz) && finite3(cp.xyz);
-            lo = min(lo, cp.xyz);
-            hi = max(hi, cp.xyz);
-            clearance = min(clearance, v.w);
-            dimmest = min(dimmest, textureLoad(gbuffer_base, c, 0).xyz);
-        }
-        let size = length(hi - lo);
-        fits = fits && size <= SIZE_PER_GAP * clearance;
-        lo -= vec3f(BOX_SLACK * size);
-        hi += vec3f(BOX_SLACK * size);
-        // BlockFit::admits, of the middle and of the pixel.
-        let m = vec2i(mid_at);
-        let mp = textureLoad(gbuffer_position, m, 0);
-        let mn = textureLoad(gbuffer_normal, m, 0);
-        let mv = lattice[mid_index].xyz;
-        fits = fits && mp.w > 0.5 && mn.w > 0.5 && u32(mp.w) - 1u == instance
-            && dot(mn.xyz, n0) >= NORMAL_COS && all(mp.xyz >= lo) && all(mp.xyz <= hi)
-            && finite3(mv) && dot(n, n0) >= NORMAL_COS && all(p >= lo) && all(p <= hi);
-        if fits {
-            // BlockFit::predicts: the blend misses the middle by at most the tolerance times
-            // the dimmest unshadowed irradiance of the five.
-            dimmest = min(dimmest, textureLoad(gbuffer_base, m, 0).xyz);
-            let extent = vec2f(max(span.zw - span.xy, vec2u(1u)));
-            let t_mid = vec2f(mid_at - span.xy) / extent;
-            let blend_mid = mix(mix(blocked[0], blocked[1], t_mid.x), mix(blocked[2], blocked[3], t_mid.x), t_mid.y);
-            if all(abs(blend_mid - mv) <= dimmest * frame.shadow_tolerance) {
-                let t = vec2f(pixel - span.xy) / extent;
-                return mix(mix(blocked[0], blocked[1], t.x), mix(blocked[2], blocked[3], t.x), t.y);
+        // BlockFit::admits.
+        let r = block_record(block, b);
+        let lo = lattice[r];
+        if lo.w == f32(instance) {
+            let hi = lattice[r + 1u].xyz;
+            let n0 = lattice[r + 2u].xyz;
+            if dot(n, n0) >= NORMAL_COS && all(p >= lo.xyz) && all(p <= hi) {
+                var blocked: array<vec3f, 4>;
+                for (var j = 0u; j < 4u; j++) {
+                    blocked[j] = lattice[index[j]].xyz;
+                }
+                let t = vec2f(pixel - span.xy) / vec2f(max(span.zw - span.xy, vec2u(1u)));
+                return corner_blend(blocked, t);
             }
         }
     }

@@ -11,8 +11,10 @@ pub const TILE: u32 = 8;
 
 pub struct ShadePass {
     pipeline: wgpu::ComputePipeline,
-    /// Shades the blocks' corners and middles (`cs_lattice`) before the pixels.
+    /// Shades the blocks' corners and middles (`cs_lattice`), then decides each block's blend
+    /// (`cs_blocks`), before the pixels.
     lattice_pipeline: wgpu::ComputePipeline,
+    blocks_pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     /// `fiv.shadow_step`: 1 shades every pixel and runs no lattice pass.
     step: u32,
@@ -31,16 +33,27 @@ pub fn gpu_shadow_step(step: u32) -> u32 {
 /// Invocations of a `cs_lattice` workgroup.
 const LATTICE_GROUP: u32 = 64;
 
-/// The lattice points of a `width × height` film at block step `step`: the blocks' corners,
-/// then their middles (the shader's `lattice`).
-pub fn lattice_points(width: u32, height: u32, step: u32) -> u32 {
-    let (across, down) = (width.div_ceil(step), height.div_ceil(step));
+/// The blocks across and down a `width × height` film at block step `step`.
+fn film_blocks(width: u32, height: u32, step: u32) -> (u32, u32) {
+    (width.div_ceil(step), height.div_ceil(step))
+}
+
+/// The lattice points of a film: the blocks' corners, then their middles.
+fn lattice_points(width: u32, height: u32, step: u32) -> u32 {
+    let (across, down) = film_blocks(width, height, step);
     (across + 1) * (down + 1) + across * down
 }
 
-/// The `cs_lattice` workgroups for `points`, as a 2D grid (one dimension stops at 65,535).
-fn lattice_groups(points: u32) -> (u32, u32) {
-    let groups = points.div_ceil(LATTICE_GROUP).max(1);
+/// The words (`vec4`) of the shader's `lattice`: the points, then three a block.
+fn lattice_words(width: u32, height: u32, step: u32) -> u32 {
+    let (across, down) = film_blocks(width, height, step);
+    lattice_points(width, height, step) + 3 * across * down
+}
+
+/// The `cs_lattice` or `cs_blocks` workgroups for `invocations`, as a 2D grid (one dimension
+/// stops at 65,535).
+fn lattice_groups(invocations: u32) -> (u32, u32) {
+    let groups = invocations.div_ceil(LATTICE_GROUP).max(1);
     let x = groups.min(65_535);
     (x, groups.div_ceil(x))
 }
@@ -121,6 +134,7 @@ impl ShadePass {
             ShadePass {
                 pipeline: entry("shading", "cs_main"),
                 lattice_pipeline: entry("shadow lattice", "cs_lattice"),
+                blocks_pipeline: entry("shadow blocks", "cs_blocks"),
                 layout,
                 step: gpu_shadow_step(step),
             }
@@ -177,14 +191,14 @@ impl ShadePass {
             resource: scene.shadow.pyramid.as_entire_binding(),
         });
         // The blocks' corners and middles: written by the lattice pass, read by the pixels.
-        let points = if self.step > 1 {
-            lattice_points(targets.width, targets.height, self.step)
+        let words = if self.step > 1 {
+            lattice_words(targets.width, targets.height, self.step)
         } else {
             1
         };
         let lattice = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("shadow lattice"),
-            size: u64::from(points) * 16,
+            size: u64::from(words) * 16,
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
@@ -212,9 +226,16 @@ impl ShadePass {
         });
         pass.set_bind_group(0, bindings, &[]);
         if self.step > 1 {
-            let (x, y) = lattice_groups(lattice_points(targets.width, targets.height, self.step));
-            pass.set_pipeline(&self.lattice_pipeline);
-            pass.dispatch_workgroups(x, y, 1);
+            let (w, h, step) = (targets.width, targets.height, self.step);
+            let (across, down) = film_blocks(w, h, step);
+            for (pipeline, invocations) in [
+                (&self.lattice_pipeline, lattice_points(w, h, step)),
+                (&self.blocks_pipeline, across * down),
+            ] {
+                let (x, y) = lattice_groups(invocations);
+                pass.set_pipeline(pipeline);
+                pass.dispatch_workgroups(x, y, 1);
+            }
         }
         pass.set_pipeline(&self.pipeline);
         pass.dispatch_workgroups(
