@@ -66,23 +66,25 @@ fn frames(
 ) -> Frames {
     // Every pixel's shadow shaded, on both: the blend is checked on its own
     // (`blended_shadows_match_every_pixels_and_the_twins`).
-    frames_at(ctx, p, assets, size, 1)
+    frames_at(ctx, p, assets, size, Some(1))
 }
 
 /// The ground truth, the CPU twin and the GPU frame, both FIV renderers at `fiv.shadow_step`
-/// `step`.
+/// `step` (`None`: the scene's own).
 fn frames_at(
     ctx: &GpuContext,
     p: &PreparedScene,
     assets: &fiv::assets::AssetCache,
     size: SizeOverride,
-    step: u32,
+    step: Option<u32>,
 ) -> Frames {
     let cam = p.camera(size).unwrap();
     let (gt, _) = p.render_ground_truth(&cam, GroundTruthOptions::default(), &|_| {});
     let fa = p.fiv_assets(assets, &()).unwrap();
     let mut cpu_renderer = p.fiv_renderer(&fa);
-    cpu_renderer.settings.shadow_step = step;
+    if let Some(step) = step {
+        cpu_renderer.settings.shadow_step = step;
+    }
     let (cpu, _) = cpu_renderer.render(&cam, &|_| {});
     let mut renderer = GpuFivRenderer::new(ctx, &cpu_renderer).unwrap();
     let (gpu, _) = renderer.render(&cam).unwrap();
@@ -315,9 +317,9 @@ fn blended_shadows_match_every_pixels_and_the_twins() {
             width: Some(width),
             height: None,
         };
-        let dense = frames_at(&ctx, &p, &assets, size, 1);
+        let dense = frames_at(&ctx, &p, &assets, size, Some(1));
         for step in [2, 3, 4, 16] {
-            let f = frames_at(&ctx, &p, &assets, size, step);
+            let f = frames_at(&ctx, &p, &assets, size, Some(step));
             let name = format!("blend_{width}_step_{step}");
             let change = nrmse(&dense.gpu, &f.gpu).unwrap();
             eprintln!("{name}: GPU against the GPU's every pixel: NRMSE {change:.2e}");
@@ -440,6 +442,9 @@ fn shipped_scenes_match_the_cpu() {
         let (p, assets) = prepared(&scenes().join(format!("{name}.ron")), cache.path());
         let f = frames(&ctx, &p, &assets, size);
         check(name, &f, gt_bound);
+        // And as a user renders it: both twins blending at the scene's own step.
+        let f = frames_at(&ctx, &p, &assets, size, None);
+        check(&format!("{name} (blended)"), &f, gt_bound);
     }
 }
 
