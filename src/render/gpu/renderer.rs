@@ -151,6 +151,9 @@ impl<'c> GpuFivRenderer<'c> {
         }
         let uniforms = FrameUniforms {
             shadow_pyramid: u32::from(self.pyramid.is_some()),
+            shadow_step: self
+                .shade
+                .film_step(camera.width as u32, camera.height as u32),
             ..self.uniforms.with_camera(camera)
         };
         self.ctx

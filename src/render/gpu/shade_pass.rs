@@ -16,8 +16,11 @@ pub struct ShadePass {
     lattice_pipeline: wgpu::ComputePipeline,
     blocks_pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
-    /// `fiv.shadow_step`: 1 shades every pixel and runs no lattice pass.
+    /// `fiv.shadow_step` as the GPU takes it ([`gpu_shadow_step`]): 1 shades every pixel and
+    /// runs no lattice pass.
     step: u32,
+    /// The largest storage buffer the device binds, in bytes.
+    max_binding: u64,
 }
 
 /// The GPU's largest block, in pixels. It does not cut a failing block in four as the CPU twin
@@ -28,6 +31,16 @@ pub const MAX_GPU_STEP: u32 = 4;
 /// The GPU's block step for a scene's `fiv.shadow_step`.
 pub fn gpu_shadow_step(step: u32) -> u32 {
     step.clamp(1, MAX_GPU_STEP)
+}
+
+/// The step a `width × height` film is blended at: `step`, or, where its lattice would not fit
+/// in a buffer of `max_binding` bytes (a 4K film at step 2 needs 166 MB), the next step whose
+/// lattice fits, and 1 (every pixel shaded, no lattice) if none does.
+pub fn film_step(width: u32, height: u32, step: u32, max_binding: u64) -> u32 {
+    (step.max(2)..=MAX_GPU_STEP.max(step))
+        .filter(|_| step > 1)
+        .find(|&s| u64::from(lattice_words(width, height, s)) * 16 <= max_binding)
+        .unwrap_or(1)
 }
 
 /// Invocations of a `cs_lattice` workgroup.
@@ -137,8 +150,16 @@ impl ShadePass {
                 blocks_pipeline: entry("shadow blocks", "cs_blocks"),
                 layout,
                 step: gpu_shadow_step(step),
+                max_binding: u64::from(device.limits().max_storage_buffer_binding_size)
+                    .min(device.limits().max_buffer_size),
             }
         })
+    }
+
+    /// The block step of a `width × height` frame ([`film_step`]): the frame's uniforms must say
+    /// the same.
+    pub fn film_step(&self, width: u32, height: u32) -> u32 {
+        film_step(width, height, self.step, self.max_binding)
     }
 
     pub fn bind(
@@ -191,8 +212,9 @@ impl ShadePass {
             resource: scene.shadow.pyramid.as_entire_binding(),
         });
         // The blocks' corners and middles: written by the lattice pass, read by the pixels.
-        let words = if self.step > 1 {
-            lattice_words(targets.width, targets.height, self.step)
+        let step = self.film_step(targets.width, targets.height);
+        let words = if step > 1 {
+            lattice_words(targets.width, targets.height, step)
         } else {
             1
         };
@@ -225,8 +247,9 @@ impl ShadePass {
             timestamp_writes: timestamps,
         });
         pass.set_bind_group(0, bindings, &[]);
-        if self.step > 1 {
-            let (w, h, step) = (targets.width, targets.height, self.step);
+        let (w, h) = (targets.width, targets.height);
+        let step = self.film_step(w, h);
+        if step > 1 {
             let (across, down) = film_blocks(w, h, step);
             for (pipeline, invocations) in [
                 (&self.lattice_pipeline, lattice_points(w, h, step)),
@@ -243,5 +266,25 @@ impl ShadePass {
             targets.height.div_ceil(TILE),
             1,
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_film_whose_lattice_does_not_fit_takes_a_larger_step_or_none() {
+        let (w, h) = (3840, 2160);
+        let need = |s: u32| u64::from(lattice_words(w, h, s)) * 16;
+        // A 4K film: 166 MB at step 2, 41 MB at step 4.
+        assert!(need(2) > 128 << 20 && need(4) < 64 << 20);
+        assert_eq!(film_step(w, h, 2, 1 << 31), 2);
+        assert_eq!(film_step(w, h, 2, 128 << 20), 3);
+        assert_eq!(film_step(w, h, 2, need(4)), 4);
+        assert_eq!(film_step(w, h, 2, need(4) - 1), 1);
+        assert_eq!(film_step(w, h, 4, 64 << 20), 4);
+        assert_eq!(film_step(w, h, 1, 1 << 31), 1);
+        assert_eq!(film_step(1, 1, 4, 1 << 20), 4);
     }
 }
