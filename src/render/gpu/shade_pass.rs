@@ -150,7 +150,9 @@ impl ShadePass {
                 blocks_pipeline: entry("shadow blocks", "cs_blocks"),
                 layout,
                 step: gpu_shadow_step(step),
-                max_binding: u64::from(device.limits().max_storage_buffer_binding_size)
+                max_binding: device
+                    .limits()
+                    .max_storage_buffer_binding_size
                     .min(device.limits().max_buffer_size),
             }
         })
