@@ -147,8 +147,8 @@ fn main() {
         texturing_cost(&ctx, &assets, size, frames);
         return;
     }
-    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | shadow maps, drawn once (ms) | G-buffer pass (ms) | FIV shading pass (ms) | the pass without the lights (ms) | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | shadow maps, drawn once (ms) | G-buffer pass (ms) | FIV shading pass (ms) | the pass without the lights (ms) | the pass, every pixel's shadow (ms) | NRMSE vs every pixel | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut first = None;
     let mut last = None;
     for &count in &counts {
@@ -171,6 +171,23 @@ fn main() {
             .expect("frame")
             .passes
             .map_or(f64::NAN, |p| p.shade.as_secs_f64());
+        gpu.set_terms(fiv::render::LightTerms::All);
+        // The pass shading every pixel's shadow (`fiv.shadow_step: 1`), and how far the blend
+        // moves the image from it.
+        let mut every_pixel = prepared.fiv_renderer(&fiv);
+        every_pixel.settings.shadow_step = 1;
+        let mut dense =
+            GpuFivRenderer::with_shaders(&ctx, &every_pixel, &shaders).expect("GPU renderer");
+        let dense_shade = dense
+            .frame_time(&camera, frames)
+            .expect("frame")
+            .passes
+            .map_or(f64::NAN, |p| p.shade.as_secs_f64());
+        let blend_change = nrmse(
+            &dense.render(&camera).expect("frame").0,
+            &gpu.render(&camera).expect("frame").0,
+        )
+        .unwrap_or(f64::NAN);
         // Best of 3: the first frame also pays for page faults and the lights' shadow maps.
         let cpu_s = (0..3)
             .map(|_| cpu.render(&camera, &|_| {}).1.seconds)
@@ -186,7 +203,7 @@ fn main() {
         let (ratio, shade_ratio) = (fps / fps0, shade0 / shade);
         last = Some((ratio, shade_ratio));
         println!(
-            "| {count} | {} | {:.1} | {fps:.2} | {:.0} % | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} % | {:.0} | {} | {} | {:.2} |",
+            "| {count} | {} | {:.1} | {fps:.2} | {:.0} % | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {blend_change:.1e} | {:.0} % | {:.0} | {} | {} | {:.2} |",
             prepared.geometry.triangle_count(),
             frame * 1e3,
             ratio * 100.0,
@@ -194,6 +211,7 @@ fn main() {
             gbuffer * 1e3,
             shade * 1e3,
             residual * 1e3,
+            dense_shade * 1e3,
             shade_ratio * 100.0,
             cpu_s * 1e3,
             gt_s.map_or("–".into(), |s| format!("{s:.1}")),

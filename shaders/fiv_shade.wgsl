@@ -589,11 +589,60 @@ fn occluders_shadow(p: vec3f, n: vec3f, instance: u32, base: vec3f, use_list: bo
     return vec4f(occluded, clearance);
 }
 
+// Lists in `tile_list` the occluders whose reach (ρ_max at most) touches the box of the
+// workgroup's points, each invocation giving the box of its own (lo > hi: none), and returns
+// how many there are (past MAX_TILE_OCCLUDERS the list is incomplete). Call it from every
+// invocation of the workgroup: it holds barriers.
+fn list_tile_occluders(li: u32, own_lo: vec3f, own_hi: vec3f) -> u32 {
+    if li == 0u {
+        atomicStore(&tile_count, 0u);
+    }
+    tile_lo[li] = own_lo;
+    tile_hi[li] = own_hi;
+    workgroupBarrier();
+    // Two levels (a row's 8 invocations, then the 8 rows), so two barriers instead of a tree's
+    // six: on a CPU driver each barrier switches every lane group of the workgroup.
+    if li < TILE {
+        var row_lo = tile_lo[li * TILE];
+        var row_hi = tile_hi[li * TILE];
+        for (var k = 1u; k < TILE; k++) {
+            row_lo = min(row_lo, tile_lo[li * TILE + k]);
+            row_hi = max(row_hi, tile_hi[li * TILE + k]);
+        }
+        tile_lo[li * TILE] = row_lo;
+        tile_hi[li * TILE] = row_hi;
+    }
+    workgroupBarrier();
+    var lo = tile_lo[0];
+    var hi = tile_hi[0];
+    for (var r = 1u; r < TILE; r++) {
+        lo = min(lo, tile_lo[r * TILE]);
+        hi = max(hi, tile_hi[r * TILE]);
+    }
+    if lo.x <= hi.x {
+        for (var o = li; o < frame.occluder_count; o += TILE_PIXELS) {
+            let occ = occluders[o];
+            let reach = occ.reach;
+            let c = occ.world_center;
+            let gap = max(lo - c, vec3f(0.0)) + max(c - hi, vec3f(0.0));
+            if dot(gap, gap) <= reach * reach {
+                let slot = atomicAdd(&tile_count, 1u);
+                if slot < MAX_TILE_OCCLUDERS {
+                    tile_list[slot] = o;
+                }
+            }
+        }
+    }
+    workgroupBarrier();
+    return atomicLoad(&tile_count);
+}
+
 // The occluders' shadows are shaded where they change and blended where they are smooth
 // (render::cpu::shadow_tiles, whose note says why; `fiv.shadow_step`, `fiv.shadow_tolerance`).
 // The film is cut into blocks `step` pixels on a side from its top-left pixel, the last ones
 // ending at its edge: the CPU twin's first level. Three dispatches:
-// - cs_lattice shades every block's four corners and its middle;
+// - cs_lattice shades every block's four corners and its middle, with the occluders listed
+//   for its patch of the film;
 // - cs_blocks decides, once a block, whether its blend holds (shadow_tiles::BlockFit): the
 //   corners see one surface with one normal, the block is small beside how near the nearest
 //   occluder comes, and the blend predicts the middle;
@@ -650,40 +699,62 @@ fn finite3(v: vec3f) -> bool {
     return all(abs(v) <= vec3f(BIG));
 }
 
-// One invocation a point (or a block) over a 2D dispatch of 64-wide workgroups, which a film
-// at step 2 needs past 65,535 workgroups.
+// One invocation a block over a 2D dispatch of 64-wide workgroups, which a film at step 2
+// needs past 65,535 workgroups.
 fn flat_index(gid: vec3u, groups: vec3u) -> u32 {
     return gid.y * groups.x * 64u + gid.x;
 }
 
-// Shades lattice point k: corners, then middles.
-@compute @workgroup_size(64, 1, 1)
+// Shades the lattice's corner (i, j) and the middle of block (i, j), where they exist, over
+// 8 × 8 of each a workgroup: a patch of the film whose occluders are listed as cs_main's
+// tiles list theirs, so far occluders cost the lattice nothing either.
+@compute @workgroup_size(8, 8, 1)
 fn cs_lattice(
     @builtin(global_invocation_id) gid: vec3u,
-    @builtin(num_workgroups) groups: vec3u,
+    @builtin(local_invocation_index) li: u32,
 ) {
     let b = film_blocks();
-    let corners = (b.y + 1u) * (b.z + 1u);
-    let k = flat_index(gid, groups);
-    var pixel: vec2u;
-    if k < corners {
-        pixel = min(vec2u(k % (b.y + 1u), k / (b.y + 1u)) * b.x, vec2u(frame.width, frame.height) - 1u);
-    } else if k < corners + b.y * b.z {
-        let m = k - corners;
-        let span = block_span(vec2u(m % b.y, m / b.y), b.x);
-        pixel = (span.xy + span.zw) / 2u;
-    } else {
-        return;
+    let size = vec2u(frame.width, frame.height);
+    let ij = gid.xy;
+    let corner_at = vec2i(min(ij * b.x, size - 1u));
+    let span = block_span(min(ij, vec2u(b.y, b.z) - 1u), b.x);
+    let middle_at = vec2i((span.xy + span.zw) / 2u);
+    let cp = textureLoad(gbuffer_position, corner_at, 0);
+    let cn = textureLoad(gbuffer_normal, corner_at, 0);
+    let mp = textureLoad(gbuffer_position, middle_at, 0);
+    let mn = textureLoad(gbuffer_normal, middle_at, 0);
+    let corner = ij.x <= b.y && ij.y <= b.z && cp.w > 0.5 && cn.w > 0.5;
+    let middle = ij.x < b.y && ij.y < b.z && mp.w > 0.5 && mn.w > 0.5;
+    var lo = vec3f(BIG);
+    var hi = vec3f(-BIG);
+    if corner {
+        lo = cp.xyz;
+        hi = cp.xyz;
     }
-    let pix = vec2i(pixel);
-    let pos = textureLoad(gbuffer_position, pix, 0);
-    let nrm = textureLoad(gbuffer_normal, pix, 0);
-    var value = vec4f(0.0, 0.0, 0.0, BIG);
-    if pos.w > 0.5 && nrm.w > 0.5 {
-        let base = textureLoad(gbuffer_base, pix, 0).xyz;
-        value = occluders_shadow(pos.xyz, nrm.xyz, u32(pos.w) - 1u, base, false, frame.occluder_count, true);
+    if middle {
+        lo = min(lo, mp.xyz);
+        hi = max(hi, mp.xyz);
     }
-    lattice[k] = value;
+    let listed = list_tile_occluders(li, lo, hi);
+    let use_list = listed <= MAX_TILE_OCCLUDERS;
+    let candidates = select(frame.occluder_count, listed, use_list);
+    let none = vec4f(0.0, 0.0, 0.0, BIG);
+    if ij.x <= b.y && ij.y <= b.z {
+        var value = none;
+        if corner {
+            let base = textureLoad(gbuffer_base, corner_at, 0).xyz;
+            value = occluders_shadow(cp.xyz, cn.xyz, u32(cp.w) - 1u, base, use_list, candidates, true);
+        }
+        lattice[ij.y * (b.y + 1u) + ij.x] = value;
+    }
+    if ij.x < b.y && ij.y < b.z {
+        var value = none;
+        if middle {
+            let base = textureLoad(gbuffer_base, middle_at, 0).xyz;
+            value = occluders_shadow(mp.xyz, mn.xyz, u32(mp.w) - 1u, base, use_list, candidates, true);
+        }
+        lattice[middle_index(ij, b)] = value;
+    }
 }
 
 // Decides block k's blend (BlockFit::of, admits of the middle, predicts) into its record.
@@ -793,49 +864,11 @@ fn cs_main(
     let pos = textureLoad(gbuffer_position, pix, 0);
     let has_surface = inside && pos.w > 0.5;
 
-    // Bound the tile's surface points.
-    if li == 0u {
-        atomicStore(&tile_count, 0u);
-    }
-    tile_lo[li] = select(vec3f(BIG), pos.xyz, has_surface);
-    tile_hi[li] = select(vec3f(-BIG), pos.xyz, has_surface);
-    workgroupBarrier();
-    // Two levels (a row's 8 pixels, then the 8 rows), so two barriers instead of a tree's six:
-    // on a CPU driver each barrier switches every lane group of the workgroup.
-    if li < TILE {
-        var row_lo = tile_lo[li * TILE];
-        var row_hi = tile_hi[li * TILE];
-        for (var k = 1u; k < TILE; k++) {
-            row_lo = min(row_lo, tile_lo[li * TILE + k]);
-            row_hi = max(row_hi, tile_hi[li * TILE + k]);
-        }
-        tile_lo[li * TILE] = row_lo;
-        tile_hi[li * TILE] = row_hi;
-    }
-    workgroupBarrier();
-    var lo = tile_lo[0];
-    var hi = tile_hi[0];
-    for (var r = 1u; r < TILE; r++) {
-        lo = min(lo, tile_lo[r * TILE]);
-        hi = max(hi, tile_hi[r * TILE]);
-    }
-    // Keep the occluders whose reach (ρ_max at most) touches the box.
-    if lo.x <= hi.x {
-        for (var o = li; o < frame.occluder_count; o += TILE_PIXELS) {
-            let occ = occluders[o];
-            let reach = occ.reach;
-            let c = occ.world_center;
-            let gap = max(lo - c, vec3f(0.0)) + max(c - hi, vec3f(0.0));
-            if dot(gap, gap) <= reach * reach {
-                let slot = atomicAdd(&tile_count, 1u);
-                if slot < MAX_TILE_OCCLUDERS {
-                    tile_list[slot] = o;
-                }
-            }
-        }
-    }
-    workgroupBarrier();
-    let listed = atomicLoad(&tile_count);
+    let listed = list_tile_occluders(
+        li,
+        select(vec3f(BIG), pos.xyz, has_surface),
+        select(vec3f(-BIG), pos.xyz, has_surface),
+    );
     if !inside {
         return;
     }

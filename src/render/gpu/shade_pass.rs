@@ -43,7 +43,7 @@ pub fn film_step(width: u32, height: u32, step: u32, max_binding: u64) -> u32 {
         .unwrap_or(1)
 }
 
-/// Invocations of a `cs_lattice` workgroup.
+/// Invocations of a `cs_blocks` workgroup.
 const LATTICE_GROUP: u32 = 64;
 
 /// The blocks across and down a `width × height` film at block step `step`.
@@ -63,8 +63,7 @@ fn lattice_words(width: u32, height: u32, step: u32) -> u32 {
     lattice_points(width, height, step) + 3 * across * down
 }
 
-/// The `cs_lattice` or `cs_blocks` workgroups for `invocations`, as a 2D grid (one dimension
-/// stops at 65,535).
+/// The `cs_blocks` workgroups for `invocations`, as a 2D grid (one dimension stops at 65,535).
 fn lattice_groups(invocations: u32) -> (u32, u32) {
     let groups = invocations.div_ceil(LATTICE_GROUP).max(1);
     let x = groups.min(65_535);
@@ -253,14 +252,13 @@ impl ShadePass {
         let step = self.film_step(w, h);
         if step > 1 {
             let (across, down) = film_blocks(w, h, step);
-            for (pipeline, invocations) in [
-                (&self.lattice_pipeline, lattice_points(w, h, step)),
-                (&self.blocks_pipeline, across * down),
-            ] {
-                let (x, y) = lattice_groups(invocations);
-                pass.set_pipeline(pipeline);
-                pass.dispatch_workgroups(x, y, 1);
-            }
+            // The corners' grid in 8 × 8 patches (each invocation also shades its block's
+            // middle), then the blocks one an invocation.
+            pass.set_pipeline(&self.lattice_pipeline);
+            pass.dispatch_workgroups((across + 1).div_ceil(TILE), (down + 1).div_ceil(TILE), 1);
+            let (x, y) = lattice_groups(across * down);
+            pass.set_pipeline(&self.blocks_pipeline);
+            pass.dispatch_workgroups(x, y, 1);
         }
         pass.set_pipeline(&self.pipeline);
         pass.dispatch_workgroups(
