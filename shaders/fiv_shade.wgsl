@@ -819,6 +819,10 @@ fn cs_blocks(
 // What the occluders block at the pixel (p, n on `instance`, unshadowed irradiance `base`):
 // its block's blend where the blend holds, else its own shadow.
 fn blended_or_shaded(pixel: vec2u, p: vec3f, n: vec3f, instance: u32, base: vec3f, use_list: bool, candidates: u32) -> vec3f {
+    // No occluder reaches the tile: no shadow, exactly (a blend could carry a corner's).
+    if candidates == 0u {
+        return vec3f(0.0);
+    }
     if frame.shadow_step > 1u {
         let b = film_blocks();
         let block = pixel / b.x;
