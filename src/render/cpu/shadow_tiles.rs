@@ -23,7 +23,8 @@
 //! Only the occluders' term is blended: the unshadowed (or self-shadowed) irradiance, the lights'
 //! shadow maps, the albedo and the background are worked out at every pixel by the renderer.
 //! This is adaptive subdivision as image-space renderers have long done it; it is written here
-//! because it works on the FIV renderer's own per-pixel terms.
+//! because it works on the FIV renderer's own per-pixel terms. The GPU blends by the same rules
+//! in one level, without cutting a failing block (`render::gpu::shade_pass`).
 
 use glam::Vec3;
 

@@ -1,5 +1,8 @@
 //! Pass 2: tile-culled FIV shading of the G-buffer into the HDR image
-//! (`shaders/fiv_shade.wgsl`).
+//! (`shaders/fiv_shade.wgsl`). With `fiv.shadow_step` above 1, two dispatches come first: the
+//! occluders' shadow at the blocks' corners and middles (`cs_lattice`), and each block's
+//! decision whether its pixels take the corners' blend (`cs_blocks`), the GPU's twin of
+//! [`crate::render::cpu::shadow_tiles`] in one level.
 
 use super::gbuffer_pass::{storage_entry, uniform_entry};
 use super::resources::{FrameTargets, SceneResources, IMAGE_FORMAT};
