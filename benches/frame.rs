@@ -147,8 +147,8 @@ fn main() {
         texturing_cost(&ctx, &assets, size, frames);
         return;
     }
-    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | shadow maps, drawn once (ms) | G-buffer pass (ms) | FIV shading pass (ms) | the pass without the lights (ms) | the pass, every pixel's shadow (ms) | NRMSE vs every pixel | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| objects | triangles | GPU frame (ms) | GPU fps | fps vs first | shadow maps, drawn once (ms) | G-buffer pass (ms) | FIV shading pass (ms) | the pass without the lights (ms) | the pass, every pixel's shadow (ms) | NRMSE vs every pixel | shadows shaded, blended / every pixel | shading rate vs first | CPU twin (ms) | ground truth (s) | speed-up GPU vs GT | scene data on GPU (MiB) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut first = None;
     let mut last = None;
     for &count in &counts {
@@ -183,11 +183,16 @@ fn main() {
             .expect("frame")
             .passes
             .map_or(f64::NAN, |p| p.shade.as_secs_f64());
-        let blend_change = nrmse(
-            &dense.render(&camera).expect("frame").0,
-            &gpu.render(&camera).expect("frame").0,
-        )
-        .unwrap_or(f64::NAN);
+        let (dense_image, dense_stats) = dense.render(&camera).expect("frame");
+        let (blended_image, blended_stats) = gpu.render(&camera).expect("frame");
+        let blend_change = nrmse(&dense_image, &blended_image).unwrap_or(f64::NAN);
+        // Points whose occluders were looked up, as a share of the film's pixels.
+        let film = (camera.width * camera.height) as f64;
+        let shaded = format!(
+            "{:.0} % / {:.0} %",
+            100.0 * blended_stats.shaded_shadows as f64 / film,
+            100.0 * dense_stats.shaded_shadows as f64 / film
+        );
         // Best of 3: the first frame also pays for page faults and the lights' shadow maps.
         let cpu_s = (0..3)
             .map(|_| cpu.render(&camera, &|_| {}).1.seconds)
@@ -203,7 +208,7 @@ fn main() {
         let (ratio, shade_ratio) = (fps / fps0, shade0 / shade);
         last = Some((ratio, shade_ratio));
         println!(
-            "| {count} | {} | {:.1} | {fps:.2} | {:.0} % | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {blend_change:.1e} | {:.0} % | {:.0} | {} | {} | {:.2} |",
+            "| {count} | {} | {:.1} | {fps:.2} | {:.0} % | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {blend_change:.1e} | {shaded} | {:.0} % | {:.0} | {} | {} | {:.2} |",
             prepared.geometry.triangle_count(),
             frame * 1e3,
             ratio * 100.0,

@@ -44,7 +44,8 @@ struct Frame {
     // block corners; 1: every pixel shaded).
     shadow_step: u32,
     shadow_tolerance: f32,
-    _pad0: u32,
+    // 1: count the points whose occluders are looked up (`shade_count`).
+    count_shaded: u32,
 }
 
 // An extracted disc light and its shadow map's frame (layout::LightRecord,

@@ -656,6 +656,9 @@ fn list_tile_occluders(li: u32, own_lo: vec3f, own_hi: vec3f) -> u32 {
 // corners' box grown by the slack (lo, hi), the instance whose pixels take the blend in lo's w
 // (as a float, exact below 2^24; −1: none), and the first corner's normal.
 @group(0) @binding(15) var<storage, read_write> lattice: array<vec4f>;
+// With `frame.count_shaded`: the pixels (0) and the lattice points (1) whose occluders were
+// looked up (RenderStats::shaded_shadows).
+@group(0) @binding(16) var<storage, read_write> shade_count: array<atomic<u32>, 2>;
 
 // shadow_tiles::NORMAL_COS, BOX_SLACK and SIZE_PER_GAP.
 const NORMAL_COS: f32 = 0.999;
@@ -742,6 +745,9 @@ fn cs_lattice(
     if ij.x <= b.y && ij.y <= b.z {
         var value = none;
         if corner {
+            if frame.count_shaded != 0u {
+                atomicAdd(&shade_count[1], 1u);
+            }
             let base = textureLoad(gbuffer_base, corner_at, 0).xyz;
             value = occluders_shadow(cp.xyz, cn.xyz, u32(cp.w) - 1u, base, use_list, candidates, true);
         }
@@ -750,6 +756,9 @@ fn cs_lattice(
     if ij.x < b.y && ij.y < b.z {
         var value = none;
         if middle {
+            if frame.count_shaded != 0u {
+                atomicAdd(&shade_count[1], 1u);
+            }
             let base = textureLoad(gbuffer_base, middle_at, 0).xyz;
             value = occluders_shadow(mp.xyz, mn.xyz, u32(mp.w) - 1u, base, use_list, candidates, true);
         }
@@ -853,6 +862,9 @@ fn blended_or_shaded(pixel: vec2u, p: vec3f, n: vec3f, instance: u32, base: vec3
                 return corner_blend(blocked, t);
             }
         }
+    }
+    if frame.count_shaded != 0u {
+        atomicAdd(&shade_count[0], 1u);
     }
     return occluders_shadow(p, n, instance, base, use_list, candidates, false).xyz;
 }

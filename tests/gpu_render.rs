@@ -28,6 +28,8 @@ struct Frames {
     /// Per pixel: the instance the CPU's camera ray hit, and the one the GPU rasterized.
     cpu_seen: Vec<Option<usize>>,
     gpu_seen: Vec<Option<usize>>,
+    /// The points whose occluders the GPU looked up (`RenderStats::shaded_shadows`).
+    gpu_shaded: u64,
 }
 
 /// Writes the frames where a failing test can be looked at.
@@ -87,7 +89,7 @@ fn frames_at(
     }
     let (cpu, _) = cpu_renderer.render(&cam, &|_| {});
     let mut renderer = GpuFivRenderer::new(ctx, &cpu_renderer).unwrap();
-    let (gpu, _) = renderer.render(&cam).unwrap();
+    let (gpu, gpu_stats) = renderer.render(&cam).unwrap();
     let gpu_seen = renderer.visible_instances().unwrap();
     let cpu_seen = (0..cam.height)
         .flat_map(|y| (0..cam.width).map(move |x| (x, y)))
@@ -102,6 +104,7 @@ fn frames_at(
         gpu,
         cpu_seen,
         gpu_seen,
+        gpu_shaded: gpu_stats.shaded_shadows,
     }
 }
 
@@ -318,17 +321,32 @@ fn blended_shadows_match_every_pixels_and_the_twins() {
             height: None,
         };
         let dense = frames_at(&ctx, &p, &assets, size, Some(1));
+        // The dense frame looks the occluders up at most once a pixel that sees a surface
+        // (not where no occluder reaches the pixel's tile).
+        let surfaces = dense.gpu_seen.iter().filter(|s| s.is_some()).count() as u64;
+        assert!(
+            dense.gpu_shaded > surfaces / 2 && dense.gpu_shaded <= surfaces,
+            "{} of {surfaces} pixels with a surface counted",
+            dense.gpu_shaded
+        );
         for step in [2, 3, 4, 16] {
             let f = frames_at(&ctx, &p, &assets, size, Some(step));
             let name = format!("blend_{width}_step_{step}");
             let change = nrmse(&dense.gpu, &f.gpu).unwrap();
-            eprintln!("{name}: GPU against the GPU's every pixel: NRMSE {change:.2e}");
+            eprintln!(
+                "{name}: GPU against the GPU's every pixel: NRMSE {change:.2e}; points shaded \
+                 {} against {}",
+                f.gpu_shaded, dense.gpu_shaded
+            );
             check(&name, &f, 0.01);
             assert!(
                 change <= 5e-4,
                 "{name}: NRMSE {change} against every pixel's"
             );
             assert!(change > 0.0, "{name}: nothing was blended");
+            // The count says so too: the lattice's points and the pixels it left are fewer
+            // than every pixel of the dense frame, each of which has a surface here.
+            assert!(f.gpu_shaded < dense.gpu_shaded, "{name}: no point saved");
         }
     }
 }

@@ -35,8 +35,9 @@ pub struct RenderStats {
     pub seconds: f64,
     pub primary_rays: u64,
     pub shadow_rays: u64,
-    /// Pixels (and blocks' far corners) whose occluders' shadows the FIV renderer worked out
-    /// for themselves; the rest of the pixels blended theirs (`fiv.shadow_step`).
+    /// Pixels (and blocks' far corners; on the GPU its lattice's corners and middles) whose
+    /// occluders' shadows the FIV renderer worked out for themselves; the rest of the pixels
+    /// blended theirs (`fiv.shadow_step`).
     pub shaded_shadows: u64,
 }
 

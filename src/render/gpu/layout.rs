@@ -68,7 +68,9 @@ pub struct FrameUniforms {
     /// between (1: every pixel shaded).
     pub shadow_step: u32,
     pub shadow_tolerance: f32,
-    pub _pad: u32,
+    /// 1: the shading pass counts the points whose occluders it looks up (a frame whose
+    /// statistics are read; the bench's timed frames leave it 0).
+    pub count_shaded: u32,
 }
 
 #[repr(C)]
@@ -718,7 +720,7 @@ mod tests {
         let frame = crate::host_fields!(FrameUniforms: origin, width, forward, height, right,
             tan_half_x, up, tan_half_y, world_to_map, fiv_total, irradiance_n, occluder_count,
             partial_mode, overlap_mode, env_intensity, near, light_count, terms, shadow_pyramid,
-            shadow_step, shadow_tolerance);
+            shadow_step, shadow_tolerance, count_shaded);
         let light = crate::host_fields!(LightRecord: direction, sin2, radiance, has_map, to_light,
             texel, u, near, v, range, origin, tan_radius, bias, size);
         let instance = crate::host_fields!(InstanceRecord: model, normal_matrix, rotation, albedo,

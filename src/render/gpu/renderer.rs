@@ -143,6 +143,15 @@ impl<'c> GpuFivRenderer<'c> {
     /// Encodes and submits one frame: the first with the lights' shadow maps, the second with
     /// their pyramids.
     fn submit(&mut self, camera: &Camera) -> Result<(), GpuError> {
+        self.submit_counting(camera, false)
+    }
+
+    /// [`GpuFivRenderer::submit`], counting the points the shading pass looks the occluders up
+    /// at if `count` (cleared first; [`ShadePass::read_count`] reads them).
+    fn submit_counting(&mut self, camera: &Camera, count: bool) -> Result<(), GpuError> {
+        if count {
+            self.shade.reset_count(self.ctx);
+        }
         let builds_pyramid = self.shadow_maps_drawn && self.pyramid.is_none();
         if builds_pyramid && self.shadow_bindings.passes() > 0 {
             let pass = ShadowPyramidPass::new(self.ctx, &self.shadow_source)?;
@@ -154,6 +163,7 @@ impl<'c> GpuFivRenderer<'c> {
             shadow_step: self
                 .shade
                 .film_step(camera.width as u32, camera.height as u32),
+            count_shaded: u32::from(count),
             ..self.uniforms.with_camera(camera)
         };
         self.ctx
@@ -268,20 +278,20 @@ impl<'c> GpuFivRenderer<'c> {
     /// Renders one frame and reads it back.
     pub fn render(&mut self, camera: &Camera) -> Result<(HdrImage, RenderStats), GpuError> {
         let start = Instant::now();
-        self.submit(camera)?;
+        self.submit_counting(camera, true)?;
         let texels = self.read_back(|t| &t.image)?;
+        let seconds = start.elapsed().as_secs_f64();
+        let shaded_shadows = self.shade.read_count(self.ctx)?;
         let image = HdrImage {
             width: camera.width,
             height: camera.height,
             pixels: texels.iter().map(|t| Vec3::new(t[0], t[1], t[2])).collect(),
         };
         let stats = RenderStats {
-            seconds: start.elapsed().as_secs_f64(),
+            seconds,
             primary_rays: 0,
             shadow_rays: 0,
-            // At most every pixel: the GPU does not count the pixels that took their block's
-            // blend (`fiv.shadow_step`).
-            shaded_shadows: (camera.width * camera.height) as u64,
+            shaded_shadows,
         };
         Ok((image, stats))
     }

@@ -24,6 +24,9 @@ pub struct ShadePass {
     step: u32,
     /// The largest storage buffer the device binds, in bytes.
     max_binding: u64,
+    /// The shader's `shade_count` (pixels, lattice points), and where it is read back.
+    count: wgpu::Buffer,
+    count_readback: wgpu::Buffer,
 }
 
 /// The GPU's largest block, in pixels. It does not cut a failing block in four as the CPU twin
@@ -44,6 +47,23 @@ pub fn film_step(width: u32, height: u32, step: u32, max_binding: u64) -> u32 {
         .filter(|_| step > 1)
         .find(|&s| u64::from(lattice_words(width, height, s)) * 16 <= max_binding)
         .unwrap_or(1)
+}
+
+/// The shader's `shade_count`: two counters.
+const COUNT_BYTES: u64 = 8;
+
+/// A storage buffer the pass writes.
+fn storage_write_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: false },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
 }
 
 /// Invocations of a `cs_blocks` workgroup.
@@ -109,16 +129,8 @@ impl ShadePass {
                     texture_entry(12, D2Array),
                     texture_entry(13, D2Array),
                     storage_entry(14, cs),
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 15,
-                        visibility: cs,
-                        ty: wgpu::BindingType::Buffer {
-                            ty: wgpu::BufferBindingType::Storage { read_only: false },
-                            has_dynamic_offset: false,
-                            min_binding_size: None,
-                        },
-                        count: None,
-                    },
+                    storage_write_entry(16, cs),
+                    storage_write_entry(15, cs),
                     wgpu::BindGroupLayoutEntry {
                         binding: 9,
                         visibility: cs,
@@ -156,8 +168,45 @@ impl ShadePass {
                     .limits()
                     .max_storage_buffer_binding_size
                     .min(device.limits().max_buffer_size),
+                count: device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("shade count"),
+                    size: COUNT_BYTES,
+                    usage: wgpu::BufferUsages::STORAGE
+                        | wgpu::BufferUsages::COPY_SRC
+                        | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
+                count_readback: device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("shade count readback"),
+                    size: COUNT_BYTES,
+                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
             }
         })
+    }
+
+    /// Clears the count of shaded points, before a frame that counts them.
+    pub fn reset_count(&self, ctx: &GpuContext) {
+        ctx.queue
+            .write_buffer(&self.count, 0, &[0; COUNT_BYTES as usize]);
+    }
+
+    /// The points the last counting frame looked the occluders up at: its pixels and its
+    /// lattice's.
+    pub fn read_count(&self, ctx: &GpuContext) -> Result<u64, GpuError> {
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("shade count readback"),
+            });
+        encoder.copy_buffer_to_buffer(&self.count, 0, &self.count_readback, 0, COUNT_BYTES);
+        ctx.queue.submit([encoder.finish()]);
+        let bytes = ctx.read_buffer(&self.count_readback)?;
+        Ok(bytemuck::cast_slice::<u8, u32>(&bytes)
+            .iter()
+            .map(|&c| u64::from(c))
+            .sum())
     }
 
     /// The block step of a `width × height` frame ([`film_step`]): the frame's uniforms must say
@@ -231,6 +280,10 @@ impl ShadePass {
         entries.push(wgpu::BindGroupEntry {
             binding: 15,
             resource: lattice.as_entire_binding(),
+        });
+        entries.push(wgpu::BindGroupEntry {
+            binding: 16,
+            resource: self.count.as_entire_binding(),
         });
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shading"),
