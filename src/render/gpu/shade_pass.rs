@@ -158,9 +158,25 @@ impl ShadePass {
                     cache: None,
                 })
             };
-            ShadePass {
-                pipeline: entry("shading", "cs_main"),
-                lattice_pipeline: entry("shadow lattice", "cs_lattice"),
+            // The lattice's pipeline compiles the occluder loop a second time. Built on another
+            // thread beside the pixels' (error scopes are per thread: it checks its own), the
+            // pass takes about as long to build as with the one pipeline it had (lavapipe:
+            // docs/measurements.md).
+            let (pipeline, lattice_pipeline) = std::thread::scope(|threads| {
+                let lattice = threads.spawn(|| {
+                    ctx.checked("shadow lattice pipeline", || {
+                        entry("shadow lattice", "cs_lattice")
+                    })
+                });
+                let pipeline = entry("shading", "cs_main");
+                let lattice = lattice
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                (pipeline, lattice)
+            });
+            Ok(ShadePass {
+                pipeline,
+                lattice_pipeline: lattice_pipeline?,
                 blocks_pipeline: entry("shadow blocks", "cs_blocks"),
                 layout,
                 step: gpu_shadow_step(step),
@@ -182,8 +198,8 @@ impl ShadePass {
                     usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 }),
-            }
-        })
+            })
+        })?
     }
 
     /// Clears the count of shaded points, before a frame that counts them.
