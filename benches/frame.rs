@@ -2,7 +2,9 @@
 //! one object, 22 fps for 60 on a 2007 GPU): 512×512 frames of 1, 10, 30 and 60 occluders
 //! (bunnies with self-shadowing and spheres, alternating) on a plane under the Kerner map, on
 //! the GPU path and on its CPU twin, and the ground truth of the same frame for the speed-up.
-//! Checks the target: 60 objects at no less than half the 1-object frame rate.
+//! Checks the target: 60 objects at no less than half the 1-object frame rate. The GPU rows
+//! also give the shading pass of a second renderer shading every pixel's shadow
+//! (`fiv.shadow_step: 1`), the NRMSE of the blend against it, and the points each shades.
 //!
 //! Then the cost of texturing: the shipped textured scenes (`scenes/materials/`) with their files'
 //! materials against the same frames with one flat albedo (`-- --textures` runs only that).
