@@ -741,29 +741,25 @@ fn cs_lattice(
     let listed = list_tile_occluders(li, lo, hi);
     let use_list = listed <= MAX_TILE_OCCLUDERS;
     let candidates = select(frame.occluder_count, listed, use_list);
-    let none = vec4f(0.0, 0.0, 0.0, BIG);
     if ij.x <= b.y && ij.y <= b.z {
-        var value = none;
-        if corner {
-            if frame.count_shaded != 0u {
-                atomicAdd(&shade_count[1], 1u);
-            }
-            let base = textureLoad(gbuffer_base, corner_at, 0).xyz;
-            value = occluders_shadow(cp.xyz, cn.xyz, u32(cp.w) - 1u, base, use_list, candidates, true);
-        }
-        lattice[ij.y * (b.y + 1u) + ij.x] = value;
+        lattice[ij.y * (b.y + 1u) + ij.x] = lattice_point(corner, corner_at, cp, cn, use_list, candidates);
     }
     if ij.x < b.y && ij.y < b.z {
-        var value = none;
-        if middle {
-            if frame.count_shaded != 0u {
-                atomicAdd(&shade_count[1], 1u);
-            }
-            let base = textureLoad(gbuffer_base, middle_at, 0).xyz;
-            value = occluders_shadow(mp.xyz, mn.xyz, u32(mp.w) - 1u, base, use_list, candidates, true);
-        }
-        lattice[middle_index(ij, b)] = value;
+        lattice[middle_index(ij, b)] = lattice_point(middle, middle_at, mp, mn, use_list, candidates);
     }
+}
+
+// A lattice point's entry: its blocked irradiance and clearance where it sees a front face
+// (`surface`), else none and no occluder near.
+fn lattice_point(surface: bool, pix: vec2i, pos: vec4f, nrm: vec4f, use_list: bool, candidates: u32) -> vec4f {
+    if !surface {
+        return vec4f(0.0, 0.0, 0.0, BIG);
+    }
+    if frame.count_shaded != 0u {
+        atomicAdd(&shade_count[1], 1u);
+    }
+    let base = textureLoad(gbuffer_base, pix, 0).xyz;
+    return occluders_shadow(pos.xyz, nrm.xyz, u32(pos.w) - 1u, base, use_list, candidates, true);
 }
 
 // Decides block k's blend (BlockFit::of, admits of the middle, predicts) into its record.

@@ -4,7 +4,7 @@
 //! decision whether its pixels take the corners' blend (`cs_blocks`), the GPU's twin of
 //! [`crate::render::cpu::shadow_tiles`] in one level.
 
-use super::gbuffer_pass::{storage_entry, uniform_entry};
+use super::gbuffer_pass::{storage_entry, storage_write_entry, uniform_entry};
 use super::resources::{FrameTargets, SceneResources, IMAGE_FORMAT};
 use crate::gpu::ShaderModule;
 use crate::gpu::{GpuContext, GpuError};
@@ -51,20 +51,6 @@ pub fn film_step(width: u32, height: u32, step: u32, max_binding: u64) -> u32 {
 
 /// The shader's `shade_count`: two counters.
 const COUNT_BYTES: u64 = 8;
-
-/// A storage buffer the pass writes.
-fn storage_write_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: false },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
 
 /// Invocations of a `cs_blocks` workgroup.
 const LATTICE_GROUP: u32 = 64;
