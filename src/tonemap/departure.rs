@@ -16,7 +16,7 @@
 //! border, so no tile edge shows, and it stays below `τ`.
 
 use super::blur::{blur, blur_with, Plane, Tiles, TILE};
-use super::local::{adaptation, display_luminance, sigma, LocalParams};
+use super::local::{adaptation, display_luminance, runs, sigma, LocalParams};
 
 /// Samples of the reduced image per full-resolution pixel, in each direction.
 pub const REDUCTION: usize = 4;
@@ -144,10 +144,7 @@ fn upsample(small: &Plane, w: usize, h: usize, tiles: &Tiles) -> Plane {
         .for_each_init(Vec::new, |scratch, (y, row)| {
             let band = &tiles.on[(y / TILE) * tiles.across..][..tiles.across];
             if band.iter().any(|&on| on) {
-                lerp.row(small, y, scratch, row);
-                for (tx, _) in band.iter().enumerate().filter(|(_, &on)| !on) {
-                    row[tx * TILE..((tx + 1) * TILE).min(w)].fill(0.0);
-                }
+                lerp.row_runs(small, y, scratch, row, runs(band, w));
             }
         });
     Plane {
@@ -180,6 +177,20 @@ impl Bilinear {
 
     /// Row `y` at full resolution into `out` (its length is the full width).
     fn row(&self, small: &Plane, y: usize, scratch: &mut Vec<f32>, out: &mut [f32]) {
+        let whole = std::iter::once((0, out.len()));
+        self.row_runs(small, y, scratch, out, whole);
+    }
+
+    /// [`Bilinear::row`] on the columns `x0..x1` of each of `runs` only (the rest of `out` as
+    /// it was).
+    fn row_runs(
+        &self,
+        small: &Plane,
+        y: usize,
+        scratch: &mut Vec<f32>,
+        out: &mut [f32],
+        runs: impl Iterator<Item = (usize, usize)>,
+    ) {
         let (y0, y1, fy) = taps(y, small.height);
         let (a, b) = (
             &small.data[y0 * small.width..][..small.width],
@@ -187,9 +198,11 @@ impl Bilinear {
         );
         scratch.clear();
         scratch.extend(a.iter().zip(b).map(|(&a, &b)| a + (b - a) * fy));
-        for (o, &(x0, x1, fx)) in out.iter_mut().zip(&self.columns) {
-            let (p, q) = (scratch[x0], scratch[x1]);
-            *o = p + (q - p) * fx;
+        for (x0, x1) in runs {
+            for (o, &(c0, c1, fx)) in out[x0..x1].iter_mut().zip(&self.columns[x0..x1]) {
+                let (p, q) = (scratch[c0], scratch[c1]);
+                *o = p + (q - p) * fx;
+            }
         }
     }
 }

@@ -37,6 +37,25 @@ pub fn scale(i: usize) -> f32 {
     SCALE_RATIO.powi(i as i32)
 }
 
+/// The pixel columns `x0..x1` of each run of consecutive tiles that are on in `band` (a row of
+/// tiles of an image `w` wide).
+pub(crate) fn runs(band: &[bool], w: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
+    let mut tx = 0;
+    std::iter::from_fn(move || {
+        while tx < band.len() && !band[tx] {
+            tx += 1;
+        }
+        if tx == band.len() {
+            return None;
+        }
+        let first = tx;
+        while tx < band.len() && band[tx] {
+            tx += 1;
+        }
+        Some((first * TILE, (tx * TILE).min(w)))
+    })
+}
+
 /// `L_d = L / (1 + V_1(chosen scale))` on the given tiles (elsewhere `L`: no surround there).
 pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Plane {
     let mut scratch = Vec::new();
@@ -96,31 +115,26 @@ pub fn adaptation(
         let next = centre_of(i + 1, &active);
         let s = scale(i);
         let last = i + 1 == n - 1;
+        let sharpened = sharpen / (s * s);
         out.par_chunks_mut(w)
             .zip(undecided.par_chunks_mut(w))
             .enumerate()
             .for_each(|(y, (row, open))| {
-                // Undecided pixels lie on active tiles only: the others' spans are skipped.
+                // Undecided pixels lie on active tiles only: the others' spans are skipped, and
+                // each run of active tiles is one slice, decided without a branch a pixel (the
+                // same arithmetic and choices as a test per pixel, in a loop the compiler can
+                // vectorize).
                 let band = &active.on[(y / TILE) * active.across..][..active.across];
-                let spans = band
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, &on)| on)
-                    .flat_map(|(tx, _)| tx * TILE..((tx + 1) * TILE).min(w));
-                for x in spans {
-                    let (o, u) = (&mut row[x], &mut open[x]);
-                    if !*u {
-                        continue;
-                    }
-                    let idx = y * w + x;
-                    let (v1, v2) = (centre.data[idx], next.data[idx]);
-                    let activity = (v1 - v2) / (sharpen / (s * s) + v1);
-                    if activity.abs() > p.epsilon {
-                        *o = v1;
-                        *u = false;
-                    } else if last {
-                        *o = v2;
-                        *u = false;
+                let (v1s, v2s) = (&centre.data[y * w..][..w], &next.data[y * w..][..w]);
+                for (x0, x1) in runs(band, w) {
+                    let pixels = row[x0..x1].iter_mut().zip(&mut open[x0..x1]);
+                    for ((o, u), (&v1, &v2)) in pixels.zip(v1s[x0..x1].iter().zip(&v2s[x0..x1])) {
+                        let activity = (v1 - v2) / (sharpened + v1);
+                        let active_here = activity.abs() > p.epsilon;
+                        let chosen = if active_here { v1 } else { v2 };
+                        let decides = *u & (active_here | last);
+                        *o = if decides { chosen } else { *o };
+                        *u &= !decides;
                     }
                 }
             });
