@@ -6,6 +6,9 @@
 //! `cargo bench --bench bake` (all presets, about 4 minutes on 2 cores), or name presets:
 //! `cargo bench --bench bake -- 32x17x15 64x33x30`.
 
+#[allow(unused)] // the shared allocator; this bench reads no options
+mod common;
+
 use std::sync::Arc;
 use std::time::Instant;
 

@@ -7,6 +7,9 @@
 //! `cargo bench --bench needs` (about 10 minutes on 2 cores), or
 //! `cargo bench --bench needs -- --target 0.01 --width 256 scenes/tiny.ron` (default target 0.015).
 
+#[allow(unused)] // the shared allocator; this bench reads no options
+mod common;
+
 use std::path::PathBuf;
 use std::time::Instant;
 

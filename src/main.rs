@@ -12,6 +12,14 @@ use fiv::cache::Cache;
 use fiv::pipeline::SizeOverride;
 use fiv::scene::TonemapDesc;
 
+/// mimalloc instead of glibc's allocator (feature `mimalloc`, on by default): glibc hands the
+/// large planes of a tone-mapping call back to the kernel as they are freed and faults them in
+/// again at the next call, which cost the selective operator half its time (docs/measurements.md,
+/// "the allocator"). The benches use it too (benches/common).
+#[cfg(feature = "mimalloc")]
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "fiv",

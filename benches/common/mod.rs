@@ -1,4 +1,9 @@
-//! What the benchmarks share: reading their command-line options.
+//! What the benchmarks share: the `fiv` binary's allocator (so they time what it does) and
+//! reading their command-line options.
+
+#[cfg(feature = "mimalloc")]
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// The value after `name` on the command line, parsed, or `default`.
 pub fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
