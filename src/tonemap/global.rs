@@ -8,10 +8,37 @@ pub fn log_average_luminance(luminance: &[f32], delta: f32) -> f32 {
     }
     // A parallel reduction in f64: a 16k-wide image has hundreds of millions of terms.
     let sum: f64 = luminance
-        .par_iter()
-        .map(|&y| ((delta + y) as f64).ln())
+        .par_chunks(LOG_CHUNK)
+        .map(|chunk| log_sum(chunk, delta))
         .sum();
     (sum / luminance.len() as f64).exp() as f32
+}
+
+/// Values a parallel task of [`log_average_luminance`] takes.
+const LOG_CHUNK: usize = 4096;
+
+/// `Σ ln(δ + y)` over `values`, as a product: the terms are multiplied in `f64`, four at a time,
+/// and the product's binary exponent moved into an integer after each four, so one `ln` is
+/// taken per call instead of one per pixel (the `ln` was a fifth of the global operator's time).
+/// Exact but for the product's rounding, 2⁻⁵³ relative per term (about 1e-16 of a pixel's
+/// log), far below the `f32` the result ends in; four terms of at least 2⁻¹⁴⁹ and at most
+/// 2¹²⁸ each keep the product a normal `f64`. A zero term gives −∞, as its `ln` does.
+fn log_sum(values: &[f32], delta: f32) -> f64 {
+    const EXPONENT: u64 = 0x7ff << 52;
+    let (mut mantissa, mut exponent) = (1.0f64, 0i64);
+    for four in values.chunks(4) {
+        for &y in four {
+            mantissa *= (delta + y) as f64;
+        }
+        if mantissa == 0.0 || !mantissa.is_finite() {
+            // Not a product of positive finite terms: the logs' sum says what it is.
+            return values.iter().map(|&y| ((delta + y) as f64).ln()).sum();
+        }
+        let bits = mantissa.to_bits();
+        exponent += ((bits & EXPONENT) >> 52) as i64 - 1023;
+        mantissa = f64::from_bits((bits & !EXPONENT) | (1023 << 52));
+    }
+    exponent as f64 * std::f64::consts::LN_2 + mantissa.ln()
 }
 
 #[cfg(test)]
@@ -44,6 +71,41 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The product's exponent bookkeeping gives the sum of the logs: luminances over the whole
+    /// `f32` range, subnormal to huge, and zeros (−∞, as `ln 0`).
+    #[test]
+    fn the_log_sum_is_the_sum_of_the_logs() {
+        let mut state = 0x9e37_79b9_u32;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        for delta in [1e-5f32, 0.0, 1.0] {
+            for len in [1usize, 3, 4, 5, 4096, 10_000] {
+                let values: Vec<f32> = (0..len)
+                    .map(|_| {
+                        let bits = next() % 0x7f00_0000; // finite, non-negative, some subnormal
+                        f32::from_bits(bits).max(f32::MIN_POSITIVE * (next() % 2) as f32)
+                    })
+                    .collect();
+                let exact: f64 = values.iter().map(|&y| ((delta + y) as f64).ln()).sum();
+                let fast = super::super::global::log_sum(&values, delta);
+                assert!(
+                    (fast - exact).abs() <= 1e-12 * exact.abs().max(1.0),
+                    "δ {delta}, {len} values: {fast} against {exact}"
+                );
+            }
+        }
+        assert_eq!(
+            super::super::global::log_sum(&[1.0, 0.0, 2.0], 0.0),
+            f64::NEG_INFINITY
+        );
+        let avg = log_average_luminance(&[0.5; 9999], 0.0);
+        assert!((avg - 0.5).abs() < 1e-7, "{avg}");
     }
 
     #[test]
