@@ -94,13 +94,21 @@ impl Tiles {
 /// Gaussian blur of `src`, computed only on the pixels of `tiles` (elsewhere 0). The horizontal
 /// pass runs on the tiles grown by the kernel radius, so the vertical pass has what it reads.
 pub fn blur(src: &Plane, sigma: f32, tiles: &Tiles) -> Plane {
-    blur_with(src, sigma, tiles, &mut Vec::new())
+    blur_with(src, sigma, tiles, &mut Vec::new(), Vec::new())
 }
 
 /// [`blur`] with the horizontal pass in `scratch`, which a caller blurring many scales keeps
 /// between calls (no allocation and no zeroing per scale: the vertical pass reads only rows the
-/// horizontal pass has just written).
-pub fn blur_with(src: &Plane, sigma: f32, tiles: &Tiles, scratch: &mut Vec<f32>) -> Plane {
+/// horizontal pass has just written), into `out`: a plane the caller is done with, or empty.
+/// Off `tiles` the result keeps what `out` held there (0 where it was empty): a caller that
+/// reads only `tiles` pays no allocation and no zeroing of a full plane per scale.
+pub fn blur_with(
+    src: &Plane,
+    sigma: f32,
+    tiles: &Tiles,
+    scratch: &mut Vec<f32>,
+    mut out: Vec<f32>,
+) -> Plane {
     use rayon::prelude::*;
     let (w, h) = (src.width, src.height);
     let k = kernel(sigma);
@@ -142,12 +150,12 @@ pub fn blur_with(src: &Plane, sigma: f32, tiles: &Tiles, scratch: &mut Vec<f32>)
     };
     scratch.resize(w * h, 0.0);
     pass(&src.data, scratch, true, &needed);
-    let mut data = vec![0.0f32; w * h];
-    pass(scratch, &mut data, false, tiles);
+    out.resize(w * h, 0.0);
+    pass(scratch, &mut out, false, tiles);
     Plane {
         width: w,
         height: h,
-        data,
+        data: out,
     }
 }
 

@@ -85,7 +85,9 @@ impl Reduced {
     /// The surround on the reduced image.
     pub fn surround(&self, p: &LocalParams) -> Plane {
         let (w, h) = (self.centres[0].width, self.centres[0].height);
-        adaptation(w, h, p, &Tiles::all(w, h), |i, _| self.centres[i].clone())
+        adaptation(w, h, p, &Tiles::all(w, h), |i, _, _| {
+            self.centres[i].clone()
+        })
     }
 }
 
@@ -124,20 +126,21 @@ pub fn selective_display_luminance(
     reduced: &Reduced,
 ) -> Plane {
     let mut scratch = Vec::new();
-    let v = adaptation(l.width, l.height, p, tiles, |i, active| {
+    let v = adaptation(l.width, l.height, p, tiles, |i, active, spent| {
         if sigma(i) >= REDUCED_FROM_SIGMA {
-            upsample(&reduced.centres[i], l.width, l.height, active)
+            upsample(&reduced.centres[i], l.width, l.height, active, spent)
         } else {
-            blur_with(l, sigma(i), active, &mut scratch)
+            blur_with(l, sigma(i), active, &mut scratch, spent)
         }
     });
     display_luminance(l, v)
 }
 
-/// The reduced plane interpolated to full resolution on `tiles` (0 elsewhere).
-fn upsample(small: &Plane, w: usize, h: usize, tiles: &Tiles) -> Plane {
+/// The reduced plane interpolated to full resolution on `tiles`, into `data` (elsewhere what it
+/// held, as for [`blur_with`]).
+fn upsample(small: &Plane, w: usize, h: usize, tiles: &Tiles, mut data: Vec<f32>) -> Plane {
     use rayon::prelude::*;
-    let mut data = vec![0.0f32; w * h];
+    data.resize(w * h, 0.0);
     let lerp = Bilinear::new(small, w);
     data.par_chunks_mut(w)
         .enumerate()

@@ -59,8 +59,8 @@ pub(crate) fn runs(band: &[bool], w: usize) -> impl Iterator<Item = (usize, usiz
 /// `L_d = L / (1 + V_1(chosen scale))` on the given tiles (elsewhere `L`: no surround there).
 pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Plane {
     let mut scratch = Vec::new();
-    let v = adaptation(l.width, l.height, p, tiles, |i, active| {
-        blur_with(l, sigma(i), active, &mut scratch)
+    let v = adaptation(l.width, l.height, p, tiles, |i, active, spent| {
+        blur_with(l, sigma(i), active, &mut scratch, spent)
     });
     display_luminance(l, v)
 }
@@ -80,7 +80,9 @@ pub fn sigma(i: usize) -> f32 {
 }
 
 /// The surround each pixel of a `width × height` image adapts to, `V_1` at its chosen scale, on
-/// the given tiles (0 elsewhere), from `centre_of(i, tiles)`: the centre Gaussian of scale `i` on those tiles. The
+/// the given tiles (0 elsewhere), from `centre_of(i, tiles, spent)`: the centre Gaussian of
+/// scale `i` on those tiles, written into `spent` (the plane of a scale no longer needed, or
+/// empty; what it holds off those tiles is never read, so it need not be cleared). The
 /// local operator blurs `l`; the selective operator's departure detector passes blurs of a
 /// reduced image, and its local operator takes the large scales from there. The activity test
 /// keeps `s` in full-resolution pixels either way.
@@ -94,7 +96,7 @@ pub fn adaptation(
     h: usize,
     p: &LocalParams,
     tiles: &Tiles,
-    mut centre_of: impl FnMut(usize, &Tiles) -> Plane,
+    mut centre_of: impl FnMut(usize, &Tiles, Vec<f32>) -> Plane,
 ) -> Plane {
     use rayon::prelude::*;
     let n = p.scales.max(2);
@@ -110,9 +112,10 @@ pub fn adaptation(
             }
         });
     let mut active = tiles.clone();
-    let mut centre = centre_of(0, &active);
+    let mut centre = centre_of(0, &active, Vec::new());
+    let mut spent = Vec::new();
     for i in 0..n - 1 {
-        let next = centre_of(i + 1, &active);
+        let next = centre_of(i + 1, &active, spent);
         let s = scale(i);
         let last = i + 1 == n - 1;
         let sharpened = sharpen / (s * s);
@@ -150,7 +153,7 @@ pub fn adaptation(
                 });
             }
         });
-        centre = next;
+        spent = std::mem::replace(&mut centre, next).data;
     }
     Plane {
         width: w,
