@@ -24,25 +24,26 @@ pub const REDUCTION: usize = 4;
 /// `L` box-averaged over `REDUCTION × REDUCTION` blocks (partial blocks at the borders averaged
 /// over what they hold).
 pub fn reduce(l: &Plane) -> Plane {
+    use rayon::prelude::*;
     let (w, h) = (l.width, l.height);
     let (rw, rh) = (w.div_ceil(REDUCTION), h.div_ceil(REDUCTION));
     let mut data = vec![0.0f32; rw * rh];
-    for (ry, row) in data.chunks_mut(rw).enumerate() {
-        let ys = ry * REDUCTION..((ry + 1) * REDUCTION).min(h);
-        let rows = ys.len() as f32;
-        for y in ys {
-            let line = &l.data[y * w..(y + 1) * w];
-            for (rx, o) in row.iter_mut().enumerate() {
-                *o += line[rx * REDUCTION..((rx + 1) * REDUCTION).min(w)]
-                    .iter()
-                    .sum::<f32>();
+    data.par_chunks_mut(rw.max(1))
+        .enumerate()
+        .for_each(|(ry, row)| {
+            let ys = ry * REDUCTION..((ry + 1) * REDUCTION).min(h);
+            let rows = ys.len() as f32;
+            for y in ys {
+                let line = &l.data[y * w..(y + 1) * w];
+                for (o, block) in row.iter_mut().zip(line.chunks(REDUCTION)) {
+                    *o += block.iter().sum::<f32>();
+                }
             }
-        }
-        for (rx, o) in row.iter_mut().enumerate() {
-            let cols = (((rx + 1) * REDUCTION).min(w) - rx * REDUCTION) as f32;
-            *o /= rows * cols;
-        }
-    }
+            for (rx, o) in row.iter_mut().enumerate() {
+                let cols = (((rx + 1) * REDUCTION).min(w) - rx * REDUCTION) as f32;
+                *o /= rows * cols;
+            }
+        });
     Plane {
         width: rw,
         height: rh,
