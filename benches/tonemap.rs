@@ -1,10 +1,11 @@
 //! Tone-mapping benchmark (issues #5, #16): for each HDR photograph, the global (GTM), local
 //! (LTM) and selective (STM) Reinhard operators on the CPU and on the GPU path (when an adapter
-//! exists) — time per image (best of 3) and quality of GTM and STM against LTM by FLIP (mean,
-//! share of pixels above 0.1) — for the selective operator's two detectors side by side: the
-//! departure detector (the default) and the thesis's Sobel one. Also the mask's coverage, the
-//! coverage an oracle would need (tiles where the exact local result departs from the global
-//! one by more than the tolerance), and the thesis's Gain = speed / error. Checks the targets:
+//! exists) — time per image (CPU: best of 10 calls, the operators in turn; GPU: best of 3) and
+//! quality of GTM and STM against LTM by FLIP (mean, share of pixels above 0.1) — for the
+//! selective operator's two detectors side by side: the departure detector (the default) and
+//! the thesis's Sobel one. Also the mask's coverage, the coverage an oracle would need (tiles
+//! where the exact local result departs from the global one by more than the tolerance), and
+//! the thesis's Gain = speed / error. Checks the targets:
 //! STM at least 2.5× faster than LTM, and STM's share above 0.1 at most a third of GTM's.
 //!
 //! `cargo bench --bench tonemap` runs the photographs shipped in `scenes/photos/`; give other
@@ -26,16 +27,27 @@ use fiv::tonemap::gpu::GpuTonemapper;
 use fiv::tonemap::selective::Detector;
 use fiv::tonemap::{tonemap, Operator, ToneMapped, TonemapParams};
 
-fn best_of_5(image: &HdrImage, p: &TonemapParams) -> (ToneMapped, f64) {
-    let mut best = f64::INFINITY;
-    let mut out = None;
-    for _ in 0..5 {
-        let t = Instant::now();
-        let r = tonemap(image, p);
-        best = best.min(t.elapsed().as_secs_f64());
-        out = Some(r);
+/// Rounds of [`best_of`]: each operator's best time over this many calls.
+const ROUNDS: usize = 10;
+
+/// Each of `params`' result and its best time over [`ROUNDS`] calls, the operators taken in
+/// turn within each round, so that these shared cores' drift falls on all of them alike (the
+/// ratio between two operators is what the targets read).
+fn best_of(image: &HdrImage, params: &[TonemapParams]) -> Vec<(ToneMapped, f64)> {
+    let mut best = vec![f64::INFINITY; params.len()];
+    let mut out: Vec<Option<ToneMapped>> = params.iter().map(|_| None).collect();
+    for _ in 0..ROUNDS {
+        for ((p, b), o) in params.iter().zip(&mut best).zip(&mut out) {
+            let t = Instant::now();
+            let r = tonemap(image, p);
+            *b = b.min(t.elapsed().as_secs_f64());
+            *o = Some(r);
+        }
     }
-    (out.expect("five runs"), best)
+    out.into_iter()
+        .zip(best)
+        .map(|(o, b)| (o.expect("a round ran"), b))
+        .collect()
 }
 
 /// GPU time, best of 3 after a warm-up, upload and readback included.
@@ -134,15 +146,12 @@ fn main() {
             pixels: map.texels,
         };
         let op = |operator| TonemapParams { operator, ..base };
-        let (g, tg) = best_of_5(&image, &op(Operator::Global));
-        let (l, tl) = best_of_5(&image, &op(Operator::Local));
         let gpu_gl = gpu.as_ref().map(|m| {
             (
                 gpu_time(m, &image, &op(Operator::Global)),
                 gpu_time(m, &image, &op(Operator::Local)),
             )
         });
-        let fg = flip(&l.display, &g.display).expect("flip");
         let mut settings: Vec<(String, TonemapParams, f32)> = tolerances
             .iter()
             .map(|&t| {
@@ -155,8 +164,13 @@ fn main() {
         let mut sobel = op(Operator::Selective);
         sobel.selective.detector = Detector::Sobel;
         settings.push(("Sobel".into(), sobel, f32::NAN));
-        for (label, p, tolerance) in settings {
-            let (s, ts) = best_of_5(&image, &p);
+        let mut params = vec![op(Operator::Global), op(Operator::Local)];
+        params.extend(settings.iter().map(|(_, p, _)| *p));
+        let mut timed = best_of(&image, &params).into_iter();
+        let (g, tg) = timed.next().expect("the global operator's");
+        let (l, tl) = timed.next().expect("the local operator's");
+        let fg = flip(&l.display, &g.display).expect("flip");
+        for ((label, p, tolerance), (s, ts)) in settings.into_iter().zip(timed) {
             let gpu_s = gpu.as_ref().map(|m| gpu_time(m, &image, &p));
             let fs = flip(&l.display, &s.display).expect("flip");
             // Gain = fps / error %, the thesis's figure of merit; LTM is the reference (error 0),
