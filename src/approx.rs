@@ -48,13 +48,29 @@ pub fn acos(x: f32) -> f32 {
 
 /// `x.floor()`, exactly, for `|x| < 2³¹` (texel coordinates; larger or non-finite values
 /// must be clamped first). The baseline x86-64 target has no rounding instruction (SSE4.1), so
-/// `f32::floor` is a library call; the shadow filter takes two a tap.
+/// `f32::floor` is a library call there, and this takes the integer conversion instead; the
+/// shadow filter takes two a tap. Where the target has one (the x86-64-v2 build of
+/// `.cargo/config.toml`, or any other architecture) it is `f32::floor`, one instruction: the
+/// same value on that range (but for the sign of a zero), so every caller's result is the same.
 pub fn floor(x: f32) -> f32 {
-    let t = x as i32 as f32;
-    if t > x {
-        t - 1.0
-    } else {
-        t
+    #[cfg(all(
+        any(target_arch = "x86", target_arch = "x86_64"),
+        not(target_feature = "sse4.1")
+    ))]
+    {
+        let t = x as i32 as f32;
+        if t > x {
+            t - 1.0
+        } else {
+            t
+        }
+    }
+    #[cfg(not(all(
+        any(target_arch = "x86", target_arch = "x86_64"),
+        not(target_feature = "sse4.1")
+    )))]
+    {
+        x.floor()
     }
 }
 
