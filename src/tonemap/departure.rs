@@ -103,10 +103,15 @@ pub fn select(l: &Plane, global: &[f32], p: &LocalParams, tolerance: f32) -> (Ti
     let w = l.width;
     let mut data = vec![0.0f32; global.len()];
     data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, o) in row.iter_mut().enumerate() {
-            if on.covers(x, y) {
-                let i = y * w + x;
-                *o = blend_weight(departure(local.data[i], global[i]), tolerance);
+        let band = &on.on[(y / TILE) * on.across..][..on.across];
+        let (local, global) = (&local.data[y * w..][..w], &global[y * w..][..w]);
+        for (x0, x1) in runs(band, w) {
+            for ((o, &loc), &g) in row[x0..x1]
+                .iter_mut()
+                .zip(&local[x0..x1])
+                .zip(&global[x0..x1])
+            {
+                *o = blend_weight(departure(loc, g), tolerance);
             }
         }
     });

@@ -67,8 +67,9 @@ pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Pla
 
 /// `L / (1 + V)`, in place of the surround `v`.
 pub fn display_luminance(l: &Plane, mut v: Plane) -> Plane {
+    use rayon::prelude::*;
     v.data
-        .iter_mut()
+        .par_iter_mut()
         .zip(&l.data)
         .for_each(|(v, &l)| *v = l / (1.0 + *v));
     v
