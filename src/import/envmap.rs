@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 use super::ImportError;
 
@@ -102,20 +102,24 @@ impl LatLongMap {
         let y = (v * self.height as f32 - 0.5).clamp(0.0, (self.height - 1) as f32);
         let (x0, y0) = (crate::approx::floor(x), crate::approx::floor(y));
         let (fx, fy) = (x - x0, y - y0);
-        // A unit direction's `u` is in [0, 1), so the columns are within one width of the
-        // map: a comparison wraps them, not an integer division.
-        let w = self.width as i64;
-        let wrap = |i: i64| match i {
-            i if i < 0 => (i + w).max(0),
-            i if i >= w => (i - w).min(w - 1),
-            i => i,
-        } as usize;
-        let (i0, i1) = (wrap(x0 as i64), wrap(x0 as i64 + 1));
+        // A unit direction's `u` is in [0, 1), so `x0` is in [−1, width − 1]: the column left
+        // of the first wraps to the last, the one right of the last to the first (a NaN `u`
+        // reads column 0).
+        let w = self.width;
+        let i0 = if x0 < 0.0 {
+            w - 1
+        } else {
+            (crate::approx::index_part(x0) as usize).min(w - 1)
+        };
+        let i1 = if i0 + 1 == w { 0 } else { i0 + 1 };
         let j0 = crate::approx::index_part(y0) as usize;
         let j1 = (j0 + 1).min(self.height - 1);
-        let top = self.texel(i0, j0).lerp(self.texel(i1, j0), fx);
-        let bottom = self.texel(i0, j1).lerp(self.texel(i1, j1), fx);
-        top.lerp(bottom, fy)
+        // Four lanes a texel, the lerps as `Vec3::lerp` takes them (the same sums, bit for bit).
+        let texel = |i: usize, j: usize| Vec3A::from(self.texels[j * w + i]);
+        let lerp = |a: Vec3A, b: Vec3A, s: f32| a * (1.0 - s) + b * s;
+        let top = lerp(texel(i0, j0), texel(i1, j0), fx);
+        let bottom = lerp(texel(i0, j1), texel(i1, j1), fx);
+        lerp(top, bottom, fy).into()
     }
 }
 
