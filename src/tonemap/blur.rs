@@ -49,6 +49,27 @@ impl Tiles {
         }
     }
 
+    /// The pixel columns `x0..x1` of each run of consecutive tiles that are on in the row of
+    /// tiles holding pixel row `y`, of an image `width` wide: what a pass over the tiles walks,
+    /// a contiguous slice at a time.
+    pub fn runs(&self, y: usize, width: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let band = &self.on[(y / TILE) * self.across..][..self.across];
+        let mut tx = 0;
+        std::iter::from_fn(move || {
+            while tx < band.len() && !band[tx] {
+                tx += 1;
+            }
+            if tx == band.len() {
+                return None;
+            }
+            let first = tx;
+            while tx < band.len() && band[tx] {
+                tx += 1;
+            }
+            Some((first * TILE, (tx * TILE).min(width)))
+        })
+    }
+
     /// Whether the tile holding pixel `(x, y)` is on.
     pub fn covers(&self, x: usize, y: usize) -> bool {
         self.on[(y / TILE) * self.across + x / TILE]
@@ -119,19 +140,7 @@ pub fn blur_with(
     // loops run over contiguous pixels without a clamp each, which the compiler vectorizes.
     let pass = |input: &[f32], out: &mut [f32], along_x: bool, region: &Tiles| {
         out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            let ty = y / TILE;
-            let on = &region.on[ty * region.across..][..region.across];
-            let mut tx = 0;
-            while tx < region.across {
-                if !on[tx] {
-                    tx += 1;
-                    continue;
-                }
-                let first = tx;
-                while tx < region.across && on[tx] {
-                    tx += 1;
-                }
-                let (x0, x1) = (first * TILE, (tx * TILE).min(w));
+            for (x0, x1) in region.runs(y, w) {
                 let acc = &mut row[x0..x1];
                 acc.fill(0.0);
                 for (j, &wk) in k.iter().enumerate() {
@@ -285,6 +294,22 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Runs of tiles that are on, the last one cut at the image's edge; none in a row of tiles
+    /// that are all off.
+    #[test]
+    fn runs_are_the_columns_of_consecutive_tiles_on() {
+        let (w, h) = (4 * TILE + 2, 2 * TILE);
+        let mut tiles = Tiles::all(w, h);
+        assert_eq!(tiles.across, 5);
+        tiles.on = vec![
+            true, false, true, true, true, // the first row of tiles
+            false, false, false, false, false, // the second
+        ];
+        let first: Vec<_> = tiles.runs(TILE - 1, w).collect();
+        assert_eq!(first, [(0, TILE), (2 * TILE, w)]);
+        assert_eq!(tiles.runs(TILE, w).count(), 0);
     }
 
     #[test]

@@ -16,7 +16,7 @@
 //! border, so no tile edge shows, and it stays below `τ`.
 
 use super::blur::{blur, blur_with, Plane, Tiles, TILE};
-use super::local::{adaptation, display_luminance, runs, sigma, LocalParams};
+use super::local::{adaptation, display_luminance, sigma, LocalParams};
 
 /// Samples of the reduced image per full-resolution pixel, in each direction.
 pub const REDUCTION: usize = 4;
@@ -103,9 +103,8 @@ pub fn select(l: &Plane, global: &[f32], p: &LocalParams, tolerance: f32) -> (Ti
     let w = l.width;
     let mut data = vec![0.0f32; global.len()];
     data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        let band = &on.on[(y / TILE) * on.across..][..on.across];
         let (local, global) = (&local.data[y * w..][..w], &global[y * w..][..w]);
-        for (x0, x1) in runs(band, w) {
+        for (x0, x1) in on.runs(y, w) {
             for ((o, &loc), &g) in row[x0..x1]
                 .iter_mut()
                 .zip(&local[x0..x1])
@@ -151,9 +150,9 @@ fn upsample(small: &Plane, w: usize, h: usize, tiles: &Tiles, mut data: Vec<f32>
     data.par_chunks_mut(w)
         .enumerate()
         .for_each_init(Vec::new, |scratch, (y, row)| {
-            let band = &tiles.on[(y / TILE) * tiles.across..][..tiles.across];
-            if band.iter().any(|&on| on) {
-                lerp.row_runs(small, y, scratch, row, runs(band, w));
+            let mut runs = tiles.runs(y, w).peekable();
+            if runs.peek().is_some() {
+                lerp.row_runs(small, y, scratch, row, runs);
             }
         });
     Plane {

@@ -37,25 +37,6 @@ pub fn scale(i: usize) -> f32 {
     SCALE_RATIO.powi(i as i32)
 }
 
-/// The pixel columns `x0..x1` of each run of consecutive tiles that are on in `band` (a row of
-/// tiles of an image `w` wide).
-pub(crate) fn runs(band: &[bool], w: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
-    let mut tx = 0;
-    std::iter::from_fn(move || {
-        while tx < band.len() && !band[tx] {
-            tx += 1;
-        }
-        if tx == band.len() {
-            return None;
-        }
-        let first = tx;
-        while tx < band.len() && band[tx] {
-            tx += 1;
-        }
-        Some((first * TILE, (tx * TILE).min(w)))
-    })
-}
-
 /// `L_d = L / (1 + V_1(chosen scale))` on the given tiles (elsewhere `L`: no surround there).
 pub fn local_display_luminance(l: &Plane, p: &LocalParams, tiles: &Tiles) -> Plane {
     let mut scratch = Vec::new();
@@ -128,9 +109,8 @@ pub fn adaptation(
                 // each run of active tiles is one slice, decided without a branch a pixel (the
                 // same arithmetic and choices as a test per pixel, in a loop the compiler can
                 // vectorize).
-                let band = &active.on[(y / TILE) * active.across..][..active.across];
                 let (v1s, v2s) = (&centre.data[y * w..][..w], &next.data[y * w..][..w]);
-                for (x0, x1) in runs(band, w) {
+                for (x0, x1) in active.runs(y, w) {
                     let pixels = row[x0..x1].iter_mut().zip(&mut open[x0..x1]);
                     for ((o, u), (&v1, &v2)) in pixels.zip(v1s[x0..x1].iter().zip(&v2s[x0..x1])) {
                         let activity = (v1 - v2) / (sharpened + v1);
