@@ -1,12 +1,16 @@
 //! Scene files: the RON schema, strict parsing with located errors, and path resolution.
 //! Knows nothing of meshes' contents or of the GPU.
 
+mod fields;
+mod grid_size;
 mod parse;
 mod resolve;
 mod schema;
 
 use std::path::{Path, PathBuf};
 
+pub use fields::{arg, DEFAULT_CUBE_SIZE, L_WHITE_RANGE, MAX_IMAGE_SIZE, MAX_INTENSITY};
+pub use grid_size::{GridChoice, GridSize};
 pub use parse::parse_scene;
 pub use resolve::{resolve_scene, ObjectInstance, ResolvedScene};
 pub use schema::*;

@@ -11,6 +11,9 @@
 //! Colour: a bound `UsdPreviewSurface`'s `diffuseColor` (a value, or a `UsdUVTexture` read
 //! through `primvars:st`), else `primvars:displayColor` (any interpolation), else 0.8 grey.
 
+mod materials;
+mod primvars;
+
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -19,9 +22,9 @@ use openusd::schemas::geom::{Gprim, Mesh, PointBased, Xform, Xformable};
 use openusd::sdf;
 use openusd::usd::{Prim, Stage, TimeCode};
 
-use super::material::{self, Material, Sampler, TextureBinding};
-use super::mesh::RawMesh;
-use super::ImportError;
+use crate::import::mesh::RawMesh;
+use crate::import::ImportError;
+use primvars::Primvar;
 
 /// Prim types that hold no surface and are passed over without a word.
 const NOT_GEOMETRY: [&str; 14] = [
@@ -56,9 +59,6 @@ struct Surface {
     uvs: Primvar<Vec2>,
 }
 
-/// `UsdPreviewSurface`'s `diffuseColor` where unauthored.
-const PREVIEW_SURFACE_DEFAULT: Vec3 = Vec3::splat(0.18);
-
 fn error(path: &Path, prim: &str, message: impl std::fmt::Display) -> ImportError {
     ImportError::Usd {
         path: path.to_path_buf(),
@@ -70,7 +70,7 @@ fn error(path: &Path, prim: &str, message: impl std::fmt::Display) -> ImportErro
 /// Reads every mesh of the stage at `path` into one mesh in fiv's frame (+Y up, metres).
 pub fn read_usd(path: &Path) -> Result<RawMesh, ImportError> {
     // openusd indexes its tables with values from the file and panics on a hostile one.
-    super::guard::catch_panics(|| read_stage(path)).unwrap_or_else(|panic| {
+    crate::import::guard::catch_panics(|| read_stage(path)).unwrap_or_else(|panic| {
         Err(error(
             path,
             "",
@@ -376,365 +376,6 @@ impl Reader<'_> {
                 .iter()
                 .map(|&pi| sum[pi as usize].normalize_or_zero()),
         );
-    }
-
-    /// The prim's colour inputs (see the module's note).
-    fn surface(
-        &mut self,
-        prim: &Prim,
-        points: usize,
-        counts: &[i32],
-        corners: usize,
-    ) -> Result<Surface, ImportError> {
-        if let Some(bound) = self.bound_material(prim)? {
-            let read = openusd::schemas::shade::read_preview_surface(&self.stage, &bound)
-                .map_err(|e| self.fail(prim, e))?;
-            if let Some(ps) = read {
-                let textured = ps.diffuse_color.texture().is_some();
-                let material = self.preview_material(bound.as_str(), &ps);
-                let uvs = if textured {
-                    let st = self.primvar(
-                        prim,
-                        "primvars:st",
-                        // USD's t = 0 is the image's bottom; fiv's v = 0 its top.
-                        |t: &openusd::gf::Vec2f| Vec2::new(t.x, 1.0 - t.y),
-                        points,
-                        counts,
-                        corners,
-                    )?;
-                    if matches!(st, Primvar::None) {
-                        self.raw.warnings.push(format!(
-                            "{} has a diffuse texture but no primvars:st: it is sampled at (0, 0)",
-                            prim.path().as_str()
-                        ));
-                    }
-                    st
-                } else {
-                    Primvar::None
-                };
-                return Ok(Surface {
-                    material,
-                    colors: Primvar::None,
-                    uvs,
-                });
-            }
-        }
-        let colors = self.primvar(
-            prim,
-            "primvars:displayColor",
-            |c: &openusd::gf::Vec3f| Vec3::new(c.x, c.y, c.z),
-            points,
-            counts,
-            corners,
-        )?;
-        let material = if matches!(colors, Primvar::None) {
-            self.shared_material("default", Material::default_grey)
-        } else {
-            self.raw.material_report.use_input("displayColor");
-            self.shared_material("displayColor", || Material {
-                name: "displayColor".into(),
-                base_color: Vec3::ONE,
-                texture: None,
-            })
-        };
-        Ok(Surface {
-            material,
-            colors,
-            uvs: Primvar::None,
-        })
-    }
-
-    fn shared_material(&mut self, key: &str, make: impl FnOnce() -> Material) -> u32 {
-        if let Some(&m) = self.materials.get(key) {
-            return m;
-        }
-        self.raw.materials.push(make());
-        let m = self.raw.materials.len() as u32 - 1;
-        self.materials.insert(key.to_string(), m);
-        m
-    }
-
-    /// The `material:binding` of the prim or its nearest ancestor that has one.
-    fn bound_material(&self, prim: &Prim) -> Result<Option<sdf::Path>, ImportError> {
-        let mut path = Some(prim.path().clone());
-        while let Some(p) = path {
-            if p.is_abs_root() {
-                break;
-            }
-            let here = self.stage.prim(p.clone());
-            let targets = here
-                .relationship("material:binding")
-                .targets()
-                .unwrap_or_default();
-            if let Some(t) = targets.into_iter().next() {
-                return Ok(Some(t));
-            }
-            path = p.parent();
-        }
-        Ok(None)
-    }
-
-    /// A `UsdPreviewSurface` material (read once per material prim).
-    fn preview_material(
-        &mut self,
-        key: &str,
-        ps: &openusd::schemas::shade::ReadPreviewSurface,
-    ) -> u32 {
-        if let Some(&m) = self.materials.get(key) {
-            return m;
-        }
-        use openusd::schemas::shade::Channel;
-        let mut material = Material {
-            name: format!("material {key}"),
-            base_color: PREVIEW_SURFACE_DEFAULT,
-            texture: None,
-        };
-        match &ps.diffuse_color {
-            Channel::Value(c) => {
-                self.raw.material_report.use_input("diffuseColor");
-                material.base_color = Vec3::new(c.x, c.y, c.z);
-            }
-            Channel::Texture(file) => {
-                if let Some(texture) = self.texture(file) {
-                    self.raw.material_report.use_input("diffuseColor texture");
-                    material.base_color = Vec3::ONE;
-                    material.texture = Some(TextureBinding {
-                        texture,
-                        sampler: Sampler::default(),
-                    });
-                } else {
-                    material.base_color = material::DEFAULT_ALBEDO;
-                }
-            }
-            Channel::Unset => self
-                .raw
-                .material_report
-                .use_input("diffuseColor (default 0.18)"),
-        }
-        let ignored = [
-            (
-                ps.metallic.is_set() || ps.roughness.is_set(),
-                "metallic/roughness",
-            ),
-            (ps.specular_color.is_set(), "specularColor"),
-            (ps.emissive_color.is_set(), "emissiveColor"),
-            (ps.normal.is_set(), "normal"),
-            (ps.occlusion.is_set(), "occlusion"),
-            (ps.opacity.is_set(), "opacity"),
-            (ps.clearcoat.is_set(), "clearcoat"),
-        ];
-        for (set, what) in ignored {
-            if set {
-                self.raw.material_report.ignore(what);
-            }
-        }
-        self.raw.materials.push(material);
-        let m = self.raw.materials.len() as u32 - 1;
-        self.materials.insert(key.to_string(), m);
-        m
-    }
-
-    /// A `UsdUVTexture`'s file, relative to the stage's folder: its index in the mesh's
-    /// textures; a missing file is recorded, an unreadable one is a warning.
-    fn texture(&mut self, file: &str) -> Option<usize> {
-        let full = self.path.parent().unwrap_or(Path::new(".")).join(file);
-        let packaged = self
-            .path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("usdz"));
-        if packaged && !full.exists() {
-            self.raw.warnings.push(format!(
-                "texture \"{file}\": textures packed inside a .usdz are not read; its surfaces are grey (0.8)"
-            ));
-            return None;
-        }
-        self.raw.texture_file("texture", file, full)
-    }
-
-    /// An `int[]` attribute (the crate decodes arrays of ints to `sdf::Value` only).
-    fn int_array(&self, prim: &Prim, name: &str) -> Result<Option<Vec<i32>>, ImportError> {
-        let value: Option<sdf::Value> =
-            prim.attribute(name).get().map_err(|e| self.fail(prim, e))?;
-        Ok(match value {
-            None => None,
-            Some(sdf::Value::IntVec(v)) => Some(v),
-            Some(sdf::Value::Int64Vec(v)) => Some(
-                v.into_iter()
-                    .map(|x| x.clamp(i32::MIN as i64, i32::MAX as i64) as i32)
-                    .collect(),
-            ),
-            Some(sdf::Value::UintVec(v)) => Some(
-                v.into_iter()
-                    .map(|x| x.min(i32::MAX as u32) as i32)
-                    .collect(),
-            ),
-            Some(other) => {
-                let kind: &'static str = (&other).into();
-                return Err(self.fail(prim, format!("{name} is {kind}, expected int[]")));
-            }
-        })
-    }
-
-    /// The mesh's normals by their interpolation: `primvars:normals` (with its indices) over
-    /// `normals`, as USD specifies.
-    fn normals(
-        &self,
-        prim: &Prim,
-        points: usize,
-        counts: &[i32],
-        corners: usize,
-    ) -> Result<Primvar<Vec3>, ImportError> {
-        let to_vec3 = |v: &openusd::gf::Vec3f| Vec3::new(v.x, v.y, v.z);
-        let primvar = self.primvar(prim, "primvars:normals", to_vec3, points, counts, corners)?;
-        if !matches!(primvar, Primvar::None) {
-            return Ok(primvar);
-        }
-        let plain = prim.attribute("normals");
-        match plain
-            .get::<Vec<openusd::gf::Vec3f>>()
-            .map_err(|e| self.fail(prim, e))?
-        {
-            Some(v) => self.interpolate(
-                prim,
-                "normals",
-                &plain,
-                v.iter().map(to_vec3).collect(),
-                points,
-                counts,
-                corners,
-            ),
-            None => Ok(Primvar::None),
-        }
-    }
-
-    /// Primvar `name` (an array of `T` read as `V`) with its `:indices`, by its interpolation.
-    fn primvar<T, V>(
-        &self,
-        prim: &Prim,
-        name: &str,
-        convert: impl Fn(&T) -> V,
-        points: usize,
-        counts: &[i32],
-        corners: usize,
-    ) -> Result<Primvar<V>, ImportError>
-    where
-        Vec<T>: TryFrom<sdf::Value>,
-        <Vec<T> as TryFrom<sdf::Value>>::Error: std::error::Error + Send + Sync + 'static,
-    {
-        let attr = prim.attribute(name);
-        let values: Vec<T> = match attr.get::<Vec<T>>() {
-            Ok(Some(v)) => v,
-            _ => return Ok(Primvar::None),
-        };
-        let values: Vec<V> = match self.int_array(prim, &format!("{name}:indices"))? {
-            Some(idx) => idx
-                .iter()
-                .map(|&i| {
-                    values.get(i as usize).map(&convert).ok_or_else(|| {
-                        self.fail(
-                            prim,
-                            format!(
-                                "{name}:indices holds {i}, beyond the {} values",
-                                values.len()
-                            ),
-                        )
-                    })
-                })
-                .collect::<Result<_, _>>()?,
-            None => values.iter().map(convert).collect(),
-        };
-        self.interpolate(prim, name, &attr, values, points, counts, corners)
-    }
-
-    /// `values` of attribute `name` laid out by its `interpolation` metadata (inferred from the
-    /// count where unauthored, as readers commonly do).
-    #[allow(clippy::too_many_arguments)]
-    fn interpolate<V>(
-        &self,
-        prim: &Prim,
-        name: &str,
-        attr: &openusd::usd::Attribute,
-        values: Vec<V>,
-        points: usize,
-        counts: &[i32],
-        corners: usize,
-    ) -> Result<Primvar<V>, ImportError> {
-        let interpolation: Option<openusd::tf::Token> =
-            attr.get_metadata("interpolation").unwrap_or(None);
-        let interpolation = interpolation.as_ref().map(|t| t.as_str().to_string());
-        let n = values.len();
-        let kind = match interpolation.as_deref() {
-            Some("vertex" | "varying") => "vertex",
-            Some("faceVarying") => "faceVarying",
-            Some("uniform") => "uniform",
-            Some("constant") => "constant",
-            // Unauthored: infer from the count, as readers commonly do.
-            _ if n == points => "vertex",
-            _ if n == corners => "faceVarying",
-            _ if n == counts.len() => "uniform",
-            _ => "unknown",
-        };
-        let expected = match kind {
-            "vertex" => points,
-            "faceVarying" => corners,
-            "uniform" => counts.len(),
-            "constant" => 1,
-            _ => usize::MAX,
-        };
-        if n != expected {
-            return Err(self.fail(
-                prim,
-                format!(
-                    "{name}: {} values do not fit interpolation {} ({} points, {} faces, {corners} face-vertices)",
-                    n,
-                    interpolation.as_deref().unwrap_or("(unauthored)"),
-                    points,
-                    counts.len()
-                ),
-            ));
-        }
-        Ok(match kind {
-            "vertex" => Primvar::PerPoint(values),
-            "faceVarying" => Primvar::PerCorner(values),
-            _ => {
-                let mut face_of = Vec::with_capacity(corners);
-                for (f, &c) in counts.iter().enumerate() {
-                    let f = if kind == "constant" { 0 } else { f as u32 };
-                    face_of.extend(std::iter::repeat_n(f, c as usize));
-                }
-                Primvar::PerFace(values, face_of)
-            }
-        })
-    }
-}
-
-/// A primvar's values by interpolation.
-enum Primvar<V> {
-    None,
-    PerPoint(Vec<V>),
-    PerCorner(Vec<V>),
-    /// Per face (or one for all), with the face (or 0) of every corner.
-    PerFace(Vec<V>, Vec<u32>),
-}
-
-impl<V: Copy> Primvar<V> {
-    fn at(&self, i: u32) -> Option<V> {
-        match self {
-            Primvar::None => None,
-            Primvar::PerPoint(v) | Primvar::PerCorner(v) | Primvar::PerFace(v, _) => {
-                v.get(i as usize).copied()
-            }
-        }
-    }
-
-    /// The value index of face-vertex `corner`, which is point `point`.
-    fn index(&self, corner: usize, point: u32) -> u32 {
-        match self {
-            Primvar::None => 0,
-            Primvar::PerPoint(_) => point,
-            Primvar::PerCorner(_) => corner as u32,
-            Primvar::PerFace(_, face_of) => face_of[corner],
-        }
     }
 }
 

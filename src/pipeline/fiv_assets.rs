@@ -1,0 +1,295 @@
+//! What the FIV renderers need beyond the scene: each occluder's grid and each self-shadowed
+//! mesh's FIVs, fetched from the asset cache or baked, and the lights' shadow frames.
+
+use std::collections::HashSet;
+use std::sync::Arc;
+
+use super::{Error, ImportedScene, PreparedScene};
+use crate::assets::{AssetCache, AssetJob, AssetReport, JobKind, Skipped};
+use crate::cache::CacheKey;
+use crate::env::{EnvLighting, Fiv};
+use crate::hdr::HdrImage;
+use crate::import::Mesh;
+use crate::render::cpu::{FivRenderer, PlacedGrid};
+use crate::render::gpu::GpuFivRenderer;
+use crate::render::{Camera, FivDevice, RenderStats};
+use crate::scene::ResolvedScene;
+use crate::shading::grid_lookup::GridLookup;
+use crate::shading::light_shadow::ShadowedLight;
+use crate::shading::occlusion::Reach;
+use crate::shading::shadow_fit::{light_axes, LightFootprint};
+use crate::shading::support::SupportTable;
+
+/// What the FIV renderer needs beyond the scene: grids and self-shadow FIVs per instance.
+pub struct FivAssets {
+    pub grids: Vec<PlacedGrid>,
+    pub self_fivs: Vec<Option<Arc<Vec<Fiv>>>>,
+    pub reports: Vec<AssetReport>,
+    /// What was not baked because no receiver needs it.
+    pub skipped: Vec<Skipped>,
+    /// The lights split from the map, with their shadow frames.
+    pub lights: Vec<ShadowedLight>,
+    /// The CPU twin's shadow maps of `lights`, ray-cast on first use.
+    pub light_maps: Arc<std::sync::OnceLock<Vec<Option<crate::shading::light_shadow::ShadowMap>>>>,
+}
+
+impl PreparedScene {
+    /// Fetches (or bakes) every grid and self-shadow FIV set the scene needs, and places them.
+    pub fn fiv_assets(
+        &self,
+        assets: &AssetCache,
+        observer: &dyn BakeObserver,
+    ) -> Result<FivAssets, Error> {
+        let mut grids = std::collections::HashMap::new();
+        let mut selves = std::collections::HashMap::new();
+        let mut supports = std::collections::HashMap::new();
+        let mut reports = Vec::new();
+        let plan = assets.plan_with(&self.scene, &self.meshes, Some(&self.geometry))?;
+        for job in &plan.mesh_jobs {
+            let Some((m, shape)) = job.mesh else { continue };
+            let tag = crate::assets::tag_of(m, shape, job.frame);
+            let (asset, report) = bake_mesh_job(
+                assets,
+                job,
+                &self.meshes[m],
+                &self.env,
+                &self.scene,
+                observer,
+            )?;
+            match asset {
+                MeshAsset::Grid(grid) => {
+                    supports.insert(
+                        tag,
+                        Arc::new(SupportTable::of_mesh(&self.meshes[m], shape, grid.center)),
+                    );
+                    grids.insert(tag, Arc::new(grid));
+                }
+                MeshAsset::SelfShadow(fivs) => {
+                    selves.insert(tag, Arc::new(fivs));
+                }
+            }
+            reports.push(report);
+        }
+        // Each grid's reach once, for all its instances: the least irradiance an unshadowed
+        // receiver can have is the map's smallest E(N).
+        let dimmest = self
+            .env
+            .irradiance
+            .texels
+            .iter()
+            .fold(glam::Vec3::splat(f32::INFINITY), |m, &e| m.min(e));
+        let tolerance = self.scene.desc.fiv.reach_tolerance;
+        let reaches: std::collections::HashMap<_, _> = grids
+            .iter()
+            .map(|(tag, g)| (*tag, Reach::from_data(g, dimmest, tolerance)))
+            .collect();
+        let lookups: std::collections::HashMap<_, _> = grids
+            .iter()
+            .map(|(tag, g)| (*tag, Arc::new(GridLookup::new(g))))
+            .collect();
+        let mut placed = Vec::new();
+        let mut self_fivs = Vec::new();
+        for (k, o) in self.scene.objects.iter().enumerate() {
+            let tag = crate::assets::tag_of(
+                o.mesh,
+                crate::assets::shape_of(o.scale),
+                crate::assets::frame_of(o, &self.scene.desc.fiv),
+            );
+            let (_, rotation, translation) = o.transform.to_scale_rotation_translation();
+            if let (true, Some(grid)) = (o.casts_shadows, grids.get(&tag)) {
+                placed.push(PlacedGrid {
+                    instance: k,
+                    grid: grid.clone(),
+                    lookup: lookups[&tag].clone(),
+                    support: supports[&tag].clone(),
+                    rotation,
+                    translation,
+                    scale: o.scale.abs().max_element(),
+                    reach: reaches[&tag],
+                });
+            }
+            self_fivs.push(if o.self_shadows {
+                selves.get(&tag).cloned()
+            } else {
+                None
+            });
+        }
+        Ok(FivAssets {
+            grids: placed,
+            self_fivs,
+            reports,
+            skipped: plan.skipped,
+            lights: self.shadowed_lights(),
+            light_maps: Default::default(),
+        })
+    }
+
+    /// The scene's extracted lights with shadow maps fitted where its casters can shadow
+    /// something (`shading::shadow_fit`).
+    pub fn shadowed_lights(&self) -> Vec<ShadowedLight> {
+        let size = self.scene.desc.environment.lights.shadow_map;
+        let instances = &self.geometry.instances;
+        self.env
+            .lights
+            .iter()
+            .map(|&l| {
+                let axes = light_axes(&l);
+                // One an instance, in order; an instance without vertices gets a non-finite
+                // box, which the fit passes over.
+                let footprints: Vec<LightFootprint> = (self.geometry.boxes_along(axes).iter())
+                    .zip(instances)
+                    .map(|(b, i)| {
+                        let (lo, hi) = b.unwrap_or((glam::Vec3::NAN, glam::Vec3::NAN));
+                        LightFootprint {
+                            lo,
+                            hi,
+                            casts_shadows: i.casts_shadows,
+                            self_shadows: i.self_shadows,
+                        }
+                    })
+                    .collect();
+                let depths = |lo, hi| self.geometry.caster_depths_over(axes, lo, hi);
+                ShadowedLight::fit(l, &footprints, depths, size)
+            })
+            .collect()
+    }
+
+    /// The CPU FIV renderer over this scene and its baked assets.
+    pub fn fiv_renderer(&self, fiv: &FivAssets) -> FivRenderer<'_> {
+        FivRenderer {
+            geometry: &self.geometry,
+            env: &self.env,
+            grids: fiv.grids.clone(),
+            self_fivs: fiv.self_fivs.clone(),
+            settings: self.scene.desc.fiv.clone(),
+            lights: fiv.lights.clone(),
+            light_maps: fiv.light_maps.clone(),
+            terms: Default::default(),
+            rotations: self
+                .geometry
+                .instances
+                .iter()
+                .map(|i| i.transform.to_scale_rotation_translation().1)
+                .collect(),
+        }
+    }
+
+    /// The FIV frame on the CPU twin.
+    pub fn render_fiv(
+        &self,
+        camera: &Camera,
+        fiv: &FivAssets,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> (HdrImage, RenderStats) {
+        self.fiv_renderer(fiv).render(camera, progress)
+    }
+
+    /// The FIV frame on `device`'s GPU, or on the CPU when it has none.
+    pub fn render_fiv_on(
+        &self,
+        device: &FivDevice,
+        camera: &Camera,
+        fiv: &FivAssets,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(HdrImage, RenderStats), Error> {
+        let cpu = self.fiv_renderer(fiv);
+        match &device.gpu {
+            Some(ctx) => {
+                let (image, stats) = GpuFivRenderer::new(ctx, &cpu)?.render(camera)?;
+                progress(camera.height as u64);
+                Ok((image, stats))
+            }
+            None => Ok(cpu.render(camera, progress)),
+        }
+    }
+}
+
+/// What a grid or self-shadow job produced.
+enum MeshAsset {
+    Grid(crate::bake::FivGrid),
+    SelfShadow(Vec<Fiv>),
+}
+
+/// Fetches (or bakes) one occluder-grid or self-shadow job, telling `observer`: the one loop
+/// body of [`PreparedScene::fiv_assets`] and [`bake_scene`].
+fn bake_mesh_job(
+    assets: &AssetCache,
+    job: &AssetJob,
+    mesh: &Arc<Mesh>,
+    env: &EnvLighting,
+    scene: &ResolvedScene,
+    observer: &dyn BakeObserver,
+) -> Result<(MeshAsset, AssetReport), Error> {
+    let progress = |k: u64| observer.progress(k);
+    let (asset, report) = match job.kind {
+        JobKind::OccluderGrid => {
+            observer.start(job, job.units(0));
+            let (grid, report) = assets.occluder_grid(job, mesh, env, scene, &progress)?;
+            (MeshAsset::Grid(grid), report)
+        }
+        JobKind::SelfShadow => {
+            observer.start(job, mesh.positions.len() as u64);
+            let (fivs, report) = assets.self_shadow(job, mesh, env, scene, &progress)?;
+            (MeshAsset::SelfShadow(fivs), report)
+        }
+        JobKind::EnvProducts => unreachable!("a plan keeps the environment job out of mesh_jobs"),
+    };
+    observer.finish(&report);
+    Ok((asset, report))
+}
+
+/// Told about each asset of a bake as it starts, progresses and ends (the CLI draws bars).
+pub trait BakeObserver: Sync {
+    fn start(&self, job: &AssetJob, units: u64);
+    fn progress(&self, units: u64);
+    fn finish(&self, report: &AssetReport);
+}
+
+/// No progress to show.
+impl BakeObserver for () {
+    fn start(&self, _: &AssetJob, _: u64) {}
+    fn progress(&self, _: u64) {}
+    fn finish(&self, _: &AssetReport) {}
+}
+
+/// Bakes (or finds in the cache) everything `imported` needs. Keys in `done` are skipped, and the
+/// keys handled here are added, so assets shared between scenes are handled once per run.
+pub fn bake_scene(
+    imported: &ImportedScene,
+    assets: &AssetCache,
+    done: &mut HashSet<CacheKey>,
+    observer: &dyn BakeObserver,
+) -> Result<(Vec<AssetReport>, Vec<Skipped>), Error> {
+    let plan = assets.plan(&imported.scene, &imported.meshes)?;
+    let n = imported.scene.desc.environment.cube_size as usize;
+    let mut reports = Vec::new();
+    observer.start(&plan.env, 1);
+    let (env, report) = assets.env_products(
+        &plan.env,
+        imported.map.clone(),
+        &imported.split(),
+        imported.placement(),
+        n,
+    )?;
+    observer.finish(&report);
+    if done.insert(report.key) {
+        reports.push(report);
+    }
+    for job in &plan.mesh_jobs {
+        if done.contains(&job.recipe.key()) {
+            continue;
+        }
+        let Some((m, _)) = job.mesh else { continue };
+        let (_, report) = bake_mesh_job(
+            assets,
+            job,
+            &imported.meshes[m],
+            &env,
+            &imported.scene,
+            observer,
+        )?;
+        done.insert(report.key);
+        reports.push(report);
+    }
+    Ok((reports, plan.skipped))
+}

@@ -1,0 +1,173 @@
+//! The import stage: every file a resolved scene names read and checked (meshes refined for
+//! self-shadowing, the world's extent bounded), before any lighting or geometry is built.
+
+use std::sync::Arc;
+
+use super::Error;
+use crate::assets::{AssetCache, AssetReport};
+use crate::env::{extract_lights, EnvLighting, EnvPlacement, Extraction, LightSplit};
+use crate::import::{read_envmap, read_mesh, ImportError, LatLongMap, Mesh};
+use crate::scene::{ResolvedScene, SceneError};
+
+/// A scene's files read: meshes (shared by their instances) and the environment map.
+pub struct ImportedScene {
+    pub scene: ResolvedScene,
+    pub meshes: Vec<Arc<Mesh>>,
+    pub map: Arc<LatLongMap>,
+    /// The map's dominant sources, split off as the scene's `environment.lights` says.
+    pub extraction: Extraction,
+    pub warnings: Vec<String>,
+}
+
+/// Imports every file a resolved scene references.
+pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
+    let mut warnings = scene.warnings.clone();
+    let mut meshes: Vec<Arc<Mesh>> = Vec::with_capacity(scene.meshes.len());
+    // Textures the meshes name are reported together, as the scene's own missing files are.
+    let mut missing = Vec::new();
+    for (k, path) in scene.meshes.iter().enumerate() {
+        match read_mesh(path) {
+            Ok(mesh) => {
+                let self_shadowed = scene.objects.iter().any(|o| o.mesh == k && o.self_shadows);
+                meshes.push(Arc::new(if self_shadowed {
+                    refined_for_self_shadows(mesh)
+                } else {
+                    mesh
+                }))
+            }
+            Err(ImportError::MissingFiles { files, .. }) => {
+                let (line, col) = scene.mesh_locations[k];
+                missing.extend(files.into_iter().map(|(written, resolved)| {
+                    crate::scene::MissingFile {
+                        field: format!("texture of {} ({})", scene.mesh_fields[k], path.display()),
+                        written,
+                        resolved,
+                        line,
+                        col,
+                    }
+                }));
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+    if !missing.is_empty() {
+        return Err(SceneError::MissingFiles {
+            path: scene.path.clone(),
+            files: missing,
+        }
+        .into());
+    }
+    for (mesh, path) in meshes.iter().zip(&scene.meshes) {
+        for w in &mesh.stats.warnings {
+            warnings.push(format!("{}: {w}", path.display()));
+        }
+    }
+    check_world_extent(&scene, &meshes)?;
+    let map: Arc<LatLongMap> = Arc::new(read_envmap(&scene.environment)?);
+    if map.repairs.total() > 0 {
+        warnings.push(format!("{}: {}", scene.environment.display(), map.repairs));
+    }
+    let extraction = extract_lights(&map, &scene.desc.environment.lights);
+    Ok(ImportedScene {
+        scene,
+        meshes,
+        map,
+        extraction,
+        warnings,
+    })
+}
+
+/// The longest edge a self-shadowed mesh keeps, in bounding radii: self-shadow FIVs are baked
+/// per vertex and interpolated across triangles, so a coarse mesh's long triangles would smear
+/// one vertex's occlusion over a whole face, and a wall of another part crossing a triangle
+/// blends its two sides over the triangle's width (docs/accuracy.md, fixes 1, 10 and 14).
+///
+/// 0.05: against 0.1 (with crossed edges refined to 0.05 at walls), every cell of the matrix
+/// is as good or better (the assembly × studio's FLIP 0.0246 → 0.0179) for 2.4–3.5× the
+/// vertices of the coarse meshes; 0.025 at walls on top of it made the assembly worse.
+pub const SELF_SHADOW_MAX_EDGE: f32 = 0.05;
+
+/// Then split where a wall of another part stands on a vertex ([`crate::bake::walls`]) and at
+/// creases ([`crate::import::CREASE_ANGLE_DEG`]), so each vertex's FIV is baked for one side.
+fn refined_for_self_shadows(mesh: Mesh) -> Mesh {
+    let (lo, hi) = mesh.bounds();
+    let radius = (hi - lo).length() * 0.5;
+    let (refined, added) = mesh.refined(SELF_SHADOW_MAX_EDGE * radius);
+    let mesh = if added == 0 { mesh } else { refined };
+    let (split, added) = crate::bake::walls::split_at_walls(&mesh);
+    let mesh = if added == 0 { mesh } else { split };
+    let (split, added) = mesh.split_at_creases(crate::import::CREASE_ANGLE_DEG);
+    if added == 0 {
+        mesh
+    } else {
+        split
+    }
+}
+
+/// Every placed vertex within ±[`MAX_COORDINATE`](crate::import::MAX_COORDINATE): beyond it
+/// squared distances and BVH quantisation overflow f32 (a 1e30 scale crashed the BVH builder).
+fn check_world_extent(scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Result<(), Error> {
+    let limit = crate::import::MAX_COORDINATE;
+    for o in &scene.objects {
+        let (lo, hi) = meshes[o.mesh].bounds();
+        let corners = (0..8).map(|c| {
+            let pick = |bit: u32, a: f32, b: f32| if c & bit == 0 { a } else { b };
+            o.transform.transform_point3(glam::Vec3::new(
+                pick(1, lo.x, hi.x),
+                pick(2, lo.y, hi.y),
+                pick(4, lo.z, hi.z),
+            ))
+        });
+        for p in corners {
+            if !p.is_finite() || p.abs().max_element() > limit {
+                return Err(SceneError::Object {
+                    path: scene.path.clone(),
+                    object: format!("{} ({})", o.name, scene.meshes[o.mesh].display()),
+                    message: format!(
+                        "placed by its scale, rotation and translation it reaches ({:e}, {:e}, {:e}); \
+                         expected every coordinate within ±{limit:e} scene units",
+                        p.x, p.y, p.z
+                    ),
+                }
+                .into());
+            }
+        }
+    }
+    Ok(())
+}
+
+impl ImportedScene {
+    pub fn placement(&self) -> EnvPlacement {
+        let e = &self.scene.desc.environment;
+        EnvPlacement {
+            rotation_y_deg: e.rotation_y,
+            intensity: e.intensity,
+        }
+    }
+
+    /// The environment products, through the cache when one is given.
+    pub fn lighting(
+        &self,
+        assets: Option<&AssetCache>,
+    ) -> Result<(EnvLighting, Option<AssetReport>), Error> {
+        let n = self.scene.desc.environment.cube_size as usize;
+        let split = self.split();
+        match assets {
+            None => Ok((
+                EnvLighting::split(self.map.clone(), &split, self.placement(), n),
+                None,
+            )),
+            Some(cache) => {
+                let env_job = cache.env_job(&self.scene)?;
+                let (env, report) =
+                    cache.env_products(&env_job, self.map.clone(), &split, self.placement(), n)?;
+                Ok((env, Some(report)))
+            }
+        }
+    }
+
+    /// The map as the FIV path sees it and the lights taken out of it.
+    pub fn split(&self) -> LightSplit {
+        LightSplit::from_extraction(&self.map, &self.extraction)
+    }
+}

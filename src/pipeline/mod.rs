@@ -1,0 +1,213 @@
+//! The stages wired together: scene file → resolved scene → imported assets → lighting and
+//! geometry → frame. Each step is a plain function of plain data; the CLI calls these.
+
+mod fiv_assets;
+mod import;
+mod output;
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::assets::{AssetCache, AssetReport};
+use crate::cache::CacheError;
+use crate::env::{EnvLighting, Extraction};
+use crate::hdr::HdrImage;
+use crate::import::{ImportError, Mesh};
+use crate::output::OutputError;
+use crate::raycast::RayScene;
+use crate::render::cpu::{GroundTruth, GroundTruthOptions};
+use crate::render::{Camera, RenderStats};
+use crate::scene::{load_scene, ResolvedScene, SceneError};
+
+pub use fiv_assets::{bake_scene, BakeObserver, FivAssets};
+pub use import::{import_scene, ImportedScene, SELF_SHADOW_MAX_EDGE};
+pub use output::{tonemap_for_display, tonemap_pair_for_display, write_frame};
+
+/// Any failure of the pipeline; each variant names the file it concerns.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Cache(#[from] CacheError),
+    #[error(transparent)]
+    Gpu(#[from] crate::gpu::GpuError),
+    /// An image size that cannot be rendered (too large, or too much memory for this machine).
+    #[error("{path}: {message}", path = path.display())]
+    Size {
+        path: std::path::PathBuf,
+        message: String,
+    },
+}
+
+/// Bytes a frame holds per pixel at its peak, generously: the radiance, the G-buffer (position,
+/// normal, albedo), the tone-mapped copy and its planes, and the encoded files.
+pub const FRAME_BYTES_PER_PIXEL: u64 = 96;
+
+/// The largest cube face [`PreparedScene::ground_truth_cube`] picks (`--gt-cube` goes to 512).
+pub const MAX_GROUND_TRUTH_CUBE: usize = 256;
+
+/// A scene with its assets imported and its lighting and ray-casting structures built.
+pub struct PreparedScene {
+    pub scene: ResolvedScene,
+    /// One per distinct mesh file, shared by its instances.
+    pub meshes: Vec<Arc<Mesh>>,
+    pub env: EnvLighting,
+    /// What light extraction found in the map (env::lights), for the user.
+    pub extraction: Extraction,
+    pub geometry: RayScene,
+    /// Non-fatal remarks from import (dropped triangles, clamped texels, ...).
+    pub warnings: Vec<String>,
+    pub timings: PrepareTimings,
+    /// What the asset cache did, when one was used.
+    pub assets: Vec<AssetReport>,
+}
+
+/// Wall-clock seconds of each preparation step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PrepareTimings {
+    /// Reading and validating meshes and the environment map.
+    pub import: f64,
+    /// Cube-map resampling, `E(N)` and `FIV_tot`.
+    pub lighting: f64,
+    /// World-space triangles and the BVH.
+    pub geometry: f64,
+}
+
+/// Reads, imports and prepares a scene file (lighting computed, no cache).
+pub fn prepare_scene_file(path: &Path) -> Result<PreparedScene, Error> {
+    prepare(load_scene(path)?, None)
+}
+
+/// Imports and prepares a scene; environment products come from `assets` when given.
+pub fn prepare(scene: ResolvedScene, assets: Option<&AssetCache>) -> Result<PreparedScene, Error> {
+    let start = Instant::now();
+    let imported = import_scene(scene)?;
+    let import = start.elapsed().as_secs_f64();
+    let (env, report) = imported.lighting(assets)?;
+    let ImportedScene {
+        scene,
+        meshes,
+        warnings,
+        extraction,
+        ..
+    } = imported;
+    let lighting = start.elapsed().as_secs_f64() - import;
+    let instances = crate::raycast::scene_instances(&scene, &meshes);
+    let geometry = RayScene::new(instances);
+    let timings = PrepareTimings {
+        import,
+        lighting,
+        geometry: start.elapsed().as_secs_f64() - import - lighting,
+    };
+    Ok(PreparedScene {
+        scene,
+        meshes,
+        env,
+        extraction,
+        geometry,
+        warnings,
+        timings,
+        assets: report.into_iter().collect(),
+    })
+}
+
+/// Memory this machine can still give (Linux: `MemAvailable`), or `None` where unknown.
+fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let kb: u64 = info
+        .lines()
+        .find_map(|l| l.strip_prefix("MemAvailable:"))?
+        .trim()
+        .strip_suffix("kB")?
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb * 1024)
+}
+
+/// Image size overrides from the command line.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SizeOverride {
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+}
+
+impl PreparedScene {
+    /// The scene's camera at its own size, or at the overridden one. With only one of width and
+    /// height given, the other keeps the scene's aspect ratio.
+    ///
+    /// Refuses a size beyond [`MAX_IMAGE_SIZE`](crate::scene::MAX_IMAGE_SIZE) on either axis
+    /// (the derived one included) and a frame whose estimated memory exceeds what this machine
+    /// has available, before anything is allocated.
+    pub fn camera(&self, size: SizeOverride) -> Result<Camera, Error> {
+        let c = &self.scene.desc.camera;
+        let aspect = c.height as f64 / c.width as f64;
+        let (w, h) = match (size.width, size.height) {
+            (Some(w), Some(h)) => (w as f64, h as f64),
+            (Some(w), None) => (w as f64, (w as f64 * aspect).round().max(1.0)),
+            (None, Some(h)) => ((h as f64 / aspect).round().max(1.0), h as f64),
+            (None, None) => (c.width as f64, c.height as f64),
+        };
+        let max = crate::scene::MAX_IMAGE_SIZE as f64;
+        let size_error = |message: String| Error::Size {
+            path: self.scene.path.clone(),
+            message,
+        };
+        if !(1.0..=max).contains(&w) || !(1.0..=max).contains(&h) {
+            return Err(size_error(format!(
+                "a {w}×{h} frame (the scene's aspect ratio kept); expected width and height \
+                 from 1 to {max} pixels"
+            )));
+        }
+        let needed = (w * h) as u64 * FRAME_BYTES_PER_PIXEL;
+        if let Some(available) = available_memory() {
+            if needed > available {
+                return Err(size_error(format!(
+                    "a {w}×{h} frame needs about {:.1} GB and {:.1} GB is available; \
+                     expected a smaller --width/--height",
+                    needed as f64 / 1e9,
+                    available as f64 / 1e9
+                )));
+            }
+        }
+        Ok(Camera::from_desc(c, w as usize, h as usize))
+    }
+
+    /// The cube face a whole-map ground truth (`--gt-cube`) needs to resolve the lights: the
+    /// scene's, or where lights were split off, one whose texels (about `2/n` radians) are no
+    /// wider than the smallest light's radius, at most [`MAX_GROUND_TRUTH_CUBE`]: on coarser
+    /// texels a light's shadow is point-sampled once per texel (the scene's 6×16×16 cube smears
+    /// a 1.5° sun over 7°). The default ground truth needs none: it traces the lights at the
+    /// map's own resolution.
+    pub fn ground_truth_cube(&self) -> usize {
+        let n = self.env.layout.n;
+        match self.env.lights.iter().map(|l| l.radius).reduce(f32::min) {
+            Some(r) => {
+                let wanted = (2.0 / r.max(1e-6)).ceil().min(MAX_GROUND_TRUTH_CUBE as f32) as usize;
+                n.max(wanted.next_multiple_of(16).min(MAX_GROUND_TRUTH_CUBE))
+            }
+            None => n,
+        }
+    }
+
+    pub fn render_ground_truth(
+        &self,
+        camera: &Camera,
+        options: GroundTruthOptions,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> (HdrImage, RenderStats) {
+        // The ground truth integrates the whole map: the lights are not split off there.
+        if let Some(n) = options.cube_size {
+            let env = self.env.whole(n);
+            return GroundTruth::new(&self.geometry, &env).render(camera, options, progress);
+        }
+        GroundTruth::with_lights_at_map_resolution(&self.geometry, &self.env)
+            .render(camera, options, progress)
+    }
+}
