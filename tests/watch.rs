@@ -1,5 +1,6 @@
 //! `fiv watch --headless`: edits in place and by rename are picked up, a broken scene or shader
-//! keeps the last good output and says why, and a fix recovers.
+//! keeps the last good output and says why, and a fix recovers; a reload gives what a fresh
+//! render gives, whether it keeps the last load's geometry or not.
 
 mod common;
 
@@ -46,11 +47,14 @@ fn headless_watch(
     cache: &Path,
     scene: &Path,
     shaders: Option<&Path>,
+    backend: &str,
 ) -> std::process::Child {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_fiv"));
     cmd.args([
         "watch",
         "--headless",
+        "--backend",
+        backend,
         "--reloads",
         &reloads.to_string(),
         "-o",
@@ -90,7 +94,14 @@ fn headless_watch_reloads_scenes_and_shaders_and_survives_bad_edits() {
         std::fs::copy(repo().join("shaders").join(f), shaders.join(f)).unwrap();
     }
     let out = dir.path().join("out");
-    let mut child = headless_watch(4, &out, &dir.path().join("cache"), &scene, Some(&shaders));
+    let mut child = headless_watch(
+        4,
+        &out,
+        &dir.path().join("cache"),
+        &scene,
+        Some(&shaders),
+        "auto",
+    );
     let stdout = lines(child.stdout.take().unwrap());
     let stderr = lines(child.stderr.take().unwrap());
     let exr = out.with_extension("exr");
@@ -175,7 +186,7 @@ fn headless_watch_reloads_an_edited_texture_and_mtl_without_rebaking() {
     );
     std::fs::write(&scene, text).unwrap();
     let out = dir.path().join("out");
-    let mut child = headless_watch(2, &out, &dir.path().join("cache"), &scene, None);
+    let mut child = headless_watch(2, &out, &dir.path().join("cache"), &scene, None, "auto");
     let stdout = lines(child.stdout.take().unwrap());
     let exr = out.with_extension("exr");
     let read = || fiv::output::read_exr(&exr).unwrap();
@@ -207,6 +218,69 @@ fn headless_watch_reloads_an_edited_texture_and_mtl_without_rebaking() {
     assert!(child.wait().unwrap().success());
     // Neither edit rebaked anything: the cache holds the same entries, unchanged.
     assert_eq!(cache_entries(&dir.path().join("cache")), baked);
+}
+
+/// A reload keeps the last load's BVH where no triangle moved (an albedo edit), and builds it
+/// again where one did (the sphere moved); either way its frame is, to the bit, what a fresh
+/// `fiv render` of the edited scene gives.
+#[test]
+fn headless_watch_frames_equal_fresh_renders_whether_the_geometry_is_kept_or_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = sphere_scene(dir.path(), "kerner", SPHERE, r#"grid: "32x17x15""#);
+    let good = std::fs::read_to_string(&scene).unwrap();
+    let cache = dir.path().join("cache");
+    let out = dir.path().join("out");
+    let mut child = headless_watch(2, &out, &cache, &scene, None, "cpu");
+    let stdout = lines(child.stdout.take().unwrap());
+    let read = |base: &Path| fiv::output::read_exr(&base.with_extension("exr")).unwrap();
+    let fresh = |name: &str| {
+        let base = dir.path().join(name);
+        let status = Command::new(env!("CARGO_BIN_EXE_fiv"))
+            .args(["render", "-q", "--backend", "cpu", "--cache-dir"])
+            .arg(&cache)
+            .arg("-o")
+            .arg(&base)
+            .arg(&scene)
+            .stdout(Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success());
+        read(&base).pixels
+    };
+    let first = expect(&stdout, "rendered ");
+    assert!(!first.contains("geometry kept"), "{first}");
+    let first = read(&out).pixels;
+    assert_eq!(first, fresh("first"));
+
+    // 1. The sphere turns red: nothing moved, the BVH is kept.
+    std::fs::write(
+        &scene,
+        good.replace(
+            "self_shadows: false),",
+            "self_shadows: false, albedo: (0.9, 0.1, 0.1)),",
+        ),
+    )
+    .unwrap();
+    expect(&stdout, "changed: ");
+    let line = expect(&stdout, "rendered ");
+    assert!(line.contains("(CPU twin, geometry kept)"), "{line}");
+    let red = read(&out).pixels;
+    assert_ne!(red, first);
+    assert_eq!(red, fresh("red"));
+
+    // 2. The sphere moves: a new BVH.
+    std::fs::write(
+        &scene,
+        good.replace("translation: (0, 0.8, 0)", "translation: (0.3, 0.8, 0)"),
+    )
+    .unwrap();
+    expect(&stdout, "changed: ");
+    let line = expect(&stdout, "rendered ");
+    assert!(!line.contains("geometry kept"), "{line}");
+    let moved = read(&out).pixels;
+    assert_ne!(moved, first);
+    assert_eq!(moved, fresh("moved"));
+    assert!(child.wait().unwrap().success());
 }
 
 /// Every file under the cache folder with its size and modification time.

@@ -2,13 +2,15 @@
 //! baked assets, and the FIV shaders, each kept at its last good version when an edit breaks it.
 
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use anyhow::Result;
 
 use fiv::assets::AssetCache;
 use fiv::gpu::shaders;
-use fiv::pipeline::{prepare, FivAssets, PreparedScene};
+use fiv::pipeline::{prepare_reusing, FivAssets, PreparedScene};
+use fiv::raycast::WorldTriangles;
 use fiv::scene::load_scene;
 
 /// Debounce: editors write in bursts; 200 ms of quiet ends one.
@@ -83,13 +85,50 @@ pub(crate) struct LoadedScene {
     pub prepared: PreparedScene,
     pub fiv: FivAssets,
     pub files: Vec<PathBuf>,
+    /// Whether the world triangles and BVH are the last load's ([`SceneLoads`]).
+    pub kept_geometry: bool,
 }
 
-pub(crate) fn load(scene_path: &Path, assets: &AssetCache) -> Result<LoadedScene> {
+/// The loads of one watched scene, one after another. Each keeps the last good load's world
+/// triangles and BVH where its meshes and transforms have not moved
+/// ([`fiv::raycast::RayScene::reusing`]): an edit of a material, the camera, the lighting or the
+/// tone mapping reloads without building the BVH again, which for millions of triangles is most
+/// of a reload.
+pub(crate) struct SceneLoads {
+    assets: AssetCache,
+    last_world: Mutex<Option<Arc<WorldTriangles>>>,
+}
+
+impl SceneLoads {
+    pub fn new(assets: AssetCache) -> SceneLoads {
+        SceneLoads {
+            assets,
+            last_world: Mutex::new(None),
+        }
+    }
+
+    /// Reads, prepares and bakes the scene at `scene_path`.
+    pub fn load(&self, scene_path: &Path) -> Result<LoadedScene> {
+        // One load runs at a time; a poisoned lock (a load that panicked) still holds a world.
+        let last_world = || self.last_world.lock().unwrap_or_else(|e| e.into_inner());
+        let previous = last_world().clone();
+        let mut loaded = load(scene_path, &self.assets, previous.as_ref())?;
+        let world = loaded.prepared.geometry.world();
+        loaded.kept_geometry = previous.is_some_and(|p| Arc::ptr_eq(&p, world));
+        *last_world() = Some(world.clone());
+        Ok(loaded)
+    }
+}
+
+fn load(
+    scene_path: &Path,
+    assets: &AssetCache,
+    previous: Option<&Arc<WorldTriangles>>,
+) -> Result<LoadedScene> {
     let scene = load_scene(scene_path)?;
     let mut files = vec![scene.path.clone(), scene.environment.clone()];
     files.extend(scene.meshes.iter().cloned());
-    let prepared = prepare(scene, Some(assets))?;
+    let prepared = prepare_reusing(scene, Some(assets), previous)?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
     }
@@ -104,6 +143,7 @@ pub(crate) fn load(scene_path: &Path, assets: &AssetCache) -> Result<LoadedScene
         prepared,
         fiv,
         files,
+        kept_geometry: false,
     })
 }
 

@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 
 use super::device::LazyDevice;
-use super::live::{load, watch_list, ShaderSet, ShaderSource, WatchArgs, DEBOUNCE};
+use super::live::{watch_list, SceneLoads, ShaderSet, ShaderSource, WatchArgs, DEBOUNCE};
 use super::viewer;
 use fiv::assets::AssetCache;
 use fiv::pipeline::{write_frame, SizeOverride};
@@ -30,6 +30,7 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
         bail!("--frames counts window frames; with --headless use --reloads N");
     }
     let device = LazyDevice::new(backend);
+    let loads = SceneLoads::new(assets);
     let mut watch = FileWatch::new()?;
     let mut good_shaders = shaders.load_initial()?;
     let mut watched: Vec<PathBuf> = vec![args.scene.to_path_buf()];
@@ -45,7 +46,7 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
                 Err(e) => eprintln!("error: {e:#} (keeping the last good shaders)"),
             }
         }
-        let outcome = render(args.scene, output, &assets, &device, backend, &good_shaders);
+        let outcome = render(args.scene, output, &loads, &device, backend, &good_shaders);
         if let Ok((files, _)) = &outcome {
             watched = files.clone();
         }
@@ -72,16 +73,16 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
 }
 
 /// One frame of the scene to `output`; returns the files it was made from and what rendered
-/// it. Under `Auto` a software adapter leaves the frame to the CPU twin, which is faster there.
+/// it (and whether the last load's geometry was kept). Under `Auto` a software adapter leaves the frame to the CPU twin, which is faster there.
 fn render(
     scene: &Path,
     output: &Path,
-    assets: &AssetCache,
+    loads: &SceneLoads,
     device: &LazyDevice,
     backend: Backend,
     shaders: &ShaderSet,
 ) -> Result<(Vec<PathBuf>, String)> {
-    let loaded = load(scene, assets)?;
+    let loaded = loads.load(scene)?;
     let prepared = &loaded.prepared;
     let camera = prepared.camera(SizeOverride::default())?;
     let gpu = match backend {
@@ -103,5 +104,10 @@ fn render(
         ),
     };
     write_frame(output, &image, &prepared.scene.desc.tonemap)?;
-    Ok((loaded.files, on))
+    let kept = if loaded.kept_geometry {
+        ", geometry kept"
+    } else {
+        ""
+    };
+    Ok((loaded.files, format!("{on}{kept}")))
 }

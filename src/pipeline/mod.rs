@@ -15,7 +15,7 @@ use crate::env::{EnvLighting, Extraction};
 use crate::hdr::HdrImage;
 use crate::import::{ImportError, Mesh};
 use crate::output::OutputError;
-use crate::raycast::RayScene;
+use crate::raycast::{RayScene, WorldTriangles};
 use crate::render::cpu::{GroundTruth, GroundTruthOptions};
 use crate::render::{Camera, RenderStats};
 use crate::scene::{load_scene, ResolvedScene, SceneError};
@@ -86,6 +86,17 @@ pub fn prepare_scene_file(path: &Path) -> Result<PreparedScene, Error> {
 
 /// Imports and prepares a scene; environment products come from `assets` when given.
 pub fn prepare(scene: ResolvedScene, assets: Option<&AssetCache>) -> Result<PreparedScene, Error> {
+    prepare_reusing(scene, assets, None)
+}
+
+/// [`prepare`], keeping `previous` (an earlier scene's [`RayScene::world`]) as the scene's
+/// world triangles and BVH where its meshes and transforms are those of `previous`: a live
+/// reload after an edit that moves no triangle builds no BVH.
+pub fn prepare_reusing(
+    scene: ResolvedScene,
+    assets: Option<&AssetCache>,
+    previous: Option<&Arc<WorldTriangles>>,
+) -> Result<PreparedScene, Error> {
     let start = Instant::now();
     let imported = import_scene(scene)?;
     let import = start.elapsed().as_secs_f64();
@@ -99,7 +110,7 @@ pub fn prepare(scene: ResolvedScene, assets: Option<&AssetCache>) -> Result<Prep
     } = imported;
     let lighting = start.elapsed().as_secs_f64() - import;
     let instances = crate::raycast::scene_instances(&scene, &meshes);
-    let geometry = RayScene::new(instances);
+    let geometry = RayScene::reusing(instances, previous);
     let timings = PrepareTimings {
         import,
         lighting,

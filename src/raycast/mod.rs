@@ -4,16 +4,15 @@
 //! many rays from one origin at once (the bakers' visibility, and the ground truth's).
 
 pub mod bundle;
+mod world;
+
+pub use world::WorldTriangles;
 
 use std::sync::Arc;
-use std::time::Duration;
 
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
-use obvhs::cwbvh::builder::build_cwbvh_from_tris;
-use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
-use obvhs::BvhBuildParams;
 use rayon::prelude::*;
 
 use crate::import::Mesh;
@@ -77,14 +76,9 @@ pub const PRIMITIVE_CHUNK: usize = 64;
 
 pub struct RayScene {
     pub instances: Vec<Instance>,
-    /// Triangles in BVH primitive order (so traversal indexes them directly).
-    triangles: Vec<Triangle>,
-    /// The world box of each run of [`PRIMITIVE_CHUNK`] triangles (NaN corners left out).
-    chunks: Vec<(Vec3, Vec3)>,
-    /// For each entry of `triangles`: (instance, triangle index within its mesh).
-    owners: Vec<(u32, u32)>,
+    /// The instances' world triangles and BVH, shared with any scene of the same geometry.
+    world: Arc<WorldTriangles>,
     normal_matrices: Vec<Mat3A>,
-    bvh: Option<CwBvh>,
     /// Radius of a sphere around all geometry, for scale-aware ray offsets.
     pub extent: f32,
 }
@@ -108,74 +102,33 @@ pub fn scene_instances(scene: &crate::scene::ResolvedScene, meshes: &[Arc<Mesh>]
 
 impl RayScene {
     pub fn new(instances: Vec<Instance>) -> RayScene {
-        let mut triangles = Vec::new();
-        let mut owners = Vec::new();
-        let mut lo = Vec3::splat(f32::INFINITY);
-        let mut hi = Vec3::splat(f32::NEG_INFINITY);
-        for (k, inst) in instances.iter().enumerate() {
-            let world: Vec<Vec3A> = inst
-                .mesh
-                .positions
-                .iter()
-                .map(|&p| inst.transform.transform_point3a(p.into()))
-                .collect();
-            for p in &world {
-                lo = lo.min((*p).into());
-                hi = hi.max((*p).into());
-            }
-            for (t, &[a, b, c]) in inst.mesh.triangles.iter().enumerate() {
-                triangles.push(Triangle {
-                    v0: world[a as usize],
-                    v1: world[b as usize],
-                    v2: world[c as usize],
-                });
-                owners.push((k as u32, t as u32));
-            }
-        }
+        RayScene::reusing(instances, None)
+    }
+
+    /// A scene of `instances` that keeps `previous` (another scene's [`RayScene::world`]) where
+    /// it holds exactly their triangles: meshes and transforms the same to the bit, in the same
+    /// order. Anything else about the instances (albedo, flags, names, the meshes' normals or
+    /// materials) may differ; the triangles and their BVH do not depend on it.
+    pub fn reusing(instances: Vec<Instance>, previous: Option<&Arc<WorldTriangles>>) -> RayScene {
+        let world = match previous {
+            Some(world) if world.fits(&instances) => world.clone(),
+            _ => Arc::new(WorldTriangles::build(&instances)),
+        };
         let normal_matrices = instances
             .iter()
             .map(|i| i.transform.matrix3.inverse().transpose())
             .collect();
-        let extent = if triangles.is_empty() {
-            1.0
-        } else {
-            ((hi - lo).length() * 0.5).max(1e-6)
-        };
-        let bvh = (!triangles.is_empty()).then(|| {
-            build_cwbvh_from_tris(
-                &triangles,
-                BvhBuildParams::medium_build(),
-                &mut Duration::default(),
-            )
-        });
-        // Reorder once so the traversal callbacks index directly.
-        let (triangles, owners) = match &bvh {
-            Some(bvh) => bvh
-                .primitive_indices
-                .iter()
-                .map(|&i| (triangles[i as usize], owners[i as usize]))
-                .unzip(),
-            None => (Vec::new(), Vec::new()),
-        };
-        let chunks = triangles
-            .chunks(PRIMITIVE_CHUNK)
-            .map(|run: &[Triangle]| {
-                run.iter()
-                    .flat_map(|t| [t.v0, t.v1, t.v2])
-                    .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
-                        (lo.min(p.into()), hi.max(p.into()))
-                    })
-            })
-            .collect();
         RayScene {
             instances,
-            triangles,
-            chunks,
-            owners,
             normal_matrices,
-            bvh,
-            extent,
+            extent: world.extent,
+            world,
         }
+    }
+
+    /// The world triangles and BVH, to hand to [`RayScene::reusing`] for the next scene.
+    pub fn world(&self) -> &Arc<WorldTriangles> {
+        &self.world
     }
 
     pub fn triangle_count(&self) -> usize {
@@ -189,10 +142,10 @@ impl RayScene {
 
     /// The nearest surface along `origin + t·dir`, `t > 0`.
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
-        let bvh = self.bvh.as_ref()?;
+        let bvh = self.world.bvh.as_ref()?;
         let ray = ray(origin, dir);
         let mut hit = RayHit::none();
-        if !bvh.ray_traverse(ray, &mut hit, |r, id| self.triangles[id].intersect(r)) {
+        if !bvh.ray_traverse(ray, &mut hit, |r, id| self.world.triangles[id].intersect(r)) {
             return None;
         }
         Some(self.surface_hit(hit.primitive_id as usize, origin, dir, hit.t))
@@ -201,26 +154,26 @@ impl RayScene {
     /// Every triangle in world space, indexed by primitive id (what [`RayScene::primitive_hit`]
     /// takes): for a rasterizer that finds which one a pixel sees.
     pub fn primitives(&self) -> &[Triangle] {
-        &self.triangles
+        &self.world.triangles
     }
 
     /// The world box `(lo, hi)` of primitives `k·PRIMITIVE_CHUNK ..` of
     /// [`RayScene::primitives`], for each `k`: a rasterizer drops a whole chunk off the view
     /// at once. A NaN corner is left out of its box.
     pub fn primitive_chunks(&self) -> &[(Vec3, Vec3)] {
-        &self.chunks
+        &self.world.chunks
     }
 
     /// Where `origin + t·dir`, `t > 0`, meets primitive `id`, as [`RayScene::closest_hit`]
     /// describes it; `None` if the ray misses that triangle.
     pub fn primitive_hit(&self, id: usize, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
-        let t = self.triangles.get(id)?.intersect(&ray(origin, dir));
+        let t = self.world.triangles.get(id)?.intersect(&ray(origin, dir));
         t.is_finite().then(|| self.surface_hit(id, origin, dir, t))
     }
 
     fn surface_hit(&self, id: usize, origin: Vec3, dir: Vec3, t: f32) -> SurfaceHit {
-        let tri = &self.triangles[id];
-        let (k, t_index) = self.owners[id];
+        let tri = &self.world.triangles[id];
+        let (k, t_index) = self.world.owners[id];
         let inst = &self.instances[k as usize];
         let position = origin + dir * t;
         let [a, b, c] = inst.mesh.triangles[t_index as usize];
@@ -254,9 +207,11 @@ impl RayScene {
     /// Whether any triangle at all blocks `origin + t·dir`, `t > 0` (no per-object flags: the
     /// bakers' single-occluder scenes).
     pub fn blocked(&self, origin: Vec3, dir: Vec3) -> bool {
-        let Some(bvh) = &self.bvh else { return false };
+        let Some(bvh) = &self.world.bvh else {
+            return false;
+        };
         let ray = ray(origin, dir);
-        !bvh.ray_traverse_miss(ray, |r, id| self.triangles[id].intersect(r))
+        !bvh.ray_traverse_miss(ray, |r, id| self.world.triangles[id].intersect(r))
     }
 
     /// Distance to the nearest shadow-casting surface along `origin + t·dir`, `t > 0`, and the
@@ -269,18 +224,23 @@ impl RayScene {
         dir: Vec3,
         except: Option<usize>,
     ) -> Option<(f32, usize)> {
-        let bvh = self.bvh.as_ref()?;
+        let bvh = self.world.bvh.as_ref()?;
         let ray = ray(origin, dir);
         let mut hit = RayHit::none();
         bvh.ray_traverse(ray, &mut hit, |r, id| {
-            let k = self.owners[id].0 as usize;
+            let k = self.world.owners[id].0 as usize;
             if self.instances[k].casts_shadows && Some(k) != except {
-                self.triangles[id].intersect(r)
+                self.world.triangles[id].intersect(r)
             } else {
                 f32::INFINITY
             }
         })
-        .then(|| (hit.t, self.owners[hit.primitive_id as usize].0 as usize))
+        .then(|| {
+            (
+                hit.t,
+                self.world.owners[hit.primitive_id as usize].0 as usize,
+            )
+        })
     }
 
     /// Each instance's box along `axes` (the range of `axes[k]·p` over its mesh's vertices
@@ -317,9 +277,10 @@ impl RayScene {
     pub fn caster_depths_over(&self, axes: [Vec3; 3], lo: Vec2, hi: Vec2) -> Option<(f32, f32)> {
         let casts: Vec<bool> = self.instances.iter().map(|i| i.casts_shadows).collect();
         let (lo_z, hi_z) = self
+            .world
             .triangles
             .par_iter()
-            .zip(&self.owners)
+            .zip(&self.world.owners)
             .filter(|(_, &(k, _))| casts[k as usize])
             .map(|(tri, _)| triangle_along(tri, axes))
             .filter(|(a, b)| a.truncate().cmple(hi).all() && b.truncate().cmpge(lo).all())
@@ -334,15 +295,17 @@ impl RayScene {
     /// Whether any shadow-casting geometry blocks `origin + t·dir`, `t > 0`, seen from a point
     /// on instance `from` (which does not block itself unless it self-shadows).
     pub fn occluded(&self, origin: Vec3, dir: Vec3, from: usize) -> bool {
-        let Some(bvh) = &self.bvh else { return false };
+        let Some(bvh) = &self.world.bvh else {
+            return false;
+        };
         let ray = ray(origin, dir);
         !bvh.ray_traverse_miss(ray, |r, id| {
-            let k = self.owners[id].0 as usize;
+            let k = self.world.owners[id].0 as usize;
             let inst = &self.instances[k];
             if !inst.casts_shadows || (k == from && !inst.self_shadows) {
                 f32::INFINITY
             } else {
-                self.triangles[id].intersect(r)
+                self.world.triangles[id].intersect(r)
             }
         })
     }

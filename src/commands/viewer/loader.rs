@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::commands::live::{load, LoadedScene};
+use crate::commands::live::{LoadedScene, SceneLoads};
 use fiv::assets::AssetCache;
 use fiv::watch::Snapshot;
 
@@ -38,10 +38,11 @@ pub(crate) struct SceneLoader {
 /// The real load: snapshot the watched files, then read, prepare and bake the scene.
 pub(crate) fn scene_load(scene: &Path, assets: AssetCache) -> Arc<LoadFn> {
     let scene = scene.to_path_buf();
+    let loads = SceneLoads::new(assets);
     Arc::new(move |watched: &[PathBuf]| {
         let seen = fiv::watch::snapshot(watched);
         let start = Instant::now();
-        let scene = load(&scene, &assets).map_err(|e| format!("{e:#}"));
+        let scene = loads.load(&scene).map_err(|e| format!("{e:#}"));
         Loaded {
             scene,
             seen,

@@ -304,9 +304,14 @@ impl Viewer<'_> {
                 files = scene.files.clone();
                 self.scene_error = None;
                 println!(
-                    "loaded {} in {:.2} s",
+                    "loaded {} in {:.2} s{}",
                     self.scene_path.display(),
-                    loaded.seconds
+                    loaded.seconds,
+                    if scene.kept_geometry {
+                        " (geometry kept)"
+                    } else {
+                        ""
+                    }
                 );
             }
             Err(e) => {
