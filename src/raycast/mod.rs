@@ -166,6 +166,9 @@ impl RayScene {
 
     /// Where `origin + t·dir`, `t > 0`, meets primitive `id`, as [`RayScene::closest_hit`]
     /// describes it; `None` if the ray misses that triangle.
+    // Inlined into the CPU twin's shading loop (one call a pixel), which it otherwise is not
+    // reliably (it varies with how the crate is cut into codegen units).
+    #[inline]
     pub fn primitive_hit(&self, id: usize, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
         let t = self.world.triangles.get(id)?.intersect(&ray(origin, dir));
         t.is_finite().then(|| self.surface_hit(id, origin, dir, t))
