@@ -166,3 +166,55 @@ fn shards_split_a_list_and_share_one_cache_across_processes() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("need 0 ≤ i < n"));
 }
+
+/// Scenes of one geometry in a batch build one BVH (each later one says `BVH kept`), a scene
+/// whose sphere moved builds its own, and every image is, to the bit, that scene rendered alone.
+#[test]
+fn a_batch_keeps_the_bvh_across_scenes_of_one_geometry_and_renders_each_as_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    scenes_in(dir.path());
+    let s = dir.path().join("scenes");
+    let moved = std::fs::read_to_string(s.join("c.ron")).unwrap().replace(
+        "translation: (0.0, 0.6, 0.0)",
+        "translation: (0.2, 0.6, 0.0)",
+    );
+    assert!(moved.contains("(0.2, 0.6, 0.0)"), "tiny.ron's sphere moved");
+    write(&s, "moved.ron", &moved);
+    let cache = dir.path().join("cache");
+    let out = dir.path().join("out");
+    let o = fiv(&cache)
+        .args(["render", "--backend", "cpu"])
+        .args(["a", "b", "moved", "c"].map(|n| s.join(format!("{n}.ron"))))
+        .arg("-o")
+        .arg(&out)
+        .stderr(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let lines = stdout(&o);
+    let line = |name: &str| {
+        lines
+            .lines()
+            .find(|l| l.contains(&format!("{name}.ron: fiv")))
+            .unwrap_or_else(|| panic!("no line for {name}: {lines}"))
+            .to_string()
+    };
+    for (name, kept) in [("a", false), ("b", true), ("moved", false), ("c", false)] {
+        assert_eq!(line(name).contains("BVH kept"), kept, "{}", line(name));
+        let alone = dir.path().join(format!("alone-{name}"));
+        let one = fiv(&cache)
+            .args(["render", "-q", "--backend", "cpu"])
+            .arg(s.join(format!("{name}.ron")))
+            .arg("-o")
+            .arg(&alone)
+            .output()
+            .unwrap();
+        assert!(one.status.success());
+        let read = |p: &Path| {
+            fiv::output::read_exr(&p.with_extension("exr"))
+                .unwrap()
+                .pixels
+        };
+        assert_eq!(read(&out.join(name)), read(&alone), "{name}");
+    }
+}

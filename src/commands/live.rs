@@ -109,26 +109,28 @@ impl SceneLoads {
 
     /// Reads, prepares and bakes the scene at `scene_path`.
     pub fn load(&self, scene_path: &Path) -> Result<LoadedScene> {
-        // One load runs at a time; a poisoned lock (a load that panicked) still holds a world.
+        let scene = load_scene(scene_path)?;
+        let mut files = vec![scene.path.clone(), scene.environment.clone()];
+        files.extend(scene.meshes.iter().cloned());
+        // Handed over, not shared, so that a world that does not fit is freed before the new
+        // one is built when nothing else holds it (the headless loop's last scene is gone by
+        // now; the window's is still on screen). After a load that fails from here on, the next
+        // builds its own. (One load runs at a time; a poisoned lock still holds a world.)
         let last_world = || self.last_world.lock().unwrap_or_else(|e| e.into_inner());
-        let previous = last_world().clone();
-        let mut loaded = load(scene_path, &self.assets, previous.as_ref())?;
-        let world = loaded.prepared.geometry.world();
-        loaded.kept_geometry = previous.is_some_and(|p| Arc::ptr_eq(&p, world));
-        *last_world() = Some(world.clone());
-        Ok(loaded)
+        let previous = last_world().take();
+        let prepared = prepare_reusing(scene, Some(&self.assets), previous)?;
+        *last_world() = Some(prepared.geometry.world().clone());
+        finish_load(prepared, &self.assets, files)
     }
 }
 
-fn load(
-    scene_path: &Path,
+/// The rest of a load once the scene is prepared: its warnings said, its FIV assets baked, and
+/// `files` completed with every file the importers read.
+fn finish_load(
+    prepared: PreparedScene,
     assets: &AssetCache,
-    previous: Option<&Arc<WorldTriangles>>,
+    mut files: Vec<PathBuf>,
 ) -> Result<LoadedScene> {
-    let scene = load_scene(scene_path)?;
-    let mut files = vec![scene.path.clone(), scene.environment.clone()];
-    files.extend(scene.meshes.iter().cloned());
-    let prepared = prepare_reusing(scene, Some(assets), previous)?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
     }
@@ -140,10 +142,10 @@ fn load(
     files.sort();
     files.dedup();
     Ok(LoadedScene {
+        kept_geometry: prepared.geometry.kept_world(),
         prepared,
         fiv,
         files,
-        kept_geometry: false,
     })
 }
 

@@ -1,6 +1,7 @@
 //! `fiv render` and `fiv compare`.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::{bail, Result};
 
@@ -9,7 +10,8 @@ use super::device::LazyDevice;
 use super::progress::{bars, describe, describe_skipped, row_bar, scene_bar};
 use crate::{Method, RenderArgs};
 use fiv::assets::{AssetCache, Outcome};
-use fiv::pipeline::{prepare, write_frame, SizeOverride};
+use fiv::pipeline::{prepare, prepare_reusing, write_frame, SizeOverride};
+use fiv::raycast::WorldTriangles;
 use fiv::render::cpu::GroundTruthOptions;
 use fiv::render::Backend;
 use fiv::scene::load_scene;
@@ -57,7 +59,10 @@ pub(crate) fn render(
     let assets = AssetCache::open(cache_dir)?;
     let device = LazyDevice::new(backend);
     if !several {
-        return render_one(args, &scenes[0], &assets, &device, several, quiet).map(|_| ());
+        return render_one(
+            args, &scenes[0], &assets, &device, several, &mut None, quiet,
+        )
+        .map(|_| ());
     }
     if scenes.is_empty() {
         let shard = args
@@ -68,10 +73,20 @@ pub(crate) fn render(
     }
     let overall = scene_bar(quiet, scenes.len());
     let mut outcomes = Vec::new();
+    // Scenes of one geometry (views, materials, maps of one model) build one BVH.
+    let mut last_world = None;
     for scene_path in &scenes {
         overall.set_message(scene_path.display().to_string());
         let start = std::time::Instant::now();
-        let result = render_one(args, scene_path, &assets, &device, several, quiet);
+        let result = render_one(
+            args,
+            scene_path,
+            &assets,
+            &device,
+            several,
+            &mut last_world,
+            quiet,
+        );
         if let Err(e) = &result {
             overall.suspend(|| eprintln!("error: {e:#}"));
         }
@@ -91,15 +106,20 @@ pub(crate) fn render(
     Ok(())
 }
 
+/// Renders one scene of a batch (or the one scene). `last_world`: the world triangles and BVH
+/// of the batch's last scene, kept where this one's are the same (`RayScene::reusing`), and
+/// this one's after.
 pub(crate) fn render_one(
     args: &RenderArgs,
     scene_path: &Path,
     assets: &AssetCache,
     device: &LazyDevice,
     several: bool,
+    last_world: &mut Option<Arc<WorldTriangles>>,
     quiet: bool,
 ) -> Result<PathBuf> {
-    let prepared = prepare(load_scene(scene_path)?, Some(assets))?;
+    let prepared = prepare_reusing(load_scene(scene_path)?, Some(assets), last_world.take())?;
+    *last_world = Some(prepared.geometry.world().clone());
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
     }
@@ -188,14 +208,18 @@ pub(crate) fn render_one(
     } else {
         String::new()
     };
+    let bvh = if prepared.geometry.kept_world() {
+        "BVH kept".to_string()
+    } else {
+        format!("BVH {:.2} s", prepared.timings.geometry)
+    };
     println!(
         "{}: {what}, {} triangles, cube 6x{n}x{n}): import {:.2} s, lighting {:.2} s, \
-         BVH {:.2} s, render {:.3} s{rays} -> {}, {}",
+         {bvh}, render {:.3} s{rays} -> {}, {}",
         scene_path.display(),
         prepared.geometry.triangle_count(),
         prepared.timings.import,
         prepared.timings.lighting,
-        prepared.timings.geometry,
         stats.seconds,
         exr.display(),
         png.display(),

@@ -95,7 +95,7 @@ pub fn prepare(scene: ResolvedScene, assets: Option<&AssetCache>) -> Result<Prep
 pub fn prepare_reusing(
     scene: ResolvedScene,
     assets: Option<&AssetCache>,
-    previous: Option<&Arc<WorldTriangles>>,
+    previous: Option<Arc<WorldTriangles>>,
 ) -> Result<PreparedScene, Error> {
     let start = Instant::now();
     let imported = import_scene(scene)?;

@@ -81,6 +81,7 @@ pub struct RayScene {
     normal_matrices: Vec<Mat3A>,
     /// Radius of a sphere around all geometry, for scale-aware ray offsets.
     pub extent: f32,
+    kept_world: bool,
 }
 
 /// One ray-casting instance per object of `scene` (`meshes` are its imported meshes).
@@ -108,12 +109,14 @@ impl RayScene {
     /// A scene of `instances` that keeps `previous` (another scene's [`RayScene::world`]) where
     /// it holds exactly their triangles: meshes and transforms the same to the bit, in the same
     /// order. Anything else about the instances (albedo, flags, names, the meshes' normals or
-    /// materials) may differ; the triangles and their BVH do not depend on it.
-    pub fn reusing(instances: Vec<Instance>, previous: Option<&Arc<WorldTriangles>>) -> RayScene {
-        let world = match previous {
-            Some(world) if world.fits(&instances) => world.clone(),
-            _ => Arc::new(WorldTriangles::build(&instances)),
-        };
+    /// materials) may differ; the triangles and their BVH do not depend on it. Whether it was
+    /// kept: [`RayScene::kept_world`].
+    pub fn reusing(instances: Vec<Instance>, previous: Option<Arc<WorldTriangles>>) -> RayScene {
+        // A `previous` that does not fit is let go before the new one is built: where nothing
+        // else holds it, its memory is free for the new one.
+        let kept = previous.filter(|world| world.fits(&instances));
+        let kept_world = kept.is_some();
+        let world = kept.unwrap_or_else(|| Arc::new(WorldTriangles::build(&instances)));
         let normal_matrices = instances
             .iter()
             .map(|i| i.transform.matrix3.inverse().transpose())
@@ -123,7 +126,13 @@ impl RayScene {
             normal_matrices,
             extent: world.extent,
             world,
+            kept_world,
         }
+    }
+
+    /// Whether [`RayScene::reusing`] kept the world it was given.
+    pub fn kept_world(&self) -> bool {
+        self.kept_world
     }
 
     /// The world triangles and BVH, to hand to [`RayScene::reusing`] for the next scene.

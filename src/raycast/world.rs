@@ -199,8 +199,8 @@ mod tests {
         edited[0].albedo = Some(Vec3::new(0.9, 0.1, 0.1));
         edited[1].casts_shadows = false;
         edited[1].name = "renamed".into();
-        let kept = RayScene::reusing(edited.clone(), Some(first.world()));
-        assert!(Arc::ptr_eq(kept.world(), first.world()));
+        let kept = RayScene::reusing(edited.clone(), Some(first.world().clone()));
+        assert!(Arc::ptr_eq(kept.world(), first.world()) && kept.kept_world());
         let fresh = RayScene::new(edited);
         // Rays at each tetrahedron's centroid, and just beside it.
         for (k, off) in [
@@ -242,13 +242,17 @@ mod tests {
             ("the objects reordered", reordered),
             ("an object removed", fewer),
         ] {
-            let scene = RayScene::reusing(instances, Some(first.world()));
+            let scene = RayScene::reusing(instances, Some(first.world().clone()));
             assert!(!Arc::ptr_eq(scene.world(), first.world()), "{what}: kept");
+            assert!(!scene.kept_world(), "{what}: said to be kept");
         }
         // `-0` is not `0`: the transformed corners could differ in sign.
         let mut signed = corners();
         signed[0] = Vec3::new(-0.0, 0.0, 0.0);
-        let scene = RayScene::reusing(placed(&mesh(signed, Vec::new())), Some(first.world()));
+        let scene = RayScene::reusing(
+            placed(&mesh(signed, Vec::new())),
+            Some(first.world().clone()),
+        );
         assert!(!Arc::ptr_eq(scene.world(), first.world()));
     }
 }
