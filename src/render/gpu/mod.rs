@@ -4,6 +4,7 @@
 
 mod gbuffer_pass;
 pub mod layout;
+mod packing;
 mod renderer;
 mod resources;
 mod shade_pass;
