@@ -39,6 +39,16 @@ fn expect(rx: &Receiver<String>, prefix: &str) -> String {
     }
 }
 
+/// The sphere scene `good` with its sphere red.
+fn turned_red(good: &str) -> String {
+    let red = good.replace(
+        "self_shadows: false),",
+        "self_shadows: false, albedo: (0.9, 0.1, 0.1)),",
+    );
+    assert_ne!(red, good, "the sphere's line moved");
+    red
+}
+
 /// `fiv watch --headless` on `scene` for `reloads` reloads, writing `out`, its stdout and stderr
 /// piped.
 fn headless_watch(
@@ -111,14 +121,7 @@ fn headless_watch_reloads_scenes_and_shaders_and_survives_bad_edits() {
     let first = read();
 
     // 1. An edit in place (the sphere turns red) re-renders.
-    std::fs::write(
-        &scene,
-        good.replace(
-            "self_shadows: false),",
-            "self_shadows: false, albedo: (0.9, 0.1, 0.1)),",
-        ),
-    )
-    .unwrap();
+    std::fs::write(&scene, turned_red(&good)).unwrap();
     expect(&stdout, "changed: ");
     expect(&stdout, "rendered ");
     let red = read();
@@ -253,14 +256,7 @@ fn headless_watch_frames_equal_fresh_renders_whether_the_geometry_is_kept_or_not
     assert_eq!(first, fresh("first"));
 
     // 1. The sphere turns red: nothing moved, the BVH is kept.
-    std::fs::write(
-        &scene,
-        good.replace(
-            "self_shadows: false),",
-            "self_shadows: false, albedo: (0.9, 0.1, 0.1)),",
-        ),
-    )
-    .unwrap();
+    std::fs::write(&scene, turned_red(&good)).unwrap();
     expect(&stdout, "changed: ");
     let line = expect(&stdout, "rendered ");
     assert!(line.contains("(CPU twin, geometry kept)"), "{line}");
