@@ -215,6 +215,9 @@ fn a_batch_keeps_the_bvh_across_scenes_of_one_geometry_and_renders_each_as_alone
                 .unwrap()
                 .pixels
         };
-        assert_eq!(read(&out.join(name)), read(&alone), "{name}");
+        assert!(
+            read(&out.join(name)) == read(&alone),
+            "{name}: the batch's image is not the scene's alone"
+        );
     }
 }

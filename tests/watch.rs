@@ -223,9 +223,10 @@ fn headless_watch_reloads_an_edited_texture_and_mtl_without_rebaking() {
     assert_eq!(cache_entries(&dir.path().join("cache")), baked);
 }
 
-/// A reload keeps the last load's BVH where no triangle moved (an albedo edit), and builds it
-/// again where one did (the sphere moved); either way its frame is, to the bit, what a fresh
-/// `fiv render` of the edited scene gives.
+/// A reload keeps the last load's BVH and the CPU twin's shadow maps where no triangle, light or
+/// shadow flag changed (an albedo edit), the BVH alone where a flag did (the sphere casts no
+/// shadow), and builds both again where a triangle moved (the sphere moved); each time its
+/// frame is, to the bit, what a fresh `fiv render` of the edited scene gives.
 #[test]
 fn headless_watch_frames_equal_fresh_renders_whether_the_geometry_is_kept_or_not() {
     let dir = tempfile::tempdir().unwrap();
@@ -233,7 +234,7 @@ fn headless_watch_frames_equal_fresh_renders_whether_the_geometry_is_kept_or_not
     let good = std::fs::read_to_string(&scene).unwrap();
     let cache = dir.path().join("cache");
     let out = dir.path().join("out");
-    let mut child = headless_watch(2, &out, &cache, &scene, None, "cpu");
+    let mut child = headless_watch(3, &out, &cache, &scene, None, "cpu");
     let stdout = lines(child.stdout.take().unwrap());
     let read = |base: &Path| fiv::output::read_exr(&base.with_extension("exr")).unwrap();
     let fresh = |name: &str| {
@@ -253,18 +254,41 @@ fn headless_watch_frames_equal_fresh_renders_whether_the_geometry_is_kept_or_not
     let first = expect(&stdout, "rendered ");
     assert!(!first.contains("geometry kept"), "{first}");
     let first = read(&out).pixels;
-    assert_eq!(first, fresh("first"));
+    assert!(
+        first == fresh("first"),
+        "the first frame is not a fresh render's"
+    );
 
-    // 1. The sphere turns red: nothing moved, the BVH is kept.
+    // 1. The sphere turns red: nothing moved, the BVH and the shadow maps are kept.
     std::fs::write(&scene, turned_red(&good)).unwrap();
     expect(&stdout, "changed: ");
     let line = expect(&stdout, "rendered ");
-    assert!(line.contains("(CPU twin, geometry kept)"), "{line}");
+    assert!(
+        line.contains("(CPU twin, geometry and shadow maps kept)"),
+        "{line}"
+    );
     let red = read(&out).pixels;
     assert_ne!(red, first);
-    assert_eq!(red, fresh("red"));
+    assert!(red == fresh("red"), "the red frame is not a fresh render's");
 
-    // 2. The sphere moves: a new BVH.
+    // 2. The sphere casts no shadow: the same triangles, other shadow maps.
+    let unshadowed = good.replace(
+        "self_shadows: false),",
+        "self_shadows: false, casts_shadows: false),",
+    );
+    assert_ne!(unshadowed, good);
+    std::fs::write(&scene, unshadowed).unwrap();
+    expect(&stdout, "changed: ");
+    let line = expect(&stdout, "rendered ");
+    assert!(line.contains("(CPU twin, geometry kept)"), "{line}");
+    let unshadowed = read(&out).pixels;
+    assert_ne!(unshadowed, first);
+    assert!(
+        unshadowed == fresh("unshadowed"),
+        "the unshadowed frame is not a fresh render's"
+    );
+
+    // 3. The sphere moves: a new BVH and new maps.
     std::fs::write(
         &scene,
         good.replace("translation: (0, 0.8, 0)", "translation: (0.3, 0.8, 0)"),
@@ -275,7 +299,10 @@ fn headless_watch_frames_equal_fresh_renders_whether_the_geometry_is_kept_or_not
     assert!(!line.contains("geometry kept"), "{line}");
     let moved = read(&out).pixels;
     assert_ne!(moved, first);
-    assert_eq!(moved, fresh("moved"));
+    assert!(
+        moved == fresh("moved"),
+        "the moved frame is not a fresh render's"
+    );
     assert!(child.wait().unwrap().success());
 }
 

@@ -2,15 +2,14 @@
 //! baked assets, and the FIV shaders, each kept at its last good version when an edit breaks it.
 
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Duration;
 
 use anyhow::Result;
 
 use fiv::assets::AssetCache;
 use fiv::gpu::shaders;
-use fiv::pipeline::{prepare_reusing, FivAssets, PreparedScene};
-use fiv::raycast::WorldTriangles;
+use fiv::pipeline::{Carryover, FivAssets, PreparedScene};
 use fiv::scene::load_scene;
 
 /// Debounce: editors write in bursts; 200 ms of quiet ends one.
@@ -87,23 +86,37 @@ pub(crate) struct LoadedScene {
     pub files: Vec<PathBuf>,
     /// Whether the world triangles and BVH are the last load's ([`SceneLoads`]).
     pub kept_geometry: bool,
+    /// Whether the CPU twin's shadow maps are the last load's.
+    pub kept_light_maps: bool,
 }
 
-/// The loads of one watched scene, one after another. Each keeps the last good load's world
-/// triangles and BVH where its meshes and transforms have not moved
-/// ([`fiv::raycast::RayScene::reusing`]): an edit of a material, the camera, the lighting or the
-/// tone mapping reloads without building the BVH again, which for millions of triangles is most
-/// of a reload.
+impl LoadedScene {
+    /// What the load kept of the last one, for its line: `, geometry kept` or `, geometry and
+    /// shadow maps kept` (empty: nothing).
+    pub fn kept_note(&self) -> &'static str {
+        match (self.kept_geometry, self.kept_light_maps) {
+            (true, true) => ", geometry and shadow maps kept",
+            (true, false) => ", geometry kept",
+            (false, _) => "",
+        }
+    }
+}
+
+/// The loads of one watched scene, one after another, each keeping what it can of the last
+/// good one ([`Carryover`]): an edit that moves no triangle (a material, the camera, the
+/// lighting, the tone mapping) builds no BVH, which for millions of triangles is most of a
+/// reload, and one that changes no light or shadow flag either casts no CPU shadow maps.
 pub(crate) struct SceneLoads {
     assets: AssetCache,
-    last_world: Mutex<Option<Arc<WorldTriangles>>>,
+    /// One load runs at a time; a poisoned lock (a load that panicked) still holds its last.
+    carryover: Mutex<Carryover>,
 }
 
 impl SceneLoads {
     pub fn new(assets: AssetCache) -> SceneLoads {
         SceneLoads {
             assets,
-            last_world: Mutex::new(None),
+            carryover: Mutex::new(Carryover::default()),
         }
     }
 
@@ -112,41 +125,26 @@ impl SceneLoads {
         let scene = load_scene(scene_path)?;
         let mut files = vec![scene.path.clone(), scene.environment.clone()];
         files.extend(scene.meshes.iter().cloned());
-        // Handed over, not shared, so that a world that does not fit is freed before the new
-        // one is built when nothing else holds it (the headless loop's last scene is gone by
-        // now; the window's is still on screen). After a load that fails from here on, the next
-        // builds its own. (One load runs at a time; a poisoned lock still holds a world.)
-        let last_world = || self.last_world.lock().unwrap_or_else(|e| e.into_inner());
-        let previous = last_world().take();
-        let prepared = prepare_reusing(scene, Some(&self.assets), previous)?;
-        *last_world() = Some(prepared.geometry.world().clone());
-        finish_load(prepared, &self.assets, files)
+        let mut carryover = self.carryover.lock().unwrap_or_else(|e| e.into_inner());
+        let prepared = carryover.prepare(scene, Some(&self.assets))?;
+        for w in &prepared.warnings {
+            eprintln!("warning: {w}");
+        }
+        // Every file the importers read (a glTF's buffers, a USD's layers) counts.
+        for m in &prepared.meshes {
+            files.extend(m.source_files.iter().cloned());
+        }
+        let fiv = carryover.fiv_assets(&prepared, &self.assets, &())?;
+        files.sort();
+        files.dedup();
+        Ok(LoadedScene {
+            kept_geometry: prepared.geometry.kept_world(),
+            kept_light_maps: carryover.kept_light_maps(),
+            prepared,
+            fiv,
+            files,
+        })
     }
-}
-
-/// The rest of a load once the scene is prepared: its warnings said, its FIV assets baked, and
-/// `files` completed with every file the importers read.
-fn finish_load(
-    prepared: PreparedScene,
-    assets: &AssetCache,
-    mut files: Vec<PathBuf>,
-) -> Result<LoadedScene> {
-    for w in &prepared.warnings {
-        eprintln!("warning: {w}");
-    }
-    // Every file the importers read (a glTF's buffers, a USD's layers) counts.
-    for m in &prepared.meshes {
-        files.extend(m.source_files.iter().cloned());
-    }
-    let fiv = prepared.fiv_assets(assets, &())?;
-    files.sort();
-    files.dedup();
-    Ok(LoadedScene {
-        kept_geometry: prepared.geometry.kept_world(),
-        prepared,
-        fiv,
-        files,
-    })
 }
 
 /// The files a watch follows: the scene's (or just the scene file, before it ever loaded) and

@@ -1,7 +1,6 @@
 //! `fiv render` and `fiv compare`.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use anyhow::{bail, Result};
 
@@ -10,8 +9,7 @@ use super::device::LazyDevice;
 use super::progress::{bars, describe, describe_skipped, row_bar, scene_bar};
 use crate::{Method, RenderArgs};
 use fiv::assets::{AssetCache, Outcome};
-use fiv::pipeline::{prepare, prepare_reusing, write_frame, SizeOverride};
-use fiv::raycast::WorldTriangles;
+use fiv::pipeline::{prepare, write_frame, Carryover, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
 use fiv::render::Backend;
 use fiv::scene::load_scene;
@@ -60,7 +58,13 @@ pub(crate) fn render(
     let device = LazyDevice::new(backend);
     if !several {
         return render_one(
-            args, &scenes[0], &assets, &device, several, &mut None, quiet,
+            args,
+            &scenes[0],
+            &assets,
+            &device,
+            several,
+            &mut Carryover::default(),
+            quiet,
         )
         .map(|_| ());
     }
@@ -73,8 +77,9 @@ pub(crate) fn render(
     }
     let overall = scene_bar(quiet, scenes.len());
     let mut outcomes = Vec::new();
-    // Scenes of one geometry (views, materials, maps of one model) build one BVH.
-    let mut last_world = None;
+    // Scenes of one geometry (views, materials, maps of one model) build one BVH, and cast
+    // their shadow maps once where their lights are the same.
+    let mut carryover = Carryover::default();
     for scene_path in &scenes {
         overall.set_message(scene_path.display().to_string());
         let start = std::time::Instant::now();
@@ -84,7 +89,7 @@ pub(crate) fn render(
             &assets,
             &device,
             several,
-            &mut last_world,
+            &mut carryover,
             quiet,
         );
         if let Err(e) = &result {
@@ -106,20 +111,18 @@ pub(crate) fn render(
     Ok(())
 }
 
-/// Renders one scene of a batch (or the one scene). `last_world`: the world triangles and BVH
-/// of the batch's last scene, kept where this one's are the same (`RayScene::reusing`), and
-/// this one's after.
+/// Renders one scene of a batch (or the one scene), keeping what it can of the batch's last
+/// (`carryover`: its BVH, its CPU shadow maps), and carrying its own on.
 pub(crate) fn render_one(
     args: &RenderArgs,
     scene_path: &Path,
     assets: &AssetCache,
     device: &LazyDevice,
     several: bool,
-    last_world: &mut Option<Arc<WorldTriangles>>,
+    carryover: &mut Carryover,
     quiet: bool,
 ) -> Result<PathBuf> {
-    let prepared = prepare_reusing(load_scene(scene_path)?, Some(assets), last_world.take())?;
-    *last_world = Some(prepared.geometry.world().clone());
+    let prepared = carryover.prepare(load_scene(scene_path)?, Some(assets))?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
     }
@@ -171,7 +174,7 @@ pub(crate) fn render_one(
             (image, stats, what)
         }
         Method::Fiv => {
-            let fiv = prepared.fiv_assets(assets, &bars(quiet))?;
+            let fiv = carryover.fiv_assets(&prepared, assets, &bars(quiet))?;
             if !quiet {
                 for s in &fiv.skipped {
                     eprintln!("{}", describe_skipped(s));

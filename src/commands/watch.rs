@@ -104,10 +104,6 @@ fn render(
         ),
     };
     write_frame(output, &image, &prepared.scene.desc.tonemap)?;
-    let kept = if loaded.kept_geometry {
-        ", geometry kept"
-    } else {
-        ""
-    };
+    let kept = loaded.kept_note();
     Ok((loaded.files, format!("{on}{kept}")))
 }

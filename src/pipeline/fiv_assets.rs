@@ -2,7 +2,7 @@
 //! mesh's FIVs, fetched from the asset cache or baked, and the lights' shadow frames.
 
 use std::collections::HashSet;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use super::{Error, ImportedScene, PreparedScene};
 use crate::assets::{AssetCache, AssetJob, AssetReport, JobKind, Skipped};
@@ -10,12 +10,13 @@ use crate::cache::CacheKey;
 use crate::env::{EnvLighting, Fiv};
 use crate::hdr::HdrImage;
 use crate::import::Mesh;
+use crate::raycast::{RayScene, WorldTriangles};
 use crate::render::cpu::{FivRenderer, PlacedGrid};
 use crate::render::gpu::GpuFivRenderer;
 use crate::render::{Camera, FivDevice, RenderStats};
 use crate::scene::ResolvedScene;
 use crate::shading::grid_lookup::GridLookup;
-use crate::shading::light_shadow::ShadowedLight;
+use crate::shading::light_shadow::{ShadowMap, ShadowedLight};
 use crate::shading::occlusion::Reach;
 use crate::shading::shadow_fit::{light_axes, LightFootprint};
 use crate::shading::support::SupportTable;
@@ -30,7 +31,87 @@ pub struct FivAssets {
     /// The lights split from the map, with their shadow frames.
     pub lights: Vec<ShadowedLight>,
     /// The CPU twin's shadow maps of `lights`, ray-cast on first use.
-    pub light_maps: Arc<std::sync::OnceLock<Vec<Option<crate::shading::light_shadow::ShadowMap>>>>,
+    pub light_maps: Arc<OnceLock<Vec<Option<ShadowMap>>>>,
+}
+
+/// The CPU twin's shadow maps of a scene with what they were cast from besides its triangles:
+/// the lights (and so their maps' frames) and each instance's shadow flags.
+struct CastLightMaps {
+    lights: Vec<ShadowedLight>,
+    /// Per instance: `casts_shadows`, `self_shadows` (what the maps' two layers follow).
+    flags: Vec<(bool, bool)>,
+    maps: Arc<OnceLock<Vec<Option<ShadowMap>>>>,
+}
+
+fn shadow_flags(geometry: &RayScene) -> Vec<(bool, bool)> {
+    geometry
+        .instances
+        .iter()
+        .map(|i| (i.casts_shadows, i.self_shadows))
+        .collect()
+}
+
+/// What a scene prepared after another (a live reload, the next scene of a batch) keeps of it:
+/// its world triangles and BVH where no triangle moved ([`RayScene::reusing`]), and then its
+/// CPU shadow maps where the lights and every instance's shadow flags are the same too (the
+/// maps would come out the same).
+#[derive(Default)]
+pub struct Carryover {
+    world: Option<Arc<WorldTriangles>>,
+    /// Cast from the triangles of `world`.
+    light_maps: Option<CastLightMaps>,
+    kept_light_maps: bool,
+}
+
+impl Carryover {
+    /// [`prepare`](super::prepare) of `scene`, keeping the last scene's world where it fits;
+    /// this scene's is carried on. The last world is handed over, not shared, so that one that
+    /// does not fit is freed before the new one is built wherever nothing else holds it. After
+    /// a failure the next scene builds its own.
+    pub fn prepare(
+        &mut self,
+        scene: ResolvedScene,
+        assets: Option<&AssetCache>,
+    ) -> Result<PreparedScene, Error> {
+        let maps = self.light_maps.take();
+        self.kept_light_maps = false;
+        let prepared = super::prepare_reusing(scene, assets, self.world.take())?;
+        self.world = Some(prepared.geometry.world().clone());
+        // Maps of other triangles are let go; a kept world's maps are still these triangles'.
+        self.light_maps = maps.filter(|_| prepared.geometry.kept_world());
+        Ok(prepared)
+    }
+
+    /// [`PreparedScene::fiv_assets`] of the scene just prepared, sharing the carried shadow
+    /// maps where its lights and shadow flags are theirs; its own are carried on.
+    pub fn fiv_assets(
+        &mut self,
+        prepared: &PreparedScene,
+        assets: &AssetCache,
+        observer: &dyn BakeObserver,
+    ) -> Result<FivAssets, Error> {
+        let mut fiv = prepared.fiv_assets(assets, observer)?;
+        let flags = shadow_flags(&prepared.geometry);
+        let kept = self
+            .light_maps
+            .take()
+            .filter(|c| c.lights == fiv.lights && c.flags == flags);
+        self.kept_light_maps = kept.is_some();
+        if let Some(c) = kept {
+            fiv.light_maps = c.maps;
+        }
+        self.light_maps = Some(CastLightMaps {
+            lights: fiv.lights.clone(),
+            flags,
+            maps: fiv.light_maps.clone(),
+        });
+        Ok(fiv)
+    }
+
+    /// Whether the last [`Carryover::fiv_assets`] shared the scene before's shadow maps.
+    pub fn kept_light_maps(&self) -> bool {
+        self.kept_light_maps
+    }
 }
 
 impl PreparedScene {

@@ -67,11 +67,7 @@ impl Viewer<'_> {
                     "loaded {} in {:.2} s{}",
                     self.scene_path.display(),
                     loaded.seconds,
-                    if scene.kept_geometry {
-                        " (geometry kept)"
-                    } else {
-                        ""
-                    }
+                    scene.kept_note()
                 );
             }
             Err(e) => {
