@@ -5,7 +5,7 @@
 //! display by Reinhard's global, local or selective operator.
 //!
 //! Data flows one way through the modules, in this order: [`scene`] (RON → resolved scene),
-//! [`import`] (files → meshes and lat-long maps), [`env`] (cube map, irradiance, `FIV_tot`),
+//! [`import`] (files → meshes and lat-long maps), [`env`](mod@env) (cube map, irradiance, `FIV_tot`),
 //! [`bake`] and [`assets`] (FIV grids and self-shadow FIVs, through the content-addressed
 //! [`cache`]), [`render`] (geometry, camera, the FIV renderers and the ground truth, with
 //! [`shading`] shared by CPU and GPU), [`tonemap`], [`output`]. [`pipeline`] wires them;

@@ -220,7 +220,7 @@ impl AssetCache {
         })
     }
 
-    /// See [`AssetCache::any_view`]'s field: plan for a camera that may look anywhere.
+    /// See `AssetCache::any_view`'s field: plan for a camera that may look anywhere.
     pub fn for_any_view(mut self) -> AssetCache {
         self.any_view = true;
         self

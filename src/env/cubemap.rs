@@ -147,7 +147,7 @@ pub fn latlong_widest_sin(v0: f64, v1: f64) -> f64 {
 /// Resamples a lat-long map into a cube map in world orientation.
 ///
 /// `to_world` turns a map direction into a world direction (the scene's `rotation_y`). Each
-/// lat-long texel is split into sub-texels no wider than [`SPLAT_FRACTION`] of a cube texel (fewer
+/// lat-long texel is split into sub-texels no wider than `SPLAT_FRACTION` of a cube texel (fewer
 /// across a row towards the poles, where rows are short), and each sub-texel is splatted, with its
 /// exact solid angle as weight, into the cube texel its centre falls in. A cube texel's radiance
 /// is the weighted mean of what landed in it: an area-weighted box filter, which low-passes the

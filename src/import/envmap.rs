@@ -26,7 +26,7 @@ pub struct TexelRepairs {
     pub negative: usize,
     pub nan: usize,
     pub infinite: usize,
-    /// Values above [`MAX_RADIANCE`], lowered to it.
+    /// Values above `MAX_RADIANCE`, lowered to it.
     pub huge: usize,
 }
 

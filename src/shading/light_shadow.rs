@@ -236,7 +236,7 @@ impl ShadowMap {
     /// lies inside the one of the box's corners widened by the search's radius at the box's
     /// farthest depth. A span of pixels takes it once: a pixel whose own depth and slope stay
     /// behind it is lit without reading the pyramid ([`visibility`]'s `nearest`), the answer
-    /// its taps would give. `own` as for [`Self::at`]; receivers of several instances pass
+    /// its taps would give. `own` as for `ShadowMap::at`; receivers of several instances pass
     /// `None` (the first layer is never behind the second). `-∞` where nothing is known (no
     /// pyramid, or a box that is not finite).
     pub fn nearest_around(&self, (lo, hi): (Vec3, Vec3), own: Option<u32>) -> f32 {

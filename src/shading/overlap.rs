@@ -112,7 +112,7 @@ pub fn shared_irradiance(ia: Vec3, ca: &OverlapCap, ib: Vec3, cb: &OverlapCap) -
 
 /// The occluders that reach one point, as [`combine`] reads them: each one's occluded
 /// irradiance and the cap its blocked light fills, in the order they were pushed. The caps'
-/// axes and angles are kept a second time as columns of four ([`CapQuad`]), so that
+/// axes and angles are kept a second time as columns of four (`CapQuad`), so that
 /// `CapOverlap`'s pair loop tests four pairs for disjoint caps at once: most pairs of a crowd's
 /// occluders are disjoint, and only the others go on to the intersection. A frame keeps one
 /// list per row and clears it per pixel, so pushing allocates only while a list grows.

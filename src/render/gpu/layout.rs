@@ -1,5 +1,5 @@
 //! Host mirrors of the WGSL structs in `shaders/fiv_common.wgsl` (a scene's plain data is packed
-//! into them by [`super::packing`]). No GPU types here: what the GPU will see can be checked on
+//! into them by `packing`). No GPU types here: what the GPU will see can be checked on
 //! any machine (sizes against naga's layout in the tests below).
 
 use bytemuck::{Pod, Zeroable};
@@ -113,14 +113,14 @@ pub struct GridRecord {
     pub spacing: u32,
     pub rho_min_factor: f32,
     pub rho_max_factor: f32,
-    /// Where the grid's sample lines start in the grid data, in 16-byte units ([`pack_grid`]).
+    /// Where the grid's sample lines start in the grid data, in 16-byte units (`packing::pack_grid`).
     pub data_offset: u32,
     /// 1 when the lines carry the blocked radiance.
     pub with_mass: u32,
     /// 1 when the grid's values are f16 pairs (a line is then 6 words), 0 for f32 (12 words).
     pub half: u32,
     /// The radial index is `rho_scale · f(ρ) + rho_offset`, `f` the spacing's (`ρ`, `ln ρ`,
-    /// `1/ρ`): worked out once per grid ([`IndexMap`]), not per lookup.
+    /// `1/ρ`): worked out once per grid ([`IndexMap`](crate::bake::grid::IndexMap)), not per lookup.
     pub rho_scale: f32,
     pub rho_offset: f32,
     /// Where the occluder's support table starts in the grid data, in 16-byte units: the
@@ -235,7 +235,7 @@ pub struct PackedScene {
     pub self_fivs: Vec<[f32; 4]>,
     pub occluders: Vec<OccluderRecord>,
     pub grids: Vec<GridRecord>,
-    /// Per grid, one line of 12 values a sample ([`pack_grid`]). As 32-bit words: an f32 value
+    /// Per grid, one line of 12 values a sample (`packing::pack_grid`). As 32-bit words: an f32 value
     /// each, or for `Storage::F16` grids two f16 values each (the cache's precision: half the
     /// bytes).
     pub grid_data: Vec<u32>,
@@ -258,7 +258,7 @@ pub struct PackedScene {
 }
 
 /// Where a shadow map's pyramid levels lie in its layer of
-/// [`ShadowTextures::pyramid`](super::resources::ShadowTextures::pyramid): as
+/// `resources::ShadowTextures::pyramid`: as
 /// `light_shadow::ShadowMap` builds its own, level `k` has blocks of `2^(k+1)` texels a side,
 /// `⌈size / 2^(k+1)⌉` of them, down to one. The shader (`fiv_shade.wgsl`, `pyramid_level`)
 /// works out the same offsets from the map's size.

@@ -46,7 +46,7 @@ struct BlockRowScratch {
 /// What a CPU-twin frame works in besides its image: the rasterizer's buffers, the occluder
 /// lists of each band of rows (they grow with the occluders a band's pixels meet, so a band
 /// keeps its own and a steady view's bands need no more than they had), and one
-/// [`BlockRowScratch`] per worker thread (one per band would grow with the film's area),
+/// `BlockRowScratch` per worker thread (one per band would grow with the film's area),
 /// reserved for the film's width before the bands start. Whoever renders frame after frame
 /// (the viewer, the benchmark) keeps one, so that a steady view allocates nothing that grows
 /// with the image or the scene's triangles.

@@ -1,7 +1,7 @@
 //! The FIV renderer on the CPU (algorithms.md §1.11): per pixel, unoccluded (or self-shadowed)
 //! irradiance minus the occluders' FIV-based shadows. Shading every pixel's shadow
 //! (`fiv.shadow_step: 1`) it is the reference the GPU path is checked against; by default it
-//! blends them between pixels where they are smooth ([`frame`]). The fallback without an
+//! blends them between pixels where they are smooth (`frame`). The fallback without an
 //! adapter.
 
 use std::sync::{Arc, OnceLock};
