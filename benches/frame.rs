@@ -17,7 +17,7 @@
 //! ones (a shader edit timed without a rebuild).
 
 mod common;
-use common::arg;
+use common::{arg, list_arg};
 #[path = "common/crowd.rs"]
 mod crowd;
 use crowd::crowd_scene;
@@ -45,10 +45,7 @@ fn load(path: &Path, assets: &AssetCache) -> (PreparedScene, Camera, FivAssets) 
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let counts: Vec<usize> = arg(&args, "--counts", "1,10,30,60".to_string())
-        .split(',')
-        .filter_map(|c| c.parse().ok())
-        .collect();
+    let counts: Vec<usize> = list_arg(&args, "--counts", "1,10,30,60");
     let size: u32 = arg(&args, "--size", 512);
     let frames: u32 = arg(&args, "--frames", 5);
     let with_gt = !args.iter().any(|a| a == "--no-gt");

@@ -10,7 +10,7 @@
 //! --backend gpu`. The grids come from `target/bench-cache`, shared with the frame bench.
 
 mod common;
-use common::arg;
+use common::{arg, list_arg};
 #[path = "common/crowd.rs"]
 mod crowd;
 use crowd::crowd_scene;
@@ -113,10 +113,7 @@ fn reload_latencies(scene: &Path, cache: &Path, backend: &str, reloads: u32) -> 
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let counts: Vec<usize> = arg(&args, "--counts", "1,60".to_string())
-        .split(',')
-        .filter_map(|c| c.parse().ok())
-        .collect();
+    let counts: Vec<usize> = list_arg(&args, "--counts", "1,60");
     let reloads: u32 = arg(&args, "--reloads", 6);
     let backend: String = arg(&args, "--backend", "cpu".to_string());
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));

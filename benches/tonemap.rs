@@ -14,7 +14,7 @@
 //! the GPU path out.
 
 mod common;
-use common::arg;
+use common::{arg, list_arg};
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -88,10 +88,7 @@ fn main() {
     s.threshold = arg(&args, "--threshold", s.threshold);
     s.dilate = arg(&args, "--dilate", s.dilate);
     s.feather = arg(&args, "--feather", s.feather);
-    let tolerances: Vec<f32> = arg(&args, "--tolerance", s.tolerance.to_string())
-        .split(',')
-        .filter_map(|t| t.parse().ok())
-        .collect();
+    let tolerances: Vec<f32> = list_arg(&args, "--tolerance", &s.tolerance.to_string());
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files: Vec<PathBuf> = std::fs::read_dir(root.join("scenes/photos"))
         .expect("scenes/photos")

@@ -13,3 +13,13 @@ pub fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
 }
+
+/// The comma-separated values after `name` (or in `default`), those that parse.
+// Not every bench reads a list.
+#[allow(dead_code)]
+pub fn list_arg<T: std::str::FromStr>(args: &[String], name: &str, default: &str) -> Vec<T> {
+    arg(args, name, default.to_string())
+        .split(',')
+        .filter_map(|v| v.trim().parse().ok())
+        .collect()
+}
