@@ -20,6 +20,7 @@ pub mod env;
 pub mod gpu;
 pub mod hdr;
 pub mod import;
+pub mod input;
 pub mod metrics;
 pub mod output;
 pub mod pipeline;

@@ -313,3 +313,59 @@ fn bad_light_settings_are_located_errors() {
         );
     }
 }
+
+/// Four suns of one size and radiance, 50° above the horizon, a quarter turn apart.
+fn four_suns() -> [Vec3; 4] {
+    let (s, c) = 50f32.to_radians().sin_cos();
+    [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)].map(|(x, z)| Vec3::new(c * x, s, c * z))
+}
+
+#[test]
+fn the_gpu_agrees_with_the_cpu_twin_for_every_light_count_up_to_the_limit() {
+    // Three or four lights once made the middle shadow-map passes carry a timestamp record
+    // with neither index, which wgpu refuses: every count the scene allows is rendered.
+    let Some(ctx) = gpu() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    copy_mesh(dir.path(), "sphere.obj");
+    copy_mesh(dir.path(), "plane.obj");
+    std::fs::create_dir_all(dir.path().join("envmaps")).unwrap();
+    let (w, h) = (512, 256);
+    let cos_sun = SUN_DEG.to_radians().cos();
+    let suns = four_suns();
+    write_latlong_exr(&dir.path().join("envmaps/suns.exr"), w, h, |i, j| {
+        let d = fiv::env::latlong_to_direction(
+            (i as f32 + 0.5) / w as f32,
+            (j as f32 + 0.5) / h as f32,
+        );
+        let lit = suns.iter().any(|s| d.dot(*s) >= cos_sun);
+        Vec3::splat(if lit { SUN } else { SKY })
+    });
+    let max = fiv::scene::MAX_LIGHTS as usize;
+    for count in 0..=max {
+        let lights = match count {
+            0 => "lights: (extract: None)".to_string(),
+            n => format!("lights: (extract: Auto, max_lights: {n})"),
+        };
+        let scene = write(
+            dir.path(),
+            &format!("scene{count}.ron"),
+            &format!(
+                r#"(version: 1,
+                    camera: (origin: (0, 2.6, 2.6), target: (0, 0.4, 0), fov: 50, width: 48, height: 36),
+                    environment: (path: "envmaps/suns.exr", cube_size: 16, {lights}),
+                    fiv: (grid: "32x17x16"),
+                    objects: [
+                        (mesh: "meshes/sphere.obj", scale: 0.5, translation: (0, 1.0, 0)),
+                        (mesh: "meshes/plane.obj", scale: 3, casts_shadows: false, self_shadows: false),
+                    ])"#
+            ),
+        );
+        let (p, assets) = prepared(&scene, cache.path());
+        assert_eq!(p.env.lights.len(), count, "lights split off with {lights}");
+        let fa = p.fiv_assets(&assets, &()).unwrap();
+        let e = gpu_against_cpu(&ctx, &p, &p.fiv_renderer(&fa));
+        eprintln!("{count} lights: GPU vs CPU NRMSE {e:.2e}");
+        assert!(e < 2e-3, "{count} lights: GPU vs CPU {e}");
+    }
+}

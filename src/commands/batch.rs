@@ -47,23 +47,65 @@ fn is_list(path: &Path, text: &str) -> bool {
     ext == "ron" && rest.starts_with('[')
 }
 
-/// The scenes named on the command line, with every list expanded in place.
-pub(crate) fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
+/// The most entries the lists of one command may name in all, counting every time a list is
+/// reached: lists that name each other (within the nesting limit) would otherwise fan out
+/// exponentially.
+pub(crate) const MAX_LIST_ENTRIES: usize = 100_000;
+
+/// The command line's scenes with every list expanded in place.
+#[derive(Debug, Default)]
+pub(crate) struct Expanded {
+    /// Each scene once, in the order first named.
+    pub scenes: Vec<PathBuf>,
+    /// Every list file read (inputs of the run, which no output may replace).
+    pub lists: Vec<PathBuf>,
+    /// Scenes named again after their first time (rendered once).
+    pub repeated: Vec<PathBuf>,
+    entries: usize,
+}
+
+/// The scenes named on the command line, with every list expanded in place; a scene named
+/// twice (the same file by any path) is kept once.
+pub(crate) fn expand(inputs: &[PathBuf]) -> Result<Expanded> {
+    let mut out = Expanded::default();
+    let mut seen = std::collections::HashSet::new();
     for input in inputs {
-        expand_into(input, 0, &mut out)?;
+        expand_into(input, 0, &mut out, &mut seen)?;
     }
     Ok(out)
 }
 
-fn expand_into(path: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<()> {
-    // A file that cannot be read is left for the renderer to report, as a failed scene.
-    let Ok(text) = std::fs::read_to_string(path) else {
-        out.push(path.to_path_buf());
+fn push_scene(path: &Path, out: &mut Expanded, seen: &mut std::collections::HashSet<PathBuf>) {
+    let identity = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    if seen.insert(identity) {
+        out.scenes.push(path.to_path_buf());
+    } else {
+        out.repeated.push(path.to_path_buf());
+    }
+}
+
+fn expand_into(
+    path: &Path,
+    depth: usize,
+    out: &mut Expanded,
+    seen: &mut std::collections::HashSet<PathBuf>,
+) -> Result<()> {
+    out.entries += 1;
+    if out.entries > MAX_LIST_ENTRIES {
+        bail!(
+            "{}: the scene lists name more than {MAX_LIST_ENTRIES} entries in all (lists that \
+             name each other?)",
+            path.display()
+        );
+    }
+    // A file that cannot be read (missing, a FIFO, a device) is left for the renderer to
+    // report, as a failed scene.
+    let Ok(text) = fiv::input::read_text(path, fiv::input::MAX_TEXT_BYTES) else {
+        push_scene(path, out, seen);
         return Ok(());
     };
     if !is_list(path, &text) {
-        out.push(path.to_path_buf());
+        push_scene(path, out, seen);
         return Ok(());
     }
     if depth >= 8 {
@@ -71,6 +113,9 @@ fn expand_into(path: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<()> 
             "{}: scene lists nest more than 8 deep (a list that includes itself?)",
             path.display()
         );
+    }
+    if !out.lists.iter().any(|l| l == path) {
+        out.lists.push(path.to_path_buf());
     }
     let base = path.parent().unwrap_or(Path::new("."));
     let entries: Vec<String> = if path.extension().and_then(|e| e.to_str()) == Some("ron") {
@@ -90,14 +135,14 @@ fn expand_into(path: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<()> 
             .collect()
     };
     for entry in entries {
-        expand_into(&base.join(&entry), depth + 1, out)
+        expand_into(&base.join(&entry), depth + 1, out, seen)
             .with_context(|| format!("in scene list {}", path.display()))?;
     }
     Ok(())
 }
 
 /// Keeps the shard's part of `scenes`.
-pub(crate) fn shard(scenes: Vec<PathBuf>, shard: Option<Shard>) -> Vec<PathBuf> {
+pub(crate) fn shard<T>(scenes: Vec<T>, shard: Option<Shard>) -> Vec<T> {
     match shard {
         None => scenes,
         Some(s) => scenes
@@ -178,8 +223,10 @@ mod tests {
             "// the lot\n[\"a.ron\", \"sub/more.txt\"]",
         )
         .unwrap();
-        let got = expand(&[d.join("all.ron")]).unwrap();
-        assert_eq!(got, vec![d.join("a.ron"), d.join("sub").join("b.ron")]);
+        let got = expand(&[d.join("all.ron"), d.join("a.ron")]).unwrap();
+        assert_eq!(got.scenes, vec![d.join("a.ron"), d.join("sub").join("b.ron")]);
+        assert_eq!(got.repeated, vec![d.join("a.ron")]);
+        assert_eq!(got.lists, vec![d.join("all.ron"), d.join("sub/more.txt")]);
         std::fs::write(d.join("bad.ron"), "[\"a.ron\", 3]").unwrap();
         let e = expand(&[d.join("bad.ron")]).unwrap_err().to_string();
         assert!(
@@ -188,5 +235,25 @@ mod tests {
         );
         std::fs::write(d.join("loop.txt"), "loop.txt\n").unwrap();
         assert!(format!("{:#}", expand(&[d.join("loop.txt")]).unwrap_err()).contains("nest"));
+    }
+
+    #[test]
+    fn lists_that_name_each_other_are_bounded_in_total_not_only_in_depth() {
+        // Seven lists, each naming the next ten times, the last one scene ten times: 10^7
+        // entries within the depth limit.
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::write(d.join("s.ron"), "(version: 1)").unwrap();
+        for k in 0..7 {
+            let next = if k == 6 { "s.ron".to_string() } else { format!("l{}.txt", k + 1) };
+            std::fs::write(d.join(format!("l{k}.txt")), format!("{next}\n").repeat(10)).unwrap();
+        }
+        let ok = expand(&[d.join("l3.txt")]).unwrap();
+        assert_eq!((ok.scenes.len(), ok.repeated.len()), (1, 9999));
+        let e = format!("{:#}", expand(&[d.join("l0.txt")]).unwrap_err());
+        assert!(
+            e.contains("the scene lists name more than 100000 entries in all"),
+            "{e}"
+        );
     }
 }

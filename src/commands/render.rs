@@ -14,27 +14,45 @@ use fiv::render::cpu::GroundTruthOptions;
 use fiv::render::Backend;
 use fiv::scene::load_scene;
 
-/// Where a scene's frame goes: `-o` itself for a single scene (a folder gets `<scene>` inside),
-/// `<-o>/<scene>` in a batch, `renders/<scene>` without `-o`.
-pub(crate) fn output_base(output: Option<&Path>, several: bool, scene: &Path) -> PathBuf {
-    let stem = scene
-        .file_stem()
-        .map_or_else(|| "render".into(), |s| s.to_os_string());
-    match (output, several) {
-        (Some(out), false) => {
-            let is_image = matches!(
-                out.extension().and_then(|e| e.to_str()),
-                Some("exr" | "png")
-            );
-            if is_image || !out.is_dir() {
-                out.to_path_buf()
-            } else {
-                out.join(stem)
+/// Where each scene's frame goes (the base [`frame_files`](fiv::output::naming::frame_files)
+/// adds `.exr` and `.png` to): for a single scene `-o` itself, or `<-o>/<scene>` where `-o` is
+/// a folder (`-o out/`, or an existing folder); in a batch `<-o>/<name>`; without `-o`
+/// `renders/<name>`. Names are the scenes' stems, told apart where two would share one
+/// ([`distinct_names`](fiv::output::naming::distinct_names)), over the whole list before it is
+/// sharded, so the shards of one list never write one file twice.
+pub(crate) fn output_bases(
+    output: Option<&Path>,
+    several: bool,
+    scenes: &[PathBuf],
+) -> Vec<PathBuf> {
+    let names = fiv::output::naming::distinct_names(scenes);
+    names
+        .into_iter()
+        .map(|name| match (output, several) {
+            (Some(out), false) if !fiv::output::naming::is_folder(out) => out.to_path_buf(),
+            (Some(dir), _) => dir.join(name),
+            (None, _) => Path::new("renders").join(name),
+        })
+        .collect()
+}
+
+/// Files every scene of a run reads besides its own: the scene lists, and the scene files, maps
+/// and meshes of every scene of the run (each scene's own textures and buffers are added when it
+/// is imported). A scene that does not parse adds only its path.
+fn run_inputs(expanded: &batch::Expanded) -> Vec<PathBuf> {
+    let mut inputs = expanded.lists.clone();
+    for scene in &expanded.scenes {
+        inputs.push(scene.clone());
+        if expanded.scenes.len() > 1 {
+            if let Ok(s) = load_scene(scene) {
+                inputs.push(s.environment);
+                inputs.extend(s.meshes);
             }
         }
-        (Some(dir), true) => dir.join(stem),
-        (None, _) => Path::new("renders").join(stem),
     }
+    inputs.sort();
+    inputs.dedup();
+    inputs
 }
 
 pub(crate) fn render(
@@ -47,48 +65,58 @@ pub(crate) fn render(
         bail!("--width and --height must be at least 1");
     }
     let expanded = batch::expand(&args.scenes)?;
-    let listed = expanded.len();
+    for again in &expanded.repeated {
+        eprintln!(
+            "note: {} is named more than once; it is rendered once",
+            again.display()
+        );
+    }
+    let listed = expanded.scenes.len();
     if listed == 0 {
         bail!("the scene lists name no scenes");
     }
-    let scenes = batch::shard(expanded, args.shard);
     // A batch (a list, several scenes, or a shard) writes into a folder and ends with a summary.
-    let several = listed != args.scenes.len() || listed > 1 || args.shard.is_some();
+    let several = !expanded.lists.is_empty() || args.scenes.len() > 1 || args.shard.is_some();
+    let bases = output_bases(args.output.as_deref(), several, &expanded.scenes);
+    let inputs = run_inputs(&expanded);
+    let jobs: Vec<(PathBuf, PathBuf)> = expanded.scenes.iter().cloned().zip(bases).collect();
+    let jobs = batch::shard(jobs, args.shard);
     let assets = AssetCache::open(cache_dir)?;
     let device = LazyDevice::new(backend);
     if !several {
+        let (scene, base) = &jobs[0];
         return render_one(
             args,
-            &scenes[0],
+            (scene, base),
+            &inputs,
             &assets,
             &device,
-            several,
             &mut Carryover::default(),
             quiet,
         )
         .map(|_| ());
     }
-    if scenes.is_empty() {
+    if jobs.is_empty() {
         let shard = args
             .shard
             .map_or(String::new(), |s| format!("{}/{}", s.index, s.count));
         eprintln!("note: shard {shard} of {listed} scenes is empty");
         return Ok(());
     }
-    let overall = scene_bar(quiet, scenes.len());
+    let overall = scene_bar(quiet, jobs.len());
     let mut outcomes = Vec::new();
     // Scenes of one geometry (views, materials, maps of one model) build one BVH, and cast
     // their shadow maps once where their lights are the same.
     let mut carryover = Carryover::default();
-    for scene_path in &scenes {
+    for (scene_path, base) in &jobs {
         overall.set_message(scene_path.display().to_string());
         let start = std::time::Instant::now();
         let result = render_one(
             args,
-            scene_path,
+            (scene_path, base),
+            &inputs,
             &assets,
             &device,
-            several,
             &mut carryover,
             quiet,
         );
@@ -111,18 +139,30 @@ pub(crate) fn render(
     Ok(())
 }
 
-/// Renders one scene of a batch (or the one scene), keeping what it can of the batch's last
-/// (`carryover`: its BVH, its CPU shadow maps), and carrying its own on.
+/// Says what a write replaced that fiv had not written.
+pub(crate) fn report_replaced(written: &fiv::output::Written) {
+    for r in &written.replaced {
+        eprintln!("note: {r}");
+    }
+}
+
+/// Renders one scene of a batch (or the one scene) to `base`, keeping what it can of the
+/// batch's last (`carryover`: its BVH, its CPU shadow maps), and carrying its own on. Its frame
+/// may replace none of `run_inputs` nor of its own input files (refused before it renders).
 pub(crate) fn render_one(
     args: &RenderArgs,
-    scene_path: &Path,
+    (scene_path, base): (&Path, &Path),
+    run_inputs: &[PathBuf],
     assets: &AssetCache,
     device: &LazyDevice,
-    several: bool,
     carryover: &mut Carryover,
     quiet: bool,
 ) -> Result<PathBuf> {
     let prepared = carryover.prepare(load_scene(scene_path)?, Some(assets))?;
+    let mut inputs = prepared.input_files();
+    inputs.extend(run_inputs.iter().cloned());
+    let [exr, png] = fiv::output::naming::frame_files(base);
+    fiv::output::naming::refuse_inputs(&[&exr, &png], &inputs)?;
     for w in &prepared.warnings {
         eprintln!("warning: {w}");
     }
@@ -200,8 +240,8 @@ pub(crate) fn render_one(
             (image, stats, what)
         }
     };
-    let base = output_base(args.output.as_deref(), several, scene_path);
-    let [exr, png] = write_frame(&base, &image, &prepared.scene.desc.tonemap)?;
+    let written = write_frame(base, &image, &prepared.scene.desc.tonemap, &inputs)?;
+    report_replaced(&written);
     let rays = if stats.shadow_rays > 0 {
         format!(
             ", {:.3e} shadow rays, {:.3e} rays/s",
@@ -288,6 +328,20 @@ pub(crate) fn compare(
         Some(path) => Some((path, read_reference(path, &camera)?)),
         None => None,
     };
+    let stem = scene_path
+        .file_stem()
+        .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
+    let dir = output.unwrap_or_else(|| Path::new("renders").join(format!("{stem}-compare")));
+    // Refused before the minutes of the ground truth, not after.
+    let mut inputs = prepared.input_files();
+    inputs.extend(options.reference.iter().cloned());
+    let [gt_exr, gt_png] = fiv::output::naming::frame_files(&dir.join("gt"));
+    let [fiv_exr, fiv_png] = fiv::output::naming::frame_files(&dir.join("fiv"));
+    let diff_png = dir.join("diff.png");
+    fiv::output::naming::refuse_inputs(
+        &[&gt_exr, &gt_png, &fiv_exr, &fiv_png, &diff_png],
+        &inputs,
+    )?;
     let fiv = prepared.fiv_assets(&assets, &bars(quiet))?;
     let lazy = LazyDevice::new(backend);
     let device = lazy.get()?;
@@ -309,17 +363,13 @@ pub(crate) fn compare(
     bar.finish_and_clear();
     let value = fiv::metrics::nrmse(&gt, &img)
         .map_err(|e| anyhow::anyhow!("{}: {e}", scene_path.display()))?;
-    let stem = scene_path
-        .file_stem()
-        .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
-    let dir = output.unwrap_or_else(|| Path::new("renders").join(format!("{stem}-compare")));
     let tonemap = &prepared.scene.desc.tonemap;
-    write_frame(&dir.join("gt"), &gt, tonemap)?;
-    write_frame(&dir.join("fiv"), &img, tonemap)?;
-    fiv::output::write_png(
-        &dir.join("diff.png"),
+    report_replaced(&write_frame(&dir.join("gt"), &gt, tonemap, &inputs)?);
+    report_replaced(&write_frame(&dir.join("fiv"), &img, tonemap, &inputs)?);
+    report_replaced(&fiv::output::write_png(
+        &diff_png,
         &fiv::metrics::difference_image(&gt, &img, None),
-    )?;
+    )?);
     println!("NRMSE {value:.6}");
     // docs/accuracy.md: the error where there is geometry, spurious black, where it sits, and
     // after tone mapping with the ground truth's exposure for both (what differs is then the

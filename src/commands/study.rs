@@ -101,12 +101,15 @@ pub(crate) fn study(args: &StudyArgs, cache_dir: &Path, backend: Backend) -> Res
             .first()
             .map_or_else(|| "scene".to_string(), |r| r.scene.clone());
         let base = args.output.join(&name);
-        write(&base.with_extension("csv"), &to_csv(&rows))?;
+        let mut csv = base.as_os_str().to_os_string();
+        csv.push(".csv");
+        let csv = PathBuf::from(csv);
+        write(&csv, &to_csv(&rows))?;
         let [svg, png] = charts::draw(&rows, &format!("fiv study: {name}"), &base)?;
         progress.say(format!(
             "{name}: {} points -> {}, {}, {}",
             rows.len(),
-            base.with_extension("csv").display(),
+            csv.display(),
             svg.display(),
             png.display()
         ));
@@ -121,7 +124,6 @@ pub(crate) fn study(args: &StudyArgs, cache_dir: &Path, backend: Backend) -> Res
 
 /// Writes through a temporary file and a rename, so an interrupted study leaves no half CSV.
 fn write(path: &Path, text: &str) -> Result<()> {
-    let tmp = path.with_extension("csv.tmp");
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+    super::render::report_replaced(&fiv::output::write_files(&[(path, text.as_bytes())])?);
+    Ok(())
 }

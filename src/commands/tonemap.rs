@@ -66,46 +66,64 @@ pub(crate) fn tonemap_command(args: &TonemapArgs, backend: Backend) -> Result<()
         };
         Ok(Option::as_ref(mapper.get_or_init(|| made)))
     };
-    if !args.input.is_dir() {
-        return tonemap_one(
-            &args.input,
-            &args.output,
-            args.mask.as_deref(),
-            &params,
-            gpu,
-        );
-    }
-    let mut inputs: Vec<PathBuf> = std::fs::read_dir(&args.input)
-        .with_context(|| format!("{}: cannot list folder", args.input.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            matches!(
-                p.extension()
-                    .and_then(|e| e.to_str())
-                    .map(str::to_ascii_lowercase)
-                    .as_deref(),
-                Some("hdr" | "exr")
-            )
+    // Every picture of the run and where it goes, decided (and refused) before any is read.
+    let inputs: Vec<PathBuf> = if args.input.is_dir() {
+        let mut inputs: Vec<PathBuf> = std::fs::read_dir(&args.input)
+            .with_context(|| format!("{}: cannot list folder", args.input.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                matches!(
+                    p.extension()
+                        .and_then(|e| e.to_str())
+                        .map(str::to_ascii_lowercase)
+                        .as_deref(),
+                    Some("hdr" | "exr")
+                )
+            })
+            .collect();
+        inputs.sort();
+        if inputs.is_empty() {
+            bail!(
+                "{}: no .hdr or .exr images in this folder",
+                args.input.display()
+            );
+        }
+        inputs
+    } else {
+        vec![args.input.clone()]
+    };
+    let folder = args.input.is_dir();
+    let names = fiv::output::naming::distinct_names(&inputs);
+    // A folder of pictures writes into a folder; one picture to `-o` itself unless it names one.
+    let place = |out: &Path, name: &Path| {
+        if folder || fiv::output::naming::is_folder(out) {
+            fiv::output::naming::png_file(&out.join(name))
+        } else {
+            fiv::output::naming::png_file(out)
+        }
+    };
+    let jobs: Vec<(PathBuf, PathBuf, Option<PathBuf>)> = inputs
+        .iter()
+        .zip(&names)
+        .map(|(input, name)| {
+            let out = place(&args.output, name);
+            let mask = args.mask.as_deref().map(|m| place(m, name));
+            (input.clone(), out, mask)
         })
         .collect();
-    inputs.sort();
-    if inputs.is_empty() {
-        bail!(
-            "{}: no .hdr or .exr images in this folder",
-            args.input.display()
-        );
-    }
+    let outputs: Vec<&Path> = jobs
+        .iter()
+        .flat_map(|(_, out, mask)| std::iter::once(out.as_path()).chain(mask.as_deref()))
+        .collect();
+    fiv::output::naming::refuse_shared(outputs.iter().copied())?;
+    fiv::output::naming::refuse_inputs(&outputs, &inputs)?;
     let mut failed = 0;
-    for input in &inputs {
-        let stem = input
-            .file_stem()
-            .map_or_else(|| "image".into(), |s| s.to_os_string());
-        let out = args.output.join(&stem).with_extension("png");
-        let mask = args
-            .mask
-            .as_ref()
-            .map(|m| m.join(&stem).with_extension("png"));
-        if let Err(e) = tonemap_one(input, &out, mask.as_deref(), &params, gpu) {
+    for (input, out, mask) in &jobs {
+        let result = tonemap_one(input, out, mask.as_deref(), &params, gpu);
+        if !folder {
+            return result;
+        }
+        if let Err(e) = result {
             eprintln!("error: {e:#}");
             failed += 1;
         }
@@ -160,7 +178,7 @@ where
         .iter()
         .map(|(p, b)| (p.as_path(), b.as_slice()))
         .collect();
-    fiv::output::write_files(&files)?;
+    super::render::report_replaced(&fiv::output::write_files(&files)?);
     println!(
         "{}: {:?} ({}) {}x{} in {:.3} s, local operator on {:.1} % of the image -> {}",
         input.display(),

@@ -26,6 +26,10 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
     let Some(output) = args.output else {
         bail!("--headless needs -o OUT (the image rewritten after every reload)");
     };
+    let base = super::render::output_bases(Some(output), false, &[args.scene.to_path_buf()])
+        .remove(0);
+    let output = base.as_path();
+    let mut written_once = false;
     if args.frames.is_some() {
         bail!("--frames counts window frames; with --headless use --reloads N");
     }
@@ -53,13 +57,21 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
         // Watch before saying so: whoever reacts to the message may save at once.
         watch.set_files(watch_list(args.scene, &watched, &shaders), Some(&seen))?;
         match outcome {
-            Ok((_, on)) => println!(
-                "rendered {} in {:.2} s ({on}) -> {}",
-                args.scene.display(),
-                start.elapsed().as_secs_f64(),
-                output.display()
+            Ok((_, on)) => {
+                written_once = true;
+                let [exr, png] = fiv::output::naming::frame_files(output);
+                println!(
+                    "rendered {} in {:.2} s ({on}) -> {}, {}",
+                    args.scene.display(),
+                    start.elapsed().as_secs_f64(),
+                    exr.display(),
+                    png.display()
+                )
+            }
+            Err(e) if written_once => eprintln!("error: {e:#} (keeping the last good output)"),
+            Err(e) => eprintln!(
+                "error: {e:#} (nothing written yet: the first good save of the scene renders it)"
             ),
-            Err(e) => eprintln!("error: {e:#} (keeping the last good output)"),
         }
         if args.reloads.is_some_and(|n| reloads >= n) {
             return Ok(());
@@ -103,7 +115,8 @@ fn render(
             "CPU twin".to_string(),
         ),
     };
-    write_frame(output, &image, &prepared.scene.desc.tonemap)?;
+    let written = write_frame(output, &image, &prepared.scene.desc.tonemap, &loaded.files)?;
+    super::render::report_replaced(&written);
     let kept = loaded.kept_note();
     Ok((loaded.files, format!("{on}{kept}")))
 }

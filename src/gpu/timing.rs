@@ -66,13 +66,19 @@ impl PassTimer {
         }
     }
 
-    /// For one of the shadow-map passes: the first writes the start, the last the end.
-    pub fn shadow_writes(&self, first: bool, last: bool) -> wgpu::RenderPassTimestampWrites<'_> {
-        wgpu::RenderPassTimestampWrites {
+    /// For one of the shadow-map passes: the first writes the start, the last the end, and a
+    /// pass between them writes none (wgpu refuses a timestamp-writes record with neither index,
+    /// so those passes get `None`).
+    pub fn shadow_writes(
+        &self,
+        first: bool,
+        last: bool,
+    ) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        (first || last).then(|| wgpu::RenderPassTimestampWrites {
             query_set: &self.queries,
             beginning_of_pass_write_index: first.then_some(4),
             end_of_pass_write_index: last.then_some(5),
-        }
+        })
     }
 
     pub fn compute_writes(&self) -> wgpu::ComputePassTimestampWrites<'_> {

@@ -238,7 +238,7 @@ fn check_size(
 }
 
 fn read_hdr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> {
-    let bytes = std::fs::read(path).map_err(|error| ImportError::Read {
+    let bytes = crate::input::read(path, crate::input::MAX_BINARY_BYTES).map_err(|error| ImportError::Read {
         path: path.to_path_buf(),
         error,
     })?;
@@ -302,7 +302,13 @@ fn read_exr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> 
     use exr::prelude::*;
     // The pixels are allocated from the header's size: check it first, so a hostile header is an
     // error, not an aborted allocation.
-    let meta = exr::meta::MetaData::read_from_file(path, false)
+    let bytes = crate::input::read(path, crate::input::MAX_BINARY_BYTES).map_err(|error| {
+        ImportError::Read {
+            path: path.to_path_buf(),
+            error,
+        }
+    })?;
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&bytes[..]), false)
         .map_err(|e| env_err(path, kind, describe_exr_error(e)))?;
     for header in &meta.headers {
         let size = header.layer_size;
@@ -326,7 +332,7 @@ fn read_exr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> 
         )
         .first_valid_layer()
         .all_attributes()
-        .from_file(path)
+        .from_buffered(std::io::Cursor::new(&bytes[..]))
         .map_err(|e| env_err(path, kind, describe_exr_error(e)))?;
     let layer = image.layer_data;
     let cube = layer.attributes.environment_map == Some(exr::meta::attribute::EnvironmentMap::Cube);

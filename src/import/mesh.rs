@@ -109,7 +109,7 @@ impl RawMesh {
         if let Some(i) = self.textures.iter().position(|t| t.name == shown) {
             return Some(i);
         }
-        let bytes = match std::fs::read(&file) {
+        let bytes = match crate::input::read(&file, crate::input::MAX_BINARY_BYTES) {
             Ok(b) => b,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 self.missing_files.push((written.to_string(), file));

@@ -15,28 +15,60 @@ pub fn read_obj(path: &Path) -> Result<RawMesh, ImportError> {
         single_index: true,
         ..Default::default()
     };
-    let (models, materials) = tobj::load_obj(path, &options).map_err(|e| ImportError::Obj {
+    let bytes = crate::input::read(path, crate::input::MAX_BINARY_BYTES).map_err(|error| {
+        ImportError::Read {
+            path: path.to_path_buf(),
+            error,
+        }
+    })?;
+    let text = String::from_utf8_lossy(&bytes);
+    let dir = path.parent().unwrap_or(Path::new("."));
+    // Each `mtllib` is read as every input is (a regular file, bounded), and why one could not
+    // be read is kept for the warning: tobj itself would open a FIFO and wait on it.
+    let library_problems: std::cell::RefCell<Vec<String>> = Default::default();
+    let loaded = tobj::load_obj_buf(
+        &mut std::io::Cursor::new(&bytes[..]),
+        &options,
+        |library| {
+            let file = dir.join(library);
+            match crate::input::read(&file, crate::input::MAX_TEXT_BYTES) {
+                Ok(mtl) => tobj::load_mtl_buf(&mut std::io::Cursor::new(mtl)),
+                Err(e) => {
+                    library_problems.borrow_mut().push(format!("{}: {e}", file.display()));
+                    Err(tobj::LoadError::OpenFileFailed)
+                }
+            }
+        },
+    );
+    let (models, materials) = loaded.map_err(|e| ImportError::Obj {
         path: path.to_path_buf(),
-        message: describe_tobj_error(path, e),
+        message: describe_tobj_error(&text, e),
     })?;
     let mut raw = RawMesh {
         source_files: vec![path.to_path_buf()],
         ..Default::default()
     };
-    let text = std::fs::read_to_string(path).unwrap_or_default();
     let libraries = material_libraries(path, &text);
     // A missing or unreadable .mtl leaves the surfaces grey: OBJ files often travel without theirs.
     let materials = match materials {
         Ok(m) => m,
         Err(e) => {
             if !libraries.is_empty() {
+                let library_problems = library_problems.take();
+                let why = if library_problems.is_empty() {
+                    format!(
+                        "{}: {e}",
+                        libraries
+                            .iter()
+                            .map(|l| l.display().to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                } else {
+                    library_problems.join("; ")
+                };
                 raw.warnings.push(format!(
-                    "its material library cannot be read ({}: {e}): surfaces are grey (0.8)",
-                    libraries
-                        .iter()
-                        .map(|l| l.display().to_string())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    "its material library cannot be read ({why}): surfaces are grey (0.8)"
                 ));
             }
             Vec::new()
@@ -187,11 +219,7 @@ fn read_texture(map: &str, dir: &Path, raw: &mut RawMesh) -> Option<usize> {
 }
 
 /// `tobj` says what went wrong but not where: find the line ourselves for the common cases.
-fn describe_tobj_error(path: &Path, e: tobj::LoadError) -> String {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(io) => return format!("{e} ({io})"),
-    };
+fn describe_tobj_error(text: &str, e: tobj::LoadError) -> String {
     let line_of = |pred: &dyn Fn(&str, usize) -> bool| {
         let mut vertices = 0usize;
         for (n, line) in text.lines().enumerate() {

@@ -41,6 +41,7 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
                     crate::scene::MissingFile {
                         field: format!("texture of {} ({})", scene.mesh_fields[k], path.display()),
                         written,
+                        instead: crate::input::not_a_file(&resolved),
                         resolved,
                         line,
                         col,

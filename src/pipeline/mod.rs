@@ -156,6 +156,20 @@ impl PreparedScene {
     /// Refuses a size beyond [`MAX_IMAGE_SIZE`](crate::scene::MAX_IMAGE_SIZE) on either axis
     /// (the derived one included) and a frame whose estimated memory exceeds what this machine
     /// has available, before anything is allocated.
+    /// Every file this scene was made from: the scene file, its map, its meshes and what they
+    /// name (a glTF's buffers and textures, an OBJ's `.mtl` and textures, a USD's layers). No
+    /// output may replace one of them (`output::naming::refuse_inputs`).
+    pub fn input_files(&self) -> Vec<std::path::PathBuf> {
+        let mut files = vec![self.scene.path.clone(), self.scene.environment.clone()];
+        files.extend(self.scene.meshes.iter().cloned());
+        for m in &self.meshes {
+            files.extend(m.source_files.iter().cloned());
+        }
+        files.sort();
+        files.dedup();
+        files
+    }
+
     pub fn camera(&self, size: SizeOverride) -> Result<Camera, Error> {
         let c = &self.scene.desc.camera;
         let aspect = c.height as f64 / c.width as f64;

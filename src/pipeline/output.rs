@@ -1,10 +1,11 @@
 //! The frame to the user: tone-mapped display values, and the EXR and PNG written together.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::Error;
 use crate::hdr::HdrImage;
-use crate::output::{encode_exr, encode_png, write_files};
+use crate::output::naming::{frame_files, refuse_inputs};
+use crate::output::{encode_exr, encode_png, write_files, Written};
 use crate::scene::TonemapDesc;
 use crate::tonemap::{tonemap, TonemapParams};
 
@@ -33,17 +34,19 @@ pub fn tonemap_pair_for_display(
     (reference.display, test.display)
 }
 
-/// Writes `<base>.exr` (radiance) and `<base>.png` (tone-mapped), both or neither; returns both
-/// paths.
+/// Writes the frame's EXR (radiance) and PNG (tone-mapped) at `base`
+/// ([`frame_files`](crate::output::naming::frame_files): `<base>.exr`, `<base>.png`), both or
+/// neither, refusing to replace any of `inputs`; `paths` of what it returns are the EXR and the
+/// PNG.
 pub fn write_frame(
     base: &Path,
     image: &HdrImage,
     tonemap: &TonemapDesc,
-) -> Result<[std::path::PathBuf; 2], Error> {
-    let exr = base.with_extension("exr");
-    let png = base.with_extension("png");
+    inputs: &[PathBuf],
+) -> Result<Written, Error> {
+    let [exr, png] = frame_files(base);
+    refuse_inputs(&[&exr, &png], inputs)?;
     let exr_bytes = encode_exr(&exr, image)?;
     let png_bytes = encode_png(&png, &tonemap_for_display(image, tonemap))?;
-    write_files(&[(&exr, &exr_bytes), (&png, &png_bytes)])?;
-    Ok([exr, png])
+    Ok(write_files(&[(&exr, &exr_bytes), (&png, &png_bytes)])?)
 }

@@ -57,19 +57,25 @@ pub struct MissingFile {
     pub resolved: PathBuf,
     pub line: usize,
     pub col: usize,
+    /// What is there instead when the path exists but is no regular file ("a folder").
+    pub instead: Option<&'static str>,
 }
 
 impl std::fmt::Display for MissingFile {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "line {}:{}: {} = \"{}\" (resolved to {})",
+            "line {}:{}: {} = \"{}\" (resolved to {}",
             self.line,
             self.col,
             self.field,
             self.written,
             self.resolved.display()
-        )
+        )?;
+        match self.instead {
+            Some(kind) => write!(f, ", which is {kind}, not a file)"),
+            None => write!(f, ")"),
+        }
     }
 }
 
@@ -96,7 +102,7 @@ fn scene_text<'a>(path: &Path, bytes: &'a [u8]) -> Result<&'a str, SceneError> {
 }
 
 pub fn load_scene(path: &Path) -> Result<ResolvedScene, SceneError> {
-    let bytes = std::fs::read(path).map_err(|error| SceneError::Read {
+    let bytes = crate::input::read(path, crate::input::MAX_TEXT_BYTES).map_err(|error| SceneError::Read {
         path: path.to_path_buf(),
         error,
     })?;

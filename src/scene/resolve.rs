@@ -72,6 +72,7 @@ pub fn resolve_scene(
                 resolved: resolved.clone(),
                 line,
                 col,
+                instead: crate::input::not_a_file(&resolved),
             });
         }
         resolved

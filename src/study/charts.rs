@@ -30,26 +30,36 @@ fn register_font() {
     });
 }
 
-/// Draws `rows` (one scene's) to `base.svg` and `base.png`; returns both paths.
+/// Draws `rows` (one scene's) to `base.svg` and `base.png` (every dot of `base` kept), both or
+/// neither, through [`write_files`](crate::output::write_files); returns both paths.
 pub fn draw(rows: &[Row], title: &str, base: &Path) -> Result<[std::path::PathBuf; 2], StudyError> {
     register_font();
-    let svg = base.with_extension("svg");
-    let png = base.with_extension("png");
+    let mut svg = base.as_os_str().to_os_string();
+    svg.push(".svg");
+    let svg = std::path::PathBuf::from(svg);
+    let png = crate::output::naming::png_file(base);
     let size = (1200, 860);
     let chart_err = |path: &Path, e: String| StudyError::Chart {
         path: path.display().to_string(),
         message: e,
     };
+    let mut svg_text = String::new();
     {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg_text, size).into_drawing_area();
         figure(&root, rows, title).map_err(|e| chart_err(&svg, e))?;
         root.present().map_err(|e| chart_err(&svg, e.to_string()))?;
     }
+    let mut rgb = vec![0u8; (size.0 * size.1 * 3) as usize];
     {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
         figure(&root, rows, title).map_err(|e| chart_err(&png, e))?;
         root.present().map_err(|e| chart_err(&png, e.to_string()))?;
     }
+    let png_bytes =
+        crate::output::encode_png_pixels(&png, size, &rgb, image::ExtendedColorType::Rgb8)
+            .map_err(|e| chart_err(&png, e.to_string()))?;
+    crate::output::write_files(&[(&svg, svg_text.as_bytes()), (&png, &png_bytes)])
+        .map_err(|e| chart_err(&png, e.to_string()))?;
     Ok([svg, png])
 }
 

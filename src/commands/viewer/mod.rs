@@ -488,9 +488,16 @@ impl Viewer<'_> {
             );
         }
         if let (Some(out), Some((w, h, bytes))) = (&self.output, &self.screenshot) {
-            let png = out.with_extension("png");
-            image::save_buffer(&png, bytes, *w, *h, image::ExtendedColorType::Rgba8)
-                .with_context(|| format!("writing {}", png.display()))?;
+            let png = fiv::output::naming::png_file(out);
+            let encoded = fiv::output::encode_png_pixels(
+                &png,
+                (*w, *h),
+                bytes,
+                image::ExtendedColorType::Rgba8,
+            )?;
+            let inputs = self.watched();
+            fiv::output::naming::refuse_inputs(&[&png], &inputs)?;
+            super::render::report_replaced(&fiv::output::write_files(&[(&png, &encoded)])?);
             println!("last frame -> {}", png.display());
         }
         Ok(())

@@ -159,7 +159,7 @@ impl ShadowPass {
         }
         let last = passes.len().saturating_sub(1);
         for (k, (pipeline, group, target, draws)) in passes.into_iter().enumerate() {
-            let timestamps = timer.map(|t| t.shadow_writes(k == 0, k == last));
+            let timestamps = timer.and_then(|t| t.shadow_writes(k == 0, k == last));
             let pass = (pipeline, group);
             encode_layer(encoder, scene, pass, (target, empty), draws, timestamps);
         }
