@@ -16,12 +16,17 @@
 //! setup: replace-entries fifo|dir|zero-link|truncate N   every cache entry replaced so
 //! setup: mkdir P | remove P | fifo P | symlink P -> T   file system objects
 //! setup: copy R P                          a repository file R copied to P
+//! setup: hardlink P -> T                   P a hard link to the case's file T
 //! setup: file-size-limit KB                 the case's command runs under `ulimit -f KB`
 //!                                           (writes past it fail with EFBIG, as on a full disk)
+//! setup: address-space-limit MB             the case's command runs under `ulimit -v` (RLIMIT_AS)
 //! check: unchanged P                        P holds what it held before the command
 //! check: absent P | exists P                P does (not) exist after the command
 //! check: finite P                           the EXR at P has only finite pixels
 //! check: no-temporaries P                   the folder P has no leftover temporary files
+//! check: untouched                          every file, link and FIFO there before the command,
+//!                                           outside `out/` and `cache/`, is there after it as
+//!                                           it was (the same bytes, the same link target)
 //! --- text: P                               a file written before the case (until the next ---)
 //! --- hex: P                                the same, as hex bytes
 //! ```
@@ -46,7 +51,8 @@ struct Case {
     setup: Vec<String>,
     checks: Vec<String>,
     files: Vec<(String, Vec<u8>)>,
-    file_size_limit_kb: Option<u64>,
+    /// `ulimit` options the case's command runs under (`-f KB`, `-v KB`).
+    ulimits: Vec<String>,
 }
 
 fn parse_case(name: &str, text: &str) -> Case {
@@ -90,10 +96,17 @@ fn parse_case(name: &str, text: &str) -> Case {
             "exit" => case.exit = Some(value.parse().expect("exit code")),
             "stderr" => case.stderr.push(value),
             "stdout" => case.stdout.push(value),
-            "setup" => match value.strip_prefix("file-size-limit ") {
-                Some(kb) => case.file_size_limit_kb = Some(kb.parse().expect("KB")),
-                None => case.setup.push(value),
-            },
+            "setup" => {
+                if let Some(kb) = value.strip_prefix("file-size-limit ") {
+                    let kb: u64 = kb.parse().expect("KB");
+                    case.ulimits.push(format!("-f {kb}"));
+                } else if let Some(mb) = value.strip_prefix("address-space-limit ") {
+                    let mb: u64 = mb.parse().expect("MB");
+                    case.ulimits.push(format!("-v {}", mb * 1024));
+                } else {
+                    case.setup.push(value);
+                }
+            }
             "check" => case.checks.push(value),
             other => panic!("{name}: unknown key {other}"),
         }
@@ -140,18 +153,18 @@ struct Outcome {
     timed_out: bool,
 }
 
-fn run_fiv(dir: &Path, args: &[String], file_size_limit_kb: Option<u64>) -> Outcome {
+fn run_fiv(dir: &Path, args: &[String], ulimits: &[String]) -> Outcome {
     let bin = env!("CARGO_BIN_EXE_fiv");
-    let mut cmd = match file_size_limit_kb {
+    let mut cmd = if ulimits.is_empty() {
+        Command::new(bin)
+    } else {
         // SIGXFSZ ignored, so an over-long write fails with EFBIG like a full disk would.
-        Some(kb) => {
-            let mut c = Command::new("bash");
-            c.arg("-c")
-                .arg(format!("trap '' XFSZ; ulimit -f {kb}; exec \"$0\" \"$@\""))
-                .arg(bin);
-            c
-        }
-        None => Command::new(bin),
+        let limits: String = ulimits.iter().map(|u| format!("ulimit {u}; ")).collect();
+        let mut c = Command::new("bash");
+        c.arg("-c")
+            .arg(format!("trap '' XFSZ; {limits}exec \"$0\" \"$@\""))
+            .arg(bin);
+        c
     };
     cmd.args(args)
         .current_dir(dir)
@@ -261,16 +274,26 @@ fn setup(dir: &Path, case: &Case) -> Result<(), String> {
             "remove" => std::fs::remove_file(dir.join(rest)).unwrap(),
             "copy" => {
                 let (from, to) = rest.split_once(' ').expect("copy REPO-PATH P");
-                std::fs::copy(common::repo().join(from), dir.join(to)).unwrap();
+                let to = dir.join(to);
+                std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+                std::fs::copy(common::repo().join(from), to).unwrap();
             }
-            "fifo" => mkfifo(&dir.join(rest)),
+            "fifo" => {
+                let p = dir.join(rest);
+                std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+                mkfifo(&p)
+            }
             "symlink" => {
                 let (p, target) = rest.split_once(" -> ").expect("symlink P -> T");
                 std::os::unix::fs::symlink(target, dir.join(p)).unwrap();
             }
+            "hardlink" => {
+                let (p, target) = rest.split_once(" -> ").expect("hardlink P -> T");
+                std::fs::hard_link(dir.join(target), dir.join(p)).unwrap();
+            }
             "replace-entries" => replace_entries(dir, rest)?,
             "run" => {
-                let o = run_fiv(dir, &split_args(rest), None);
+                let o = run_fiv(dir, &split_args(rest), &[]);
                 if o.code != Some(0) {
                     return Err(format!("setup `{rest}` failed: {}", o.stderr));
                 }
@@ -279,6 +302,43 @@ fn setup(dir: &Path, case: &Case) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// What is in the case's folder outside `out/` and `cache/`: each file's bytes, each link's
+/// target, each FIFO (never opened).
+fn snapshot(dir: &Path) -> HashMap<String, String> {
+    fn walk(root: &Path, at: &Path, into: &mut HashMap<String, String>) {
+        for e in std::fs::read_dir(at).into_iter().flatten().flatten() {
+            let path = e.path();
+            let rel = path.strip_prefix(root).unwrap().display().to_string();
+            if rel == "out" || rel == "cache" {
+                continue;
+            }
+            let Ok(t) = e.file_type() else { continue };
+            let what = if t.is_symlink() {
+                format!("link to {}", std::fs::read_link(&path).unwrap().display())
+            } else if t.is_dir() {
+                walk(root, &path, into);
+                continue;
+            } else if t.is_file() {
+                format!("{:?}", fingerprint(&std::fs::read(&path).unwrap()))
+            } else {
+                "special file".to_string()
+            };
+            into.insert(rel, what);
+        }
+    }
+    let mut into = HashMap::new();
+    walk(dir, dir, &mut into);
+    into
+}
+
+/// A file's bytes, summarised for comparison (length and a 64-bit FNV-1a hash).
+fn fingerprint(bytes: &[u8]) -> (usize, u64) {
+    let hash = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    });
+    (bytes.len(), hash)
 }
 
 /// Every pixel of an EXR, or why it cannot be read.
@@ -298,7 +358,12 @@ fn run_case(case: &Case) -> Result<String, String> {
             before.insert(p.to_string(), std::fs::read(dir.join(p)).ok());
         }
     }
-    let o = run_fiv(dir, &case.args, case.file_size_limit_kb);
+    let untouched = case
+        .checks
+        .iter()
+        .any(|c| c == "untouched")
+        .then(|| snapshot(dir));
+    let o = run_fiv(dir, &case.args, &case.ulimits);
     let subst = |s: &str| s.replace("{dir}", &dir.display().to_string());
     let mut problems = Vec::new();
     if o.timed_out {
@@ -325,6 +390,19 @@ fn run_case(case: &Case) -> Result<String, String> {
         let path = dir.join(p);
         let ok = match verb {
             "unchanged" => before[p] == std::fs::read(&path).ok(),
+            "untouched" => {
+                let after = snapshot(dir);
+                let changed: Vec<&String> = untouched
+                    .iter()
+                    .flatten()
+                    .filter(|(p, what)| after.get(*p) != Some(what))
+                    .map(|(p, _)| p)
+                    .collect();
+                if !changed.is_empty() {
+                    problems.push(format!("changed or removed: {changed:?}"));
+                }
+                changed.is_empty()
+            }
             "absent" => !path.exists() && path.symlink_metadata().is_err(),
             "exists" => path.is_file(),
             "finite" => exr_is_finite(&path).unwrap_or(false),

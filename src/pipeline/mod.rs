@@ -128,20 +128,6 @@ pub fn prepare_reusing(
     })
 }
 
-/// Memory this machine can still give (Linux: `MemAvailable`), or `None` where unknown.
-fn available_memory() -> Option<u64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let kb: u64 = info
-        .lines()
-        .find_map(|l| l.strip_prefix("MemAvailable:"))?
-        .trim()
-        .strip_suffix("kB")?
-        .trim()
-        .parse()
-        .ok()?;
-    Some(kb * 1024)
-}
-
 /// Image size overrides from the command line.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SizeOverride {
@@ -150,12 +136,6 @@ pub struct SizeOverride {
 }
 
 impl PreparedScene {
-    /// The scene's camera at its own size, or at the overridden one. With only one of width and
-    /// height given, the other keeps the scene's aspect ratio.
-    ///
-    /// Refuses a size beyond [`MAX_IMAGE_SIZE`](crate::scene::MAX_IMAGE_SIZE) on either axis
-    /// (the derived one included) and a frame whose estimated memory exceeds what this machine
-    /// has available, before anything is allocated.
     /// Every file this scene was made from: the scene file, its map, its meshes and what they
     /// name (a glTF's buffers and textures, an OBJ's `.mtl` and textures, a USD's layers). No
     /// output may replace one of them (`output::naming::refuse_inputs`).
@@ -170,6 +150,12 @@ impl PreparedScene {
         files
     }
 
+    /// The scene's camera at its own size, or at the overridden one. With only one of width and
+    /// height given, the other keeps the scene's aspect ratio.
+    ///
+    /// Refuses a size beyond [`MAX_IMAGE_SIZE`](crate::scene::MAX_IMAGE_SIZE) on either axis
+    /// (the derived one included) and a frame whose estimated memory exceeds what this machine
+    /// has available, before anything is allocated.
     pub fn camera(&self, size: SizeOverride) -> Result<Camera, Error> {
         let c = &self.scene.desc.camera;
         let aspect = c.height as f64 / c.width as f64;
@@ -191,7 +177,7 @@ impl PreparedScene {
             )));
         }
         let needed = (w * h) as u64 * FRAME_BYTES_PER_PIXEL;
-        if let Some(available) = available_memory() {
+        if let Some(available) = crate::memory::available() {
             if needed > available {
                 return Err(size_error(format!(
                     "a {w}×{h} frame needs about {:.1} GB and {:.1} GB is available; \
