@@ -49,7 +49,7 @@ fn address_space_left() -> Option<u64> {
         }
         let status = std::fs::read_to_string("/proc/self/status").ok();
         let used = status.and_then(|s| kib_field(&s, "VmSize:")).unwrap_or(0);
-        Some((limit.rlim_cur as u64).saturating_sub(used))
+        Some(limit.rlim_cur.saturating_sub(used))
     }
     #[cfg(not(unix))]
     None

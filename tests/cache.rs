@@ -433,22 +433,38 @@ fn a_killed_bake_leaves_no_valid_looking_entry() {
 }
 
 #[test]
-fn two_processes_share_one_cache() {
+fn concurrent_bakes_of_one_scene_bake_each_entry_once() {
+    // A job array on one cache: each entry is baked by one process, the others wait for it and
+    // take its entry.
     let (_dir, scene) = scene_folder();
     let cache = tempfile::tempdir().unwrap();
     let spawn = || {
         fiv_cmd()
-            .args(["bake", "-q", "--cache-dir"])
+            .args(["bake", "--cache-dir"])
             .arg(cache.path())
             .arg(&scene)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap()
     };
-    let (mut a, mut b) = (spawn(), spawn());
-    assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
+    let children = [spawn(), spawn(), spawn()];
+    let mut baked = Vec::new();
+    for child in children {
+        let out = child.wait_with_output().unwrap();
+        assert!(out.status.success());
+        let text = String::from_utf8_lossy(&out.stdout).into_owned()
+            + &String::from_utf8_lossy(&out.stderr);
+        baked.extend(
+            text.lines()
+                .filter(|l| l.starts_with("baked ") && l.contains(" because: "))
+                .map(str::to_string),
+        );
+    }
     let entries = Cache::open(cache.path()).unwrap().entries().unwrap();
     assert_eq!(entries.len(), 3);
     assert!(entries.iter().all(|e| e.meta.is_ok()));
+    assert_eq!(baked.len(), 3, "each entry baked once: {baked:#?}");
     let out = fiv_cmd()
         .args(["bake", "-q", "--cache-dir"])
         .arg(cache.path())

@@ -236,3 +236,85 @@ fn corrupt_and_truncated_files_are_errors() {
         )
     );
 }
+
+/// The shipped Radiance map with `lines` added to its header after the signature.
+fn hdr_with_header_lines(dir: &std::path::Path, lines: &str) -> std::path::PathBuf {
+    let bytes = std::fs::read(scenes().join("envmaps/venice_sunset_1k.hdr")).unwrap();
+    let after_signature = bytes.iter().position(|&b| b == b'\n').unwrap() + 1;
+    let mut out = bytes[..after_signature].to_vec();
+    out.extend_from_slice(lines.as_bytes());
+    out.extend_from_slice(&bytes[after_signature..]);
+    let path = dir.join("exposed.hdr");
+    std::fs::write(&path, out).unwrap();
+    path
+}
+
+#[test]
+fn radiance_exposure_lines_are_divided_out() {
+    // Radiance's pixels are radiance times EXPOSURE, the product of every EXPOSURE= line.
+    let dir = tempfile::tempdir().unwrap();
+    let plain = read_envmap(&scenes().join("envmaps/venice_sunset_1k.hdr")).unwrap();
+    let exposed = read_envmap(&hdr_with_header_lines(
+        dir.path(),
+        "EXPOSURE=2\nEXPOSURE= 4.0\n",
+    ))
+    .unwrap();
+    assert_eq!(plain.texels.len(), exposed.texels.len());
+    for (a, b) in plain.texels.iter().zip(&exposed.texels) {
+        assert_eq!(*a * 0.125, *b);
+    }
+    for bad in [
+        "EXPOSURE=0\n",
+        "EXPOSURE=-1\n",
+        "EXPOSURE=nan\n",
+        "EXPOSURE=x\n",
+    ] {
+        let e = read_envmap(&hdr_with_header_lines(dir.path(), bad))
+            .unwrap_err()
+            .to_string();
+        let value = bad.trim().strip_prefix("EXPOSURE=").unwrap();
+        assert!(
+            e.contains(&format!(
+                "header line 2: EXPOSURE={value}: expected a finite number > 0"
+            )),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn a_damaged_chunk_offset_table_is_an_error_not_black_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("map.exr");
+    let (w, h) = (8, 32);
+    let layer = Layer::new(
+        (w, h),
+        LayerAttributes::default(),
+        Encoding {
+            compression: Compression::Uncompressed,
+            blocks: Blocks::ScanLines,
+            line_order: LineOrder::Increasing,
+        },
+        SpecificChannels::rgb(|_: Vec2<usize>| (1.0f32, 1.0f32, 1.0f32)),
+    );
+    Image::from_layer(layer).write().to_file(&path).unwrap();
+    assert_eq!(read_envmap(&path).unwrap().texels.len(), w * h);
+    // Uncompressed scanlines: one chunk a row, so the table is 32 ascending u64 offsets, the
+    // first pointing just past the table itself.
+    let mut bytes = std::fs::read(&path).unwrap();
+    let table = (0..bytes.len() - 8)
+        .find(|&at| {
+            u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()) == (at + 8 * h) as u64
+        })
+        .expect("the offset table");
+    let first = bytes[table..table + 8].to_vec();
+    for row in 1..h {
+        bytes[table + 8 * row..table + 8 * row + 8].copy_from_slice(&first);
+    }
+    std::fs::write(&path, &bytes).unwrap();
+    let e = read_envmap(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("map.exr") && e.contains("chunk offset table"),
+        "{e}"
+    );
+}

@@ -304,6 +304,23 @@ impl AssetCache {
             },
             Err(reason) => reason,
         };
+        // Another process (a job array on one cache) may be baking this entry now: wait for
+        // it, and take its entry instead of baking the same one again.
+        let _baking = self.cache.lock_key(&key);
+        if let Ok((_, payload)) = self.cache.get_with_meta(&job.recipe, &job.identity) {
+            if let Ok(value) = decode(&payload) {
+                let report = AssetReport {
+                    kind: job.kind,
+                    name: job.name.clone(),
+                    key,
+                    outcome: Outcome::Reused,
+                    bytes: payload.len() as u64,
+                    bake_seconds: None,
+                    auto: None,
+                };
+                return Ok((value, report));
+            }
+        }
         let (value, payload, stats) = bake();
         let meta = format!(
             "kind: {}\nfor: {}\nidentity: {}\nsettings: {}\nbake_seconds: {}\n",

@@ -267,9 +267,13 @@ fn is_marked(dir: &Path) -> bool {
         })
 }
 
-/// Whether `name` is a temporary of an entry being written (`NAME.PID.N.part`).
+/// Whether `name` is a temporary of an entry being written (`NAME.PID.N.part`) or a bake's
+/// lock (`<key>.lock`).
 fn is_part_name(name: &str) -> bool {
     name.ends_with(".part")
+        || name
+            .strip_suffix(".lock")
+            .is_some_and(|k| CacheKey::from_hex(k).is_some())
 }
 
 /// Whether `name` is an index record's (`<64 hex digits>.txt`).
@@ -390,6 +394,22 @@ impl Cache {
 
     pub fn dir(&self) -> &Path {
         &self.dir
+    }
+
+    /// Holds `tmp/<key>.lock` exclusively until the guard is dropped (waiting while another
+    /// process or thread holds it), so that concurrent bakes of one entry bake it once: the
+    /// second finds the first's entry when its turn comes. `None` where locking is not
+    /// possible (the bake then goes ahead, as before: the first complete entry wins).
+    pub fn lock_key(&self, key: &CacheKey) -> Option<std::fs::File> {
+        let path = self.dir.join("tmp").join(format!("{key}.lock"));
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(path)
+            .ok()?;
+        file.lock().ok()?;
+        Some(file)
     }
 
     pub fn entry_path(&self, key: &CacheKey) -> PathBuf {
@@ -562,7 +582,10 @@ impl Cache {
             remove_entry(&e.path)?;
             freed += e.bytes;
         }
-        for (sub, ours) in [("tmp", is_part_name as fn(&str) -> bool), ("index", is_index_name)] {
+        for (sub, ours) in [
+            ("tmp", is_part_name as fn(&str) -> bool),
+            ("index", is_index_name),
+        ] {
             let d = self.dir.join(sub);
             for item in std::fs::read_dir(&d).map_err(|e| io_err(&d, e))?.flatten() {
                 let name = item.file_name().to_string_lossy().into_owned();
@@ -623,7 +646,10 @@ mod tests {
             std::fs::write(home.join(f), f).unwrap();
         }
         let e = Cache::open(&home).unwrap_err().to_string();
-        assert!(e.contains("is not a fiv cache") && e.contains("did not write"), "{e}");
+        assert!(
+            e.contains("is not a fiv cache") && e.contains("did not write"),
+            "{e}"
+        );
         let e = Cache::open_existing(&home).unwrap_err().to_string();
         assert!(e.contains("has no CACHEDIR.TAG written by fiv"), "{e}");
         for f in ["tmp/notes.txt", "index/list.txt", "work.fiv", "photo.hdr"] {

@@ -224,7 +224,10 @@ mod tests {
         )
         .unwrap();
         let got = expand(&[d.join("all.ron"), d.join("a.ron")]).unwrap();
-        assert_eq!(got.scenes, vec![d.join("a.ron"), d.join("sub").join("b.ron")]);
+        assert_eq!(
+            got.scenes,
+            vec![d.join("a.ron"), d.join("sub").join("b.ron")]
+        );
         assert_eq!(got.repeated, vec![d.join("a.ron")]);
         assert_eq!(got.lists, vec![d.join("all.ron"), d.join("sub/more.txt")]);
         std::fs::write(d.join("bad.ron"), "[\"a.ron\", 3]").unwrap();
@@ -245,7 +248,11 @@ mod tests {
         let d = dir.path();
         std::fs::write(d.join("s.ron"), "(version: 1)").unwrap();
         for k in 0..7 {
-            let next = if k == 6 { "s.ron".to_string() } else { format!("l{}.txt", k + 1) };
+            let next = if k == 6 {
+                "s.ron".to_string()
+            } else {
+                format!("l{}.txt", k + 1)
+            };
             std::fs::write(d.join(format!("l{k}.txt")), format!("{next}\n").repeat(10)).unwrap();
         }
         let ok = expand(&[d.join("l3.txt")]).unwrap();

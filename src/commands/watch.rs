@@ -26,8 +26,8 @@ pub(crate) fn watch(args: &WatchArgs, cache_dir: &Path, backend: Backend) -> Res
     let Some(output) = args.output else {
         bail!("--headless needs -o OUT (the image rewritten after every reload)");
     };
-    let base = super::render::output_bases(Some(output), false, &[args.scene.to_path_buf()])
-        .remove(0);
+    let base =
+        super::render::output_bases(Some(output), false, &[args.scene.to_path_buf()]).remove(0);
     let output = base.as_path();
     let mut written_once = false;
     if args.frames.is_some() {

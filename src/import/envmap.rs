@@ -218,6 +218,54 @@ fn check_limits(
     Ok(())
 }
 
+/// The most decoded bytes (12 a texel, RGB f32) a file of `file_len` bytes may declare: no
+/// compression OpenEXR or Radiance uses packs more than about 2,000 decoded bytes into one
+/// (deflate's limit is about 1,032:1 on the half floats), so a header declaring more than 8,192
+/// times the file describes pixels the file does not hold. 16 MiB of slack for tiny files.
+const MAX_DECODED_PER_FILE_BYTE: u64 = 8192;
+
+/// Refuses a header that declares far more pixels than its file can hold, or more than this
+/// process may allocate, before the pixels are allocated.
+fn check_declared(
+    path: &Path,
+    kind: &'static str,
+    (width, height): (usize, usize),
+    file_len: usize,
+) -> Result<(), ImportError> {
+    let decoded = (width as u64)
+        .saturating_mul(height as u64)
+        .saturating_mul(12);
+    let bound = (file_len as u64)
+        .saturating_mul(MAX_DECODED_PER_FILE_BYTE)
+        .saturating_add(16 << 20);
+    if decoded > bound {
+        return Err(env_err(
+            path,
+            kind,
+            format!(
+                "declares {width}x{height} texels ({:.2} GB decoded) in a file of {file_len} \
+                 bytes, more than any compression packs; the header or the file is damaged",
+                decoded as f64 / 1e9
+            ),
+        ));
+    }
+    if let Some(available) = crate::memory::available() {
+        if decoded > available {
+            return Err(env_err(
+                path,
+                kind,
+                format!(
+                    "is {width}x{height}: decoding it needs about {:.2} GB and {:.2} GB is \
+                     available",
+                    decoded as f64 / 1e9,
+                    available as f64 / 1e9
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn check_size(
     path: &Path,
     kind: &'static str,
@@ -238,18 +286,24 @@ fn check_size(
 }
 
 fn read_hdr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> {
-    let bytes = crate::input::read(path, crate::input::MAX_BINARY_BYTES).map_err(|error| ImportError::Read {
-        path: path.to_path_buf(),
-        error,
+    let bytes = crate::input::read(path, crate::input::MAX_BINARY_BYTES).map_err(|error| {
+        ImportError::Read {
+            path: path.to_path_buf(),
+            error,
+        }
     })?;
     let bytes = signature_first(bytes);
+    let exposure = hdr_exposure(&bytes).map_err(|e| env_err(path, kind, e))?;
+    let declared_bound = (bytes.len() as u64)
+        .saturating_mul(MAX_DECODED_PER_FILE_BYTE)
+        .saturating_add(16 << 20);
     let mut reader =
         image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Hdr);
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_IMAGE_SIDE as u32);
     limits.max_image_height = Some(MAX_IMAGE_SIDE as u32);
     // The decoded RGB f32 image and the crate's own buffer.
-    limits.max_alloc = Some(2 * 12 * MAX_IMAGE_TEXELS as u64);
+    limits.max_alloc = Some((2 * 12 * MAX_IMAGE_TEXELS as u64).min(2 * declared_bound));
     reader.limits(limits);
     let img = reader
         .decode()
@@ -263,11 +317,47 @@ fn read_hdr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> 
         .into_rgb32f();
     let (w, h) = (img.width() as usize, img.height() as usize);
     check_size(path, kind, w, h)?;
+    // Radiance: a pixel's value is its radiance times the header's EXPOSURE (their product,
+    // where several lines give one).
+    let scale = 1.0 / exposure;
     let texels = img
         .pixels()
-        .map(|p| Vec3::new(p.0[0], p.0[1], p.0[2]))
+        .map(|p| Vec3::new(p.0[0], p.0[1], p.0[2]) * scale)
         .collect();
     Ok(LatLongMap::from_texels(w, h, texels))
+}
+
+/// The product of a Radiance header's `EXPOSURE=` lines (1 without one); an exposure that is
+/// not a finite positive number is an error naming its header line.
+fn hdr_exposure(bytes: &[u8]) -> Result<f32, String> {
+    let header_end = bytes
+        .windows(2)
+        .position(|w| w == b"\n\n")
+        .unwrap_or(bytes.len())
+        .min(64 * 1024);
+    let header = String::from_utf8_lossy(&bytes[..header_end]);
+    let mut exposure = 1.0f64;
+    for (n, line) in header.lines().enumerate() {
+        let Some(value) = line.trim_start().strip_prefix("EXPOSURE=") else {
+            continue;
+        };
+        match value.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() && v > 0.0 => exposure *= v,
+            _ => {
+                return Err(format!(
+                    "header line {}: EXPOSURE={}: expected a finite number > 0",
+                    n + 1,
+                    value.trim()
+                ))
+            }
+        }
+    }
+    if !(exposure.is_finite() && exposure > 0.0 && (exposure as f32).is_normal()) {
+        return Err(format!(
+            "the header's EXPOSURE lines multiply to {exposure:e}, outside what a float holds"
+        ));
+    }
+    Ok(exposure as f32)
 }
 
 /// Radiance's own readers accept header lines before the `#?RADIANCE` signature line (files that
@@ -313,11 +403,14 @@ fn read_exr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> 
     for header in &meta.headers {
         let size = header.layer_size;
         check_limits(path, kind, size.width(), size.height())?;
+        check_declared(path, kind, (size.width(), size.height()), bytes.len())?;
     }
     struct Pixels {
         width: usize,
         texels: Vec<Vec3>,
     }
+    // Pedantic: a damaged chunk offset table is an error, not rows silently left black (31 of
+    // 32 rows of one such file once read as black).
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -332,6 +425,7 @@ fn read_exr(path: &Path, kind: &'static str) -> Result<LatLongMap, ImportError> 
         )
         .first_valid_layer()
         .all_attributes()
+        .pedantic()
         .from_buffered(std::io::Cursor::new(&bytes[..]))
         .map_err(|e| env_err(path, kind, describe_exr_error(e)))?;
     let layer = image.layer_data;

@@ -105,11 +105,32 @@ fn append_primitive(
         .get(&gltf::Semantic::Positions)
         .ok_or("primitive has no POSITION attribute")?;
     check_accessor(&position_accessor, buffers, "POSITION")?;
+    check_accessor_type(&position_accessor, "POSITION", &[Dimensions::Vec3], FLOAT)?;
     if let Some(a) = primitive.get(&gltf::Semantic::Normals) {
         check_accessor(&a, buffers, "NORMAL")?;
+        check_accessor_type(&a, "NORMAL", &[Dimensions::Vec3], FLOAT)?;
     }
     if let Some(a) = primitive.indices() {
         check_accessor(&a, buffers, "indices")?;
+        check_accessor_type(&a, "indices", &[Dimensions::Scalar], UNSIGNED)?;
+    }
+    for (semantic, accessor) in primitive.attributes() {
+        match semantic {
+            gltf::Semantic::TexCoords(_) => check_accessor_type(
+                &accessor,
+                "TEXCOORD",
+                &[Dimensions::Vec2],
+                FLOAT_OR_NORMALIZED,
+            )?,
+            gltf::Semantic::Colors(_) => check_accessor_type(
+                &accessor,
+                "COLOR",
+                &[Dimensions::Vec3, Dimensions::Vec4],
+                FLOAT_OR_NORMALIZED,
+            )?,
+            _ => {}
+        }
+        check_sparse_indices(&accessor, buffers)?;
     }
     let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| d.0.as_slice()));
     let positions: Vec<Vec3> = reader
@@ -455,6 +476,107 @@ fn check_accessor(
             "bufferView {} ends at byte {end} of buffer {buffer}, which has {have} bytes",
             view.index()
         ));
+    }
+    Ok(())
+}
+
+use gltf::accessor::{DataType, Dimensions};
+
+/// Component types an attribute may have (glTF 2.0, 3.7.2.1), and whether integer ones must be
+/// normalized.
+struct Components(&'static [DataType], bool);
+
+const FLOAT: Components = Components(&[DataType::F32], false);
+const FLOAT_OR_NORMALIZED: Components =
+    Components(&[DataType::F32, DataType::U8, DataType::U16], true);
+const UNSIGNED: Components = Components(&[DataType::U8, DataType::U16, DataType::U32], false);
+
+/// That an accessor has a type and component type the specification allows for `what`: the
+/// crate's reader would otherwise read, say, bytes or a VEC2 as float VEC3s.
+fn check_accessor_type(
+    accessor: &gltf::Accessor,
+    what: &str,
+    dimensions: &[Dimensions],
+    Components(types, normalized): Components,
+) -> Result<(), String> {
+    let (d, t) = (accessor.dimensions(), accessor.data_type());
+    let integer = t != DataType::F32;
+    if !dimensions.contains(&d)
+        || !types.contains(&t)
+        || (integer && normalized && !accessor.normalized())
+    {
+        return Err(format!(
+            "accessor {} ({what}) is {d:?} of {t:?}{}; expected {} of {}",
+            accessor.index(),
+            if accessor.normalized() {
+                " (normalized)"
+            } else {
+                ""
+            },
+            dimensions
+                .iter()
+                .map(|d| format!("{d:?}"))
+                .collect::<Vec<_>>()
+                .join(" or "),
+            types
+                .iter()
+                .map(|t| match (t, normalized) {
+                    (DataType::F32, _) => "F32".to_string(),
+                    (t, true) => format!("normalized {t:?}"),
+                    (t, false) => format!("{t:?}"),
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    Ok(())
+}
+
+/// That every index of an accessor's sparse substitution names one of its elements (the
+/// crate's reader skips one past `count` without a word).
+fn check_sparse_indices(
+    accessor: &gltf::Accessor,
+    buffers: &[gltf::buffer::Data],
+) -> Result<(), String> {
+    use gltf::accessor::sparse::IndexType;
+    let Some(sparse) = accessor.sparse() else {
+        return Ok(());
+    };
+    let indices = sparse.indices();
+    let view = indices.view();
+    let size = match indices.index_type() {
+        IndexType::U8 => 1,
+        IndexType::U16 => 2,
+        IndexType::U32 => 4,
+    };
+    let buffer = buffers
+        .get(view.buffer().index())
+        .map_or(&[][..], |d| d.0.as_slice());
+    let start = view.offset().saturating_add(indices.offset());
+    let bytes = start
+        .checked_add(sparse.count().saturating_mul(size))
+        .filter(|&end| end <= buffer.len() && end <= view.offset().saturating_add(view.length()))
+        .map(|end| &buffer[start..end])
+        .ok_or_else(|| {
+            format!(
+                "accessor {}: its {} sparse indices lie past the end of bufferView {}",
+                accessor.index(),
+                sparse.count(),
+                view.index()
+            )
+        })?;
+    for (k, chunk) in bytes.chunks_exact(size).enumerate() {
+        let index = chunk
+            .iter()
+            .rev()
+            .fold(0usize, |v, &b| (v << 8) | b as usize);
+        if index >= accessor.count() {
+            return Err(format!(
+                "accessor {}: sparse index {k} is {index}, past its {} elements",
+                accessor.index(),
+                accessor.count()
+            ));
+        }
     }
     Ok(())
 }

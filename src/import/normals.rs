@@ -39,15 +39,27 @@ pub fn crease_normals(
     let mut normals = Vec::new();
     let mut index: HashMap<(u32, [u32; 3]), u32> = HashMap::new();
     let mut out = Vec::with_capacity(triangles.len());
+    // A corner's normal depends only on its vertex and its face's unit normal: the faces of
+    // one fan that share a normal (a polygon of 10^5 sides triangulated, all coplanar) share
+    // the sum, which is otherwise quadratic in the vertex's valence (10 s for one such face).
+    let mut corner_normal: HashMap<(u32, [u32; 3]), Vec3> = HashMap::new();
     for (t, tri) in triangles.iter().enumerate() {
         let corner = tri.map(|v| {
-            let sum: Vec3 = around[v as usize]
-                .iter()
-                .filter(|&&f| unit[f as usize].dot(unit[t]) >= cos_crease)
-                .map(|&f| face[f as usize])
-                .sum();
-            let n = sum.try_normalize().unwrap_or(unit[t]);
-            let n = if n == Vec3::ZERO { Vec3::Y } else { n };
+            let n = *corner_normal
+                .entry((v, unit[t].to_array().map(f32::to_bits)))
+                .or_insert_with(|| {
+                    let sum: Vec3 = around[v as usize]
+                        .iter()
+                        .filter(|&&f| unit[f as usize].dot(unit[t]) >= cos_crease)
+                        .map(|&f| face[f as usize])
+                        .sum();
+                    let n = sum.try_normalize().unwrap_or(unit[t]);
+                    if n == Vec3::ZERO {
+                        Vec3::Y
+                    } else {
+                        n
+                    }
+                });
             *index
                 .entry((v, n.to_array().map(f32::to_bits)))
                 .or_insert_with(|| {

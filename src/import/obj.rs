@@ -26,20 +26,18 @@ pub fn read_obj(path: &Path) -> Result<RawMesh, ImportError> {
     // Each `mtllib` is read as every input is (a regular file, bounded), and why one could not
     // be read is kept for the warning: tobj itself would open a FIFO and wait on it.
     let library_problems: std::cell::RefCell<Vec<String>> = Default::default();
-    let loaded = tobj::load_obj_buf(
-        &mut std::io::Cursor::new(&bytes[..]),
-        &options,
-        |library| {
-            let file = dir.join(library);
-            match crate::input::read(&file, crate::input::MAX_TEXT_BYTES) {
-                Ok(mtl) => tobj::load_mtl_buf(&mut std::io::Cursor::new(mtl)),
-                Err(e) => {
-                    library_problems.borrow_mut().push(format!("{}: {e}", file.display()));
-                    Err(tobj::LoadError::OpenFileFailed)
-                }
+    let loaded = tobj::load_obj_buf(&mut std::io::Cursor::new(&bytes[..]), &options, |library| {
+        let file = dir.join(library);
+        match crate::input::read(&file, crate::input::MAX_TEXT_BYTES) {
+            Ok(mtl) => tobj::load_mtl_buf(&mut std::io::Cursor::new(mtl)),
+            Err(e) => {
+                library_problems
+                    .borrow_mut()
+                    .push(format!("{}: {e}", file.display()));
+                Err(tobj::LoadError::OpenFileFailed)
             }
-        },
-    );
+        }
+    });
     let (models, materials) = loaded.map_err(|e| ImportError::Obj {
         path: path.to_path_buf(),
         message: describe_tobj_error(&text, e),

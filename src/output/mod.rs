@@ -457,10 +457,7 @@ mod tests {
         let out = dir.path().join("frame.png");
         std::os::unix::fs::symlink(&precious, &out).unwrap();
         let written = write_files(&[(&out, b"png")]).unwrap();
-        assert_eq!(
-            std::fs::read(&precious).unwrap(),
-            b"the user's photograph"
-        );
+        assert_eq!(std::fs::read(&precious).unwrap(), b"the user's photograph");
         assert!(!std::fs::symlink_metadata(&out).unwrap().is_symlink());
         assert_eq!(std::fs::read(&out).unwrap(), b"png");
         assert_eq!(written.replaced.len(), 1);
@@ -490,7 +487,12 @@ mod tests {
         let exr = dir.path().join("frame.exr");
         std::fs::write(&png, "someone else's").unwrap();
         let img = HdrImage::new(3, 2);
-        let pair = |w: &Written| w.replaced.iter().map(|r| r.path.clone()).collect::<Vec<_>>();
+        let pair = |w: &Written| {
+            w.replaced
+                .iter()
+                .map(|r| r.path.clone())
+                .collect::<Vec<_>>()
+        };
         let first = write_files(&[
             (&exr, &encode_exr(&exr, &img).unwrap()),
             (&png, &encode_png(&png, &img).unwrap()),

@@ -212,9 +212,9 @@ pub fn refuse_inputs(outputs: &[&Path], inputs: &[PathBuf]) -> Result<(), Output
     for output in outputs {
         let id = file_id(output);
         let at = destination(output);
-        let hit = inputs.iter().find(|(_, input_id, input_at)| {
-            (id.is_some() && id == *input_id) || at == *input_at
-        });
+        let hit = inputs
+            .iter()
+            .find(|(_, input_id, input_at)| (id.is_some() && id == *input_id) || at == *input_at);
         if let Some((input, _, _)) = hit {
             return Err(OutputError::IsAnInput {
                 output: output.to_path_buf(),
@@ -236,7 +236,10 @@ mod tests {
     #[test]
     fn a_names_dots_are_kept_and_only_an_image_ending_is_replaced() {
         let f = |s: &str| frame_files(Path::new(s)).map(|p| p.display().to_string());
-        assert_eq!(f("envmaps/Kerner.v2"), ["envmaps/Kerner.v2.exr", "envmaps/Kerner.v2.png"]);
+        assert_eq!(
+            f("envmaps/Kerner.v2"),
+            ["envmaps/Kerner.v2.exr", "envmaps/Kerner.v2.png"]
+        );
         assert_eq!(f("out/take.001"), ["out/take.001.exr", "out/take.001.png"]);
         assert_eq!(f("out/frame.PNG"), ["out/frame.exr", "out/frame.png"]);
         assert_eq!(f("out/frame.exr"), ["out/frame.exr", "out/frame.png"]);

@@ -121,6 +121,7 @@ impl PreparedScene {
         assets: &AssetCache,
         observer: &dyn BakeObserver,
     ) -> Result<FivAssets, Error> {
+        check_half_range(&self.scene, &self.env)?;
         let mut grids = std::collections::HashMap::new();
         let mut selves = std::collections::HashMap::new();
         let mut supports = std::collections::HashMap::new();
@@ -373,4 +374,37 @@ pub fn bake_scene(
         reports.push(report);
     }
     Ok((reports, plan.skipped))
+}
+
+/// The largest value a half float holds.
+const HALF_MAX: f32 = 65504.0;
+
+/// Refuses `storage: F16` where a stored value could pass half range: every FIV component and
+/// every blocked radiance is at most the map's radiant power `∑ L Δω` in its channel (a part of
+/// the sphere, weighted by a cosine or by 1), so a map whose power stays under [`HALF_MAX`]
+/// can never overflow, and one past it would store infinities (16 % RMS error at intensity 1e5).
+fn check_half_range(
+    scene: &crate::scene::ResolvedScene,
+    env: &crate::env::EnvLighting,
+) -> Result<(), Error> {
+    if scene.desc.fiv.storage != crate::scene::Storage::F16 {
+        return Ok(());
+    }
+    let power = env
+        .weighted
+        .iter()
+        .fold(glam::DVec3::ZERO, |a, &w| a + w.as_dvec3())
+        .max_element();
+    if power <= HALF_MAX as f64 {
+        return Ok(());
+    }
+    Err(Error::Setting {
+        path: scene.path.clone(),
+        message: format!(
+            "fiv.storage: F16: the map's radiance (intensity {} applied) integrates to {power:.4e} \
+             over the sphere, past the {HALF_MAX} a half float holds, so its grids could store \
+             infinities; expected storage: F32 (the default), or a lower environment.intensity",
+            scene.desc.environment.intensity
+        ),
+    })
 }

@@ -43,6 +43,13 @@ pub enum Error {
         path: std::path::PathBuf,
         message: String,
     },
+    /// A setting the scene's data cannot be stored or rendered with (`fiv.storage: F16` under
+    /// a map past half range).
+    #[error("{path}: {message}", path = path.display())]
+    Setting {
+        path: std::path::PathBuf,
+        message: String,
+    },
 }
 
 /// Bytes a frame holds per pixel at its peak, generously: the radiance, the G-buffer (position,

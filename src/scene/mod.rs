@@ -102,9 +102,11 @@ fn scene_text<'a>(path: &Path, bytes: &'a [u8]) -> Result<&'a str, SceneError> {
 }
 
 pub fn load_scene(path: &Path) -> Result<ResolvedScene, SceneError> {
-    let bytes = crate::input::read(path, crate::input::MAX_TEXT_BYTES).map_err(|error| SceneError::Read {
-        path: path.to_path_buf(),
-        error,
+    let bytes = crate::input::read(path, crate::input::MAX_TEXT_BYTES).map_err(|error| {
+        SceneError::Read {
+            path: path.to_path_buf(),
+            error,
+        }
     })?;
     let text = scene_text(path, &bytes)?;
     let desc = parse_scene(path, text)?;

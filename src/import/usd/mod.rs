@@ -93,6 +93,22 @@ fn read_stage(path: &Path) -> Result<RawMesh, ImportError> {
     let to_fiv = reader.stage_frame()?;
     let root = reader.stage.prim(sdf::Path::abs_root());
     reader.walk(&root, to_fiv)?;
+    // A sublayer, reference or payload that is missing or cannot be read composes as nothing:
+    // the stage's other prims would render without a word. Every such failure is listed.
+    let problems = reader.stage.composition_errors();
+    if !problems.is_empty() {
+        let list: Vec<String> = problems.iter().map(|p| format!("\n  {p}")).collect();
+        return Err(error(
+            path,
+            "",
+            format!(
+                "the stage does not compose ({} problem{}):{}",
+                problems.len(),
+                if problems.len() == 1 { "" } else { "s" },
+                list.concat()
+            ),
+        ));
+    }
     let textures: Vec<PathBuf> = std::mem::take(&mut reader.raw.source_files);
     reader.raw.source_files = reader.layer_files();
     reader.raw.source_files.extend(textures);
