@@ -403,7 +403,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", commands::terminal_safe(&format!("{e:#}")));
             ExitCode::FAILURE
         }
     }

@@ -507,7 +507,9 @@ fn ls_verify_gc_and_clean() {
     // gc keeps what the scene (now 64x33x15) needs and drops the old grid.
     let gc = String::from_utf8_lossy(&cmd(&["cache", "gc", scene_arg]).stdout).into_owned();
     assert!(
-        gc.contains("kept 3 needed assets, removed 1 entries"),
+        gc.contains(
+            "kept 3 entries the scenes need (3 needed, 0 not baked yet), removed 1 entries"
+        ),
         "{gc}"
     );
     let assets = AssetCache::open(cache.path()).unwrap();

@@ -16,6 +16,9 @@ pub enum EntryProblem {
     Corrupt(String),
     /// Written by another entry-format version.
     FormatVersion { found: u32 },
+    /// There, but this process may not read it (its permissions): not called damaged, since
+    /// nothing says it is.
+    Unreadable(String),
 }
 
 impl std::fmt::Display for EntryProblem {
@@ -26,6 +29,7 @@ impl std::fmt::Display for EntryProblem {
                 f,
                 "entry format version {found}, this build reads version {FORMAT_VERSION}"
             ),
+            EntryProblem::Unreadable(why) => write!(f, "unreadable entry ({why})"),
         }
     }
 }
@@ -145,6 +149,11 @@ pub fn read(path: &std::path::Path) -> OnDisk {
     }
     let mut file = match options.open(path) {
         Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied => {
+            return OnDisk::Unusable(EntryProblem::Unreadable(format!(
+                "cannot open it: {e}; check its permissions"
+            )))
+        }
         Err(e) => return corrupt(format!("cannot open it: {e}")),
     };
     let len = match file.metadata() {

@@ -25,7 +25,7 @@ pub(crate) fn bake(scenes: &[PathBuf], cache_dir: &Path, quiet: bool) -> Result<
             .and_then(import_scene)
             .and_then(|imported| {
                 for w in &imported.warnings {
-                    eprintln!("warning: {w}");
+                    eprintln!("warning: {}", super::terminal_safe(w));
                 }
                 bake_scene(&imported, &assets, &mut done, &observer)
             });
@@ -128,7 +128,7 @@ pub(crate) fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()>
         CacheAction::Clean => {
             let freed = cache.clean()?;
             println!(
-                "removed everything in {} ({} freed)",
+                "removed everything fiv wrote in {} ({} freed)",
                 cache.dir().display(),
                 format_bytes(freed)
             );
@@ -151,9 +151,14 @@ pub(crate) fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()>
             for e in &removed {
                 println!("removed {}", e.path.display());
             }
+            // What is left is what the scenes need (gc removes the rest); a needed asset that
+            // was never baked is not "kept".
+            let kept = cache.entries()?.iter().filter(|e| e.key.is_some()).count();
             println!(
-                "kept {} needed assets, removed {} entries ({})",
+                "kept {kept} entries the scenes need ({} needed, {} not baked yet), removed {} \
+                 entries ({})",
                 keep.len(),
+                keep.len().saturating_sub(kept),
                 removed.len(),
                 format_bytes(freed)
             );

@@ -179,6 +179,7 @@ pub(crate) fn summary(outcomes: &[Outcome]) -> String {
         ));
     }
     let failed = outcomes.iter().filter(|o| o.result.is_err()).count();
+    let mut s = super::terminal_safe(&s);
     s.push_str(&format!(
         "{} of {} scenes rendered{}\n",
         outcomes.len() - failed,

@@ -128,7 +128,7 @@ impl SceneLoads {
         let mut carryover = self.carryover.lock().unwrap_or_else(|e| e.into_inner());
         let prepared = carryover.prepare(scene, Some(&self.assets))?;
         for w in &prepared.warnings {
-            eprintln!("warning: {w}");
+            eprintln!("warning: {}", super::terminal_safe(w));
         }
         // Every file the importers read (a glTF's buffers, a USD's layers) counts.
         for m in &prepared.meshes {

@@ -121,7 +121,7 @@ pub(crate) fn render(
             quiet,
         );
         if let Err(e) = &result {
-            overall.suspend(|| eprintln!("error: {e:#}"));
+            overall.suspend(|| eprintln!("error: {}", super::terminal_safe(&format!("{e:#}"))));
         }
         outcomes.push(batch::Outcome {
             scene: scene_path.clone(),
@@ -164,7 +164,7 @@ pub(crate) fn render_one(
     let [exr, png] = fiv::output::naming::frame_files(base);
     fiv::output::naming::refuse_inputs(&[&exr, &png], &inputs)?;
     for w in &prepared.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", super::terminal_safe(w));
     }
     if !quiet {
         print_lights(&prepared);
@@ -319,7 +319,7 @@ pub(crate) fn compare(
     let size = options.size;
     let prepared = prepare(scene, Some(&assets))?;
     for w in &prepared.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", super::terminal_safe(w));
     }
     print_lights(&prepared);
     let camera = prepared.camera(size)?;

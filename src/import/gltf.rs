@@ -29,18 +29,35 @@ fn read_document(path: &Path) -> Result<RawMesh, ImportError> {
         path: path.to_path_buf(),
         message,
     };
-    let gltf::Gltf { document, blob } = gltf::Gltf::open(path).map_err(|e| err(e.to_string()))?;
+    let bytes = crate::input::read(path, crate::input::MAX_BINARY_BYTES).map_err(|error| {
+        ImportError::Read {
+            path: path.to_path_buf(),
+            error,
+        }
+    })?;
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice(&bytes).map_err(|e| err(e.to_string()))?;
+    drop(bytes);
+    check_hierarchy(&document).map_err(err)?;
     let base = path.parent().unwrap_or(Path::new("."));
     // The crate's error for a missing buffer file does not name it.
     for buffer in document.buffers() {
         if let gltf::buffer::Source::Uri(uri) = buffer.source() {
             let file = base.join(percent_decode(uri));
             if !uri.starts_with("data:") && !file.is_file() {
+                let what = match crate::input::not_a_file(&file) {
+                    Some(kind) => format!("is {kind}, not a file"),
+                    None => "not found".to_string(),
+                };
                 return Err(err(format!(
-                    "buffer {} \"{uri}\": {} not found; expected the buffer file the glTF names",
+                    "buffer {} \"{uri}\": {} {what}; expected the buffer file the glTF names",
                     buffer.index(),
                     file.display()
                 )));
+            }
+            if let Some(data) = uri.strip_prefix("data:") {
+                check_data_uri(data)
+                    .map_err(|m| err(format!("buffer {}: its data URI {m}", buffer.index())))?;
             }
         }
     }
@@ -64,7 +81,7 @@ fn read_document(path: &Path) -> Result<RawMesh, ImportError> {
     while let Some((node, parent)) = stack.pop() {
         visited += 1;
         if visited > 1_000_000 {
-            return Err(err("node hierarchy has a cycle".to_string()));
+            return Err(err("more than 1,000,000 nodes in the scene".to_string()));
         }
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         if let Some(mesh) = node.mesh() {
@@ -579,6 +596,70 @@ fn check_sparse_indices(
         }
     }
     Ok(())
+}
+
+/// That the nodes form trees, as glTF requires: a node is the child of at most one node (and
+/// then no scene's root), and no node is its own ancestor. Each failure is named for what it
+/// is, a node used twice or a cycle.
+fn check_hierarchy(document: &gltf::Document) -> Result<(), String> {
+    let count = document.nodes().len();
+    let mut parent: Vec<Option<usize>> = vec![None; count];
+    for node in document.nodes() {
+        for child in node.children() {
+            if let Some(first) = parent[child.index()] {
+                return Err(format!(
+                    "node {} is a child of both node {first} and node {}; glTF nodes form \
+                     trees (a node has at most one parent: reuse a mesh, not a node)",
+                    child.index(),
+                    node.index()
+                ));
+            }
+            parent[child.index()] = Some(node.index());
+        }
+    }
+    for start in 0..count {
+        let mut at = start;
+        for _ in 0..=count {
+            match parent[at] {
+                Some(p) if p == start => {
+                    return Err(format!(
+                        "node {start} is its own ancestor (the node hierarchy has a cycle)"
+                    ))
+                }
+                Some(p) => at = p,
+                None => break,
+            }
+        }
+    }
+    for scene in document.scenes() {
+        for root in scene.nodes() {
+            if let Some(p) = parent[root.index()] {
+                return Err(format!(
+                    "node {} is a root of scene {} and a child of node {p}; glTF nodes form trees",
+                    root.index(),
+                    scene.index()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A buffer's `data:` URI, checked before the crate decodes it (its own message is the base64
+/// decoder's, "Invalid byte 33, offset 0."): a `;base64,` payload of base64 characters.
+fn check_data_uri(data: &str) -> Result<(), String> {
+    let Some((_, payload)) = data.split_once(";base64,") else {
+        return Err("is not base64 (expected data:application/octet-stream;base64,…)".to_string());
+    };
+    let bad = payload
+        .char_indices()
+        .find(|&(_, c)| !(c.is_ascii_alphanumeric() || matches!(c, '+' | '/' | '=' | '-' | '_')));
+    match bad {
+        Some((at, c)) => Err(format!(
+            "holds {c:?} at character {at} of its base64 payload, which is not a base64 character"
+        )),
+        None => Ok(()),
+    }
 }
 
 /// Files referenced by relative URI (buffers and images): they are part of the asset's content.

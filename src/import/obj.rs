@@ -218,43 +218,62 @@ fn read_texture(map: &str, dir: &Path, raw: &mut RawMesh) -> Option<usize> {
 
 /// `tobj` says what went wrong but not where: find the line ourselves for the common cases.
 fn describe_tobj_error(text: &str, e: tobj::LoadError) -> String {
-    let line_of = |pred: &dyn Fn(&str, usize) -> bool| {
-        let mut vertices = 0usize;
+    use tobj::LoadError as E;
+    // Counts of `v`, `vt` and `vn` lines so far: what a face's indices may name at its line.
+    let line_of = |pred: &dyn Fn(&str, [usize; 3]) -> bool| {
+        let mut counts = [0usize; 3];
         for (n, line) in text.lines().enumerate() {
             let line = line.trim_start();
-            if line.starts_with("v ") {
-                vertices += 1;
+            for (k, prefix) in ["v ", "vt ", "vn "].iter().enumerate() {
+                if line.starts_with(prefix) {
+                    counts[k] += 1;
+                }
             }
-            if pred(line, vertices) {
+            if pred(line, counts) {
                 return Some(n + 1);
             }
         }
         None
     };
-    let located = match e {
-        tobj::LoadError::FaceVertexOutOfBounds => line_of(&|line, vertices| {
-            line.starts_with("f ")
-                && line.split_whitespace().skip(1).any(|corner| {
-                    let v = corner.split('/').next().unwrap_or("");
-                    // OBJ indices are 1-based, negative ones count back from the last vertex.
-                    match v.parse::<i64>() {
-                        Ok(i) if i > 0 => i as usize > vertices,
-                        Ok(i) if i < 0 => i.unsigned_abs() as usize > vertices,
+    // Whether a face corner's `slot`-th index (0: vertex, 1: texcoord, 2: normal) is out of
+    // range: OBJ indices are 1-based, negative ones count back from the last.
+    let out_of_bounds = |line: &str, counts: [usize; 3], slot: usize| {
+        line.starts_with("f ")
+            && line.split_whitespace().skip(1).any(|corner| {
+                match corner.split('/').nth(slot).filter(|s| !s.is_empty()) {
+                    None => slot == 0,
+                    Some(v) => match v.parse::<i64>() {
+                        Ok(i) if i > 0 => i as usize > counts[slot],
+                        Ok(i) if i < 0 => i.unsigned_abs() as usize > counts[slot],
                         _ => true,
-                    }
-                })
-        }),
-        tobj::LoadError::PositionParseError => line_of(&|line, _| {
-            line.starts_with("v ")
+                    },
+                }
+            })
+    };
+    let floats_bad = |line: &str, prefix: &str, least: usize| {
+        line.starts_with(prefix)
+            && (line.split_whitespace().count() < least + 1
+                || line
+                    .split_whitespace()
+                    .skip(1)
+                    .any(|t| t.parse::<f32>().is_err()))
+    };
+    let located = match e {
+        E::FaceVertexOutOfBounds => line_of(&|line, c| out_of_bounds(line, c, 0)),
+        E::FaceTexCoordOutOfBounds => line_of(&|line, c| out_of_bounds(line, c, 1)),
+        E::FaceNormalOutOfBounds => line_of(&|line, c| out_of_bounds(line, c, 2)),
+        E::PositionParseError => line_of(&|line, _| floats_bad(line, "v ", 3)),
+        E::TexcoordParseError => line_of(&|line, _| floats_bad(line, "vt ", 1)),
+        E::NormalParseError => line_of(&|line, _| floats_bad(line, "vn ", 3)),
+        E::FaceParseError | E::InvalidPolygon => line_of(&|line, _| {
+            line.starts_with("f ")
                 && (line.split_whitespace().count() < 4
-                    || line
-                        .split_whitespace()
-                        .skip(1)
-                        .any(|t| t.parse::<f32>().is_err()))
+                    || line.split_whitespace().skip(1).any(|corner| {
+                        corner
+                            .split('/')
+                            .any(|i| !i.is_empty() && i.parse::<i64>().is_err())
+                    }))
         }),
-        tobj::LoadError::FaceParseError | tobj::LoadError::InvalidPolygon => {
-            line_of(&|line, _| line.starts_with("f ") && line.split_whitespace().count() < 4)
-        }
         _ => None,
     };
     match located {

@@ -43,6 +43,12 @@ pub enum Error {
         path: std::path::PathBuf,
         message: String,
     },
+    /// A scene whose geometry needs more memory than this process may allocate.
+    #[error("{path}: {message}", path = path.display())]
+    Memory {
+        path: std::path::PathBuf,
+        message: String,
+    },
     /// A setting the scene's data cannot be stored or rendered with (`fiv.storage: F16` under
     /// a map past half range).
     #[error("{path}: {message}", path = path.display())]
@@ -117,6 +123,7 @@ pub fn prepare_reusing(
     } = imported;
     let lighting = start.elapsed().as_secs_f64() - import;
     let instances = crate::raycast::scene_instances(&scene, &meshes);
+    check_world_size(&scene, &instances)?;
     let geometry = RayScene::reusing(instances, previous);
     let timings = PrepareTimings {
         import,
@@ -133,6 +140,57 @@ pub fn prepare_reusing(
         timings,
         assets: report.into_iter().collect(),
     })
+}
+
+/// Bytes the world's triangles take while their BVH is built, per triangle, generously: 330
+/// measured (peak resident memory over world triangles, 1,000 to 2,000 instances of a refined
+/// tetrahedron, `/usr/bin/time -v fiv bake`), rounded up.
+pub const WORLD_BYTES_PER_TRIANGLE: u64 = 400;
+
+/// The most triangles a world may hold: the BVH indexes them with 32 bits.
+pub const MAX_WORLD_TRIANGLES: u64 = 1 << 30;
+
+/// Refuses a world too large to build here, before it is built: its instances' triangles in
+/// all (a self-shadowed mesh counts as refined) against [`MAX_WORLD_TRIANGLES`] and this
+/// process's memory (10,000 instances of a small refined mesh once took the machine's 24 GB,
+/// and the BVH builder panicked where the count passed its limits).
+fn check_world_size(
+    scene: &ResolvedScene,
+    instances: &[crate::raycast::Instance],
+) -> Result<(), Error> {
+    let triangles: u64 = instances
+        .iter()
+        .map(|i| i.mesh.triangles.len() as u64)
+        .sum();
+    let needed = triangles.saturating_mul(WORLD_BYTES_PER_TRIANGLE);
+    let largest = instances
+        .iter()
+        .max_by_key(|i| i.mesh.triangles.len())
+        .map_or(0, |i| i.mesh.triangles.len());
+    let what = format!(
+        "the scene's {} objects make {triangles} triangles (up to {largest} an object, a \
+         self-shadowed mesh counted as refined)",
+        instances.len()
+    );
+    if triangles > MAX_WORLD_TRIANGLES {
+        return Err(Error::Memory {
+            path: scene.path.clone(),
+            message: format!("{what}, more than the {MAX_WORLD_TRIANGLES} a world may hold"),
+        });
+    }
+    match crate::memory::available() {
+        Some(available) if needed > available => Err(Error::Memory {
+            path: scene.path.clone(),
+            message: format!(
+                "{what}: their BVH needs about {:.1} GB and {:.1} GB is available; expected \
+                 fewer objects, or `self_shadows: false` on small ones (a self-shadowed mesh is \
+                 refined to thousands of triangles)",
+                needed as f64 / 1e9,
+                available as f64 / 1e9
+            ),
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// Image size overrides from the command line.
