@@ -195,6 +195,17 @@ pub fn decode_texture(name: String, bytes: &[u8]) -> Result<Texture, String> {
         .into_dimensions()
         .map_err(|e| format!("cannot read the image header: {e}"))?;
     check_size(w, h)?;
+    // The decoded image and its RGBA8 copy, against what this process may still allocate.
+    let needed = u64::from(w) * u64::from(h) * 8;
+    if let Some(available) = crate::memory::available() {
+        if needed > available {
+            return Err(format!(
+                "the image is {w}x{h}: decoding it needs about {:.2} GB and {:.2} GB is available",
+                needed as f64 / 1e9,
+                available as f64 / 1e9
+            ));
+        }
+    }
     let image = image::load_from_memory(bytes).map_err(|e| e.to_string())?;
     let rgba = image.to_rgba8();
     let (w, h) = rgba.dimensions();
