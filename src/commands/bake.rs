@@ -19,6 +19,9 @@ pub(crate) fn bake(scenes: &[PathBuf], cache_dir: &Path, quiet: bool) -> Result<
     let mut done = std::collections::HashSet::new();
     let (mut baked, mut reused, mut failed, mut bytes_written, mut bytes_total) =
         (0, 0, 0, 0u64, 0u64);
+    // Scene lists, as `fiv render` takes them: a project's list prebuilds its cache.
+    let expanded = super::batch::expand(scenes)?;
+    let scenes = &expanded.scenes;
     for scene_path in scenes {
         let result = load_scene(scene_path)
             .map_err(fiv::pipeline::Error::from)
