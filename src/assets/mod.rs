@@ -280,23 +280,24 @@ impl AssetCache {
         bake: impl FnOnce() -> (T, Vec<u8>, BakeStats),
     ) -> Result<(T, AssetReport), CacheError> {
         let key = job.recipe.key();
+        // An entry found in the cache: what its metadata says it cost to bake.
+        let reused = |meta: &str, payload: &[u8]| AssetReport {
+            kind: job.kind,
+            name: job.name.clone(),
+            key,
+            outcome: Outcome::Reused,
+            bytes: payload.len() as u64,
+            bake_seconds: meta
+                .lines()
+                .find_map(|l| l.strip_prefix("bake_seconds: "))
+                .and_then(|v| v.parse().ok()),
+            auto: None,
+        };
         let reason = match self.cache.get_with_meta(&job.recipe, &job.identity) {
             Ok((meta, payload)) => match decode(&payload) {
                 Ok(value) => {
                     self.cache.note(&job.recipe, &job.identity);
-                    let report = AssetReport {
-                        kind: job.kind,
-                        name: job.name.clone(),
-                        key,
-                        outcome: Outcome::Reused,
-                        bytes: payload.len() as u64,
-                        bake_seconds: meta
-                            .lines()
-                            .find_map(|l| l.strip_prefix("bake_seconds: "))
-                            .and_then(|v| v.parse().ok()),
-                        auto: None,
-                    };
-                    return Ok((value, report));
+                    return Ok((value, reused(&meta, &payload)));
                 }
                 Err(why) => MissReason::Unusable(crate::cache::EntryProblem::Corrupt(format!(
                     "payload: {why}"
@@ -307,18 +308,9 @@ impl AssetCache {
         // Another process (a job array on one cache) may be baking this entry now: wait for
         // it, and take its entry instead of baking the same one again.
         let _baking = self.cache.lock_key(&key);
-        if let Ok((_, payload)) = self.cache.get_with_meta(&job.recipe, &job.identity) {
+        if let Ok((meta, payload)) = self.cache.get_with_meta(&job.recipe, &job.identity) {
             if let Ok(value) = decode(&payload) {
-                let report = AssetReport {
-                    kind: job.kind,
-                    name: job.name.clone(),
-                    key,
-                    outcome: Outcome::Reused,
-                    bytes: payload.len() as u64,
-                    bake_seconds: None,
-                    auto: None,
-                };
-                return Ok((value, report));
+                return Ok((value, reused(&meta, &payload)));
             }
         }
         let (value, payload, stats) = bake();

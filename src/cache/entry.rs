@@ -136,7 +136,7 @@ pub fn read(path: &std::path::Path) -> OnDisk {
     if !meta.file_type().is_file() {
         return corrupt(format!(
             "not a regular file but {}",
-            kind_of(&meta.file_type())
+            crate::input::kind_of(&meta.file_type())
         ));
     }
     let mut options = std::fs::OpenOptions::new();
@@ -161,7 +161,7 @@ pub fn read(path: &std::path::Path) -> OnDisk {
         Ok(m) => {
             return corrupt(format!(
                 "not a regular file but {}",
-                kind_of(&m.file_type())
+                crate::input::kind_of(&m.file_type())
             ))
         }
         Err(e) => return corrupt(format!("cannot inspect it: {e}")),
@@ -194,28 +194,5 @@ pub fn read(path: &std::path::Path) -> OnDisk {
             bytes.len()
         )),
         Err(e) => corrupt(format!("cannot read it: {e}")),
-    }
-}
-
-fn kind_of(t: &std::fs::FileType) -> &'static str {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return "a FIFO";
-        }
-        if t.is_char_device() || t.is_block_device() {
-            return "a device";
-        }
-        if t.is_socket() {
-            return "a socket";
-        }
-    }
-    if t.is_dir() {
-        "a folder"
-    } else if t.is_symlink() {
-        "a symbolic link"
-    } else {
-        "a special file"
     }
 }
