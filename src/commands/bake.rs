@@ -149,14 +149,12 @@ pub(crate) fn cache_command(action: CacheAction, cache_dir: &Path) -> Result<()>
                     }
                 }
             }
-            let removed = cache.gc(&keep)?;
+            let fiv::cache::Collected { removed, kept } = cache.gc(&keep)?;
             let freed: u64 = removed.iter().map(|e| e.bytes).sum();
             for e in &removed {
                 println!("removed {}", e.path.display());
             }
-            // What is left is what the scenes need (gc removes the rest); a needed asset that
-            // was never baked is not "kept".
-            let kept = cache.entries()?.iter().filter(|e| e.key.is_some()).count();
+            // A needed asset that was never baked is not "kept".
             println!(
                 "kept {kept} entries the scenes need ({} needed, {} not baked yet), removed {} \
                  entries ({})",

@@ -9,6 +9,7 @@ use super::device::LazyDevice;
 use super::progress::{bars, describe, describe_skipped, row_bar, scene_bar};
 use crate::{Method, RenderArgs};
 use fiv::assets::{AssetCache, Outcome};
+use fiv::output::naming::Inputs;
 use fiv::pipeline::{prepare, write_frame, Carryover, SizeOverride};
 use fiv::render::cpu::GroundTruthOptions;
 use fiv::render::Backend;
@@ -39,7 +40,7 @@ pub(crate) fn output_bases(
 /// Files every scene of a run reads besides its own: the scene lists, and the scene files, maps
 /// and meshes of every scene of the run (each scene's own textures and buffers are added when it
 /// is imported). A scene that does not parse adds only its path.
-fn run_inputs(expanded: &batch::Expanded) -> Vec<PathBuf> {
+fn run_inputs(expanded: &batch::Expanded) -> Inputs {
     let mut inputs = expanded.lists.clone();
     for scene in &expanded.scenes {
         inputs.push(scene.clone());
@@ -52,7 +53,7 @@ fn run_inputs(expanded: &batch::Expanded) -> Vec<PathBuf> {
     }
     inputs.sort();
     inputs.dedup();
-    inputs
+    Inputs::new(&inputs)
 }
 
 pub(crate) fn render(
@@ -152,17 +153,19 @@ pub(crate) fn report_replaced(written: &fiv::output::Written) {
 pub(crate) fn render_one(
     args: &RenderArgs,
     (scene_path, base): (&Path, &Path),
-    run_inputs: &[PathBuf],
+    run_inputs: &Inputs,
     assets: &AssetCache,
     device: &LazyDevice,
     carryover: &mut Carryover,
     quiet: bool,
 ) -> Result<PathBuf> {
     let prepared = carryover.prepare(load_scene(scene_path)?, Some(assets))?;
-    let mut inputs = prepared.input_files();
-    inputs.extend(run_inputs.iter().cloned());
+    let own_inputs = Inputs::new(&prepared.input_files());
+    let inputs = [run_inputs, &own_inputs];
     let [exr, png] = fiv::output::naming::frame_files(base);
-    fiv::output::naming::refuse_inputs(&[&exr, &png], &inputs)?;
+    for set in inputs {
+        set.refuse(&[&exr, &png])?;
+    }
     for w in &prepared.warnings {
         eprintln!("warning: {}", super::terminal_safe(w));
     }
@@ -333,15 +336,13 @@ pub(crate) fn compare(
         .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
     let dir = output.unwrap_or_else(|| Path::new("renders").join(format!("{stem}-compare")));
     // Refused before the minutes of the ground truth, not after.
-    let mut inputs = prepared.input_files();
-    inputs.extend(options.reference.iter().cloned());
+    let mut input_files = prepared.input_files();
+    input_files.extend(options.reference.iter().cloned());
+    let inputs = Inputs::new(&input_files);
     let [gt_exr, gt_png] = fiv::output::naming::frame_files(&dir.join("gt"));
     let [fiv_exr, fiv_png] = fiv::output::naming::frame_files(&dir.join("fiv"));
     let diff_png = dir.join("diff.png");
-    fiv::output::naming::refuse_inputs(
-        &[&gt_exr, &gt_png, &fiv_exr, &fiv_png, &diff_png],
-        &inputs,
-    )?;
+    inputs.refuse(&[&gt_exr, &gt_png, &fiv_exr, &fiv_png, &diff_png])?;
     let fiv = prepared.fiv_assets(&assets, &bars(quiet))?;
     let lazy = LazyDevice::new(backend);
     let device = lazy.get()?;
@@ -364,8 +365,8 @@ pub(crate) fn compare(
     let value = fiv::metrics::nrmse(&gt, &img)
         .map_err(|e| anyhow::anyhow!("{}: {e}", scene_path.display()))?;
     let tonemap = &prepared.scene.desc.tonemap;
-    report_replaced(&write_frame(&dir.join("gt"), &gt, tonemap, &inputs)?);
-    report_replaced(&write_frame(&dir.join("fiv"), &img, tonemap, &inputs)?);
+    report_replaced(&write_frame(&dir.join("gt"), &gt, tonemap, &[&inputs])?);
+    report_replaced(&write_frame(&dir.join("fiv"), &img, tonemap, &[&inputs])?);
     report_replaced(&fiv::output::write_png(
         &diff_png,
         &fiv::metrics::difference_image(&gt, &img, None),

@@ -115,7 +115,8 @@ fn render(
             "CPU twin".to_string(),
         ),
     };
-    let written = write_frame(output, &image, &prepared.scene.desc.tonemap, &loaded.files)?;
+    let inputs = fiv::output::naming::Inputs::new(&loaded.files);
+    let written = write_frame(output, &image, &prepared.scene.desc.tonemap, &[&inputs])?;
     super::render::report_replaced(&written);
     let kept = loaded.kept_note();
     Ok((loaded.files, format!("{on}{kept}")))

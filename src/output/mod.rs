@@ -90,11 +90,9 @@ fn foreign(path: &Path) -> Option<&'static str> {
         return Some(crate::input::kind_of(&meta.file_type()));
     }
     // Only images carry the mark; a table or a chart's SVG replaced is not judged.
-    let image = ["png", "exr"].iter().any(|ext| {
-        path.extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case(ext))
-    });
+    let image = ["png", "exr"]
+        .iter()
+        .any(|ext| naming::has_extension(path, ext));
     (image && !written_by_fiv(path)).then_some("a file fiv did not write")
 }
 

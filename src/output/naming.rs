@@ -23,7 +23,8 @@ pub fn is_folder(output: &Path) -> bool {
     text.ends_with(std::path::MAIN_SEPARATOR) || text.ends_with('/') || output.is_dir()
 }
 
-fn has_extension(path: &Path, ext: &str) -> bool {
+/// Whether `path`'s extension is `ext`, in any case.
+pub(super) fn has_extension(path: &Path, ext: &str) -> bool {
     path.extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case(ext))
@@ -201,28 +202,52 @@ fn file_id(path: &Path) -> Option<FileId> {
     }
 }
 
-/// Refuses outputs that would replace an input of the same run: the same file after symbolic
-/// links (either side may be a link) or through a hard link, or, for an output not yet there,
-/// the same destination.
-pub fn refuse_inputs(outputs: &[&Path], inputs: &[PathBuf]) -> Result<(), OutputError> {
-    let inputs: Vec<(&PathBuf, Option<FileId>, PathBuf)> = inputs
-        .iter()
-        .map(|p| (p, file_id(p), destination(p)))
-        .collect();
-    for output in outputs {
-        let id = file_id(output);
-        let at = destination(output);
-        let hit = inputs
-            .iter()
-            .find(|(_, input_id, input_at)| (id.is_some() && id == *input_id) || at == *input_at);
-        if let Some((input, _, _)) = hit {
-            return Err(OutputError::IsAnInput {
-                output: output.to_path_buf(),
-                input: input.to_path_buf(),
-            });
-        }
+/// The input files of a run, each resolved once (its identity and where it lies), so that a
+/// batch of many scenes checks every output against them without resolving them again.
+#[derive(Default)]
+pub struct Inputs {
+    files: Vec<(PathBuf, Option<FileId>, PathBuf)>,
+}
+
+impl Inputs {
+    pub fn new(paths: &[PathBuf]) -> Inputs {
+        let mut inputs = Inputs::default();
+        inputs.add(paths);
+        inputs
     }
-    Ok(())
+
+    pub fn add(&mut self, paths: &[PathBuf]) {
+        self.files.extend(
+            paths
+                .iter()
+                .map(|p| (p.clone(), file_id(p), destination(p))),
+        );
+    }
+
+    /// Refuses outputs that would replace one of these inputs: the same file after symbolic
+    /// links (either side may be a link) or through a hard link, or, for an output not yet
+    /// there, the same destination.
+    pub fn refuse(&self, outputs: &[&Path]) -> Result<(), OutputError> {
+        for output in outputs {
+            let id = file_id(output);
+            let at = destination(output);
+            let hit = self.files.iter().find(|(_, input_id, input_at)| {
+                (id.is_some() && id == *input_id) || at == *input_at
+            });
+            if let Some((input, _, _)) = hit {
+                return Err(OutputError::IsAnInput {
+                    output: output.to_path_buf(),
+                    input: input.clone(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// [`Inputs::refuse`] for inputs used once.
+pub fn refuse_inputs(outputs: &[&Path], inputs: &[PathBuf]) -> Result<(), OutputError> {
+    Inputs::new(inputs).refuse(outputs)
 }
 
 #[cfg(test)]

@@ -1,10 +1,10 @@
 //! The frame to the user: tone-mapped display values, and the EXR and PNG written together.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::Error;
 use crate::hdr::HdrImage;
-use crate::output::naming::{frame_files, refuse_inputs};
+use crate::output::naming::{frame_files, Inputs};
 use crate::output::{encode_exr, encode_png, write_files, Written};
 use crate::scene::TonemapDesc;
 use crate::tonemap::{tonemap, TonemapParams};
@@ -42,10 +42,12 @@ pub fn write_frame(
     base: &Path,
     image: &HdrImage,
     tonemap: &TonemapDesc,
-    inputs: &[PathBuf],
+    inputs: &[&Inputs],
 ) -> Result<Written, Error> {
     let [exr, png] = frame_files(base);
-    refuse_inputs(&[&exr, &png], inputs)?;
+    for set in inputs {
+        set.refuse(&[&exr, &png])?;
+    }
     let exr_bytes = encode_exr(&exr, image)?;
     let png_bytes = encode_png(&png, &tonemap_for_display(image, tonemap))?;
     Ok(write_files(&[(&exr, &exr_bytes), (&png, &png_bytes)])?)
