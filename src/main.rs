@@ -191,6 +191,27 @@ pub(crate) struct RenderArgs {
     /// the scene's `environment.cube_size`.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=512))]
     gt_cube: Option<u32>,
+    /// Render frames of the scene's animation: `A..B` (both included), `A..B:STEP`, one frame
+    /// `A`, or alone every frame of its time range. Frame k is at `time.start + k / fps`. Each
+    /// is written at `-o` with its last run of `#` replaced by the number (`-o renders/walk_####`
+    /// → `walk_0007.exr`); without `#`, `_####` is appended. With --shard i/n, each scene's
+    /// frames are split into n runs of consecutive frames.
+    #[arg(long, value_name = "A..B[:STEP]", num_args = 0..=1, default_missing_value = "all",
+          value_parser = commands::sequence::parse_frames)]
+    frames: Option<commands::sequence::FrameSelection>,
+    /// Render the scene as it is at T seconds of its animation (one frame, written as a still).
+    #[arg(long, value_name = "T", conflicts_with = "frames", value_parser = parse_time)]
+    time: Option<f64>,
+}
+
+/// `--time T`: seconds, finite.
+fn parse_time(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(t) if t.is_finite() && t.abs() <= 1e9 => Ok(t),
+        _ => Err(format!(
+            "expected a time in seconds within ±1e9, found \"{s}\""
+        )),
+    }
 }
 
 #[derive(clap::Args)]

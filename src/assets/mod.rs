@@ -129,8 +129,12 @@ pub struct AssetJob {
 
 /// The frame an object's grid and self-shadow data are baked in: its rotation under
 /// `rotation: Exact` (unless it is the identity), else none (the shared unrotated bake).
+///
+/// An object whose rotation is keyed has no one frame: its grid is baked unrotated and turns
+/// with it (the thesis's `Approximate`), so that no frame of its animation bakes anything.
 pub fn frame_of(o: &crate::scene::ObjectInstance, fiv: &crate::scene::FivDesc) -> Option<Quat> {
-    if fiv.rotation != crate::scene::RotationMode::Exact {
+    let turns = o.animation.as_ref().is_some_and(|a| a.rotates());
+    if fiv.rotation != crate::scene::RotationMode::Exact || turns {
         return None;
     }
     let (_, rotation, _) = o.transform.to_scale_rotation_translation();

@@ -105,6 +105,13 @@ pub struct Receivers {
     pub probes: Vec<Probe>,
 }
 
+/// The scene's objects posed at each of its sampled times ([`ResolvedScene::sampled_times`]).
+pub fn sampled_poses(scene: &ResolvedScene) -> Vec<ResolvedScene> {
+    (scene.sampled_times().into_iter())
+        .map(|t| scene.objects_at(t))
+        .collect()
+}
+
 /// World-space bounds of every object (its mesh's vertices, transformed).
 pub fn object_bounds(scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Vec<(Vec3, Vec3)> {
     scene

@@ -40,11 +40,32 @@ impl AssetCache {
         let fiv = &scene.desc.fiv;
         let only_needed = fiv.bake_only_needed;
         let bounds = needs::object_bounds(scene, meshes);
+        // A scene that moves is planned for every frame at once: an object's grid is left out
+        // only where no other object comes near it at any frame, and kept whole (its outer
+        // shells too), so that an edit of the animation rebakes nothing; every object counts
+        // as seen (the camera may turn to it).
+        let animated = scene.is_animated();
+        let poses: Vec<_> = if animated {
+            (needs::sampled_poses(scene).into_iter())
+                .map(|pose| {
+                    let bounds = needs::object_bounds(&pose, meshes);
+                    (pose, bounds)
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         // Which objects the scene's camera sees, worked out only if a self-shadow job asks.
         let seen = std::cell::OnceCell::new();
         let seen_by_camera = || {
-            seen.get_or_init(|| needs::seen_by_camera(scene, meshes, geometry))
-                .clone()
+            seen.get_or_init(|| {
+                if animated {
+                    vec![true; scene.objects.len()]
+                } else {
+                    needs::seen_by_camera(scene, meshes, geometry)
+                }
+            })
+            .clone()
         };
         let mut seen: Vec<(JobKind, AssetTag)> = Vec::new();
         for o in &scene.objects {
@@ -140,7 +161,16 @@ impl AssetCache {
                     GridChoice::Auto { .. } => AUTO_PROBES,
                     GridChoice::Fixed(_) => 0,
                 };
-                let receivers = needs::receivers(scene, meshes, &bounds, o.mesh, shape, probes);
+                let mut receivers = needs::receivers(scene, meshes, &bounds, o.mesh, shape, probes);
+                if animated {
+                    let near_at_some_frame = receivers.reach.is_some()
+                        || poses.iter().any(|(pose, bounds)| {
+                            (needs::receivers(pose, meshes, bounds, o.mesh, shape, 0).reach)
+                                .is_some()
+                        });
+                    // Whole: the full ρ_max, whatever the frames' receivers reach.
+                    receivers.reach = near_at_some_frame.then_some(GridSpec::RHO_MAX_FACTOR);
+                }
                 let full = |size: GridSize| {
                     GridSpec::new(size, fiv.spacing).with_mass(fiv.partial.needs_mass())
                 };

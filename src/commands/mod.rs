@@ -7,6 +7,7 @@ pub mod inspect;
 pub mod live;
 pub mod progress;
 pub mod render;
+pub mod sequence;
 pub mod study;
 pub mod tonemap;
 pub mod viewer;

@@ -19,6 +19,21 @@ pub(crate) fn row_bar(quiet: bool, rows: usize, message: String) -> ProgressBar 
     bar
 }
 
+/// The bar of a sequence: frames done of all.
+pub(crate) fn frame_bar(quiet: bool, frames: usize, message: String) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(frames as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] frame {pos}/{len}, {elapsed} (eta {eta})")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(message);
+    bar
+}
+
 /// The overall bar of a batch: scenes done of all.
 pub(crate) fn scene_bar(quiet: bool, scenes: usize) -> ProgressBar {
     if quiet {

@@ -76,14 +76,23 @@ pub(crate) fn render(
     if listed == 0 {
         bail!("the scene lists name no scenes");
     }
-    // A batch (a list, several scenes, or a shard) writes into a folder and ends with a summary.
-    let several = !expanded.lists.is_empty() || args.scenes.len() > 1 || args.shard.is_some();
+    // A batch (a list, several scenes, or a shard of them) writes into a folder and ends with
+    // a summary. With --frames a shard splits each scene's frames instead.
+    let shards_scenes = args.shard.is_some() && args.frames.is_none();
+    let several = !expanded.lists.is_empty() || args.scenes.len() > 1 || shards_scenes;
     let bases = output_bases(args.output.as_deref(), several, &expanded.scenes);
     let inputs = run_inputs(&expanded);
     let jobs: Vec<(PathBuf, PathBuf)> = expanded.scenes.iter().cloned().zip(bases).collect();
-    let jobs = batch::shard(jobs, args.shard);
+    let jobs = if shards_scenes {
+        batch::shard(jobs, args.shard)
+    } else {
+        jobs
+    };
     let assets = AssetCache::open(cache_dir)?;
     let device = LazyDevice::new(backend);
+    if let Some(selection) = args.frames {
+        return render_sequences(args, &jobs, selection, &inputs, (&assets, &device), quiet);
+    }
     if !several {
         let (scene, base) = &jobs[0];
         return render_one(
@@ -140,6 +149,30 @@ pub(crate) fn render(
     Ok(())
 }
 
+/// `fiv render --frames`: each scene's frames in turn; a failed scene stops the run (its
+/// frames would be missing from the sequence).
+fn render_sequences(
+    args: &RenderArgs,
+    jobs: &[(PathBuf, PathBuf)],
+    selection: super::sequence::FrameSelection,
+    inputs: &Inputs,
+    (assets, device): (&AssetCache, &LazyDevice),
+    quiet: bool,
+) -> Result<()> {
+    for (scene, base) in jobs {
+        super::sequence::render_sequence(
+            args,
+            (scene, base),
+            selection,
+            inputs,
+            assets,
+            device,
+            quiet,
+        )?;
+    }
+    Ok(())
+}
+
 /// Says what a write replaced that fiv had not written.
 pub(crate) fn report_replaced(written: &fiv::output::Written) {
     for r in &written.replaced {
@@ -159,7 +192,11 @@ pub(crate) fn render_one(
     carryover: &mut Carryover,
     quiet: bool,
 ) -> Result<PathBuf> {
-    let prepared = carryover.prepare(load_scene(scene_path)?, Some(assets))?;
+    let mut scene = load_scene(scene_path)?;
+    if let Some(t) = args.time {
+        scene = scene.at(t)?;
+    }
+    let prepared = carryover.prepare(scene, Some(assets))?;
     let own_inputs = Inputs::new(&prepared.input_files());
     let inputs = [run_inputs, &own_inputs];
     let [exr, png] = fiv::output::naming::frame_files(base);

@@ -7,6 +7,9 @@
 //!   `NAME.png` ([`png_file`]).
 //! - `-o` ending in `/`, or naming an existing folder, is a folder ([`is_folder`]); it is
 //!   created when missing.
+//! - A frame of a sequence is `NAME` with its last run of `#` replaced by the frame's number,
+//!   zero-padded to the run's length (Blender's rule: `walk_####` → `walk_0007`); a `NAME`
+//!   without `#` gets `_####` appended ([`sequence_frame_base`]).
 //! - Several inputs written into one folder are named by their stems, told apart where two
 //!   would share a name ([`distinct_names`]).
 //! - An output that is (after symbolic links, or as a hard link) any input of the same run is
@@ -49,6 +52,32 @@ pub fn frame_files(base: &Path) -> [PathBuf; 2] {
         append_extension(&stem, "exr"),
         append_extension(&stem, "png"),
     ]
+}
+
+/// The base ([`frame_files`] adds `.exr` and `.png`) of frame `frame` of a sequence written at
+/// `base`: the last run of `#` in its file name replaced by the number, zero-padded to the run's
+/// length (a longer number is written whole), or `_####` appended where the name has none.
+pub fn sequence_frame_base(base: &Path, frame: u64) -> PathBuf {
+    let [exr, _] = frame_files(base);
+    let stem = exr.with_extension("");
+    let name = stem
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let name = if name.contains('#') {
+        name
+    } else {
+        format!("{name}_####")
+    };
+    let end = name.rfind('#').map_or(0, |i| i + 1);
+    let start = name[..end].trim_end_matches('#').len();
+    let numbered = format!(
+        "{}{:0width$}{}",
+        &name[..start],
+        frame,
+        &name[end..],
+        width = end - start
+    );
+    stem.with_file_name(numbered)
 }
 
 /// The PNG written at `path`.
@@ -252,6 +281,20 @@ pub fn refuse_inputs(outputs: &[&Path], inputs: &[PathBuf]) -> Result<(), Output
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn sequence_frames_number_the_last_run_of_hashes() {
+        let base = |b: &str, k| sequence_frame_base(Path::new(b), k);
+        assert_eq!(base("renders/walk_####", 7), Path::new("renders/walk_0007"));
+        assert_eq!(base("renders/walk", 12), Path::new("renders/walk_0012"));
+        assert_eq!(base("a#b/take.##.v2", 3), Path::new("a#b/take.03.v2"));
+        assert_eq!(base("shot_#", 123), Path::new("shot_123"));
+        assert_eq!(base("out/f_###.exr", 5), Path::new("out/f_005"));
+        let [exr, png] = frame_files(&base("renders/walk_####", 1));
+        assert_eq!(exr, Path::new("renders/walk_0001.exr"));
+        assert_eq!(png, Path::new("renders/walk_0001.png"));
+    }
+
     use super::*;
 
     fn paths(list: &[&str]) -> Vec<PathBuf> {

@@ -32,6 +32,9 @@ pub struct FivAssets {
     pub lights: Vec<ShadowedLight>,
     /// The CPU twin's shadow maps of `lights`, ray-cast on first use.
     pub light_maps: Arc<OnceLock<Vec<Option<ShadowMap>>>>,
+    /// Per instance, the placement the grids and `light_maps` are for
+    /// ([`FivAssets::follow`] moves them on).
+    pub cast_from: Vec<glam::Affine3A>,
 }
 
 /// The CPU twin's shadow maps of a scene with what they were cast from besides its triangles:
@@ -177,18 +180,19 @@ impl PreparedScene {
                 crate::assets::shape_of(o.scale),
                 crate::assets::frame_of(o, &self.scene.desc.fiv),
             );
-            let (_, rotation, translation) = o.transform.to_scale_rotation_translation();
             if let (true, Some(grid)) = (o.casts_shadows, grids.get(&tag)) {
-                placed.push(PlacedGrid {
+                let mut grid = PlacedGrid {
                     instance: k,
                     grid: grid.clone(),
                     lookup: lookups[&tag].clone(),
                     support: supports[&tag].clone(),
-                    rotation,
-                    translation,
-                    scale: o.scale.abs().max_element(),
+                    rotation: glam::Quat::IDENTITY,
+                    translation: glam::Vec3::ZERO,
+                    scale: 1.0,
                     reach: reaches[&tag],
-                });
+                };
+                super::animate::place(&mut grid, o);
+                placed.push(grid);
             }
             self_fivs.push(if o.self_shadows {
                 selves.get(&tag).cloned()
@@ -203,6 +207,7 @@ impl PreparedScene {
             skipped: plan.skipped,
             lights: self.shadowed_lights(),
             light_maps: Default::default(),
+            cast_from: self.scene.objects.iter().map(|o| o.transform).collect(),
         })
     }
 
@@ -263,7 +268,9 @@ impl PreparedScene {
         fiv: &FivAssets,
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
-        self.fiv_renderer(fiv).render(camera, progress)
+        let (mut image, stats) = self.fiv_renderer(fiv).render(camera, progress);
+        self.apply_intensity(&mut image);
+        (image, stats)
     }
 
     /// The FIV frame on `device`'s GPU, or on the CPU when it has none.
@@ -275,14 +282,16 @@ impl PreparedScene {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(HdrImage, RenderStats), Error> {
         let cpu = self.fiv_renderer(fiv);
-        match &device.gpu {
+        let (mut image, stats) = match &device.gpu {
             Some(ctx) => {
                 let (image, stats) = GpuFivRenderer::new(ctx, &cpu)?.render(camera)?;
                 progress(camera.height as u64);
-                Ok((image, stats))
+                (image, stats)
             }
-            None => Ok(cpu.render(camera, progress)),
-        }
+            None => cpu.render(camera, progress),
+        };
+        self.apply_intensity(&mut image);
+        Ok((image, stats))
     }
 }
 

@@ -1,6 +1,7 @@
 //! The stages wired together: scene file → resolved scene → imported assets → lighting and
 //! geometry → frame. Each step is a plain function of plain data; the CLI calls these.
 
+mod animate;
 mod fiv_assets;
 mod import;
 mod output;
@@ -20,9 +21,12 @@ use crate::render::cpu::{GroundTruth, GroundTruthOptions};
 use crate::render::{Camera, RenderStats};
 use crate::scene::{load_scene, ResolvedScene, SceneError};
 
+pub use animate::SequenceRenderer;
 pub use fiv_assets::{bake_scene, BakeObserver, Carryover, FivAssets};
 pub use import::{import_scene, ImportedScene, SELF_SHADOW_MAX_EDGE};
-pub use output::{tonemap_for_display, tonemap_pair_for_display, write_frame};
+pub use output::{
+    tonemap_for_display, tonemap_pair_for_display, write_frame, write_sequence_frame,
+};
 
 /// Any failure of the pipeline; each variant names the file it concerns.
 #[derive(Debug, thiserror::Error)]
@@ -279,11 +283,15 @@ impl PreparedScene {
         progress: &(dyn Fn(u64) + Sync),
     ) -> (HdrImage, RenderStats) {
         // The ground truth integrates the whole map: the lights are not split off there.
-        if let Some(n) = options.cube_size {
-            let env = self.env.whole(n);
-            return GroundTruth::new(&self.geometry, &env).render(camera, options, progress);
-        }
-        GroundTruth::with_lights_at_map_resolution(&self.geometry, &self.env)
-            .render(camera, options, progress)
+        let (mut image, stats) = match options.cube_size {
+            Some(n) => {
+                let env = self.env.whole(n);
+                GroundTruth::new(&self.geometry, &env).render(camera, options, progress)
+            }
+            None => GroundTruth::with_lights_at_map_resolution(&self.geometry, &self.env)
+                .render(camera, options, progress),
+        };
+        self.apply_intensity(&mut image);
+        (image, stats)
     }
 }

@@ -52,3 +52,29 @@ pub fn write_frame(
     let png_bytes = encode_png(&png, &tonemap_for_display(image, tonemap))?;
     Ok(write_files(&[(&exr, &exr_bytes), (&png, &png_bytes)])?)
 }
+
+/// [`write_frame`] for a frame of a sequence: its PNG tone-mapped with `exposure`'s adapted
+/// log-average (the first frame with its own), which then moves on by this frame's, so the
+/// exposure follows the sequence as a camera's auto-exposure would instead of pumping with
+/// every frame.
+pub fn write_sequence_frame(
+    base: &Path,
+    image: &HdrImage,
+    tonemap_desc: &TonemapDesc,
+    exposure: &mut crate::tonemap::temporal::AdaptiveExposure,
+    inputs: &[&Inputs],
+) -> Result<Written, Error> {
+    let [exr, png] = frame_files(base);
+    for set in inputs {
+        set.refuse(&[&exr, &png])?;
+    }
+    let params = TonemapParams {
+        log_average: exposure.current(),
+        ..TonemapParams::from_desc(tonemap_desc)
+    };
+    let mapped = tonemap(image, &params);
+    exposure.observe(mapped.log_average);
+    let exr_bytes = encode_exr(&exr, image)?;
+    let png_bytes = encode_png(&png, &mapped.display)?;
+    Ok(write_files(&[(&exr, &exr_bytes), (&png, &png_bytes)])?)
+}

@@ -226,6 +226,13 @@ pub(super) fn cube_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error
         "a cube face size from 1 to 512",
     )
 }
+/// An optional section written plainly (`time: (…)`, not `time: Some((…))`): present is `Some`.
+pub(super) fn some<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> Result<Option<T>, D::Error> {
+    T::deserialize(d).map(Some)
+}
+
 /// Written as a plain `(r, g, b)`: present means it overrides the file's materials.
 pub(super) fn albedo<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f32; 3]>, D::Error> {
     checked(

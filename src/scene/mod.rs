@@ -1,6 +1,7 @@
 //! Scene files: the RON schema, strict parsing with located errors, and path resolution.
 //! Knows nothing of meshes' contents or of the GPU.
 
+pub mod animation;
 mod fields;
 mod grid_size;
 mod parse;

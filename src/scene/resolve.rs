@@ -2,9 +2,11 @@
 //! (all missing files reported together), transforms built, shared meshes deduplicated.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-use glam::{Affine3A, Quat, Vec3};
+use glam::{Affine3A, Vec3};
 
+use super::animation::{euler_degrees, ObjectAnimation, Placement, TimeRange};
 use super::parse::{find_field, find_nth_field, find_string_literal};
 use super::schema::SceneDesc;
 use super::{MissingFile, SceneError};
@@ -26,6 +28,15 @@ pub struct ResolvedScene {
     pub objects: Vec<ObjectInstance>,
     /// Non-fatal remarks (exact duplicate objects merged).
     pub warnings: Vec<String>,
+    /// The seconds the scene's animation is rendered over: `time`, or the span of its keys at
+    /// 24 fps; `None` for a still scene.
+    pub time: Option<TimeRange>,
+    /// The environment's intensity at the time the scene is posed at, as a factor on
+    /// `desc.environment.intensity` (which a keyed intensity sets to 1): the frame is the
+    /// frame at that intensity scaled, everything being linear in the map's radiance.
+    pub intensity_factor: f32,
+    /// Where `camera.animation` is written, for errors found when the camera is posed.
+    pub camera_keys_location: (usize, usize),
 }
 
 /// One placed object.
@@ -43,6 +54,11 @@ pub struct ObjectInstance {
     pub two_sided: bool,
     pub casts_shadows: bool,
     pub self_shadows: bool,
+    /// Its keyed placement, if it moves; `transform` is then the placement at the time the
+    /// scene is posed at ([`ResolvedScene::at`]).
+    pub animation: Option<Arc<ObjectAnimation>>,
+    /// Its placement as written, which the animation's keyed parts replace.
+    pub rest: Placement,
 }
 
 pub fn resolve_scene(
@@ -97,25 +113,32 @@ pub fn resolve_scene(
                 meshes.len() - 1
             }
         };
-        let r = o.rotation.map(f32::to_radians);
-        let rotation =
-            Quat::from_rotation_z(r[2]) * Quat::from_rotation_y(r[1]) * Quat::from_rotation_x(r[0]);
+        let rest = Placement {
+            translation: Vec3::from(o.translation),
+            rotation: euler_degrees(o.rotation),
+            scale: o.scale.as_vec3(),
+        };
+        let animation = o.animation.clone().map(Arc::new);
+        let placement = animation.as_ref().map_or(rest, |a| a.at(0.0, rest));
         let instance = ObjectInstance {
             name: o.name.clone().unwrap_or_else(|| format!("objects[{i}]")),
             mesh,
-            transform: Affine3A::from_scale_rotation_translation(
-                o.scale.as_vec3(),
-                rotation,
-                Vec3::from(o.translation),
-            ),
-            scale: o.scale.as_vec3(),
+            transform: placement.matrix(),
+            scale: placement.scale,
             albedo: o.albedo.map(Vec3::from),
             two_sided: o.two_sided,
             casts_shadows: o.casts_shadows,
             self_shadows: o.self_shadows,
+            animation,
+            rest,
         };
         // An exact copy adds nothing to the picture (the surfaces coincide) but costs every
-        // stage: thousands of copies made the BVH build and the bakes quadratic.
+        // stage: thousands of copies made the BVH build and the bakes quadratic. (Objects
+        // that move are kept: two may part.)
+        if instance.animation.is_some() {
+            objects.push(instance);
+            continue;
+        }
         match seen.entry(instance.surfaces_key()) {
             std::collections::hash_map::Entry::Occupied(k) => duplicates.push((i, *k.get())),
             std::collections::hash_map::Entry::Vacant(v) => {
@@ -147,7 +170,20 @@ pub fn resolve_scene(
         .iter()
         .map(|f| field_location(text, f).unwrap_or((1, 1)))
         .collect();
-    Ok(ResolvedScene {
+    let time = desc.time.or_else(|| {
+        key_span(&desc).map(|(start, end)| TimeRange {
+            start,
+            end,
+            fps: 24.0,
+        })
+    });
+    let mut desc = desc;
+    let keyed_intensity =
+        (desc.environment.animation.as_ref()).is_some_and(|a| a.intensity.is_some());
+    if keyed_intensity {
+        desc.environment.intensity = 1.0;
+    }
+    let scene = ResolvedScene {
         path: path.to_path_buf(),
         desc,
         environment,
@@ -156,7 +192,125 @@ pub fn resolve_scene(
         mesh_fields,
         objects,
         warnings,
-    })
+        time,
+        intensity_factor: 1.0,
+        camera_keys_location: section_field_location(text, "camera", "animation").unwrap_or((1, 1)),
+    };
+    // Posed at the start of its time, so that a scene read is the scene of its first frame.
+    match time {
+        Some(range) => scene.at(range.start),
+        None => Ok(scene),
+    }
+}
+
+/// The most frames [`ResolvedScene::sampled_times`] takes.
+pub const MAX_SAMPLED_FRAMES: u64 = 240;
+
+/// The span of every key in the scene, if any is keyed.
+fn key_span(desc: &SceneDesc) -> Option<(f64, f64)> {
+    let objects = desc
+        .objects
+        .iter()
+        .filter_map(|o| o.animation.as_ref()?.span());
+    let camera = desc.camera.animation.as_ref().and_then(|a| a.span());
+    let env = desc.environment.animation.as_ref().and_then(|a| a.span());
+    objects
+        .chain(camera)
+        .chain(env)
+        .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+}
+
+impl Placement {
+    /// Object → world: scale, then rotation, then translation.
+    pub fn matrix(&self) -> Affine3A {
+        Affine3A::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
+    }
+}
+
+impl ResolvedScene {
+    /// The scene with only its objects posed at `t` (the camera and the map as they are).
+    pub fn objects_at(&self, t: f64) -> ResolvedScene {
+        let mut posed = self.clone();
+        for o in &mut posed.objects {
+            if let Some(a) = &o.animation {
+                let p = a.at(t, o.rest);
+                o.transform = p.matrix();
+                o.scale = p.scale;
+            }
+        }
+        posed
+    }
+
+    /// The times a plan looks at to cover the scene's motion: every frame where there are up to
+    /// [`MAX_SAMPLED_FRAMES`], else that many spread evenly, and every key of every object.
+    pub fn sampled_times(&self) -> Vec<f64> {
+        let Some(range) = self.time else {
+            return Vec::new();
+        };
+        let frames = range.last_frame() + 1;
+        let step = frames.div_ceil(MAX_SAMPLED_FRAMES).max(1);
+        let mut times: Vec<f64> = (0..frames)
+            .step_by(step as usize)
+            .map(|k| range.time_of(k))
+            .collect();
+        times.push(range.end);
+        for o in &self.objects {
+            if let Some(a) = &o.animation {
+                let keys = [
+                    a.translation.as_ref().map(|k| &k.times),
+                    a.rotation.as_ref().map(|k| &k.times),
+                    a.euler.as_ref().map(|k| &k.times),
+                    a.scale.as_ref().map(|k| &k.times),
+                ];
+                times.extend(
+                    keys.into_iter()
+                        .flatten()
+                        .flatten()
+                        .filter(|t| (range.start..=range.end).contains(*t)),
+                );
+            }
+        }
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        times
+    }
+
+    /// Whether anything in the scene is keyed.
+    pub fn is_animated(&self) -> bool {
+        let d = &self.desc;
+        self.objects.iter().any(|o| o.animation.is_some())
+            || d.camera.animation.is_some()
+            || d.environment.animation.is_some()
+    }
+
+    /// The scene posed at `t` seconds: every keyed object placed, the camera moved and the
+    /// intensity set as they are then. Meshes, paths and settings are those of `self`, so the
+    /// posed scene needs nothing imported or baked that `self` did not. Refuses a camera
+    /// whose keys make it degenerate at `t`.
+    pub fn at(&self, t: f64) -> Result<ResolvedScene, SceneError> {
+        let mut posed = self.objects_at(t);
+        let c = &mut posed.desc.camera;
+        if let Some(a) = &c.animation {
+            let (origin, target, fov) = a.at(t, (c.origin, c.target, c.fov));
+            (c.origin, c.target) = (origin, target);
+            c.fov = fov.clamp(1e-3, 179.999);
+        }
+        if let Some(a) = &posed.desc.environment.animation {
+            posed.intensity_factor = a.intensity_at(t, 1.0);
+        }
+        if let (Some(_), Some((_, message))) =
+            (&self.desc.camera.animation, camera_problem(&posed.desc))
+        {
+            let (line, col) = self.camera_keys_location;
+            return Err(SceneError::Parse {
+                path: self.path.clone(),
+                line,
+                col,
+                message: format!("field `camera.animation`: at {t} s, {message}"),
+            });
+        }
+        Ok(posed)
+    }
 }
 
 impl ObjectInstance {
@@ -187,20 +341,26 @@ fn field_location(text: &str, field: &str) -> Option<(usize, usize)> {
     {
         return find_nth_field(text, "mesh", i.parse().ok()?);
     }
-    let (line, _) = find_field(text, "environment")?;
+    section_field_location(text, "environment", "path")
+}
+
+/// Where the first `field:` after `section:` is written.
+fn section_field_location(text: &str, section: &str, field: &str) -> Option<(usize, usize)> {
+    let (line, _) = find_field(text, section)?;
     let start: usize = text
         .split_inclusive('\n')
         .take(line - 1)
         .map(str::len)
         .sum();
-    let (l, c) = find_field(&text[start..], "path")?;
+    let (l, c) = find_field(&text[start..], field)?;
     Some((line + l - 1, c))
 }
 
-fn check_camera(path: &Path, text: &str, desc: &SceneDesc) -> Result<(), SceneError> {
+/// What makes the scene's camera degenerate, with the field to point at.
+fn camera_problem(desc: &SceneDesc) -> Option<(&'static str, &'static str)> {
     let c = &desc.camera;
     let forward = Vec3::from(c.target) - Vec3::from(c.origin);
-    let problem = if forward.length_squared() == 0.0 {
+    if forward.length_squared() == 0.0 {
         Some(("target", "`target` must differ from `origin`"))
     } else if forward.normalize().cross(Vec3::from(c.up)).length() < 1e-6 {
         Some((
@@ -209,8 +369,11 @@ fn check_camera(path: &Path, text: &str, desc: &SceneDesc) -> Result<(), SceneEr
         ))
     } else {
         None
-    };
-    match problem {
+    }
+}
+
+fn check_camera(path: &Path, text: &str, desc: &SceneDesc) -> Result<(), SceneError> {
+    match camera_problem(desc) {
         None => Ok(()),
         Some((field, message)) => {
             // A defaulted field is not in the text: point at the camera section instead.

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Deserializer, Serialize};
 
+use super::animation::{CameraAnimation, EnvironmentAnimation, ObjectAnimation, TimeRange};
 use super::fields::*;
 use super::grid_size::{GridChoice, GridSize};
 
@@ -22,6 +23,14 @@ pub struct SceneDesc {
     pub fiv: FivDesc,
     #[serde(default)]
     pub tonemap: TonemapDesc,
+    /// The seconds the scene's animation covers (`scene::animation`); absent, the span of its
+    /// keys at 24 fps, or a still scene where nothing is keyed.
+    #[serde(
+        default,
+        deserialize_with = "some",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub time: Option<TimeRange>,
 }
 
 /// Pinhole `look_at` camera (conventions.md).
@@ -41,6 +50,13 @@ pub struct CameraDesc {
     pub width: u32,
     #[serde(default = "default_size", deserialize_with = "image_size")]
     pub height: u32,
+    /// Keyed `origin`, `target` and `fov`.
+    #[serde(
+        default,
+        deserialize_with = "some",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub animation: Option<CameraAnimation>,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -59,6 +75,13 @@ pub struct EnvironmentDesc {
     /// Dominant sources split from the map and shadowed exactly (env::lights).
     #[serde(default)]
     pub lights: LightsDesc,
+    /// A keyed `intensity` (which then replaces `intensity`).
+    #[serde(
+        default,
+        deserialize_with = "some",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub animation: Option<EnvironmentAnimation>,
 }
 
 /// `environment.lights`: whether and how compact bright sources become disc lights.
@@ -141,6 +164,13 @@ pub struct ObjectDesc {
     pub casts_shadows: bool,
     #[serde(default = "yes")]
     pub self_shadows: bool,
+    /// Keyed translation, rotation and scale, replacing the fields above that they key.
+    #[serde(
+        default,
+        deserialize_with = "some",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub animation: Option<ObjectAnimation>,
 }
 
 /// `scale: 2.0` or `scale: (1.0, 2.0, 1.0)`.

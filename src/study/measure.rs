@@ -356,6 +356,7 @@ fn rounded_to_f16(assets: &FivAssets) -> FivAssets {
         skipped: assets.skipped.clone(),
         lights: assets.lights.clone(),
         light_maps: assets.light_maps.clone(),
+        cast_from: assets.cast_from.clone(),
     }
 }
 

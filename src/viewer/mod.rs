@@ -218,6 +218,7 @@ mod tests {
             fov: 40.0,
             width: 64,
             height: 48,
+            animation: None,
         }
     }
 

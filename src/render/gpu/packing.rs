@@ -2,6 +2,7 @@
 //! inputs (instances, meshes, materials, grids, self-shadow FIVs, maps, lights) laid out as the
 //! shaders read them, so the two paths cannot drift apart.
 
+use bytemuck::Zeroable;
 use glam::{Mat3, Vec3};
 
 use crate::bake::grid::IndexMap;
@@ -97,6 +98,56 @@ fn pack_grid(
     }
 }
 
+/// The parts of an instance's record its placement decides.
+pub fn place_instance(record: &mut InstanceRecord, inst: &crate::raycast::Instance) {
+    let (_, rotation, _) = inst.transform.to_scale_rotation_translation();
+    record.model = affine_rows(&inst.transform);
+    record.normal_matrix = rows(Mat3::from(inst.transform.matrix3).inverse().transpose());
+    record.rotation = rows(Mat3::from_quat(rotation));
+}
+
+/// A placed grid's record; `grid` is where its grid is packed.
+pub fn occluder_record(g: &crate::render::cpu::PlacedGrid, grid: u32) -> OccluderRecord {
+    OccluderRecord {
+        inverse_rotation: rows(Mat3::from_quat(g.rotation.inverse())),
+        rotation: rows(Mat3::from_quat(g.rotation)),
+        translation: g.translation.to_array(),
+        scale: g.scale,
+        world_center: g.world_center().to_array(),
+        world_radius: g.world_radius(),
+        grid,
+        instance: g.instance as u32,
+        reach_shells: g.reach.shells as u32,
+        reach: g.world_reach(),
+    }
+}
+
+/// The side of the lights' shadow maps: the largest any light's frame asks for (1 without).
+pub fn shadow_size(lights: &[crate::shading::light_shadow::ShadowedLight]) -> u32 {
+    (lights.iter())
+        .filter_map(|l| l.frame.map(|f| f.size))
+        .max()
+        .unwrap_or(1)
+}
+
+/// Per light, the draws of the casters that can shadow a caster that does not shadow itself
+/// (`ShadowedLight::past_owner_casters`).
+pub fn past_owner_draws(
+    shadow_draws: &[Draw],
+    lights: &[crate::shading::light_shadow::ShadowedLight],
+) -> Vec<Vec<Draw>> {
+    lights
+        .iter()
+        .map(|l| {
+            let casters = &l.past_owner_casters;
+            (shadow_draws.iter())
+                .filter(|d| casters.binary_search(&(d.instance as usize)).is_ok())
+                .copied()
+                .collect()
+        })
+        .collect()
+}
+
 impl PackedScene {
     /// Packs the CPU renderer's inputs: the same scene, grids and settings, so the two paths
     /// cannot drift apart.
@@ -138,7 +189,6 @@ impl PackedScene {
                 }
                 None => 0,
             };
-            let (_, rotation, _) = inst.transform.to_scale_rotation_translation();
             let vertices = inst.mesh.positions.len();
             let with_back = r.self_fivs[k]
                 .as_ref()
@@ -148,17 +198,16 @@ impl PackedScene {
                 + u32::from(inst.albedo.is_some()) * FLAG_ALBEDO_OVERRIDE
                 + u32::from(with_back) * FLAG_SELF_BACK
                 + u32::from(!inst.self_shadows) * FLAG_PAST_OWN_SHADOW;
-            p.instances.push(InstanceRecord {
-                model: affine_rows(&inst.transform),
-                normal_matrix: rows(Mat3::from(inst.transform.matrix3).inverse().transpose()),
-                rotation: rows(Mat3::from_quat(rotation)),
+            let mut record = InstanceRecord {
                 albedo: inst.albedo.unwrap_or(Vec3::ZERO).to_array(),
                 flags,
                 self_offset,
                 base_vertex: base_vertex as u32,
                 self_back_offset: self_offset + 3 * vertices as u32,
-                _pad: 0,
-            });
+                ..InstanceRecord::zeroed()
+            };
+            place_instance(&mut record, inst);
+            p.instances.push(record);
             // One draw per run of triangles sharing a material (Mesh sorts them so).
             let materials = &inst.mesh.triangle_materials;
             let mut start = 0;
@@ -190,18 +239,7 @@ impl PackedScene {
                     grids.len() - 1
                 }
             };
-            p.occluders.push(OccluderRecord {
-                inverse_rotation: rows(Mat3::from_quat(g.rotation.inverse())),
-                rotation: rows(Mat3::from_quat(g.rotation)),
-                translation: g.translation.to_array(),
-                scale: g.scale,
-                world_center: g.world_center().to_array(),
-                world_radius: g.world_radius(),
-                grid: index as u32,
-                instance: g.instance as u32,
-                reach_shells: g.reach.shells as u32,
-                reach: g.world_reach(),
-            });
+            p.occluders.push(occluder_record(g, index as u32));
         }
         let irr = &r.env.irradiance;
         p.irradiance = irr.texels.iter().map(|t| [t.x, t.y, t.z, 0.0]).collect();
@@ -210,12 +248,7 @@ impl PackedScene {
         p.background = bg.texels.iter().map(|t| [t.x, t.y, t.z, 1.0]).collect();
         p.background_size = (bg.width as u32, bg.height as u32);
         p.lights = r.lights.iter().map(LightRecord::new).collect();
-        p.shadow_size = r
-            .lights
-            .iter()
-            .filter_map(|l| l.frame.map(|f| f.size))
-            .max()
-            .unwrap_or(1);
+        p.shadow_size = shadow_size(&r.lights);
         p.shadow_draws = p
             .draws
             .iter()
@@ -225,15 +258,7 @@ impl PackedScene {
         p.shadow_past_owner =
             (r.geometry.instances.iter()).any(|i| i.casts_shadows && !i.self_shadows);
         if p.shadow_past_owner {
-            p.shadow_past_draws = (r.lights.iter())
-                .map(|l| {
-                    let casters = &l.past_owner_casters;
-                    (p.shadow_draws.iter())
-                        .filter(|d| casters.binary_search(&(d.instance as usize)).is_ok())
-                        .copied()
-                        .collect()
-                })
-                .collect();
+            p.shadow_past_draws = past_owner_draws(&p.shadow_draws, &r.lights);
         }
         p
     }

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use glam::Vec3;
 
 use super::gbuffer_pass::{GBufferBindings, GBufferPass};
-use super::layout::{scene_uniforms, Draw, FrameUniforms, PackedScene};
+use super::layout::{scene_uniforms, Draw, FrameUniforms, LightRecord, PackedScene};
 use super::resources::{FrameTargets, SceneResources};
 use super::shade_pass::ShadePass;
 use super::shadow_pass::{ShadowBindings, ShadowPass};
@@ -73,6 +73,12 @@ pub struct GpuFivRenderer<'c> {
     /// The shadow shader's source, for the pyramid's pipeline.
     shadow_source: String,
     uniforms: FrameUniforms,
+    /// The instances' and occluders' records as uploaded, and where each occluder's grid is
+    /// packed: what [`GpuFivRenderer::follow`] moves.
+    instances: Vec<super::layout::InstanceRecord>,
+    occluder_grids: Vec<u32>,
+    /// The lights' map sizes (`None`: no map), which the shadow textures were made for.
+    light_maps: Vec<Option<u32>>,
     sized: Option<SizedTargets>,
     timer: Option<PassTimer>,
     /// Bytes of scene data on the device.
@@ -108,6 +114,9 @@ impl<'c> GpuFivRenderer<'c> {
             gbuffer,
             shade: ShadePass::new(ctx, &shaders.shade, cpu.settings.shadow_step)?,
             uniforms: scene_uniforms(cpu, scene.occluder_count),
+            instances: packed.instances.clone(),
+            occluder_grids: packed.occluders.iter().map(|o| o.grid).collect(),
+            light_maps: light_maps(cpu),
             scene,
             draws: packed.draws.clone(),
             sized: None,
@@ -270,6 +279,55 @@ impl<'c> GpuFivRenderer<'c> {
         Ok(texels)
     }
 
+    /// Moves the uploaded scene to where `cpu` (the same scene, another frame of its
+    /// animation: the same instances, grids and lights) places its instances, occluders and
+    /// lights, and draws the lights' shadow maps again with the next frame. Nothing else is
+    /// uploaded again. Returns `false`, changing nothing, where the lights' maps changed in
+    /// number or size (a light whose casters all left its view): a new renderer is needed.
+    pub fn follow(&mut self, cpu: &FivRenderer<'_>) -> Result<bool, GpuError> {
+        use super::packing::{occluder_record, past_owner_draws, place_instance};
+        let same_shape = self.instances.len() == cpu.geometry.instances.len()
+            && self.occluder_grids.len() == cpu.grids.len()
+            && self.light_maps == light_maps(cpu);
+        if !same_shape {
+            return Ok(false);
+        }
+        for (record, inst) in self.instances.iter_mut().zip(&cpu.geometry.instances) {
+            place_instance(record, inst);
+        }
+        let occluders: Vec<_> = (cpu.grids.iter().zip(&self.occluder_grids))
+            .map(|(g, &grid)| occluder_record(g, grid))
+            .collect();
+        let lights: Vec<LightRecord> = cpu.lights.iter().map(LightRecord::new).collect();
+        let queue = &self.ctx.queue;
+        self.ctx.checked("moving the scene", || {
+            if !self.instances.is_empty() {
+                let records = bytemuck::cast_slice(&self.instances);
+                queue.write_buffer(&self.scene.instances, 0, records);
+            }
+            if !occluders.is_empty() {
+                queue.write_buffer(&self.scene.occluders, 0, bytemuck::cast_slice(&occluders));
+            }
+            if !lights.is_empty() {
+                queue.write_buffer(&self.scene.lights, 0, bytemuck::cast_slice(&lights));
+            }
+            for (buffer, light) in self.scene.light_uniforms.iter().zip(&lights) {
+                queue.write_buffer(buffer, 0, bytemuck::bytes_of(light));
+            }
+        })?;
+        if !self.shadow_past_draws.is_empty() {
+            self.shadow_past_draws = past_owner_draws(&self.shadow_draws, &cpu.lights);
+        }
+        self.uniforms = FrameUniforms {
+            terms: self.uniforms.terms,
+            ..scene_uniforms(cpu, self.scene.occluder_count)
+        };
+        // As a new renderer's first frame: the maps drawn, their pyramids built after.
+        self.shadow_maps_drawn = false;
+        self.pyramid = None;
+        Ok(true)
+    }
+
     /// Shows all of the frame's irradiance, or one side of the light split, from the next frame.
     pub fn set_terms(&mut self, terms: crate::render::LightTerms) {
         self.uniforms.terms = terms.code();
@@ -345,6 +403,11 @@ impl<'c> GpuFivRenderer<'c> {
             passes,
         })
     }
+}
+
+/// Per light, the size of its shadow map (`None`: nothing casts into it).
+fn light_maps(cpu: &FivRenderer<'_>) -> Vec<Option<u32>> {
+    cpu.lights.iter().map(|l| l.frame.map(|f| f.size)).collect()
 }
 
 /// What [`GpuFivRenderer::frame_time`] measured.

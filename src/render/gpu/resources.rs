@@ -312,7 +312,8 @@ fn storage<T: bytemuck::Pod + bytemuck::Zeroable>(
         .create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(label),
             contents: bytes,
-            usage: wgpu::BufferUsages::STORAGE,
+            // Written again where a frame of an animation moves what they hold.
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         }))
 }
 
@@ -409,7 +410,7 @@ impl SceneResources {
                         device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                             label: Some("shadow-map light"),
                             contents: bytemuck::bytes_of(l),
-                            usage: wgpu::BufferUsages::UNIFORM,
+                            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                         })
                     })
                     .collect(),

@@ -1,0 +1,352 @@
+//! Scenes that move: a frame of an animation against the still scene written with that frame's
+//! placements (on the CPU twin, the GPU and the ground truth), what a frame reuses, keys that
+//! are wrong, and `fiv render --frames`.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::*;
+use fiv::metrics::nrmse;
+use fiv::pipeline::{prepare, PreparedScene, SequenceRenderer, SizeOverride};
+use fiv::render::FivDevice;
+
+/// Seconds of the test animation and its frame rate.
+const FPS: f64 = 12.0;
+
+/// The placements the test animation keys, at `t` by hand: a ball moving along x and growing,
+/// and a box turning about Y. Both are written into the still scenes as plain fields.
+fn ball_at(t: f64) -> ([f32; 3], f32) {
+    let s = (t / 2.0) as f32;
+    ([-0.8 + 1.6 * s, 0.45, 0.2], 0.4 + 0.1 * s)
+}
+fn box_turn_at(t: f64) -> f32 {
+    (45.0 * t) as f32
+}
+
+/// A scene folder with the ball, the box and the ground under the sunset map (its sun split off
+/// as a light, so that the shadow maps must follow the casters); `objects` are the two movers.
+fn scene_with(dir: &Path, name: &str, objects: &str, time: &str) -> PathBuf {
+    copy_mesh(dir, "sphere.obj");
+    copy_mesh(dir, "plane.obj");
+    let boxes = dir.join("meshes/BoxTextured");
+    std::fs::create_dir_all(&boxes).unwrap();
+    for f in ["BoxTextured.gltf", "BoxTextured0.bin", "CesiumLogoFlat.png"] {
+        std::fs::copy(scenes().join("meshes/BoxTextured").join(f), boxes.join(f)).unwrap();
+    }
+    std::fs::create_dir_all(dir.join("envmaps")).unwrap();
+    let map = dir.join("envmaps/sunset.hdr");
+    if !map.exists() {
+        std::fs::copy(scenes().join("envmaps/venice_sunset_1k.hdr"), map).unwrap();
+    }
+    write(
+        dir,
+        name,
+        &format!(
+            r#"(version: 1, {time}
+                camera: (origin: (0, 1.8, 3.0), target: (0, 0.3, 0), fov: 50, width: 64, height: 48),
+                environment: (path: "envmaps/sunset.hdr", cube_size: 16),
+                fiv: (rotation: Approximate, bake_only_needed: false, grid: "32x17x16"),
+                objects: [{objects}
+                  (mesh: "meshes/plane.obj", scale: 2.5, casts_shadows: false, self_shadows: false)])"#
+        ),
+    )
+}
+
+const MOVERS: &str = r#"
+    (mesh: "meshes/sphere.obj", self_shadows: false,
+     animation: (
+        translation: (times: [0, 2], values: [(-0.8, 0.45, 0.2), (0.8, 0.45, 0.2)]),
+        scale: (times: [0, 2], values: [0.4, 0.5]))),
+    (mesh: "meshes/BoxTextured/BoxTextured.gltf", scale: 0.5, translation: (0.3, 0.25, -0.6),
+     animation: (euler: (times: [0, 2], values: [(0, 0, 0), (0, 90, 0)]))),"#;
+
+fn still_movers(t: f64) -> String {
+    let ([x, y, z], s) = ball_at(t);
+    format!(
+        r#"(mesh: "meshes/sphere.obj", self_shadows: false, scale: {s}, translation: ({x}, {y}, {z})),
+           (mesh: "meshes/BoxTextured/BoxTextured.gltf", scale: 0.5, translation: (0.3, 0.25, -0.6),
+            rotation: (0, {}, 0)),"#,
+        box_turn_at(t)
+    )
+}
+
+fn animated(dir: &Path) -> PathBuf {
+    scene_with(
+        dir,
+        "animated.ron",
+        MOVERS,
+        &format!("time: (start: 0, end: 2, fps: {FPS}),"),
+    )
+}
+
+/// The frames the checks look at: the first, two inside, the last.
+const FRAMES: [u64; 4] = [0, 7, 13, 24];
+
+/// Renders `frames` of the animated scene with one preparation, one bake and one renderer,
+/// each frame only moved to its time.
+fn sequence(
+    prepared: &mut PreparedScene,
+    assets: &fiv::assets::AssetCache,
+    device: &FivDevice,
+) -> Vec<fiv::hdr::HdrImage> {
+    let mut fiv_assets = prepared.fiv_assets(assets, &()).unwrap();
+    let mut renderer = SequenceRenderer::default();
+    let range = prepared.scene.time.expect("the scene has a time range");
+    let frames = FRAMES
+        .iter()
+        .map(|&k| {
+            prepared.set_time(range.time_of(k)).unwrap();
+            fiv_assets.follow(prepared);
+            let camera = prepared.camera(SizeOverride::default()).unwrap();
+            (renderer
+                .render(prepared, device, &camera, &fiv_assets)
+                .unwrap())
+            .0
+        })
+        .collect();
+    // On the GPU the scene was uploaded once and moved after.
+    let uploads = if device.gpu.is_some() { 1 } else { 0 };
+    assert_eq!(renderer.uploads(), uploads);
+    frames
+}
+
+/// The still scene of frame `k`'s placements, rendered as `fiv render` would.
+fn still_frame(
+    dir: &Path,
+    assets: &fiv::assets::AssetCache,
+    device: &FivDevice,
+    k: u64,
+) -> (PreparedScene, fiv::hdr::HdrImage) {
+    let t = k as f64 / FPS;
+    let path = scene_with(dir, &format!("still_{k}.ron"), &still_movers(t), "");
+    let prepared = prepare(fiv::scene::load_scene(&path).unwrap(), Some(assets)).unwrap();
+    let fiv_assets = prepared.fiv_assets(assets, &()).unwrap();
+    let camera = prepared.camera(SizeOverride::default()).unwrap();
+    let image = (prepared.render_fiv_on(device, &camera, &fiv_assets, &|_| {}))
+        .unwrap()
+        .0;
+    (prepared, image)
+}
+
+fn frames_equal_the_still_scenes(device: &FivDevice, dir: &Path) {
+    let path = animated(dir);
+    let assets = fiv::assets::AssetCache::open(&dir.join("cache")).unwrap();
+    let mut prepared = prepare(fiv::scene::load_scene(&path).unwrap(), Some(&assets)).unwrap();
+    assert!(
+        !prepared.env.lights.is_empty(),
+        "the sunset's sun is split off"
+    );
+    let frames = sequence(&mut prepared, &assets, device);
+    let mut changed = 0.0f64;
+    for (&k, frame) in FRAMES.iter().zip(&frames) {
+        let (_, still) = still_frame(dir, &assets, device, k);
+        let e = nrmse(&still, frame).unwrap();
+        assert!(
+            e <= 1e-5,
+            "{}: frame {k} against its still scene: NRMSE {e}",
+            device.describe()
+        );
+        changed = changed.max(nrmse(&frames[0], frame).unwrap());
+    }
+    // The frames do differ: the check would catch a frame that kept the first one's placement.
+    assert!(changed > 0.01, "the frames barely differ: {changed}");
+}
+
+#[test]
+fn cpu_frames_equal_the_still_scene_of_their_placements() {
+    let dir = tempfile::tempdir().unwrap();
+    frames_equal_the_still_scenes(
+        &FivDevice::select(fiv::render::Backend::Cpu).unwrap(),
+        dir.path(),
+    );
+}
+
+#[test]
+fn gpu_frames_equal_the_still_scene_of_their_placements() {
+    if gpu().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    frames_equal_the_still_scenes(
+        &FivDevice::select(fiv::render::Backend::Gpu).unwrap(),
+        dir.path(),
+    );
+}
+
+/// The ground truth of a frame is the ground truth of its still scene, and a frame reuses
+/// what it should: every mesh, the environment's products and every grid; its world only
+/// where nothing moved.
+#[test]
+fn ground_truth_frames_and_what_a_frame_reuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = animated(dir.path());
+    let assets = fiv::assets::AssetCache::open(&dir.path().join("cache")).unwrap();
+    let mut prepared = prepare(fiv::scene::load_scene(&path).unwrap(), Some(&assets)).unwrap();
+    let meshes: Vec<_> = prepared.meshes.iter().map(std::sync::Arc::as_ptr).collect();
+    let mut fiv_assets = prepared.fiv_assets(&assets, &()).unwrap();
+    let grids: Vec<_> = (fiv_assets.grids.iter())
+        .map(|g| std::sync::Arc::as_ptr(&g.grid))
+        .collect();
+    let options = fiv::render::cpu::GroundTruthOptions::default();
+    let k = 13;
+    prepared.set_time(k as f64 / FPS).unwrap();
+    assert!(fiv_assets.follow(&prepared), "the objects moved");
+    let camera = prepared.camera(SizeOverride::default()).unwrap();
+    let frame = prepared.render_ground_truth(&camera, options, &|_| {}).0;
+    let cpu = FivDevice::select(fiv::render::Backend::Cpu).unwrap();
+    let (still, _) = still_frame(dir.path(), &assets, &cpu, k);
+    let still = still.render_ground_truth(&camera, options, &|_| {}).0;
+    let e = nrmse(&still, &frame).unwrap();
+    assert!(e <= 1e-5, "ground truth of frame {k}: NRMSE {e}");
+    // Nothing was imported or baked again: the same meshes and grids.
+    let now: Vec<_> = prepared.meshes.iter().map(std::sync::Arc::as_ptr).collect();
+    assert_eq!(meshes, now);
+    let now: Vec<_> = (fiv_assets.grids.iter())
+        .map(|g| std::sync::Arc::as_ptr(&g.grid))
+        .collect();
+    assert_eq!(grids, now);
+    // The same time again moves nothing, and keeps the world.
+    prepared.set_time(k as f64 / FPS).unwrap();
+    assert!(!fiv_assets.follow(&prepared));
+}
+
+/// Keys a scene file gets wrong are errors at their line, naming the field.
+#[test]
+fn bad_keys_are_located_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "translation: (times: [0, 2, 1], values: [(0, 0, 0), (1, 0, 0), (2, 0, 0)])",
+            "times[2] = 1 follows times[1] = 2; expected key times that increase",
+        ),
+        (
+            "translation: (times: [0, 1], values: [(0, 0, 0)])",
+            "1 values for 2 key times; expected 2 (one a key)",
+        ),
+        (
+            "scale: (times: [0, 1], values: [1, NaN])",
+            "values[1] = NaN: expected finite numbers",
+        ),
+        (
+            "rotation: (times: [0], values: [(0, 0, 0, 0)])",
+            "expected a rotation quaternion (x, y, z, w) of non-zero length",
+        ),
+        (
+            "rotation: (times: [0], values: [(0, 0, 0, 1)]), euler: (times: [0], values: [(0, 0, 0)])",
+            "keys both `rotation` and `euler`",
+        ),
+        (
+            "translation: (times: [0, 1], values: [(0, 0, 0), (1, 0, 0)], interpolation: CubicSpline)",
+            "CubicSpline takes three a key",
+        ),
+        (
+            "translation: (times: [0], values: [(0, 0, 0)], interpolation: Smooth)",
+            "unknown value `Smooth`; expected one of: Linear, Step, CubicSpline",
+        ),
+    ];
+    for (keys, expected) in cases {
+        let path = write(
+            dir.path(),
+            "bad.ron",
+            &format!(
+                "(version: 1,\n camera: (origin: (0, 1, 3), target: (0, 0, 0)),\n \
+                 environment: (path: \"sky.hdr\"),\n objects: [\n  (mesh: \"m.obj\",\n   \
+                 animation: ({keys}))])"
+            ),
+        );
+        let e = fiv::scene::load_scene(&path).unwrap_err().to_string();
+        assert!(e.contains(expected), "{keys}: {e}");
+        assert!(
+            e.contains("bad.ron:6:"),
+            "{keys}: not located on its line: {e}"
+        );
+    }
+    // A time range that runs backwards.
+    let path = write(
+        dir.path(),
+        "time.ron",
+        "(version: 1,\n camera: (origin: (0, 1, 3), target: (0, 0, 0)),\n environment: (path: \"sky.hdr\"),\n time: (start: 2, end: 1))",
+    );
+    let e = fiv::scene::load_scene(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("time.ron:4:") && e.contains("expected `end` ≥ `start`"),
+        "{e}"
+    );
+}
+
+fn fiv_command(cache: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fiv"));
+    c.arg("--cache-dir").arg(cache).arg("--quiet");
+    c
+}
+
+/// `fiv render --frames` numbers its files Blender's way, bakes once, and refuses a still
+/// scene; `--time` renders one instant as a still.
+#[test]
+fn render_frames_writes_numbered_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = animated(dir.path());
+    let cache = dir.path().join("cache");
+    let out = dir.path().join("out");
+    let run = |args: &[&str]| {
+        let o = fiv_command(&cache)
+            .arg("render")
+            .arg(&path)
+            .args(args)
+            .args(["--backend", "cpu"])
+            .output()
+            .unwrap();
+        (
+            o.status.success(),
+            String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr),
+        )
+    };
+    let (ok, text) = run(&[
+        "--frames",
+        "3..7:2",
+        "-o",
+        out.join("walk_##").to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    for k in ["03", "05", "07"] {
+        for ext in ["exr", "png"] {
+            assert!(
+                out.join(format!("walk_{k}.{ext}")).is_file(),
+                "walk_{k}.{ext}: {text}"
+            );
+        }
+    }
+    assert!(text.contains("3 frames"), "{text}");
+    // Without `#`: `_####` appended. Frame 7 again equals the first run's, written by the
+    // same code path from a fresh process: the frames do not depend on what came before.
+    let (ok, text) = run(&["--frames", "7", "-o", out.join("again").to_str().unwrap()]);
+    assert!(ok, "{text}");
+    let a = hdr_image(&out.join("walk_07.exr"));
+    let b = hdr_image(&out.join("again_0007.exr"));
+    assert_eq!(nrmse(&a, &b).unwrap(), 0.0);
+    // `--time` is a still at that instant: frame 7 is at 7/12 s.
+    let (ok, text) = run(&[
+        "--time",
+        &format!("{}", 7.0 / FPS),
+        "-o",
+        out.join("at").to_str().unwrap(),
+    ]);
+    assert!(ok, "{text}");
+    let c = hdr_image(&out.join("at.exr"));
+    assert!(nrmse(&a, &c).unwrap() <= 1e-6);
+    // A still scene has no frames.
+    let still = scene_with(dir.path(), "still.ron", &still_movers(0.0), "");
+    let o = fiv_command(&cache)
+        .arg("render")
+        .arg(&still)
+        .args(["--frames", "0..2", "--backend", "cpu"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && text.contains("the scene has no `time`"),
+        "{text}"
+    );
+}
