@@ -1,5 +1,6 @@
-//! Ray casting against placed meshes (used by the ground truth and by the bakers): every instance's triangles in one `obvhs`
-//! compressed wide BVH, with closest-hit queries for primary rays and any-hit queries for
+//! Ray casting against placed meshes (used by the ground truth, the bakers and the lights'
+//! shadow maps): one `obvhs` compressed wide BVH per mesh and one over the instances
+//! ([`world`]), with closest-hit queries for primary rays and any-hit queries for
 //! shadow rays that honour each object's `casts_shadows` and `self_shadows`. [`bundle`] traces
 //! many rays from one origin at once (the bakers' visibility, and the ground truth's).
 
@@ -11,7 +12,7 @@ pub use world::WorldTriangles;
 use std::sync::Arc;
 
 use glam::{Affine3A, Mat3A, Vec2, Vec3, Vec3A};
-use obvhs::ray::{Ray, RayHit};
+use obvhs::ray::Ray;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
@@ -114,9 +115,13 @@ impl RayScene {
     pub fn reusing(instances: Vec<Instance>, previous: Option<Arc<WorldTriangles>>) -> RayScene {
         // A `previous` that does not fit is let go before the new one is built: where nothing
         // else holds it, its memory is free for the new one.
-        let kept = previous.filter(|world| world.fits(&instances));
+        let (kept, meshes) = match previous {
+            Some(world) if world.fits(&instances) => (Some(world), Vec::new()),
+            Some(world) => (None, world.mesh_bvhs()),
+            None => (None, Vec::new()),
+        };
         let kept_world = kept.is_some();
-        let world = kept.unwrap_or_else(|| Arc::new(WorldTriangles::build(&instances)));
+        let world = kept.unwrap_or_else(|| Arc::new(WorldTriangles::build(&instances, &meshes)));
         let normal_matrices = instances
             .iter()
             .map(|i| i.transform.matrix3.inverse().transpose())
@@ -151,13 +156,8 @@ impl RayScene {
 
     /// The nearest surface along `origin + t·dir`, `t > 0`.
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
-        let bvh = self.world.bvh.as_ref()?;
-        let ray = ray(origin, dir);
-        let mut hit = RayHit::none();
-        if !bvh.ray_traverse(ray, &mut hit, |r, id| self.world.triangles[id].intersect(r)) {
-            return None;
-        }
-        Some(self.surface_hit(hit.primitive_id as usize, origin, dir, hit.t))
+        let (t, id) = self.world.nearest(origin, dir, |_| true)?;
+        Some(self.surface_hit(id as usize, origin, dir, t))
     }
 
     /// Every triangle in world space, indexed by primitive id (what [`RayScene::primitive_hit`]
@@ -219,11 +219,7 @@ impl RayScene {
     /// Whether any triangle at all blocks `origin + t·dir`, `t > 0` (no per-object flags: the
     /// bakers' single-occluder scenes).
     pub fn blocked(&self, origin: Vec3, dir: Vec3) -> bool {
-        let Some(bvh) = &self.world.bvh else {
-            return false;
-        };
-        let ray = ray(origin, dir);
-        !bvh.ray_traverse_miss(ray, |r, id| self.world.triangles[id].intersect(r))
+        self.world.any_hit(origin, dir, |_| true)
     }
 
     /// Distance to the nearest shadow-casting surface along `origin + t·dir`, `t > 0`, and the
@@ -236,23 +232,9 @@ impl RayScene {
         dir: Vec3,
         except: Option<usize>,
     ) -> Option<(f32, usize)> {
-        let bvh = self.world.bvh.as_ref()?;
-        let ray = ray(origin, dir);
-        let mut hit = RayHit::none();
-        bvh.ray_traverse(ray, &mut hit, |r, id| {
-            let k = self.world.owners[id].0 as usize;
-            if self.instances[k].casts_shadows && Some(k) != except {
-                self.world.triangles[id].intersect(r)
-            } else {
-                f32::INFINITY
-            }
-        })
-        .then(|| {
-            (
-                hit.t,
-                self.world.owners[hit.primitive_id as usize].0 as usize,
-            )
-        })
+        let accept = |k: usize| self.instances[k].casts_shadows && Some(k) != except;
+        let (t, id) = self.world.nearest(origin, dir, accept)?;
+        Some((t, self.world.owners[id as usize].0 as usize))
     }
 
     /// Each instance's box along `axes` (the range of `axes[k]·p` over its mesh's vertices
@@ -307,18 +289,9 @@ impl RayScene {
     /// Whether any shadow-casting geometry blocks `origin + t·dir`, `t > 0`, seen from a point
     /// on instance `from` (which does not block itself unless it self-shadows).
     pub fn occluded(&self, origin: Vec3, dir: Vec3, from: usize) -> bool {
-        let Some(bvh) = &self.world.bvh else {
-            return false;
-        };
-        let ray = ray(origin, dir);
-        !bvh.ray_traverse_miss(ray, |r, id| {
-            let k = self.world.owners[id].0 as usize;
+        self.world.any_hit(origin, dir, |k| {
             let inst = &self.instances[k];
-            if !inst.casts_shadows || (k == from && !inst.self_shadows) {
-                f32::INFINITY
-            } else {
-                self.world.triangles[id].intersect(r)
-            }
+            inst.casts_shadows && (k != from || inst.self_shadows)
         })
     }
 }

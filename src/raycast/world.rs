@@ -1,83 +1,161 @@
-//! The world-space triangles of a scene's instances and their BVH: the part of a
-//! [`RayScene`](super::RayScene) that takes seconds to build for millions of triangles, and
-//! that depends only on each instance's mesh (its positions and triangles) and transform. It is
-//! shared (`Arc`) between the scenes of one geometry, so a live reload that changes a material,
-//! a flag, the camera, the lighting or the tone mapping keeps it instead of building it again.
+//! The scene's triangles as the ray casts and the rasterizer see them, in two levels: one BVH
+//! per mesh over its own triangles ([`MeshBvh`], built once and shared by every instance of the
+//! mesh and by every frame of an animation), and a top level over the instances' world boxes,
+//! rebuilt when an object moves (microseconds for tens of objects). A ray is carried into an
+//! instance's frame to walk its mesh's BVH, and meets the instance's triangles placed in the
+//! world, so a hit is the one a single world-space BVH would find, to the bit.
+//!
+//! A [`WorldTriangles`] depends only on each instance's mesh (its positions and triangles) and
+//! transform. It is shared (`Arc`) between the scenes of one geometry, so a live reload that
+//! changes a material, a flag, the camera, the lighting or the tone mapping keeps it instead of
+//! building it again, and one whose objects moved keeps every mesh's BVH.
 
 use std::sync::Arc;
 use std::time::Duration;
 
 use glam::{Affine3A, Vec3, Vec3A};
-use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+use obvhs::aabb::Aabb;
+use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
 use obvhs::cwbvh::CwBvh;
+use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
+use rayon::prelude::*;
 
 use super::{Instance, PRIMITIVE_CHUNK};
 use crate::import::Mesh;
 
-/// Every instance's triangles in world space, in BVH primitive order, with their BVH.
+/// One mesh's BVH over its triangles in its own frame.
+pub struct MeshBvh {
+    mesh: Arc<Mesh>,
+    /// The mesh's triangle at each position of the BVH's primitive order.
+    order: Vec<u32>,
+    bvh: Option<CwBvh>,
+}
+
+impl MeshBvh {
+    fn build(mesh: &Arc<Mesh>) -> MeshBvh {
+        let local: Vec<Triangle> = (mesh.triangles.iter())
+            .map(|&[a, b, c]| Triangle {
+                v0: mesh.positions[a as usize].into(),
+                v1: mesh.positions[b as usize].into(),
+                v2: mesh.positions[c as usize].into(),
+            })
+            .collect();
+        let bvh = (!local.is_empty()).then(|| {
+            build_cwbvh_from_tris(
+                &local,
+                BvhBuildParams::medium_build(),
+                &mut Duration::default(),
+            )
+        });
+        let order = match &bvh {
+            Some(bvh) => bvh.primitive_indices.clone(),
+            None => Vec::new(),
+        };
+        MeshBvh {
+            mesh: mesh.clone(),
+            order,
+            bvh,
+        }
+    }
+}
+
+/// Every instance's triangles in world space, and the two levels of BVH over them.
 pub struct WorldTriangles {
-    /// Triangles in BVH primitive order (so traversal indexes them directly).
+    /// Each instance's triangles placed in the world, instance after instance, each in its
+    /// mesh BVH's primitive order (so traversal indexes them directly, and neighbours in the
+    /// array are neighbours in space).
     pub(super) triangles: Vec<Triangle>,
     /// The world box of each run of [`PRIMITIVE_CHUNK`] triangles (NaN corners left out).
     pub(super) chunks: Vec<(Vec3, Vec3)>,
     /// For each entry of `triangles`: (instance, triangle index within its mesh).
     pub(super) owners: Vec<(u32, u32)>,
-    pub(super) bvh: Option<CwBvh>,
+    /// Per instance: where its triangles start in `triangles`, its mesh's BVH, and the
+    /// transform from the world into its frame.
+    first: Vec<u32>,
+    meshes: Vec<Arc<MeshBvh>>,
+    to_local: Vec<Affine3A>,
+    /// Over the instances' world boxes (an instance is a primitive).
+    top: Option<CwBvh>,
     /// Radius of a sphere around all geometry.
     pub(super) extent: f32,
     /// What it was built from: each instance's mesh and transform, in order.
     placed: Vec<(Arc<Mesh>, Affine3A)>,
+    /// How many of its mesh BVHs were taken from the world it was built after.
+    kept_meshes: usize,
 }
 
 impl WorldTriangles {
-    pub(super) fn build(instances: &[Instance]) -> WorldTriangles {
+    /// The world of `instances`, taking each mesh's BVH from `previous` where it holds the same
+    /// triangles (an animation's next frame, a reload that moved an object).
+    pub(super) fn build(instances: &[Instance], previous: &[Arc<MeshBvh>]) -> WorldTriangles {
+        // By the instances' own meshes (a kept BVH holds the mesh it was built from).
+        let mut distinct: Vec<(*const Mesh, Arc<MeshBvh>)> = Vec::new();
+        let mut kept_meshes = 0;
+        let meshes: Vec<Arc<MeshBvh>> = instances
+            .iter()
+            .map(|inst| {
+                let key = Arc::as_ptr(&inst.mesh);
+                if let Some((_, m)) = distinct.iter().find(|(k, _)| *k == key) {
+                    return m.clone();
+                }
+                let found = previous
+                    .iter()
+                    .find(|m| same_triangles(&m.mesh, &inst.mesh))
+                    .cloned();
+                kept_meshes += usize::from(found.is_some());
+                let m = found.unwrap_or_else(|| Arc::new(MeshBvh::build(&inst.mesh)));
+                distinct.push((key, m.clone()));
+                m
+            })
+            .collect();
+        // Each instance's triangles in the world, in its mesh BVH's order.
+        let placed_triangles: Vec<Vec<Triangle>> = (instances.par_iter().zip(&meshes))
+            .map(|(inst, m)| {
+                let world: Vec<Vec3A> = (inst.mesh.positions.iter())
+                    .map(|&p| inst.transform.transform_point3a(p.into()))
+                    .collect();
+                (m.order.iter())
+                    .map(|&t| {
+                        let [a, b, c] = inst.mesh.triangles[t as usize];
+                        Triangle {
+                            v0: world[a as usize],
+                            v1: world[b as usize],
+                            v2: world[c as usize],
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut first = Vec::with_capacity(instances.len());
         let mut triangles = Vec::new();
         let mut owners = Vec::new();
-        let mut lo = Vec3::splat(f32::INFINITY);
-        let mut hi = Vec3::splat(f32::NEG_INFINITY);
-        for (k, inst) in instances.iter().enumerate() {
-            let world: Vec<Vec3A> = inst
-                .mesh
-                .positions
-                .iter()
-                .map(|&p| inst.transform.transform_point3a(p.into()))
-                .collect();
-            for p in &world {
-                lo = lo.min((*p).into());
-                hi = hi.max((*p).into());
-            }
-            for (t, &[a, b, c]) in inst.mesh.triangles.iter().enumerate() {
-                triangles.push(Triangle {
-                    v0: world[a as usize],
-                    v1: world[b as usize],
-                    v2: world[c as usize],
+        let mut boxes = Vec::with_capacity(instances.len());
+        let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        for (k, (run, m)) in placed_triangles.into_iter().zip(&meshes).enumerate() {
+            first.push(triangles.len() as u32);
+            let b = (run.iter().flat_map(|t| [t.v0, t.v1, t.v2]))
+                .fold((Vec3A::INFINITY, Vec3A::NEG_INFINITY), |(a, b), p| {
+                    (a.min(p), b.max(p))
                 });
-                owners.push((k as u32, t as u32));
-            }
+            (lo, hi) = (lo.min(b.0), hi.max(b.1));
+            boxes.push(Aabb { min: b.0, max: b.1 });
+            owners.extend(m.order.iter().map(|&t| (k as u32, t)));
+            triangles.extend(run);
         }
         let extent = if triangles.is_empty() {
             1.0
         } else {
             ((hi - lo).length() * 0.5).max(1e-6)
         };
-        let bvh = (!triangles.is_empty()).then(|| {
-            build_cwbvh_from_tris(
-                &triangles,
+        let top = (!triangles.is_empty()).then(|| {
+            build_cwbvh(
+                &boxes,
                 BvhBuildParams::medium_build(),
                 &mut Duration::default(),
             )
         });
-        // Reorder once so the traversal callbacks index directly.
-        let (triangles, owners) = match &bvh {
-            Some(bvh) => bvh
-                .primitive_indices
-                .iter()
-                .map(|&i| (triangles[i as usize], owners[i as usize]))
-                .unzip(),
-            None => (Vec::new(), Vec::new()),
-        };
         let chunks = triangles
             .chunks(PRIMITIVE_CHUNK)
             .map(|run: &[Triangle]| {
@@ -92,13 +170,109 @@ impl WorldTriangles {
             triangles,
             chunks,
             owners,
-            bvh,
+            first,
+            to_local: instances.iter().map(|i| i.transform.inverse()).collect(),
+            meshes,
+            top,
             extent,
             placed: instances
                 .iter()
                 .map(|i| (i.mesh.clone(), i.transform))
                 .collect(),
+            kept_meshes,
         }
+    }
+
+    /// The distinct mesh BVHs it holds, for the world built after it.
+    pub(super) fn mesh_bvhs(&self) -> Vec<Arc<MeshBvh>> {
+        let mut out: Vec<Arc<MeshBvh>> = Vec::new();
+        for m in &self.meshes {
+            if !out.iter().any(|o| Arc::ptr_eq(o, m)) {
+                out.push(m.clone());
+            }
+        }
+        out
+    }
+
+    /// How many mesh BVHs were taken from the world it was built after (the rest were built).
+    pub fn kept_mesh_bvhs(&self) -> usize {
+        self.kept_meshes
+    }
+
+    /// The nearest hit along the ray `origin + t·dir`, `t > 0`, over the instances `accept`
+    /// lets through: its `t` and its index in `triangles`.
+    pub(super) fn nearest(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        accept: impl Fn(usize) -> bool,
+    ) -> Option<(f32, u32)> {
+        let top = self.top.as_ref()?;
+        let world_ray = super::ray(origin, dir);
+        let mut best = None;
+        let mut hit = RayHit::none();
+        top.ray_traverse(world_ray, &mut hit, |r, k| {
+            let Some((k, bvh, local)) = self.enter(top, k, r, &accept) else {
+                return f32::INFINITY;
+            };
+            let first = self.first[k] as usize;
+            let mut inner = RayHit::none();
+            if bvh.ray_traverse(local, &mut inner, |_, id| {
+                self.triangles[first + id].intersect(&world_ray)
+            }) {
+                best = Some(first as u32 + inner.primitive_id);
+                inner.t
+            } else {
+                f32::INFINITY
+            }
+        });
+        best.map(|id| (hit.t, id))
+    }
+
+    /// Whether any triangle of the instances `accept` lets through blocks the ray.
+    pub(super) fn any_hit(&self, origin: Vec3, dir: Vec3, accept: impl Fn(usize) -> bool) -> bool {
+        let Some(top) = self.top.as_ref() else {
+            return false;
+        };
+        let world_ray = super::ray(origin, dir);
+        !top.ray_traverse_miss(world_ray, |r, k| {
+            let Some((k, bvh, local)) = self.enter(top, k, r, &accept) else {
+                return f32::INFINITY;
+            };
+            let first = self.first[k] as usize;
+            let missed = bvh.ray_traverse_miss(local, |_, id| {
+                self.triangles[first + id].intersect(&world_ray)
+            });
+            if missed {
+                f32::INFINITY
+            } else {
+                r.tmin
+            }
+        })
+    }
+
+    /// The instance at position `k` of the top level's primitive order, its mesh BVH and the
+    /// ray `r` in its frame (the same `t` along it), unless `accept` passes over it.
+    fn enter(
+        &self,
+        top: &CwBvh,
+        k: usize,
+        r: &Ray,
+        accept: &impl Fn(usize) -> bool,
+    ) -> Option<(usize, &CwBvh, Ray)> {
+        let k = top.primitive_indices[k] as usize;
+        if !accept(k) {
+            return None;
+        }
+        let bvh = self.meshes[k].bvh.as_ref()?;
+        let m = &self.to_local[k];
+        // −0 made +0, as `super::ray` does for the world's rays.
+        let d = m.transform_vector3a(r.direction) + Vec3A::ZERO;
+        Some((
+            k,
+            bvh,
+            Ray::new(m.transform_point3a(r.origin), d, r.tmin, r.tmax),
+        ))
     }
 
     /// Whether `instances` place, in the same order, the same triangles at the same places as
@@ -236,15 +410,30 @@ mod tests {
         reordered.swap(0, 1);
         let mut fewer = placed(&again);
         fewer.pop();
-        for (what, instances) in [
-            ("a vertex moved", moved_vertex),
-            ("an object moved", moved_object),
-            ("the objects reordered", reordered),
-            ("an object removed", fewer),
+        for (what, instances, kept_meshes) in [
+            ("a vertex moved", moved_vertex, 0),
+            ("an object moved", moved_object, 1),
+            ("the objects reordered", reordered, 1),
+            ("an object removed", fewer, 1),
         ] {
             let scene = RayScene::reusing(instances, Some(first.world().clone()));
             assert!(!Arc::ptr_eq(scene.world(), first.world()), "{what}: kept");
             assert!(!scene.kept_world(), "{what}: said to be kept");
+            // The mesh's own BVH is kept wherever its triangles are the same: only the top
+            // level over the instances is built again.
+            assert_eq!(scene.world().kept_mesh_bvhs(), kept_meshes, "{what}");
+            // And it answers as a fresh build does.
+            let fresh = RayScene::new(scene.instances.clone());
+            for k in 0..scene.instances.len() {
+                let target = scene.instances[k]
+                    .transform
+                    .transform_point3(Vec3::splat(0.25));
+                let origin = target + Vec3::new(0.3, 0.4, 6.0);
+                let d = (target - origin).normalize();
+                let (a, b) = (scene.closest_hit(origin, d), fresh.closest_hit(origin, d));
+                let (a, b) = (a.unwrap(), b.unwrap());
+                assert_eq!((a.t, a.instance, a.triangle), (b.t, b.instance, b.triangle));
+            }
         }
         // `-0` is not `0`: the transformed corners could differ in sign.
         let mut signed = corners();
