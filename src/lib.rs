@@ -21,6 +21,7 @@ pub mod gpu;
 pub mod hdr;
 pub mod import;
 pub mod input;
+pub mod keyframes;
 pub mod memory;
 pub mod metrics;
 pub mod output;

@@ -350,3 +350,153 @@ fn render_frames_writes_numbered_files() {
         "{text}"
     );
 }
+
+/// A glTF file of a base and an arm with a hand on it: the arm's node keyed (a translation
+/// and a turn about Y, over one second), the hand a child that is not keyed. Written by the
+/// test: four corners of a tetrahedron, its four triangles, the keys.
+fn animated_gltf(dir: &Path, clip_name: &str) -> PathBuf {
+    let mut bin: Vec<u8> = Vec::new();
+    let corners: [[f32; 3]; 4] = [
+        [0.0, 0.0, 0.0],
+        [0.2, 0.0, 0.0],
+        [0.0, 0.2, 0.0],
+        [0.0, 0.0, 0.2],
+    ];
+    for c in corners {
+        for v in c {
+            bin.extend(v.to_le_bytes());
+        }
+    }
+    for i in [0u16, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3] {
+        bin.extend(i.to_le_bytes());
+    }
+    for t in [0.0f32, 1.0] {
+        bin.extend(t.to_le_bytes());
+    }
+    for v in [2.0f32, 0.0, 0.0, 2.0, 1.0, 0.0] {
+        bin.extend(v.to_le_bytes());
+    }
+    let s = std::f32::consts::FRAC_1_SQRT_2;
+    for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, s, 0.0, s] {
+        bin.extend(v.to_le_bytes());
+    }
+    assert_eq!(bin.len(), 136);
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0, 1]}}],
+  "nodes": [{{"name": "base", "mesh": 0}},
+            {{"name": "arm", "mesh": 0, "translation": [2, 0, 0], "children": [2]}},
+            {{"name": "hand", "mesh": 0, "translation": [0, 0, 1]}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+  "animations": [{{"name": "{clip_name}",
+     "channels": [{{"sampler": 0, "target": {{"node": 1, "path": "translation"}}}},
+                  {{"sampler": 1, "target": {{"node": 1, "path": "rotation"}}}}],
+     "samplers": [{{"input": 2, "output": 3}}, {{"input": 2, "output": 4}}]}}],
+  "buffers": [{{"byteLength": 136, "uri": "data:application/octet-stream;base64,{}"}}],
+  "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 48}},
+                  {{"buffer": 0, "byteOffset": 48, "byteLength": 24}},
+                  {{"buffer": 0, "byteOffset": 72, "byteLength": 8}},
+                  {{"buffer": 0, "byteOffset": 80, "byteLength": 24}},
+                  {{"buffer": 0, "byteOffset": 104, "byteLength": 32}}],
+  "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                  "min": [0, 0, 0], "max": [0.2, 0.2, 0.2]}},
+                {{"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}},
+                {{"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR",
+                  "min": [0], "max": [1]}},
+                {{"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC3"}},
+                {{"bufferView": 4, "componentType": 5126, "count": 2, "type": "VEC4"}}]}}"#,
+        base64(&bin)
+    );
+    write(dir, "meshes/arm.gltf", &json)
+}
+
+/// The arm moves as one rigid part with its hand, under the object's own placement; the base
+/// stays; each is its own object (its own occluder).
+#[test]
+fn gltf_node_animations_move_their_parts() {
+    let dir = tempfile::tempdir().unwrap();
+    animated_gltf(dir.path(), "Reach");
+    std::fs::create_dir_all(dir.path().join("envmaps")).unwrap();
+    write_latlong_exr(&dir.path().join("envmaps/sky.exr"), 16, 8, |_, _| {
+        glam::Vec3::ONE
+    });
+    let scene = |clip: &str| {
+        write(
+            dir.path(),
+            "arm.ron",
+            &format!(
+                r#"(version: 1, camera: (origin: (0, 2, 6), target: (1, 0, 0), width: 32, height: 24),
+                   environment: (path: "envmaps/sky.exr", cube_size: 8),
+                   objects: [(mesh: "meshes/arm.gltf", translation: (0, 0, -1), self_shadows: false{clip})])"#
+            ),
+        )
+    };
+    let path = scene("");
+    let imported = fiv::pipeline::import_scene(fiv::scene::load_scene(&path).unwrap()).unwrap();
+    let s = &imported.scene;
+    assert_eq!(s.objects.len(), 2, "the base and the arm");
+    let range = s.time.expect("the clip's keys give the scene a time range");
+    assert_eq!((range.start, range.end), (0.0, 1.0));
+    assert!(s.objects[0].part.is_none() && s.objects[1].part.is_some());
+    let arm = s.objects[1].mesh;
+    assert_eq!(
+        imported.meshes[arm].triangles.len(),
+        8,
+        "the arm and its hand"
+    );
+    // At ½ s the arm is at (2, 0.5, 0) turned 45° about Y, under the object's (0, 0, −1):
+    // the hand's corner at the arm's (0, 0, 1) is at (2 + sin 45°, 0.5, cos 45° − 1).
+    let posed = s.objects_at(0.5);
+    let world: Vec<glam::Vec3> = (imported.meshes[arm].positions.iter())
+        .map(|&p| posed.objects[1].transform.transform_point3(p))
+        .collect();
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let hand = glam::Vec3::new(2.0 + h, 0.5, h - 1.0);
+    assert!(
+        world.iter().any(|p| (*p - hand).length() < 1e-5),
+        "no corner at {hand}: {world:?}"
+    );
+    let base: Vec<glam::Vec3> = (imported.meshes[s.objects[0].mesh].positions.iter())
+        .map(|&p| posed.objects[0].transform.transform_point3(p))
+        .collect();
+    assert!(base
+        .iter()
+        .any(|p| (*p - glam::Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6));
+    // The arm turns: its grid is the unrotated one, turned with it.
+    assert!(s.objects[1].turns() && !s.objects[0].turns());
+    // A clip by name; a clip the file does not have.
+    let path = scene(r#", clip: "Reach""#);
+    assert!(fiv::pipeline::import_scene(fiv::scene::load_scene(&path).unwrap()).is_ok());
+    let path = scene(r#", clip: "Wave""#);
+    let e = fiv::pipeline::import_scene(fiv::scene::load_scene(&path).unwrap())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains(
+            r#"clip: "Wave": expected one of its animations: "Reach" (or their indices 0 to 0)"#
+        ),
+        "{e}"
+    );
+    // A sequence of the file renders, baking each part once.
+    let cache = dir.path().join("cache");
+    let out = dir.path().join("out/arm");
+    let o = fiv_command(&cache)
+        .arg("render")
+        .arg(scene(""))
+        .args(["--frames", "0..24:12", "--backend", "cpu", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&o.stderr).into_owned() + &String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}");
+    assert!(text.contains("3 frames"), "{text}");
+    let (a, b) = (
+        hdr_image(&dir.path().join("out/arm_0000.exr")),
+        hdr_image(&dir.path().join("out/arm_0024.exr")),
+    );
+    assert!(
+        nrmse(&a, &b).unwrap() > 1e-3,
+        "the arm moved between the first and last frame"
+    );
+}

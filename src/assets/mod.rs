@@ -133,8 +133,7 @@ pub struct AssetJob {
 /// An object whose rotation is keyed has no one frame: its grid is baked unrotated and turns
 /// with it (the thesis's `Approximate`), so that no frame of its animation bakes anything.
 pub fn frame_of(o: &crate::scene::ObjectInstance, fiv: &crate::scene::FivDesc) -> Option<Quat> {
-    let turns = o.animation.as_ref().is_some_and(|a| a.rotates());
-    if fiv.rotation != crate::scene::RotationMode::Exact || turns {
+    if fiv.rotation != crate::scene::RotationMode::Exact || o.turns() {
         return None;
     }
     let (_, rotation, _) = o.transform.to_scale_rotation_translation();

@@ -192,11 +192,10 @@ pub(crate) fn render_one(
     carryover: &mut Carryover,
     quiet: bool,
 ) -> Result<PathBuf> {
-    let mut scene = load_scene(scene_path)?;
+    let mut prepared = carryover.prepare(load_scene(scene_path)?, Some(assets))?;
     if let Some(t) = args.time {
-        scene = scene.at(t)?;
+        prepared.set_time(t)?;
     }
-    let prepared = carryover.prepare(scene, Some(assets))?;
     let own_inputs = Inputs::new(&prepared.input_files());
     let inputs = [run_inputs, &own_inputs];
     let [exr, png] = fiv::output::naming::frame_files(base);

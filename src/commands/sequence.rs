@@ -100,8 +100,10 @@ pub(crate) fn render_sequence(
     device: &LazyDevice,
     quiet: bool,
 ) -> Result<Option<PathBuf>> {
-    let scene = load_scene(scene_path)?;
-    let Some(range) = scene.time else {
+    let start = std::time::Instant::now();
+    // Prepared first: a mesh file's own animations give the scene its time range too.
+    let mut prepared = prepare(load_scene(scene_path)?, Some(assets))?;
+    let Some(range) = prepared.scene.time else {
         bail!(
             "{}: --frames: the scene has no `time` and nothing in it is keyed; expected a \
              `time: (start, end, fps)` or an `animation` (or render it without --frames)",
@@ -116,8 +118,6 @@ pub(crate) fn render_sequence(
         );
         return Ok(None);
     }
-    let start = std::time::Instant::now();
-    let mut prepared = prepare(scene, Some(assets))?;
     let own_inputs = Inputs::new(&prepared.input_files());
     let inputs = [run_inputs, &own_inputs];
     let bases: Vec<PathBuf> = frames

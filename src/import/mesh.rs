@@ -88,6 +88,19 @@ pub struct RawMesh {
 }
 
 impl RawMesh {
+    /// A mesh with no geometry yet and this one's materials, textures and files (a reader
+    /// filling several meshes from one file's materials).
+    pub fn with_materials_of(&self) -> RawMesh {
+        RawMesh {
+            source_files: self.source_files.clone(),
+            materials: self.materials.clone(),
+            textures: self.textures.clone(),
+            material_report: self.material_report.clone(),
+            missing_files: self.missing_files.clone(),
+            ..Default::default()
+        }
+    }
+
     /// Appends texture coordinates for the vertices from `first` on, padding earlier vertices.
     pub fn push_uvs(&mut self, first: usize, uvs: impl IntoIterator<Item = Vec2>) {
         self.uvs.resize(first, Vec2::ZERO);

@@ -69,6 +69,62 @@ pub enum ImportError {
     },
 }
 
+/// One rigid part of a mesh file, as [`read_mesh_parts`] cuts it.
+pub struct MeshPart {
+    pub mesh: Mesh,
+    /// What the file calls it (`node 3 "wheel"`; `static` for what does not move).
+    pub name: String,
+    /// Per clip of the file, how the part moves (its frame in the file's); empty for a part
+    /// that does not move.
+    pub motion: Vec<std::sync::Arc<crate::keyframes::NodeChain>>,
+}
+
+/// A mesh file cut into the parts that move relative to one another, and its clips' names.
+pub struct MeshParts {
+    /// At least one. A file without animations is one part that does not move, the mesh
+    /// [`read_mesh`] reads.
+    pub parts: Vec<MeshPart>,
+    pub clips: Vec<String>,
+}
+
+/// Reads a mesh file as its rigid parts: a glTF file's nodes that its animations key become
+/// parts of their own (FIV's occluders are rigid, so each moves with its own grid); other
+/// formats, and glTF files without animations, are one part.
+pub fn read_mesh_parts(path: &Path) -> Result<MeshParts, ImportError> {
+    let is_gltf = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+    if !is_gltf {
+        return Ok(MeshParts {
+            parts: vec![MeshPart {
+                mesh: read_mesh(path)?,
+                name: "static".into(),
+                motion: Vec::new(),
+            }],
+            clips: Vec::new(),
+        });
+    }
+    std::fs::metadata(path).map_err(|error| ImportError::Read {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let read = gltf::read_gltf_parts(path)?;
+    let parts = (read.parts.into_iter())
+        .map(|p| {
+            Ok(MeshPart {
+                mesh: Mesh::new(path, p.raw)?,
+                name: p.name,
+                motion: p.motion.into_iter().map(std::sync::Arc::new).collect(),
+            })
+        })
+        .collect::<Result<Vec<_>, ImportError>>()?;
+    Ok(MeshParts {
+        parts,
+        clips: read.clips,
+    })
+}
+
 /// Reads and validates a mesh file (`.gltf`, `.glb`, `.obj`, `.usd`, `.usda`, `.usdc`, `.usdz`).
 pub fn read_mesh(path: &Path) -> Result<Mesh, ImportError> {
     let ext = path

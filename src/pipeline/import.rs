@@ -6,7 +6,7 @@ use std::sync::Arc;
 use super::Error;
 use crate::assets::{AssetCache, AssetReport};
 use crate::env::{extract_lights, EnvLighting, EnvPlacement, Extraction, LightSplit};
-use crate::import::{read_envmap, read_mesh, ImportError, LatLongMap, Mesh};
+use crate::import::{read_envmap, read_mesh_parts, ImportError, LatLongMap, Mesh, MeshParts};
 use crate::scene::{ResolvedScene, SceneError};
 
 /// A scene's files read: meshes (shared by their instances) and the environment map.
@@ -22,18 +22,22 @@ pub struct ImportedScene {
 /// Imports every file a resolved scene references.
 pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
     let mut warnings = scene.warnings.clone();
-    let mut meshes: Vec<Arc<Mesh>> = Vec::with_capacity(scene.meshes.len());
+    let mut files: Vec<MeshParts> = Vec::with_capacity(scene.meshes.len());
     // Textures the meshes name are reported together, as the scene's own missing files are.
     let mut missing = Vec::new();
     for (k, path) in scene.meshes.iter().enumerate() {
-        match read_mesh(path) {
-            Ok(mesh) => {
+        match read_mesh_parts(path) {
+            Ok(mut parts) => {
                 let self_shadowed = scene.objects.iter().any(|o| o.mesh == k && o.self_shadows);
-                meshes.push(Arc::new(if self_shadowed {
-                    refined_for_self_shadows(mesh)
-                } else {
-                    mesh
-                }))
+                if self_shadowed {
+                    parts.parts = (parts.parts.into_iter())
+                        .map(|mut p| {
+                            p.mesh = refined_for_self_shadows(p.mesh);
+                            p
+                        })
+                        .collect();
+                }
+                files.push(parts);
             }
             Err(ImportError::MissingFiles { files, .. }) => {
                 let (line, col) = scene.mesh_locations[k];
@@ -58,11 +62,12 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
         }
         .into());
     }
-    for (mesh, path) in meshes.iter().zip(&scene.meshes) {
-        for w in &mesh.stats.warnings {
+    for (file, path) in files.iter().zip(&scene.meshes) {
+        for w in file.parts.iter().flat_map(|p| &p.mesh.stats.warnings) {
             warnings.push(format!("{}: {w}", path.display()));
         }
     }
+    let (scene, meshes) = place_parts(scene, files)?;
     check_world_extent(&scene, &meshes)?;
     let map: Arc<LatLongMap> = Arc::new(read_envmap(&scene.environment)?);
     if map.repairs.total() > 0 {
@@ -76,6 +81,110 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
         extraction,
         warnings,
     })
+}
+
+/// Each object whose mesh file moves in parts (`import::read_mesh_parts`) made one object a
+/// part: the part's mesh, and its motion under the object's clip. A file of one part that does
+/// not move keeps its mesh index, so a still scene is as it was. The scene's time range, where
+/// the scene file sets none, grows to cover the parts' keys, and the scene is posed at its
+/// start.
+fn place_parts(
+    mut scene: ResolvedScene,
+    files: Vec<MeshParts>,
+) -> Result<(ResolvedScene, Vec<Arc<Mesh>>), Error> {
+    // Per file, the mesh index of each of its parts: the first keeps the file's.
+    let mut meshes: Vec<Arc<Mesh>> = Vec::with_capacity(files.len());
+    let mut extra: Vec<Arc<Mesh>> = Vec::new();
+    let mut part_meshes: Vec<Vec<usize>> = Vec::with_capacity(files.len());
+    let mut motions = Vec::with_capacity(files.len());
+    let first_extra = files.len();
+    for (k, file) in files.into_iter().enumerate() {
+        let mut indices = Vec::new();
+        let mut file_motions = Vec::new();
+        for (i, part) in file.parts.into_iter().enumerate() {
+            if i == 0 {
+                meshes.push(Arc::new(part.mesh));
+                indices.push(k);
+            } else {
+                indices.push(first_extra + extra.len());
+                extra.push(Arc::new(part.mesh));
+                scene.meshes.push(scene.meshes[k].clone());
+                scene.mesh_locations.push(scene.mesh_locations[k]);
+                scene.mesh_fields.push(scene.mesh_fields[k].clone());
+            }
+            file_motions.push((part.name, part.motion));
+        }
+        part_meshes.push(indices);
+        motions.push((file_motions, file.clips));
+    }
+    meshes.extend(extra);
+    let mut objects = Vec::with_capacity(scene.objects.len());
+    let mut split = false;
+    for o in std::mem::take(&mut scene.objects) {
+        let (parts, clips) = &motions[o.mesh];
+        let object_error = |message: String| SceneError::Object {
+            path: scene.path.clone(),
+            object: format!("{} ({})", o.name, scene.meshes[o.mesh].display()),
+            message,
+        };
+        let clip = match &o.clip {
+            None => 0,
+            Some(choice) => {
+                let found = match choice {
+                    crate::scene::Clip::Index(i) => (*i as usize) < clips.len(),
+                    crate::scene::Clip::Name(n) => clips.iter().any(|c| c == n),
+                };
+                if !found {
+                    let have = if clips.is_empty() {
+                        "the file has no animations".to_string()
+                    } else {
+                        format!(
+                            "expected one of its animations: {} (or their indices 0 to {})",
+                            clips
+                                .iter()
+                                .map(|c| format!("\"{c}\""))
+                                .collect::<Vec<_>>()
+                                .join(", "),
+                            clips.len() - 1
+                        )
+                    };
+                    return Err(object_error(format!("clip: {choice}: {have}")).into());
+                }
+                match choice {
+                    crate::scene::Clip::Index(i) => *i as usize,
+                    crate::scene::Clip::Name(n) => clips.iter().position(|c| c == n).unwrap_or(0),
+                }
+            }
+        };
+        if parts.len() == 1 && parts[0].1.is_empty() {
+            objects.push(o);
+            continue;
+        }
+        split = true;
+        for ((name, motion), &mesh) in parts.iter().zip(&part_meshes[o.mesh]) {
+            let mut part = o.clone();
+            part.mesh = mesh;
+            part.name = format!("{} {name}", o.name);
+            part.part = motion.get(clip).cloned();
+            objects.push(part);
+        }
+    }
+    scene.objects = objects;
+    if !split {
+        return Ok((scene, meshes));
+    }
+    if scene.desc.time.is_none() {
+        scene.time = scene
+            .key_span()
+            .map(|(start, end)| crate::scene::animation::TimeRange {
+                start,
+                end,
+                fps: 24.0,
+            });
+    }
+    let start = scene.time.map_or(0.0, |r| r.start);
+    let scene = scene.objects_at(start);
+    Ok((scene, meshes))
 }
 
 /// The longest edge a self-shadowed mesh keeps, in bounding radii: self-shadow FIVs are baked

@@ -13,29 +13,11 @@
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Deserializer, Serialize};
 
-/// The largest number of keys one track may hold.
-pub const MAX_KEYS: usize = 1 << 20;
+pub use crate::keyframes::{euler_degrees, Extend, Interpolation, KeyValue, Track, MAX_KEYS};
+use crate::keyframes::{local_time, quat};
 
 /// The most frames a scene's time range may hold.
 pub const MAX_FRAMES: u64 = 1_000_000;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
-pub enum Interpolation {
-    #[default]
-    Linear,
-    Step,
-    CubicSpline,
-}
-
-/// What an animation does past the span of its keys.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
-pub enum Extend {
-    /// Every track holds its first value before its first key and its last after its last.
-    #[default]
-    Hold,
-    /// The animation loops over the span from its earliest key to its latest.
-    Repeat,
-}
 
 /// `time: (start, end, fps)`: the seconds a scene's animation is rendered and played over, and
 /// how many frames a second. Frame `k` is at `start + k / fps`, for `k` from 0 to
@@ -114,221 +96,6 @@ pub fn time_range_problem(r: &TimeRange) -> Option<String> {
         ))
     } else {
         None
-    }
-}
-
-/// A value a track can key: how it interpolates and what it accepts.
-pub trait KeyValue: Copy + std::fmt::Debug {
-    /// What a key of this kind must be (`None`: acceptable), for the error message.
-    fn problem(&self) -> Option<String>;
-    /// What a tangent of this kind must be (finite, at least).
-    fn tangent_problem(&self) -> Option<String>;
-    fn lerp(a: Self, b: Self, s: f32) -> Self;
-    /// `Σ wᵢ vᵢ`, for the spline.
-    fn weighted(terms: [(Self, f32); 4]) -> Self;
-    /// A spline's result made a value of this kind again (a quaternion renormalised).
-    fn settle(self) -> Self {
-        self
-    }
-}
-
-fn finite_problem(values: &[f32]) -> Option<String> {
-    (!values.iter().all(|v| v.is_finite())).then(|| "expected finite numbers".to_string())
-}
-
-impl KeyValue for [f32; 3] {
-    fn problem(&self) -> Option<String> {
-        finite_problem(self).or_else(|| {
-            (self.iter().any(|c| c.abs() > crate::import::MAX_COORDINATE))
-                .then(|| "expected numbers within ±1e8".to_string())
-        })
-    }
-    fn tangent_problem(&self) -> Option<String> {
-        finite_problem(self)
-    }
-    fn lerp(a: Self, b: Self, s: f32) -> Self {
-        Vec3::from(a).lerp(Vec3::from(b), s).to_array()
-    }
-    fn weighted(terms: [(Self, f32); 4]) -> Self {
-        terms
-            .iter()
-            .fold(Vec3::ZERO, |acc, &(v, w)| acc + Vec3::from(v) * w)
-            .to_array()
-    }
-}
-
-/// A quaternion `(x, y, z, w)`, as glTF writes rotations.
-impl KeyValue for [f32; 4] {
-    fn problem(&self) -> Option<String> {
-        finite_problem(self).or_else(|| {
-            let q = glam::Vec4::from(*self);
-            (q.length() < 1e-6).then(|| {
-                "expected a rotation quaternion (x, y, z, w) of non-zero length".to_string()
-            })
-        })
-    }
-    fn tangent_problem(&self) -> Option<String> {
-        finite_problem(self)
-    }
-    fn lerp(a: Self, b: Self, s: f32) -> Self {
-        let (a, b) = (quat(a), quat(b));
-        a.slerp(b, s).to_array()
-    }
-    fn weighted(terms: [(Self, f32); 4]) -> Self {
-        terms
-            .iter()
-            .fold(glam::Vec4::ZERO, |acc, &(v, w)| {
-                acc + glam::Vec4::from(v) * w
-            })
-            .to_array()
-    }
-    fn settle(self) -> Self {
-        let q = glam::Vec4::from(self);
-        // A spline through unit keys stays far from zero; hold a key's length if it does not.
-        q.try_normalize().unwrap_or(glam::Vec4::W).to_array()
-    }
-}
-
-impl KeyValue for f32 {
-    fn problem(&self) -> Option<String> {
-        finite_problem(&[*self])
-    }
-    fn tangent_problem(&self) -> Option<String> {
-        finite_problem(&[*self])
-    }
-    fn lerp(a: Self, b: Self, s: f32) -> Self {
-        a + (b - a) * s
-    }
-    fn weighted(terms: [(Self, f32); 4]) -> Self {
-        terms.iter().map(|&(v, w)| v * w).sum()
-    }
-}
-
-/// A unit quaternion from `(x, y, z, w)` (the track checked it is not zero).
-fn quat(q: [f32; 4]) -> Quat {
-    Quat::from_array(q).normalize()
-}
-
-/// Keyframes of one value.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Track<T> {
-    /// Seconds, strictly increasing.
-    pub times: Vec<f64>,
-    /// One a key, or three a key for `CubicSpline` (in-tangent, value, out-tangent).
-    pub values: Vec<T>,
-    pub interpolation: Interpolation,
-}
-
-impl<T: KeyValue> Track<T> {
-    /// A track of `times`, `values` and `interpolation` if they make one, else what is wrong
-    /// (worded for the scene file; the importers word it for theirs).
-    pub fn new(
-        times: Vec<f64>,
-        values: Vec<T>,
-        interpolation: Interpolation,
-    ) -> Result<Track<T>, String> {
-        if times.is_empty() {
-            return Err("expected at least one key time".into());
-        }
-        if times.len() > MAX_KEYS {
-            return Err(format!("{} keys; expected at most {MAX_KEYS}", times.len()));
-        }
-        if let Some(k) = times.iter().position(|t| !t.is_finite() || t.abs() > 1e9) {
-            return Err(format!(
-                "times[{k}] = {}; expected finite seconds within ±1e9",
-                times[k]
-            ));
-        }
-        if let Some(k) = (1..times.len()).find(|&k| times[k] <= times[k - 1]) {
-            return Err(format!(
-                "times[{k}] = {} follows times[{}] = {}; expected key times that increase",
-                times[k],
-                k - 1,
-                times[k - 1]
-            ));
-        }
-        let per_key = if interpolation == Interpolation::CubicSpline {
-            3
-        } else {
-            1
-        };
-        if values.len() != per_key * times.len() {
-            return Err(format!(
-                "{} values for {} key times; expected {}{}",
-                values.len(),
-                times.len(),
-                per_key * times.len(),
-                if per_key == 3 {
-                    " (CubicSpline takes three a key: in-tangent, value, out-tangent)"
-                } else {
-                    " (one a key)"
-                }
-            ));
-        }
-        for (i, v) in values.iter().enumerate() {
-            let tangent = per_key == 3 && i % 3 != 1;
-            let problem = if tangent {
-                v.tangent_problem()
-            } else {
-                v.problem()
-            };
-            if let Some(p) = problem {
-                return Err(format!("values[{i}] = {v:?}: {p}"));
-            }
-        }
-        Ok(Track {
-            times,
-            values,
-            interpolation,
-        })
-    }
-
-    /// The time of the first and of the last key.
-    pub fn span(&self) -> (f64, f64) {
-        (self.times[0], self.times[self.times.len() - 1])
-    }
-
-    /// The key value `k` (the middle one of three for a spline).
-    fn key(&self, k: usize) -> T {
-        match self.interpolation {
-            Interpolation::CubicSpline => self.values[3 * k + 1],
-            _ => self.values[k],
-        }
-    }
-
-    /// The track's value at `t` seconds, its end values held outside its keys.
-    pub fn at(&self, t: f64) -> T {
-        let n = self.times.len();
-        if n == 1 || t <= self.times[0] {
-            return self.key(0);
-        }
-        if t >= self.times[n - 1] {
-            return self.key(n - 1);
-        }
-        // The last key at or before `t`: `k + 1` exists, as `t` is before the last key.
-        let k = self.times.partition_point(|&x| x <= t) - 1;
-        let (t0, t1) = (self.times[k], self.times[k + 1]);
-        let dt = t1 - t0;
-        let s = ((t - t0) / dt) as f32;
-        match self.interpolation {
-            Interpolation::Step => self.key(k),
-            Interpolation::Linear => T::lerp(self.key(k), self.key(k + 1), s),
-            Interpolation::CubicSpline => {
-                // glTF 2.0, appendix C: p(s) = (2s³−3s²+1)v_k + (s³−2s²+s)·dt·b_k
-                //   + (−2s³+3s²)v_{k+1} + (s³−s²)·dt·a_{k+1}.
-                let (s2, s3) = (s * s, s * s * s);
-                let dt = dt as f32;
-                let out_tangent = self.values[3 * k + 2];
-                let in_tangent = self.values[3 * (k + 1)];
-                T::weighted([
-                    (self.key(k), 2.0 * s3 - 3.0 * s2 + 1.0),
-                    (out_tangent, (s3 - 2.0 * s2 + s) * dt),
-                    (self.key(k + 1), -2.0 * s3 + 3.0 * s2),
-                    (in_tangent, (s3 - s2) * dt),
-                ])
-                .settle()
-            }
-        }
     }
 }
 
@@ -455,23 +222,6 @@ impl ObjectAnimation {
     }
 }
 
-/// The rotation of Euler angles in degrees, applied about X, then Y, then Z (the scene's
-/// `rotation` field).
-pub fn euler_degrees(r: [f32; 3]) -> Quat {
-    let [x, y, z] = r.map(f32::to_radians);
-    // This product, as the scene's still rotations have always been made: the same bits, so
-    // the same cache keys for grids baked in an object's frame.
-    Quat::from_rotation_z(z) * Quat::from_rotation_y(y) * Quat::from_rotation_x(x)
-}
-
-/// `t` mapped into `span` for `Repeat`; as it is for `Hold` (the tracks hold their ends).
-fn local_time(t: f64, span: Option<(f64, f64)>, extend: Extend) -> f64 {
-    match (extend, span) {
-        (Extend::Repeat, Some((a, b))) if b > a => a + (t - a).rem_euclid(b - a),
-        _ => t,
-    }
-}
-
 /// `camera.animation`: keyed `origin`, `target` and `fov`.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -564,47 +314,10 @@ impl EnvironmentAnimation {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::keyframes::quat;
 
     fn track<T: KeyValue>(times: &[f64], values: Vec<T>, i: Interpolation) -> Track<T> {
         Track::new(times.to_vec(), values, i).unwrap()
-    }
-
-    #[test]
-    fn linear_and_step_keys_against_hand_values() {
-        let t = track(
-            &[0.0, 2.0, 3.0],
-            vec![1.0f32, 5.0, -1.0],
-            Interpolation::Linear,
-        );
-        assert_eq!(t.at(-1.0), 1.0, "held before the first key");
-        assert_eq!(t.at(0.5), 2.0);
-        assert_eq!(t.at(2.0), 5.0);
-        assert_eq!(t.at(2.25), 3.5);
-        assert_eq!(t.at(10.0), -1.0, "held after the last key");
-        let s = Track {
-            interpolation: Interpolation::Step,
-            ..t.clone()
-        };
-        assert_eq!(s.at(1.999), 1.0);
-        assert_eq!(s.at(2.0), 5.0);
-        assert_eq!(s.at(2.9), 5.0);
-        assert_eq!(s.at(3.0), -1.0);
-    }
-
-    /// glTF's Hermite spline: at s = ½ between v0 = 0 (out-tangent 2) and v1 = 1 (in-tangent
-    /// 0) over dt = 2, p = ½·0 + (⅛ − ½ + ½)·2·2 + ½·1 + (⅛ − ¼)·2·0 = 0.5 + 0.5 = 1.0.
-    #[test]
-    fn cubic_spline_against_hand_values() {
-        let t = track(
-            &[1.0, 3.0],
-            vec![9.0f32, 0.0, 2.0, 0.0, 1.0, 9.0],
-            Interpolation::CubicSpline,
-        );
-        assert_eq!(t.at(1.0), 0.0);
-        assert!((t.at(2.0) - 1.0).abs() < 1e-6, "{}", t.at(2.0));
-        assert_eq!(t.at(3.0), 1.0);
-        // s = ¼: (2/64 − 3/16 + 1)·0 + (1/64 − 2/16 + ¼)·2·2 + (−2/64 + 3/16)·1 = 0.5625 + 0.15625.
-        assert!((t.at(1.5) - 0.71875).abs() < 1e-6, "{}", t.at(1.5));
     }
 
     #[test]
@@ -654,6 +367,9 @@ mod tests {
         assert!((e * Vec3::Y - Vec3::X).length() < 1e-6, "{}", e * Vec3::Y);
     }
 
+    /// glTF's Hermite spline: at s = ½ between v0 = 0 (out-tangent 2) and v1 = 1 (in-tangent
+    /// 0) over dt = 2, p = ½·0 + (⅛ − ½ + ½)·2·2 + ½·1 + (⅛ − ¼)·2·0 = 0.5 + 0.5 = 1.0.
+
     #[test]
     fn repeat_loops_over_the_animations_span_and_hold_holds() {
         let mut a = ObjectAnimation {
@@ -683,30 +399,6 @@ mod tests {
         a.extend = Extend::Hold;
         assert_eq!(a.at(4.5, rest).translation.x, 2.0);
         assert_eq!(a.at(-0.5, rest).translation.x, 0.0);
-    }
-
-    #[test]
-    fn bad_tracks_say_what_is_wrong() {
-        let err = |times: &[f64], values: Vec<[f32; 4]>, i| {
-            Track::new(times.to_vec(), values, i).unwrap_err()
-        };
-        let q = [0.0, 0.0, 0.0, 1.0];
-        assert_eq!(
-            err(&[0.0, 2.0, 1.0], vec![q; 3], Interpolation::Linear),
-            "times[2] = 1 follows times[1] = 2; expected key times that increase"
-        );
-        assert_eq!(
-            err(&[0.0, 1.0], vec![q; 3], Interpolation::Linear),
-            "3 values for 2 key times; expected 2 (one a key)"
-        );
-        assert!(err(&[0.0, 1.0], vec![q; 2], Interpolation::CubicSpline)
-            .contains("CubicSpline takes three a key"));
-        assert!(err(&[0.0], vec![[0.0; 4]], Interpolation::Linear).contains("non-zero length"));
-        assert!(err(&[0.0, f64::NAN], vec![q; 2], Interpolation::Linear).contains("times[1] = NaN"));
-        assert!(err(&[], vec![], Interpolation::Step).contains("at least one key"));
-        // A tangent may be zero; a key may not.
-        let zero = [0.0; 4];
-        assert!(Track::new(vec![0.0], vec![zero, q, zero], Interpolation::CubicSpline).is_ok());
     }
 
     #[test]

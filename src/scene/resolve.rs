@@ -59,6 +59,11 @@ pub struct ObjectInstance {
     pub animation: Option<Arc<ObjectAnimation>>,
     /// Its placement as written, which the animation's keyed parts replace.
     pub rest: Placement,
+    /// The mesh file's animation it plays (`None`: the first).
+    pub clip: Option<super::schema::Clip>,
+    /// For one rigid part of an animated mesh file (`import::read_mesh_parts`): how the part
+    /// moves in the file's frame, under the object's placement.
+    pub part: Option<Arc<crate::keyframes::NodeChain>>,
 }
 
 pub fn resolve_scene(
@@ -131,6 +136,8 @@ pub fn resolve_scene(
             self_shadows: o.self_shadows,
             animation,
             rest,
+            clip: o.clip.clone(),
+            part: None,
         };
         // An exact copy adds nothing to the picture (the surfaces coincide) but costs every
         // stage: thousands of copies made the BVH build and the bakes quadratic. (Objects
@@ -203,6 +210,18 @@ pub fn resolve_scene(
     }
 }
 
+/// `s` made uniform where its components agree to a few ulps (a product of a file's scales
+/// may round differently per axis): a grid factors a uniform scale out, so the part keeps
+/// one grid.
+fn uniform_if_close(s: Vec3) -> Vec3 {
+    let (lo, hi) = (s.min_element(), s.max_element());
+    if lo > 0.0 && (hi - lo) <= 4.0 * f32::EPSILON * hi {
+        Vec3::splat(hi)
+    } else {
+        s
+    }
+}
+
 /// The most frames [`ResolvedScene::sampled_times`] takes.
 pub const MAX_SAMPLED_FRAMES: u64 = 240;
 
@@ -232,13 +251,18 @@ impl ResolvedScene {
     pub fn objects_at(&self, t: f64) -> ResolvedScene {
         let mut posed = self.clone();
         for o in &mut posed.objects {
-            if let Some(a) = &o.animation {
-                let p = a.at(t, o.rest);
-                o.transform = p.matrix();
-                o.scale = p.scale;
-            }
+            o.pose(t);
         }
         posed
+    }
+
+    /// The span of every key in the scene and its objects' parts, if any is keyed.
+    pub fn key_span(&self) -> Option<(f64, f64)> {
+        let parts = self.objects.iter().filter_map(|o| o.part.as_ref()?.span());
+        key_span(&self.desc)
+            .into_iter()
+            .chain(parts)
+            .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
     }
 
     /// The times a plan looks at to cover the scene's motion: every frame where there are up to
@@ -255,6 +279,20 @@ impl ResolvedScene {
             .collect();
         times.push(range.end);
         for o in &self.objects {
+            if let Some(p) = &o.part {
+                let keys = p.nodes.iter().flat_map(|n| {
+                    [
+                        n.translation_keys.as_ref().map(|k| &k.times),
+                        n.rotation_keys.as_ref().map(|k| &k.times),
+                        n.scale_keys.as_ref().map(|k| &k.times),
+                    ]
+                });
+                times.extend(
+                    keys.flatten()
+                        .flatten()
+                        .filter(|t| (range.start..=range.end).contains(*t)),
+                );
+            }
             if let Some(a) = &o.animation {
                 let keys = [
                     a.translation.as_ref().map(|k| &k.times),
@@ -278,7 +316,7 @@ impl ResolvedScene {
     /// Whether anything in the scene is keyed.
     pub fn is_animated(&self) -> bool {
         let d = &self.desc;
-        self.objects.iter().any(|o| o.animation.is_some())
+        self.objects.iter().any(|o| o.moves())
             || d.camera.animation.is_some()
             || d.environment.animation.is_some()
     }
@@ -314,6 +352,32 @@ impl ResolvedScene {
 }
 
 impl ObjectInstance {
+    /// Whether it moves: keyed in the scene file, or a moving part of its mesh file.
+    pub fn moves(&self) -> bool {
+        self.animation.is_some() || self.part.is_some()
+    }
+
+    /// Whether its rotation changes over time (its grid then turns with it).
+    pub fn turns(&self) -> bool {
+        self.animation.as_ref().is_some_and(|a| a.rotates())
+            || self.part.as_ref().is_some_and(|p| p.rotates())
+    }
+
+    /// Places it as it is at `t`: its keyed placement, then its part's motion under it.
+    pub fn pose(&mut self, t: f64) {
+        if !self.moves() {
+            return;
+        }
+        let p = (self.animation.as_ref()).map_or(self.rest, |a| a.at(t, self.rest));
+        (self.transform, self.scale) = match &self.part {
+            None => (p.matrix(), p.scale),
+            Some(part) => {
+                let (frame, scale) = part.at(t);
+                (p.matrix() * frame, uniform_if_close(p.scale * scale))
+            }
+        };
+    }
+
     /// Equal for the same surfaces shaded the same way (names may differ): the mesh, the
     /// transform's and albedo's bits, and the flags.
     fn surfaces_key(&self) -> (usize, Vec<u32>, [bool; 3]) {

@@ -171,6 +171,60 @@ pub struct ObjectDesc {
         skip_serializing_if = "Option::is_none"
     )]
     pub animation: Option<ObjectAnimation>,
+    /// Which of the mesh file's animations plays (a glTF animation, by its name or its index
+    /// from 0); absent, the first. Its keyed nodes move under the object's own placement.
+    #[serde(
+        default,
+        deserialize_with = "some",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub clip: Option<Clip>,
+}
+
+/// `clip: "Walk"` or `clip: 2`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Clip {
+    Index(u32),
+    Name(String),
+}
+
+impl std::fmt::Display for Clip {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Clip::Index(i) => write!(f, "{i}"),
+            Clip::Name(n) => write!(f, "\"{n}\""),
+        }
+    }
+}
+
+impl Serialize for Clip {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Clip::Index(i) => i.serialize(s),
+            Clip::Name(n) => n.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Clip {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Either {
+            Index(u32),
+            Name(String),
+        }
+        Ok(
+            match Either::deserialize(d).map_err(|_| {
+                serde::de::Error::custom(
+                    "expected an animation's name (\"Walk\") or its index from 0 for `clip`",
+                )
+            })? {
+                Either::Index(i) => Clip::Index(i),
+                Either::Name(n) => Clip::Name(n),
+            },
+        )
+    }
 }
 
 /// `scale: 2.0` or `scale: (1.0, 2.0, 1.0)`.

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 use gltf::mesh::Mode;
 
+mod animation;
 mod checks;
 
 use super::material::{self, Filter, Material, Sampler, TextureBinding, Wrap};
@@ -20,10 +21,40 @@ use checks::{
 };
 use gltf::accessor::Dimensions;
 
+/// The file's triangles in one mesh, every node placed as it rests (the scene's own
+/// transforms applied, no animation played).
 pub fn read_gltf(path: &Path) -> Result<RawMesh, ImportError> {
+    let mut parts = guarded(path, false)?;
+    Ok(parts.parts.swap_remove(0).raw)
+}
+
+/// One rigid part of a glTF file: the triangles of a node that some animation keys and of the
+/// nodes under it that are not keyed themselves, in that node's frame, and how the node moves
+/// under each clip; or the triangles of every node no animation moves, placed as they rest.
+pub struct GltfPart {
+    pub raw: RawMesh,
+    /// `node N` (its name where it has one), or `static` for the part that does not move.
+    pub name: String,
+    /// Per clip, the chain of keyed nodes that places it; empty for the part that does not move.
+    pub motion: Vec<crate::keyframes::NodeChain>,
+}
+
+/// A glTF file's parts and its clips' names.
+pub struct GltfParts {
+    /// At least one; the static part first where there is one.
+    pub parts: Vec<GltfPart>,
+    pub clips: Vec<String>,
+}
+
+/// The file cut into its rigid parts (one, static, without animations).
+pub fn read_gltf_parts(path: &Path) -> Result<GltfParts, ImportError> {
+    guarded(path, true)
+}
+
+fn guarded(path: &Path, split: bool) -> Result<GltfParts, ImportError> {
     // The gltf crate indexes arrays with values from the file in places (its validator
     // included) and panics on a hostile one; found by fuzzing (fuzz/regressions/gltf, glb).
-    super::guard::catch_panics(|| read_document(path)).unwrap_or_else(|panic| {
+    super::guard::catch_panics(|| read_document(path, split)).unwrap_or_else(|panic| {
         Err(ImportError::Gltf {
             path: path.to_path_buf(),
             message: format!("the file is damaged (the glTF reader failed: {panic})"),
@@ -31,7 +62,7 @@ pub fn read_gltf(path: &Path) -> Result<RawMesh, ImportError> {
     })
 }
 
-fn read_document(path: &Path) -> Result<RawMesh, ImportError> {
+fn read_document(path: &Path, split: bool) -> Result<GltfParts, ImportError> {
     let err = |message: String| ImportError::Gltf {
         path: path.to_path_buf(),
         message,
@@ -71,42 +102,104 @@ fn read_document(path: &Path) -> Result<RawMesh, ImportError> {
     let buffers =
         gltf::import_buffers(&document, Some(base), blob).map_err(|e| err(e.to_string()))?;
 
-    let mut raw = RawMesh {
+    let mut template = RawMesh {
         source_files: vec![path.to_path_buf()],
         ..Default::default()
     };
-    raw.source_files.extend(external_files(&document, base));
-    let materials = read_materials(&document, &buffers, base, &mut raw).map_err(err)?;
+    template
+        .source_files
+        .extend(external_files(&document, base));
+    let materials = read_materials(&document, &buffers, base, &mut template).map_err(err)?;
+    let clips = if split {
+        animation::Clips::read(&document, &buffers, &mut template.warnings).map_err(err)?
+    } else {
+        animation::Clips::default()
+    };
+    // The part that does not move first; then one a keyed node, in the order met.
+    let mut parts: Vec<(GltfPart, Vec<usize>)> = vec![(
+        GltfPart {
+            raw: template.with_materials_of(),
+            name: "static".into(),
+            motion: Vec::new(),
+        },
+        Vec::new(),
+    )];
+    parts[0].0.raw.warnings = std::mem::take(&mut template.warnings);
 
     let roots: Vec<gltf::Node> = match document.default_scene() {
         Some(scene) => scene.nodes().collect(),
         None => document.scenes().flat_map(|s| s.nodes()).collect(),
     };
-    let mut stack: Vec<(gltf::Node, Mat4)> =
-        roots.into_iter().map(|n| (n, Mat4::IDENTITY)).collect();
+    // (node, its parent's frame in its part's, its part, the path of nodes down to it).
+    let mut stack: Vec<(gltf::Node, Mat4, usize, Vec<usize>)> = roots
+        .into_iter()
+        .map(|n| (n, Mat4::IDENTITY, 0, Vec::new()))
+        .collect();
     let mut visited = 0usize;
-    while let Some((node, parent)) = stack.pop() {
+    while let Some((node, parent, part, mut path)) = stack.pop() {
         visited += 1;
         if visited > 1_000_000 {
             return Err(err("more than 1,000,000 nodes in the scene".to_string()));
         }
-        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        path.push(node.index());
+        // A keyed node starts a part of its own, in its own frame (its transform is the
+        // chain's).
+        let (part, world) = if clips.keyed.contains(&node.index()) {
+            let name = match node.name() {
+                Some(n) => format!("node {} \"{n}\"", node.index()),
+                None => format!("node {}", node.index()),
+            };
+            let motion = clips.chains(&document, &path);
+            parts.push((
+                GltfPart {
+                    raw: template.with_materials_of(),
+                    name,
+                    motion,
+                },
+                path.clone(),
+            ));
+            (parts.len() - 1, Mat4::IDENTITY)
+        } else {
+            let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+            (part, parent * local)
+        };
         if let Some(mesh) = node.mesh() {
             for primitive in mesh.primitives() {
-                append_primitive(&mut raw, &buffers, &materials, &node, &primitive, world)
-                    .map_err(|m| {
-                        err(format!("node {} mesh {}: {m}", node.index(), mesh.index()))
-                    })?;
+                let raw = &mut parts[part].0.raw;
+                append_primitive(raw, &buffers, &materials, &node, &primitive, world).map_err(
+                    |m| err(format!("node {} mesh {}: {m}", node.index(), mesh.index())),
+                )?;
             }
         }
-        stack.extend(node.children().map(|c| (c, world)));
+        stack.extend(node.children().map(|c| (c, world, part, path.clone())));
     }
-    // The glTF specification: "When normals are not specified, client implementations MUST
-    // calculate flat normals."
-    if raw.normals_incomplete {
-        raw.crease_deg = Some(0.0);
+    let names = clips.names();
+    let mut parts: Vec<GltfPart> = parts.into_iter().map(|(p, _)| p).collect();
+    for p in &mut parts {
+        // The glTF specification: "When normals are not specified, client implementations
+        // MUST calculate flat normals."
+        if p.raw.normals_incomplete {
+            p.raw.crease_deg = Some(0.0);
+        }
     }
-    Ok(raw)
+    // Parts without triangles (a keyed node with no mesh under it, a file whose every node
+    // moves) are dropped; the first's remarks go to the first kept.
+    if parts.len() > 1 {
+        let warnings = std::mem::take(&mut parts[0].raw.warnings);
+        parts.retain(|p| !p.raw.indices.is_empty());
+        match parts.first_mut() {
+            Some(first) => first.raw.warnings.splice(0..0, warnings).for_each(drop),
+            None => {
+                return Err(err(
+                    "no triangles in the scene's nodes (nothing to render)".to_string()
+                ))
+            }
+        }
+    }
+    Ok(GltfParts {
+        parts,
+        clips: names,
+    })
 }
 
 fn append_primitive(
