@@ -500,3 +500,43 @@ fn gltf_node_animations_move_their_parts() {
         "the arm moved between the first and last frame"
     );
 }
+
+/// Khronos's BoxAnimated as a USDZ (tests/data/usd, CC-BY 4.0): the prim whose `xformOp`s are
+/// time-sampled is a part of its own; at the first time code every part sits where the stage's
+/// earliest sample puts it (the whole file read still), later the moving part has moved and
+/// the other has not.
+#[test]
+fn usd_time_samples_move_their_prims() {
+    let path = data().join("usd/BoxAnimated.usdz");
+    let file = fiv::import::read_mesh_parts(&path).unwrap();
+    assert_eq!(file.parts.len(), 2, "the box and the moving box");
+    assert!(file.parts[0].motion.is_empty() && file.parts[1].motion.len() == 1);
+    let motion = &file.parts[1].motion[0];
+    let (start, end) = motion.span().unwrap();
+    assert_eq!(start, 0.0);
+    assert!(
+        (end - 89.0 / 24.0).abs() < 1e-9,
+        "time codes 0–89 at 24 a second: {end}"
+    );
+    let still = fiv::import::read_mesh(&path).unwrap();
+    let placed = |t: f64| -> Vec<glam::Vec3> {
+        let (frame, _) = motion.at(t);
+        let moving = &file.parts[1].mesh;
+        (file.parts[0].mesh.positions.iter().copied())
+            .chain(moving.positions.iter().map(|&p| frame.transform_point3(p)))
+            .collect()
+    };
+    let near = |a: &[glam::Vec3], b: &[glam::Vec3]| {
+        a.iter().all(|p| {
+            b.iter()
+                .any(|q| (*p - *q).length() < 1e-4 * (1.0 + p.length()))
+        })
+    };
+    let at_start = placed(0.0);
+    assert!(near(&still.positions, &at_start) && near(&at_start, &still.positions));
+    let later = placed(1.5);
+    assert!(
+        !near(&later, &still.positions),
+        "the moving box moved by 1.5 s"
+    );
+}

@@ -73,7 +73,7 @@ impl AssetCache {
             let frame = frame_of(o, fiv);
             let frame_text =
                 frame.map_or_else(String::new, |q| format!(" frame={:?}", q.to_array()));
-            let mesh_name = file_name(&scene.meshes[o.mesh]);
+            let mesh_name = file_name(&scene.meshes[o.mesh]) + &scene.part_label(o.mesh);
             for kind in [JobKind::OccluderGrid, JobKind::SelfShadow] {
                 let on = match kind {
                     JobKind::OccluderGrid => o.casts_shadows,
@@ -92,7 +92,11 @@ impl AssetCache {
                 ];
                 let identity = format!(
                     "{kind} mesh={} env={} shape={:?}{frame_text}",
-                    scene.meshes[o.mesh].display(),
+                    format!(
+                        "{}{}",
+                        scene.meshes[o.mesh].display(),
+                        scene.part_label(o.mesh)
+                    ),
                     scene.environment.display(),
                     shape.to_array()
                 );

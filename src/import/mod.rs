@@ -91,11 +91,46 @@ pub struct MeshParts {
 /// parts of their own (FIV's occluders are rigid, so each moves with its own grid); other
 /// formats, and glTF files without animations, are one part.
 pub fn read_mesh_parts(path: &Path) -> Result<MeshParts, ImportError> {
-    let is_gltf = path
+    let ext = path
         .extension()
         .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
-    if !is_gltf {
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    if matches!(ext.as_str(), "usd" | "usda" | "usdc" | "usdz") {
+        std::fs::metadata(path).map_err(|error| ImportError::Read {
+            path: path.to_path_buf(),
+            error,
+        })?;
+        let read = usd::read_usd_parts(path)?;
+        let moves = read.len() > 1 || !read[0].chain.is_empty();
+        let parts = (read.into_iter())
+            .map(|p| {
+                let motion = if p.chain.is_empty() {
+                    Vec::new()
+                } else {
+                    vec![std::sync::Arc::new(crate::keyframes::NodeChain {
+                        nodes: p.chain,
+                        extend: crate::keyframes::Extend::Hold,
+                    })]
+                };
+                Ok(MeshPart {
+                    mesh: Mesh::new(path, p.raw)?,
+                    name: p.name,
+                    motion,
+                })
+            })
+            .collect::<Result<Vec<_>, ImportError>>()?;
+        return Ok(MeshParts {
+            parts,
+            // A stage has one timeline: its time samples are its one clip.
+            clips: if moves {
+                vec!["timeSamples".into()]
+            } else {
+                Vec::new()
+            },
+        });
+    }
+    if !matches!(ext.as_str(), "gltf" | "glb") {
         return Ok(MeshParts {
             parts: vec![MeshPart {
                 mesh: read_mesh(path)?,

@@ -98,11 +98,19 @@ fn place_parts(
     let mut part_meshes: Vec<Vec<usize>> = Vec::with_capacity(files.len());
     let mut motions = Vec::with_capacity(files.len());
     let first_extra = files.len();
+    scene.mesh_parts = vec![String::new(); files.len()];
     for (k, file) in files.into_iter().enumerate() {
         let mut indices = Vec::new();
         let mut file_motions = Vec::new();
+        let several = file.parts.len() > 1 || file.parts.iter().any(|p| !p.motion.is_empty());
         for (i, part) in file.parts.into_iter().enumerate() {
+            let label = if several {
+                part.name.clone()
+            } else {
+                String::new()
+            };
             if i == 0 {
+                scene.mesh_parts[k] = label;
                 meshes.push(Arc::new(part.mesh));
                 indices.push(k);
             } else {
@@ -111,6 +119,7 @@ fn place_parts(
                 scene.meshes.push(scene.meshes[k].clone());
                 scene.mesh_locations.push(scene.mesh_locations[k]);
                 scene.mesh_fields.push(scene.mesh_fields[k].clone());
+                scene.mesh_parts.push(label);
             }
             file_motions.push((part.name, part.motion));
         }

@@ -37,6 +37,9 @@ pub struct ResolvedScene {
     pub intensity_factor: f32,
     /// Where `camera.animation` is written, for errors found when the camera is posed.
     pub camera_keys_location: (usize, usize),
+    /// Per mesh, the part of its file it is where the file moves in parts (`node 3 "arm"`,
+    /// a USD prim's path); empty for a whole file. Meshes of one file share its path.
+    pub mesh_parts: Vec<String>,
 }
 
 /// One placed object.
@@ -202,6 +205,7 @@ pub fn resolve_scene(
         time,
         intensity_factor: 1.0,
         camera_keys_location: section_field_location(text, "camera", "animation").unwrap_or((1, 1)),
+        mesh_parts: Vec::new(),
     };
     // Posed at the start of its time, so that a scene read is the scene of its first frame.
     match time {
@@ -247,6 +251,15 @@ impl Placement {
 }
 
 impl ResolvedScene {
+    /// ` (part NAME)` for mesh `k` where it is one part of its file, else nothing: what tells
+    /// the parts of one file apart in names and cache identities.
+    pub fn part_label(&self, k: usize) -> String {
+        match self.mesh_parts.get(k) {
+            Some(p) if !p.is_empty() => format!(" (part {p})"),
+            _ => String::new(),
+        }
+    }
+
     /// The scene with only its objects posed at `t` (the camera and the map as they are).
     pub fn objects_at(&self, t: f64) -> ResolvedScene {
         let mut posed = self.clone();

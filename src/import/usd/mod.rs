@@ -4,7 +4,9 @@
 //! frame — the xform stack down the hierarchy, `orientation`, polygon triangulation, vertex or
 //! face-varying normals, and the stage's `upAxis` and `metersPerUnit`.
 //!
-//! Read at the earliest time sample (fiv's scenes are static). A subdivision surface is taken
+//! Read at the earliest time sample by [`read_usd`]; [`read_usd_parts`] makes each prim whose
+//! transform is time-sampled a rigid part that moves (`xformOp` samples at `timeCodesPerSecond`).
+//! Time-sampled points (a deforming mesh) are read at their first sample, with a warning. A subdivision surface is taken
 //! as its control cage, and schemas that are not meshes are skipped, each with a warning naming
 //! the prim.
 //!
@@ -24,6 +26,7 @@ use openusd::usd::{Prim, Stage, TimeCode};
 
 use crate::import::mesh::RawMesh;
 use crate::import::ImportError;
+use crate::keyframes::{NodeKeys, Track};
 use primvars::Primvar;
 
 /// Prim types that hold no surface and are passed over without a word.
@@ -47,10 +50,32 @@ const NOT_GEOMETRY: [&str; 14] = [
 struct Reader<'a> {
     path: &'a Path,
     stage: Stage,
+    /// The part being filled: its mesh, and its materials already read, by prim path (or
+    /// `displayColor` / `default`).
     raw: RawMesh,
-    /// Materials already read, by prim path (or `displayColor` / `default`).
     materials: HashMap<String, u32>,
+    /// Where the part being filled sits: the chain of frames from the stage's root to its
+    /// prim (empty for the part that does not move).
+    chain: Vec<NodeKeys>,
+    /// Whether prims whose transform is time-sampled become parts of their own.
+    split: bool,
+    /// The parts done, after the first.
+    parts: Vec<UsdPart>,
 }
+
+/// One rigid part of a stage: the meshes under a prim whose transform is time-sampled (and
+/// not under another such prim below it), in that prim's frame, and the chain that places it;
+/// the first part is everything that does not move.
+pub struct UsdPart {
+    pub raw: RawMesh,
+    pub name: String,
+    pub chain: Vec<NodeKeys>,
+}
+
+/// The most time codes a part's transform is sampled at: every authored sample, and every
+/// whole time code between the first and the last (USD interpolates each op's value, which
+/// a turn's slerp between whole time codes follows closely).
+const MAX_TRANSFORM_SAMPLES: usize = 100_000;
 
 /// What colours one Mesh prim.
 struct Surface {
@@ -79,7 +104,24 @@ pub fn read_usd(path: &Path) -> Result<RawMesh, ImportError> {
     })
 }
 
+/// The stage at `path` as its rigid parts: every prim whose transform is time-sampled moves as
+/// one part with the meshes under it, in its own frame; the rest is the first part.
+pub fn read_usd_parts(path: &Path) -> Result<Vec<UsdPart>, ImportError> {
+    crate::import::guard::catch_panics(|| read_stage_parts(path, true)).unwrap_or_else(|panic| {
+        Err(error(
+            path,
+            "",
+            format!("the file is damaged or not USD (the USD reader failed: {panic})"),
+        ))
+    })
+}
+
 fn read_stage(path: &Path) -> Result<RawMesh, ImportError> {
+    let mut parts = read_stage_parts(path, false)?;
+    Ok(parts.swap_remove(0).raw)
+}
+
+fn read_stage_parts(path: &Path, split: bool) -> Result<Vec<UsdPart>, ImportError> {
     let text = path
         .to_str()
         .ok_or_else(|| error(path, "", "the path is not valid UTF-8"))?;
@@ -89,6 +131,9 @@ fn read_stage(path: &Path) -> Result<RawMesh, ImportError> {
         stage,
         raw: RawMesh::default(),
         materials: HashMap::new(),
+        chain: Vec::new(),
+        split,
+        parts: Vec::new(),
     };
     let to_fiv = reader.stage_frame()?;
     let root = reader.stage.prim(sdf::Path::abs_root());
@@ -109,13 +154,31 @@ fn read_stage(path: &Path) -> Result<RawMesh, ImportError> {
             ),
         ));
     }
-    let textures: Vec<PathBuf> = std::mem::take(&mut reader.raw.source_files);
-    reader.raw.source_files = reader.layer_files();
-    reader.raw.source_files.extend(textures);
-    if reader.raw.indices.is_empty() {
+    let layers = reader.layer_files();
+    let mut parts = vec![UsdPart {
+        raw: std::mem::take(&mut reader.raw),
+        name: "static".into(),
+        chain: Vec::new(),
+    }];
+    parts.append(&mut reader.parts);
+    for p in &mut parts {
+        let textures: Vec<PathBuf> = std::mem::take(&mut p.raw.source_files);
+        p.raw.source_files = layers.clone();
+        p.raw.source_files.extend(textures);
+    }
+    if parts.iter().all(|p| p.raw.indices.is_empty()) {
         return Err(error(path, "", "the stage holds no Mesh prim with faces"));
     }
-    Ok(reader.raw)
+    if parts.len() > 1 {
+        // The remarks of every part, once, on the first kept.
+        let warnings: Vec<String> = parts
+            .iter_mut()
+            .flat_map(|p| std::mem::take(&mut p.raw.warnings))
+            .collect();
+        parts.retain(|p| !p.raw.indices.is_empty());
+        parts[0].raw.warnings = warnings;
+    }
+    Ok(parts)
 }
 
 impl Reader<'_> {
@@ -195,20 +258,38 @@ impl Reader<'_> {
                 .unwrap_or_default();
             match ty.as_str() {
                 "Xform" | "" => {
-                    let world = match Xform::get(&self.stage, child.path().clone())
+                    match Xform::get(&self.stage, child.path().clone())
                         .map_err(|e| self.fail(&child, e))?
                     {
-                        Some(x) => self.world(&x, parent, &child)?,
-                        None => parent,
+                        Some(x) if self.moves(&x, &child)? => {
+                            self.in_part(&x, &child, parent, |r| r.walk(&child, DMat4::IDENTITY))?
+                        }
+                        Some(x) => {
+                            let world = self.world(&x, parent, &child)?;
+                            self.walk(&child, world)?
+                        }
+                        None => self.walk(&child, parent)?,
                     };
-                    self.walk(&child, world)?;
                 }
                 "Mesh" => {
                     let mesh = Mesh::get(&self.stage, child.path().clone())
                         .map_err(|e| self.fail(&child, e))?
                         .ok_or_else(|| self.fail(&child, "not a Mesh"))?;
-                    let world = self.world(&mesh, parent, &child)?;
-                    self.mesh(&mesh, &child, world)?;
+                    if self.split && mesh.points_attr().num_time_samples().unwrap_or(0) > 1 {
+                        self.raw.warnings.push(format!(
+                            "{}: its points are time-sampled: a deforming mesh is shown at its \
+                             first sample",
+                            child.path().as_str()
+                        ));
+                    }
+                    if self.moves(&mesh, &child)? {
+                        self.in_part(&mesh, &child, parent, |r| {
+                            r.mesh(&mesh, &child, DMat4::IDENTITY)
+                        })?;
+                    } else {
+                        let world = self.world(&mesh, parent, &child)?;
+                        self.mesh(&mesh, &child, world)?;
+                    }
                 }
                 t if NOT_GEOMETRY.contains(&t) || t.ends_with("Light") => {
                     self.walk(&child, parent)?
@@ -220,6 +301,126 @@ impl Reader<'_> {
             }
         }
         Ok(())
+    }
+
+    /// Whether `x`'s transform is time-sampled (with more than one sample), where the stage is
+    /// read in parts.
+    fn moves(&self, x: &impl Xformable, prim: &Prim) -> Result<bool, ImportError> {
+        if !self.split {
+            return Ok(false);
+        }
+        let order = x.xform_op_order().map_err(|e| self.fail(prim, e))?;
+        for op in order.iter().flatten() {
+            let name = op.strip_prefix("!invert!").unwrap_or(op);
+            if name.starts_with("xformOp:")
+                && prim.attribute(name).num_time_samples().unwrap_or(0) > 1
+            {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
+    /// Fills a new part for the prim `x` (whose transform moves) with what `fill` reads, in the
+    /// prim's frame: its chain is the current part's, then the static frame `parent` it sits
+    /// in, then its own time-sampled transform.
+    fn in_part(
+        &mut self,
+        x: &impl Xformable,
+        prim: &Prim,
+        parent: DMat4,
+        fill: impl FnOnce(&mut Self) -> Result<(), ImportError>,
+    ) -> Result<(), ImportError> {
+        let own = self.sampled_keys(x, prim)?;
+        let resets = x.resets_xform_stack().map_err(|e| self.fail(prim, e))?;
+        let mut chain = if resets {
+            Vec::new()
+        } else {
+            let mut c = self.chain.clone();
+            c.push(fixed_keys(parent));
+            c
+        };
+        chain.push(own);
+        let raw = std::mem::take(&mut self.raw);
+        let materials = std::mem::take(&mut self.materials);
+        let outer = std::mem::replace(&mut self.chain, chain);
+        let filled = fill(self);
+        let part = UsdPart {
+            raw: std::mem::replace(&mut self.raw, raw),
+            name: prim.path().as_str().to_string(),
+            chain: std::mem::replace(&mut self.chain, outer),
+        };
+        self.materials = materials;
+        filled?;
+        self.parts.push(part);
+        Ok(())
+    }
+
+    /// `x`'s local transform over time, as keys: sampled at its ops' authored times and every
+    /// whole time code between, in seconds (`timeCodesPerSecond`), decomposed into
+    /// translation, rotation and scale, interpolated linearly (rotations slerped).
+    fn sampled_keys(&self, x: &impl Xformable, prim: &Prim) -> Result<NodeKeys, ImportError> {
+        let mut codes: Vec<f64> = Vec::new();
+        let order = x.xform_op_order().map_err(|e| self.fail(prim, e))?;
+        for op in order.iter().flatten() {
+            let name = op.strip_prefix("!invert!").unwrap_or(op);
+            if name.starts_with("xformOp:") {
+                let times = prim
+                    .attribute(name)
+                    .time_sample_times()
+                    .map_err(|e| self.fail(prim, e))?;
+                codes.extend(times.into_iter().filter(|t| t.is_finite()));
+            }
+        }
+        codes.sort_by(f64::total_cmp);
+        codes.dedup();
+        if let (Some(&first), Some(&last)) = (codes.first(), codes.last()) {
+            let whole = (last.floor() - first.ceil()).max(0.0) as usize;
+            if whole + codes.len() <= MAX_TRANSFORM_SAMPLES {
+                codes.extend((0..=whole).map(|k| first.ceil() + k as f64));
+                codes.sort_by(f64::total_cmp);
+                codes.dedup();
+            }
+        }
+        let per_second = self.stage.time_codes_per_second();
+        let per_second = if per_second.is_finite() && per_second > 0.0 {
+            per_second
+        } else {
+            24.0
+        };
+        let (mut translations, mut rotations, mut scales) = (Vec::new(), Vec::new(), Vec::new());
+        let mut last_rotation = glam::Quat::IDENTITY;
+        for &code in &codes {
+            let m = x
+                .local_to_parent_transform(TimeCode::new(code))
+                .map_err(|e| self.fail(prim, e))?;
+            let m = DMat4::from_cols_array(&m.0).as_mat4();
+            let (s, mut r, t) = m.to_scale_rotation_translation();
+            // The same rotation on the near side of the last, so the keys read continuously.
+            if r.dot(last_rotation) < 0.0 {
+                r = -r;
+            }
+            last_rotation = r;
+            translations.push(t.to_array());
+            rotations.push(r.to_array());
+            scales.push(s.to_array());
+        }
+        let times: Vec<f64> = codes.iter().map(|c| c / per_second).collect();
+        let fail = |what: &str, m: String| {
+            self.fail(prim, format!("its transform's samples ({what}): {m}"))
+        };
+        let linear = crate::keyframes::Interpolation::Linear;
+        Ok(NodeKeys {
+            translation_keys: Some(
+                Track::new(times.clone(), translations, linear)
+                    .map_err(|m| fail("translation", m))?,
+            ),
+            rotation_keys: Some(
+                Track::new(times.clone(), rotations, linear).map_err(|m| fail("rotation", m))?,
+            ),
+            scale_keys: Some(Track::new(times, scales, linear).map_err(|m| fail("scale", m))?),
+            ..NodeKeys::default()
+        })
     }
 
     fn world(&self, x: &impl Xformable, parent: DMat4, prim: &Prim) -> Result<DMat4, ImportError> {
@@ -392,6 +593,17 @@ impl Reader<'_> {
                 .iter()
                 .map(|&pi| sum[pi as usize].normalize_or_zero()),
         );
+    }
+}
+
+/// A frame that does not move, as the keys of a chain.
+fn fixed_keys(m: DMat4) -> NodeKeys {
+    let (scale, rotation, translation) = m.as_mat4().to_scale_rotation_translation();
+    NodeKeys {
+        translation,
+        rotation,
+        scale,
+        ..NodeKeys::default()
     }
 }
 
