@@ -91,12 +91,9 @@ impl AssetCache {
                     ("mesh geometry".to_string(), meshes[o.mesh].geometry_hash()),
                 ];
                 let identity = format!(
-                    "{kind} mesh={} env={} shape={:?}{frame_text}",
-                    format!(
-                        "{}{}",
-                        scene.meshes[o.mesh].display(),
-                        scene.part_label(o.mesh)
-                    ),
+                    "{kind} mesh={}{} env={} shape={:?}{frame_text}",
+                    scene.meshes[o.mesh].display(),
+                    scene.part_label(o.mesh),
                     scene.environment.display(),
                     shape.to_array()
                 );
