@@ -1,6 +1,6 @@
 //! Ray casting against placed meshes (used by the ground truth, the bakers and the lights'
 //! shadow maps): one `obvhs` compressed wide BVH per mesh and one over the instances
-//! ([`world`]), with closest-hit queries for primary rays and any-hit queries for
+//! (`world`), with closest-hit queries for primary rays and any-hit queries for
 //! shadow rays that honour each object's `casts_shadows` and `self_shadows`. [`bundle`] traces
 //! many rays from one origin at once (the bakers' visibility, and the ground truth's).
 

@@ -4,6 +4,7 @@
 //! Kept apart from winit's event loop (in the binary) so each piece is plain data and can be
 //! tested without a display.
 
+pub mod playback;
 pub mod present;
 
 use glam::Vec3;
@@ -58,6 +59,10 @@ pub enum Action {
     Show(ViewMode),
     ToneMap(Operator),
     ResetCamera,
+    /// Pause the animation, or play on.
+    TogglePlay,
+    /// Pause on the frame this many frames away.
+    Step(i64),
     Quit,
 }
 
@@ -92,7 +97,14 @@ pub const KEYS: &[(char, Action, &str)] = &[
         Action::ToneMap(Operator::Selective),
         "selective tone mapper",
     ),
-    ('r', Action::ResetCamera, "back to the scene's camera"),
+    (
+        'r',
+        Action::ResetCamera,
+        "back to the scene's camera and the animation's first frame",
+    ),
+    (' ', Action::TogglePlay, "pause the animation, or play on"),
+    (',', Action::Step(-1), "pause on the frame before"),
+    ('.', Action::Step(1), "pause on the frame after"),
     ('q', Action::Quit, "quit (also Escape)"),
 ];
 

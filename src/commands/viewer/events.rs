@@ -75,6 +75,7 @@ impl ApplicationHandler<ViewerEvent> for Viewer<'_> {
             } => {
                 let action = match &logical_key {
                     Key::Named(NamedKey::Escape) => Some(Action::Quit),
+                    Key::Named(NamedKey::Space) => action_for_key(" "),
                     Key::Character(s) => action_for_key(s),
                     _ => None,
                 };

@@ -34,6 +34,7 @@ use fiv::render::{Backend, Camera};
 use fiv::tonemap::gpu::GpuTonemapper;
 use fiv::tonemap::temporal::{Adaptation, AdaptiveExposure};
 use fiv::tonemap::{Operator, TonemapParams};
+use fiv::viewer::playback::Playback;
 use fiv::viewer::present::Presenter;
 use fiv::viewer::{operator_label, Action, OrbitCamera, ViewMode};
 use fiv::watch::{FileWatch, Snapshot};
@@ -60,6 +61,8 @@ struct FrameKey {
     generation: u64,
     origin: [u32; 3],
     size: (usize, usize),
+    /// The animation's time the scene was posed at, by its bits.
+    time: Option<u64>,
 }
 
 /// Per-frame times of the last frame rendered afresh, in seconds.
@@ -155,6 +158,8 @@ pub(crate) fn run(
         fresh_frames: 0,
         fresh_sum: FrameTimes::default(),
         screenshot: None,
+        playback: Playback::new(None, Instant::now()),
+        posed_at: None,
         fatal: None,
     };
     // The first load runs here, before the window opens (its size is the scene camera's).
@@ -252,6 +257,9 @@ struct Viewer<'c> {
     fresh_sum: FrameTimes,
     /// The last frame shown: width, height, RGBA8.
     screenshot: Option<(u32, u32, Vec<u8>)>,
+    /// The animation's clock, and the time the scene was last posed at.
+    playback: Playback,
+    posed_at: Option<f64>,
     fatal: Option<anyhow::Error>,
 }
 
@@ -276,6 +284,7 @@ impl Viewer<'_> {
             generation: self.generation,
             origin: camera.origin.to_array().map(f32::to_bits),
             size: (camera.width, camera.height),
+            time: self.posed_at.map(f64::to_bits),
         }
     }
 
@@ -304,11 +313,36 @@ impl Viewer<'_> {
         });
     }
 
+    /// Poses the scene at the clock's time where it moved: objects placed, grids and lights
+    /// following, the GPU's records written (nothing imported, baked or uploaded again). A
+    /// scene a ground truth still renders from is shared, and waits for it.
+    fn follow_clock(&mut self) -> Result<()> {
+        let t = self.playback.time(Instant::now());
+        if self.posed_at == Some(t) {
+            return Ok(());
+        }
+        let Some(scene) = self.scene.as_mut().and_then(Arc::get_mut) else {
+            return Ok(());
+        };
+        scene.prepared.set_time(t)?;
+        let moved = scene.fiv.follow(&scene.prepared);
+        if let (true, Some(FrameRenderer::Gpu(gpu))) = (moved, self.renderer.as_mut()) {
+            let cpu = scene.prepared.fiv_renderer(&scene.fiv);
+            if !gpu.follow(&cpu)? {
+                **gpu = GpuFivRenderer::with_shaders(self.ctx, &cpu, &self.good_shaders)?;
+            }
+        }
+        self.posed_at = Some(t);
+        self.dirty = true;
+        Ok(())
+    }
+
     /// Renders (when something changed) and presents one frame.
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
         if self.frames_wanted.is_some() {
             self.dirty = true;
         }
+        self.follow_clock()?;
         let mut shows_what_was_asked = true;
         let mut rendered = false;
         if self.dirty {
@@ -331,6 +365,8 @@ impl Viewer<'_> {
                         image
                     }
                 };
+                let mut fiv = fiv;
+                scene.prepared.apply_intensity(&mut fiv);
                 let fiv_done = Instant::now();
                 let key = self.frame_key(&camera);
                 let have_gt = self.ground_truth.as_ref().is_some_and(|(k, _)| *k == key);
@@ -388,7 +424,7 @@ impl Viewer<'_> {
                 event_loop.exit();
             }
         }
-        if self.settling {
+        if self.settling || self.playback.playing() {
             if let Some(w) = &self.window {
                 w.request_redraw();
             }
@@ -444,6 +480,7 @@ impl Viewer<'_> {
             if self.cpu_twin { "CPU twin" } else { "GPU" },
             self.last.tonemap * 1e3,
         );
+        title.push_str(&self.playback.label(Instant::now()));
         if self.gt_in_flight.is_some() && self.mode.needs_ground_truth() {
             title.push_str(" — ground truth rendering…");
         }
@@ -465,7 +502,10 @@ impl Viewer<'_> {
                 if let Some(o) = self.orbit.as_mut() {
                     o.reset();
                 }
+                self.playback.restart(Instant::now());
             }
+            Action::TogglePlay => self.playback.toggle(Instant::now()),
+            Action::Step(by) => self.playback.step(by, Instant::now()),
             Action::Quit => event_loop.exit(),
         }
         self.dirty = true;

@@ -112,6 +112,10 @@ impl Viewer<'_> {
         if self.scene.is_none() {
             self.operator = TonemapParams::from_desc(&desc.tonemap).operator;
         }
+        // The clock plays on across a reload; the new scene is posed at its time.
+        let range = loaded.prepared.scene.time;
+        self.playback.set_range(range, std::time::Instant::now());
+        self.posed_at = None;
         self.renderer = Some(renderer);
         self.scene = Some(loaded.clone());
         self.generation += 1;

@@ -1,6 +1,6 @@
 //! A glTF file's node animations (glTF 2.0 §3.11): each animation is a clip, each channel keys
 //! one node's translation, rotation or scale. A node a channel keys, with the nodes under it
-//! that are not keyed themselves, moves as one rigid part ([`super::read_parts`]); how a part
+//! that are not keyed themselves, moves as one rigid part (`super::read_gltf_parts`); how a part
 //! moves is the chain of its ancestors' keys ([`NodeChain`]).
 
 use std::collections::{HashMap, HashSet};
