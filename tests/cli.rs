@@ -401,7 +401,7 @@ fn failure_is_one_line_with_exit_code_1() {
     assert_eq!(
         stderr,
         format!(
-            "error: {}:1:61: unknown field `zoom` in `camera`; expected one of: origin, target, up, fov, width, height\n",
+            "error: {}:1:61: unknown field `zoom` in `camera`; expected one of: origin, target, up, fov, width, height, animation\n",
             scene.display()
         )
     );

@@ -122,7 +122,7 @@ fn unknown_field_is_named_with_its_section() {
     assert_eq!(
         e,
         format!(
-            "{}:4:42: unknown field `intensty` in `environment`; expected one of: path, intensity, rotation_y, cube_size, lights",
+            "{}:4:42: unknown field `intensty` in `environment`; expected one of: path, intensity, rotation_y, cube_size, lights, animation",
             p.display()
         )
     );

@@ -84,6 +84,8 @@ impl FivAssets {
 #[derive(Default)]
 pub struct SequenceRenderer<'c> {
     gpu: Option<GpuFivRenderer<'c>>,
+    /// The placements the GPU's scene holds (`FivAssets::cast_from` when it was last moved).
+    placed: Vec<glam::Affine3A>,
     uploads: usize,
 }
 
@@ -106,10 +108,16 @@ impl<'c> SequenceRenderer<'c> {
         let cpu = prepared.fiv_renderer(fiv);
         let (mut image, stats) = match &device.gpu {
             Some(ctx) => {
+                let same = self.placed.len() == fiv.cast_from.len()
+                    && (self.placed.iter().zip(&fiv.cast_from)).all(|(a, b)| same_bits(a, b));
                 let moved = match self.gpu.take() {
+                    // Nothing moved (a camera's or an intensity's key): all is as uploaded,
+                    // the shadow maps included.
+                    Some(gpu) if same => Some(gpu),
                     Some(mut gpu) => gpu.follow(&cpu)?.then_some(gpu),
                     None => None,
                 };
+                self.placed.clone_from(&fiv.cast_from);
                 let mut gpu = match moved {
                     Some(gpu) => gpu,
                     None => {
