@@ -166,6 +166,11 @@ impl RayScene {
         &self.world.triangles
     }
 
+    /// The instance primitive `id` of [`RayScene::primitives`] belongs to.
+    pub fn primitive_instance(&self, id: usize) -> usize {
+        self.world.owners[id].0 as usize
+    }
+
     /// The world box `(lo, hi)` of primitives `k·PRIMITIVE_CHUNK ..` of
     /// [`RayScene::primitives`], for each `k`: a rasterizer drops a whole chunk off the view
     /// at once. A NaN corner is left out of its box.
