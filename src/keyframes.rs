@@ -53,10 +53,7 @@ fn finite_problem(values: &[f32]) -> Option<String> {
 
 impl KeyValue for [f32; 3] {
     fn problem(&self) -> Option<String> {
-        finite_problem(self).or_else(|| {
-            (self.iter().any(|c| c.abs() > crate::import::MAX_COORDINATE))
-                .then(|| "expected numbers within ±1e8".to_string())
-        })
+        finite_problem(self)
     }
     fn tangent_problem(&self) -> Option<String> {
         finite_problem(self)

@@ -263,6 +263,27 @@ fn bad_keys_are_located_errors() {
             "{keys}: not located on its line: {e}"
         );
     }
+    // Keys beyond what a scene holds: a translation past ±1e8, a field of view of 200°.
+    let path = write(
+        dir.path(),
+        "far.ron",
+        "(version: 1,\n camera: (origin: (0, 1, 3), target: (0, 0, 0),\n  animation: (fov: (times: [0, 1], values: [40, 200]))),\n environment: (path: \"sky.hdr\"))",
+    );
+    let e = fiv::scene::load_scene(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("far.ron:3:") && e.contains("values[1] = 200; expected a field of view"),
+        "{e}"
+    );
+    let path = write(
+        dir.path(),
+        "far.ron",
+        "(version: 1,\n camera: (origin: (0, 1, 3), target: (0, 0, 0)),\n environment: (path: \"sky.hdr\"),\n objects: [(mesh: \"m.obj\",\n  animation: (translation: (times: [0], values: [(0, 2e9, 0)])))])",
+    );
+    let e = fiv::scene::load_scene(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("far.ron:5:") && e.contains("expected numbers within ±1e8"),
+        "{e}"
+    );
     // A time range that runs backwards.
     let path = write(
         dir.path(),

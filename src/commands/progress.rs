@@ -134,3 +134,20 @@ impl BakeObserver for Bars {
         }
     }
 }
+
+/// Says what a write replaced that fiv had not written.
+pub(crate) fn report_replaced(written: &fiv::output::Written) {
+    for r in &written.replaced {
+        eprintln!("note: {r}");
+    }
+}
+
+/// What light extraction split off the scene's map, and why (stderr, with the warnings).
+pub(crate) fn print_lights(prepared: &fiv::pipeline::PreparedScene) {
+    if prepared.extraction.candidates.is_empty() {
+        return;
+    }
+    for line in prepared.extraction.summary() {
+        eprintln!("{}: {line}", prepared.scene.environment.display());
+    }
+}

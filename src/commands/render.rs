@@ -6,7 +6,9 @@ use anyhow::{bail, Result};
 
 use super::batch;
 use super::device::LazyDevice;
-use super::progress::{bars, describe, describe_skipped, row_bar, scene_bar};
+use super::progress::{
+    bars, describe, describe_skipped, print_lights, report_replaced, row_bar, scene_bar,
+};
 use crate::{Method, RenderArgs};
 use fiv::assets::{AssetCache, Outcome};
 use fiv::output::naming::Inputs;
@@ -173,13 +175,6 @@ fn render_sequences(
     Ok(())
 }
 
-/// Says what a write replaced that fiv had not written.
-pub(crate) fn report_replaced(written: &fiv::output::Written) {
-    for r in &written.replaced {
-        eprintln!("note: {r}");
-    }
-}
-
 /// Renders one scene of a batch (or the one scene) to `base`, keeping what it can of the
 /// batch's last (`carryover`: its BVH, its CPU shadow maps), and carrying its own on. Its frame
 /// may replace none of `run_inputs` nor of its own input files (refused before it renders).
@@ -308,16 +303,6 @@ pub(crate) fn render_one(
         n = prepared.env.layout.n,
     );
     Ok(exr)
-}
-
-/// What light extraction split off the scene's map, and why (stderr, with the warnings).
-pub(crate) fn print_lights(prepared: &fiv::pipeline::PreparedScene) {
-    if prepared.extraction.candidates.is_empty() {
-        return;
-    }
-    for line in prepared.extraction.summary() {
-        eprintln!("{}: {line}", prepared.scene.environment.display());
-    }
 }
 
 /// Says how the ground truth integrates a map that lights were split off.

@@ -133,7 +133,7 @@ pub(crate) fn render_sequence(
         eprintln!("warning: {}", super::terminal_safe(w));
     }
     if !quiet {
-        super::render::print_lights(&prepared);
+        super::progress::print_lights(&prepared);
     }
     for report in &prepared.assets {
         if !quiet || !matches!(report.outcome, Outcome::Reused) {
@@ -192,7 +192,7 @@ pub(crate) fn render_sequence(
             &mut exposure,
             &inputs,
         )?;
-        super::render::report_replaced(&written);
+        super::progress::report_replaced(&written);
         bar.inc(1);
     }
     bar.finish_and_clear();

@@ -124,6 +124,6 @@ pub(crate) fn study(args: &StudyArgs, cache_dir: &Path, backend: Backend) -> Res
 
 /// Writes through a temporary file and a rename, so an interrupted study leaves no half CSV.
 fn write(path: &Path, text: &str) -> Result<()> {
-    super::render::report_replaced(&fiv::output::write_files(&[(path, text.as_bytes())])?);
+    super::progress::report_replaced(&fiv::output::write_files(&[(path, text.as_bytes())])?);
     Ok(())
 }

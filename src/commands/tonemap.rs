@@ -178,7 +178,7 @@ where
         .iter()
         .map(|(p, b)| (p.as_path(), b.as_slice()))
         .collect();
-    super::render::report_replaced(&fiv::output::write_files(&files)?);
+    super::progress::report_replaced(&fiv::output::write_files(&files)?);
     println!(
         "{}: {:?} ({}) {}x{} in {:.3} s, local operator on {:.1} % of the image -> {}",
         input.display(),

@@ -117,7 +117,7 @@ fn render(
     };
     let inputs = fiv::output::naming::Inputs::new(&loaded.files);
     let written = write_frame(output, &image, &prepared.scene.desc.tonemap, &[&inputs])?;
-    super::render::report_replaced(&written);
+    super::progress::report_replaced(&written);
     let kept = loaded.kept_note();
     Ok((loaded.files, format!("{on}{kept}")))
 }

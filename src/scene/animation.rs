@@ -147,6 +147,13 @@ impl<'de> Deserialize<'de> for ObjectAnimation {
             extend: Extend,
         }
         let r = Raw::deserialize(d)?;
+        if let Some(m) = r
+            .translation
+            .as_ref()
+            .and_then(|k| far_key("translation", k))
+        {
+            return Err(serde::de::Error::custom(m));
+        }
         if r.rotation.is_some() && r.euler.is_some() {
             return Err(serde::de::Error::custom(
                 "`animation` keys both `rotation` and `euler`; expected one of them",
@@ -222,19 +229,67 @@ impl ObjectAnimation {
     }
 }
 
+/// What is wrong with a track of positions, if a key lies beyond the coordinates a scene may
+/// hold (±[`MAX_COORDINATE`](crate::import::MAX_COORDINATE)).
+fn far_key(field: &str, k: &Track<[f32; 3]>) -> Option<String> {
+    let limit = crate::import::MAX_COORDINATE;
+    let (i, v) = k.values.iter().enumerate().find(|(i, v)| {
+        let key = k.interpolation != Interpolation::CubicSpline || i % 3 == 1;
+        key && v.iter().any(|c| c.abs() > limit)
+    })?;
+    Some(format!(
+        "`animation.{field}`: values[{i}] = {v:?}; expected numbers within ±1e8"
+    ))
+}
+
 /// `camera.animation`: keyed `origin`, `target` and `fov`.
-#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct CameraAnimation {
-    #[serde(default, deserialize_with = "super::fields::some")]
     pub origin: Option<Track<[f32; 3]>>,
-    #[serde(default, deserialize_with = "super::fields::some")]
     pub target: Option<Track<[f32; 3]>>,
     /// Full horizontal field of view, degrees.
-    #[serde(default, deserialize_with = "super::fields::some")]
     pub fov: Option<Track<f32>>,
-    #[serde(default)]
     pub extend: Extend,
+}
+
+impl<'de> Deserialize<'de> for CameraAnimation {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Raw {
+            #[serde(default, deserialize_with = "super::fields::some")]
+            origin: Option<Track<[f32; 3]>>,
+            #[serde(default, deserialize_with = "super::fields::some")]
+            target: Option<Track<[f32; 3]>>,
+            #[serde(default, deserialize_with = "super::fields::some")]
+            fov: Option<Track<f32>>,
+            #[serde(default)]
+            extend: Extend,
+        }
+        let r = Raw::deserialize(d)?;
+        for (field, k) in [("origin", &r.origin), ("target", &r.target)] {
+            if let Some(m) = k.as_ref().and_then(|k| far_key(field, k)) {
+                return Err(serde::de::Error::custom(m));
+            }
+        }
+        if let Some(k) = &r.fov {
+            if let Some((i, v)) = k.values.iter().enumerate().find(|(i, v)| {
+                let key = k.interpolation != Interpolation::CubicSpline || i % 3 == 1;
+                key && !(**v > 0.0 && **v < 180.0)
+            }) {
+                return Err(serde::de::Error::custom(format!(
+                    "`animation.fov`: values[{i}] = {v}; expected a field of view in degrees, \
+                     0 < fov < 180"
+                )));
+            }
+        }
+        Ok(CameraAnimation {
+            origin: r.origin,
+            target: r.target,
+            fov: r.fov,
+            extend: r.extend,
+        })
+    }
 }
 
 impl CameraAnimation {

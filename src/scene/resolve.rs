@@ -279,7 +279,7 @@ impl ResolvedScene {
     }
 
     /// The times a plan looks at to cover the scene's motion: every frame where there are up to
-    /// [`MAX_SAMPLED_FRAMES`], else that many spread evenly, and every key of every object.
+    /// `MAX_SAMPLED_FRAMES` (240), else that many spread evenly, and every key of every object.
     pub fn sampled_times(&self) -> Vec<f64> {
         let Some(range) = self.time else {
             return Vec::new();

@@ -537,7 +537,7 @@ impl Viewer<'_> {
             )?;
             let inputs = self.watched();
             fiv::output::naming::refuse_inputs(&[&png], &inputs)?;
-            super::render::report_replaced(&fiv::output::write_files(&[(&png, &encoded)])?);
+            super::progress::report_replaced(&fiv::output::write_files(&[(&png, &encoded)])?);
             println!("last frame -> {}", png.display());
         }
         Ok(())
