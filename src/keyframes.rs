@@ -261,6 +261,18 @@ pub fn local_time(t: f64, span: Option<(f64, f64)>, extend: Extend) -> f64 {
     }
 }
 
+/// The key times of a track that may be absent.
+pub fn times_of<T>(track: &Option<Track<T>>) -> impl Iterator<Item = f64> + '_ {
+    track.iter().flat_map(|k| k.times.iter().copied())
+}
+
+/// The span from the earliest start to the latest end of `spans` (`None`: no span).
+pub fn union(spans: impl IntoIterator<Item = (f64, f64)>) -> Option<(f64, f64)> {
+    spans
+        .into_iter()
+        .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+}
+
 /// One node of an imported hierarchy: its placement as written, and the tracks of one clip
 /// that replace parts of it.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -274,15 +286,11 @@ pub struct NodeKeys {
 }
 
 impl NodeKeys {
-    fn span(&self) -> Option<(f64, f64)> {
-        [
-            self.translation_keys.as_ref().map(Track::span),
-            self.rotation_keys.as_ref().map(Track::span),
-            self.scale_keys.as_ref().map(Track::span),
-        ]
-        .into_iter()
-        .flatten()
-        .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+    /// Every key time of its tracks.
+    fn key_times(&self) -> impl Iterator<Item = f64> + '_ {
+        times_of(&self.translation_keys)
+            .chain(times_of(&self.rotation_keys))
+            .chain(times_of(&self.scale_keys))
     }
 
     /// Translation, rotation and scale at `t`.
@@ -307,7 +315,12 @@ pub struct NodeChain {
 impl NodeChain {
     /// The span of the chain's keys.
     pub fn span(&self) -> Option<(f64, f64)> {
-        (self.nodes.iter().filter_map(NodeKeys::span)).reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+        union(self.key_times().map(|t| (t, t)))
+    }
+
+    /// Every key time of every node (the keys are sorted within a track, not across).
+    pub fn key_times(&self) -> impl Iterator<Item = f64> + '_ {
+        self.nodes.iter().flat_map(NodeKeys::key_times)
     }
 
     /// Whether any node of the chain turns.

@@ -561,3 +561,28 @@ fn usd_time_samples_move_their_prims() {
         "the moving box moved by 1.5 s"
     );
 }
+
+/// A key that carries an object out of the coordinates a scene may hold is refused at import,
+/// at the time it does so, as a still placement there would be.
+#[test]
+fn motion_out_of_range_is_refused_with_its_time() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_mesh(dir.path(), "sphere.obj");
+    std::fs::create_dir_all(dir.path().join("envmaps")).unwrap();
+    write_latlong_exr(&dir.path().join("envmaps/sky.exr"), 16, 8, |_, _| {
+        glam::Vec3::ONE
+    });
+    let path = write(
+        dir.path(),
+        "far.ron",
+        r#"(version: 1, camera: (origin: (0, 1, 3), target: (0, 0, 0)),
+           environment: (path: "envmaps/sky.exr"), time: (end: 1, fps: 2),
+           objects: [(mesh: "meshes/sphere.obj", scale: 1000000,
+             animation: (translation: (times: [0, 1], values: [(0, 0, 0), (9.99e7, 0, 0)])))])"#,
+    );
+    let e = fiv::pipeline::import_scene(fiv::scene::load_scene(&path).unwrap())
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("at 1 s, placed by") && e.contains("±1e8"), "{e}");
+}

@@ -68,7 +68,14 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
         }
     }
     let (scene, meshes) = place_parts(scene, files)?;
+    // Every pose the plan samples, so that a key or a file's motion carrying an object out of
+    // range is refused before anything is built, as a still placement is.
     check_world_extent(&scene, &meshes)?;
+    if scene.is_animated() {
+        for t in scene.sampled_times() {
+            check_world_extent(&scene.objects_at(t), &meshes).map_err(|e| at_time(e, t))?;
+        }
+    }
     let map: Arc<LatLongMap> = Arc::new(read_envmap(&scene.environment)?);
     if map.repairs.total() > 0 {
         warnings.push(format!("{}: {}", scene.environment.display(), map.repairs));
@@ -220,6 +227,23 @@ fn refined_for_self_shadows(mesh: Mesh) -> Mesh {
         mesh
     } else {
         split
+    }
+}
+
+/// `e` said of the scene posed at `t` seconds.
+fn at_time(e: Error, t: f64) -> Error {
+    match e {
+        Error::Scene(SceneError::Object {
+            path,
+            object,
+            message,
+        }) => SceneError::Object {
+            path,
+            object,
+            message: format!("at {t} s, {message}"),
+        }
+        .into(),
+        other => other,
     }
 }
 

@@ -14,7 +14,7 @@ use glam::{Quat, Vec3};
 use serde::{Deserialize, Deserializer, Serialize};
 
 pub use crate::keyframes::{euler_degrees, Extend, Interpolation, KeyValue, Track, MAX_KEYS};
-use crate::keyframes::{local_time, quat};
+use crate::keyframes::{local_time, quat, times_of, union};
 
 /// The most frames a scene's time range may hold.
 pub const MAX_FRAMES: u64 = 1_000_000;
@@ -196,16 +196,15 @@ impl ObjectAnimation {
 
     /// The span of all the tracks' keys.
     pub fn span(&self) -> Option<(f64, f64)> {
-        let spans = [
-            self.translation.as_ref().map(Track::span),
-            self.rotation.as_ref().map(Track::span),
-            self.euler.as_ref().map(Track::span),
-            self.scale.as_ref().map(Track::span),
-        ];
-        spans
-            .into_iter()
-            .flatten()
-            .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+        union(self.key_times().map(|t| (t, t)))
+    }
+
+    /// Every key time of its tracks.
+    pub fn key_times(&self) -> impl Iterator<Item = f64> + '_ {
+        times_of(&self.translation)
+            .chain(times_of(&self.rotation))
+            .chain(times_of(&self.euler))
+            .chain(times_of(&self.scale))
     }
 
     /// `rest` with the keyed parts replaced by their values at `t`.
@@ -294,14 +293,15 @@ impl<'de> Deserialize<'de> for CameraAnimation {
 
 impl CameraAnimation {
     pub fn span(&self) -> Option<(f64, f64)> {
-        [
-            self.origin.as_ref().map(Track::span),
-            self.target.as_ref().map(Track::span),
-            self.fov.as_ref().map(Track::span),
-        ]
-        .into_iter()
-        .flatten()
-        .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+        union(
+            [
+                self.origin.as_ref().map(Track::span),
+                self.target.as_ref().map(Track::span),
+                self.fov.as_ref().map(Track::span),
+            ]
+            .into_iter()
+            .flatten(),
+        )
     }
 
     /// `(origin, target, fov)` at `t`, the unkeyed ones from `rest`.

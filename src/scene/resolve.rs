@@ -237,10 +237,7 @@ fn key_span(desc: &SceneDesc) -> Option<(f64, f64)> {
         .filter_map(|o| o.animation.as_ref()?.span());
     let camera = desc.camera.animation.as_ref().and_then(|a| a.span());
     let env = desc.environment.animation.as_ref().and_then(|a| a.span());
-    objects
-        .chain(camera)
-        .chain(env)
-        .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+    crate::keyframes::union(objects.chain(camera).chain(env))
 }
 
 impl Placement {
@@ -272,10 +269,7 @@ impl ResolvedScene {
     /// The span of every key in the scene and its objects' parts, if any is keyed.
     pub fn key_span(&self) -> Option<(f64, f64)> {
         let parts = self.objects.iter().filter_map(|o| o.part.as_ref()?.span());
-        key_span(&self.desc)
-            .into_iter()
-            .chain(parts)
-            .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+        crate::keyframes::union(key_span(&self.desc).into_iter().chain(parts))
     }
 
     /// The times a plan looks at to cover the scene's motion: every frame where there are up to
@@ -292,34 +286,13 @@ impl ResolvedScene {
             .collect();
         times.push(range.end);
         for o in &self.objects {
-            if let Some(p) = &o.part {
-                let keys = p.nodes.iter().flat_map(|n| {
-                    [
-                        n.translation_keys.as_ref().map(|k| &k.times),
-                        n.rotation_keys.as_ref().map(|k| &k.times),
-                        n.scale_keys.as_ref().map(|k| &k.times),
-                    ]
-                });
-                times.extend(
-                    keys.flatten()
-                        .flatten()
-                        .filter(|t| (range.start..=range.end).contains(*t)),
-                );
-            }
-            if let Some(a) = &o.animation {
-                let keys = [
-                    a.translation.as_ref().map(|k| &k.times),
-                    a.rotation.as_ref().map(|k| &k.times),
-                    a.euler.as_ref().map(|k| &k.times),
-                    a.scale.as_ref().map(|k| &k.times),
-                ];
-                times.extend(
-                    keys.into_iter()
-                        .flatten()
-                        .flatten()
-                        .filter(|t| (range.start..=range.end).contains(*t)),
-                );
-            }
+            let parts = o.part.iter().flat_map(|p| p.key_times());
+            let keys = o.animation.iter().flat_map(|a| a.key_times());
+            times.extend(
+                parts
+                    .chain(keys)
+                    .filter(|t| (range.start..=range.end).contains(t)),
+            );
         }
         times.sort_by(f64::total_cmp);
         times.dedup();
