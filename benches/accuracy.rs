@@ -13,6 +13,12 @@
 //! `--map-files A.hdr,B.exr` runs the matrix's meshes under maps of your own instead (each named
 //! by its file stem, unrotated): the check on maps the method was not tuned on
 //! (docs/accuracy.md, "Maps outside the matrix").
+//!
+//! `--mitsuba DIR` adds the independent truth: for every cell with a Mitsuba 3 render
+//! `DIR/<mesh>-<map>/mitsuba.exr` (written by `examples/mitsuba_export.rs --cell`, at 160×120),
+//! the ground truth (4×4 sub-samples a pixel) and FIV (rendered at 4× the size and box-filtered,
+//! as Mitsuba filters its pixels) against it: geometry-only NRMSE, their ratio, and the mean
+//! brightness over the surfaces against Mitsuba's. Writes `target/accuracy-mitsuba.csv`.
 
 mod common;
 use common::arg;
@@ -48,6 +54,8 @@ fn main() {
         "" => grid.to_string(),
         more => format!("{grid}, {more}"),
     };
+    let mitsuba: String = arg(&args, "--mitsuba", String::new());
+    let mut against_mitsuba: Vec<MitsubaCell> = Vec::new();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // The matrix's cells take `'static` names; a bench run's few maps are leaked for its life.
     let own_maps: Vec<MatrixMap> = pick("--map-files")
@@ -103,7 +111,7 @@ fn main() {
             let camera = prepared.camera(SizeOverride::default()).expect("camera");
             let (gt, _) =
                 prepared.render_ground_truth(&camera, GroundTruthOptions::default(), &|_| {});
-            let regions = classify(&prepared.geometry, &camera);
+            let regions = classify(&prepared.geometry, &camera, prepared.scene.ground());
             let tonemap = &prepared.scene.desc.tonemap;
             let fixed = prepared.fiv_assets(&assets, &()).expect("bake");
             let mut cpu = prepared.fiv_renderer(&fixed);
@@ -180,6 +188,17 @@ fn main() {
             )
             .unwrap();
             geometry.push((a.geometry_nrmse, mesh.name));
+            let reference =
+                Path::new(&mitsuba).join(format!("{}-{}/mitsuba.exr", mesh.name, map.name));
+            if !mitsuba.is_empty() && reference.is_file() {
+                against_mitsuba.push(MitsubaCell::measure(
+                    format!("{} × {}", mesh.name, map.name),
+                    &reference,
+                    &prepared,
+                    &fixed,
+                    &regions,
+                ));
+            }
         }
         if let Some(&(worst, name)) = geometry.iter().max_by(|a, b| a.0.total_cmp(&b.0)) {
             let mean = geometry.iter().map(|g| g.0).sum::<f64>() / geometry.len() as f64;
@@ -194,4 +213,137 @@ fn main() {
     std::fs::write(&out, csv).expect("csv");
     println!();
     println!("wrote {}", out.display());
+    if !against_mitsuba.is_empty() {
+        MitsubaCell::report(&against_mitsuba, &root.join("target/accuracy-mitsuba.csv"));
+    }
+}
+
+/// One cell against Mitsuba 3: the ground truth's and FIV's figures, Mitsuba as the reference.
+struct MitsubaCell {
+    name: String,
+    gt: FrameAccuracy,
+    fiv: FrameAccuracy,
+    /// Mean radiance over the surfaces, against Mitsuba's, minus 1.
+    gt_brightness: f64,
+    fiv_brightness: f64,
+}
+
+impl MitsubaCell {
+    fn measure(
+        name: String,
+        reference: &Path,
+        prepared: &fiv::pipeline::PreparedScene,
+        fiv: &fiv::pipeline::FivAssets,
+        regions: &[fiv::study::accuracy::Region],
+    ) -> MitsubaCell {
+        let bytes = std::fs::read(reference).expect("mitsuba.exr");
+        let mitsuba = fiv::output::decode_exr(&bytes).expect("mitsuba.exr");
+        let camera = prepared.camera(SizeOverride::default()).expect("camera");
+        assert_eq!(
+            (mitsuba.width, mitsuba.height),
+            (camera.width, camera.height),
+            "{}: Mitsuba's image is not the cell's size",
+            reference.display()
+        );
+        let options = GroundTruthOptions {
+            samples_per_axis: 4,
+            ..GroundTruthOptions::default()
+        };
+        let (gt, _) = prepared.render_ground_truth(&camera, options, &|_| {});
+        let fine = prepared
+            .camera(SizeOverride {
+                width: Some(4 * camera.width as u32),
+                height: Some(4 * camera.height as u32),
+            })
+            .expect("camera");
+        let (fine_image, _) = prepared.fiv_renderer(fiv).render(&fine, &|_| {});
+        let fiv_image = box_filtered(&fine_image, 4);
+        let tonemap = &prepared.scene.desc.tonemap;
+        let brightness = |img: &fiv::hdr::HdrImage| {
+            let sum = |i: &fiv::hdr::HdrImage| -> f64 {
+                (i.pixels.iter().zip(regions))
+                    .filter(|(_, r)| **r != fiv::study::accuracy::Region::Sky)
+                    .map(|(p, _)| (p.x + p.y + p.z) as f64)
+                    .sum()
+            };
+            sum(img) / sum(&mitsuba) - 1.0
+        };
+        MitsubaCell {
+            name,
+            gt: measure(&mitsuba, &gt, regions, tonemap).expect("measure"),
+            fiv: measure(&mitsuba, &fiv_image, regions, tonemap).expect("measure"),
+            gt_brightness: brightness(&gt),
+            fiv_brightness: brightness(&fiv_image),
+        }
+    }
+
+    fn report(cells: &[MitsubaCell], csv_path: &Path) {
+        println!();
+        println!("### Against Mitsuba 3 (every surface casting)");
+        println!();
+        println!("| cell | ground truth vs Mitsuba | FIV vs Mitsuba | FIV / ground truth | FIV clamped to 0 | mean brightness: ground truth, FIV |");
+        println!("|---|---|---|---|---|---|");
+        let mut csv = String::from(
+            "cell,gt_geometry_nrmse,fiv_geometry_nrmse,ratio,fiv_zero_clamped,gt_brightness,fiv_brightness\n",
+        );
+        for c in cells {
+            let ratio = c.fiv.geometry_nrmse / c.gt.geometry_nrmse;
+            println!(
+                "| {} | {:.4} | {:.4} | {ratio:.2} | {:.2} % | {:+.2} %, {:+.2} % |",
+                c.name,
+                c.gt.geometry_nrmse,
+                c.fiv.geometry_nrmse,
+                100.0 * c.fiv.zero_clamped,
+                100.0 * c.gt_brightness,
+                100.0 * c.fiv_brightness,
+            );
+            writeln!(
+                csv,
+                "{},{},{},{ratio},{},{},{}",
+                c.name,
+                c.gt.geometry_nrmse,
+                c.fiv.geometry_nrmse,
+                c.fiv.zero_clamped,
+                c.gt_brightness,
+                c.fiv_brightness
+            )
+            .unwrap();
+        }
+        let fiv: Vec<f64> = cells.iter().map(|c| c.fiv.geometry_nrmse).collect();
+        let mean = fiv.iter().sum::<f64>() / fiv.len() as f64;
+        let worst = fiv.iter().copied().fold(0.0, f64::max);
+        let worst_ratio = (cells.iter())
+            .map(|c| c.fiv.geometry_nrmse / c.gt.geometry_nrmse)
+            .fold(0.0, f64::max);
+        let worst_brightness = (cells.iter())
+            .map(|c| c.fiv_brightness.abs())
+            .fold(0.0, f64::max);
+        println!();
+        println!(
+            "FIV against Mitsuba over {} cells: geometry-only NRMSE mean {mean:.4}, worst {worst:.4}; \
+             worst FIV / ground truth {worst_ratio:.2}; worst mean brightness {:.2} %",
+            cells.len(),
+            100.0 * worst_brightness
+        );
+        std::fs::write(csv_path, csv).expect("csv");
+        println!("wrote {}", csv_path.display());
+    }
+}
+
+/// `image` averaged over blocks of `k × k` pixels (a box filter, as Mitsuba's pixels are).
+fn box_filtered(image: &fiv::hdr::HdrImage, k: usize) -> fiv::hdr::HdrImage {
+    let (w, h) = (image.width / k, image.height / k);
+    let mut out = fiv::hdr::HdrImage::new(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let mut sum = glam::Vec3::ZERO;
+            for dy in 0..k {
+                for dx in 0..k {
+                    sum += image.pixels[(y * k + dy) * image.width + x * k + dx];
+                }
+            }
+            out.pixels[y * w + x] = sum / (k * k) as f32;
+        }
+    }
+    out
 }

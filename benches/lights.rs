@@ -201,7 +201,7 @@ fn main() {
                 let mut r = fiv::render::gpu::GpuFivRenderer::new(ctx, &cpu).expect("gpu");
                 r.frame_time(&camera, 5).expect("frame").wall.as_secs_f64() * 1e3
             });
-            let regions = classify(&p.geometry, &camera);
+            let regions = classify(&p.geometry, &camera, p.scene.ground());
             let a = measure(gt, &img, &regions, &p.scene.desc.tonemap).expect("measure");
             if !p.env.lights.is_empty() {
                 extracted = p

@@ -6,8 +6,8 @@
 //!     cargo run --release --example mitsuba_export -- SCENE.ron OUTDIR [UPSAMPLE] [SPP]
 //!     cargo run --release --example mitsuba_export -- --cell MESH MAP OUTDIR [UPSAMPLE] [SPP]
 //!
-//! `--cell` first writes the accuracy-matrix cell `MESH × MAP` as `OUTDIR/scene.ron`, its
-//! receiving plane made a shadow caster (Mitsuba has no receiver-only surfaces).
+//! `--cell` first writes the accuracy-matrix cell `MESH × MAP` as `OUTDIR/scene.ron` (its plane
+//! the scene's ground, casting as every surface in Mitsuba does).
 //!
 //! Into OUTDIR: every object as a world-space OBJ with the normals fiv shades with (the meshes as
 //! imported, refined for self-shadowing as the ground truth traces them); the map up-sampled
@@ -60,7 +60,7 @@ fn run() -> Result<(), String> {
     export(&scene_path, &out, upsample, spp)
 }
 
-/// The matrix cell's scene text, the plane casting shadows as every surface does in Mitsuba.
+/// The matrix cell's scene text.
 fn cell_scene(mesh: &str, map: &str) -> Result<String, String> {
     use fiv::study::accuracy::{matrix_scene, MATRIX_MAPS, MATRIX_MESHES};
     let names = |v: Vec<&str>| v.join(", ");
@@ -76,8 +76,7 @@ fn cell_scene(mesh: &str, map: &str) -> Result<String, String> {
         names(MATRIX_MAPS.iter().map(|m| m.name).collect())
     ))?;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let text = matrix_scene(root, mesh, map, "\"64x33x30\"", 160, 120);
-    Ok(text.replace("casts_shadows: false", "casts_shadows: true"))
+    Ok(matrix_scene(root, mesh, map, "\"64x33x30\"", 160, 120))
 }
 
 fn export(scene_path: &Path, out: &Path, upsample: usize, spp: usize) -> Result<(), String> {

@@ -106,6 +106,101 @@ fn irradiance_at(d: vec3f) -> vec3f {
     return mix(top, bottom, fy);
 }
 
+// env::ground::GroundSky::irradiance: the sky past the ground's edge at (p, n), from what
+// render::gpu::packing::pack_ground_sky puts after the irradiance cube.
+fn ground_band(p: vec3f, n: vec3f) -> vec3f {
+    let head = 6u * frame.irradiance_n * frame.irradiance_n;
+    let header = irradiance[head];
+    let bins = u32(header.x);
+    let levels = u32(header.y);
+    let corners = u32(header.z);
+    let h = p.y - header.w;
+    if bins == 0u || !(h > 0.0) || n.y >= GROUND_UPWARD {
+        return vec3f(0.0);
+    }
+    let table = head + 1u + corners;
+    var sum = vec3f(0.0);
+    for (var bin = 0u; bin < bins; bin++) {
+        let phi = TAU * (f32(bin) + 0.5) / f32(bins);
+        let u = vec2f(cos(phi), sin(phi));
+        let o = p.xz;
+        // ground::ray_across over the clockwise outline.
+        var s_in = 0.0;
+        var s_out = 3.0e38;
+        var hit = corners >= 3u;
+        for (var k = 0u; k < corners; k++) {
+            let a = irradiance[head + 1u + k].xy;
+            let b = irradiance[head + 1u + (k + 1u) % corners].xy;
+            let e = b - a;
+            let outward = vec2f(-e.y, e.x);
+            let num = dot(a - o, outward);
+            let den = dot(u, outward);
+            if den == 0.0 {
+                if num < 0.0 {
+                    hit = false;
+                }
+                continue;
+            }
+            let s = num / den;
+            if den > 0.0 {
+                s_out = min(s_out, s);
+            } else {
+                s_in = max(s_in, s);
+            }
+        }
+        hit = hit && s_in < s_out;
+        // ground::facing_levels: the levels the normal faces along the sector.
+        let a = dot(u, n.xz);
+        let b = n.y;
+        var lit = vec2f(0.0, 1.0);
+        if a > 0.0 && b > 0.0 {
+            lit = vec2f(0.0, a / (a + b));
+        } else if a <= 0.0 && b < 0.0 {
+            lit = vec2f(a / (a + b), 1.0);
+        } else if a <= 0.0 {
+            continue;
+        }
+        let row = table + bin * (levels + 1u) * 3u;
+        var band = array<vec3f, 3>(vec3f(0.0), vec3f(0.0), vec3f(0.0));
+        if hit {
+            band_span(row, levels, vec2f(0.0, h / (h + s_out)), lit, &band);
+            if s_in > 0.0 {
+                band_span(row, levels, vec2f(h / (h + s_in), 1.0), lit, &band);
+            }
+        } else {
+            band_span(row, levels, vec2f(0.0, 1.0), lit, &band);
+        }
+        sum += max(vec3f(dot(band[0], n), dot(band[1], n), dot(band[2], n)), vec3f(0.0));
+    }
+    return sum;
+}
+
+// GroundSky::irradiance's span: the sky's levels `range` clipped to the facing ones `lit`,
+// added to `band`.
+fn band_span(row: u32, levels: u32, range: vec2f, lit: vec2f, band: ptr<function, array<vec3f, 3>>) {
+    let lo = max(range.x, lit.x);
+    let hi = min(range.y, lit.y);
+    if lo < hi {
+        let upper = band_at(row, levels, hi);
+        let lower = band_at(row, levels, lo);
+        for (var c = 0u; c < 3u; c++) {
+            (*band)[c] += upper[c] - lower[c];
+        }
+    }
+}
+
+// GroundSky::cumulative: a sector's band down to level t, linear between levels.
+fn band_at(row: u32, levels: u32, t: f32) -> array<vec3f, 3> {
+    let f = clamp(t, 0.0, 1.0) * f32(levels);
+    let k = min(u32(f), levels - 1u);
+    let w = f - f32(k);
+    var out: array<vec3f, 3>;
+    for (var c = 0u; c < 3u; c++) {
+        out[c] = mix(irradiance[row + k * 3u + c].xyz, irradiance[row + (k + 1u) * 3u + c].xyz, w);
+    }
+    return out;
+}
+
 struct GBuffer {
     @location(0) position: vec4f,
     @location(1) normal: vec4f,
@@ -156,6 +251,7 @@ fn fs_main(in: VertexOut) -> GBuffer {
     } else {
         base = irradiance_at(n);
     }
+    base += ground_band(in.world, n);
     var geometric = n;
     if dot(face, face) > 0.0 {
         geometric = normalize(face);

@@ -22,6 +22,17 @@ fn prepared_cell(
     width: u32,
     height: u32,
 ) -> (PreparedScene, AssetCache, [tempfile::TempDir; 2]) {
+    prepared_cell_with(mesh, map, width, height, |text| text)
+}
+
+/// [`prepared_cell`] with the cell's scene text changed by `edit` first.
+fn prepared_cell_with(
+    mesh: &str,
+    map: &str,
+    width: u32,
+    height: u32,
+    edit: impl Fn(String) -> String,
+) -> (PreparedScene, AssetCache, [tempfile::TempDir; 2]) {
     let mesh = MATRIX_MESHES.iter().find(|m| m.name == mesh).unwrap();
     let map = MATRIX_MAPS.iter().find(|m| m.name == map).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -29,7 +40,14 @@ fn prepared_cell(
     let path = write(
         dir.path(),
         "cell.ron",
-        &matrix_scene(&repo(), mesh, map, "\"64x33x30\"", width, height),
+        &edit(matrix_scene(
+            &repo(),
+            mesh,
+            map,
+            "\"64x33x30\"",
+            width,
+            height,
+        )),
     );
     let (p, assets) = prepared(&path, cache.path());
     (p, assets, [dir, cache])
@@ -42,7 +60,7 @@ fn cell(mesh: &str, map: &str) -> FrameAccuracy {
     let (gt, _) = p.render_ground_truth(&camera, GroundTruthOptions::default(), &|_| {});
     let fa = p.fiv_assets(&assets, &()).unwrap();
     let (img, _) = p.fiv_renderer(&fa).render(&camera, &|_| {});
-    let regions = classify(&p.geometry, &camera);
+    let regions = classify(&p.geometry, &camera, p.scene.ground());
     let a = measure(&gt, &img, &regions, &p.scene.desc.tonemap).unwrap();
     eprintln!("{mesh} × {map}: {a:?}");
     a
@@ -50,10 +68,8 @@ fn cell(mesh: &str, map: &str) -> FrameAccuracy {
 
 #[test]
 fn matrix_cells_hold_their_bounds() {
-    // Bounds: about 1.3× what these cells measure at 64×48 (docs/accuracy.md has the matrix).
-    // The coarse table under an overcast sky was 0.091 before self-shadowed meshes were refined,
-    // 0.034 before self-shadow FIVs counted the light below their faces' horizon as blocked and
-    // OBJ normals kept their creases; it measures 0.0082.
+    // Bounds: about 1.3× what these cells measure at 64×48 (docs/accuracy.md has the matrix),
+    // the plane the scene's ground. The coarse table under an overcast sky: 0.0080.
     let table = cell("table", "overcast");
     assert!(table.geometry_nrmse <= 0.011, "{}", table.geometry_nrmse);
     // The assembly's open, two-sided parts: 15 % of its pixels clamped to black before backs
@@ -61,7 +77,7 @@ fn matrix_cells_hold_their_bounds() {
     // edge stopped counting as a negative term; now none. 0.0206 before the vertices a wall
     // of another part stands on were split (bake::walls), 0.0148 before the edges such a wall
     // crosses were refined, 0.0128 before the refinement went to 0.05 R, 0.0106 before CapFit
-    // was bounded by its extent (docs/accuracy.md fix 15), 0.0096 now.
+    // was bounded by its extent (docs/accuracy.md fix 15); 0.0116 with the plane the ground.
     let assembly = cell("assembly", "overcast");
     assert!(assembly.zero_clamped <= 0.001, "{}", assembly.zero_clamped);
     assert!(
@@ -84,10 +100,12 @@ fn matrix_cells_hold_their_bounds() {
     // patch, and the overlap taken over their bounding caps shared too little of it, so the
     // ground clamped to black (0.33 % of the pixels at 160×120) before the overlap followed
     // where each one's blocked light sits (Cap::of_blocked_light).
-    // 0.0043 at 64×48, 0.0040 since fix 15.
+    // 0.0057 at 64×48 with the plane the scene's ground (0.0040 with it receiving only): the
+    // sky past the plane's edge reaches the spheres' lower halves unshadowed by the other
+    // sphere (docs/ground.md).
     let pair = cell("pair", "studio");
     assert_eq!(pair.zero_clamped, 0.0);
-    assert!(pair.geometry_nrmse <= 0.0055, "{}", pair.geometry_nrmse);
+    assert!(pair.geometry_nrmse <= 0.0075, "{}", pair.geometry_nrmse);
     // Where the error sits adds up.
     for a in [&table, &assembly, &bunny, &pair] {
         let total = a.occluder.share + a.contact.share + a.ground.share;
@@ -114,7 +132,7 @@ fn capfit_adds_nothing_where_an_object_rests_on_its_receiver() {
         let camera = p.camera(SizeOverride::default()).unwrap();
         let (gt, _) = p.render_ground_truth(&camera, GroundTruthOptions::default(), &|_| {});
         let fa = p.fiv_assets(&assets, &()).unwrap();
-        let regions = classify(&p.geometry, &camera);
+        let regions = classify(&p.geometry, &camera, p.scene.ground());
         let measured = |r: &fiv::render::cpu::FivRenderer| {
             let (img, _) = r.render(&camera, &|_| {});
             measure(&gt, &img, &regions, &p.scene.desc.tonemap).unwrap()
@@ -161,7 +179,7 @@ fn identical_frames_measure_zero_and_regions_follow_the_geometry() {
     );
     let (p, _) = prepared(&scene, cache.path());
     let camera = p.camera(SizeOverride::default()).unwrap();
-    let regions = classify(&p.geometry, &camera);
+    let regions = classify(&p.geometry, &camera, p.scene.ground());
     // The sphere rests on the plane: all three kinds of surface are in view, and contact pixels
     // lie within half a radius of the sphere.
     for r in [
@@ -275,9 +293,19 @@ fn self_shadow_fivs_match_the_ground_truth_at_their_vertices() {
         ("assembly", 0.5, 0.0025, 0.001, 0.45),
     ];
     for (name, worst_bound, mean_bound, off_bound, enclosed_bound) in bounds {
-        let (p, assets, _dirs) = prepared_cell(name, "overcast", 16, 12);
+        // The self-shadow FIVs alone: the plane receives only, so that no sky is cut at its
+        // horizon and none comes past its edge (tests/ground.rs checks those).
+        let see_through = |text: String| {
+            text.replace(
+                "albedo: (0.5, 0.5, 0.5), self_shadows",
+                "albedo: (0.5, 0.5, 0.5), casts_shadows: false, self_shadows",
+            )
+        };
+        let (p, assets, _dirs) = prepared_cell_with(name, "overcast", 16, 12, see_through);
+        assert_eq!(p.scene.ground(), None);
         let fa = p.fiv_assets(&assets, &()).unwrap();
-        let gt = GroundTruth::new(&p.geometry, &p.env);
+        let env = p.env.traced();
+        let gt = GroundTruth::new(&p.geometry, &env);
         let inst = &p.geometry.instances[0];
         let fivs = fa.self_fivs[0].as_ref().expect("self-shadow FIVs");
         let m = &inst.mesh;

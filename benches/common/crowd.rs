@@ -17,7 +17,9 @@ fn cells() -> Vec<(f32, f32)> {
 /// `far` more occluders are put far outside the view, beyond every visible pixel's ρ_max, where
 /// tile culling must make them free. `FIV_BENCH_REACH_TOLERANCE` sets `fiv.reach_tolerance`, and
 /// `FIV_BENCH_SHADOW` adds `fiv` settings (`FIV_BENCH_SHADOW="shadow_step: 8,
-/// shadow_tolerance: 0.005"`).
+/// shadow_tolerance: 0.005"`). The plane is the scene's ground (it blocks the sky below it);
+/// `FIV_BENCH_FLOOR=see-through` writes it `casts_shadows: false`, the non-physical floor
+/// (what the cost of the ground is measured against).
 pub fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &str) -> PathBuf {
     let tolerance = std::env::var("FIV_BENCH_REACH_TOLERANCE")
         .unwrap_or_else(|_| fiv::scene::FivDesc::DEFAULT_REACH_TOLERANCE.to_string());
@@ -54,12 +56,16 @@ pub fn crowd_scene(dir: &Path, count: usize, far: usize, size: u32, overlap: &st
             camera: (origin: (0, 5.5, 6.5), target: (0, 0, -0.3), fov: 60, width: {size}, height: {size}),
             environment: (path: "{root}/envmaps/KernerEnvLatLong.exr", rotation_y: 20),
             objects: [{objects}
-              (mesh: "{root}/meshes/plane.obj", scale: 5, albedo: (0.5, 0.5, 0.5), casts_shadows: false, self_shadows: false)],
+              (mesh: "{root}/meshes/plane.obj", scale: 5, albedo: (0.5, 0.5, 0.5){floor}, self_shadows: false)],
             fiv: (grid: "64x33x30", overlap: {overlap}, rotation: Approximate, reach_tolerance: {tolerance}{only_needed}{shadow}))"#,
         shadow = std::env::var("FIV_BENCH_SHADOW")
             .map(|s| format!(", {s}"))
             .unwrap_or_default(),
         root = root.display(),
+        floor = match std::env::var("FIV_BENCH_FLOOR").as_deref() {
+            Ok("see-through") => ", casts_shadows: false",
+            _ => "",
+        },
         // The far spheres shadow nothing the camera sees, so the asset plan would not bake or
         // place them at all; the culling line is about the shading pass dropping them.
         only_needed = if far > 0 {

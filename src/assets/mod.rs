@@ -243,8 +243,14 @@ impl AssetCache {
 
     fn env_settings(scene: &ResolvedScene) -> String {
         let e = &scene.desc.environment;
+        // The map the grids are baked from is cut below a ground's horizon (env::horizon).
+        let cut = if scene.ground().is_some() {
+            " cut below the ground's horizon"
+        } else {
+            ""
+        };
         format!(
-            "rotation_y={} intensity={} cube={} {}",
+            "rotation_y={} intensity={} cube={} {}{cut}",
             e.rotation_y, e.intensity, e.cube_size, e.lights
         )
     }

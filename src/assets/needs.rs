@@ -155,7 +155,7 @@ pub fn receivers(
     // (instance, receiver object, triangle) candidates for probes, with their area.
     let mut candidates: Vec<(usize, usize, usize, f32)> = Vec::new();
     for (k, o) in scene.objects.iter().enumerate() {
-        if o.mesh != mesh || crate::assets::shape_of(o.scale) != shape || !o.casts_shadows {
+        if o.mesh != mesh || crate::assets::shape_of(o.scale) != shape || !o.casts_by_grid() {
             continue;
         }
         let (c, r) = world_sphere(o, center, radius, shape);

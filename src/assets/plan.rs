@@ -76,7 +76,7 @@ impl AssetCache {
             let mesh_name = file_name(&scene.meshes[o.mesh]) + &scene.part_label(o.mesh);
             for kind in [JobKind::OccluderGrid, JobKind::SelfShadow] {
                 let on = match kind {
-                    JobKind::OccluderGrid => o.casts_shadows,
+                    JobKind::OccluderGrid => o.casts_by_grid(),
                     _ => o.self_shadows,
                 };
                 let tag = (kind, tag_of(o.mesh, shape, frame));
@@ -194,7 +194,7 @@ impl AssetCache {
                 let surface = scene
                     .objects
                     .iter()
-                    .any(|x| x.mesh == o.mesh && x.casts_shadows && x.two_sided);
+                    .any(|x| x.mesh == o.mesh && x.casts_by_grid() && x.two_sided);
                 let surface_text = if surface { " surface" } else { "" };
                 let grid_job = |size: GridSize| {
                     let spec = spec_for(size);

@@ -396,7 +396,8 @@ pub(crate) fn compare(
     // docs/accuracy.md: the error where there is geometry, spurious black, where it sits, and
     // after tone mapping with the ground truth's exposure for both (what differs is then the
     // lighting, not the exposure).
-    let regions = fiv::study::accuracy::classify(&prepared.geometry, &camera);
+    let regions =
+        fiv::study::accuracy::classify(&prepared.geometry, &camera, prepared.scene.ground());
     match fiv::study::accuracy::measure(&gt, &img, &regions, tonemap) {
         Ok(a) => print_where_the_error_sits(&a, "ground truth", ""),
         Err(e) => println!("geometry-only figures: none ({e})"),

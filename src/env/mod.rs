@@ -5,6 +5,8 @@
 //! `u = atan2(d.x, −d.z) / 2π` wrapped to `[0, 1)`, `v = acos(d.y) / π`.
 
 mod cubemap;
+pub mod ground;
+pub mod horizon;
 mod irradiance;
 pub mod lights;
 
@@ -115,6 +117,13 @@ pub struct EnvLighting {
     /// irradiance, shadowed by their own technique (render::*::lights).
     pub lights: Vec<DiscLight>,
     pub placement: EnvPlacement,
+    /// Whether `source` is the map cut below the horizon for a scene's ground
+    /// ([`horizon`]): the ground truth, which traces the ground, integrates the uncut map
+    /// ([`EnvLighting::traced`]).
+    pub below_horizon_cut: bool,
+    /// The sky past the edge of the scene's ground, which the cut map leaves out
+    /// ([`ground::GroundSky`]); set by the pipeline, which knows the ground.
+    pub ground: Option<Arc<ground::GroundSky>>,
     /// `placement`'s rotation from the world back to the map, worked out once: every
     /// background pixel turns its ray by it.
     map_from_world: Quat,
@@ -125,6 +134,8 @@ pub struct EnvLighting {
 pub struct LightSplit {
     pub residual: Arc<LatLongMap>,
     pub lights: Vec<DiscLight>,
+    /// Whether it was split from the map cut below the horizon ([`horizon::above_horizon`]).
+    pub below_horizon_cut: bool,
 }
 
 impl LightSplit {
@@ -133,6 +144,7 @@ impl LightSplit {
         LightSplit {
             residual: map.clone(),
             lights: Vec::new(),
+            below_horizon_cut: false,
         }
     }
 
@@ -149,6 +161,7 @@ impl LightSplit {
             Some(r) => LightSplit {
                 residual: Arc::new(r.clone()),
                 lights: e.lights.clone(),
+                below_horizon_cut: false,
             },
             None => Self::none(map),
         }
@@ -177,14 +190,16 @@ impl EnvLighting {
             &layout,
         );
         let lights = split.placed_lights(placement);
-        Self::from_cube(
+        let mut env = Self::from_cube(
             radiance,
             layout,
             background,
             split.residual.clone(),
             lights,
             placement,
-        )
+        );
+        env.below_horizon_cut = split.below_horizon_cut;
+        env
     }
 
     /// Lighting from a radiance cube map that is already in world orientation.
@@ -210,6 +225,8 @@ impl EnvLighting {
             source,
             lights,
             placement,
+            below_horizon_cut: false,
+            ground: None,
             map_from_world: placement.to_world().inverse(),
         }
     }
@@ -235,8 +252,36 @@ impl EnvLighting {
             source: split.residual.clone(),
             lights: split.placed_lights(placement),
             placement,
+            below_horizon_cut: split.below_horizon_cut,
+            ground: None,
             map_from_world: placement.to_world().inverse(),
         }
+    }
+
+    /// The lighting the ground truth integrates, which traces every surface the ground
+    /// included: `self`, or where the FIV path's map was cut below the horizon, the same lights
+    /// over the residual with the sky below the horizon put back (at the cube's resolution).
+    pub fn traced(&self) -> std::borrow::Cow<'_, EnvLighting> {
+        if !self.below_horizon_cut {
+            return std::borrow::Cow::Borrowed(self);
+        }
+        let below = horizon::below_horizon(&self.background);
+        let residual = Arc::new(horizon::sum(&self.source, &below));
+        let layout = Arc::new(CubeLayout::new(self.layout.n));
+        let radiance = resample_latlong(
+            &residual,
+            self.placement.to_world(),
+            self.placement.intensity,
+            &layout,
+        );
+        std::borrow::Cow::Owned(Self::from_cube(
+            radiance,
+            layout,
+            self.background.clone(),
+            residual,
+            self.lights.clone(),
+            self.placement,
+        ))
     }
 
     /// The whole map as one environment, lights folded back in: what the ground truth
@@ -265,14 +310,16 @@ impl EnvLighting {
             .iter()
             .map(|l| l.placed(frame.inverse(), 1.0))
             .collect();
-        Self::from_cube(
+        let mut env = Self::from_cube(
             radiance,
             layout,
             self.background.clone(),
             self.source.clone(),
             lights,
             self.placement,
-        )
+        );
+        env.below_horizon_cut = self.below_horizon_cut;
+        env
     }
 
     /// Radiance of the sky seen along world direction `d` (full-resolution map, bilinear).

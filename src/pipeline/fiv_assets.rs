@@ -180,7 +180,7 @@ impl PreparedScene {
                 crate::assets::shape_of(o.scale),
                 crate::assets::frame_of(o, &self.scene.desc.fiv),
             );
-            if let (true, Some(grid)) = (o.casts_shadows, grids.get(&tag)) {
+            if let (true, Some(grid)) = (o.casts_by_grid(), grids.get(&tag)) {
                 let mut grid = PlacedGrid {
                     instance: k,
                     grid: grid.clone(),

@@ -13,8 +13,12 @@ use crate::scene::{ResolvedScene, SceneError};
 pub struct ImportedScene {
     pub scene: ResolvedScene,
     pub meshes: Vec<Arc<Mesh>>,
+    /// The map as read: what the camera and the ground truth see.
     pub map: Arc<LatLongMap>,
-    /// The map's dominant sources, split off as the scene's `environment.lights` says.
+    /// The map the FIV path is lit by: `map` cut below the horizon where the scene has a
+    /// ground (`env::horizon`), else `map` itself.
+    pub sky: Arc<LatLongMap>,
+    /// The dominant sources of `sky`, split off as the scene's `environment.lights` says.
     pub extraction: Extraction,
     pub warnings: Vec<String>,
 }
@@ -67,7 +71,10 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
             warnings.push(format!("{}: {w}", path.display()));
         }
     }
-    let (scene, meshes) = place_parts(scene, files)?;
+    let (mut scene, meshes) = place_parts(scene, files)?;
+    if let Some(k) = find_ground(&scene, &meshes) {
+        scene.objects[k].ground = true;
+    }
     // Every pose the plan samples, so that a key or a file's motion carrying an object out of
     // range is refused before anything is built, as a still placement is.
     check_world_extent(&scene, &meshes)?;
@@ -80,11 +87,17 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
     if map.repairs.total() > 0 {
         warnings.push(format!("{}: {}", scene.environment.display(), map.repairs));
     }
-    let extraction = extract_lights(&map, &scene.desc.environment.lights);
+    let sky = if scene.ground().is_some() {
+        Arc::new(crate::env::horizon::above_horizon(&map))
+    } else {
+        map.clone()
+    };
+    let extraction = extract_lights(&sky, &scene.desc.environment.lights);
     Ok(ImportedScene {
         scene,
         meshes,
         map,
+        sky,
         extraction,
         warnings,
     })
@@ -311,6 +324,71 @@ impl ImportedScene {
 
     /// The map as the FIV path sees it and the lights taken out of it.
     pub fn split(&self) -> LightSplit {
-        LightSplit::from_extraction(&self.map, &self.extraction)
+        let mut split = LightSplit::from_extraction(&self.sky, &self.extraction);
+        split.below_horizon_cut = self.scene.ground().is_some();
+        split
     }
+}
+
+/// How far from one plane a ground's vertices may lie, as a share of its width: a floor
+/// exported in single precision, or a terrain flattened to it, still is one plane.
+pub const GROUND_FLATNESS: f32 = 1e-4;
+
+/// The object that is the scene's ground, if one is: of the still shadow casters whose
+/// vertices all lie in one horizontal plane (to [`GROUND_FLATNESS`] of their width), the
+/// lowest, provided no other object lies wholly below its plane at any sampled time and the
+/// camera never goes below it. A receiver on the far side of a plane would otherwise lose
+/// the sky the plane's top side cuts away.
+fn find_ground(scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Option<usize> {
+    let flat_height = |o: &crate::scene::ObjectInstance| -> Option<f32> {
+        if !o.casts_shadows || o.moves() {
+            return None;
+        }
+        let mesh = &meshes[o.mesh];
+        let (mut lo, mut hi) = (glam::Vec3::INFINITY, glam::Vec3::NEG_INFINITY);
+        for &p in &mesh.positions {
+            let q = o.transform.transform_point3(p);
+            (lo, hi) = (lo.min(q), hi.max(q));
+        }
+        let width = (hi.x - lo.x).min(hi.z - lo.z);
+        (width > 0.0 && width.is_finite() && hi.y - lo.y <= GROUND_FLATNESS * width)
+            .then_some(0.5 * (lo.y + hi.y))
+    };
+    let (k, height) = (scene.objects.iter().enumerate())
+        .filter_map(|(k, o)| flat_height(o).map(|h| (k, h)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let times = if scene.is_animated() {
+        scene.sampled_times()
+    } else {
+        vec![0.0]
+    };
+    for t in times {
+        // A camera its keys make degenerate at `t` is refused when the frame is posed.
+        let Ok(at) = scene.at(t) else { continue };
+        if at.desc.camera.origin[1] <= height {
+            return None;
+        }
+        for (j, o) in at.objects.iter().enumerate() {
+            if j != k && top_of(o, &meshes[o.mesh]) <= height {
+                return None;
+            }
+        }
+    }
+    Some(k)
+}
+
+/// The highest world `y` of `o`'s mesh box placed (its eight corners): an object whose top is
+/// below a plane lies wholly below it.
+fn top_of(o: &crate::scene::ObjectInstance, mesh: &Mesh) -> f32 {
+    let (lo, hi) = mesh.bounds();
+    (0..8)
+        .map(|c| {
+            let corner = glam::Vec3::new(
+                if c & 1 == 0 { lo.x } else { hi.x },
+                if c & 2 == 0 { lo.y } else { hi.y },
+                if c & 4 == 0 { lo.z } else { hi.z },
+            );
+            o.transform.transform_point3(corner).y
+        })
+        .fold(f32::NEG_INFINITY, f32::max)
 }

@@ -117,7 +117,7 @@ pub fn prepare_reusing(
     let start = Instant::now();
     let imported = import_scene(scene)?;
     let import = start.elapsed().as_secs_f64();
-    let (env, report) = imported.lighting(assets)?;
+    let (mut env, report) = imported.lighting(assets)?;
     let ImportedScene {
         scene,
         meshes,
@@ -125,8 +125,11 @@ pub fn prepare_reusing(
         extraction,
         ..
     } = imported;
-    let lighting = start.elapsed().as_secs_f64() - import;
     let instances = crate::raycast::scene_instances(&scene, &meshes);
+    if let Some(k) = scene.ground() {
+        env.ground = Some(Arc::new(ground_sky(&env, &instances[k])));
+    }
+    let lighting = start.elapsed().as_secs_f64() - import;
     check_world_size(&scene, &instances)?;
     let geometry = RayScene::reusing(instances, previous);
     let timings = PrepareTimings {
@@ -144,6 +147,24 @@ pub fn prepare_reusing(
         timings,
         assets: report.into_iter().collect(),
     })
+}
+
+/// The sky past the edge of `ground` (the scene's ground, placed) under `env`'s map.
+fn ground_sky(
+    env: &EnvLighting,
+    ground: &crate::raycast::Instance,
+) -> crate::env::ground::GroundSky {
+    let points: Vec<glam::Vec3> = (ground.mesh.positions.iter())
+        .map(|&p| ground.transform.transform_point3(p))
+        .collect();
+    let height = points.iter().map(|p| p.y as f64).sum::<f64>() / points.len().max(1) as f64;
+    crate::env::ground::GroundSky::new(
+        &env.background,
+        env.placement.to_world(),
+        env.placement.intensity,
+        height as f32,
+        &points,
+    )
 }
 
 /// Bytes the world's triangles take while their BVH is built, per triangle, generously: 330
@@ -288,7 +309,7 @@ impl PreparedScene {
                 let env = self.env.whole(n);
                 GroundTruth::new(&self.geometry, &env).render(camera, options, progress)
             }
-            None => GroundTruth::with_lights_at_map_resolution(&self.geometry, &self.env)
+            None => GroundTruth::with_lights_at_map_resolution(&self.geometry, &self.env.traced())
                 .render(camera, options, progress),
         };
         self.apply_intensity(&mut image);

@@ -67,6 +67,11 @@ pub struct ObjectInstance {
     /// For one rigid part of an animated mesh file (`import::read_mesh_parts`): how the part
     /// moves in the file's frame, under the object's placement.
     pub part: Option<Arc<crate::keyframes::NodeChain>>,
+    /// Whether it is the scene's ground: a still, horizontal, planar shadow caster with every
+    /// other object and the camera above it (`pipeline::import` finds it). The FIV path blocks
+    /// the sky below its plane for every receiver (`env::horizon`) instead of baking it a grid;
+    /// the ground truth traces it like any surface.
+    pub ground: bool,
 }
 
 pub fn resolve_scene(
@@ -141,6 +146,7 @@ pub fn resolve_scene(
             rest,
             clip: o.clip.clone(),
             part: None,
+            ground: false,
         };
         // An exact copy adds nothing to the picture (the surfaces coincide) but costs every
         // stage: thousands of copies made the BVH build and the bakes quadratic. (Objects
@@ -299,6 +305,11 @@ impl ResolvedScene {
         times
     }
 
+    /// The index of the object that is the scene's ground ([`ObjectInstance::ground`]).
+    pub fn ground(&self) -> Option<usize> {
+        self.objects.iter().position(|o| o.ground)
+    }
+
     /// Whether anything in the scene is keyed.
     pub fn is_animated(&self) -> bool {
         let d = &self.desc;
@@ -341,6 +352,12 @@ impl ObjectInstance {
     /// Whether it moves: keyed in the scene file, or a moving part of its mesh file.
     pub fn moves(&self) -> bool {
         self.animation.is_some() || self.part.is_some()
+    }
+
+    /// Whether the FIV path bakes it an occluder grid: a caster other than the ground, whose
+    /// shadow is the sky cut below its plane (it stays in the lights' shadow maps).
+    pub fn casts_by_grid(&self) -> bool {
+        self.casts_shadows && !self.ground
     }
 
     /// Whether its rotation changes over time (its grid then turns with it).

@@ -35,13 +35,15 @@ pub enum Region {
 /// The contact band's half-width, in bounding radii of the occluder.
 pub const CONTACT_BAND: f32 = 0.5;
 
-/// The region of every pixel (row-major), from camera rays through the pixel centres.
-pub fn classify(geometry: &RayScene, camera: &Camera) -> Vec<Region> {
+/// The region of every pixel (row-major), from camera rays through the pixel centres. The
+/// scene's ground (instance `ground`), a caster though it is, counts as a receiver: what it
+/// casts is the sky below it, not a shadow on the others.
+pub fn classify(geometry: &RayScene, camera: &Camera, ground: Option<usize>) -> Vec<Region> {
+    let occludes = |k: usize| geometry.instances[k].casts_shadows && Some(k) != ground;
     // Every shadow caster's world triangles and bounding sphere.
-    let casters: Vec<(Vec3, f32, Vec<[Vec3; 3]>)> = geometry
-        .instances
-        .iter()
-        .filter(|i| i.casts_shadows)
+    let casters: Vec<(Vec3, f32, Vec<[Vec3; 3]>)> = (0..geometry.instances.len())
+        .filter(|&k| occludes(k))
+        .map(|k| &geometry.instances[k])
         .map(|i| {
             let world: Vec<Vec3> = i
                 .mesh
@@ -79,7 +81,7 @@ pub fn classify(geometry: &RayScene, camera: &Camera) -> Vec<Region> {
             let Some(hit) = geometry.closest_hit(camera.origin, dir) else {
                 return Region::Sky;
             };
-            if geometry.instances[hit.instance].casts_shadows {
+            if occludes(hit.instance) {
                 return Region::Occluder;
             }
             let p = hit.position;
@@ -396,7 +398,7 @@ pub fn matrix_scene(
     environment: (path: "{}", rotation_y: {}),
     objects: [
         {objects},
-        (mesh: "{}", scale: 3.0, albedo: (0.5, 0.5, 0.5), casts_shadows: false, self_shadows: false),
+        (mesh: "{}", scale: 3.0, albedo: (0.5, 0.5, 0.5), self_shadows: false),
     ],
     fiv: (grid: {grid}),
 )

@@ -64,8 +64,9 @@ impl Study<'_> {
             || path.display().to_string(),
             |s| s.to_string_lossy().into_owned(),
         );
-        let sweep = sweep(&scene);
         let mut prepared = prepare(scene, Some(self.assets))?;
+        // Prepared first: which object is the scene's ground is known once it is imported.
+        let sweep = sweep(&prepared.scene);
         let camera = prepared.camera(self.size)?;
         let inputs = scene_inputs(&prepared)?;
         let device = self.gpu.map_or_else(|| "cpu".to_string(), |g| g.describe());

@@ -61,9 +61,10 @@ pub struct Sweep {
 
 impl Sweep {
     /// Every grid preset, both storages, the three partial modes; the overlap modes only where two
-    /// or more instances cast shadows (with one they give the same image).
+    /// or more instances cast shadows through grids (with one they give the same image; the
+    /// ground has none).
     pub fn for_scene(scene: &ResolvedScene, grids: Option<Vec<GridSize>>) -> Sweep {
-        let occluders = scene.objects.iter().filter(|o| o.casts_shadows).count();
+        let occluders = scene.objects.iter().filter(|o| o.casts_by_grid()).count();
         Sweep {
             grids: grids.unwrap_or_else(|| GridSize::PRESETS.to_vec()),
             storages: vec![Storage::F32, Storage::F16],

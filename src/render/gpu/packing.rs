@@ -244,6 +244,7 @@ impl PackedScene {
         let irr = &r.env.irradiance;
         p.irradiance = irr.texels.iter().map(|t| [t.x, t.y, t.z, 0.0]).collect();
         p.irradiance_n = irr.n as u32;
+        pack_ground_sky(r.env.ground.as_deref(), &mut p.irradiance);
         let bg = &r.env.background;
         p.background = bg.texels.iter().map(|t| [t.x, t.y, t.z, 1.0]).collect();
         p.background_size = (bg.width as u32, bg.height as u32);
@@ -322,6 +323,24 @@ impl PackedScene {
             + (0..self.textures.len())
                 .map(|i| 2 * self.texture(i).memory_bytes() as u64)
                 .sum::<u64>()
+    }
+}
+
+/// The sky past the ground's edge (`env::ground`), after the irradiance cube's texels: a header
+/// `(sectors, levels, outline corners, height)` (all 0 without a ground), the outline's corners
+/// `(x, z, 0, 0)`, then per sector and level the cumulative band, one vec4 a colour channel.
+/// The counts travel with the data, so the shader (`ground_band` in fiv_gbuffer.wgsl) has no
+/// copy of them.
+fn pack_ground_sky(ground: Option<&crate::env::ground::GroundSky>, out: &mut Vec<[f32; 4]>) {
+    use crate::env::ground::{BINS, LEVELS};
+    let Some(g) = ground else {
+        out.push([0.0; 4]);
+        return;
+    };
+    out.push([BINS as f32, LEVELS as f32, g.outline.len() as f32, g.height]);
+    out.extend(g.outline.iter().map(|c| [c.x, c.y, 0.0, 0.0]));
+    for fiv in &g.table {
+        out.extend(fiv.0.iter().map(|v| [v.x, v.y, v.z, 0.0]));
     }
 }
 

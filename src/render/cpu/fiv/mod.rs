@@ -268,28 +268,32 @@ impl FivRenderer<'_> {
     }
 
     /// The irradiance at a surface point before the other occluders' shadows: its self-shadow
-    /// FIVs' where it has them, the map's `E(n)` otherwise.
+    /// FIVs' where it has them, the map's `E(n)` otherwise, and the sky past the ground's edge.
     fn base_irradiance(&self, hit: &SurfaceHit, n: Vec3, work: &mut PixelWork) -> Vec3 {
         let inst = &self.geometry.instances[hit.instance];
-        match &self.self_fivs[hit.instance] {
-            Some(fivs) => {
-                let [a, b, c] = inst.mesh.triangles[hit.triangle];
-                let w = hit.barycentric;
-                // Seen from behind (a two-sided surface), the back's FIVs where they were baked.
-                let vertices = inst.mesh.positions.len();
-                let back = fivs.len() == 2 * vertices && n.dot(hit.shading_normal) < 0.0;
-                let first = if back { vertices } else { 0 };
-                let mut local = [Vec3::ZERO; 3];
-                for (v, wv) in [(a, w[0]), (b, w[1]), (c, w[2])] {
-                    for (l, x) in local.iter_mut().zip(fivs[first + v as usize].0) {
-                        *l += x * wv;
+        // The sky past a finite ground's edge, which the map cut at the horizon leaves out.
+        let beyond_ground =
+            (self.env.ground.as_ref()).map_or(Vec3::ZERO, |g| g.irradiance(hit.position, n));
+        beyond_ground
+            + match &self.self_fivs[hit.instance] {
+                Some(fivs) => {
+                    let [a, b, c] = inst.mesh.triangles[hit.triangle];
+                    let w = hit.barycentric;
+                    // Seen from behind (a two-sided surface), the back's FIVs where they were baked.
+                    let vertices = inst.mesh.positions.len();
+                    let back = fivs.len() == 2 * vertices && n.dot(hit.shading_normal) < 0.0;
+                    let first = if back { vertices } else { 0 };
+                    let mut local = [Vec3::ZERO; 3];
+                    for (v, wv) in [(a, w[0]), (b, w[1]), (c, w[2])] {
+                        for (l, x) in local.iter_mut().zip(fivs[first + v as usize].0) {
+                            *l += x * wv;
+                        }
                     }
+                    let own = Fiv(local.map(|x| self.rotations[hit.instance] * x));
+                    (self.env.fiv_total - own).dot(n).max(Vec3::ZERO)
                 }
-                let own = Fiv(local.map(|x| self.rotations[hit.instance] * x));
-                (self.env.fiv_total - own).dot(n).max(Vec3::ZERO)
+                None => work.unshadowed_irradiance(self.env, n),
             }
-            None => work.unshadowed_irradiance(self.env, n),
-        }
     }
 
     /// What the occluders that reach a surface point block of its irradiance `base`, gathering
