@@ -243,3 +243,35 @@ fn a_sun_below_the_horizon_is_blocked() {
         );
     }
 }
+
+/// A sphere resting on a plane six radii across, under a sky half as bright below the horizon:
+/// its underside is as dark as the ground truth says (the plane blocks what lies below it and
+/// lets past its edge what it does not), within 3 % of π at every point, on the CPU twin.
+#[test]
+fn a_sphere_resting_on_the_ground_is_dark_beneath() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let path = scene(dir.path(), 3.0, 0.5, "", |d| {
+        Vec3::splat(if d.y < 0.0 { 0.5 } else { 1.0 })
+    });
+    let (p, assets) = prepared(&path, cache.path());
+    assert_eq!(p.scene.ground(), Some(1));
+    let fa = p.fiv_assets(&assets, &()).unwrap();
+    let r = p.fiv_renderer(&fa);
+    let points = sphere_points(&p, Vec3::new(0.0, 0.5, 0.0));
+    let mut underside = 0;
+    for ((hit, n), gt) in points.iter().zip(gt_irradiance(&p, &points)) {
+        let fiv = r.irradiance(hit, *n).x;
+        let off = (fiv - gt.x).abs() / std::f32::consts::PI;
+        assert!(off < 0.03, "n = {n}: FIV {fiv}, ground truth {}", gt.x);
+        if n.y < -0.5 {
+            underside += 1;
+            assert!(
+                gt.x < 0.5 * std::f32::consts::PI,
+                "n = {n}: ground truth {}",
+                gt.x
+            );
+        }
+    }
+    assert!(underside >= 5, "only {underside} points beneath");
+}

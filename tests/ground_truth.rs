@@ -34,6 +34,7 @@ fn instance(mesh: &Arc<Mesh>, transform: Affine3A) -> Instance {
         two_sided: false,
         casts_shadows: true,
         self_shadows: true,
+        ground: false,
     }
 }
 

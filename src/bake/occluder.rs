@@ -132,6 +132,7 @@ impl Occluder {
             two_sided: false,
             casts_shadows: true,
             self_shadows: true,
+            ground: false,
         }]);
         Occluder {
             scene,

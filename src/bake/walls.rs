@@ -102,6 +102,7 @@ impl Walls {
             two_sided: true,
             casts_shadows: true,
             self_shadows: true,
+            ground: false,
         }]);
         Some(Walls {
             part,

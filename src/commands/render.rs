@@ -262,8 +262,12 @@ pub(crate) fn render_one(
             );
             let (image, stats) = prepared.render_fiv_on(device, &camera, &fiv, &|n| bar.inc(n))?;
             bar.finish_and_clear();
+            // Which object blocks the sky below it, if one does (docs/ground.md).
+            let ground = prepared.scene.ground().map_or(String::new(), |k| {
+                format!(", ground {}", prepared.scene.objects[k].name)
+            });
             let what = format!(
-                "fiv ({}) {}x{} ({} grid, {} occluder instance{}",
+                "fiv ({}) {}x{} ({} grid, {} occluder instance{}{ground}",
                 device.describe(),
                 camera.width,
                 camera.height,

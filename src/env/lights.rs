@@ -162,6 +162,18 @@ fn neighbours(i: usize, j: usize, w: usize, h: usize) -> impl Iterator<Item = us
 
 /// Finds the dominant sources of `map` under `settings` (map space, no intensity).
 pub fn extract_lights(map: &LatLongMap, settings: &LightsDesc) -> Extraction {
+    extract(map, settings, false)
+}
+
+/// [`extract_lights`] of a map cut at the horizon for a scene's ground (`env::horizon`): a
+/// region whose disc would reach below the horizon stays in the map. The cut left only its
+/// upper part, which a disc (a round source, shadowed by its map) would model as a whole
+/// source hanging below the ground (a softbox standing on the floor of a studio map).
+pub fn extract_lights_above_horizon(map: &LatLongMap, settings: &LightsDesc) -> Extraction {
+    extract(map, settings, true)
+}
+
+fn extract(map: &LatLongMap, settings: &LightsDesc, above_horizon: bool) -> Extraction {
     let (w, h) = (map.width, map.height);
     let mut extraction = Extraction {
         lights: Vec::new(),
@@ -293,7 +305,8 @@ pub fn extract_lights(map: &LatLongMap, settings: &LightsDesc) -> Extraction {
             radius,
             radiance,
         };
-        let kept = share >= settings.min_share && radius <= max_radius;
+        let clear_of_horizon = !above_horizon || direction.y.clamp(-1.0, 1.0).asin() >= radius;
+        let kept = share >= settings.min_share && radius <= max_radius && clear_of_horizon;
         extraction.candidates.push(Candidate {
             light,
             share,
@@ -337,6 +350,30 @@ mod tests {
             })
             .collect();
         LatLongMap::from_texels(w, h, texels)
+    }
+
+    /// Over a ground (the map cut at the horizon), a lamp standing on the horizon stays in the
+    /// map: what the cut left of it is no disc. One well above it is still split off.
+    #[test]
+    fn a_source_cut_by_the_horizon_stays_in_the_map() {
+        let (w, h) = (1024, 512);
+        let at = |elevation: f32| {
+            let e = elevation.to_radians();
+            Vec3::new(0.0, e.sin(), -e.cos())
+        };
+        let low = crate::env::horizon::above_horizon(&disc_map(w, h, at(2.0), 6.0, 300.0));
+        let whole = extract_lights(&low, &settings());
+        assert_eq!(whole.lights.len(), 1, "{:?}", whole.summary());
+        let cut = extract_lights_above_horizon(&low, &settings());
+        assert!(cut.lights.is_empty(), "{:?}", cut.summary());
+        assert!(cut.candidates.iter().any(|c| !c.kept));
+        let high = crate::env::horizon::above_horizon(&disc_map(w, h, at(30.0), 6.0, 300.0));
+        assert_eq!(
+            extract_lights_above_horizon(&high, &settings())
+                .lights
+                .len(),
+            1
+        );
     }
 
     #[test]

@@ -19,7 +19,7 @@ pub use cubemap::{
     CubeLayout, CubeMap,
 };
 pub use irradiance::{fiv_total, irradiance, irradiance_cube, weighted_radiance};
-pub use lights::{extract_lights, DiscLight, Extraction};
+pub use lights::{extract_lights, extract_lights_above_horizon, DiscLight, Extraction};
 
 use crate::import::LatLongMap;
 

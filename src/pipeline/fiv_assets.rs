@@ -41,7 +41,8 @@ pub struct FivAssets {
 /// the lights (and so their maps' frames) and each instance's shadow flags.
 struct CastLightMaps {
     lights: Vec<ShadowedLight>,
-    /// Per instance: `casts_shadows`, `self_shadows` (what the maps' two layers follow).
+    /// Per instance: whether it casts into the maps, `self_shadows` (what the maps' two layers
+    /// follow).
     flags: Vec<(bool, bool)>,
     maps: Arc<OnceLock<Vec<Option<ShadowMap>>>>,
 }
@@ -50,7 +51,7 @@ fn shadow_flags(geometry: &RayScene) -> Vec<(bool, bool)> {
     geometry
         .instances
         .iter()
-        .map(|i| (i.casts_shadows, i.self_shadows))
+        .map(|i| (i.casts_light_shadows(), i.self_shadows))
         .collect()
 }
 
@@ -230,7 +231,7 @@ impl PreparedScene {
                         LightFootprint {
                             lo,
                             hi,
-                            casts_shadows: i.casts_shadows,
+                            casts_shadows: i.casts_light_shadows(),
                             self_shadows: i.self_shadows,
                         }
                     })

@@ -87,12 +87,14 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
     if map.repairs.total() > 0 {
         warnings.push(format!("{}: {}", scene.environment.display(), map.repairs));
     }
-    let sky = if scene.ground().is_some() {
-        Arc::new(crate::env::horizon::above_horizon(&map))
+    let lights = &scene.desc.environment.lights;
+    let (sky, extraction) = if scene.ground().is_some() {
+        let sky = crate::env::horizon::above_horizon(&map);
+        let extraction = crate::env::extract_lights_above_horizon(&sky, lights);
+        (Arc::new(sky), extraction)
     } else {
-        map.clone()
+        (map.clone(), extract_lights(&map, lights))
     };
-    let extraction = extract_lights(&sky, &scene.desc.environment.lights);
     Ok(ImportedScene {
         scene,
         meshes,

@@ -30,6 +30,18 @@ pub struct Instance {
     pub two_sided: bool,
     pub casts_shadows: bool,
     pub self_shadows: bool,
+    /// The scene's ground ([`crate::scene::ObjectInstance::ground`]): a caster for the ground
+    /// truth, but not in the lights' shadow maps, where it can shadow nothing above it (every
+    /// light is above the horizon it cuts) and its texels just past a receiver near the floor
+    /// would shadow that receiver's foot.
+    pub ground: bool,
+}
+
+impl Instance {
+    /// Whether it is drawn into the lights' shadow maps.
+    pub fn casts_light_shadows(&self) -> bool {
+        self.casts_shadows && !self.ground
+    }
 }
 
 /// A surface point seen by a ray.
@@ -98,6 +110,7 @@ pub fn scene_instances(scene: &crate::scene::ResolvedScene, meshes: &[Arc<Mesh>]
             two_sided: o.two_sided,
             casts_shadows: o.casts_shadows,
             self_shadows: o.self_shadows,
+            ground: o.ground,
         })
         .collect()
 }
@@ -274,7 +287,9 @@ impl RayScene {
     /// `axes[0]`, `axes[1]` touches the rectangle `[lo, hi]`; `None` if none does. A triangle
     /// counts whole, so every caster point over the rectangle lies within the range.
     pub fn caster_depths_over(&self, axes: [Vec3; 3], lo: Vec2, hi: Vec2) -> Option<(f32, f32)> {
-        let casts: Vec<bool> = self.instances.iter().map(|i| i.casts_shadows).collect();
+        let casts: Vec<bool> = (self.instances.iter())
+            .map(Instance::casts_light_shadows)
+            .collect();
         let (lo_z, hi_z) = self
             .world
             .triangles
@@ -372,6 +387,7 @@ mod tests {
             two_sided: false,
             casts_shadows: casts,
             self_shadows: true,
+            ground: false,
         };
         let scene = RayScene::new(vec![
             instance(&tetra, true, Vec3::new(1.0, 0.0, 0.0)),
@@ -464,6 +480,7 @@ mod tests {
             two_sided: false,
             casts_shadows: true,
             self_shadows: true,
+            ground: false,
         };
         let bent = vec![
             Vec3::new(-0.3, 1.0, 0.0).normalize(),

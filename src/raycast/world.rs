@@ -354,6 +354,7 @@ mod tests {
             two_sided: false,
             casts_shadows: true,
             self_shadows: true,
+            ground: false,
         }
     }
 

@@ -76,6 +76,7 @@ fn bundles_agree_with_single_rays() {
         two_sided: false,
         casts_shadows: true,
         self_shadows: true,
+        ground: false,
     }]);
     let (dirs, _) = Directions::new(&directions(1536));
     let all: Vec<u32> = (0..dirs.len() as u32).collect();

@@ -62,7 +62,9 @@ impl Texel {
 /// `frame`'s shadow map over the casters of `geometry`.
 pub fn shadow_map(geometry: &RayScene, frame: &ShadowFrame) -> ShadowMap {
     let n = frame.size as usize;
-    let casts: Vec<bool> = geometry.instances.iter().map(|i| i.casts_shadows).collect();
+    let casts: Vec<bool> = (geometry.instances.iter())
+        .map(crate::raycast::Instance::casts_light_shadows)
+        .collect();
     let last = n as f32 - 1.0;
     let projected: Vec<Projected> = (geometry.primitives().par_iter().enumerate())
         .filter_map(|(id, t)| {

@@ -253,11 +253,11 @@ impl PackedScene {
         p.shadow_draws = p
             .draws
             .iter()
-            .filter(|d| r.geometry.instances[d.instance as usize].casts_shadows)
+            .filter(|d| r.geometry.instances[d.instance as usize].casts_light_shadows())
             .copied()
             .collect();
         p.shadow_past_owner =
-            (r.geometry.instances.iter()).any(|i| i.casts_shadows && !i.self_shadows);
+            (r.geometry.instances.iter()).any(|i| i.casts_light_shadows() && !i.self_shadows);
         if p.shadow_past_owner {
             p.shadow_past_draws = past_owner_draws(&p.shadow_draws, &r.lights);
         }
