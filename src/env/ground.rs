@@ -42,6 +42,11 @@ pub struct GroundSky {
     /// `table[(bin · (LEVELS + 1) + level)]`: the band's cumulative `Σ L ω Δω`, world space,
     /// intensity applied.
     pub table: Vec<Fiv>,
+    /// Worked out once, for every pixel: each outline edge's outward normal and its offset
+    /// `a · outward`, and per sector and edge `u · outward` (the sectors' directions are fixed).
+    edges: Vec<(Vec2, f32)>,
+    sector_dots: Vec<f32>,
+    sector_inverses: Vec<f32>,
 }
 
 /// The centre direction, in the plane, of sector `bin`.
@@ -49,6 +54,10 @@ pub fn bin_direction(bin: usize) -> Vec2 {
     let phi = std::f32::consts::TAU * (bin as f32 + 0.5) / BINS as f32;
     Vec2::new(phi.cos(), phi.sin())
 }
+
+/// [`bin_direction`] of every sector, worked out once (a pixel would pay 32 sines for them).
+static SECTORS: std::sync::LazyLock<[Vec2; BINS]> =
+    std::sync::LazyLock::new(|| std::array::from_fn(bin_direction));
 
 impl GroundSky {
     /// The band of `map` (placed by `to_world` and scaled by `intensity`) beyond the ground
@@ -60,10 +69,22 @@ impl GroundSky {
         height: f32,
         points: &[Vec3],
     ) -> GroundSky {
+        let outline = simplified(convex_hull(points), MAX_OUTLINE);
+        let edges = outward_edges(&outline);
+        let sector_dots: Vec<f32> = (0..BINS)
+            .flat_map(|bin| {
+                let u = bin_direction(bin);
+                edges.iter().map(move |(outward, _)| u.dot(*outward))
+            })
+            .collect();
+        let sector_inverses = sector_dots.iter().map(|d: &f32| d.recip()).collect();
         GroundSky {
             height,
-            outline: simplified(convex_hull(points), MAX_OUTLINE),
+            outline,
             table: band_table(map, to_world, intensity),
+            edges,
+            sector_dots,
+            sector_inverses,
         }
     }
 
@@ -76,23 +97,33 @@ impl GroundSky {
             return Vec3::ZERO;
         }
         let o = Vec2::new(p.x, p.z);
+        let mut offsets = [0.0f32; MAX_OUTLINE];
+        for (d, (outward, at)) in offsets.iter_mut().zip(&self.edges) {
+            *d = at - o.dot(*outward);
+        }
+        let offsets = &offsets[..self.edges.len()];
         let mut sum = Vec3::ZERO;
         for bin in 0..BINS {
-            let u = bin_direction(bin);
+            let u = SECTORS[bin];
             let Some((lit_lo, lit_hi)) = facing_levels(u.x * n.x + u.y * n.z, n.y) else {
                 continue;
             };
-            let c = |t: f32| self.cumulative(bin, t);
-            // The sky's levels along the sector, each clipped to where the normal faces it.
+            // The sky's levels along the sector, each clipped to where the normal faces it,
+            // as irradiance at `n` (level 0, the horizon itself, holds nothing).
             let span = |lo: f32, hi: f32| {
                 let (lo, hi) = (lo.max(lit_lo), hi.min(lit_hi));
-                if lo < hi {
-                    c(hi) - c(lo)
-                } else {
-                    Fiv::default()
+                match (lo < hi, lo > 0.0) {
+                    (false, _) => Vec3::ZERO,
+                    (true, false) => self.cumulative_at(bin, hi, n),
+                    (true, true) => self.cumulative_at(bin, hi, n) - self.cumulative_at(bin, lo, n),
                 }
             };
-            let band = match ray_across(&self.outline, o, u) {
+            let at = bin * self.edges.len()..(bin + 1) * self.edges.len();
+            let band = match crossing(
+                offsets,
+                &self.sector_dots[at.clone()],
+                &self.sector_inverses[at],
+            ) {
                 // The ground is hit from `s_in` to `s_out` along the sector: the sky shows
                 // above a depression of atan(h / s_out) and, from outside, below atan(h / s_in).
                 Some((s_in, s_out)) => {
@@ -105,18 +136,19 @@ impl GroundSky {
                 }
                 None => span(0.0, 1.0),
             };
-            sum += band.dot(n).max(Vec3::ZERO);
+            sum += band.max(Vec3::ZERO);
         }
         sum
     }
 
-    /// The sector's cumulative band down to level `t` in `[0, 1]` (linear between levels).
-    fn cumulative(&self, bin: usize, t: f32) -> Fiv {
+    /// The sector's cumulative band down to level `t` in `[0, 1]` (linear between levels), as
+    /// irradiance at `n`.
+    fn cumulative_at(&self, bin: usize, t: f32, n: Vec3) -> Vec3 {
         let f = t.clamp(0.0, 1.0) * LEVELS as f32;
         let k = (f as usize).min(LEVELS - 1);
         let w = f - k as f32;
         let row = &self.table[bin * (LEVELS + 1)..];
-        row[k] * (1.0 - w) + row[k + 1] * w
+        row[k].dot(n).lerp(row[k + 1].dot(n), w)
     }
 }
 
@@ -146,27 +178,44 @@ pub fn level_of(h: f32, s: f32) -> f32 {
 /// Where the ray `o + s·u`, `s ≥ 0`, is inside the convex `outline`: `(s_in, s_out)` with
 /// `s_in = 0` from inside, `None` where it misses.
 pub fn ray_across(outline: &[Vec2], o: Vec2, u: Vec2) -> Option<(f32, f32)> {
+    let edges = outward_edges(outline);
+    let offsets: Vec<f32> = edges.iter().map(|(n, at)| at - o.dot(*n)).collect();
+    let dots: Vec<f32> = edges.iter().map(|(n, _)| u.dot(*n)).collect();
+    let inverses: Vec<f32> = dots.iter().map(|d| d.recip()).collect();
+    crossing(&offsets, &dots, &inverses)
+}
+
+/// Each edge `a → b` of a clockwise outline: its outward normal and `a · outward`.
+fn outward_edges(outline: &[Vec2]) -> Vec<(Vec2, f32)> {
+    (0..outline.len())
+        .map(|k| {
+            let (a, b) = (outline[k], outline[(k + 1) % outline.len()]);
+            let e = b - a;
+            let outward = Vec2::new(-e.y, e.x);
+            (outward, a.dot(outward))
+        })
+        .collect()
+}
+
+/// [`ray_across`] from each edge's `(a − o) · outward` (`offsets`), `u · outward` (`dots`) and
+/// its inverse.
+fn crossing(offsets: &[f32], dots: &[f32], inverses: &[f32]) -> Option<(f32, f32)> {
     let (mut s_in, mut s_out) = (0.0f32, f32::INFINITY);
-    for (k, &a) in outline.iter().enumerate() {
-        let b = outline[(k + 1) % outline.len()];
-        // Clockwise: the outward normal of a→b.
-        let e = b - a;
-        let outward = Vec2::new(-e.y, e.x);
-        let (num, den) = ((a - o).dot(outward), u.dot(outward));
+    for ((&num, &den), &inverse) in offsets.iter().zip(dots).zip(inverses) {
         if den == 0.0 {
             if num < 0.0 {
                 return None; // parallel to the edge, outside it
             }
             continue;
         }
-        let s = num / den;
+        let s = num * inverse;
         if den > 0.0 {
             s_out = s_out.min(s);
         } else {
             s_in = s_in.max(s);
         }
     }
-    (outline.len() >= 3 && s_in < s_out).then_some((s_in, s_out))
+    (offsets.len() >= 3 && s_in < s_out).then_some((s_in, s_out))
 }
 
 /// The convex hull of `points` in `(x, z)`, clockwise as [`ray_across`] takes it (Andrew's
