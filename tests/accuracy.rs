@@ -92,7 +92,7 @@ fn matrix_cells_hold_their_bounds() {
     assert!(teapot.geometry_nrmse <= 0.0075, "{}", teapot.geometry_nrmse);
     // The bunny under the Kerner map, its sun split off as a disc light: 0.0039 (0.0048 before
     // the grid's samples just inside the surface took the FIV where they leave it); 0.0038 since
-    // fix 15.
+    // fix 15; 0.0041 with the plane the ground.
     let bunny = cell("bunny", "kerner");
     assert!(bunny.geometry_nrmse <= 0.005, "{}", bunny.geometry_nrmse);
     assert_eq!(bunny.zero_clamped, 0.0);
@@ -100,12 +100,10 @@ fn matrix_cells_hold_their_bounds() {
     // patch, and the overlap taken over their bounding caps shared too little of it, so the
     // ground clamped to black (0.33 % of the pixels at 160×120) before the overlap followed
     // where each one's blocked light sits (Cap::of_blocked_light).
-    // 0.0057 at 64×48 with the plane the scene's ground (0.0040 with it receiving only): the
-    // sky past the plane's edge reaches the spheres' lower halves unshadowed by the other
-    // sphere (docs/ground.md).
+    // 0.0042 at 64×48 with the plane the scene's ground.
     let pair = cell("pair", "studio");
     assert_eq!(pair.zero_clamped, 0.0);
-    assert!(pair.geometry_nrmse <= 0.0075, "{}", pair.geometry_nrmse);
+    assert!(pair.geometry_nrmse <= 0.0055, "{}", pair.geometry_nrmse);
     // Where the error sits adds up.
     for a in [&table, &assembly, &bunny, &pair] {
         let total = a.occluder.share + a.contact.share + a.ground.share;
