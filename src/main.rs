@@ -30,6 +30,9 @@ pub(crate) struct Cli {
     /// No progress bars.
     #[arg(short, long, global = true)]
     quiet: bool,
+    /// Say more: every region light extraction looked at, not only the lights it split off.
+    #[arg(short, long, global = true)]
+    verbose: bool,
     /// The asset cache folder (default: $FIV_CACHE_DIR, else `cache/`).
     #[arg(long, global = true, value_name = "DIR")]
     cache_dir: Option<PathBuf>,
@@ -350,6 +353,7 @@ fn main() -> ExitCode {
         std::env::set_var("WAYLAND_DISPLAY", "/nonexistent/fiv-headless");
     }
     let cache_dir = Cache::resolve_dir(cli.cache_dir.as_deref());
+    commands::progress::set_verbose(cli.verbose);
     let result = match cli.command {
         Command::Render(args) => render::render(&args, &cache_dir, cli.backend.into(), cli.quiet),
         Command::Bake { scenes } => bake::bake(&scenes, &cache_dir, cli.quiet),

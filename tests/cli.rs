@@ -70,6 +70,52 @@ fn renders_the_tiny_scene_to_exr_and_png() {
     );
 }
 
+/// The lights are reported in one line by default (the Venice sun of `tiny.ron` split off, the
+/// regions left in the map counted), each region under `-v`; and the scene's ground is named.
+#[test]
+fn the_light_report_is_one_line_unless_verbose() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |verbose: bool| {
+        let mut c = fiv();
+        c.args([
+            "render",
+            "scenes/tiny.ron",
+            "--width",
+            "32",
+            "--backend",
+            "cpu",
+            "-o",
+        ])
+        .arg(dir.path().join("tiny"));
+        if verbose {
+            c.arg("-v");
+        }
+        let out = c.output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        (err, String::from_utf8_lossy(&out.stdout).to_string())
+    };
+    let (quiet, stdout) = run(false);
+    let lights: Vec<&str> = (quiet.lines())
+        .filter(|l| l.contains("venice_sunset_1k.hdr: "))
+        .collect();
+    assert_eq!(lights.len(), 1, "{quiet}");
+    assert!(
+        lights[0].contains("1 light split off (elevation"),
+        "{quiet}"
+    );
+    assert!(!quiet.contains("region of"), "{quiet}");
+    assert!(stdout.contains("ground objects[1]"), "{stdout}");
+    let (verbose, _) = run(true);
+    assert!(verbose.contains("light: region of"), "{verbose}");
+    assert!(verbose.contains("lights: "), "{verbose}");
+    assert!(verbose.lines().filter(|l| l.contains("region of")).count() >= 1);
+}
+
 #[test]
 fn ground_truth_and_fiv_methods_and_compare() {
     let dir = tempfile::tempdir().unwrap();

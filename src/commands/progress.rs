@@ -142,12 +142,57 @@ pub(crate) fn report_replaced(written: &fiv::output::Written) {
     }
 }
 
-/// What light extraction split off the scene's map, and why (stderr, with the warnings).
+/// Whether `-v` asked for every region light extraction looked at.
+static VERBOSE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Sets what [`print_lights`] says, once, from the command line.
+pub(crate) fn set_verbose(verbose: bool) {
+    VERBOSE.store(verbose, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// What light extraction split off the scene's map (stderr, with the warnings): one line, or
+/// under `-v` every region it looked at and why it stopped.
 pub(crate) fn print_lights(prepared: &fiv::pipeline::PreparedScene) {
-    if prepared.extraction.candidates.is_empty() {
+    let extraction = &prepared.extraction;
+    if extraction.candidates.is_empty() {
         return;
     }
-    for line in prepared.extraction.summary() {
-        eprintln!("{}: {line}", prepared.scene.environment.display());
+    let map = prepared.scene.environment.display();
+    if VERBOSE.load(std::sync::atomic::Ordering::Relaxed) {
+        for line in extraction.summary() {
+            eprintln!("{map}: {line}");
+        }
+        return;
+    }
+    eprintln!("{map}: {}", lights_line(extraction));
+}
+
+/// The one-line account of an extraction: the lights split off, and how many regions stayed.
+fn lights_line(extraction: &fiv::env::Extraction) -> String {
+    let kept: Vec<String> = (extraction.candidates.iter())
+        .filter(|c| c.kept)
+        .map(|c| {
+            let d = c.light.direction;
+            format!(
+                "elevation {:.1}° azimuth {:.1}°, radius {:.2}°, {:.0} % of the irradiance facing it",
+                d.y.clamp(-1.0, 1.0).asin().to_degrees(),
+                d.x.atan2(-d.z).to_degrees(),
+                c.light.radius.to_degrees(),
+                100.0 * c.share
+            )
+        })
+        .collect();
+    let left = extraction.candidates.len() - kept.len();
+    let lights = match kept.len() {
+        0 => "no light split off".to_string(),
+        1 => format!("1 light split off ({})", kept[0]),
+        n => format!("{n} lights split off ({})", kept.join("; ")),
+    };
+    match left {
+        0 => lights,
+        _ => format!(
+            "{lights}; {left} region{} left in the map (-v lists them)",
+            if left == 1 { "" } else { "s" }
+        ),
     }
 }
