@@ -123,6 +123,17 @@ fn ground_band(p: vec3f, n: vec3f) -> vec3f {
     for (var bin = 0u; bin < bins; bin++) {
         let phi = TAU * (f32(bin) + 0.5) / f32(bins);
         let u = vec2f(cos(phi), sin(phi));
+        // ground::facing_levels: the levels the normal faces along the sector.
+        let across = dot(u, n.xz);
+        let up = n.y;
+        var lit = vec2f(0.0, 1.0);
+        if across > 0.0 && up > 0.0 {
+            lit = vec2f(0.0, across / (across + up));
+        } else if across <= 0.0 && up < 0.0 {
+            lit = vec2f(across / (across + up), 1.0);
+        } else if across <= 0.0 {
+            continue;
+        }
         let o = p.xz;
         // ground::ray_across over the clockwise outline.
         var s_in = 0.0;
@@ -149,17 +160,6 @@ fn ground_band(p: vec3f, n: vec3f) -> vec3f {
             }
         }
         hit = hit && s_in < s_out;
-        // ground::facing_levels: the levels the normal faces along the sector.
-        let a = dot(u, n.xz);
-        let b = n.y;
-        var lit = vec2f(0.0, 1.0);
-        if a > 0.0 && b > 0.0 {
-            lit = vec2f(0.0, a / (a + b));
-        } else if a <= 0.0 && b < 0.0 {
-            lit = vec2f(a / (a + b), 1.0);
-        } else if a <= 0.0 {
-            continue;
-        }
         let row = table + bin * (levels + 1u) * 3u;
         var band = array<vec3f, 3>(vec3f(0.0), vec3f(0.0), vec3f(0.0));
         if hit {
