@@ -28,6 +28,11 @@ fn box_turn_at(t: f64) -> f32 {
 /// A scene folder with the ball, the box and the ground under the sunset map (its sun split off
 /// as a light, so that the shadow maps must follow the casters); `objects` are the two movers.
 fn scene_with(dir: &Path, name: &str, objects: &str, time: &str) -> PathBuf {
+    scene_in_mode(dir, name, objects, time, "Approximate")
+}
+
+/// [`scene_with`] under `fiv.rotation: {rotation}`.
+fn scene_in_mode(dir: &Path, name: &str, objects: &str, time: &str, rotation: &str) -> PathBuf {
     copy_mesh(dir, "sphere.obj");
     copy_mesh(dir, "plane.obj");
     let boxes = dir.join("meshes/BoxTextured");
@@ -47,7 +52,7 @@ fn scene_with(dir: &Path, name: &str, objects: &str, time: &str) -> PathBuf {
             r#"(version: 1, {time}
                 camera: (origin: (0, 1.8, 3.0), target: (0, 0.3, 0), fov: 50, width: 64, height: 48),
                 environment: (path: "envmaps/sunset.hdr", cube_size: 16),
-                fiv: (rotation: Approximate, bake_only_needed: false, grid: "32x17x16"),
+                fiv: (rotation: {rotation}, bake_only_needed: false, grid: "32x17x16"),
                 objects: [{objects}
                   (mesh: "meshes/plane.obj", scale: 2.5, casts_shadows: false, self_shadows: false)])"#
         ),
@@ -90,11 +95,12 @@ fn sequence(
     prepared: &mut PreparedScene,
     assets: &fiv::assets::AssetCache,
     device: &FivDevice,
+    frames: &[u64],
 ) -> Vec<fiv::hdr::HdrImage> {
     let mut fiv_assets = prepared.fiv_assets(assets, &()).unwrap();
     let mut renderer = SequenceRenderer::default();
     let range = prepared.scene.time.expect("the scene has a time range");
-    let frames = FRAMES
+    let frames = frames
         .iter()
         .map(|&k| {
             prepared.set_time(range.time_of(k)).unwrap();
@@ -138,7 +144,7 @@ fn frames_equal_the_still_scenes(device: &FivDevice, dir: &Path) {
         !prepared.env.lights.is_empty(),
         "the sunset's sun is split off"
     );
-    let frames = sequence(&mut prepared, &assets, device);
+    let frames = sequence(&mut prepared, &assets, device, &FRAMES);
     let mut changed = 0.0f64;
     for (&k, frame) in FRAMES.iter().zip(&frames) {
         let (_, still) = still_frame(dir, &assets, device, k);
@@ -170,6 +176,77 @@ fn gpu_frames_equal_the_still_scene_of_their_placements() {
     }
     let dir = tempfile::tempdir().unwrap();
     frames_equal_the_still_scenes(
+        &FivDevice::select(fiv::render::Backend::Gpu).unwrap(),
+        dir.path(),
+    );
+}
+
+/// Under `rotation: Exact` (the default) the turning box is baked every 15° of its turn (it
+/// turns 3.75° a frame) and each frame blends the two nearest bakes: a frame at a baked
+/// orientation is the still scene baked at that rotation, and a frame between two is nearer
+/// that still scene than the grid turned with the box (`Approximate`) is. On the GPU the
+/// blended grids are written over the uploaded ones (one upload for the sequence).
+fn turning_frames_blend_their_baked_orientations(device: &FivDevice, dir: &Path) {
+    let time = format!("time: (start: 0, end: 2, fps: {FPS}),");
+    let assets = fiv::assets::AssetCache::open(&dir.join("cache")).unwrap();
+    let frames = [8, 10, 12, 16];
+    let render = |rotation: &str| {
+        let path = scene_in_mode(dir, &format!("{rotation}.ron"), MOVERS, &time, rotation);
+        let mut prepared = prepare(fiv::scene::load_scene(&path).unwrap(), Some(&assets)).unwrap();
+        sequence(&mut prepared, &assets, device, &frames)
+    };
+    let (blended, turned) = (render("Exact"), render("Approximate"));
+    for (k, (blend, turn)) in frames.iter().zip(blended.iter().zip(&turned)) {
+        let t = *k as f64 / FPS;
+        let path = scene_in_mode(
+            dir,
+            &format!("still_{k}.ron"),
+            &still_movers(t),
+            "",
+            "Exact",
+        );
+        let prepared = prepare(fiv::scene::load_scene(&path).unwrap(), Some(&assets)).unwrap();
+        let fiv_assets = prepared.fiv_assets(&assets, &()).unwrap();
+        let camera = prepared.camera(SizeOverride::default()).unwrap();
+        let still = (prepared.render_fiv_on(device, &camera, &fiv_assets, &|_| {}))
+            .unwrap()
+            .0;
+        let (e_blend, e_turn) = (nrmse(&still, blend).unwrap(), nrmse(&still, turn).unwrap());
+        let what = format!("{}: frame {k} ({}°)", device.describe(), box_turn_at(t));
+        if k % 8 == 0 {
+            assert!(
+                e_blend <= 1e-5,
+                "{what}, a baked orientation: NRMSE {e_blend}"
+            );
+        } else {
+            assert!(
+                e_blend < 0.5 * e_turn,
+                "{what}, between two: NRMSE {e_blend} blended, {e_turn} turned"
+            );
+        }
+        assert!(
+            e_turn > 1e-4,
+            "{what}: turning the grid changes nothing ({e_turn})"
+        );
+    }
+}
+
+#[test]
+fn cpu_turning_frames_blend_their_baked_orientations() {
+    let dir = tempfile::tempdir().unwrap();
+    turning_frames_blend_their_baked_orientations(
+        &FivDevice::select(fiv::render::Backend::Cpu).unwrap(),
+        dir.path(),
+    );
+}
+
+#[test]
+fn gpu_turning_frames_blend_their_baked_orientations() {
+    if gpu().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    turning_frames_blend_their_baked_orientations(
         &FivDevice::select(fiv::render::Backend::Gpu).unwrap(),
         dir.path(),
     );

@@ -23,6 +23,7 @@ use crate::scene::{GridSize, ResolvedScene, Storage};
 
 mod auto_grid;
 pub mod needs;
+pub mod orientations;
 mod plan;
 
 pub use auto_grid::{AutoChoice, AutoGrid};
@@ -130,13 +131,17 @@ pub struct AssetJob {
 /// The frame an object's grid and self-shadow data are baked in: its rotation under
 /// `rotation: Exact` (unless it is the identity), else none (the shared unrotated bake).
 ///
-/// An object whose rotation is keyed has no one frame: its grid is baked unrotated and turns
-/// with it (the thesis's `Approximate`), so that no frame of its animation bakes anything.
+/// An object whose rotation is keyed has no one frame: under `Exact` it is baked at the key
+/// orientations of [`orientations::scene_orientations`], under `Approximate` unrotated.
 pub fn frame_of(o: &crate::scene::ObjectInstance, fiv: &crate::scene::FivDesc) -> Option<Quat> {
     if fiv.rotation != crate::scene::RotationMode::Exact || o.turns() {
         return None;
     }
-    let (_, rotation, _) = o.transform.to_scale_rotation_translation();
+    key_frame(o.transform.to_scale_rotation_translation().1)
+}
+
+/// The frame a key orientation is baked in: none for the identity (the shared unrotated bake).
+pub fn key_frame(rotation: Quat) -> Option<Quat> {
     (!rotation.abs_diff_eq(Quat::IDENTITY, 1e-6)).then_some(rotation)
 }
 

@@ -68,137 +68,161 @@ impl AssetCache {
             .clone()
         };
         let mut seen: Vec<(JobKind, AssetTag)> = Vec::new();
-        for o in &scene.objects {
+        let orientations = super::orientations::scene_orientations(scene);
+        for (o, keys) in scene.objects.iter().zip(&orientations) {
             let shape = shape_of(o.scale);
-            let frame = frame_of(o, fiv);
-            let frame_text =
-                frame.map_or_else(String::new, |q| format!(" frame={:?}", q.to_array()));
+            // A turning object is baked at each of its key orientations, any other in its frame.
+            let frames: Vec<_> = if keys.is_empty() {
+                vec![frame_of(o, fiv)]
+            } else {
+                keys.iter().map(|&q| super::key_frame(q)).collect()
+            };
             let mesh_name = file_name(&scene.meshes[o.mesh]) + &scene.part_label(o.mesh);
-            for kind in [JobKind::OccluderGrid, JobKind::SelfShadow] {
-                let on = match kind {
-                    JobKind::OccluderGrid => o.casts_by_grid(),
-                    _ => o.self_shadows,
+            // What receives its shadow: the same at every key orientation.
+            let probed = std::cell::OnceCell::new();
+            // An `Auto` size is chosen once, at the first key, and followed by the others: their
+            // grids are blended sample by sample, so they must be one size.
+            let mut first_choice: Option<(Recipe, String)> = None;
+            let count = frames.len();
+            for (index, frame) in frames.into_iter().enumerate() {
+                // A turning object's keys are told apart in the reports.
+                let mesh_name = if keys.is_empty() {
+                    mesh_name.clone()
+                } else {
+                    format!("{mesh_name} (orientation {} of {count})", index + 1)
                 };
-                let tag = (kind, tag_of(o.mesh, shape, frame));
-                if !on || seen.contains(&tag) {
-                    continue;
-                }
-                seen.push(tag);
-                // The imported surfaces, not the files: a texture, a colour or a .mtl edit
-                // changes no bake.
-                let inputs = vec![
-                    ("env".to_string(), env_hash),
-                    ("mesh geometry".to_string(), meshes[o.mesh].geometry_hash()),
-                ];
-                let identity = format!(
-                    "{kind} mesh={}{} env={} shape={:?}{frame_text}",
-                    scene.meshes[o.mesh].display(),
-                    scene.part_label(o.mesh),
-                    scene.environment.display(),
-                    shape.to_array()
-                );
-                let mesh = Some((o.mesh, shape));
-                if kind == JobKind::SelfShadow {
-                    // Instances of a mesh share its self-shadow data; a two-sided one shows its
-                    // concave side, so only meshes that are one-sided everywhere may skip.
-                    let one_sided = scene
-                        .objects
-                        .iter()
-                        .filter(|x| x.mesh == o.mesh && x.self_shadows)
-                        .all(|x| !x.two_sided);
-                    let sides = if one_sided { "" } else { " sides=2" };
-                    let seen_anywhere = || {
-                        let seen = seen_by_camera();
-                        scene
-                            .objects
-                            .iter()
-                            .enumerate()
-                            .any(|(k, x)| x.mesh == o.mesh && x.self_shadows && seen[k])
+                let frame_text =
+                    frame.map_or_else(String::new, |q| format!(" frame={:?}", q.to_array()));
+                for kind in [JobKind::OccluderGrid, JobKind::SelfShadow] {
+                    let on = match kind {
+                        JobKind::OccluderGrid => o.casts_by_grid(),
+                        _ => o.self_shadows,
                     };
-                    let why = if !only_needed {
-                        None
-                    } else if one_sided && needs::is_convex(&meshes[o.mesh]) {
-                        Some("convex and one-sided: E(N) already is its self-shadowed irradiance")
-                    } else if !self.any_view && !seen_anywhere() {
-                        Some("never seen from the scene's camera")
-                    } else {
-                        None
-                    };
-                    if let Some(why) = why {
-                        skipped.push(Skipped {
-                            what: format!("self-shadow FIVs of {mesh_name}"),
-                            why: why.into(),
-                            bytes: meshes[o.mesh].positions.len() as u64
-                                * 9
-                                * storage_bytes(fiv.storage),
-                            samples: meshes[o.mesh].positions.len() as u64,
-                        });
+                    let tag = (kind, tag_of(o.mesh, shape, frame));
+                    if !on || seen.contains(&tag) {
                         continue;
                     }
-                    jobs.push(AssetJob {
-                        kind,
-                        name: format!("self-shadow FIVs of {mesh_name} under {env_name}"),
-                        identity,
-                        recipe: Recipe {
-                            baker: kind.baker(),
-                            version: kind.version(),
-                            settings: format!(
+                    seen.push(tag);
+                    // The imported surfaces, not the files: a texture, a colour or a .mtl edit
+                    // changes no bake.
+                    let inputs = vec![
+                        ("env".to_string(), env_hash),
+                        ("mesh geometry".to_string(), meshes[o.mesh].geometry_hash()),
+                    ];
+                    let identity = format!(
+                        "{kind} mesh={}{} env={} shape={:?}{frame_text}",
+                        scene.meshes[o.mesh].display(),
+                        scene.part_label(o.mesh),
+                        scene.environment.display(),
+                        shape.to_array()
+                    );
+                    let mesh = Some((o.mesh, shape));
+                    if kind == JobKind::SelfShadow {
+                        // Instances of a mesh share its self-shadow data; a two-sided one shows its
+                        // concave side, so only meshes that are one-sided everywhere may skip.
+                        let one_sided = scene
+                            .objects
+                            .iter()
+                            .filter(|x| x.mesh == o.mesh && x.self_shadows)
+                            .all(|x| !x.two_sided);
+                        let sides = if one_sided { "" } else { " sides=2" };
+                        let seen_anywhere = || {
+                            let seen = seen_by_camera();
+                            scene
+                                .objects
+                                .iter()
+                                .enumerate()
+                                .any(|(k, x)| x.mesh == o.mesh && x.self_shadows && seen[k])
+                        };
+                        let why = if !only_needed {
+                            None
+                        } else if one_sided && needs::is_convex(&meshes[o.mesh]) {
+                            Some("convex and one-sided: E(N) already is its self-shadowed irradiance")
+                        } else if !self.any_view && !seen_anywhere() {
+                            Some("never seen from the scene's camera")
+                        } else {
+                            None
+                        };
+                        if let Some(why) = why {
+                            skipped.push(Skipped {
+                                what: format!("self-shadow FIVs of {mesh_name}"),
+                                why: why.into(),
+                                bytes: meshes[o.mesh].positions.len() as u64
+                                    * 9
+                                    * storage_bytes(fiv.storage),
+                                samples: meshes[o.mesh].positions.len() as u64,
+                            });
+                            continue;
+                        }
+                        jobs.push(AssetJob {
+                            kind,
+                            name: format!("self-shadow FIVs of {mesh_name} under {env_name}"),
+                            identity,
+                            recipe: Recipe {
+                                baker: kind.baker(),
+                                version: kind.version(),
+                                settings: format!(
                                 "storage={:?} shape={:?}{frame_text}{sides} env: {env_settings}",
                                 fiv.storage,
                                 shape.to_array()
                             ),
-                            inputs,
-                        },
-                        mesh,
-                        spec: None,
-                        auto: None,
-                        frame,
-                        both_sides: !one_sided,
-                    });
-                    continue;
-                }
-                // Probe points only for `Auto`: a fixed grid needs just the receivers' reach.
-                let probes = match fiv.grid {
-                    GridChoice::Auto { .. } => AUTO_PROBES,
-                    GridChoice::Fixed(_) => 0,
-                };
-                let mut receivers = needs::receivers(scene, meshes, &bounds, o.mesh, shape, probes);
-                if animated {
-                    let near_at_some_frame = receivers.reach.is_some()
-                        || poses.iter().any(|(pose, bounds)| {
-                            (needs::receivers(pose, meshes, bounds, o.mesh, shape, 0).reach)
-                                .is_some()
+                                inputs,
+                            },
+                            mesh,
+                            spec: None,
+                            auto: None,
+                            frame,
+                            both_sides: !one_sided,
                         });
-                    // Whole: the full ρ_max, whatever the frames' receivers reach.
-                    receivers.reach = near_at_some_frame.then_some(GridSpec::RHO_MAX_FACTOR);
-                }
-                let full = |size: GridSize| {
-                    GridSpec::new(size, fiv.spacing).with_mass(fiv.partial.needs_mass())
-                };
-                let spec_for = |size: GridSize| match (only_needed, receivers.reach) {
-                    (true, Some(reach)) => needs::truncated(full(size), reach),
-                    _ => full(size),
-                };
-                if only_needed && receivers.reach.is_none() {
-                    let size = fiv.grid.fixed().unwrap_or(GridSize::PRESETS[0]);
-                    skipped.push(Skipped {
-                        what: format!("{} occluder grid of {mesh_name}", fiv.grid),
-                        why: "no other object within its ρ_max sphere".into(),
-                        bytes: full(size).data_bytes(fiv.storage),
-                        samples: size.samples(),
+                        continue;
+                    }
+                    // Probe points only for `Auto`: a fixed grid needs just the receivers' reach.
+                    let probes = match fiv.grid {
+                        GridChoice::Auto { .. } => AUTO_PROBES,
+                        GridChoice::Fixed(_) => 0,
+                    };
+                    let receivers = probed.get_or_init(|| {
+                        let mut receivers =
+                            needs::receivers(scene, meshes, &bounds, o.mesh, shape, probes);
+                        if animated {
+                            let near_at_some_frame = receivers.reach.is_some()
+                                || poses.iter().any(|(pose, bounds)| {
+                                    (needs::receivers(pose, meshes, bounds, o.mesh, shape, 0).reach)
+                                        .is_some()
+                                });
+                            // Whole: the full ρ_max, whatever the frames' receivers reach.
+                            receivers.reach =
+                                near_at_some_frame.then_some(GridSpec::RHO_MAX_FACTOR);
+                        }
+                        receivers
                     });
-                    continue;
-                }
-                // A mesh shown two-sided anywhere is a surface, not a solid: its grid's inside
-                // samples are not filled from where they leave it (bake::Occluder::solid).
-                let surface = scene
-                    .objects
-                    .iter()
-                    .any(|x| x.mesh == o.mesh && x.casts_by_grid() && x.two_sided);
-                let surface_text = if surface { " surface" } else { "" };
-                let grid_job = |size: GridSize| {
-                    let spec = spec_for(size);
-                    AssetJob {
+                    let full = |size: GridSize| {
+                        GridSpec::new(size, fiv.spacing).with_mass(fiv.partial.needs_mass())
+                    };
+                    let spec_for = |size: GridSize| match (only_needed, receivers.reach) {
+                        (true, Some(reach)) => needs::truncated(full(size), reach),
+                        _ => full(size),
+                    };
+                    if only_needed && receivers.reach.is_none() {
+                        let size = fiv.grid.fixed().unwrap_or(GridSize::PRESETS[0]);
+                        skipped.push(Skipped {
+                            what: format!("{} occluder grid of {mesh_name}", fiv.grid),
+                            why: "no other object within its ρ_max sphere".into(),
+                            bytes: full(size).data_bytes(fiv.storage),
+                            samples: size.samples(),
+                        });
+                        continue;
+                    }
+                    // A mesh shown two-sided anywhere is a surface, not a solid: its grid's inside
+                    // samples are not filled from where they leave it (bake::Occluder::solid).
+                    let surface = scene
+                        .objects
+                        .iter()
+                        .any(|x| x.mesh == o.mesh && x.casts_by_grid() && x.two_sided);
+                    let surface_text = if surface { " surface" } else { "" };
+                    let grid_job = |size: GridSize| {
+                        let spec = spec_for(size);
+                        AssetJob {
                         kind,
                         name: format!(
                             "{} occluder grid{} of {mesh_name} under {env_name}",
@@ -227,41 +251,41 @@ impl AssetCache {
                         frame,
                         both_sides: surface,
                     }
-                };
-                let note_shells = |skipped: &mut Vec<Skipped>, size: GridSize| {
-                    let (f, t) = (full(size), spec_for(size));
-                    if t.size.rho < f.size.rho {
-                        skipped.push(Skipped {
-                            what: format!(
-                                "{} of {} radial shells of the {size} grid of {mesh_name}",
-                                f.size.rho - t.size.rho,
-                                f.size.rho
-                            ),
-                            why: format!(
-                                "no receiver beyond {:.2} R (ρ_max is {} R)",
-                                receivers.reach.unwrap_or(0.0),
-                                f.rho_max_factor
-                            ),
-                            bytes: f.data_bytes(fiv.storage) - t.data_bytes(fiv.storage),
-                            samples: f.size.samples() - t.size.samples(),
-                        });
-                    }
-                };
-                match fiv.grid {
-                    GridChoice::Fixed(size) => {
-                        note_shells(&mut skipped, size);
-                        jobs.push(grid_job(size));
-                    }
-                    GridChoice::Auto { max_nrmse } => {
-                        let candidates: Vec<AssetJob> =
-                            GridSize::PRESETS.iter().map(|&g| grid_job(g)).collect();
-                        let mut probe_hash = blake3::Hasher::new();
-                        for p in &receivers.probes {
-                            for v in [p.point, p.normal] {
-                                probe_hash.update(bytemuck::cast_slice(&v.to_array()));
-                            }
+                    };
+                    let note_shells = |skipped: &mut Vec<Skipped>, size: GridSize| {
+                        let (f, t) = (full(size), spec_for(size));
+                        if t.size.rho < f.size.rho {
+                            skipped.push(Skipped {
+                                what: format!(
+                                    "{} of {} radial shells of the {size} grid of {mesh_name}",
+                                    f.size.rho - t.size.rho,
+                                    f.size.rho
+                                ),
+                                why: format!(
+                                    "no receiver beyond {:.2} R (ρ_max is {} R)",
+                                    receivers.reach.unwrap_or(0.0),
+                                    f.rho_max_factor
+                                ),
+                                bytes: f.data_bytes(fiv.storage) - t.data_bytes(fiv.storage),
+                                samples: f.size.samples() - t.size.samples(),
+                            });
                         }
-                        let choice = Recipe {
+                    };
+                    match fiv.grid {
+                        GridChoice::Fixed(size) => {
+                            note_shells(&mut skipped, size);
+                            jobs.push(grid_job(size));
+                        }
+                        GridChoice::Auto { max_nrmse } => {
+                            let candidates: Vec<AssetJob> =
+                                GridSize::PRESETS.iter().map(|&g| grid_job(g)).collect();
+                            let mut probe_hash = blake3::Hasher::new();
+                            for p in &receivers.probes {
+                                for v in [p.point, p.normal] {
+                                    probe_hash.update(bytemuck::cast_slice(&v.to_array()));
+                                }
+                            }
+                            let own_choice = Recipe {
                             baker: "grid-choice",
                             version: auto_grid::GRID_CHOICE_VERSION,
                             settings: format!(
@@ -274,27 +298,33 @@ impl AssetCache {
                             ),
                             inputs: inputs.clone(),
                         };
-                        jobs.push(AssetJob {
-                            kind,
-                            name: format!(
-                                "{} occluder grid of {mesh_name} under {env_name}",
-                                fiv.grid
-                            ),
-                            identity: format!("grid-choice {identity}"),
-                            recipe: choice.clone(),
-                            mesh,
-                            spec: None,
-                            frame,
-                            auto: Some(Box::new(AutoGrid {
-                                max_nrmse,
-                                candidates,
-                                choice_identity: format!("grid-choice {identity}"),
-                                choice,
-                                probes: receivers.probes.clone(),
-                                partial: fiv.partial,
-                            })),
-                            both_sides: surface,
-                        });
+                            let (choice, choice_identity) = first_choice
+                                .get_or_insert_with(|| {
+                                    (own_choice.clone(), format!("grid-choice {identity}"))
+                                })
+                                .clone();
+                            jobs.push(AssetJob {
+                                kind,
+                                name: format!(
+                                    "{} occluder grid of {mesh_name} under {env_name}",
+                                    fiv.grid
+                                ),
+                                identity: format!("grid-choice {identity}"),
+                                recipe: own_choice,
+                                mesh,
+                                spec: None,
+                                frame,
+                                auto: Some(Box::new(AutoGrid {
+                                    max_nrmse,
+                                    candidates,
+                                    choice_identity,
+                                    choice,
+                                    probes: receivers.probes.clone(),
+                                    partial: fiv.partial,
+                                })),
+                                both_sides: surface,
+                            });
+                        }
                     }
                 }
             }

@@ -214,6 +214,50 @@ pub struct FivGrid {
 }
 
 impl FivGrid {
+    /// The weighted sum of grids of one object baked at several orientations (the weights sum
+    /// to 1: `assets::orientations::blend_weights`). They share the geometry, so their specs,
+    /// spheres and inside samples are one; a lookup is linear in the samples, so the sum's
+    /// lookup is the sum of the lookups. `None` where the grids are not of one spec.
+    pub fn blend(parts: &[(&FivGrid, f32)]) -> Option<FivGrid> {
+        let (first, _) = *parts.first()?;
+        if parts
+            .iter()
+            .any(|(g, _)| g.spec != first.spec || g.data.len() != first.data.len())
+        {
+            return None;
+        }
+        let mut out = FivGrid {
+            data: vec![Fiv::default(); first.data.len()],
+            mass: vec![Vec3::ZERO; first.mass.len()],
+            valid: first.valid.clone(),
+            ..first.clone_shape()
+        };
+        for &(g, w) in parts {
+            for (o, &d) in out.data.iter_mut().zip(&g.data) {
+                *o = *o + d * w;
+            }
+            for (o, &m) in out.mass.iter_mut().zip(&g.mass) {
+                *o += m * w;
+            }
+            for (o, &v) in out.valid.iter_mut().zip(&g.valid) {
+                *o &= v;
+            }
+        }
+        Some(out)
+    }
+
+    /// The grid's spec and sphere, with no samples.
+    fn clone_shape(&self) -> FivGrid {
+        FivGrid {
+            spec: self.spec,
+            center: self.center,
+            radius: self.radius,
+            data: Vec::new(),
+            valid: Vec::new(),
+            mass: Vec::new(),
+        }
+    }
+
     /// Sets sample `(i, j, k)`, at every column of its row where it is a pole's one point.
     pub(crate) fn set(
         &mut self,

@@ -71,6 +71,13 @@ impl FivAssets {
         for g in &mut self.grids {
             place(g, &objects[g.instance]);
         }
+        for t in &mut self.turning {
+            let r = objects[t.instance]
+                .transform
+                .to_scale_rotation_translation()
+                .1;
+            t.blend(r, &mut self.grids, &mut self.self_fivs);
+        }
         self.lights = prepared.shadowed_lights();
         self.light_maps = Default::default();
         self.cast_from = objects.iter().map(|o| o.transform).collect();

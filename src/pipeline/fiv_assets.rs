@@ -35,6 +35,61 @@ pub struct FivAssets {
     /// Per instance, the placement the grids and `light_maps` are for
     /// ([`FivAssets::follow`] moves them on).
     pub cast_from: Vec<glam::Affine3A>,
+    /// The instances baked at several orientations, whose grids and self-shadow FIVs are the
+    /// blend for their rotation ([`FivAssets::follow`] blends them again as they turn).
+    pub turning: Vec<TurningInstance>,
+}
+
+/// An instance whose rotation is keyed, with its data baked at each key orientation
+/// (`assets::orientations`): what it is shaded with is their blend at its rotation.
+#[derive(Clone)]
+pub struct TurningInstance {
+    pub instance: usize,
+    pub keys: Vec<glam::Quat>,
+    /// Per key, its grid (empty where it casts none); `grid` is its entry in
+    /// [`FivAssets::grids`].
+    pub grids: Vec<Arc<crate::bake::FivGrid>>,
+    pub grid: Option<usize>,
+    /// Per key, its self-shadow FIVs (empty where it has none).
+    pub self_fivs: Vec<Arc<Vec<Fiv>>>,
+    /// The blend now shaded: `(key, weight)` pairs.
+    pub weights: Vec<(usize, f32)>,
+}
+
+impl TurningInstance {
+    /// Blends the keys for rotation `r` into `grids` and `self_fivs` where the blend changed;
+    /// returns whether it did.
+    pub(super) fn blend(
+        &mut self,
+        r: glam::Quat,
+        grids: &mut [PlacedGrid],
+        self_fivs: &mut [Option<Arc<Vec<Fiv>>>],
+    ) -> bool {
+        let weights = crate::assets::orientations::blend_weights(&self.keys, r);
+        if weights == self.weights {
+            return false;
+        }
+        if let Some(slot) = self.grid {
+            let parts: Vec<_> = weights.iter().map(|&(k, w)| (&*self.grids[k], w)).collect();
+            // The plan bakes every key at one size (an `Auto` size is chosen once).
+            let blended = crate::bake::FivGrid::blend(&parts)
+                .expect("an object's key orientations are baked at one grid size");
+            grids[slot].lookup = Arc::new(GridLookup::new(&blended));
+            grids[slot].grid = Arc::new(blended);
+        }
+        if !self.self_fivs.is_empty() {
+            let n = self.self_fivs[0].len();
+            let mut out = vec![Fiv::default(); n];
+            for &(k, w) in &weights {
+                for (o, &f) in out.iter_mut().zip(self.self_fivs[k].iter()) {
+                    *o = *o + f * w;
+                }
+            }
+            self_fivs[self.instance] = Some(Arc::new(out));
+        }
+        self.weights = weights;
+        true
+    }
 }
 
 /// The CPU twin's shadow maps of a scene with what they were cast from besides its triangles:
@@ -175,13 +230,29 @@ impl PreparedScene {
             .collect();
         let mut placed = Vec::new();
         let mut self_fivs = Vec::new();
-        for (k, o) in self.scene.objects.iter().enumerate() {
-            let tag = crate::assets::tag_of(
-                o.mesh,
-                crate::assets::shape_of(o.scale),
-                crate::assets::frame_of(o, &self.scene.desc.fiv),
-            );
+        let mut turning = Vec::new();
+        let orientations = crate::assets::orientations::scene_orientations(&self.scene);
+        for ((k, o), keys) in self.scene.objects.iter().enumerate().zip(orientations) {
+            let shape = crate::assets::shape_of(o.scale);
+            let key_tags: Vec<_> = (keys.iter())
+                .map(|&q| crate::assets::tag_of(o.mesh, shape, crate::assets::key_frame(q)))
+                .collect();
+            // A turning object's first key stands for all of them until they are blended.
+            let tag = match key_tags.first() {
+                Some(&t) => t,
+                None => crate::assets::tag_of(
+                    o.mesh,
+                    shape,
+                    crate::assets::frame_of(o, &self.scene.desc.fiv),
+                ),
+            };
+            let mut grid_slot = None;
             if let (true, Some(grid)) = (o.casts_by_grid(), grids.get(&tag)) {
+                // The reach of the keys' farthest: a blend stores no more than its largest.
+                let reach = (key_tags.iter().filter_map(|t| reaches.get(t)))
+                    .copied()
+                    .max_by_key(|r| r.shells)
+                    .unwrap_or(reaches[&tag]);
                 let mut grid = PlacedGrid {
                     instance: k,
                     grid: grid.clone(),
@@ -190,9 +261,10 @@ impl PreparedScene {
                     rotation: glam::Quat::IDENTITY,
                     translation: glam::Vec3::ZERO,
                     scale: 1.0,
-                    reach: reaches[&tag],
+                    reach,
                 };
                 super::animate::place(&mut grid, o);
+                grid_slot = Some(placed.len());
                 placed.push(grid);
             }
             self_fivs.push(if o.self_shadows {
@@ -200,6 +272,29 @@ impl PreparedScene {
             } else {
                 None
             });
+            if key_tags.len() > 1 {
+                turning.push(TurningInstance {
+                    instance: k,
+                    keys,
+                    grids: grid_slot
+                        .and_then(|_| every_key(&grids, &key_tags))
+                        .unwrap_or_default(),
+                    grid: grid_slot,
+                    self_fivs: (self_fivs[k].is_some())
+                        .then(|| every_key(&selves, &key_tags))
+                        .flatten()
+                        .unwrap_or_default(),
+                    weights: Vec::new(),
+                });
+            }
+        }
+        for t in &mut turning {
+            let r = self.scene.objects[t.instance].transform;
+            t.blend(
+                r.to_scale_rotation_translation().1,
+                &mut placed,
+                &mut self_fivs,
+            );
         }
         Ok(FivAssets {
             grids: placed,
@@ -209,6 +304,7 @@ impl PreparedScene {
             lights: self.shadowed_lights(),
             light_maps: Default::default(),
             cast_from: self.scene.objects.iter().map(|o| o.transform).collect(),
+            turning,
         })
     }
 
@@ -294,6 +390,14 @@ impl PreparedScene {
         self.apply_intensity(&mut image);
         Ok((image, stats))
     }
+}
+
+/// Each key's asset, if every key has one.
+fn every_key<T>(
+    assets: &std::collections::HashMap<crate::assets::AssetTag, Arc<T>>,
+    keys: &[crate::assets::AssetTag],
+) -> Option<Vec<Arc<T>>> {
+    keys.iter().map(|t| assets.get(t).cloned()).collect()
 }
 
 /// What a grid or self-shadow job produced.

@@ -22,7 +22,7 @@ use crate::render::{Camera, RenderStats};
 use crate::scene::{load_scene, ResolvedScene, SceneError};
 
 pub use animate::SequenceRenderer;
-pub use fiv_assets::{bake_scene, BakeObserver, Carryover, FivAssets};
+pub use fiv_assets::{bake_scene, BakeObserver, Carryover, FivAssets, TurningInstance};
 pub use import::{import_scene, ImportedScene, SELF_SHADOW_MAX_EDGE};
 pub use output::{
     tonemap_for_display, tonemap_pair_for_display, write_frame, write_sequence_frame,

@@ -197,7 +197,7 @@ impl RayScene {
     // reliably (it varies with how the crate is cut into codegen units).
     #[inline]
     pub fn primitive_hit(&self, id: usize, origin: Vec3, dir: Vec3) -> Option<SurfaceHit> {
-        let t = self.world.triangles.get(id)?.intersect(&ray(origin, dir));
+        let t = intersect(self.world.triangles.get(id)?, &ray(origin, dir));
         t.is_finite().then(|| self.surface_hit(id, origin, dir, t))
     }
 
@@ -333,6 +333,38 @@ fn ray(origin: Vec3, dir: Vec3) -> Ray {
     // −0 + +0 = +0; every other value is unchanged.
     let dir = dir + Vec3::ZERO;
     Ray::new(origin.into(), dir.into(), 0.0, f32::INFINITY)
+}
+
+/// How far outside a triangle, in barycentric weight, a ray still hits it: Möller–Trumbore
+/// is not watertight, and a ray through a shared edge or vertex can round outside every
+/// triangle there and go on through the surface. 1e-6 of a triangle's size closes those
+/// cracks and widens a silhouette by far less than a pixel.
+const EDGE_SLACK: f32 = 1e-6;
+
+/// Where `ray` meets `tri` (`t`, infinite for a miss): Möller–Trumbore as `obvhs` computes
+/// it, with [`EDGE_SLACK`]. `obvhs` 0.4 tests the weights' sign bits with no slack: a camera
+/// ray through a vertex of a sphere centred on the view axis missed all six triangles there
+/// and met the sphere's far side from inside — a black pixel in the ground truth and the CPU
+/// twin, where the GPU's rasterizer (watertight) drew the surface.
+#[inline(always)]
+fn intersect(tri: &Triangle, ray: &Ray) -> f32 {
+    let e1 = tri.v0 - tri.v1;
+    let e2 = tri.v2 - tri.v0;
+    let n = e1.cross(e2);
+    let c = tri.v0 - ray.origin;
+    let r = ray.direction.cross(c);
+    let inv_det = 1.0 / n.dot(ray.direction);
+    let u = r.dot(e2) * inv_det;
+    let v = r.dot(e1) * inv_det;
+    let w = 1.0 - u - v;
+    // A NaN (an edge-on triangle: an infinite `inv_det`) fails the comparisons.
+    if inv_det.is_finite() && u >= -EDGE_SLACK && v >= -EDGE_SLACK && w >= -EDGE_SLACK {
+        let t = n.dot(c) * inv_det;
+        if t >= ray.tmin && t <= ray.tmax {
+            return t;
+        }
+    }
+    f32::INFINITY
 }
 
 /// Barycentric weights of `p` (on the triangle's plane) for `v0, v1, v2`.

@@ -218,7 +218,7 @@ impl WorldTriangles {
             let first = self.first[k] as usize;
             let mut inner = RayHit::none();
             if bvh.ray_traverse(local, &mut inner, |_, id| {
-                self.triangles[first + id].intersect(&world_ray)
+                super::intersect(&self.triangles[first + id], &world_ray)
             }) {
                 best = Some(first as u32 + inner.primitive_id);
                 inner.t
@@ -241,7 +241,7 @@ impl WorldTriangles {
             };
             let first = self.first[k] as usize;
             let missed = bvh.ray_traverse_miss(local, |_, id| {
-                self.triangles[first + id].intersect(&world_ray)
+                super::intersect(&self.triangles[first + id], &world_ray)
             });
             if missed {
                 f32::INFINITY

@@ -184,6 +184,13 @@ pub(super) fn reach_tolerance<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D:
         "a share of the dimmest unshadowed irradiance, 0 <= reach_tolerance < 0.5",
     )
 }
+pub(super) fn orientation_step<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    checked(
+        d,
+        |v: &f32| v.is_finite() && (1.0..=180.0).contains(v),
+        "degrees between baked orientations, 1 <= orientation_step <= 180",
+    )
+}
 pub(super) fn shadow_step<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     checked(
         d,

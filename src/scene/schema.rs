@@ -304,6 +304,12 @@ pub struct FivDesc {
     /// a rotated instance sees the sky rotated with it — on the accuracy matrix that alone made
     /// a teapot turned 60° under the Kerner map 5× worse (0.118 against 0.023, docs/accuracy.md).
     pub rotation: RotationMode,
+    /// Degrees between the orientations an object whose rotation is keyed is baked in under
+    /// `rotation: Exact`: its grid and self-shadow data are baked at orientations this far
+    /// apart along its motion, and each frame blends the two nearest (`assets::orientations`).
+    /// Under `Approximate` it is baked once, unrotated, and turns with the object.
+    #[serde(deserialize_with = "orientation_step")]
+    pub orientation_step: f32,
     /// How much light an occluder's shadow may lose where it is cut off, as a share of the
     /// dimmest unshadowed irradiance a receiver can have under the map: each occluder reaches
     /// only as far as its grid stores more blocked irradiance than that (its data reach, at most
@@ -339,6 +345,7 @@ impl Default for FivDesc {
             spacing: RadialSpacing::Geometric,
             storage: Storage::F32,
             rotation: RotationMode::Exact,
+            orientation_step: FivDesc::DEFAULT_ORIENTATION_STEP,
             reach_tolerance: FivDesc::DEFAULT_REACH_TOLERANCE,
             shadow_step: FivDesc::DEFAULT_SHADOW_STEP,
             shadow_tolerance: FivDesc::DEFAULT_SHADOW_TOLERANCE,
@@ -351,6 +358,9 @@ impl FivDesc {
     /// frame bench's bound of NRMSE 5e-4 against the full reach.
     pub const DEFAULT_REACH_TOLERANCE: f32 = 1e-3;
     pub const DEFAULT_SHADOW_STEP: u32 = 4;
+    /// docs/animation.md ("Turning objects"): the step chosen by measuring the bunny's
+    /// turntable against the ground truth at several steps.
+    pub const DEFAULT_ORIENTATION_STEP: f32 = 15.0;
     pub const DEFAULT_SHADOW_TOLERANCE: f32 = 0.002;
 }
 

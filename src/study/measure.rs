@@ -358,6 +358,8 @@ fn rounded_to_f16(assets: &FivAssets) -> FivAssets {
         lights: assets.lights.clone(),
         light_maps: assets.light_maps.clone(),
         cast_from: assets.cast_from.clone(),
+        // A study's scenes are still: nothing turns, nothing is blended again.
+        turning: Vec::new(),
     }
 }
 

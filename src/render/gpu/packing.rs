@@ -148,6 +148,51 @@ pub fn past_owner_draws(
         .collect()
 }
 
+/// The self-shadow FIVs of `r`'s instances, each set once however many instances share it,
+/// and per instance where its set starts (0 for none).
+pub fn pack_self_fivs(r: &FivRenderer<'_>) -> (Vec<[f32; 4]>, Vec<u32>) {
+    let mut packed = Vec::new();
+    let mut sets: Vec<(*const Vec<crate::env::Fiv>, u32)> = Vec::new();
+    let offsets = (r.self_fivs.iter())
+        .map(|set| {
+            let Some(set) = set else { return 0 };
+            let key = std::sync::Arc::as_ptr(set);
+            if let Some(&(_, off)) = sets.iter().find(|s| s.0 == key) {
+                return off;
+            }
+            let off = packed.len() as u32;
+            for f in set.iter() {
+                packed.extend(f.0.map(|c| [c.x, c.y, c.z, 0.0]));
+            }
+            sets.push((key, off));
+            off
+        })
+        .collect();
+    (packed, offsets)
+}
+
+/// The grids of `r`'s occluders, each once however many occluders share it: their records,
+/// their samples, and per occluder which grid it reads.
+pub fn pack_grids(r: &FivRenderer<'_>) -> (Vec<GridRecord>, Vec<u32>, Vec<u32>) {
+    let (mut records, mut data) = (Vec::new(), Vec::new());
+    let mut grids: Vec<*const FivGrid> = Vec::new();
+    // F16 grids were rounded to half precision in the cache: packing them as halves loses
+    // nothing and halves their device memory.
+    let half = r.settings.storage == crate::scene::Storage::F16;
+    let indices = (r.grids.iter())
+        .map(|g| {
+            let key = std::sync::Arc::as_ptr(&g.grid);
+            let index = grids.iter().position(|&k| k == key).unwrap_or_else(|| {
+                records.push(pack_grid(&g.grid, &g.support, half, &mut data));
+                grids.push(key);
+                grids.len() - 1
+            });
+            index as u32
+        })
+        .collect();
+    (records, data, indices)
+}
+
 impl PackedScene {
     /// Packs the CPU renderer's inputs: the same scene, grids and settings, so the two paths
     /// cannot drift apart.
@@ -155,7 +200,8 @@ impl PackedScene {
         let mut p = PackedScene::default();
         // Meshes by identity: instances of one mesh share vertices, indices and materials.
         let mut meshes: Vec<(*const crate::import::Mesh, u32, i32, u32)> = Vec::new();
-        let mut self_sets: Vec<(*const Vec<crate::env::Fiv>, u32)> = Vec::new();
+        let (self_fivs, self_offsets) = pack_self_fivs(r);
+        p.self_fivs = self_fivs;
         for (k, inst) in r.geometry.instances.iter().enumerate() {
             let key = std::sync::Arc::as_ptr(&inst.mesh);
             let (first_index, base_vertex, first_material) =
@@ -172,23 +218,7 @@ impl PackedScene {
                         entry
                     }
                 };
-            let self_offset = match &r.self_fivs[k] {
-                Some(set) => {
-                    let key = std::sync::Arc::as_ptr(set);
-                    match self_sets.iter().find(|s| s.0 == key) {
-                        Some(&(_, off)) => off,
-                        None => {
-                            let off = p.self_fivs.len() as u32;
-                            for f in set.iter() {
-                                p.self_fivs.extend(f.0.map(|c| [c.x, c.y, c.z, 0.0]));
-                            }
-                            self_sets.push((key, off));
-                            off
-                        }
-                    }
-                }
-                None => 0,
-            };
+            let self_offset = self_offsets[k];
             let vertices = inst.mesh.positions.len();
             let with_back = r.self_fivs[k]
                 .as_ref()
@@ -224,23 +254,11 @@ impl PackedScene {
                 start = end;
             }
         }
-        let mut grids: Vec<*const FivGrid> = Vec::new();
-        // F16 grids were rounded to half precision in the cache: packing them as halves loses
-        // nothing and halves their device memory.
-        let half = r.settings.storage == crate::scene::Storage::F16;
-        for g in &r.grids {
-            let key = std::sync::Arc::as_ptr(&g.grid);
-            let index = match grids.iter().position(|&k| k == key) {
-                Some(i) => i,
-                None => {
-                    p.grids
-                        .push(pack_grid(&g.grid, &g.support, half, &mut p.grid_data));
-                    grids.push(key);
-                    grids.len() - 1
-                }
-            };
-            p.occluders.push(occluder_record(g, index as u32));
-        }
+        let (grids, grid_data, indices) = pack_grids(r);
+        (p.grids, p.grid_data) = (grids, grid_data);
+        p.occluders = (r.grids.iter().zip(indices))
+            .map(|(g, index)| occluder_record(g, index))
+            .collect();
         let irr = &r.env.irradiance;
         p.irradiance = irr.texels.iter().map(|t| [t.x, t.y, t.z, 0.0]).collect();
         p.irradiance_n = irr.n as u32;

@@ -1,6 +1,7 @@
 //! The GPU FIV renderer: a scene uploaded once, then per frame a G-buffer pass and a tile-culled
 //! shading pass into an Rgba32Float image, read back on request.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use glam::Vec3;
@@ -77,6 +78,9 @@ pub struct GpuFivRenderer<'c> {
     /// packed: what [`GpuFivRenderer::follow`] moves.
     instances: Vec<super::layout::InstanceRecord>,
     occluder_grids: Vec<u32>,
+    /// Which grids and self-shadow sets were uploaded and the words they packed to: a turning instance's blend is a new one each time it changes, written over
+    /// the old in place.
+    blocked_from: BlockedLight,
     /// The lights' map sizes (`None`: no map), which the shadow textures were made for.
     light_maps: Vec<Option<u32>>,
     sized: Option<SizedTargets>,
@@ -116,6 +120,7 @@ impl<'c> GpuFivRenderer<'c> {
             uniforms: scene_uniforms(cpu, scene.occluder_count),
             instances: packed.instances.clone(),
             occluder_grids: packed.occluders.iter().map(|o| o.grid).collect(),
+            blocked_from: BlockedLight::of(cpu, &packed),
             light_maps: light_maps(cpu),
             scene,
             draws: packed.draws.clone(),
@@ -295,6 +300,9 @@ impl<'c> GpuFivRenderer<'c> {
         for (record, inst) in self.instances.iter_mut().zip(&cpu.geometry.instances) {
             place_instance(record, inst);
         }
+        if !self.write_blocked_light(cpu)? {
+            return Ok(false);
+        }
         let occluders: Vec<_> = (cpu.grids.iter().zip(&self.occluder_grids))
             .map(|(g, &grid)| occluder_record(g, grid))
             .collect();
@@ -325,6 +333,37 @@ impl<'c> GpuFivRenderer<'c> {
         // As a new renderer's first frame: the maps drawn, their pyramids built after.
         self.shadow_maps_drawn = false;
         self.pyramid = None;
+        Ok(true)
+    }
+
+    /// Writes the grids and self-shadow FIVs of `cpu` over those uploaded where they are new
+    /// data of the same layout (a turning instance blended again); `false` where the layout
+    /// changed, which needs a new renderer.
+    fn write_blocked_light(&mut self, cpu: &FivRenderer<'_>) -> Result<bool, GpuError> {
+        if self.blocked_from.uploaded(cpu) {
+            return Ok(true);
+        }
+        let (records, data, indices) = super::packing::pack_grids(cpu);
+        let (fivs, offsets) = super::packing::pack_self_fivs(cpu);
+        let same_layout = indices == self.occluder_grids
+            && data.len() == self.blocked_from.grid_words
+            && fivs.len() == self.blocked_from.self_fiv_len
+            && (offsets.iter().zip(&self.instances)).all(|(&o, r)| o == r.self_offset);
+        if !same_layout {
+            return Ok(false);
+        }
+        let queue = &self.ctx.queue;
+        self.ctx.checked("blending turned grids", || {
+            if !records.is_empty() {
+                queue.write_buffer(&self.scene.grids, 0, bytemuck::cast_slice(&records));
+                queue.write_buffer(&self.scene.grid_data, 0, bytemuck::cast_slice(&data));
+            }
+            if !fivs.is_empty() {
+                queue.write_buffer(&self.scene.self_fivs, 0, bytemuck::cast_slice(&fivs));
+            }
+        })?;
+        self.blocked_from.grids = cpu.grids.iter().map(|g| g.grid.clone()).collect();
+        self.blocked_from.self_fivs = cpu.self_fivs.clone();
         Ok(true)
     }
 
@@ -415,4 +454,36 @@ fn light_maps(cpu: &FivRenderer<'_>) -> Vec<Option<u32>> {
 pub struct FrameTime {
     pub wall: Duration,
     pub passes: Option<PassTimes>,
+}
+
+/// What grids and self-shadow FIVs a renderer uploaded, held so that no other allocation can
+/// take their addresses, and the lengths they packed to.
+struct BlockedLight {
+    grids: Vec<Arc<crate::bake::FivGrid>>,
+    self_fivs: Vec<Option<Arc<Vec<crate::env::Fiv>>>>,
+    grid_words: usize,
+    self_fiv_len: usize,
+}
+
+impl BlockedLight {
+    fn of(cpu: &FivRenderer<'_>, packed: &PackedScene) -> BlockedLight {
+        BlockedLight {
+            grids: cpu.grids.iter().map(|g| g.grid.clone()).collect(),
+            self_fivs: cpu.self_fivs.clone(),
+            grid_words: packed.grid_data.len(),
+            self_fiv_len: packed.self_fivs.len(),
+        }
+    }
+
+    /// Whether `cpu` shades with the very grids and sets uploaded.
+    fn uploaded(&self, cpu: &FivRenderer<'_>) -> bool {
+        let same_grids = (self.grids.len() == cpu.grids.len())
+            && (self.grids.iter().zip(&cpu.grids)).all(|(a, b)| Arc::ptr_eq(a, &b.grid));
+        let same_sets = (self.self_fivs.len() == cpu.self_fivs.len())
+            && (self.self_fivs.iter().zip(&cpu.self_fivs)).all(|(a, b)| match (a, b) {
+                (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+                (a, b) => a.is_none() && b.is_none(),
+            });
+        same_grids && same_sets
+    }
 }
