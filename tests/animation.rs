@@ -213,7 +213,8 @@ fn turning_frames_blend_their_baked_orientations(device: &FivDevice, dir: &Path)
             .0;
         let (e_blend, e_turn) = (nrmse(&still, blend).unwrap(), nrmse(&still, turn).unwrap());
         let what = format!("{}: frame {k} ({}°)", device.describe(), box_turn_at(t));
-        if k % 8 == 0 {
+        // The default `orientation_step` is 15°: 30°, 45° and 60° are baked, 37.5° is not.
+        if box_turn_at(t) % 15.0 == 0.0 {
             assert!(
                 e_blend <= 1e-5,
                 "{what}, a baked orientation: NRMSE {e_blend}"
