@@ -43,17 +43,19 @@ struct Frame {
     /// Of the same frame baked as a still scene (`--exact-per-frame`).
     exact: Option<f64>,
     flicker: Option<f64>,
+    /// The same between the frames baked as still scenes (what a re-bake per frame flickers).
+    exact_flicker: Option<f64>,
 }
 
 /// RMS over geometry pixels of `(f1 − f0) − (g1 − g0)`, over `range`.
 fn flicker(f: [&HdrImage; 2], g: [&HdrImage; 2], regions: [&[Region]; 2], range: f64) -> f64 {
     let (mut sum, mut n) = (0.0f64, 0usize);
-    for k in 0..f[0].pixels.len() {
+    let pixels = (f[0].pixels.iter().zip(&f[1].pixels)).zip(g[0].pixels.iter().zip(&g[1].pixels));
+    for (k, ((f0, f1), (g0, g1))) in pixels.enumerate() {
         if regions[0][k] == Region::Sky || regions[1][k] == Region::Sky {
             continue;
         }
-        let d = (f[1].pixels[k] - f[0].pixels[k]) - (g[1].pixels[k] - g[0].pixels[k]);
-        sum += d.as_dvec3().length_squared();
+        sum += ((*f1 - *f0) - (*g1 - *g0)).as_dvec3().length_squared();
         n += 3;
     }
     (sum / n.max(1) as f64).sqrt() / range
@@ -102,7 +104,7 @@ fn main() {
         ..Default::default()
     };
     let mut csv = String::from(
-        "case,frame,time,nrmse,occluder_nrmse,contact_nrmse,ground_nrmse,exact_per_frame,flicker\n",
+        "case,frame,time,nrmse,occluder_nrmse,contact_nrmse,ground_nrmse,exact_per_frame,flicker,exact_flicker\n",
     );
     println!(
         "| case | frames | still NRMSE | worst frame | mean | worst / still | flicker worst | mean | worst, % of mean value |"
@@ -146,6 +148,7 @@ fn main() {
         let mut fiv = prepared.fiv_assets(&cache, &()).expect("assets");
         let mut out: Vec<Frame> = Vec::new();
         let mut last_images: Option<(HdrImage, HdrImage, Vec<Region>)> = None;
+        let mut last_exact: Option<HdrImage> = None;
         let mut mean_value = 0.0;
         for &k in &picked {
             let t = range.time_of(k);
@@ -163,27 +166,38 @@ fn main() {
             let flick = last_images
                 .as_ref()
                 .map(|(f0, g0, r0)| flicker([f0, &f], [g0, &g], [r0, &regions], range_now));
-            let exact = exact_per_frame.then(|| {
+            let exact_image = exact_per_frame.then(|| {
                 let still = prepare(still_at(&scene, t), Some(&cache)).expect("still frame");
                 let assets = still.fiv_assets(&cache, &()).expect("still frame's assets");
-                let (e, _) = still.render_fiv(&camera, &assets, &|_| {});
-                measure(&g, &e, &regions, tonemap)
+                still.render_fiv(&camera, &assets, &|_| {}).0
+            });
+            let exact = (exact_image.as_ref()).map(|e| {
+                measure(&g, e, &regions, tonemap)
                     .expect("figures")
                     .geometry_nrmse
             });
+            let exact_flicker = match (&last_images, &last_exact, &exact_image) {
+                (Some((_, g0, r0)), Some(e0), Some(e1)) => {
+                    Some(flicker([e0, e1], [g0, &g], [r0, &regions], range_now))
+                }
+                _ => None,
+            };
+            last_exact = exact_image;
             csv.push_str(&format!(
-                "{name},{k},{t:.4},{nrmse:.6},{:.6},{:.6},{:.6},{},{}\n",
+                "{name},{k},{t:.4},{nrmse:.6},{:.6},{:.6},{:.6},{},{},{}\n",
                 figures.occluder.nrmse,
                 figures.contact.nrmse,
                 figures.ground.nrmse,
                 exact.map_or(String::new(), |e| format!("{e:.6}")),
-                flick.map_or(String::new(), |x| format!("{x:.6}"))
+                flick.map_or(String::new(), |x| format!("{x:.6}")),
+                exact_flicker.map_or(String::new(), |x| format!("{x:.6}"))
             ));
             out.push(Frame {
                 time: t,
                 nrmse,
                 exact,
                 flicker: flick,
+                exact_flicker,
             });
             last_images = Some((f, g, regions));
         }
@@ -204,11 +218,13 @@ fn main() {
         );
         for f in &out {
             if let Some(e) = f.exact {
+                let show = |x: Option<f64>| x.map_or(String::new(), |x| format!("{x:.4}"));
                 println!(
-                    "|   t = {:.3} s | | | {:.4} | exact per frame {e:.4} | | {} | | |",
+                    "|   t = {:.3} s | | | {:.4} | exact per frame {e:.4} | | {} | exact per frame {} | |",
                     f.time,
                     f.nrmse,
-                    f.flicker.map_or(String::new(), |x| format!("{x:.4}"))
+                    show(f.flicker),
+                    show(f.exact_flicker)
                 );
             }
         }

@@ -50,10 +50,20 @@ fn load(name: &str) -> Loaded {
 
 /// `load` with the scene's settings changed before anything is baked.
 fn load_with(name: &str, change: impl Fn(&mut fiv::scene::SceneDesc)) -> Loaded {
+    load_at(name, None, change)
+}
+
+/// [`load_with`], posed at `t` seconds as a frame of its sequence is: baked for the whole
+/// time range, then moved (`PreparedScene::set_time`, `FivAssets::follow`).
+fn load_at(name: &str, t: Option<f64>, change: impl Fn(&mut fiv::scene::SceneDesc)) -> Loaded {
     let mut resolved = load_scene(&scene(name)).unwrap();
     change(&mut resolved.desc);
-    let prepared = prepare(resolved, Some(cache())).unwrap();
-    let fiv = prepared.fiv_assets(cache(), &()).unwrap();
+    let mut prepared = prepare(resolved, Some(cache())).unwrap();
+    let mut fiv = prepared.fiv_assets(cache(), &()).unwrap();
+    if let Some(t) = t {
+        prepared.set_time(t).unwrap();
+        fiv.follow(&prepared);
+    }
     let cam = prepared.camera(SizeOverride::default()).unwrap();
     // A map with lights split off has them traced at the map's own resolution (the scenes'
     // 16² faces would smear a 1.5° sun over 6°); the rest of it is on the scene's cube.
@@ -285,6 +295,36 @@ fn occluder_rotated_against_the_map() {
     let split = load("rotated");
     let e_split = error(&split, "rotated", |_| {});
     assert!(e_split < 0.006, "lights: NRMSE {e_split}");
+}
+
+#[test]
+fn occluder_turning_against_the_map() {
+    // The FIV path alone (the sun not split off: its shadow is the grid's). Half way between
+    // two of the baked orientations (52.5°, between 45° and 60°) the blend of the two stays
+    // near the error of a bake at that angle (`rotated`: 0.032 at 60°), where the grid turned
+    // with the box (`Approximate`) casts the sun's shadow the wrong way. Measured 0.036
+    // blended, 0.144 turned.
+    let t = Some(14.0 / 12.0);
+    let blended = load_at("turning", t, fiv_only);
+    let e = error(&blended, "turning", |_| {});
+    let turned = load_at("turning", t, |d| {
+        fiv_only(d);
+        d.fiv.rotation = RotationMode::Approximate;
+    });
+    let e_turned = error(&turned, "turning", |_| {});
+    assert!(e < 0.045, "blended: NRMSE {e}");
+    assert!(e < e_turned / 3.0, "blended {e} vs Approximate {e_turned}");
+}
+
+#[test]
+fn occluders_passing_close() {
+    // The FIV path alone, CapOverlap: the frame before the closest approach and the closest
+    // (a 2 cm gap), against `overlap2`'s still pair (0.013). Measured 0.0117 and 0.0106.
+    for t in [0.75, 1.0] {
+        let l = load_at("close_pass", Some(t), fiv_only);
+        let e = error(&l, "close_pass", |_| {});
+        assert!(e < 0.015, "t = {t}: NRMSE {e}");
+    }
 }
 
 #[test]

@@ -71,9 +71,10 @@ impl TurningInstance {
         }
         if let Some(slot) = self.grid {
             let parts: Vec<_> = weights.iter().map(|&(k, w)| (&*self.grids[k], w)).collect();
-            // The plan bakes every key at one size (an `Auto` size is chosen once).
+            // The plan bakes every key at one size (an `Auto` size is chosen at the first and
+            // followed); were the choice not stored, the nearest key alone is shaded.
             let blended = crate::bake::FivGrid::blend(&parts)
-                .expect("an object's key orientations are baked at one grid size");
+                .unwrap_or_else(|| (*self.grids[weights[0].0]).clone());
             grids[slot].lookup = Arc::new(GridLookup::new(&blended));
             grids[slot].grid = Arc::new(blended);
         }

@@ -189,7 +189,7 @@ pub struct Placement {
 }
 
 impl ObjectAnimation {
-    /// Whether the animation keys the object's rotation (its grid then turns with it).
+    /// Whether the animation keys the object's rotation (it is then baked at several orientations).
     pub fn rotates(&self) -> bool {
         self.rotation.is_some() || self.euler.is_some()
     }

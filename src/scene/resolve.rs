@@ -360,7 +360,8 @@ impl ObjectInstance {
         self.casts_shadows && !self.ground
     }
 
-    /// Whether its rotation changes over time (its grid then turns with it).
+    /// Whether its rotation changes over time (it is then baked at several orientations,
+    /// `assets::orientations`).
     pub fn turns(&self) -> bool {
         self.animation.as_ref().is_some_and(|a| a.rotates())
             || self.part.as_ref().is_some_and(|p| p.rotates())
