@@ -10,7 +10,7 @@
 //! that the floor of an animated frame (its cost with the frame itself made free) is known.
 //!
 //! `cargo bench --bench animation` (about 2 minutes on 2 cores with lavapipe), or
-//! `-- --frames 8 --size 256 --no-gpu`. Bakes go through `target/bench-cache`.
+//! `-- --frames 8 --size 256 --no-gpu --case turntable` (or `crowd`). Bakes go through `target/bench-cache`.
 
 mod common;
 use common::arg;
@@ -128,7 +128,17 @@ fn measure(name: &str, path: &Path, assets: &AssetCache, device: &FivDevice, fra
             .set_time(range.time_of(k as u64 + 40))
             .expect("pose");
     });
-    fiv.follow(&prepared);
+    // Following the pose alone: grids placed (a turning object's orientations blended), the
+    // lights refitted.
+    let mut follow = Duration::MAX;
+    for k in 0..frames {
+        prepared
+            .set_time(range.time_of(k as u64 + 20))
+            .expect("pose");
+        let start = Instant::now();
+        fiv.follow(&prepared);
+        follow = follow.min(start.elapsed());
+    }
     let maps = if device.gpu.is_none() {
         let (maps, _) = timed(frames.min(3), |k| {
             prepared
@@ -142,7 +152,7 @@ fn measure(name: &str, path: &Path, assets: &AssetCache, device: &FivDevice, fra
         String::new()
     };
     println!(
-        "| {name} | {} | {:.1} ({:.1}) | {:.1} ({:.1}) | ×{:.2} | pose {:.2} ms{maps} |",
+        "| {name} | {} | {:.1} ({:.1}) | {:.1} ({:.1}) | ×{:.2} | pose {:.2} ms, follow {:.2} ms{maps} |",
         device.describe(),
         ms(still),
         ms(still_mean),
@@ -150,6 +160,7 @@ fn measure(name: &str, path: &Path, assets: &AssetCache, device: &FivDevice, fra
         ms(moving_mean),
         moving.as_secs_f64() / still.as_secs_f64(),
         ms(pose),
+        ms(follow),
     );
 }
 
@@ -174,8 +185,13 @@ fn main() {
             Err(e) => eprintln!("no GPU rows: {e}"),
         }
     }
+    let only: String = arg(&args, "--case", String::new());
     for device in &devices {
-        measure("bunny turntable", &turntable, &assets, device, frames);
-        measure("crowd of 60, all moving", &crowd, &assets, device, frames);
+        if only.is_empty() || only == "turntable" {
+            measure("bunny turntable", &turntable, &assets, device, frames);
+        }
+        if only.is_empty() || only == "crowd" {
+            measure("crowd of 60, all moving", &crowd, &assets, device, frames);
+        }
     }
 }

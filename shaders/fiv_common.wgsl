@@ -3,16 +3,12 @@
 // so the CPU renderer can check this one. Host mirrors of the structs: src/render/gpu/layout.rs
 // (a unit test checks their sizes against naga's layout).
 
-// light_shadow::EMPTY_DEPTH: where no caster covers a shadow-map texel.
-const EMPTY_DEPTH: f32 = 3.0e38;
+// Generated from the Rust definitions and appended (gpu::shaders::generated_constants):
+// EMPTY_DEPTH (light_shadow: where no caster covers a shadow-map texel), the instance flags
+// FLAG_* (render/gpu/layout.rs), the PCSS constants, the support table's steps, the CPU
+// twin's shadow-tile limits and GROUND_UPWARD.
 const PI: f32 = 3.14159265358979;
 const TAU: f32 = 6.28318530717959;
-const FLAG_TWO_SIDED: u32 = 1u;
-const FLAG_SELF_SHADOWED: u32 = 2u;
-const FLAG_ALBEDO_OVERRIDE: u32 = 4u;
-const FLAG_SELF_BACK: u32 = 8u;
-// layout.rs FLAG_PAST_OWN_SHADOW: the instance does not shadow itself.
-const FLAG_PAST_OWN_SHADOW: u32 = 16u;
 
 struct Frame {
     origin: vec3f,

@@ -170,11 +170,8 @@ fn fitted_cap(fiv: vec3f, mass: f32, n: vec3f) -> f32 {
     return len * clamped_cap_integral(cbc, s2) / (PI * s2);
 }
 
-// shading::support: the support table's face steps (SUPPORT_FACE_STEPS) and side, and the
-// contact slack (CONTACT_SLACK).
-const SUPPORT_STEPS: u32 = 8u;
-const SUPPORT_SIDE: u32 = 9u;
-const CONTACT_SLACK: f32 = 1e-4;
+// shading::support: the support table's face steps (SUPPORT_STEPS, from SUPPORT_FACE_STEPS)
+// and side, and the contact slack (CONTACT_SLACK), generated from the Rust definitions.
 
 fn support_value(g: Grid, k: u32) -> f32 {
     return bitcast<f32>(grid_data[g.support_offset + (k >> 2u)][k & 3u]);
@@ -328,13 +325,9 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>, g
 }
 
 // shading::light_shadow: constants, the per-pixel rotation, the Vogel taps and PCSS.
-// light_shadow::NO_OWNER: no instance (a receiver that shadows itself reads the first layer only).
-const NO_OWNER: u32 = 0xffffffffu;
-const BLOCKER_TAPS: u32 = 16u;
-const FILTER_TAPS: u32 = 32u;
-const MAX_KERNEL_TEXELS: f32 = 64.0;
-const MAX_SLOPE: f32 = 8.0;
-const GOLDEN_ANGLE: f32 = 2.399963;
+// NO_OWNER (no instance: a receiver that shadows itself reads the first layer only),
+// BLOCKER_TAPS, FILTER_TAPS, MAX_KERNEL_TEXELS, MAX_SLOPE and GOLDEN_ANGLE are generated from
+// light_shadow's (gpu::shaders::generated_constants).
 
 fn pixel_rotation(x: u32, y: u32) -> f32 {
     var h = (x * 1973u + y * 9277u) ^ 0x9E3779B9u;
@@ -660,10 +653,7 @@ fn list_tile_occluders(li: u32, own_lo: vec3f, own_hi: vec3f) -> u32 {
 // looked up (RenderStats::shaded_shadows).
 @group(0) @binding(16) var<storage, read_write> shade_count: array<atomic<u32>, 2>;
 
-// shadow_tiles::NORMAL_COS, BOX_SLACK and SIZE_PER_GAP.
-const NORMAL_COS: f32 = 0.999;
-const BOX_SLACK: f32 = 0.25;
-const SIZE_PER_GAP: f32 = 0.5;
+// shadow_tiles::NORMAL_COS, BOX_SLACK and SIZE_PER_GAP are generated from the Rust definitions.
 
 // The block step, and the blocks across and down the film.
 fn film_blocks() -> vec3u {

@@ -25,9 +25,9 @@ pub const FILTER_TAPS: u32 = 32;
 /// The widest search or filter radius, in texels; wider penumbrae are sampled more sparsely.
 pub const MAX_KERNEL_TEXELS: f32 = 64.0;
 /// The steepest receiver-plane slope used (depth per unit of offset): grazing light.
-const MAX_SLOPE: f32 = 8.0;
+pub const MAX_SLOPE: f32 = 8.0;
 /// Golden angle: the Vogel spiral's step.
-const GOLDEN_ANGLE: f32 = 2.399_963;
+pub const GOLDEN_ANGLE: f32 = 2.399_963;
 
 /// Where one light's shadow map lies in the world.
 #[derive(Debug, Clone, Copy, PartialEq)]
