@@ -3,7 +3,7 @@
 // so the CPU renderer can check this one. Host mirrors of the structs: src/render/gpu/layout.rs
 // (a unit test checks their sizes against naga's layout).
 
-// Generated from the Rust definitions and appended (gpu::shaders::generated_constants):
+// Generated from the Rust definitions and appended (render::gpu::constants):
 // EMPTY_DEPTH (light_shadow: where no caster covers a shadow-map texel), the instance flags
 // FLAG_* (render/gpu/layout.rs), the PCSS constants, the support table's steps, the CPU
 // twin's shadow-tile limits and GROUND_UPWARD.

@@ -327,7 +327,7 @@ fn occluder_shadow(o: Occluder, p: vec3f, n: vec3f, cap: ptr<function, vec4f>, g
 // shading::light_shadow: constants, the per-pixel rotation, the Vogel taps and PCSS.
 // NO_OWNER (no instance: a receiver that shadows itself reads the first layer only),
 // BLOCKER_TAPS, FILTER_TAPS, MAX_KERNEL_TEXELS, MAX_SLOPE and GOLDEN_ANGLE are generated from
-// light_shadow's (gpu::shaders::generated_constants).
+// light_shadow's (render::gpu::constants).
 
 fn pixel_rotation(x: u32, y: u32) -> f32 {
     var h = (x * 1973u + y * 9277u) ^ 0x9E3779B9u;

@@ -117,7 +117,7 @@ fn buffer(ty: wgpu::BufferBindingType, dynamic: bool) -> wgpu::BindingType {
 
 impl<'c> GpuTonemapper<'c> {
     pub fn new(ctx: &'c GpuContext) -> Result<GpuTonemapper<'c>, GpuError> {
-        let shader = shaders::compile(SHADER.source, SHADER.name, "")?;
+        let shader = shaders::compile(SHADER.source, SHADER.name, "", "")?;
         let device = &ctx.device;
         ctx.checked("tone-mapping pipelines", || {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -457,7 +457,7 @@ mod tests {
 
     #[test]
     fn the_shader_validates_and_its_structs_match() {
-        let m = shaders::compile(SHADER.source, SHADER.name, "")
+        let m = shaders::compile(SHADER.source, SHADER.name, "", "")
             .unwrap()
             .module;
         let params = crate::host_fields!(Params: width, height, tiles_across, tiles_down, key,

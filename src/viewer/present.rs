@@ -69,7 +69,7 @@ impl<'w> Presenter<'w> {
             view_formats: vec![],
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
-        let shader = shaders::compile(SHADER.source, SHADER.name, "")?;
+        let shader = shaders::compile(SHADER.source, SHADER.name, "", "")?;
         let device = &ctx.device;
         let (pipeline, layout, params) =
             ctx.checked("window surface and present pipeline", || {

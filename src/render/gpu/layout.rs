@@ -353,7 +353,9 @@ mod tests {
     /// lines half the words, and each grid on a 16-byte boundary.
     #[test]
     fn host_structs_match_the_shader_layout() {
-        let m = shaders::compile_builtin(shaders::SHADE).unwrap().module;
+        let m = crate::render::gpu::constants::compile(shaders::SHADE)
+            .unwrap()
+            .module;
         use std::mem::size_of;
         let frame = crate::host_fields!(FrameUniforms: origin, width, forward, height, right,
             tan_half_x, up, tan_half_y, world_to_map, fiv_total, irradiance_n, occluder_count,
@@ -384,7 +386,9 @@ mod tests {
     fn the_shaders_support_constants_are_the_hosts() {
         use crate::shading::support::{CONTACT_SLACK, SUPPORT_FACE_STEPS};
         use naga::Literal;
-        let m = shaders::compile_builtin(shaders::SHADE).unwrap().module;
+        let m = crate::render::gpu::constants::compile(shaders::SHADE)
+            .unwrap()
+            .module;
         let steps = SUPPORT_FACE_STEPS as u32;
         assert_eq!(
             shaders::constant(&m, "SUPPORT_STEPS"),
@@ -405,7 +409,9 @@ mod tests {
     fn the_shaders_blend_constants_are_the_cpu_twins() {
         use crate::render::cpu::shadow_tiles::{BOX_SLACK, NORMAL_COS, SIZE_PER_GAP};
         use naga::Literal;
-        let m = shaders::compile_builtin(shaders::SHADE).unwrap().module;
+        let m = crate::render::gpu::constants::compile(shaders::SHADE)
+            .unwrap()
+            .module;
         for (name, value) in [
             ("NORMAL_COS", NORMAL_COS),
             ("BOX_SLACK", BOX_SLACK),

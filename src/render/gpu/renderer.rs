@@ -30,18 +30,18 @@ impl FivShaders {
     /// The copies built into the binary.
     pub fn builtin() -> Result<FivShaders, GpuError> {
         Ok(FivShaders {
-            gbuffer: shaders::compile_builtin(shaders::GBUFFER)?,
-            shade: shaders::compile_builtin(shaders::SHADE)?,
-            shadow: shaders::compile_builtin(shaders::SHADOW)?,
+            gbuffer: super::constants::compile(shaders::GBUFFER)?,
+            shade: super::constants::compile(shaders::SHADE)?,
+            shadow: super::constants::compile(shaders::SHADOW)?,
         })
     }
 
     /// The entry files of `dir` (each with its `fiv_common.wgsl`).
     pub fn from_dir(dir: &std::path::Path) -> Result<FivShaders, GpuError> {
         Ok(FivShaders {
-            gbuffer: shaders::compile_from_dir(dir, shaders::GBUFFER)?,
-            shade: shaders::compile_from_dir(dir, shaders::SHADE)?,
-            shadow: shaders::compile_from_dir(dir, shaders::SHADOW)?,
+            gbuffer: super::constants::compile_from_dir(dir, shaders::GBUFFER)?,
+            shade: super::constants::compile_from_dir(dir, shaders::SHADE)?,
+            shadow: super::constants::compile_from_dir(dir, shaders::SHADOW)?,
         })
     }
 }

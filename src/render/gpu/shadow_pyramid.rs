@@ -165,7 +165,9 @@ mod tests {
     /// The host's `LevelUniforms` is the shader's `PyramidLevel`, field for field.
     #[test]
     fn level_uniforms_match_the_shader_layout() {
-        let m = shaders::compile_builtin(shaders::SHADOW).unwrap().module;
+        let m = crate::render::gpu::constants::compile(shaders::SHADOW)
+            .unwrap()
+            .module;
         let host = crate::host_fields!(LevelUniforms: layer, source_size, source_offset, size,
             offset, from_maps, with_past_owner);
         let size = std::mem::size_of::<LevelUniforms>();
