@@ -84,6 +84,21 @@ impl AssetCache {
             // grids are blended sample by sample, so they must be one size.
             let mut first_choice: Option<(Recipe, String)> = None;
             let count = frames.len();
+            // What is left out is left out at every orientation: said once, for all of them.
+            let skipped_name = if keys.is_empty() {
+                mesh_name.clone()
+            } else {
+                format!("{mesh_name} ({count} orientations)")
+            };
+            let skip = |skipped: &mut Vec<Skipped>, index: usize, s: Skipped| {
+                if index == 0 {
+                    skipped.push(Skipped {
+                        bytes: s.bytes * count as u64,
+                        samples: s.samples * count as u64,
+                        ..s
+                    });
+                }
+            };
             for (index, frame) in frames.into_iter().enumerate() {
                 // A turning object's keys are told apart in the reports.
                 let mesh_name = if keys.is_empty() {
@@ -144,14 +159,15 @@ impl AssetCache {
                             None
                         };
                         if let Some(why) = why {
-                            skipped.push(Skipped {
-                                what: format!("self-shadow FIVs of {mesh_name}"),
+                            let s = Skipped {
+                                what: format!("self-shadow FIVs of {skipped_name}"),
                                 why: why.into(),
                                 bytes: meshes[o.mesh].positions.len() as u64
                                     * 9
                                     * storage_bytes(fiv.storage),
                                 samples: meshes[o.mesh].positions.len() as u64,
-                            });
+                            };
+                            skip(&mut skipped, index, s);
                             continue;
                         }
                         jobs.push(AssetJob {
@@ -205,12 +221,13 @@ impl AssetCache {
                     };
                     if only_needed && receivers.reach.is_none() {
                         let size = fiv.grid.fixed().unwrap_or(GridSize::PRESETS[0]);
-                        skipped.push(Skipped {
-                            what: format!("{} occluder grid of {mesh_name}", fiv.grid),
+                        let s = Skipped {
+                            what: format!("{} occluder grid of {skipped_name}", fiv.grid),
                             why: "no other object within its ρ_max sphere".into(),
                             bytes: full(size).data_bytes(fiv.storage),
                             samples: size.samples(),
-                        });
+                        };
+                        skip(&mut skipped, index, s);
                         continue;
                     }
                     // A mesh shown two-sided anywhere is a surface, not a solid: its grid's inside

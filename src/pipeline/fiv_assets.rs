@@ -69,7 +69,7 @@ impl TurningInstance {
         if weights == self.weights {
             return false;
         }
-        if let Some(slot) = self.grid {
+        if let (Some(slot), false) = (self.grid, self.grids.is_empty()) {
             let parts: Vec<_> = weights.iter().map(|&(k, w)| (&*self.grids[k], w)).collect();
             // The plan bakes every key at one size (an `Auto` size is chosen at the first and
             // followed); were the choice not stored, the nearest key alone is shaded.
