@@ -387,6 +387,44 @@ mod tests {
     use super::*;
     use crate::import::RawMesh;
 
+    /// Rays aimed exactly at the shared vertex of a fan of six triangles, from many origins:
+    /// each must hit one of them (`obvhs`'s own test let such rays through, counted here).
+    #[test]
+    fn rays_through_a_shared_vertex_hit_the_fan() {
+        let centre = Vec3::new(0.3, -0.2, 0.1);
+        let rim: Vec<Vec3> = (0..6)
+            .map(|k| {
+                let a = k as f32 * std::f32::consts::TAU / 6.0 + 0.1;
+                centre + Vec3::new(a.cos(), 0.37 * a.sin(), a.sin())
+            })
+            .collect();
+        let fan: Vec<Triangle> = (0..6)
+            .map(|k| Triangle {
+                v0: centre.into(),
+                v1: rim[k].into(),
+                v2: rim[(k + 1) % 6].into(),
+            })
+            .collect();
+        let (mut missed_before, mut rays) = (0, 0);
+        for i in 0..40 {
+            for j in 0..40 {
+                let origin = Vec3::new(
+                    i as f32 * 0.173 - 3.4,
+                    2.0 + j as f32 * 0.05,
+                    j as f32 * 0.191 - 3.8,
+                );
+                let r = ray(origin, (centre - origin).normalize());
+                rays += 1;
+                assert!(
+                    fan.iter().any(|t| intersect(t, &r).is_finite()),
+                    "a ray from {origin} through the shared vertex misses every triangle"
+                );
+                missed_before += usize::from(fan.iter().all(|t| !t.intersect(&r).is_finite()));
+            }
+        }
+        eprintln!("obvhs's own test let {missed_before} of {rays} rays through");
+    }
+
     /// Two tetrahedra, one casting shadows and one not, turned and moved; the light's views of
     /// them against their vertices by hand. (No instance is without triangles: the importer
     /// refuses such a mesh.)

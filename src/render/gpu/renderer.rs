@@ -78,8 +78,8 @@ pub struct GpuFivRenderer<'c> {
     /// packed: what [`GpuFivRenderer::follow`] moves.
     instances: Vec<super::layout::InstanceRecord>,
     occluder_grids: Vec<u32>,
-    /// Which grids and self-shadow sets were uploaded and the words they packed to: a turning instance's blend is a new one each time it changes, written over
-    /// the old in place.
+    /// Which grids and self-shadow sets were uploaded and the words they packed to: a turning
+    /// instance's blend is a new one each time it changes, written over the old in place.
     blocked_from: BlockedLight,
     /// The lights' map sizes (`None`: no map), which the shadow textures were made for.
     light_maps: Vec<Option<u32>>,
