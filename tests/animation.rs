@@ -190,12 +190,19 @@ fn turning_frames_blend_their_baked_orientations(device: &FivDevice, dir: &Path)
     let time = format!("time: (start: 0, end: 2, fps: {FPS}),");
     let assets = fiv::assets::AssetCache::open(&dir.join("cache")).unwrap();
     let frames = [8, 10, 12, 16];
-    let render = |rotation: &str| {
+    let render = |rotation: &str, grids: usize| {
         let path = scene_in_mode(dir, &format!("{rotation}.ron"), MOVERS, &time, rotation);
         let mut prepared = prepare(fiv::scene::load_scene(&path).unwrap(), Some(&assets)).unwrap();
+        // The box's quarter turn is baked at 0°, 15°, …, 90° under `Exact`, once under
+        // `Approximate`; the ball (turning not at all) once either way.
+        let plan = assets.plan(&prepared.scene, &prepared.meshes).unwrap();
+        let planned = (plan.mesh_jobs.iter())
+            .filter(|j| j.kind == fiv::assets::JobKind::OccluderGrid)
+            .count();
+        assert_eq!(planned, grids, "{rotation}: occluder grids planned");
         sequence(&mut prepared, &assets, device, &frames)
     };
-    let (blended, turned) = (render("Exact"), render("Approximate"));
+    let (blended, turned) = (render("Exact", 7 + 1), render("Approximate", 1 + 1));
     for (k, (blend, turn)) in frames.iter().zip(blended.iter().zip(&turned)) {
         let t = *k as f64 / FPS;
         let path = scene_in_mode(
