@@ -125,8 +125,20 @@ fn still_frame(
     device: &FivDevice,
     k: u64,
 ) -> (PreparedScene, fiv::hdr::HdrImage) {
+    still_frame_in_mode(dir, assets, device, k, "Approximate")
+}
+
+/// [`still_frame`] under `fiv.rotation: {rotation}`.
+fn still_frame_in_mode(
+    dir: &Path,
+    assets: &fiv::assets::AssetCache,
+    device: &FivDevice,
+    k: u64,
+    rotation: &str,
+) -> (PreparedScene, fiv::hdr::HdrImage) {
     let t = k as f64 / FPS;
-    let path = scene_with(dir, &format!("still_{k}.ron"), &still_movers(t), "");
+    let name = format!("still_{rotation}_{k}.ron");
+    let path = scene_in_mode(dir, &name, &still_movers(t), "", rotation);
     let prepared = prepare(fiv::scene::load_scene(&path).unwrap(), Some(assets)).unwrap();
     let fiv_assets = prepared.fiv_assets(assets, &()).unwrap();
     let camera = prepared.camera(SizeOverride::default()).unwrap();
@@ -205,19 +217,7 @@ fn turning_frames_blend_their_baked_orientations(device: &FivDevice, dir: &Path)
     let (blended, turned) = (render("Exact", 7 + 1), render("Approximate", 1 + 1));
     for (k, (blend, turn)) in frames.iter().zip(blended.iter().zip(&turned)) {
         let t = *k as f64 / FPS;
-        let path = scene_in_mode(
-            dir,
-            &format!("still_{k}.ron"),
-            &still_movers(t),
-            "",
-            "Exact",
-        );
-        let prepared = prepare(fiv::scene::load_scene(&path).unwrap(), Some(&assets)).unwrap();
-        let fiv_assets = prepared.fiv_assets(&assets, &()).unwrap();
-        let camera = prepared.camera(SizeOverride::default()).unwrap();
-        let still = (prepared.render_fiv_on(device, &camera, &fiv_assets, &|_| {}))
-            .unwrap()
-            .0;
+        let (_, still) = still_frame_in_mode(dir, &assets, device, *k, "Exact");
         let (e_blend, e_turn) = (nrmse(&still, blend).unwrap(), nrmse(&still, turn).unwrap());
         let what = format!("{}: frame {k} ({}°)", device.describe(), box_turn_at(t));
         // The default `orientation_step` is 15°: 30°, 45° and 60° are baked, 37.5° is not.
