@@ -105,28 +105,46 @@ pub struct Receivers {
     pub probes: Vec<Probe>,
 }
 
-/// The scene's objects posed at each of its sampled times ([`ResolvedScene::sampled_times`]).
-pub fn sampled_poses(scene: &ResolvedScene) -> Vec<ResolvedScene> {
+/// The scene's objects posed at each of its sampled times ([`ResolvedScene::sampled_times`]),
+/// with their bounds then ([`posed_bounds`]).
+pub fn sampled_poses(
+    scene: &ResolvedScene,
+    meshes: &[Arc<Mesh>],
+) -> Vec<(ResolvedScene, Vec<(Vec3, Vec3)>)> {
     (scene.sampled_times().into_iter())
-        .map(|t| scene.objects_at(t))
+        .map(|t| {
+            let pose = scene.objects_at(t);
+            let bounds = posed_bounds(&pose, meshes, t);
+            (pose, bounds)
+        })
         .collect()
 }
 
 /// World-space bounds of every object (its mesh's vertices, transformed).
 pub fn object_bounds(scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Vec<(Vec3, Vec3)> {
-    scene
-        .objects
-        .iter()
-        .map(|o| {
-            meshes[o.mesh].positions.iter().fold(
-                (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-                |(lo, hi), &p| {
-                    let w = o.transform.transform_point3(p);
-                    (lo.min(w), hi.max(w))
-                },
-            )
+    (scene.objects.iter())
+        .map(|o| bounds_of(&meshes[o.mesh].positions, o))
+        .collect()
+}
+
+/// [`object_bounds`] of `scene` posed at `t`, a deforming object's shape posed then too.
+pub fn posed_bounds(scene: &ResolvedScene, meshes: &[Arc<Mesh>], t: f64) -> Vec<(Vec3, Vec3)> {
+    (scene.objects.iter())
+        .map(|o| match &o.deform {
+            Some(d) => bounds_of(&d.pose(t).positions, o),
+            None => bounds_of(&meshes[o.mesh].positions, o),
         })
         .collect()
+}
+
+fn bounds_of(positions: &[Vec3], o: &ObjectInstance) -> (Vec3, Vec3) {
+    positions.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &p| {
+            let w = o.transform.transform_point3(p);
+            (lo.min(w), hi.max(w))
+        },
+    )
 }
 
 /// World centre and radius of instance `o`'s grid sphere.

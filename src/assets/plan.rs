@@ -46,12 +46,7 @@ impl AssetCache {
         // as seen (the camera may turn to it).
         let animated = scene.is_animated();
         let poses: Vec<_> = if animated {
-            (needs::sampled_poses(scene).into_iter())
-                .map(|pose| {
-                    let bounds = needs::object_bounds(&pose, meshes);
-                    (pose, bounds)
-                })
-                .collect()
+            needs::sampled_poses(scene, meshes)
         } else {
             Vec::new()
         };
@@ -111,7 +106,7 @@ impl AssetCache {
                 for kind in [JobKind::OccluderGrid, JobKind::SelfShadow] {
                     let on = match kind {
                         JobKind::OccluderGrid => o.casts_by_grid(),
-                        _ => o.self_shadows,
+                        _ => o.self_shadowed_by_fivs(),
                     };
                     let tag = (kind, tag_of(o.mesh, shape, frame));
                     if !on || seen.contains(&tag) {
@@ -138,16 +133,14 @@ impl AssetCache {
                         let one_sided = scene
                             .objects
                             .iter()
-                            .filter(|x| x.mesh == o.mesh && x.self_shadows)
+                            .filter(|x| x.mesh == o.mesh && x.self_shadowed_by_fivs())
                             .all(|x| !x.two_sided);
                         let sides = if one_sided { "" } else { " sides=2" };
                         let seen_anywhere = || {
                             let seen = seen_by_camera();
-                            scene
-                                .objects
-                                .iter()
-                                .enumerate()
-                                .any(|(k, x)| x.mesh == o.mesh && x.self_shadows && seen[k])
+                            scene.objects.iter().enumerate().any(|(k, x)| {
+                                x.mesh == o.mesh && x.self_shadowed_by_fivs() && seen[k]
+                            })
                         };
                         let why = if !only_needed {
                             None

@@ -93,7 +93,9 @@ pub struct TextureLevel {
 pub struct Texture {
     /// The file or embedded image it came from, for messages.
     pub name: String,
-    pub levels: Vec<TextureLevel>,
+    /// Shared: a mesh re-posed each frame (`crate::deform`) is a new mesh with the same
+    /// textures.
+    pub levels: std::sync::Arc<[TextureLevel]>,
 }
 
 /// sRGB-encoded byte → linear value (IEC 61966-2-1), as a GPU's `*UnormSrgb` formats decode.
@@ -136,7 +138,10 @@ impl Texture {
         while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
             levels.push(half_level(last));
         }
-        Texture { name, levels }
+        Texture {
+            name,
+            levels: levels.into(),
+        }
     }
 
     pub fn width(&self) -> u32 {

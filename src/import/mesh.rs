@@ -342,6 +342,26 @@ impl Mesh {
         })
     }
 
+    /// The mesh with its vertices moved to `positions` (one a vertex) and their normals set to
+    /// `normals`, or computed smooth from the triangles where `None`: a deforming mesh posed
+    /// (`crate::deform`). Everything else is this mesh's; its textures are shared.
+    pub fn reshaped(&self, positions: Vec<Vec3>, normals: Option<Vec<Vec3>>) -> Mesh {
+        debug_assert_eq!(positions.len(), self.positions.len());
+        let normals = normals.unwrap_or_else(|| smooth_normals(&positions, &self.triangles));
+        Mesh {
+            positions,
+            normals,
+            triangles: self.triangles.clone(),
+            uvs: self.uvs.clone(),
+            colors: self.colors.clone(),
+            triangle_materials: self.triangle_materials.clone(),
+            materials: self.materials.clone(),
+            textures: self.textures.clone(),
+            stats: self.stats.clone(),
+            source_files: self.source_files.clone(),
+        }
+    }
+
     /// Axis-aligned bounds `(min, max)`.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         self.positions.iter().fold(

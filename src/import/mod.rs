@@ -77,6 +77,9 @@ pub struct MeshPart {
     /// Per clip of the file, how the part moves (its frame in the file's); empty for a part
     /// that does not move.
     pub motion: Vec<std::sync::Arc<crate::keyframes::NodeChain>>,
+    /// Per clip, how its vertices move in its frame where it changes shape (a glTF skin or
+    /// morph targets); empty for a rigid part. Its deformers' shapes have the mesh's vertices.
+    pub deform: Vec<std::sync::Arc<crate::deform::Deformer>>,
 }
 
 /// A mesh file cut into the parts that move relative to one another, and its clips' names.
@@ -117,6 +120,7 @@ pub fn read_mesh_parts(path: &Path) -> Result<MeshParts, ImportError> {
                     mesh: Mesh::new(path, p.raw)?,
                     name: p.name,
                     motion,
+                    deform: Vec::new(),
                 })
             })
             .collect::<Result<Vec<_>, ImportError>>()?;
@@ -136,6 +140,7 @@ pub fn read_mesh_parts(path: &Path) -> Result<MeshParts, ImportError> {
                 mesh: read_mesh(path)?,
                 name: "static".into(),
                 motion: Vec::new(),
+                deform: Vec::new(),
             }],
             clips: Vec::new(),
         });
@@ -147,10 +152,29 @@ pub fn read_mesh_parts(path: &Path) -> Result<MeshParts, ImportError> {
     let read = gltf::read_gltf_parts(path)?;
     let parts = (read.parts.into_iter())
         .map(|p| {
+            let mesh = Mesh::new(path, p.raw)?;
+            let deform: Vec<_> = p.deform.into_iter().map(std::sync::Arc::new).collect();
+            // Mesh::new keeps a reader's vertices where it computes no creases, which a
+            // deforming part never asks for: its shape is vertex for vertex the mesh's.
+            if let Some(d) = deform
+                .iter()
+                .find(|d| d.shape.positions.len() != mesh.positions.len())
+            {
+                return Err(ImportError::InvalidMesh {
+                    path: path.to_path_buf(),
+                    problem: format!(
+                        "part {}: its shape has {} vertices and its mesh {}",
+                        p.name,
+                        d.shape.positions.len(),
+                        mesh.positions.len()
+                    ),
+                });
+            }
             Ok(MeshPart {
-                mesh: Mesh::new(path, p.raw)?,
+                mesh,
                 name: p.name,
                 motion: p.motion.into_iter().map(std::sync::Arc::new).collect(),
+                deform,
             })
         })
         .collect::<Result<Vec<_>, ImportError>>()?;

@@ -1,16 +1,20 @@
 //! A prepared scene moved through its time range: what a frame of an animation changes, and
 //! nothing else. Meshes, the environment's products, every grid and self-shadow FIV, and each
-//! mesh's BVH are the scene's, made once; a frame places the objects that move, fits the
-//! lights' shadow maps to the casters where they now are, and scales the radiance by a keyed
+//! mesh's BVH are the scene's, made once; a frame places the objects that move, re-poses the
+//! meshes that change shape (a new mesh and BVH for each of those alone), fits the lights'
+//! shadow maps to the casters where they now are, and scales the radiance by a keyed
 //! intensity.
+
+use std::sync::Arc;
 
 use super::{Error, FivAssets, PreparedScene};
 use crate::hdr::HdrImage;
+use crate::import::Mesh;
 use crate::raycast::RayScene;
 use crate::render::cpu::PlacedGrid;
 use crate::render::gpu::GpuFivRenderer;
 use crate::render::{Camera, FivDevice, RenderStats};
-use crate::scene::ObjectInstance;
+use crate::scene::{ObjectInstance, ResolvedScene};
 
 /// Places `grid` where its object `o` is: the rotation and translation of its transform, and
 /// the uniform part of its scale (the rest is baked into the grid). The one placement of a
@@ -28,14 +32,60 @@ fn same_bits(a: &glam::Affine3A, b: &glam::Affine3A) -> bool {
     bits(a) == bits(b)
 }
 
+/// Poses each deforming object's mesh (`scene` posed at `t`): a new mesh with the shape's
+/// vertices and normals then, its triangles, materials and textures shared. Returns whether
+/// any was posed.
+pub(super) fn pose_shapes(scene: &ResolvedScene, meshes: &mut [Arc<Mesh>], t: f64) -> bool {
+    let mut posed = false;
+    for o in &scene.objects {
+        if let Some(d) = &o.deform {
+            let pose = d.pose(t);
+            meshes[o.mesh] = Arc::new(meshes[o.mesh].reshaped(pose.positions, pose.normals));
+            posed = true;
+        }
+    }
+    posed
+}
+
+/// Where each object of a posed scene is, and its mesh then (a deforming object's is another
+/// each frame): what the FIV data and a GPU upload were made for.
+#[derive(Clone, Default)]
+pub struct Placements {
+    pub transforms: Vec<glam::Affine3A>,
+    pub meshes: Vec<Arc<Mesh>>,
+}
+
+impl Placements {
+    pub fn of(prepared: &PreparedScene) -> Placements {
+        let objects = &prepared.scene.objects;
+        Placements {
+            transforms: objects.iter().map(|o| o.transform).collect(),
+            meshes: objects
+                .iter()
+                .map(|o| prepared.meshes[o.mesh].clone())
+                .collect(),
+        }
+    }
+
+    /// The same transforms to the bit and the same meshes (the same `Arc`s).
+    pub fn same(&self, other: &Placements) -> bool {
+        self.transforms.len() == other.transforms.len()
+            && (self.transforms.iter().zip(&other.transforms)).all(|(a, b)| same_bits(a, b))
+            && self.meshes.len() == other.meshes.len()
+            && (self.meshes.iter().zip(&other.meshes)).all(|(a, b)| Arc::ptr_eq(a, b))
+    }
+}
+
 impl PreparedScene {
-    /// Poses the scene at `t` seconds (`scene::ResolvedScene::at`): objects placed, the camera
-    /// moved, the intensity set. Nothing is imported or baked; the ray caster keeps its world
-    /// where no object moved.
+    /// Poses the scene at `t` seconds (`scene::ResolvedScene::at`): objects placed, deforming
+    /// meshes posed, the camera moved, the intensity set. Nothing is imported or baked; the ray
+    /// caster keeps its world where no object moved, and every mesh BVH but a deformed one's.
     pub fn set_time(&mut self, t: f64) -> Result<(), Error> {
         let posed = self.scene.at(t)?;
-        let moved = (posed.objects.iter().zip(&self.scene.objects))
-            .any(|(a, b)| !same_bits(&a.transform, &b.transform));
+        let reshaped = pose_shapes(&posed, &mut self.meshes, t);
+        let moved = reshaped
+            || (posed.objects.iter().zip(&self.scene.objects))
+                .any(|(a, b)| !same_bits(&a.transform, &b.transform));
         if moved {
             let instances = crate::raycast::scene_instances(&posed, &self.meshes);
             let geometry = RayScene::reusing(instances, Some(self.geometry.world().clone()));
@@ -63,9 +113,8 @@ impl FivAssets {
     /// moved. Returns whether anything moved.
     pub fn follow(&mut self, prepared: &PreparedScene) -> bool {
         let objects = &prepared.scene.objects;
-        let moved = self.cast_from.len() != objects.len()
-            || (objects.iter().zip(&self.cast_from)).any(|(o, m)| !same_bits(&o.transform, m));
-        if !moved {
+        let now = Placements::of(prepared);
+        if now.same(&self.cast_from) {
             return false;
         }
         for g in &mut self.grids {
@@ -80,7 +129,7 @@ impl FivAssets {
         }
         self.lights = prepared.shadowed_lights();
         self.light_maps = Default::default();
-        self.cast_from = objects.iter().map(|o| o.transform).collect();
+        self.cast_from = now;
         true
     }
 }
@@ -92,7 +141,7 @@ impl FivAssets {
 pub struct SequenceRenderer<'c> {
     gpu: Option<GpuFivRenderer<'c>>,
     /// The placements the GPU's scene holds (`FivAssets::cast_from` when it was last moved).
-    placed: Vec<glam::Affine3A>,
+    placed: Placements,
     uploads: usize,
 }
 
@@ -115,8 +164,7 @@ impl<'c> SequenceRenderer<'c> {
         let cpu = prepared.fiv_renderer(fiv);
         let (mut image, stats) = match &device.gpu {
             Some(ctx) => {
-                let same = self.placed.len() == fiv.cast_from.len()
-                    && (self.placed.iter().zip(&fiv.cast_from)).all(|(a, b)| same_bits(a, b));
+                let same = self.placed.same(&fiv.cast_from);
                 let moved = match self.gpu.take() {
                     // Nothing moved (a camera's or an intensity's key): all is as uploaded,
                     // the shadow maps included.

@@ -34,7 +34,7 @@ pub struct FivAssets {
     pub light_maps: Arc<OnceLock<Vec<Option<ShadowMap>>>>,
     /// Per instance, the placement the grids and `light_maps` are for
     /// ([`FivAssets::follow`] moves them on).
-    pub cast_from: Vec<glam::Affine3A>,
+    pub cast_from: super::animate::Placements,
     /// The instances baked at several orientations, whose grids and self-shadow FIVs are the
     /// blend for their rotation ([`FivAssets::follow`] blends them again as they turn).
     pub turning: Vec<TurningInstance>,
@@ -268,7 +268,7 @@ impl PreparedScene {
                 grid_slot = Some(placed.len());
                 placed.push(grid);
             }
-            self_fivs.push(if o.self_shadows {
+            self_fivs.push(if o.self_shadowed_by_fivs() {
                 selves.get(&tag).cloned()
             } else {
                 None
@@ -304,7 +304,7 @@ impl PreparedScene {
             skipped: plan.skipped,
             lights: self.shadowed_lights(),
             light_maps: Default::default(),
-            cast_from: self.scene.objects.iter().map(|o| o.transform).collect(),
+            cast_from: super::animate::Placements::of(self),
             turning,
         })
     }

@@ -34,9 +34,12 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
             Ok(mut parts) => {
                 let self_shadowed = scene.objects.iter().any(|o| o.mesh == k && o.self_shadows);
                 if self_shadowed {
+                    // A deforming part gets no self-shadow FIVs, and keeps its file's vertices.
                     parts.parts = (parts.parts.into_iter())
                         .map(|mut p| {
-                            p.mesh = refined_for_self_shadows(p.mesh);
+                            if p.deform.is_empty() {
+                                p.mesh = refined_for_self_shadows(p.mesh);
+                            }
                             p
                         })
                         .collect();
@@ -72,6 +75,7 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
         }
     }
     let (mut scene, meshes) = place_parts(scene, files)?;
+    warnings.extend(deforming_remarks(&scene));
     if let Some(k) = find_ground(&scene, &meshes) {
         scene.objects[k].ground = true;
     }
@@ -105,6 +109,38 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
     })
 }
 
+/// Once a file, what the FIV path does with its parts that change shape.
+fn deforming_remarks(scene: &ResolvedScene) -> Vec<String> {
+    let mut by_file: Vec<(&std::path::Path, Vec<&str>)> = Vec::new();
+    for o in scene.objects.iter().filter(|o| o.deform.is_some()) {
+        let (file, part) = (
+            scene.meshes[o.mesh].as_path(),
+            scene.mesh_parts[o.mesh].as_str(),
+        );
+        match by_file.iter_mut().find(|(f, _)| *f == file) {
+            Some((_, parts)) if !parts.contains(&part) => parts.push(part),
+            Some(_) => {}
+            None => by_file.push((file, vec![part])),
+        }
+    }
+    (by_file.into_iter())
+        .map(|(file, parts)| {
+            format!(
+                "{}: {} {} shape: a receiver, shadowed by the rest and casting in the split-off \
+                 lights' shadow maps, but with no grid or self-shadow FIVs from the map (those \
+                 are baked in one shape)",
+                file.display(),
+                parts.join(", "),
+                if parts.len() == 1 {
+                    "changes"
+                } else {
+                    "change"
+                }
+            )
+        })
+        .collect()
+}
+
 /// Each object whose mesh file moves in parts (`import::read_mesh_parts`) made one object a
 /// part: the part's mesh, and its motion under the object's clip. A file of one part that does
 /// not move keeps its mesh index, so a still scene is as it was. The scene's time range, where
@@ -124,7 +160,8 @@ fn place_parts(
     for (k, file) in files.into_iter().enumerate() {
         let mut indices = Vec::new();
         let mut file_motions = Vec::new();
-        let several = file.parts.len() > 1 || file.parts.iter().any(|p| !p.motion.is_empty());
+        let several = file.parts.len() > 1
+            || (file.parts.iter()).any(|p| !p.motion.is_empty() || !p.deform.is_empty());
         for (i, part) in file.parts.into_iter().enumerate() {
             let label = if several {
                 part.name.clone()
@@ -143,12 +180,15 @@ fn place_parts(
                 scene.mesh_fields.push(scene.mesh_fields[k].clone());
                 scene.mesh_parts.push(label);
             }
-            file_motions.push((part.name, part.motion));
+            file_motions.push((part.name, part.motion, part.deform));
         }
         part_meshes.push(indices);
         motions.push((file_motions, file.clips));
     }
     meshes.extend(extra);
+    // The deforming parts' meshes that an object already poses: a second object posing one
+    // (under another clip, say) gets a mesh of its own.
+    let mut posed_meshes: Vec<usize> = Vec::new();
     let mut objects = Vec::with_capacity(scene.objects.len());
     let mut split = false;
     for o in std::mem::take(&mut scene.objects) {
@@ -187,16 +227,28 @@ fn place_parts(
                 }
             }
         };
-        if parts.len() == 1 && parts[0].1.is_empty() {
+        if parts.len() == 1 && parts[0].1.is_empty() && parts[0].2.is_empty() {
             objects.push(o);
             continue;
         }
         split = true;
-        for ((name, motion), &mesh) in parts.iter().zip(&part_meshes[o.mesh]) {
+        for ((name, motion, deform), &mesh) in parts.iter().zip(&part_meshes[o.mesh]) {
             let mut part = o.clone();
             part.mesh = mesh;
             part.name = format!("{} {name}", o.name);
             part.part = motion.get(clip).cloned();
+            part.deform = deform.get(clip).cloned();
+            if part.deform.is_some() {
+                if posed_meshes.contains(&mesh) {
+                    part.mesh = meshes.len();
+                    meshes.push(meshes[mesh].clone());
+                    scene.meshes.push(scene.meshes[mesh].clone());
+                    scene.mesh_locations.push(scene.mesh_locations[mesh]);
+                    scene.mesh_fields.push(scene.mesh_fields[mesh].clone());
+                    scene.mesh_parts.push(scene.mesh_parts[mesh].clone());
+                }
+                posed_meshes.push(part.mesh);
+            }
             objects.push(part);
         }
     }
@@ -214,7 +266,14 @@ fn place_parts(
             });
     }
     let start = scene.time.map_or(0.0, |r| r.start);
-    let scene = scene.objects_at(start);
+    let mut scene = scene.objects_at(start);
+    super::animate::pose_shapes(&scene, &mut meshes, start);
+    for o in &mut scene.objects {
+        // A clip that keys nothing of its shape leaves it as posed: a rigid mesh.
+        if o.deform.as_ref().is_some_and(|d| d.span().is_none()) {
+            o.deform = None;
+        }
+    }
     Ok((scene, meshes))
 }
 

@@ -21,7 +21,7 @@ use crate::render::cpu::{GroundTruth, GroundTruthOptions};
 use crate::render::{Camera, RenderStats};
 use crate::scene::{load_scene, ResolvedScene, SceneError};
 
-pub use animate::SequenceRenderer;
+pub use animate::{Placements, SequenceRenderer};
 pub use fiv_assets::{bake_scene, BakeObserver, Carryover, FivAssets, TurningInstance};
 pub use import::{import_scene, ImportedScene, SELF_SHADOW_MAX_EDGE};
 pub use output::{

@@ -67,6 +67,10 @@ pub struct ObjectInstance {
     /// For one rigid part of an animated mesh file (`import::read_mesh_parts`): how the part
     /// moves in the file's frame, under the object's placement.
     pub part: Option<Arc<crate::keyframes::NodeChain>>,
+    /// For a part of a mesh file that changes shape (a glTF skin or morph targets): how its
+    /// vertices move in its frame. Its mesh is its own (no other object shares it), posed at
+    /// the time the scene is posed at by the pipeline (`PreparedScene::set_time`).
+    pub deform: Option<Arc<crate::deform::Deformer>>,
     /// Whether it is the scene's ground: a still, horizontal, planar shadow caster with every
     /// other object and the camera above it (`pipeline::import` finds it). The FIV path blocks
     /// the sky below its plane for every receiver (`env::horizon`) instead of baking it a grid;
@@ -146,6 +150,7 @@ pub fn resolve_scene(
             rest,
             clip: o.clip.clone(),
             part: None,
+            deform: None,
             ground: false,
         };
         // An exact copy adds nothing to the picture (the surfaces coincide) but costs every
@@ -275,7 +280,11 @@ impl ResolvedScene {
     /// The span of every key in the scene and its objects' parts, if any is keyed.
     pub fn key_span(&self) -> Option<(f64, f64)> {
         let parts = self.objects.iter().filter_map(|o| o.part.as_ref()?.span());
-        crate::keyframes::union(key_span(&self.desc).into_iter().chain(parts))
+        let shapes = self
+            .objects
+            .iter()
+            .filter_map(|o| o.deform.as_ref()?.span());
+        crate::keyframes::union(key_span(&self.desc).into_iter().chain(parts).chain(shapes))
     }
 
     /// The times a plan looks at to cover the scene's motion: every frame where there are up to
@@ -294,9 +303,11 @@ impl ResolvedScene {
         for o in &self.objects {
             let parts = o.part.iter().flat_map(|p| p.key_times());
             let keys = o.animation.iter().flat_map(|a| a.key_times());
+            let shapes = o.deform.iter().flat_map(|d| d.key_times());
             times.extend(
                 parts
                     .chain(keys)
+                    .chain(shapes)
                     .filter(|t| (range.start..=range.end).contains(t)),
             );
         }
@@ -349,15 +360,23 @@ impl ResolvedScene {
 }
 
 impl ObjectInstance {
-    /// Whether it moves: keyed in the scene file, or a moving part of its mesh file.
+    /// Whether it moves: keyed in the scene file, or a moving or deforming part of its mesh
+    /// file.
     pub fn moves(&self) -> bool {
-        self.animation.is_some() || self.part.is_some()
+        self.animation.is_some() || self.part.is_some() || self.deform.is_some()
     }
 
     /// Whether the FIV path bakes it an occluder grid: a caster other than the ground, whose
-    /// shadow is the sky cut below its plane (it stays in the lights' shadow maps).
+    /// shadow is the sky cut below its plane (it stays in the lights' shadow maps), and rigid
+    /// (a grid is baked in one shape; a deforming mesh casts in the lights' shadow maps only).
     pub fn casts_by_grid(&self) -> bool {
-        self.casts_shadows && !self.ground
+        self.casts_shadows && !self.ground && self.deform.is_none()
+    }
+
+    /// Whether the FIV path bakes it self-shadow FIVs: per vertex, in one shape, so never for
+    /// a deforming mesh (the lights' shadow maps still shadow it by itself).
+    pub fn self_shadowed_by_fivs(&self) -> bool {
+        self.self_shadows && self.deform.is_none()
     }
 
     /// Whether its rotation changes over time (it is then baked at several orientations,

@@ -7,7 +7,6 @@ use std::collections::{HashMap, HashSet};
 
 use glam::{Quat, Vec3};
 use gltf::animation::util::ReadOutputs;
-use gltf::animation::Property;
 
 use crate::keyframes::{Extend, Interpolation, NodeChain, NodeKeys, Track};
 
@@ -17,6 +16,8 @@ struct NodeTracks {
     translation: Option<Track<[f32; 3]>>,
     rotation: Option<Track<[f32; 4]>>,
     scale: Option<Track<[f32; 3]>>,
+    /// Per morph target of the node's mesh, its weight's keys (empty: none keyed).
+    weights: Vec<Track<f32>>,
 }
 
 /// The file's clips, read and checked.
@@ -24,8 +25,10 @@ struct NodeTracks {
 pub(super) struct Clips {
     /// Per clip: its name (`animation N` where the file gives none) and its nodes' keys.
     clips: Vec<(String, HashMap<usize, NodeTracks>)>,
-    /// Every node some clip keys.
+    /// Every node some clip keys the translation, rotation or scale of.
     pub(super) keyed: HashSet<usize>,
+    /// Every node some clip keys the morph-target weights of.
+    pub(super) weighted: HashSet<usize>,
 }
 
 impl Clips {
@@ -36,7 +39,6 @@ impl Clips {
         warnings: &mut Vec<String>,
     ) -> Result<Clips, String> {
         let mut clips = Clips::default();
-        let mut morph = false;
         for animation in document.animations() {
             let name = animation.name().map_or_else(
                 || format!("animation {}", animation.index()),
@@ -51,11 +53,6 @@ impl Clips {
                         channel.index()
                     )
                 };
-                let property = channel.target().property();
-                if property == Property::MorphTargetWeights {
-                    morph = true;
-                    continue;
-                }
                 let sampler = channel.sampler();
                 let interpolation = match sampler.interpolation() {
                     gltf::animation::Interpolation::Linear => Interpolation::Linear,
@@ -97,23 +94,20 @@ impl Clips {
                                 .map_err(|m| at(format!("{}: {m}", what("scale"))))?,
                         )
                     }
-                    ReadOutputs::MorphTargetWeights(_) => morph = true,
+                    ReadOutputs::MorphTargetWeights(v) => {
+                        let targets = (channel.target().node().mesh())
+                            .and_then(|m| m.primitives().next())
+                            .map_or(0, |p| p.morph_targets().len());
+                        tracks.weights =
+                            weight_tracks(times, v.into_f32().collect(), targets, interpolation)
+                                .map_err(|m| at(format!("{}: {m}", what("weights"))))?;
+                        clips.weighted.insert(node);
+                        continue;
+                    }
                 }
                 clips.keyed.insert(node);
             }
             clips.clips.push((name, nodes));
-        }
-        if morph {
-            warnings.push(
-                "morph-target weights are keyed: not played (the meshes keep their base shape)"
-                    .into(),
-            );
-        }
-        if document.skins().len() > 0 {
-            warnings.push(format!(
-                "{} skin(s): skinned meshes are not deformed (shown as their nodes place them)",
-                document.skins().len()
-            ));
         }
         if document
             .extensions_used()
@@ -128,6 +122,39 @@ impl Clips {
     /// The clips' names, in the file's order.
     pub(super) fn names(&self) -> Vec<String> {
         self.clips.iter().map(|(n, _)| n.clone()).collect()
+    }
+
+    /// How many clips the file has.
+    pub(super) fn len(&self) -> usize {
+        self.clips.len()
+    }
+
+    /// Per clip, the keys of node `node`'s morph-target weights (empty: not keyed).
+    pub(super) fn weights(&self, node: usize) -> Vec<Vec<Track<f32>>> {
+        (self.clips.iter())
+            .map(|(_, keyed)| {
+                keyed
+                    .get(&node)
+                    .map_or_else(Vec::new, |t| t.weights.clone())
+            })
+            .collect()
+    }
+
+    /// Per clip, how the part whose node is `path.last()` moves: `path` is the chain of nodes
+    /// from the root down to it. A file without clips has one: the nodes as they rest.
+    pub(super) fn chains_or_rest(
+        &self,
+        document: &gltf::Document,
+        path: &[usize],
+    ) -> Vec<NodeChain> {
+        if self.clips.is_empty() {
+            let rest = Clips {
+                clips: vec![(String::new(), HashMap::new())],
+                ..Default::default()
+            };
+            return rest.chains(document, path);
+        }
+        self.chains(document, path)
     }
 
     /// Per clip, how the part whose node is `path.last()` moves: `path` is the chain of nodes
@@ -156,4 +183,39 @@ impl Clips {
             })
             .collect()
     }
+}
+
+/// A weights channel's flat outputs (glTF 2.0 §3.11: each key holds one weight a target, and
+/// a spline's key its targets' in-tangents, then values, then out-tangents) as one track a
+/// target.
+fn weight_tracks(
+    times: Vec<f64>,
+    flat: Vec<f32>,
+    targets: usize,
+    interpolation: Interpolation,
+) -> Result<Vec<Track<f32>>, String> {
+    if targets == 0 {
+        return Err("keyed, but the node's mesh has no morph targets".into());
+    }
+    let per_key = if interpolation == Interpolation::CubicSpline {
+        3
+    } else {
+        1
+    };
+    if flat.len() != per_key * targets * times.len() {
+        return Err(format!(
+            "{} values for {} key times and {targets} morph targets; expected {}",
+            flat.len(),
+            times.len(),
+            per_key * targets * times.len()
+        ));
+    }
+    (0..targets)
+        .map(|i| {
+            let values = (0..times.len() * per_key)
+                .map(|k| flat[k * targets + i])
+                .collect();
+            Track::new(times.clone(), values, interpolation).map_err(|m| format!("target {i}: {m}"))
+        })
+        .collect()
 }

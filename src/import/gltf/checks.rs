@@ -56,6 +56,7 @@ pub(super) const FLOAT_OR_NORMALIZED: Components =
     Components(&[DataType::F32, DataType::U8, DataType::U16], true);
 pub(super) const UNSIGNED: Components =
     Components(&[DataType::U8, DataType::U16, DataType::U32], false);
+pub(super) const JOINT_INDICES: Components = Components(&[DataType::U8, DataType::U16], false);
 
 /// That an accessor has a type and component type the specification allows for `what`: the
 /// crate's reader would otherwise read, say, bytes or a VEC2 as float VEC3s.
@@ -149,8 +150,8 @@ pub(super) fn check_sparse_indices(
 
 /// That the nodes form trees, as glTF requires: a node is the child of at most one node (and
 /// then no scene's root), and no node is its own ancestor. Each failure is named for what it
-/// is, a node used twice or a cycle.
-pub(super) fn check_hierarchy(document: &gltf::Document) -> Result<(), String> {
+/// is, a node used twice or a cycle. Returns each node's parent.
+pub(super) fn check_hierarchy(document: &gltf::Document) -> Result<Vec<Option<usize>>, String> {
     let count = document.nodes().len();
     let mut parent: Vec<Option<usize>> = vec![None; count];
     for node in document.nodes() {
@@ -191,7 +192,7 @@ pub(super) fn check_hierarchy(document: &gltf::Document) -> Result<(), String> {
             }
         }
     }
-    Ok(())
+    Ok(parent)
 }
 
 /// A buffer's `data:` URI, checked before the crate decodes it (its own message is the base64

@@ -12,6 +12,7 @@ use gltf::mesh::Mode;
 
 mod animation;
 mod checks;
+mod deform;
 
 use super::material::{self, Filter, Material, Sampler, TextureBinding, Wrap};
 use super::{ImportError, RawMesh};
@@ -37,6 +38,9 @@ pub struct GltfPart {
     pub name: String,
     /// Per clip, the chain of keyed nodes that places it; empty for the part that does not move.
     pub motion: Vec<crate::keyframes::NodeChain>,
+    /// Per clip, how its vertices move in its frame where it changes shape (a skinned or
+    /// morphed node's mesh, `crate::deform`); empty for a rigid part.
+    pub deform: Vec<crate::deform::Deformer>,
 }
 
 /// A glTF file's parts and its clips' names.
@@ -76,7 +80,7 @@ fn read_document(path: &Path, split: bool) -> Result<GltfParts, ImportError> {
     let gltf::Gltf { document, blob } =
         gltf::Gltf::from_slice(&bytes).map_err(|e| err(e.to_string()))?;
     drop(bytes);
-    check_hierarchy(&document).map_err(err)?;
+    let parents = check_hierarchy(&document).map_err(err)?;
     let base = path.parent().unwrap_or(Path::new("."));
     // The crate's error for a missing buffer file does not name it.
     for buffer in document.buffers() {
@@ -121,6 +125,7 @@ fn read_document(path: &Path, split: bool) -> Result<GltfParts, ImportError> {
             raw: template.with_materials_of(),
             name: "static".into(),
             motion: Vec::new(),
+            deform: Vec::new(),
         },
         Vec::new(),
     )];
@@ -155,6 +160,7 @@ fn read_document(path: &Path, split: bool) -> Result<GltfParts, ImportError> {
                     raw: template.with_materials_of(),
                     name,
                     motion,
+                    deform: Vec::new(),
                 },
                 path.clone(),
             ));
@@ -163,7 +169,42 @@ fn read_document(path: &Path, split: bool) -> Result<GltfParts, ImportError> {
             let local = Mat4::from_cols_array_2d(&node.transform().matrix());
             (part, parent * local)
         };
-        if let Some(mesh) = node.mesh() {
+        if split && deform::deforms(&node, &clips) {
+            // A morphed node moves with the part it is in; a skinned one is placed by its
+            // joints alone (§3.7.3.3: the skinned node's own transform is ignored), so its
+            // vertices stay in the file's frame.
+            let (motion, frame) = match node.skin() {
+                Some(_) => (Vec::new(), Mat4::IDENTITY),
+                None => (parts[part].0.motion.clone(), world),
+            };
+            let mut raw = template.with_materials_of();
+            let file = deform::File {
+                document: &document,
+                buffers: &buffers,
+                clips: &clips,
+                parents: &parents,
+            };
+            let deform = deforming_mesh(&mut raw, &node, &file, &materials, frame)
+                .map_err(|m| err(format!("node {}: {m}", node.index())))?;
+            let how = if node.skin().is_some() {
+                "skinned"
+            } else {
+                "morphed"
+            };
+            let name = match node.name() {
+                Some(n) => format!("node {} \"{n}\" ({how})", node.index()),
+                None => format!("node {} ({how})", node.index()),
+            };
+            parts.push((
+                GltfPart {
+                    raw,
+                    name,
+                    motion,
+                    deform,
+                },
+                path.clone(),
+            ));
+        } else if let Some(mesh) = node.mesh() {
             for primitive in mesh.primitives() {
                 let raw = &mut parts[part].0.raw;
                 append_primitive(raw, &buffers, &materials, &node, &primitive, world).map_err(
@@ -178,7 +219,9 @@ fn read_document(path: &Path, split: bool) -> Result<GltfParts, ImportError> {
     for p in &mut parts {
         // The glTF specification: "When normals are not specified, client implementations
         // MUST calculate flat normals."
-        if p.raw.normals_incomplete {
+        // A deforming part keeps its vertices as the file has them (its normals are computed
+        // again each frame, smooth: flat ones would split the vertices its shape moves).
+        if p.raw.normals_incomplete && p.deform.is_empty() {
             p.raw.crease_deg = Some(0.0);
         }
     }
@@ -200,6 +243,48 @@ fn read_document(path: &Path, split: bool) -> Result<GltfParts, ImportError> {
         parts,
         clips: names,
     })
+}
+
+/// Appends a deforming node's primitives to `raw` through `frame`, and returns how they move
+/// per clip; where nothing is keyed (a skin or weights that only pose the mesh) the mesh is
+/// posed once here and returned rigid (no deformers).
+fn deforming_mesh(
+    raw: &mut RawMesh,
+    node: &gltf::Node,
+    file: &deform::File,
+    materials: &[MaterialUse],
+    frame: Mat4,
+) -> Result<Vec<crate::deform::Deformer>, String> {
+    let mesh = node.mesh().ok_or("has no mesh")?;
+    let mut shape = deform::ShapeReader::new(node)?;
+    for primitive in mesh.primitives() {
+        let before = raw.positions.len();
+        append_primitive(raw, file.buffers, materials, node, &primitive, frame)
+            .map_err(|m| format!("mesh {}: {m}", mesh.index()))?;
+        let count = raw.positions.len() - before;
+        if count > 0 {
+            shape
+                .read(&primitive, file.buffers, frame, count)
+                .map_err(|m| {
+                    format!("mesh {} primitive {}: {m}", mesh.index(), primitive.index())
+                })?;
+        }
+    }
+    let normals = if raw.normals_incomplete {
+        Vec::new()
+    } else {
+        raw.normals.clone()
+    };
+    let deformers = shape.finish(node, file, raw.positions.clone(), normals)?;
+    if deformers.iter().all(|d| d.span().is_none()) {
+        let pose = deformers[0].pose(0.0);
+        raw.positions = pose.positions;
+        if let Some(n) = pose.normals {
+            raw.normals = n;
+        }
+        return Ok(Vec::new());
+    }
+    Ok(deformers)
 }
 
 fn append_primitive(

@@ -284,13 +284,7 @@ impl PackedScene {
 
     /// Appends a mesh's vertices, indices, materials and textures.
     fn pack_mesh(&mut self, mesh: &std::sync::Arc<crate::import::Mesh>) {
-        let n = mesh.positions.len();
-        self.vertices.extend((0..n).map(|v| Vertex {
-            position: mesh.positions[v].to_array(),
-            normal: mesh.normals[v].to_array(),
-            uv: mesh.uvs.get(v).map_or([0.0; 2], |uv| uv.to_array()),
-            color: mesh.colors.get(v).map_or([1.0; 3], |c| c.to_array()),
-        }));
+        self.vertices.extend(vertex_records(mesh));
         self.indices.extend(mesh.triangles.iter().flatten());
         let first_texture = self.textures.len();
         self.textures
@@ -360,6 +354,16 @@ fn pack_ground_sky(ground: Option<&crate::env::ground::GroundSky>, out: &mut Vec
     for fiv in &g.table {
         out.extend(fiv.0.iter().map(|v| [v.x, v.y, v.z, 0.0]));
     }
+}
+
+/// A mesh's vertices as the G-buffer and shadow passes read them.
+pub(super) fn vertex_records(mesh: &crate::import::Mesh) -> impl Iterator<Item = Vertex> + '_ {
+    (0..mesh.positions.len()).map(|v| Vertex {
+        position: mesh.positions[v].to_array(),
+        normal: mesh.normals[v].to_array(),
+        uv: mesh.uvs.get(v).map_or([0.0; 2], |uv| uv.to_array()),
+        color: mesh.colors.get(v).map_or([1.0; 3], |c| c.to_array()),
+    })
 }
 
 #[cfg(test)]

@@ -78,6 +78,9 @@ pub struct GpuFivRenderer<'c> {
     /// packed: what [`GpuFivRenderer::follow`] moves.
     instances: Vec<super::layout::InstanceRecord>,
     occluder_grids: Vec<u32>,
+    /// Per instance, the mesh whose vertices were uploaded for it: a deforming mesh posed
+    /// again is written over them in place.
+    meshes: Vec<Arc<crate::import::Mesh>>,
     /// Which grids and self-shadow sets were uploaded and the words they packed to: a turning
     /// instance's blend is a new one each time it changes, written over the old in place.
     blocked_from: BlockedLight,
@@ -119,6 +122,9 @@ impl<'c> GpuFivRenderer<'c> {
             shade: ShadePass::new(ctx, &shaders.shade, cpu.settings.shadow_step)?,
             uniforms: scene_uniforms(cpu, scene.occluder_count),
             instances: packed.instances.clone(),
+            meshes: (cpu.geometry.instances.iter())
+                .map(|i| i.mesh.clone())
+                .collect(),
             occluder_grids: packed.occluders.iter().map(|o| o.grid).collect(),
             blocked_from: BlockedLight::of(cpu, &packed),
             light_maps: light_maps(cpu),
@@ -300,7 +306,7 @@ impl<'c> GpuFivRenderer<'c> {
         for (record, inst) in self.instances.iter_mut().zip(&cpu.geometry.instances) {
             place_instance(record, inst);
         }
-        if !self.write_blocked_light(cpu)? {
+        if !self.write_blocked_light(cpu)? || !self.write_posed_vertices(cpu)? {
             return Ok(false);
         }
         let occluders: Vec<_> = (cpu.grids.iter().zip(&self.occluder_grids))
@@ -364,6 +370,44 @@ impl<'c> GpuFivRenderer<'c> {
         })?;
         self.blocked_from.grids = cpu.grids.iter().map(|g| g.grid.clone()).collect();
         self.blocked_from.self_fivs = cpu.self_fivs.clone();
+        Ok(true)
+    }
+
+    /// Writes the vertices of each instance's mesh that is not the one uploaded for it (a
+    /// deforming mesh posed again) over the old; `false` where its vertex count changed, which
+    /// needs a new renderer.
+    fn write_posed_vertices(&mut self, cpu: &FivRenderer<'_>) -> Result<bool, GpuError> {
+        let mut writes: Vec<(u64, Vec<super::layout::Vertex>)> = Vec::new();
+        for (k, inst) in cpu.geometry.instances.iter().enumerate() {
+            let uploaded = &self.meshes[k];
+            if Arc::ptr_eq(uploaded, &inst.mesh) {
+                continue;
+            }
+            if uploaded.positions.len() != inst.mesh.positions.len() {
+                return Ok(false);
+            }
+            let at = u64::from(self.instances[k].base_vertex);
+            if !writes.iter().any(|(a, _)| *a == at) {
+                writes.push((at, super::packing::vertex_records(&inst.mesh).collect()));
+            }
+        }
+        if writes.is_empty() {
+            return Ok(true);
+        }
+        let queue = &self.ctx.queue;
+        let size = std::mem::size_of::<super::layout::Vertex>() as u64;
+        self.ctx.checked("posing deformed meshes", || {
+            for (at, vertices) in &writes {
+                queue.write_buffer(
+                    &self.scene.vertices,
+                    at * size,
+                    bytemuck::cast_slice(vertices),
+                );
+            }
+        })?;
+        for (k, inst) in cpu.geometry.instances.iter().enumerate() {
+            self.meshes[k] = inst.mesh.clone();
+        }
         Ok(true)
     }
 

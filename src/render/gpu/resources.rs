@@ -358,7 +358,8 @@ impl SceneResources {
             let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("vertices"),
                 contents: vertex_data,
-                usage: wgpu::BufferUsages::VERTEX,
+                // Written again where a deforming mesh is posed (`GpuFivRenderer::follow`).
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             });
             let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("indices"),
