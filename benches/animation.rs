@@ -9,8 +9,13 @@
 //! lights' shadow maps cast again, and the frame rendered. The parts are timed alone too, so
 //! that the floor of an animated frame (its cost with the frame itself made free) is known.
 //!
+//! A third scene deforms: the bunny skinned to two joints, its head nodding (a glTF written by
+//! the bench from `scenes/meshes/bunny.obj`), so that a frame poses 35,947 vertices and builds
+//! that mesh's BVH again (docs/animation.md, "Deforming meshes").
+//!
 //! `cargo bench --bench animation` (about 2 minutes on 2 cores with lavapipe), or
-//! `-- --frames 8 --size 256 --no-gpu --case turntable` (or `crowd`). Bakes go through `target/bench-cache`.
+//! `-- --frames 8 --size 256 --no-gpu --case turntable` (or `crowd`, `nodding`). Bakes go
+//! through `target/bench-cache`.
 
 mod common;
 use common::arg;
@@ -89,6 +94,127 @@ fn moving_crowd(dir: &Path, size: u32) -> std::path::PathBuf {
     );
     let path = dir.join("moving-crowd.ron");
     std::fs::write(&path, text).expect("write scene");
+    path
+}
+
+/// The bunny skinned to a base joint and a head joint at 60 % of its height, the head nodding
+/// 15° about Z and back twice over 4 s; the weights pass from base to head between 45 % and 75 %.
+/// On the ground under the Kerner map, as the turntable is.
+fn nodding_bunny(dir: &Path, root: &Path) -> std::path::PathBuf {
+    let bunny = fiv::import::read_mesh(&root.join("scenes/meshes/bunny.obj")).expect("bunny");
+    let (lo, hi) = bunny.bounds();
+    let neck = glam::Vec3::new(
+        0.5 * (lo.x + hi.x),
+        lo.y + 0.6 * (hi.y - lo.y),
+        0.5 * (lo.z + hi.z),
+    );
+    let mut bin: Vec<u8> = Vec::new();
+    let floats = |bin: &mut Vec<u8>, v: &[f32]| v.iter().for_each(|x| bin.extend(x.to_le_bytes()));
+    let n = bunny.positions.len();
+    for p in &bunny.positions {
+        floats(&mut bin, &p.to_array());
+    }
+    for q in &bunny.normals {
+        floats(&mut bin, &q.to_array());
+    }
+    for _ in 0..n {
+        for j in [0u16, 1, 0, 0] {
+            bin.extend(j.to_le_bytes());
+        }
+    }
+    for p in &bunny.positions {
+        let h = (p.y - lo.y) / (hi.y - lo.y);
+        let s = ((h - 0.45) / 0.3).clamp(0.0, 1.0);
+        let w = s * s * (3.0 - 2.0 * s);
+        floats(&mut bin, &[1.0 - w, w, 0.0, 0.0]);
+    }
+    for t in &bunny.triangles {
+        for i in t {
+            bin.extend(i.to_le_bytes());
+        }
+    }
+    let ibm = glam::Mat4::from_translation(-neck).to_cols_array();
+    floats(&mut bin, &glam::Mat4::IDENTITY.to_cols_array());
+    floats(&mut bin, &ibm);
+    floats(&mut bin, &[0.0, 1.0, 2.0, 3.0, 4.0]);
+    let (s, c) = 7.5f32.to_radians().sin_cos();
+    for k in 0..5 {
+        let q = if k % 2 == 0 {
+            [0.0, 0.0, 0.0, 1.0]
+        } else {
+            [0.0, 0.0, s, c]
+        };
+        floats(&mut bin, &q);
+    }
+    std::fs::write(dir.join("nodding.bin"), &bin).expect("write buffer");
+    let views = [
+        12 * n,
+        12 * n,
+        8 * n,
+        16 * n,
+        12 * bunny.triangles.len(),
+        128,
+        20,
+        80,
+    ];
+    let mut offset = 0;
+    let views: Vec<String> = views
+        .iter()
+        .map(|&len| {
+            let v = format!(r#"{{"buffer": 0, "byteOffset": {offset}, "byteLength": {len}}}"#);
+            offset += len;
+            v
+        })
+        .collect();
+    let t = 3 * bunny.triangles.len();
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0, 2]}}],
+  "nodes": [{{"name": "base", "children": [1]}},
+            {{"name": "head", "translation": [{}, {}, {}]}},
+            {{"name": "bunny", "mesh": 0, "skin": 0}}],
+  "skins": [{{"joints": [0, 1], "inverseBindMatrices": 5}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "JOINTS_0": 2,
+      "WEIGHTS_0": 3}}, "indices": 4}}]}}],
+  "animations": [{{"name": "Nod", "channels": [{{"sampler": 0, "target": {{"node": 1, "path": "rotation"}}}}],
+     "samplers": [{{"input": 6, "output": 7}}]}}],
+  "buffers": [{{"byteLength": {}, "uri": "nodding.bin"}}],
+  "bufferViews": [{}],
+  "accessors": [{{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3",
+                  "min": [{}, {}, {}], "max": [{}, {}, {}]}},
+                {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}},
+                {{"bufferView": 2, "componentType": 5123, "count": {n}, "type": "VEC4"}},
+                {{"bufferView": 3, "componentType": 5126, "count": {n}, "type": "VEC4"}},
+                {{"bufferView": 4, "componentType": 5125, "count": {t}, "type": "SCALAR"}},
+                {{"bufferView": 5, "componentType": 5126, "count": 2, "type": "MAT4"}},
+                {{"bufferView": 6, "componentType": 5126, "count": 5, "type": "SCALAR", "min": [0], "max": [4]}},
+                {{"bufferView": 7, "componentType": 5126, "count": 5, "type": "VEC4"}}]}}"#,
+        neck.x,
+        neck.y,
+        neck.z,
+        bin.len(),
+        views.join(", "),
+        lo.x,
+        lo.y,
+        lo.z,
+        hi.x,
+        hi.y,
+        hi.z,
+    );
+    std::fs::write(dir.join("nodding.gltf"), json).expect("write glTF");
+    let scene = format!(
+        r#"(version: 1,
+    camera: (origin: (0.6, 1.6, 3.6), target: (-0.1, 0.6, 0.0), fov: 40.0, width: 512, height: 512),
+    environment: (path: "{}", rotation_y: 20.0),
+    objects: [
+        (mesh: "nodding.gltf", scale: 10.0, translation: (0.0, -0.33, 0.0), albedo: (0.75, 0.75, 0.75)),
+        (mesh: "{}", scale: 3.0, albedo: (0.5, 0.5, 0.5), self_shadows: false),
+    ],
+    fiv: (grid: "64x33x30"))"#,
+        root.join("scenes/envmaps/KernerEnvLatLong.exr").display(),
+        root.join("scenes/meshes/plane.obj").display()
+    );
+    let path = dir.join("nodding.ron");
+    std::fs::write(&path, scene).expect("write scene");
     path
 }
 
@@ -174,6 +300,7 @@ fn main() {
     let temp = tempfile::tempdir().expect("temp dir");
     let turntable = root.join("scenes/animation/turntable.ron");
     let crowd = moving_crowd(temp.path(), size);
+    let nodding = nodding_bunny(temp.path(), root);
     println!(
         "| scene | device | still frame, ms: best (mean) | animated frame, ms: best (mean) | animated / still | parts |"
     );
@@ -192,6 +319,9 @@ fn main() {
         }
         if only.is_empty() || only == "crowd" {
             measure("crowd of 60, all moving", &crowd, &assets, device, frames);
+        }
+        if only.is_empty() || only == "nodding" {
+            measure("bunny nodding (skinned)", &nodding, &assets, device, frames);
         }
     }
 }

@@ -35,6 +35,7 @@ fn instance(mesh: &Arc<Mesh>, transform: Affine3A) -> Instance {
         casts_shadows: true,
         self_shadows: true,
         ground: false,
+        deforms: false,
     }
 }
 

@@ -316,3 +316,52 @@ def Xform "C"
         m.source_files
     );
 }
+
+/// A UsdSkel asset's meshes sit under a `SkelRoot`: they are read, placed by the root's
+/// transform, in their rest points, and the skinning left out is said.
+#[test]
+fn a_skel_roots_meshes_are_read_unskinned_and_said_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(
+        dir.path(),
+        "skel.usda",
+        r#"#usda 1.0
+(
+    upAxis = "Y"
+    metersPerUnit = 1
+)
+
+def SkelRoot "Character"
+{
+    double3 xformOp:translate = (0, 2, 0)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+
+    def Skeleton "Skel"
+    {
+        uniform token[] joints = ["root"]
+        uniform matrix4d[] bindTransforms = [((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1))]
+    }
+
+    def Mesh "Body"
+    {
+        int[] faceVertexCounts = [3]
+        int[] faceVertexIndices = [0, 1, 2]
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
+        uniform token subdivisionScheme = "none"
+    }
+}
+"#,
+    );
+    let m = read_mesh(&path).unwrap();
+    assert_eq!(m.triangles.len(), 1);
+    assert!(
+        m.positions[0].abs_diff_eq(Vec3::new(0.0, 2.0, 0.0), 1e-6),
+        "{}",
+        m.positions[0]
+    );
+    assert!(
+        (m.stats.warnings.iter()).any(|w| w == "/Character: a UsdSkel root: its skinning is not applied (its meshes are shown in their rest points)"),
+        "{:?}",
+        m.stats.warnings
+    );
+}

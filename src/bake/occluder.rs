@@ -133,6 +133,7 @@ impl Occluder {
             casts_shadows: true,
             self_shadows: true,
             ground: false,
+            deforms: false,
         }]);
         Occluder {
             scene,

@@ -103,6 +103,7 @@ impl Walls {
             casts_shadows: true,
             self_shadows: true,
             ground: false,
+            deforms: false,
         }]);
         Some(Walls {
             part,

@@ -33,18 +33,24 @@ fn same_bits(a: &glam::Affine3A, b: &glam::Affine3A) -> bool {
 }
 
 /// Poses each deforming object's mesh (`scene` posed at `t`): a new mesh with the shape's
-/// vertices and normals then, its triangles, materials and textures shared. Returns whether
-/// any was posed.
+/// vertices and normals then, its triangles, materials and textures shared. A mesh whose pose
+/// is what it holds already (the same time again, a clip holding still) is kept, so that
+/// nothing built from it is built again. Returns whether any mesh was replaced.
 pub(super) fn pose_shapes(scene: &ResolvedScene, meshes: &mut [Arc<Mesh>], t: f64) -> bool {
-    let mut posed = false;
+    let mut replaced = false;
     for o in &scene.objects {
         if let Some(d) = &o.deform {
             let pose = d.pose(t);
-            meshes[o.mesh] = Arc::new(meshes[o.mesh].reshaped(pose.positions, pose.normals));
-            posed = true;
+            let mesh = &meshes[o.mesh];
+            let same = pose.positions == mesh.positions
+                && pose.normals.as_ref().is_none_or(|n| *n == mesh.normals);
+            if !same {
+                meshes[o.mesh] = Arc::new(mesh.reshaped(pose.positions, pose.normals));
+                replaced = true;
+            }
         }
     }
-    posed
+    replaced
 }
 
 /// Where each object of a posed scene is, and its mesh then (a deforming object's is another

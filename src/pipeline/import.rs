@@ -84,7 +84,11 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
     check_world_extent(&scene, &meshes)?;
     if scene.is_animated() {
         for t in scene.sampled_times() {
-            check_world_extent(&scene.objects_at(t), &meshes).map_err(|e| at_time(e, t))?;
+            let posed = scene.objects_at(t);
+            // Deforming meshes as they are then (their Arcs shared where nothing deforms).
+            let mut shapes = meshes.clone();
+            super::animate::pose_shapes(&posed, &mut shapes, t);
+            check_world_extent(&posed, &shapes).map_err(|e| at_time(e, t))?;
         }
     }
     let map: Arc<LatLongMap> = Arc::new(read_envmap(&scene.environment)?);

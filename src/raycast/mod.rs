@@ -35,6 +35,9 @@ pub struct Instance {
     /// light is above the horizon it cuts) and its texels just past a receiver near the floor
     /// would shadow that receiver's foot.
     pub ground: bool,
+    /// Whether its mesh is posed anew every frame (`crate::deform`): its BVH, built again each
+    /// time, is built for speed rather than for the fastest traversal.
+    pub deforms: bool,
 }
 
 impl Instance {
@@ -111,6 +114,7 @@ pub fn scene_instances(scene: &crate::scene::ResolvedScene, meshes: &[Arc<Mesh>]
             casts_shadows: o.casts_shadows,
             self_shadows: o.self_shadows,
             ground: o.ground,
+            deforms: o.deform.is_some(),
         })
         .collect()
 }
@@ -458,6 +462,7 @@ mod tests {
             casts_shadows: casts,
             self_shadows: true,
             ground: false,
+            deforms: false,
         };
         let scene = RayScene::new(vec![
             instance(&tetra, true, Vec3::new(1.0, 0.0, 0.0)),
@@ -551,6 +556,7 @@ mod tests {
             casts_shadows: true,
             self_shadows: true,
             ground: false,
+            deforms: false,
         };
         let bent = vec![
             Vec3::new(-0.3, 1.0, 0.0).normalize(),

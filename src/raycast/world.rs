@@ -34,7 +34,9 @@ pub struct MeshBvh {
 }
 
 impl MeshBvh {
-    fn build(mesh: &Arc<Mesh>) -> MeshBvh {
+    /// `fast`: obvhs's fastest build (a deforming mesh's, made every frame: measured on the
+    /// nodding bunny, the pose 36 → 29 ms, docs/animation.md) instead of its medium one.
+    fn build(mesh: &Arc<Mesh>, fast: bool) -> MeshBvh {
         let local: Vec<Triangle> = (mesh.triangles.iter())
             .map(|&[a, b, c]| Triangle {
                 v0: mesh.positions[a as usize].into(),
@@ -45,7 +47,11 @@ impl MeshBvh {
         let bvh = (!local.is_empty()).then(|| {
             build_cwbvh_from_tris(
                 &local,
-                BvhBuildParams::medium_build(),
+                if fast {
+                    BvhBuildParams::fastest_build()
+                } else {
+                    BvhBuildParams::medium_build()
+                },
                 &mut Duration::default(),
             )
         });
@@ -105,7 +111,7 @@ impl WorldTriangles {
                     .find(|m| same_triangles(&m.mesh, &inst.mesh))
                     .cloned();
                 kept_meshes += usize::from(found.is_some());
-                let m = found.unwrap_or_else(|| Arc::new(MeshBvh::build(&inst.mesh)));
+                let m = found.unwrap_or_else(|| Arc::new(MeshBvh::build(&inst.mesh, inst.deforms)));
                 distinct.push((key, m.clone()));
                 m
             })
@@ -355,6 +361,7 @@ mod tests {
             casts_shadows: true,
             self_shadows: true,
             ground: false,
+            deforms: false,
         }
     }
 

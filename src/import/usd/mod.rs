@@ -30,7 +30,7 @@ use crate::keyframes::{NodeKeys, Track};
 use primvars::Primvar;
 
 /// Prim types that hold no surface and are passed over without a word.
-const NOT_GEOMETRY: [&str; 14] = [
+const NOT_GEOMETRY: [&str; 16] = [
     "Scope",
     "Camera",
     "Material",
@@ -44,6 +44,8 @@ const NOT_GEOMETRY: [&str; 14] = [
     "DiskLight",
     "CylinderLight",
     "SkelAnimation",
+    "Skeleton",
+    "BlendShape",
     "RenderSettings",
 ];
 
@@ -258,18 +260,22 @@ impl Reader<'_> {
                 .unwrap_or_default();
             match ty.as_str() {
                 "Xform" | "" => {
-                    match Xform::get(&self.stage, child.path().clone())
-                        .map_err(|e| self.fail(&child, e))?
-                    {
-                        Some(x) if self.moves(&x, &child)? => {
-                            self.in_part(&x, &child, parent, |r| r.walk(&child, DMat4::IDENTITY))?
-                        }
-                        Some(x) => {
-                            let world = self.world(&x, parent, &child)?;
-                            self.walk(&child, world)?
-                        }
-                        None => self.walk(&child, parent)?,
-                    };
+                    let x = Xform::get(&self.stage, child.path().clone())
+                        .map_err(|e| self.fail(&child, e))?;
+                    self.group(x, &child, parent)?;
+                }
+                "SkelRoot" => {
+                    let x =
+                        openusd::schemas::skel::SkelRoot::get(&self.stage, child.path().clone())
+                            .map_err(|e| self.fail(&child, e))?;
+                    // Its meshes are read, placed as the group places them; UsdSkel's
+                    // skinning itself is not applied.
+                    self.raw.warnings.push(format!(
+                        "{}: a UsdSkel root: its skinning is not applied (its meshes are shown \
+                         in their rest points)",
+                        child.path().as_str()
+                    ));
+                    self.group(x, &child, parent)?;
                 }
                 "Mesh" => {
                     let mesh = Mesh::get(&self.stage, child.path().clone())
@@ -305,6 +311,26 @@ impl Reader<'_> {
 
     /// Whether `x`'s transform is time-sampled (with more than one sample), where the stage is
     /// read in parts.
+    /// Reads a transformable group's children: in a part of its own where its transform is
+    /// time-sampled, else placed by it (`None`: a typeless prim, placed by its parent).
+    fn group(
+        &mut self,
+        x: Option<impl Xformable>,
+        child: &Prim,
+        parent: DMat4,
+    ) -> Result<(), ImportError> {
+        match x {
+            Some(x) if self.moves(&x, child)? => {
+                self.in_part(&x, child, parent, |r| r.walk(child, DMat4::IDENTITY))
+            }
+            Some(x) => {
+                let world = self.world(&x, parent, child)?;
+                self.walk(child, world)
+            }
+            None => self.walk(child, parent),
+        }
+    }
+
     fn moves(&self, x: &impl Xformable, prim: &Prim) -> Result<bool, ImportError> {
         if !self.split {
             return Ok(false);

@@ -77,6 +77,7 @@ fn bundles_agree_with_single_rays() {
         casts_shadows: true,
         self_shadows: true,
         ground: false,
+        deforms: false,
     }]);
     let (dirs, _) = Directions::new(&directions(1536));
     let all: Vec<u32> = (0..dirs.len() as u32).collect();
