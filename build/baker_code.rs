@@ -5,20 +5,71 @@
 
 use std::path::{Path, PathBuf};
 
-/// What a bake's output depends on besides its recorded inputs and settings: the bakers, the
-/// environment products, import (a mesh's triangles), the lookups `Auto` grids are chosen with,
-/// ray casting, and every dependency's version (`Cargo.lock`). Paths relative to the package.
-pub const BAKER_SOURCES: [&str; 10] = [
+/// What a bake's output depends on besides its recorded inputs and settings, paths relative to
+/// the package: the bakers and the environment products; the choosing of `Auto` grids (the
+/// asset plan, and the lookups and occlusion it measures candidates with); ray casting; the
+/// map as read (`envmap`, through `input`) and the mesh type the bakers read (a mesh's content
+/// is an input by its geometry hash, so the mesh readers are not here); and every dependency's
+/// version (`Cargo.lock`). Not here, because a bake's bytes never depend on them: run-time
+/// shading (`shading::light_shadow`, `shadow_fit`, `material`), the renderers, tone mapping,
+/// the scene reader (the settings a bake depends on are written into its recipe) and the
+/// rest of [`NOT_BAKED`]. `tests/cache.rs` checks that every module these files use is here
+/// or in [`NOT_BAKED`].
+pub const BAKER_SOURCES: [&str; 18] = [
     "src/approx.rs",
+    "src/hdr.rs",
+    "src/input.rs",
     "src/bake",
     "src/env",
     "src/assets",
-    "src/import",
-    "src/shading",
     "src/raycast",
-    "src/render/camera.rs",
-    "vendor/openusd/src",
+    "src/import/mod.rs",
+    "src/import/mesh.rs",
+    "src/import/creases.rs",
+    "src/import/envmap.rs",
+    "src/import/guard.rs",
+    "src/shading/mod.rs",
+    "src/shading/occlusion.rs",
+    "src/shading/overlap.rs",
+    "src/shading/grid_lookup.rs",
+    "src/shading/support.rs",
     "Cargo.lock",
+];
+
+/// Modules the bakers' code uses that shape no baked byte, and why.
+#[allow(dead_code)] // read by tests/cache.rs; build.rs needs only the sources
+pub const NOT_BAKED: [(&str, &str); 9] = [
+    (
+        "src/scene",
+        "the settings a bake depends on (grid, storage, shape, orientation, the map's \
+         placement) are written into its recipe",
+    ),
+    (
+        "src/cache",
+        "the key and the entry format: a change there changes keys by itself",
+    ),
+    (
+        "src/render/camera.rs",
+        "what the camera sees decides whether a self-shadow set is baked, not what it holds",
+    ),
+    (
+        "src/deform.rs",
+        "posed shapes bound the receivers: whether a grid is baked, not what it holds",
+    ),
+    ("src/keyframes.rs", "poses, as for src/deform.rs"),
+    (
+        "src/memory.rs",
+        "how much may be allocated: a bake runs or fails, its bytes the same",
+    ),
+    ("src/import/material.rs", "surface colour: no bake reads it"),
+    (
+        "src/import/normals.rs",
+        "the normals a reader computes enter a bake by the mesh's geometry hash",
+    ),
+    (
+        "src/import/refine.rs",
+        "refinement happens before the mesh is hashed",
+    ),
 ];
 
 fn files_under(path: &Path, out: &mut Vec<PathBuf>) {

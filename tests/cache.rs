@@ -572,3 +572,223 @@ fn keys_follow_the_baking_code() {
     assert_ne!(recipe.key(), recipe.key_with_code(&edited));
     assert_eq!(recipe.key(), recipe.key_with_code(fiv::cache::BAKER_CODE));
 }
+
+/// The file or folder `reference` (`crate::a::b…`, or `super::…` from `file`) names, as a path
+/// relative to the package: a module's own file, or for an item a module re-exports, the
+/// submodule it comes from as well as the module's file.
+fn module_files(root: &Path, file: &str, reference: &str) -> Vec<String> {
+    let mut segments: Vec<&str> = reference.split("::").collect();
+    let mut module: Vec<String> = Vec::new();
+    if segments[0] == "super" {
+        // The module `file` is in: src/a/b.rs and src/a/b/mod.rs are both `a::b`.
+        let rel = file.strip_prefix("src/").unwrap_or(file);
+        let rel = rel
+            .strip_suffix("/mod.rs")
+            .or(rel.strip_suffix(".rs"))
+            .unwrap_or(rel);
+        module = rel.split('/').map(str::to_string).collect();
+        while segments.first() == Some(&"super") {
+            segments.remove(0);
+            module.pop();
+        }
+    } else {
+        segments.remove(0);
+    }
+    let mut path = String::from("src");
+    for m in &module {
+        path = format!("{path}/{m}");
+    }
+    for seg in &segments {
+        let dir = format!("{path}/{seg}");
+        if root.join(format!("{dir}.rs")).is_file() {
+            return vec![format!("{dir}.rs")];
+        }
+        if root.join(&dir).is_dir() {
+            path = dir;
+            continue;
+        }
+        // An item of the module at `path`: the submodule it re-exports it from, else its own
+        // file (the crate root's is lib.rs).
+        let own = if path == "src" {
+            "src/lib.rs".to_string()
+        } else {
+            format!("{path}/mod.rs")
+        };
+        let mut out = Vec::new();
+        let text = std::fs::read_to_string(root.join(&own)).unwrap_or_default();
+        for line in text
+            .lines()
+            .filter(|l| l.trim_start().starts_with("pub use "))
+        {
+            let used = line.trim_start().trim_start_matches("pub use ");
+            let from = used.split("::").next().unwrap_or("");
+            let words = used.split(|c: char| !c.is_alphanumeric() && c != '_');
+            if words.clone().any(|w| w == *seg) && from != "crate" {
+                for candidate in [format!("{path}/{from}.rs"), format!("{path}/{from}")] {
+                    if root.join(&candidate).exists() {
+                        out.push(candidate);
+                    }
+                }
+            }
+        }
+        if out.is_empty() {
+            out.push(own);
+        }
+        return out;
+    }
+    match path.as_str() {
+        "src" => vec!["src/lib.rs".to_string()],
+        p if root.join(p).is_dir() => vec![format!("{p}/mod.rs")],
+        _ => vec![path],
+    }
+}
+
+/// Every module the fingerprinted code uses (outside its comments) is fingerprinted itself or
+/// listed in `NOT_BAKED` with the reason it shapes no baked byte: a baker that starts using
+/// run-time code fails here until that code is placed on one side.
+#[test]
+fn the_fingerprint_covers_what_the_bakers_use() {
+    let root = repo();
+    // How references resolve: a module's file, an item to the file that defines it.
+    let resolved = |file: &str, r: &str| module_files(&root, file, r);
+    assert_eq!(
+        resolved(
+            "src/bake/grid.rs",
+            "crate::shading::light_shadow::ShadowMap"
+        ),
+        ["src/shading/light_shadow.rs"]
+    );
+    assert_eq!(
+        resolved("src/assets/needs.rs", "crate::render::Camera"),
+        ["src/render/camera.rs"]
+    );
+    assert_eq!(
+        resolved("src/bake/occluder.rs", "super::grid"),
+        ["src/bake/grid.rs"]
+    );
+    assert_eq!(
+        resolved("src/import/envmap.rs", "super::ImportError"),
+        ["src/import/mod.rs"]
+    );
+    assert_eq!(
+        module_references("use crate::env::{CubeMap, Fiv}; x(super::y::z)"),
+        ["crate::env", "super::y::z"]
+    );
+    let covered = |path: &str, list: &[&str]| {
+        list.iter()
+            .any(|s| path == *s || path.starts_with(&format!("{s}/")))
+    };
+    let not_baked: Vec<&str> = baker_code::NOT_BAKED.iter().map(|(p, _)| *p).collect();
+    let mut files = Vec::new();
+    for source in baker_code::BAKER_SOURCES {
+        let path = root.join(source);
+        if path.is_dir() {
+            let mut stack = vec![path];
+            while let Some(dir) = stack.pop() {
+                for e in std::fs::read_dir(&dir).unwrap().flatten() {
+                    let p = e.path();
+                    if p.is_dir() {
+                        stack.push(p);
+                    } else if p.extension().is_some_and(|x| x == "rs") {
+                        files.push(p);
+                    }
+                }
+            }
+        } else if source.ends_with(".rs") {
+            files.push(path);
+        }
+    }
+    let mut missing = Vec::new();
+    for file in &files {
+        let rel = file
+            .strip_prefix(&root)
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        let text = std::fs::read_to_string(file).unwrap();
+        // A file's tests are not what it bakes with (and their `super` is the file itself).
+        let code = text.split("#[cfg(test)]").next().unwrap_or_default();
+        for line in code.lines().filter(|l| !l.trim_start().starts_with("//")) {
+            for r in module_references(line) {
+                for target in module_files(&root, &rel, &r) {
+                    let fine = covered(&target, &baker_code::BAKER_SOURCES)
+                        || covered(&target, &not_baked);
+                    if !fine && !missing.contains(&(rel.clone(), target.clone())) {
+                        missing.push((rel.clone(), target));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "used by fingerprinted code but neither fingerprinted nor listed in NOT_BAKED \
+         (build/baker_code.rs): {missing:#?}"
+    );
+    // What the issue names: the run-time shading and the renderers are outside.
+    for outside in [
+        "src/shading/light_shadow.rs",
+        "src/shading/shadow_fit.rs",
+        "src/render/gpu/renderer.rs",
+        "src/tonemap/mod.rs",
+    ] {
+        assert!(!covered(outside, &baker_code::BAKER_SOURCES), "{outside}");
+    }
+}
+
+/// The `crate::…` and `super::…` paths in a line of Rust, each up to the first character that
+/// is not part of a path (a `{` group is followed no further: its module is enough).
+fn module_references(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for start in ["crate::", "super::"] {
+        let mut rest = line;
+        while let Some(at) = rest.find(start) {
+            // Not the tail of a longer word (`super::super::` is taken whole from its start).
+            let before = rest[..at].chars().last();
+            let tail = &rest[at..];
+            let end = tail
+                .find(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':'))
+                .unwrap_or(tail.len());
+            let path = tail[..end].trim_end_matches(':');
+            if before.is_none_or(|c| !(c.is_alphanumeric() || c == '_' || c == ':')) {
+                out.push(path.to_string());
+            }
+            rest = &rest[at + start.len()..];
+        }
+    }
+    out
+}
+
+/// An edit to run-time shading (the PCSS filter of the lights' shadows) leaves the fingerprint,
+/// and so every cache key, as it was; an edit to a baker changes it
+/// ([`keys_follow_the_baking_code`]).
+#[test]
+fn an_edit_to_run_time_shading_rebakes_nothing() {
+    let copy = tempfile::tempdir().unwrap();
+    for source in baker_code::BAKER_SOURCES
+        .iter()
+        .chain(&["src/shading/light_shadow.rs", "src/render"])
+    {
+        let to = copy.path().join(source);
+        std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+        let status = std::process::Command::new("cp")
+            .arg("-r")
+            .arg(repo().join(source))
+            .arg(&to)
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+    assert_eq!(baker_code::baker_code(copy.path()), fiv::cache::BAKER_CODE);
+    for edited in ["src/shading/light_shadow.rs", "src/render/gpu/renderer.rs"] {
+        let file = copy.path().join(edited);
+        let mut text = std::fs::read_to_string(&file).unwrap();
+        text.push_str("\n// an edit\n");
+        std::fs::write(&file, text).unwrap();
+        assert_eq!(
+            baker_code::baker_code(copy.path()),
+            fiv::cache::BAKER_CODE,
+            "{edited}"
+        );
+    }
+}
