@@ -184,6 +184,34 @@ fn background_radiance(map: texture_2d<f32>, world_to_map: array<vec4f, 3>, inte
     return mix(top, bottom, fy) * intensity;
 }
 
+// approx::atan2v, the CPU twin's atan2 (the same polynomial, ATAN_C*, generated from its
+// Rust definition): WGSL lets a device's atan2 be 4096 ulp out, and lavapipe's is 1e-4 rad
+// out, so the twins would otherwise part by that much wherever an angle is taken.
+fn fiv_atan2(y: vec3f, x: vec3f) -> vec3f {
+    let ax = abs(x);
+    let ay = abs(y);
+    let big = max(ax, ay);
+    let small = min(ax, ay);
+    let origin = big == vec3f(0.0);
+    var t = small / select(big, vec3f(1.0), origin);
+    let reduced = t > vec3f(ATAN_REDUCE);
+    t = select(t, (small - big) / (small + big), reduced);
+    let base = select(vec3f(0.0), vec3f(FRAC_PI_4), reduced);
+    let z = t * t;
+    let poly = (((ATAN_C0 * z + ATAN_C1) * z + ATAN_C2) * z + ATAN_C3) * z;
+    var a = base + (poly * t + t);
+    a = select(a, FRAC_PI_2 - a, ay > ax);
+    a = select(a, PI - a, x < vec3f(0.0));
+    a = select(a, -a, y < vec3f(0.0));
+    return select(a, vec3f(0.0), origin);
+}
+
+// approx::acosv.
+fn fiv_acos(x: vec3f) -> vec3f {
+    let c = clamp(x, vec3f(-1.0), vec3f(1.0));
+    return fiv_atan2(sqrt((1.0 - c) * (1.0 + c)), c);
+}
+
 // shading::occlusion::clamped_cap_integral.
 fn clamped_cap_integral(c: f32, s2: f32) -> f32 {
     if s2 >= 1.0 {
@@ -199,7 +227,7 @@ fn clamped_cap_integral(c: f32, s2: f32) -> f32 {
         y = clamp(-x * c / st, -1.0, 1.0);
     }
     let e = st * sqrt(max(1.0 - y * y, 0.0));
-    return max((c * acos(y) - x * e) * s2 + atan2(e, x), 0.0);
+    return max((c * fiv_acos(vec3f(y)).x - x * e) * s2 + fiv_atan2(vec3f(e), vec3f(x)).x, 0.0);
 }
 
 // shading::occlusion::OverlapCap: a cap (axis, sin²α) with what the pair loop needs of it,
@@ -245,7 +273,7 @@ fn overlap_intersection(a: array<vec4f, 2>, b: array<vec4f, 2>) -> f32 {
     let q = max(sg * cd - cg * sd, 0.0);
     let r = max(ss * cg + cs * sg, 0.0);
     let t = max(ss * cg - cs * sg, 0.0);
-    let acos3 = 2.0 * atan2(sqrt(vec3f(p * q, q * t, p * t)), sqrt(vec3f(r * t, r * p, r * q)));
+    let acos3 = 2.0 * fiv_atan2(sqrt(vec3f(p * q, q * t, p * t)), sqrt(vec3f(r * t, r * p, r * q)));
     let omega = 2.0 * (PI - acos3.x - ta.x * acos3.y - tb.x * acos3.z);
     return clamp(omega, 0.0, smaller_cap);
 }

@@ -82,14 +82,13 @@ fn grid_lookup(g: Grid, q: vec3f, shells: u32, reach: f32) -> array<vec4f, 4> {
     let nt = f32(g.n_theta);
     let np = f32(g.n_phi);
     let nr = f32(g.n_rho);
-    var theta = atan2(q.y, q.x);
+    // GridSpec's IndexMap::index: azimuth and polar angle in one call, as the CPU takes them.
+    let angles = fiv_atan2(vec3f(q.y, length(q.xy), 0.0), vec3f(q.x, q.z, 1.0));
+    var theta = angles.x;
     if theta < 0.0 {
         theta += TAU;
     }
-    var phi = 0.0;
-    if rho > 0.0 {
-        phi = acos(clamp(q.z / rho, -1.0, 1.0));
-    }
+    let phi = angles.y;
     let r = clamp(rho, g.rho_min_factor * g.radius, g.rho_max_factor * g.radius);
     var f = r;
     if g.spacing == 1u {

@@ -5,6 +5,10 @@
 
 use glam::Vec3A;
 
+/// Cephes' `atanf` polynomial in `z = t²`, highest power first: [`atan2v`]'s, and the
+/// shaders' `fiv_atan2` (generated from this, `render::gpu::constants`).
+pub const ATAN_POLYNOMIAL: [f32; 4] = [0.080_537_446, -0.138_776_86, 0.199_777_1, -0.333_329_5];
+
 /// `atan2(y, x)` in `[−π, π]` in each of three lanes, `0` at the origin: Cephes' `atanf` (range
 /// reduction at `tan(π/8)`, a polynomial of degree 9), 2e-8 relative to the angle before `f32`
 /// rounding, so within a few ulp of the library's `atan2f`. A grid lookup needs two, a clipped
@@ -21,8 +25,9 @@ pub fn atan2v(y: Vec3A, x: Vec3A) -> Vec3A {
     let t = Vec3A::select(reduced, (small - big) / (small + big), t);
     let base = Vec3A::select(reduced, Vec3A::splat(FRAC_PI_4), Vec3A::ZERO);
     let z = t * t;
+    let [c0, c1, c2, c3] = ATAN_POLYNOMIAL;
     // Not `mul_add`: without FMA in the target that is a library call.
-    let poly = (((0.080_537_446 * z - 0.138_776_86) * z + 0.199_777_1) * z - 0.333_329_5) * z;
+    let poly = (((c0 * z + c1) * z + c2) * z + c3) * z;
     let a = base + (poly * t + t);
     let a = Vec3A::select(ay.cmpgt(ax), FRAC_PI_2 - a, a);
     let a = Vec3A::select(x.cmplt(Vec3A::ZERO), PI - a, a);

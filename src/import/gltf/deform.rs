@@ -8,7 +8,8 @@ use gltf::accessor::Dimensions;
 
 use super::animation::Clips;
 use super::checks::{
-    check_accessor, check_accessor_type, FLOAT, FLOAT_OR_NORMALIZED, JOINT_INDICES,
+    check_accessor, check_accessor_type, check_sparse_indices, FLOAT, FLOAT_OR_NORMALIZED,
+    JOINT_INDICES,
 };
 use crate::deform::{Deformer, Morph, Shape, Skin};
 
@@ -118,6 +119,7 @@ impl ShapeReader {
                     FLOAT_OR_NORMALIZED,
                 )?;
                 for (name, a) in [("JOINTS", &ja), ("WEIGHTS", &wa)] {
+                    check_sparse_indices(a, buffers)?;
                     if a.count() != count {
                         return Err(format!(
                             "accessor {} ({}): {} elements for the primitive's {count} vertices",
@@ -175,6 +177,7 @@ impl ShapeReader {
                     let name = format!("morph target {i} {what}");
                     check_accessor(&a, buffers, &name)?;
                     check_accessor_type(&a, &name, &[Dimensions::Vec3], FLOAT)?;
+                    check_sparse_indices(&a, buffers)?;
                     if a.count() != count {
                         return Err(format!(
                             "accessor {} ({name}): {} elements for the primitive's {count} vertices",
