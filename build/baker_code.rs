@@ -15,8 +15,9 @@ use std::path::{Path, PathBuf};
 /// the scene reader (the settings a bake depends on are written into its recipe) and the
 /// rest of [`NOT_BAKED`]. `tests/cache.rs` checks that every module these files use is here
 /// or in [`NOT_BAKED`].
-pub const BAKER_SOURCES: [&str; 18] = [
+pub const BAKER_SOURCES: [&str; 19] = [
     "src/approx.rs",
+    "src/caps.rs",
     "src/hdr.rs",
     "src/input.rs",
     "src/bake",

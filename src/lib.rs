@@ -16,6 +16,7 @@ pub mod approx;
 pub mod assets;
 pub mod bake;
 pub mod cache;
+pub mod caps;
 pub mod deform;
 pub mod env;
 pub mod gpu;

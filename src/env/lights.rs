@@ -19,10 +19,10 @@
 
 use glam::{DVec3, Vec3};
 
+use crate::caps::clamped_cap_integral;
 use crate::hdr::luminance;
 use crate::import::{latlong_to_direction, LatLongMap};
 use crate::scene::{LightExtraction, LightsDesc};
-use crate::shading::occlusion::clamped_cap_integral;
 
 /// A region keeps the texels at least this fraction of its brightest one: the core of a sun or
 /// lamp, while its dimmer halo stays in the residual map (smooth enough for the FIV path).

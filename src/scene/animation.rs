@@ -315,13 +315,39 @@ impl CameraAnimation {
     }
 }
 
-/// `environment.animation`: a keyed `intensity`. Every product of the map is linear in its
-/// radiance, so a frame at another intensity is the frame at intensity 1 scaled: nothing is
-/// baked again. (A keyed `rotation_y` would turn the map under every baked grid: not offered.)
+/// `environment.animation`: a keyed `intensity` and `rotation_y`. Every product of the map is
+/// linear in its radiance, so a frame at another intensity is the frame at intensity 1 scaled;
+/// a turn of the map is the scene turned the other way under the map as written ([`MapTurn`]).
+/// Nothing of the map is made again for either.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct EnvironmentAnimation {
     pub intensity: Option<Track<f32>>,
+    /// Degrees about +Y, as `environment.rotation_y`.
+    pub rotation_y: Option<Track<f32>>,
     pub extend: Extend,
+}
+
+/// A keyed `rotation_y` as the scene takes it. Turning the map by `δ` about +Y shows what
+/// turning every object and the camera by `−δ` about the world's Y axis shows, with the map
+/// held at its written `rotation_y`: so every product of the map, and every grid baked in its
+/// light, stays valid, and each object turns relative to the map as a keyed rotation does
+/// (`fiv.rotation`, docs/animation.md).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapTurn {
+    pub keys: Track<f32>,
+    /// The environment animation's span and extension.
+    pub span: Option<(f64, f64)>,
+    pub extend: Extend,
+    /// `environment.rotation_y` as written: where the map is held.
+    pub rest_deg: f32,
+}
+
+impl MapTurn {
+    /// The turn of the scene at `t`: `−(rotation_y(t) − rest)` about Y.
+    pub fn at(&self, t: f64) -> Quat {
+        let t = local_time(t, self.span, self.extend);
+        Quat::from_rotation_y(-(self.keys.at(t) - self.rest_deg).to_radians())
+    }
 }
 
 impl<'de> Deserialize<'de> for EnvironmentAnimation {
@@ -331,6 +357,8 @@ impl<'de> Deserialize<'de> for EnvironmentAnimation {
         struct Raw {
             #[serde(default, deserialize_with = "super::fields::some")]
             intensity: Option<Track<f32>>,
+            #[serde(default, deserialize_with = "super::fields::some")]
+            rotation_y: Option<Track<f32>>,
             #[serde(default)]
             extend: Extend,
         }
@@ -347,6 +375,7 @@ impl<'de> Deserialize<'de> for EnvironmentAnimation {
         }
         Ok(EnvironmentAnimation {
             intensity: r.intensity,
+            rotation_y: r.rotation_y,
             extend: r.extend,
         })
     }
@@ -354,7 +383,22 @@ impl<'de> Deserialize<'de> for EnvironmentAnimation {
 
 impl EnvironmentAnimation {
     pub fn span(&self) -> Option<(f64, f64)> {
-        self.intensity.as_ref().map(Track::span)
+        union(
+            self.intensity
+                .iter()
+                .chain(&self.rotation_y)
+                .map(Track::span),
+        )
+    }
+
+    /// The keyed turn of the map, where `rotation_y` is keyed; `rest_deg` is the written one.
+    pub fn map_turn(&self, rest_deg: f32) -> Option<MapTurn> {
+        Some(MapTurn {
+            keys: self.rotation_y.clone()?,
+            span: self.span(),
+            extend: self.extend,
+            rest_deg,
+        })
     }
 
     /// The intensity at `t` (a spline's overshoot kept at 0 and above).

@@ -4,7 +4,8 @@
 
 use serde::{Deserialize, Deserializer};
 
-use super::schema::MAX_LIGHTS;
+/// The largest number of lights a scene may extract (`environment.lights.max_lights`).
+pub const MAX_LIGHTS: u32 = 4;
 
 pub(super) fn default_up() -> [f32; 3] {
     [0.0, 1.0, 0.0]

@@ -10,7 +10,9 @@ mod schema;
 
 use std::path::{Path, PathBuf};
 
-pub use fields::{arg, DEFAULT_CUBE_SIZE, L_WHITE_RANGE, MAX_IMAGE_SIZE, MAX_INTENSITY};
+pub use fields::{
+    arg, DEFAULT_CUBE_SIZE, L_WHITE_RANGE, MAX_IMAGE_SIZE, MAX_INTENSITY, MAX_LIGHTS,
+};
 pub use grid_size::{GridChoice, GridSize};
 pub use parse::parse_scene;
 pub use resolve::{resolve_scene, ObjectInstance, ResolvedScene};

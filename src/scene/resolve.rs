@@ -37,6 +37,8 @@ pub struct ResolvedScene {
     pub intensity_factor: f32,
     /// Where `camera.animation` is written, for errors found when the camera is posed.
     pub camera_keys_location: (usize, usize),
+    /// The camera as written, which a pose starts from (`desc.camera` is the posed one).
+    pub camera_rest: super::schema::CameraDesc,
     /// Per mesh, the part of its file it is where the file moves in parts (`node 3 "arm"`,
     /// a USD prim's path); empty for a whole file. Meshes of one file share its path.
     pub mesh_parts: Vec<String>,
@@ -71,6 +73,9 @@ pub struct ObjectInstance {
     /// vertices move in its frame. Its mesh is its own (no other object shares it), posed at
     /// the time the scene is posed at by the pipeline (`PreparedScene::set_time`).
     pub deform: Option<Arc<crate::deform::Deformer>>,
+    /// The scene's keyed `rotation_y`, which turns every object the other way under the map
+    /// ([`super::animation::MapTurn`]); `None` where the map's rotation is not keyed.
+    pub map_turn: Option<Arc<super::animation::MapTurn>>,
     /// Whether it is the scene's ground: a still, horizontal, planar shadow caster with every
     /// other object and the camera above it (`pipeline::import` finds it). The FIV path blocks
     /// the sky below its plane for every receiver (`env::horizon`) instead of baking it a grid;
@@ -117,6 +122,9 @@ pub fn resolve_scene(
     let mut objects = Vec::with_capacity(desc.objects.len());
     let mut duplicates: Vec<(usize, usize)> = Vec::new();
     let mut seen = std::collections::HashMap::new();
+    let map_turn = (desc.environment.animation.as_ref())
+        .and_then(|a| a.map_turn(desc.environment.rotation_y))
+        .map(Arc::new);
     for (i, o) in desc.objects.iter().enumerate() {
         let resolved = check(format!("objects[{i}].mesh"), &o.mesh);
         // The same file reached by two spellings is one mesh.
@@ -151,6 +159,7 @@ pub fn resolve_scene(
             clip: o.clip.clone(),
             part: None,
             deform: None,
+            map_turn: map_turn.clone(),
             ground: false,
         };
         // An exact copy adds nothing to the picture (the surfaces coincide) but costs every
@@ -204,6 +213,7 @@ pub fn resolve_scene(
     if keyed_intensity {
         desc.environment.intensity = 1.0;
     }
+    let camera_rest = desc.camera.clone();
     let scene = ResolvedScene {
         path: path.to_path_buf(),
         desc,
@@ -216,6 +226,7 @@ pub fn resolve_scene(
         time,
         intensity_factor: 1.0,
         camera_keys_location: section_field_location(text, "camera", "animation").unwrap_or((1, 1)),
+        camera_rest,
         mesh_parts: Vec::new(),
     };
     // Posed at the start of its time, so that a scene read is the scene of its first frame.
@@ -311,6 +322,10 @@ impl ResolvedScene {
                     .filter(|t| (range.start..=range.end).contains(t)),
             );
         }
+        let map_keys = (self.desc.environment.animation.iter())
+            .flat_map(|a| crate::keyframes::times_of(&a.rotation_y))
+            .filter(|t| (range.start..=range.end).contains(t));
+        times.extend(map_keys);
         times.sort_by(f64::total_cmp);
         times.dedup();
         times
@@ -336,10 +351,23 @@ impl ResolvedScene {
     pub fn at(&self, t: f64) -> Result<ResolvedScene, SceneError> {
         let mut posed = self.objects_at(t);
         let c = &mut posed.desc.camera;
+        let turn = (self.desc.environment.animation.as_ref())
+            .and_then(|a| a.map_turn(self.desc.environment.rotation_y));
+        if turn.is_some() {
+            // Turned from the camera as written, not from the last pose's turn.
+            let rest = &self.camera_rest;
+            (c.origin, c.target, c.up, c.fov) = (rest.origin, rest.target, rest.up, rest.fov);
+        }
         if let Some(a) = &c.animation {
             let (origin, target, fov) = a.at(t, (c.origin, c.target, c.fov));
             (c.origin, c.target) = (origin, target);
             c.fov = fov.clamp(1e-3, 179.999);
+        }
+        // The map's keyed turn: the camera turns with the objects, the other way.
+        if let Some(turn) = turn {
+            let r = turn.at(t);
+            let turned = |v: [f32; 3]| (r * Vec3::from(v)).to_array();
+            (c.origin, c.target, c.up) = (turned(c.origin), turned(c.target), turned(c.up));
         }
         if let Some(a) = &posed.desc.environment.animation {
             posed.intensity_factor = a.intensity_at(t, 1.0);
@@ -379,16 +407,18 @@ impl ObjectInstance {
         self.self_shadows && self.deform.is_none()
     }
 
-    /// Whether its rotation changes over time (it is then baked at several orientations,
-    /// `assets::orientations`).
+    /// Whether its rotation relative to the map changes over time (it is then baked at several
+    /// orientations, `assets::orientations`): keyed, or under a keyed turn of the map.
     pub fn turns(&self) -> bool {
         self.animation.as_ref().is_some_and(|a| a.rotates())
             || self.part.as_ref().is_some_and(|p| p.rotates())
+            || self.map_turn.is_some()
     }
 
-    /// Places it as it is at `t`: its keyed placement, then its part's motion under it.
+    /// Places it as it is at `t`: its keyed placement, then its part's motion under it, then
+    /// the map's keyed turn about the world's Y axis.
     pub fn pose(&mut self, t: f64) {
-        if !self.moves() {
+        if !self.moves() && self.map_turn.is_none() {
             return;
         }
         let p = (self.animation.as_ref()).map_or(self.rest, |a| a.at(t, self.rest));
@@ -399,6 +429,9 @@ impl ObjectInstance {
                 (p.matrix() * frame, uniform_if_close(p.scale * scale))
             }
         };
+        if let Some(turn) = &self.map_turn {
+            self.transform = Affine3A::from_quat(turn.at(t)) * self.transform;
+        }
     }
 
     /// Equal for the same surfaces shaded the same way (names may differ): the mesh, the

@@ -108,9 +108,6 @@ pub enum LightExtraction {
     None,
 }
 
-/// The largest number of lights a scene may extract (the shaders' `MAX_LIGHTS`).
-pub const MAX_LIGHTS: u32 = 4;
-
 impl Default for LightsDesc {
     fn default() -> Self {
         LightsDesc {

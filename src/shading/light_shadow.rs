@@ -13,6 +13,7 @@ use std::sync::LazyLock;
 
 use glam::{Vec2, Vec3};
 
+pub use super::shadow_fit::ShadowFrame;
 use super::shadow_fit::{casters_past_skipped_owners, fit_frame, LightFootprint};
 use crate::approx;
 use crate::env::DiscLight;
@@ -28,45 +29,6 @@ pub const MAX_KERNEL_TEXELS: f32 = 64.0;
 pub const MAX_SLOPE: f32 = 8.0;
 /// Golden angle: the Vogel spiral's step.
 pub const GOLDEN_ANGLE: f32 = 2.399_963;
-
-/// Where one light's shadow map lies in the world.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ShadowFrame {
-    /// Unit direction to the light.
-    pub to_light: Vec3,
-    /// Texel axes across the map (unit, orthogonal to `to_light` and each other).
-    pub u: Vec3,
-    pub v: Vec3,
-    /// `u·p` and `v·p` at the map's corner.
-    pub origin: Vec2,
-    /// `to_light · p` on the plane depth is measured from.
-    pub near: f32,
-    /// Depth range covered (the far plane, for rasterizing).
-    pub range: f32,
-    /// Texel size, scene units.
-    pub texel: f32,
-    pub size: u32,
-    /// `tan α` of the light.
-    pub tan_radius: f32,
-    /// Depth tolerance, scene units.
-    pub bias: f32,
-}
-
-impl ShadowFrame {
-    /// Continuous texel coordinates (texel `(i, j)` spans `[i, i+1) × [j, j+1)`) and depth of `p`.
-    pub fn project(&self, p: Vec3) -> (Vec2, f32) {
-        let t = (Vec2::new(self.u.dot(p), self.v.dot(p)) - self.origin) / self.texel;
-        (t, self.near - self.to_light.dot(p))
-    }
-
-    /// The world point on the near plane at the centre of texel `(i, j)`: where the ray that
-    /// fills it starts (it goes along `-to_light`).
-    pub fn texel_origin(&self, i: u32, j: u32) -> Vec3 {
-        let a = self.origin.x + (i as f32 + 0.5) * self.texel;
-        let b = self.origin.y + (j as f32 + 0.5) * self.texel;
-        self.u * a + self.v * b + self.to_light * self.near
-    }
-}
 
 /// Stored as the owner of a texel no caster covers.
 pub const NO_OWNER: u32 = u32::MAX;

@@ -8,8 +8,46 @@
 
 use glam::{Vec2, Vec3};
 
-use super::light_shadow::ShadowFrame;
 use crate::env::DiscLight;
+
+/// Where one light's shadow map lies in the world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowFrame {
+    /// Unit direction to the light.
+    pub to_light: Vec3,
+    /// Texel axes across the map (unit, orthogonal to `to_light` and each other).
+    pub u: Vec3,
+    pub v: Vec3,
+    /// `u·p` and `v·p` at the map's corner.
+    pub origin: Vec2,
+    /// `to_light · p` on the plane depth is measured from.
+    pub near: f32,
+    /// Depth range covered (the far plane, for rasterizing).
+    pub range: f32,
+    /// Texel size, scene units.
+    pub texel: f32,
+    pub size: u32,
+    /// `tan α` of the light.
+    pub tan_radius: f32,
+    /// Depth tolerance, scene units.
+    pub bias: f32,
+}
+
+impl ShadowFrame {
+    /// Continuous texel coordinates (texel `(i, j)` spans `[i, i+1) × [j, j+1)`) and depth of `p`.
+    pub fn project(&self, p: Vec3) -> (Vec2, f32) {
+        let t = (Vec2::new(self.u.dot(p), self.v.dot(p)) - self.origin) / self.texel;
+        (t, self.near - self.to_light.dot(p))
+    }
+
+    /// The world point on the near plane at the centre of texel `(i, j)`: where the ray that
+    /// fills it starts (it goes along `-to_light`).
+    pub fn texel_origin(&self, i: u32, j: u32) -> Vec3 {
+        let a = self.origin.x + (i as f32 + 0.5) * self.texel;
+        let b = self.origin.y + (j as f32 + 0.5) * self.texel;
+        self.u * a + self.v * b + self.to_light * self.near
+    }
+}
 
 /// One object seen along a light: its box in the light's axes (`u·p`, `v·p`, `l·p` of its
 /// world vertices; `l` points to the light, so a larger `z` is nearer it).

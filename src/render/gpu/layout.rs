@@ -313,7 +313,7 @@ pub fn scene_uniforms(r: &FivRenderer<'_>, occluder_count: u32) -> FrameUniforms
         near: near_plane(r.geometry.extent),
         light_count: r.lights.len() as u32,
         terms: r.terms.code(),
-        shadow_step: super::shade_pass::gpu_shadow_step(r.settings.shadow_step),
+        shadow_step: gpu_shadow_step(r.settings.shadow_step),
         shadow_tolerance: r.settings.shadow_tolerance,
         ..FrameUniforms::zeroed()
     }
@@ -340,6 +340,16 @@ impl FrameUniforms {
 pub fn apply_rows(m: &Rows, v: Vec3) -> Vec3 {
     let r = |i: usize| Vec3::new(m[i][0], m[i][1], m[i][2]).dot(v);
     Vec3::new(r(0), r(1), r(2))
+}
+
+/// The GPU's largest block, in pixels. It does not cut a failing block in four as the CPU twin
+/// does, so a larger block mostly fails: at `shadow_step` 16 the test scene of
+/// `tests/gpu_render.rs` blended no pixel.
+pub const MAX_GPU_STEP: u32 = 4;
+
+/// The GPU's block step for a scene's `fiv.shadow_step`.
+pub fn gpu_shadow_step(step: u32) -> u32 {
+    step.clamp(1, MAX_GPU_STEP)
 }
 
 #[cfg(test)]

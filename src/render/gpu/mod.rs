@@ -2,6 +2,7 @@
 //! host mirrors of the shader structs, the scene's GPU resources, and one pass per file. The
 //! device and the shader loader it shares with the tone mapper and the viewer are [`crate::gpu`].
 
+mod binding;
 pub mod constants;
 mod gbuffer_pass;
 pub mod layout;

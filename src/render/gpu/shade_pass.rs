@@ -4,7 +4,8 @@
 //! decision whether its pixels take the corners' blend (`cs_blocks`), the GPU's twin of
 //! [`crate::render::cpu::shadow_tiles`] in one level.
 
-use super::gbuffer_pass::{storage_entry, storage_write_entry, uniform_entry};
+use super::binding::{storage_entry, storage_write_entry, uniform_entry};
+use super::layout::{gpu_shadow_step, MAX_GPU_STEP};
 use super::resources::{FrameTargets, SceneResources, IMAGE_FORMAT};
 use crate::gpu::ShaderModule;
 use crate::gpu::{GpuContext, GpuError};
@@ -27,16 +28,6 @@ pub struct ShadePass {
     /// The shader's `shade_count` (pixels, lattice points), and where it is read back.
     count: wgpu::Buffer,
     count_readback: wgpu::Buffer,
-}
-
-/// The GPU's largest block, in pixels. It does not cut a failing block in four as the CPU twin
-/// does, so a larger block mostly fails: at `shadow_step` 16 the test scene of
-/// `tests/gpu_render.rs` blended no pixel.
-pub const MAX_GPU_STEP: u32 = 4;
-
-/// The GPU's block step for a scene's `fiv.shadow_step`.
-pub fn gpu_shadow_step(step: u32) -> u32 {
-    step.clamp(1, MAX_GPU_STEP)
 }
 
 /// The step a `width × height` film is blended at: `step`, or, where its lattice would not fit
@@ -84,7 +75,7 @@ fn texture_entry(
     binding: u32,
     view_dimension: wgpu::TextureViewDimension,
 ) -> wgpu::BindGroupLayoutEntry {
-    super::gbuffer_pass::texture_entry(binding, wgpu::ShaderStages::COMPUTE, view_dimension)
+    super::binding::texture_entry(binding, wgpu::ShaderStages::COMPUTE, view_dimension)
 }
 
 impl ShadePass {

@@ -5,7 +5,7 @@
 //! would be missing only where it cannot shadow it), each fragment of the first layer's own
 //! instance discarded: the nearest caster past it (`light_shadow::ShadowMap`).
 
-use super::gbuffer_pass::{storage_entry, texture_entry, uniform_entry};
+use super::binding::{storage_entry, texture_entry, uniform_entry};
 use super::layout::{Draw, Vertex};
 use super::resources::{SceneResources, DEPTH_FORMAT, SHADOW_FORMAT, SHADOW_PAST_FORMAT};
 use crate::gpu::timing::PassTimer;

@@ -3,7 +3,7 @@
 //! wholly blocked from a few blocks instead of its 16 blocker taps, as the CPU twin's
 //! `light_shadow::ShadowMap` does: most lit ground is decided there.
 
-use super::gbuffer_pass::{texture_entry, uniform_entry};
+use super::binding::{texture_entry, uniform_entry};
 use super::resources::SceneResources;
 use crate::gpu::{GpuContext, GpuError};
 
