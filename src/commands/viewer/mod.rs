@@ -274,9 +274,24 @@ impl Viewer<'_> {
         }
     }
 
+    /// The orbit camera, turned with the scene where the map's turn is keyed (the scene is
+    /// turned the other way under the map: `scene::animation::MapTurn`), so that the map turns
+    /// behind what the user orbits.
     fn camera(&self) -> Option<Camera> {
         let (w, h) = self.frame_size();
-        self.orbit.as_ref().map(|o| o.camera(w, h))
+        let mut camera = self.orbit.as_ref().map(|o| o.camera(w, h))?;
+        let turn = self.scene.as_ref().and_then(|s| {
+            let env = &s.prepared.scene.desc.environment;
+            (env.animation.as_ref()).and_then(|a| a.map_turn(env.rotation_y))
+        });
+        if let (Some(turn), Some(t)) = (turn, self.posed_at) {
+            let r = turn.at(t);
+            camera.origin = r * camera.origin;
+            camera.forward = r * camera.forward;
+            camera.right = r * camera.right;
+            camera.up = r * camera.up;
+        }
+        Some(camera)
     }
 
     fn frame_key(&self, camera: &Camera) -> FrameKey {
