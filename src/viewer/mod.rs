@@ -67,7 +67,7 @@ pub enum Action {
 }
 
 /// The viewer's keys (by the character they type, case-insensitive). Printed by `--help` and
-/// in the README from this one table.
+/// in docs/cli.md from this one table.
 pub const KEYS: &[(char, Action, &str)] = &[
     ('f', Action::Show(ViewMode::Fiv), "show the FIV frame"),
     (
