@@ -67,6 +67,7 @@ fn cell(mesh: &str, map: &str) -> FrameAccuracy {
 }
 
 #[test]
+#[ignore = "heavy tier (about 20 s): CI runs it, as `cargo test --release -- --include-ignored` does"]
 fn matrix_cells_hold_their_bounds() {
     // Bounds: about 1.3× what these cells measure at 64×48 (docs/accuracy.md has the matrix),
     // the plane the scene's ground. The coarse table under an overcast sky: 0.0080.
@@ -268,6 +269,7 @@ fn an_open_two_sided_surface_seen_from_behind_is_lit() {
 /// its pixels to black); before vertices were split at creases, a plate's rim vertex, shared
 /// with its top, baked neither face's half-space.
 #[test]
+#[ignore = "heavy tier (about 20 s): CI runs it, as `cargo test --release -- --include-ignored` does"]
 fn self_shadow_fivs_match_the_ground_truth_at_their_vertices() {
     use fiv::bake::self_shadow::bake_point;
     use fiv::render::cpu::GroundTruth;

@@ -420,6 +420,7 @@ fn a_translated_occluder_moves_its_shadow() {
 }
 
 #[test]
+#[ignore = "heavy tier (about 20 s): CI runs it, as `cargo test --release -- --include-ignored` does"]
 fn shipped_scenes_match_the_cpu() {
     let Some(ctx) = gpu() else { return };
     let cache = tempfile::tempdir().unwrap();

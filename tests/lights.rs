@@ -189,6 +189,7 @@ fn assert_sun_shadow_as_geometry_says(scene: &std::path::Path) {
 }
 
 #[test]
+#[ignore = "heavy tier (about 20 s): CI runs it, as `cargo test --release -- --include-ignored` does"]
 fn split_lighting_matches_the_whole_maps_ground_truth() {
     let cache = tempfile::tempdir().unwrap();
     let mut errors = Vec::new();

@@ -283,6 +283,7 @@ fn cap_fit_grids_carry_the_blocked_radiance_and_are_keyed_apart() {
 /// NRMSE the frame really has with that grid, against the ground truth, on two maps: within a
 /// factor of 3 either way.
 #[test]
+#[ignore = "heavy tier (about 20 s): CI runs it, as `cargo test --release -- --include-ignored` does"]
 fn auto_estimates_track_the_measured_error() {
     for env in ["kerner", "uniform"] {
         let dir = tempfile::tempdir().unwrap();
