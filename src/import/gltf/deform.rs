@@ -202,15 +202,21 @@ impl ShapeReader {
             }
             n.resize(self.vertices, Vec3::ZERO);
         }
-        if let Some((i, p)) = (self
-            .position_offsets
-            .iter()
-            .flatten()
-            .chain(self.normal_offsets.iter().flatten()))
-        .enumerate()
-        .find(|(_, p)| !p.is_finite())
-        {
-            return Err(format!("morph offset {i} is {p}; expected finite numbers"));
+        for (what, offsets) in [
+            ("POSITION", &self.position_offsets),
+            ("NORMAL", &self.normal_offsets),
+        ] {
+            for (i, target) in offsets.iter().enumerate() {
+                if let Some((v, d)) = target[first..]
+                    .iter()
+                    .enumerate()
+                    .find(|(_, d)| !d.is_finite())
+                {
+                    return Err(format!(
+                        "morph target {i} {what} of vertex {v} is {d}; expected finite numbers"
+                    ));
+                }
+            }
         }
         Ok(())
     }
