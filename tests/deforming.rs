@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use common::*;
 use fiv::metrics::nrmse;
-use fiv::pipeline::{prepare, PreparedScene, SequenceRenderer, SizeOverride};
+use fiv::pipeline::{prepare, SequenceRenderer, SizeOverride};
 use fiv::render::FivDevice;
 use glam::Vec3;
 
@@ -363,7 +363,7 @@ fn frames_equal_the_still_shape(device: &FivDevice, dir: &Path) {
                 r#"(mesh: "{obj}", {STRIP_PLACE}, casts_shadows: false, self_shadows: false),"#
             ),
         );
-        let still = still_render(&still, &assets, device);
+        let still = render_still_fiv(&still, &assets, device);
         let e = nrmse(&still, &frame).unwrap();
         assert!(
             e <= 1e-5,
@@ -377,21 +377,6 @@ fn frames_equal_the_still_shape(device: &FivDevice, dir: &Path) {
     if device.gpu.is_some() {
         assert_eq!(renderer.uploads(), 1);
     }
-}
-
-fn still_render(
-    path: &Path,
-    assets: &fiv::assets::AssetCache,
-    device: &FivDevice,
-) -> fiv::hdr::HdrImage {
-    let prepared: PreparedScene =
-        prepare(fiv::scene::load_scene(path).unwrap(), Some(assets)).unwrap();
-    let fiv_assets = prepared.fiv_assets(assets, &()).unwrap();
-    let camera = prepared.camera(SizeOverride::default()).unwrap();
-    prepared
-        .render_fiv_on(device, &camera, &fiv_assets, &|_| {})
-        .unwrap()
-        .0
 }
 
 #[test]

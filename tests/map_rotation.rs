@@ -127,13 +127,7 @@ fn frames_equal_the_turned_still_scenes(device: &FivDevice, dir: &Path) {
             &camera_at(turn),
             "Approximate",
         );
-        let still = prepare(fiv::scene::load_scene(&still_path).unwrap(), Some(&assets)).unwrap();
-        let still_assets = still.fiv_assets(&assets, &()).unwrap();
-        let still_camera = still.camera(SizeOverride::default()).unwrap();
-        let image = still
-            .render_fiv_on(device, &still_camera, &still_assets, &|_| {})
-            .unwrap()
-            .0;
+        let image = render_still_fiv(&still_path, &assets, device);
         let e = nrmse(&image, &frame).unwrap();
         assert!(
             e <= 1e-5,

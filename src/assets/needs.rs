@@ -123,7 +123,7 @@ pub fn sampled_poses(
 /// World-space bounds of every object (its mesh's vertices, transformed).
 pub fn object_bounds(scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Vec<(Vec3, Vec3)> {
     (scene.objects.iter())
-        .map(|o| bounds_of(&meshes[o.mesh].positions, o))
+        .map(|o| world_bounds_of(&meshes[o.mesh].positions, o))
         .collect()
 }
 
@@ -131,13 +131,13 @@ pub fn object_bounds(scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Vec<(Vec3, 
 pub fn posed_bounds(scene: &ResolvedScene, meshes: &[Arc<Mesh>], t: f64) -> Vec<(Vec3, Vec3)> {
     (scene.objects.iter())
         .map(|o| match &o.deform {
-            Some(d) => bounds_of(&d.pose(t).positions, o),
-            None => bounds_of(&meshes[o.mesh].positions, o),
+            Some(d) => world_bounds_of(&d.pose(t).positions, o),
+            None => world_bounds_of(&meshes[o.mesh].positions, o),
         })
         .collect()
 }
 
-fn bounds_of(positions: &[Vec3], o: &ObjectInstance) -> (Vec3, Vec3) {
+fn world_bounds_of(positions: &[Vec3], o: &ObjectInstance) -> (Vec3, Vec3) {
     positions.iter().fold(
         (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
         |(lo, hi), &p| {

@@ -364,10 +364,7 @@ impl Mesh {
 
     /// Axis-aligned bounds `(min, max)`.
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.positions.iter().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), &p| (lo.min(p), hi.max(p)),
-        )
+        bounds_of(&self.positions)
     }
 
     /// Bytes held by the vertex, index and material arrays and the textures.
@@ -410,6 +407,14 @@ impl Mesh {
 }
 
 /// Twice the triangle's area (the length of the edge cross product); 0 for repeated indices.
+/// Axis-aligned bounds `(min, max)` of `positions` (a mesh's, or a deforming one's posed).
+pub fn bounds_of(positions: &[Vec3]) -> (Vec3, Vec3) {
+    positions.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    )
+}
+
 fn triangle_area2(positions: &[Vec3], [a, b, c]: [u32; 3]) -> f32 {
     let (a, b, c) = (
         positions[a as usize],

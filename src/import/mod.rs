@@ -22,7 +22,7 @@ pub use envmap::{
     TexelRepairs,
 };
 pub use material::{Material, Texture};
-pub use mesh::{smooth_normals, Mesh, MeshStats, RawMesh, MAX_COORDINATE};
+pub use mesh::{bounds_of, smooth_normals, Mesh, MeshStats, RawMesh, MAX_COORDINATE};
 pub use refine::MAX_REFINED_VERTICES;
 
 #[derive(Debug, thiserror::Error)]

@@ -7,7 +7,7 @@ use super::Error;
 use crate::assets::{AssetCache, AssetReport};
 use crate::env::{extract_lights, EnvLighting, EnvPlacement, Extraction, LightSplit};
 use crate::import::{read_envmap, read_mesh_parts, ImportError, LatLongMap, Mesh, MeshParts};
-use crate::scene::{ResolvedScene, SceneError};
+use crate::scene::{ObjectInstance, ResolvedScene, SceneError};
 
 /// A scene's files read: meshes (shared by their instances) and the environment map.
 pub struct ImportedScene {
@@ -81,14 +81,15 @@ pub fn import_scene(scene: ResolvedScene) -> Result<ImportedScene, Error> {
     }
     // Every pose the plan samples, so that a key or a file's motion carrying an object out of
     // range is refused before anything is built, as a still placement is.
-    check_world_extent(&scene, &meshes)?;
+    check_world_extent(&scene, |o| meshes[o.mesh].bounds())?;
     if scene.is_animated() {
         for t in scene.sampled_times() {
-            let posed = scene.objects_at(t);
-            // Deforming meshes as they are then (their Arcs shared where nothing deforms).
-            let mut shapes = meshes.clone();
-            super::animate::pose_shapes(&posed, &mut shapes, t);
-            check_world_extent(&posed, &shapes).map_err(|e| at_time(e, t))?;
+            // A deforming mesh's box as it is posed then (its vertices alone, no mesh built).
+            let bounds = |o: &ObjectInstance| match &o.deform {
+                Some(d) => crate::import::bounds_of(&d.pose(t).positions),
+                None => meshes[o.mesh].bounds(),
+            };
+            check_world_extent(&scene.objects_at(t), bounds).map_err(|e| at_time(e, t))?;
         }
     }
     let map: Arc<LatLongMap> = Arc::new(read_envmap(&scene.environment)?);
@@ -327,10 +328,13 @@ fn at_time(e: Error, t: f64) -> Error {
 
 /// Every placed vertex within ±[`MAX_COORDINATE`](crate::import::MAX_COORDINATE): beyond it
 /// squared distances and BVH quantisation overflow f32 (a 1e30 scale crashed the BVH builder).
-fn check_world_extent(scene: &ResolvedScene, meshes: &[Arc<Mesh>]) -> Result<(), Error> {
+fn check_world_extent(
+    scene: &ResolvedScene,
+    bounds: impl Fn(&ObjectInstance) -> (glam::Vec3, glam::Vec3),
+) -> Result<(), Error> {
     let limit = crate::import::MAX_COORDINATE;
     for o in &scene.objects {
-        let (lo, hi) = meshes[o.mesh].bounds();
+        let (lo, hi) = bounds(o);
         let corners = (0..8).map(|c| {
             let pick = |bit: u32, a: f32, b: f32| if c & bit == 0 { a } else { b };
             o.transform.transform_point3(glam::Vec3::new(

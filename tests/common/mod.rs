@@ -139,3 +139,21 @@ pub fn gpu() -> Option<fiv::gpu::GpuContext> {
         Err(e) => panic!("{e} (set FIV_ALLOW_NO_GPU=1 to skip the GPU tests)"),
     }
 }
+
+/// The FIV frame of the still scene at `path`, as `fiv render` makes it on `device`.
+pub fn render_still_fiv(
+    path: &Path,
+    assets: &fiv::assets::AssetCache,
+    device: &fiv::render::FivDevice,
+) -> fiv::hdr::HdrImage {
+    let prepared =
+        fiv::pipeline::prepare(fiv::scene::load_scene(path).unwrap(), Some(assets)).unwrap();
+    let fiv_assets = prepared.fiv_assets(assets, &()).unwrap();
+    let camera = prepared
+        .camera(fiv::pipeline::SizeOverride::default())
+        .unwrap();
+    prepared
+        .render_fiv_on(device, &camera, &fiv_assets, &|_| {})
+        .unwrap()
+        .0
+}
